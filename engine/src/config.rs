@@ -1,0 +1,110 @@
+//! Errors and parsing shared by adverb's TOML files: effect specs, chains, robot profiles and
+//! golden cases. Every error names the file and, where it can, the line and the key.
+
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+
+use crate::spec::ParamError;
+
+/// An error in one of adverb's TOML files.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {kind}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct ConfigError {
+    /// The file (or a name like `<command line>` for values that came from elsewhere).
+    pub path: PathBuf,
+    /// The 1-based line, when known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub kind: ConfigErrorKind,
+}
+
+/// What is wrong with a TOML file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigErrorKind {
+    /// The file could not be read.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// Not valid TOML, an unknown key, or a value of the wrong type.
+    #[error("{0}")]
+    Syntax(String),
+    /// A key whose value breaks a rule of the file.
+    #[error("`{key}`: {message}")]
+    Invalid {
+        /// The key (dotted path) in the file.
+        key: String,
+        /// What is wrong with its value.
+        message: String,
+    },
+    /// A chain names an effect that is not loaded.
+    #[error("unknown effect `{id}` (loaded effects: {known})")]
+    UnknownEffect {
+        /// The effect id named.
+        id: String,
+        /// The ids that are loaded, comma-separated.
+        known: String,
+    },
+    /// A parameter value that its effect's spec does not allow.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+}
+
+impl ConfigError {
+    pub(crate) fn new(path: &Path, line: Option<usize>, kind: impl Into<ConfigErrorKind>) -> Self {
+        ConfigError { path: path.to_path_buf(), line, kind: kind.into() }
+    }
+
+    pub(crate) fn invalid(
+        path: &Path,
+        line: Option<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Self::new(path, line, ConfigErrorKind::Invalid { key: key.into(), message: message.into() })
+    }
+}
+
+/// Reads a file, naming it in the error.
+pub(crate) fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|e| ConfigError::new(path, None, e))
+}
+
+/// Deserializes TOML text, turning the parser's error into one with a line number.
+pub(crate) fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        ConfigError::new(path, line, ConfigErrorKind::Syntax(e.message().trim().to_string()))
+    })
+}
+
+/// The 1-based line of a byte offset.
+pub(crate) fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+/// A path that stands for something that is not a file, for use in errors.
+pub fn pseudo_path(name: &str) -> PathBuf {
+    PathBuf::from(format!("<{name}>"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct T {
+        a: i32,
+    }
+
+    #[test]
+    fn syntax_errors_have_lines() {
+        let e = parse::<T>("a = 1\nb = 2\n", Path::new("x.toml")).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(e.to_string().starts_with("x.toml:2: unknown field `b`"), "{e}");
+        let e = parse::<T>("\n\na = \"no\"\n", Path::new("x.toml")).unwrap_err();
+        assert_eq!(e.line, Some(3));
+    }
+}

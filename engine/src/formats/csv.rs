@@ -1,0 +1,227 @@
+//! adverb CSV, the canonical motion format. Other tools read it, so the contract is exact:
+//!
+//! - lines starting with `#` are comments; a comment `# rate_hz: <number>` sets the frame rate
+//!   (20 Hz when absent);
+//! - the first other line is the header: one channel name per column;
+//! - every following line is one frame, one number per column (blank lines are skipped);
+//! - an optional column named `speed` holds the RCB-1 speed byte (whole number 0..7) and is not a
+//!   channel.
+//!
+//! [`write`] then [`parse`] gives back the same motion, bit for bit (samples are written in
+//! Rust's shortest round-trip form).
+
+use std::collections::HashSet;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::{FormatError, parse_finite, quote};
+use crate::{Channel, Motion};
+
+/// The frame rate of a CSV without a `# rate_hz:` comment.
+pub const DEFAULT_RATE_HZ: f64 = 20.0;
+
+/// The name of the speed-byte column.
+pub const SPEED_COLUMN: &str = "speed";
+
+/// Parses adverb CSV text; `path` is only used in errors.
+pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
+    let mut rate_hz = DEFAULT_RATE_HZ;
+    let mut header: Option<(Vec<String>, Option<usize>)> = None;
+    let mut columns: Vec<Vec<f32>> = Vec::new();
+    let mut speed: Vec<u8> = Vec::new();
+
+    for (index, raw) in text.lines().enumerate() {
+        let line_no = index + 1;
+        let line = raw.trim();
+        if let Some(comment) = line.strip_prefix('#') {
+            if let Some(value) = comment.trim().strip_prefix("rate_hz:") {
+                rate_hz = match value.trim().parse::<f64>() {
+                    Ok(r) if r.is_finite() && r > 0.0 => r,
+                    _ => {
+                        return Err(FormatError::expected(
+                            path,
+                            line_no,
+                            "a positive frame rate after `# rate_hz:`",
+                            quote(value),
+                        ));
+                    }
+                };
+            }
+            continue;
+        }
+        if line.is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let Some((names, speed_col)) = &header else {
+            header = Some(parse_header(&cells, path, line_no)?);
+            let width = header.as_ref().unwrap().0.len();
+            columns = vec![Vec::new(); width];
+            continue;
+        };
+        let expected_cells = names.len() + usize::from(speed_col.is_some());
+        if cells.len() != expected_cells {
+            return Err(FormatError::expected(
+                path,
+                line_no,
+                format!("{expected_cells} comma-separated values (one per header column)"),
+                format!("{} values", cells.len()),
+            ));
+        }
+        let mut channel = 0;
+        for (col, cell) in cells.iter().enumerate() {
+            if Some(col) == *speed_col {
+                speed.push(parse_speed(cell, path, line_no)?);
+            } else {
+                let what = format!("channel `{}`", names[channel]);
+                columns[channel].push(parse_finite(cell, path, line_no, what)?);
+                channel += 1;
+            }
+        }
+    }
+
+    let Some((names, speed_col)) = header else {
+        return Err(FormatError::expected(path, text.lines().count().max(1), "a header line of channel names", "none"));
+    };
+    let channels = names.into_iter().zip(columns).map(|(name, samples)| Channel { name, samples });
+    Ok(Motion {
+        rate_hz,
+        channels: channels.collect(),
+        speed: speed_col.map(|_| speed),
+    })
+}
+
+fn parse_header(
+    cells: &[&str],
+    path: &Path,
+    line: usize,
+) -> Result<(Vec<String>, Option<usize>), FormatError> {
+    let mut seen = HashSet::new();
+    let mut names = Vec::new();
+    let mut speed_col = None;
+    for (col, cell) in cells.iter().enumerate() {
+        if cell.is_empty() {
+            return Err(FormatError::expected(path, line, format!("a channel name in header column {}", col + 1), "an empty cell"));
+        }
+        if !seen.insert(*cell) {
+            return Err(FormatError::expected(path, line, "distinct channel names", format!("`{cell}` twice")));
+        }
+        if *cell == SPEED_COLUMN {
+            speed_col = Some(col);
+        } else {
+            names.push(cell.to_string());
+        }
+    }
+    Ok((names, speed_col))
+}
+
+fn parse_speed(cell: &str, path: &Path, line: usize) -> Result<u8, FormatError> {
+    match cell.parse::<u8>() {
+        Ok(s) if s <= 7 => Ok(s),
+        _ => Err(FormatError::expected(path, line, "a speed byte 0..7 in column `speed`", quote(cell))),
+    }
+}
+
+/// Writes a motion as adverb CSV text.
+pub fn write(motion: &Motion) -> String {
+    let mut out = String::new();
+    writeln!(out, "# rate_hz: {}", motion.rate_hz).unwrap();
+    let mut header: Vec<&str> = motion.channels.iter().map(|c| c.name.as_str()).collect();
+    if motion.speed.is_some() {
+        header.push(SPEED_COLUMN);
+    }
+    writeln!(out, "{}", header.join(",")).unwrap();
+    for frame in 0..motion.frames() {
+        let mut first = true;
+        for channel in &motion.channels {
+            if !first {
+                out.push(',');
+            }
+            first = false;
+            write!(out, "{}", channel.samples[frame]).unwrap();
+        }
+        if let Some(speed) = &motion.speed {
+            if !first {
+                out.push(',');
+            }
+            write!(out, "{}", speed[frame]).unwrap();
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formats::FormatErrorKind;
+
+    fn p(text: &str) -> Result<Motion, FormatError> {
+        parse(text, Path::new("m.csv"))
+    }
+
+    #[test]
+    fn reads_rate_header_frames_and_speed() {
+        let m = p("# a comment\n# rate_hz: 50\na,speed,b\n1,4,2\n3,7,4.5\n").unwrap();
+        assert_eq!(m.rate_hz, 50.0);
+        assert_eq!(m.channels, vec![Channel::new("a", vec![1.0, 3.0]), Channel::new("b", vec![2.0, 4.5])]);
+        assert_eq!(m.speed, Some(vec![4, 7]));
+    }
+
+    #[test]
+    fn rate_defaults_to_20() {
+        assert_eq!(p("a\n1\n").unwrap().rate_hz, 20.0);
+    }
+
+    #[test]
+    fn round_trip_is_bit_exact() {
+        let m = Motion {
+            rate_hz: 1.0 / 0.033333,
+            channels: vec![
+                Channel::new("x", vec![0.1, -1e-7, 123.456_79, f32::MAX]),
+                Channel::new("y", vec![1.0 / 3.0, 2.0, 3.0, 4.0]),
+            ],
+            speed: Some(vec![0, 1, 2, 7]),
+        };
+        assert_eq!(p(&write(&m)).unwrap(), m);
+    }
+
+    #[test]
+    fn header_only_is_zero_frames() {
+        let m = p("a,b\n").unwrap();
+        assert_eq!(m.frames(), 0);
+        assert_eq!(m.channels.len(), 2);
+    }
+
+    fn error(text: &str) -> FormatError {
+        p(text).unwrap_err()
+    }
+
+    #[test]
+    fn errors_name_the_line_and_what_was_expected() {
+        let e = error("a,b\n1,2\n1\n");
+        assert_eq!(e.line, Some(3));
+        assert!(e.to_string().contains("m.csv:3: expected 2 comma-separated values"), "{e}");
+
+        let e = error("a,b\n1,x\n");
+        assert_eq!(e.line, Some(2));
+        assert!(e.to_string().contains("channel `b`") && e.to_string().contains("`x`"), "{e}");
+
+        for bad in ["NaN", "inf", ""] {
+            let e = error(&format!("a,b\n1,{bad}\n"));
+            assert!(matches!(e.kind, FormatErrorKind::Expected { .. }), "{e}");
+        }
+    }
+
+    #[test]
+    fn bad_header_rate_and_speed_are_errors() {
+        assert_eq!(error("").line, Some(1));
+        assert!(error("# only comments\n").to_string().contains("header"));
+        assert!(error("a,a\n").to_string().contains("`a` twice"));
+        assert!(error("a,,b\n").to_string().contains("header column 2"));
+        assert_eq!(error("# rate_hz: -3\na\n").line, Some(1));
+        assert!(error("# rate_hz: fast\na\n").to_string().contains("positive frame rate"));
+        assert!(error("a,speed\n1,8\n").to_string().contains("speed byte 0..7"));
+        assert!(error("a,speed\n1,2.5\n").to_string().contains("speed byte"));
+    }
+}

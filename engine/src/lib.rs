@@ -1,0 +1,35 @@
+//! adverb: expressive motion for a small humanoid robot.
+//!
+//! A basic keyframe motion (a *verb*: wave, greet, push-ups) is a [`Motion`]: named joint
+//! signals at one frame rate. Effects (*adverbs*: happily, tiredly) are sandboxed WebAssembly
+//! plugins, each described by a TOML [`spec::EffectSpec`]; a [`chain::Chain`] runs them in order
+//! through [`effects::Effects`], and the [`robot::RobotProfile`] clamps the result to the joints'
+//! limits.
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`formats`] | adverb CSV, Heart-to-Heart CSV, Fusion `.scr`, BVH |
+//! | [`robot`] | robot profiles: channel map, home pose, limits |
+//! | [`spec`] | effect specs and parameter validation |
+//! | [`host`] | the wasmtime plugin host: compile cache, sandbox, result checks |
+//! | [`effects`] | the registry of loaded effects, and running chains |
+//! | [`chain`] | chains from TOML files or the command line |
+//! | [`golden`] | golden-signal test cases |
+//! | [`plot`] | before/after SVG plots |
+
+pub mod chain;
+pub mod config;
+pub mod effects;
+pub mod formats;
+pub mod golden;
+pub mod host;
+pub mod plot;
+pub mod robot;
+pub mod spec;
+
+pub use adverb_plugin::{Channel, Motion, Params, Value};
+
+/// What the build compiled into the engine: plugins, specs and robot profiles.
+pub mod bundled {
+    include!(concat!(env!("OUT_DIR"), "/bundled.rs"));
+}

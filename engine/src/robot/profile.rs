@@ -1,0 +1,231 @@
+//! Robot profiles: which servo slot is which joint, the home pose, and the limits the host
+//! enforces after every chain. A profile is data (`motions/robots/<name>.toml`); a second robot
+//! is a second file.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::Motion;
+use crate::config::{self, ConfigError};
+
+/// The RCB-1's position range in degrees; no profile may allow more.
+pub const SERVO_RANGE_DEG: (f32, f32) = (0.0, 180.0);
+
+/// One servo: where it sits and how far it may go.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Joint {
+    /// The slot over all boards (board = slot / slots_per_board).
+    pub slot: usize,
+    /// The channel name motions use for this joint.
+    pub name: String,
+    /// Lowest allowed angle, degrees.
+    pub min: f32,
+    /// Highest allowed angle, degrees.
+    pub max: f32,
+}
+
+/// A robot: its boards, joints, home pose and limits.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotProfile {
+    /// The robot's name, e.g. `KHR-1`.
+    pub name: String,
+    /// How many servo boards share the line.
+    pub boards: usize,
+    /// Channel slots per board.
+    pub slots_per_board: usize,
+    /// The home angle of every slot, used joints and unused slots alike.
+    pub home: Vec<f32>,
+    /// The fastest any joint may be commanded to move, degrees per second.
+    pub max_velocity_dps: f32,
+    /// The servos.
+    pub joints: Vec<Joint>,
+}
+
+/// How many samples the limits changed, per channel.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ClampReport {
+    /// `(channel, samples clamped)` for every channel that had any.
+    pub clamped: Vec<(String, usize)>,
+}
+
+impl ClampReport {
+    /// Total samples clamped over all channels.
+    pub fn total(&self) -> usize {
+        self.clamped.iter().map(|(_, n)| n).sum()
+    }
+}
+
+impl std::fmt::Display for ClampReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let parts: Vec<String> = self.clamped.iter().map(|(c, n)| format!("{c}: {n}")).collect();
+        write!(f, "{} samples clamped to joint limits ({})", self.total(), parts.join(", "))
+    }
+}
+
+impl RobotProfile {
+    /// A profile by name (`khr1`, one of the bundled `motions/robots/*.toml`) or by path to a
+    /// `.toml` file.
+    pub fn resolve(name_or_path: &str) -> Result<RobotProfile, ConfigError> {
+        if name_or_path.ends_with(".toml") {
+            return Self::load(Path::new(name_or_path));
+        }
+        let file = format!("{name_or_path}.toml");
+        match crate::bundled::ROBOTS.iter().find(|(f, _)| *f == file) {
+            Some((f, text)) => Self::parse(text, &PathBuf::from("motions/robots").join(f)),
+            None => {
+                let known: Vec<&str> =
+                    crate::bundled::ROBOTS.iter().map(|(f, _)| f.trim_end_matches(".toml")).collect();
+                Err(ConfigError::invalid(
+                    &config::pseudo_path("robot"),
+                    None,
+                    "robot",
+                    format!("no bundled robot `{name_or_path}` (bundled: {}; or give a path to a .toml profile)", known.join(", ")),
+                ))
+            }
+        }
+    }
+
+    /// The bundled KHR-1 profile.
+    pub fn khr1() -> RobotProfile {
+        Self::resolve("khr1").expect("the bundled KHR-1 profile is valid")
+    }
+
+    /// Reads a profile file.
+    pub fn load(path: &Path) -> Result<RobotProfile, ConfigError> {
+        Self::parse(&config::read(path)?, path)
+    }
+
+    /// Parses and checks profile text; `path` is used in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<RobotProfile, ConfigError> {
+        let profile: RobotProfile = config::parse(text, path)?;
+        profile.check(path)?;
+        Ok(profile)
+    }
+
+    fn check(&self, path: &Path) -> Result<(), ConfigError> {
+        let bad = |key: &str, msg: String| Err(ConfigError::invalid(path, None, key, msg));
+        let slots = self.slots();
+        if self.home.len() != slots {
+            return bad("home", format!("{} values given, the robot has {slots} slots ({} boards x {})", self.home.len(), self.boards, self.slots_per_board));
+        }
+        if !(self.max_velocity_dps.is_finite() && self.max_velocity_dps > 0.0) {
+            return bad("max_velocity_dps", "must be a positive number".into());
+        }
+        let (lo, hi) = SERVO_RANGE_DEG;
+        let mut slots_seen = HashSet::new();
+        let mut names_seen = HashSet::new();
+        for j in &self.joints {
+            let key = format!("joints.{}", j.name);
+            if j.slot >= slots {
+                return bad(&key, format!("slot {} is past the last slot {}", j.slot, slots - 1));
+            }
+            if !slots_seen.insert(j.slot) {
+                return bad(&key, format!("slot {} is used twice", j.slot));
+            }
+            if !names_seen.insert(j.name.as_str()) {
+                return bad(&key, "the name is used twice".into());
+            }
+            if !(lo <= j.min && j.min <= j.max && j.max <= hi) {
+                return bad(&key, format!("limits {}..{} must satisfy {lo} <= min <= max <= {hi}", j.min, j.max));
+            }
+            let home = self.home[j.slot];
+            if !(j.min..=j.max).contains(&home) {
+                return bad(&key, format!("home angle {home} is outside the joint's limits {}..{}", j.min, j.max));
+            }
+        }
+        Ok(())
+    }
+
+    /// All channel slots over all boards.
+    pub fn slots(&self) -> usize {
+        self.boards * self.slots_per_board
+    }
+
+    /// The joint called `name`.
+    pub fn joint(&self, name: &str) -> Option<&Joint> {
+        self.joints.iter().find(|j| j.name == name)
+    }
+
+    /// The joint at `slot`, if the slot is used.
+    pub fn joint_at(&self, slot: usize) -> Option<&Joint> {
+        self.joints.iter().find(|j| j.slot == slot)
+    }
+
+    /// Clamps every sample of every channel that names one of this robot's joints to that joint's
+    /// limits. Channels that are not joints of this robot (e.g. BVH rotations) are left alone.
+    pub fn clamp(&self, motion: &mut Motion) -> ClampReport {
+        let mut report = ClampReport::default();
+        for channel in &mut motion.channels {
+            let Some(joint) = self.joint(&channel.name) else { continue };
+            let mut count = 0;
+            for s in &mut channel.samples {
+                let c = s.clamp(joint.min, joint.max);
+                if c != *s {
+                    *s = c;
+                    count += 1;
+                }
+            }
+            if count > 0 {
+                report.clamped.push((channel.name.clone(), count));
+            }
+        }
+        report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Channel;
+
+    #[test]
+    fn khr1_matches_the_factory_map() {
+        let p = RobotProfile::khr1();
+        assert_eq!(p.slots(), 24);
+        assert_eq!(p.joints.len(), 17);
+        assert_eq!(p.joint("neck").unwrap().slot, 5);
+        assert_eq!(p.joint_at(22).unwrap().name, "right_ankle_roll");
+        assert_eq!(p.home[6], 175.0);
+        for unused in [3, 4, 9, 10, 11, 17, 23] {
+            assert!(p.joint_at(unused).is_none());
+        }
+    }
+
+    #[test]
+    fn clamps_only_joints_and_counts() {
+        let p = RobotProfile::khr1();
+        let mut m = Motion::new(
+            20.0,
+            vec![
+                Channel::new("left_elbow", vec![-4.0, 90.0, 185.0]),
+                Channel::new("Hips.Xrotation", vec![-400.0]),
+            ],
+        );
+        let r = p.clamp(&mut m);
+        assert_eq!(m.channels[0].samples, vec![0.0, 90.0, 180.0]);
+        assert_eq!(m.channels[1].samples, vec![-400.0]);
+        assert_eq!(r.clamped, vec![("left_elbow".to_string(), 2)]);
+    }
+
+    fn err(text: &str) -> String {
+        RobotProfile::parse(text, Path::new("r.toml")).unwrap_err().to_string()
+    }
+
+    const OK: &str = "name='r'\nboards=1\nslots_per_board=2\nhome=[90,90]\nmax_velocity_dps=100\n";
+
+    #[test]
+    fn bad_profiles_are_errors() {
+        assert!(RobotProfile::parse(&format!("{OK}joints=[]"), Path::new("r")).is_ok());
+        assert!(err(&format!("{OK}joints=[{{slot=2,name='a',min=0,max=180}}]")).contains("past the last slot"));
+        assert!(err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=190}}]")).contains("0 <= min <= max <= 180"));
+        assert!(err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=80}}]")).contains("outside the joint's limits"));
+        assert!(err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=180}},{{slot=0,name='b',min=0,max=180}}]")).contains("used twice"));
+        assert!(err("name='r'\nboards=1\nslots_per_board=2\nhome=[90]\nmax_velocity_dps=1\njoints=[]").contains("`home`: 1 values given"));
+        assert!(err(&format!("{OK}joints=[]\ncolour='red'")).starts_with("r.toml:7: unknown field `colour`"));
+        assert!(RobotProfile::resolve("nao").unwrap_err().to_string().contains("bundled: khr1"));
+    }
+}
