@@ -17,7 +17,13 @@ fn main() {
     let root = manifest_dir.parent().unwrap().to_path_buf();
     let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());
 
-    for watched in ["plugins", "effect-specs", "motions/robots", "tests/fixtures/specs", "Cargo.lock"] {
+    for watched in [
+        "plugins",
+        "effect-specs",
+        "motions/robots",
+        "tests/fixtures/specs",
+        "Cargo.lock",
+    ] {
         println!("cargo:rerun-if-changed={}", root.join(watched).display());
     }
 
@@ -30,11 +36,26 @@ fn main() {
     for name in &crates {
         let file = format!("{}.wasm", name.replace('-', "_"));
         let path = wasm_dir.join(&file);
-        writeln!(code, "    ({file:?}, include_bytes!({:?})),", path.display().to_string()).unwrap();
+        writeln!(
+            code,
+            "    ({file:?}, include_bytes!({:?})),",
+            path.display().to_string()
+        )
+        .unwrap();
     }
     code.push_str("];\n");
-    embed_texts(&mut code, "SPECS", "Bundled effect specs", &root.join("effect-specs"));
-    embed_texts(&mut code, "ROBOTS", "Bundled robot profiles", &root.join("motions/robots"));
+    embed_texts(
+        &mut code,
+        "SPECS",
+        "Bundled effect specs",
+        &root.join("effect-specs"),
+    );
+    embed_texts(
+        &mut code,
+        "ROBOTS",
+        "Bundled robot profiles",
+        &root.join("motions/robots"),
+    );
     fs::write(out_dir.join("bundled.rs"), code).unwrap();
 }
 
@@ -43,7 +64,9 @@ fn main() {
 fn plugin_crates(plugins: &Path) -> Vec<String> {
     let mut names = Vec::new();
     for dir in [plugins.to_path_buf(), plugins.join("fixtures")] {
-        let Ok(entries) = fs::read_dir(&dir) else { continue };
+        let Ok(entries) = fs::read_dir(&dir) else {
+            continue;
+        };
         for entry in entries.flatten() {
             let manifest = entry.path().join("Cargo.toml");
             if entry.file_name() == "sdk" || !manifest.is_file() {
@@ -60,7 +83,11 @@ fn package_name(manifest: &Path) -> String {
     let text = fs::read_to_string(manifest).unwrap();
     text.lines()
         .find_map(|line| {
-            let rest = line.trim().strip_prefix("name")?.trim_start().strip_prefix('=')?;
+            let rest = line
+                .trim()
+                .strip_prefix("name")?
+                .trim_start()
+                .strip_prefix('=')?;
             Some(rest.trim().trim_matches('"').to_string())
         })
         .unwrap_or_else(|| panic!("{}: no `name = \"...\"` line", manifest.display()))
@@ -72,7 +99,13 @@ fn build_plugins(root: &Path, crates: &[String]) -> PathBuf {
     let cargo = env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.current_dir(root)
-        .args(["build", "--profile", "plugin", "--target", "wasm32-unknown-unknown"])
+        .args([
+            "build",
+            "--profile",
+            "plugin",
+            "--target",
+            "wasm32-unknown-unknown",
+        ])
         .arg("--target-dir")
         .arg(&target_dir);
     for name in crates {
@@ -95,7 +128,9 @@ fn build_plugins(root: &Path, crates: &[String]) -> PathBuf {
     }
     // SIMD is measured 3-5x faster for these signal loops.
     cmd.env("CARGO_ENCODED_RUSTFLAGS", "-Ctarget-feature=+simd128");
-    let output = cmd.output().expect("could not run cargo to build the plugins");
+    let output = cmd
+        .output()
+        .expect("could not run cargo to build the plugins");
     if !output.status.success() {
         panic!(
             "building the WebAssembly plugins failed (is the target installed? \
@@ -117,7 +152,12 @@ fn embed_texts(code: &mut String, name: &str, doc: &str, dir: &Path) {
     writeln!(code, "pub static {name}: &[(&str, &str)] = &[").unwrap();
     for path in files {
         let file = path.file_name().unwrap().to_string_lossy().to_string();
-        writeln!(code, "    ({file:?}, include_str!({:?})),", path.display().to_string()).unwrap();
+        writeln!(
+            code,
+            "    ({file:?}, include_str!({:?})),",
+            path.display().to_string()
+        )
+        .unwrap();
     }
     code.push_str("];\n");
 }

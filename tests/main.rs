@@ -1,1 +1,17 @@
+//! adverb's integration tests: one test binary (`cargo test` builds it from here).
+//!
+//! | module | proves |
+//! |---|---|
+//! | `sandbox` | every hostile plugin is caught, named and survived |
+//! | `loading` | spec/plugin agreement, the compile cache, bad wasm |
+//! | `formats` | H2H, .scr and BVH (the real files in ../shared/data/bvh) convert without loss |
+//! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
+//! | `cli` | the `adverb` command's stable forms |
 
+mod support;
+
+mod cli;
+mod formats;
+mod golden_cases;
+mod loading;
+mod sandbox;

@@ -76,13 +76,25 @@ impl Chain {
         Self::from_raw(raw.stage, text, path, effects)
     }
 
-    pub(crate) fn from_raw(raw: Vec<RawStage>, text: &str, path: &Path, effects: &Effects) -> Result<Chain, ConfigError> {
+    pub(crate) fn from_raw(
+        raw: Vec<RawStage>,
+        text: &str,
+        path: &Path,
+        effects: &Effects,
+    ) -> Result<Chain, ConfigError> {
         let mut stages = Vec::new();
         for stage in raw {
             let line = Some(config::line_of(text, stage.effect.span().start));
             let id = stage.effect.into_inner();
             let spec = effects.spec(&id).ok_or_else(|| {
-                ConfigError::new(path, line, ConfigErrorKind::UnknownEffect { id: id.clone(), known: effects.ids() })
+                ConfigError::new(
+                    path,
+                    line,
+                    ConfigErrorKind::UnknownEffect {
+                        id: id.clone(),
+                        known: effects.ids(),
+                    },
+                )
             })?;
             let mut given = Vec::new();
             for (key, value) in &stage.params {
@@ -93,7 +105,9 @@ impl Chain {
                     .map_err(|e| ConfigError::new(path, line, e))?;
                 given.push((key.as_str(), v));
             }
-            let params = spec.resolve(given).map_err(|e| ConfigError::new(path, line, e))?;
+            let params = spec
+                .resolve(given)
+                .map_err(|e| ConfigError::new(path, line, e))?;
             stages.push(Stage { effect: id, params });
         }
         Ok(Chain { stages })
@@ -104,20 +118,44 @@ impl Chain {
     pub fn stage_from_args(words: &[String], effects: &Effects) -> Result<Stage, ConfigError> {
         let origin = config::pseudo_path("command line");
         let Some((id, items)) = words.split_first() else {
-            return Err(ConfigError::invalid(&origin, None, "--effect", "needs an effect id"));
+            return Err(ConfigError::invalid(
+                &origin,
+                None,
+                "--effect",
+                "needs an effect id",
+            ));
         };
         let spec = effects.spec(id).ok_or_else(|| {
-            ConfigError::new(&origin, None, ConfigErrorKind::UnknownEffect { id: id.clone(), known: effects.ids() })
+            ConfigError::new(
+                &origin,
+                None,
+                ConfigErrorKind::UnknownEffect {
+                    id: id.clone(),
+                    known: effects.ids(),
+                },
+            )
         })?;
         let mut given: Vec<(&str, Value)> = Vec::new();
         for item in items {
             let Some((key, text)) = item.split_once('=') else {
-                return Err(ConfigError::invalid(&origin, None, format!("--effect {id}"), format!("`{item}` is not key=value")));
+                return Err(ConfigError::invalid(
+                    &origin,
+                    None,
+                    format!("--effect {id}"),
+                    format!("`{item}` is not key=value"),
+                ));
             };
-            let value = spec.parse_value(key.trim(), text).map_err(|e| ConfigError::new(&origin, None, e))?;
+            let value = spec
+                .parse_value(key.trim(), text)
+                .map_err(|e| ConfigError::new(&origin, None, e))?;
             given.push((key.trim(), value));
         }
-        let params = spec.resolve(given).map_err(|e| ConfigError::new(&origin, None, e))?;
-        Ok(Stage { effect: id.clone(), params })
+        let params = spec
+            .resolve(given)
+            .map_err(|e| ConfigError::new(&origin, None, e))?;
+        Ok(Stage {
+            effect: id.clone(),
+            params,
+        })
     }
 }

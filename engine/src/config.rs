@@ -47,12 +47,22 @@ pub enum ConfigErrorKind {
     },
     /// A parameter value that its effect's spec does not allow.
     #[error(transparent)]
-    Param(#[from] ParamError),
+    Param(Box<ParamError>),
+}
+
+impl From<ParamError> for ConfigErrorKind {
+    fn from(e: ParamError) -> Self {
+        ConfigErrorKind::Param(Box::new(e))
+    }
 }
 
 impl ConfigError {
     pub(crate) fn new(path: &Path, line: Option<usize>, kind: impl Into<ConfigErrorKind>) -> Self {
-        ConfigError { path: path.to_path_buf(), line, kind: kind.into() }
+        ConfigError {
+            path: path.to_path_buf(),
+            line,
+            kind: kind.into(),
+        }
     }
 
     pub(crate) fn invalid(
@@ -61,7 +71,14 @@ impl ConfigError {
         key: impl Into<String>,
         message: impl Into<String>,
     ) -> Self {
-        Self::new(path, line, ConfigErrorKind::Invalid { key: key.into(), message: message.into() })
+        Self::new(
+            path,
+            line,
+            ConfigErrorKind::Invalid {
+                key: key.into(),
+                message: message.into(),
+            },
+        )
     }
 }
 
@@ -74,13 +91,21 @@ pub(crate) fn read(path: &Path) -> Result<String, ConfigError> {
 pub(crate) fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigError> {
     toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
-        ConfigError::new(path, line, ConfigErrorKind::Syntax(e.message().trim().to_string()))
+        ConfigError::new(
+            path,
+            line,
+            ConfigErrorKind::Syntax(e.message().trim().to_string()),
+        )
     })
 }
 
 /// The 1-based line of a byte offset.
 pub(crate) fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 /// A path that stands for something that is not a file, for use in errors.
@@ -103,7 +128,10 @@ mod tests {
     fn syntax_errors_have_lines() {
         let e = parse::<T>("a = 1\nb = 2\n", Path::new("x.toml")).unwrap_err();
         assert_eq!(e.line, Some(2));
-        assert!(e.to_string().starts_with("x.toml:2: unknown field `b`"), "{e}");
+        assert!(
+            e.to_string().starts_with("x.toml:2: unknown field `b`"),
+            "{e}"
+        );
         let e = parse::<T>("\n\na = \"no\"\n", Path::new("x.toml")).unwrap_err();
         assert_eq!(e.line, Some(3));
     }

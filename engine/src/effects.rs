@@ -26,7 +26,10 @@ impl Default for LoadOptions {
         LoadOptions {
             bundled: true,
             spec_dirs: Vec::new(),
-            host: HostOptions { cache_dir: HostOptions::default_cache_dir(), ..HostOptions::default() },
+            host: HostOptions {
+                cache_dir: HostOptions::default_cache_dir(),
+                ..HostOptions::default()
+            },
         }
     }
 }
@@ -103,7 +106,11 @@ impl Effects {
     /// The loaded ids, comma-separated (for messages).
     pub fn ids(&self) -> String {
         let ids: Vec<&str> = self.plugins.iter().map(|p| p.spec().id.as_str()).collect();
-        if ids.is_empty() { "none".into() } else { ids.join(", ") }
+        if ids.is_empty() {
+            "none".into()
+        } else {
+            ids.join(", ")
+        }
     }
 
     /// The host that runs the plugins.
@@ -119,7 +126,10 @@ impl Effects {
         let mut failures = Vec::new();
         for stage in &chain.stages {
             let Some(plugin) = self.get(&stage.effect) else {
-                failures.push(PluginError { plugin: stage.effect.clone(), kind: PluginErrorKind::Refused("not loaded".into()) });
+                failures.push(PluginError {
+                    plugin: stage.effect.clone(),
+                    kind: PluginErrorKind::Refused("not loaded".into()),
+                });
                 continue;
             };
             match self.host.apply(plugin, &stage.params, &motion) {
@@ -128,7 +138,11 @@ impl Effects {
             }
         }
         let clamped = robot.map(|r| r.clamp(&mut motion)).unwrap_or_default();
-        ChainRun { motion, failures, clamped }
+        ChainRun {
+            motion,
+            failures,
+            clamped,
+        }
     }
 }
 
@@ -140,8 +154,11 @@ fn spec_files(dir: &Path, errors: &mut Vec<LoadError>) -> Vec<PathBuf> {
             return Vec::new();
         }
     };
-    let mut files: Vec<PathBuf> =
-        entries.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "toml")).collect();
+    let mut files: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
     files.sort();
     files
 }
@@ -154,18 +171,29 @@ fn wasm_bytes(spec: &EffectSpec, spec_dir: Option<&Path>) -> Result<Vec<u8>, Plu
         if path.is_file() {
             return std::fs::read(&path).map_err(|e| PluginError {
                 plugin: spec.id.clone(),
-                kind: PluginErrorKind::Read { path: path.display().to_string(), message: e.to_string() },
+                kind: PluginErrorKind::Read {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                },
             });
         }
     }
-    let name = Path::new(&spec.wasm).file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let name = Path::new(&spec.wasm)
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
     match bundled::PLUGINS.iter().find(|(file, _)| *file == name) {
         Some((_, bytes)) => Ok(bytes.to_vec()),
         None => {
-            let looked = spec_dir.map(|d| d.join(&spec.wasm).display().to_string()).unwrap_or_else(|| spec.wasm.clone());
+            let looked = spec_dir
+                .map(|d| d.join(&spec.wasm).display().to_string())
+                .unwrap_or_else(|| spec.wasm.clone());
             Err(PluginError {
                 plugin: spec.id.clone(),
-                kind: PluginErrorKind::Read { path: looked, message: "no such file, and no built-in plugin of that name".into() },
+                kind: PluginErrorKind::Read {
+                    path: looked,
+                    message: "no such file, and no built-in plugin of that name".into(),
+                },
             })
         }
     }

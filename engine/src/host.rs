@@ -38,14 +38,19 @@ pub struct Sandbox {
 
 impl Default for Sandbox {
     fn default() -> Self {
-        Sandbox { memory_bytes: 64 << 20, fuel_base: 200_000_000, fuel_per_sample: 20_000 }
+        Sandbox {
+            memory_bytes: 64 << 20,
+            fuel_base: 200_000_000,
+            fuel_per_sample: 20_000,
+        }
     }
 }
 
 impl Sandbox {
     /// The fuel a call on `samples` input samples gets.
     pub fn fuel_for(&self, samples: usize) -> u64 {
-        self.fuel_base.saturating_add(self.fuel_per_sample.saturating_mul(samples as u64))
+        self.fuel_base
+            .saturating_add(self.fuel_per_sample.saturating_mul(samples as u64))
     }
 }
 
@@ -75,10 +80,14 @@ pub enum PluginErrorKind {
     #[error("not a valid adverb:effect@0.1.0 plugin: {0}")]
     Invalid(String),
     /// The plugin imports something; plugins may import nothing.
-    #[error("it imports something, and plugins may import nothing (build it for wasm32-unknown-unknown with adverb-plugin): {0}")]
+    #[error(
+        "it imports something, and plugins may import nothing (build it for wasm32-unknown-unknown with adverb-plugin): {0}"
+    )]
     Imports(String),
     /// Built against a WIT version this engine does not load.
-    #[error("built against API {found}, this engine loads {supported}; rebuild it with the current adverb-plugin")]
+    #[error(
+        "built against API {found}, this engine loads {supported}; rebuild it with the current adverb-plugin"
+    )]
     ApiVersion {
         /// The plugin's API version.
         found: String,
@@ -185,7 +194,12 @@ struct MemoryCap {
 }
 
 impl wasmtime::ResourceLimiter for MemoryCap {
-    fn memory_growing(&mut self, _current: usize, desired: usize, _max: Option<usize>) -> wasmtime::Result<bool> {
+    fn memory_growing(
+        &mut self,
+        _current: usize,
+        desired: usize,
+        _max: Option<usize>,
+    ) -> wasmtime::Result<bool> {
         if desired > self.limit {
             self.hit = true;
             // An error (not `Ok(false)`) ends the call at once instead of letting the guest's
@@ -195,7 +209,12 @@ impl wasmtime::ResourceLimiter for MemoryCap {
         Ok(true)
     }
 
-    fn table_growing(&mut self, _current: usize, desired: usize, _max: Option<usize>) -> wasmtime::Result<bool> {
+    fn table_growing(
+        &mut self,
+        _current: usize,
+        desired: usize,
+        _max: Option<usize>,
+    ) -> wasmtime::Result<bool> {
         Ok(desired <= 100_000)
     }
 }
@@ -216,7 +235,11 @@ impl PluginHost {
         let engine = Engine::new(&config).expect("the engine configuration is valid");
         // No host functions at all: the sandbox is the empty linker.
         let linker = Linker::new(&engine);
-        PluginHost { engine, linker, options }
+        PluginHost {
+            engine,
+            linker,
+            options,
+        }
     }
 
     /// The sandbox limits.
@@ -228,18 +251,35 @@ impl PluginHost {
     /// adverb-plugin, which is turned into a component here), compiling it or taking it from the
     /// cache, and checks it against `spec`.
     pub fn load(&self, spec: EffectSpec, wasm: &[u8]) -> Result<Plugin, PluginError> {
-        let fail = |kind| PluginError { plugin: spec.id.clone(), kind };
-        let (component, cached) = self.compile(wasm).map_err(|k| fail(k))?;
-        let pre = self.linker.instantiate_pre(&component).map_err(|e| fail(PluginErrorKind::Imports(format!("{e:#}"))))?;
-        let pre = wit::EffectPre::new(pre).map_err(|e| fail(PluginErrorKind::Invalid(format!("{e:#}"))))?;
+        let fail = |kind| PluginError {
+            plugin: spec.id.clone(),
+            kind,
+        };
+        let (component, cached) = self.compile(wasm).map_err(&fail)?;
+        let pre = self
+            .linker
+            .instantiate_pre(&component)
+            .map_err(|e| fail(PluginErrorKind::Imports(format!("{e:#}"))))?;
+        let pre = wit::EffectPre::new(pre)
+            .map_err(|e| fail(PluginErrorKind::Invalid(format!("{e:#}"))))?;
 
         let mut store = self.store(self.options.sandbox.fuel_base);
         let description = pre
             .instantiate(&mut store)
             .and_then(|effect| effect.call_describe(&mut store))
-            .map_err(|e| fail(classify(e, &store, self.options.sandbox.fuel_base, self.options.sandbox.memory_bytes)))?;
+            .map_err(|e| {
+                fail(classify(
+                    e,
+                    &store,
+                    self.options.sandbox.fuel_base,
+                    self.options.sandbox.memory_bytes,
+                ))
+            })?;
         if !SUPPORTED_APIS.contains(&description.api_version.as_str()) {
-            return Err(fail(PluginErrorKind::ApiVersion { found: description.api_version, supported: SUPPORTED_APIS.join(", ") }));
+            return Err(fail(PluginErrorKind::ApiVersion {
+                found: description.api_version,
+                supported: SUPPORTED_APIS.join(", "),
+            }));
         }
         let built_path = PathBuf::from(format!("<spec built into {}>", spec.wasm));
         let differences = match EffectSpec::parse(&description.spec, &built_path) {
@@ -247,14 +287,30 @@ impl PluginHost {
             Err(e) => vec![format!("its built-in spec does not parse: {e}")],
         };
         if !differences.is_empty() {
-            return Err(fail(PluginErrorKind::SpecMismatch { spec: spec.path.display().to_string(), differences }));
+            return Err(fail(PluginErrorKind::SpecMismatch {
+                spec: spec.path.display().to_string(),
+                differences,
+            }));
         }
-        Ok(Plugin { spec, pre, version: description.version, cached })
+        Ok(Plugin {
+            spec,
+            pre,
+            version: description.version,
+            cached,
+        })
     }
 
     /// Runs a plugin once on a motion with fully resolved parameters, and checks the result.
-    pub fn apply(&self, plugin: &Plugin, params: &Params, motion: &Motion) -> Result<Motion, PluginError> {
-        let fail = |kind| PluginError { plugin: plugin.spec.id.clone(), kind };
+    pub fn apply(
+        &self,
+        plugin: &Plugin,
+        params: &Params,
+        motion: &Motion,
+    ) -> Result<Motion, PluginError> {
+        let fail = |kind| PluginError {
+            plugin: plugin.spec.id.clone(),
+            kind,
+        };
         let samples = motion.channels.iter().map(|c| c.samples.len()).sum();
         let budget = self.options.sandbox.fuel_for(samples);
         let mut store = self.store(budget);
@@ -264,14 +320,26 @@ impl PluginHost {
             .pre
             .instantiate(&mut store)
             .and_then(|effect| effect.call_apply(&mut store, &wit_params, &wit_motion))
-            .map_err(|e| fail(classify(e, &store, budget, self.options.sandbox.memory_bytes)))?;
+            .map_err(|e| {
+                fail(classify(
+                    e,
+                    &store,
+                    budget,
+                    self.options.sandbox.memory_bytes,
+                ))
+            })?;
         let out = from_wit_motion(result.map_err(|m| fail(PluginErrorKind::Refused(m)))?);
         check_output(&plugin.spec, motion, &out).map_err(fail)?;
         Ok(out)
     }
 
     fn store(&self, fuel: u64) -> Store<CallState> {
-        let state = CallState { cap: MemoryCap { limit: self.options.sandbox.memory_bytes, hit: false } };
+        let state = CallState {
+            cap: MemoryCap {
+                limit: self.options.sandbox.memory_bytes,
+                hit: false,
+            },
+        };
         let mut store = Store::new(&self.engine, state);
         store.limiter(|s| &mut s.cap);
         store.set_fuel(fuel).expect("fuel is enabled");
@@ -280,19 +348,24 @@ impl PluginHost {
 
     /// Compiles wasm to a component, through the cache when there is one.
     fn compile(&self, wasm: &[u8]) -> Result<(Component, bool), PluginErrorKind> {
-        let cache_file = self.options.cache_dir.as_ref().map(|dir| dir.join(self.cache_key(wasm)));
-        if let Some(file) = &cache_file
-            && file.is_file()
-        {
-            // SAFETY: the file was written by `Component::serialize` of this very engine build
+        let cache_file = self
+            .options
+            .cache_dir
+            .as_ref()
+            .map(|dir| dir.join(self.cache_key(wasm)));
+        // Read into memory rather than mapped, so another process replacing or truncating the
+        // file cannot pull pages out from under running code.
+        if let Some(bytes) = cache_file.as_ref().and_then(|f| std::fs::read(f).ok()) {
+            // SAFETY: the bytes were written by `Component::serialize` of this very engine build
             // (the key includes the engine's compatibility hash) into adverb's own cache folder;
-            // wasmtime still checks its header and refuses an incompatible artifact.
-            if let Ok(component) = unsafe { Component::deserialize_file(&self.engine, file) } {
+            // wasmtime still checks their header and refuses an incompatible or foreign artifact.
+            if let Ok(component) = unsafe { Component::deserialize(&self.engine, &bytes) } {
                 return Ok((component, true));
             }
         }
         let bytes = componentize(wasm)?;
-        let component = Component::new(&self.engine, &bytes).map_err(|e| PluginErrorKind::Invalid(format!("{e:#}")))?;
+        let component = Component::new(&self.engine, &bytes)
+            .map_err(|e| PluginErrorKind::Invalid(format!("{e:#}")))?;
         if let Some(file) = &cache_file {
             // A cache that cannot be written only costs time, so it is not an error.
             let _ = write_atomically(file, &component);
@@ -303,7 +376,9 @@ impl PluginHost {
     fn cache_key(&self, wasm: &[u8]) -> String {
         let digest = Sha256::digest(wasm);
         let mut hasher = std::collections::hash_map::DefaultHasher::new();
-        self.engine.precompile_compatibility_hash().hash(&mut hasher);
+        self.engine
+            .precompile_compatibility_hash()
+            .hash(&mut hasher);
         let hex: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
         format!("{hex}-{:016x}.cwasm", hasher.finish())
     }
@@ -313,7 +388,11 @@ fn write_atomically(file: &Path, component: &Component) -> std::io::Result<()> {
     let bytes = component.serialize().map_err(std::io::Error::other)?;
     let dir = file.parent().expect("cache files live in a folder");
     std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".{}.{}", file.file_name().unwrap().to_string_lossy(), std::process::id()));
+    let tmp = dir.join(format!(
+        ".{}.{}",
+        file.file_name().unwrap().to_string_lossy(),
+        std::process::id()
+    ));
     std::fs::write(&tmp, bytes)?;
     std::fs::rename(&tmp, file)
 }
@@ -335,9 +414,16 @@ fn componentize(wasm: &[u8]) -> Result<Vec<u8>, PluginErrorKind> {
         .map_err(|e| PluginErrorKind::Invalid(format!("could not make a component of this core module (was it built with adverb-plugin?): {e:#}")))
 }
 
-fn classify(error: wasmtime::Error, store: &Store<CallState>, budget: u64, memory: usize) -> PluginErrorKind {
+fn classify(
+    error: wasmtime::Error,
+    store: &Store<CallState>,
+    budget: u64,
+    memory: usize,
+) -> PluginErrorKind {
     if store.data().cap.hit {
-        return PluginErrorKind::MemoryCap { limit_mib: memory >> 20 };
+        return PluginErrorKind::MemoryCap {
+            limit_mib: memory >> 20,
+        };
     }
     match error.downcast_ref::<Trap>() {
         Some(Trap::OutOfFuel) => PluginErrorKind::OutOfFuel { budget },
@@ -349,21 +435,41 @@ fn classify(error: wasmtime::Error, store: &Store<CallState>, budget: u64, memor
 /// The rules every result obeys: the input's channels in order, one length for all channels
 /// (and the speed bytes), the input's rate unless the spec allows a change, finite samples.
 fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), PluginErrorKind> {
-    let names = |m: &Motion| m.channels.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+    let names = |m: &Motion| {
+        m.channels
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>()
+    };
     if names(input) != names(out) {
-        return Err(PluginErrorKind::BadShape(format!("channels {:?}, expected {:?}", names(out), names(input))));
+        return Err(PluginErrorKind::BadShape(format!(
+            "channels {:?}, expected {:?}",
+            names(out),
+            names(input)
+        )));
     }
     let frames = out.frames();
     if let Some(c) = out.channels.iter().find(|c| c.samples.len() != frames) {
-        return Err(PluginErrorKind::BadShape(format!("channel `{}` has {} frames, `{}` has {frames}", c.name, c.samples.len(), out.channels[0].name)));
+        return Err(PluginErrorKind::BadShape(format!(
+            "channel `{}` has {} frames, `{}` has {frames}",
+            c.name,
+            c.samples.len(),
+            out.channels[0].name
+        )));
     }
     if let Some(speed) = &out.speed
         && speed.len() != frames
     {
-        return Err(PluginErrorKind::BadShape(format!("{} speed bytes for {frames} frames", speed.len())));
+        return Err(PluginErrorKind::BadShape(format!(
+            "{} speed bytes for {frames} frames",
+            speed.len()
+        )));
     }
     if !(out.rate_hz.is_finite() && out.rate_hz > 0.0) {
-        return Err(PluginErrorKind::BadShape(format!("frame rate {}", out.rate_hz)));
+        return Err(PluginErrorKind::BadShape(format!(
+            "frame rate {}",
+            out.rate_hz
+        )));
     }
     if out.rate_hz != input.rate_hz && !spec.changes_rate {
         return Err(PluginErrorKind::BadShape(format!(
@@ -373,7 +479,11 @@ fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), P
     }
     for c in &out.channels {
         if let Some(frame) = c.samples.iter().position(|s| !s.is_finite()) {
-            return Err(PluginErrorKind::NonFinite { channel: c.name.clone(), frame, value: c.samples[frame].to_string() });
+            return Err(PluginErrorKind::NonFinite {
+                channel: c.name.clone(),
+                frame,
+                value: c.samples[frame].to_string(),
+            });
         }
     }
     Ok(())
@@ -398,7 +508,14 @@ fn to_wit_params(params: &Params) -> Vec<wit::Param> {
 fn to_wit_motion(m: &Motion) -> wit::Motion {
     wit::Motion {
         rate_hz: m.rate_hz,
-        channels: m.channels.iter().map(|c| wit::Channel { name: c.name.clone(), samples: c.samples.clone() }).collect(),
+        channels: m
+            .channels
+            .iter()
+            .map(|c| wit::Channel {
+                name: c.name.clone(),
+                samples: c.samples.clone(),
+            })
+            .collect(),
         speed: m.speed.clone(),
     }
 }
@@ -406,7 +523,14 @@ fn to_wit_motion(m: &Motion) -> wit::Motion {
 fn from_wit_motion(m: wit::Motion) -> Motion {
     Motion {
         rate_hz: m.rate_hz,
-        channels: m.channels.into_iter().map(|c| Channel { name: c.name, samples: c.samples }).collect(),
+        channels: m
+            .channels
+            .into_iter()
+            .map(|c| Channel {
+                name: c.name,
+                samples: c.samples,
+            })
+            .collect(),
         speed: m.speed,
     }
 }

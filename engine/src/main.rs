@@ -1,1 +1,330 @@
-fn main() {}
+//! The `adverb` command: apply effect chains to motions, list effects, plot, run golden cases.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
+
+use adverb::chain::{Chain, ChainRun};
+use adverb::effects::{Effects, LoadOptions};
+use adverb::formats::{self, Format, bvh};
+use adverb::host::HostOptions;
+use adverb::robot::RobotProfile;
+use adverb::{Motion, golden, plot};
+
+/// Expressive motion for a small humanoid robot: keyframe motions (verbs) through chains of
+/// sandboxed WebAssembly effects (adverbs).
+#[derive(Parser)]
+#[command(name = "adverb", version, about, long_about = None)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args)]
+struct Global {
+    /// Also load the effect specs (*.toml) in DIR; a spec here replaces a bundled one of the same
+    /// id. Its `wasm` path is relative to the spec file.
+    #[arg(long, value_name = "DIR", global = true)]
+    specs: Vec<PathBuf>,
+    /// Where compiled plugins are cached [default: $ADVERB_CACHE_DIR, else ~/.cache/adverb].
+    #[arg(long, value_name = "DIR", global = true)]
+    cache_dir: Option<PathBuf>,
+    /// Compile plugins every time instead of using the cache.
+    #[arg(long, global = true)]
+    no_cache: bool,
+    /// The memory cap of each plugin call, in MiB.
+    #[arg(long, value_name = "MIB", default_value_t = 64, global = true)]
+    memory_mib: usize,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a motion through effects and write the result.
+    ///
+    /// Exit status: 0 on success, 1 on an error (nothing written), 2 when the result was written
+    /// but a stage failed and was skipped.
+    Apply {
+        #[command(flatten)]
+        run: RunArgs,
+        /// The output file; its extension picks the format (.csv adverb CSV, .scr, .bvh).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// The output format, when the extension does not say (h2h must be asked for).
+        #[arg(long, value_name = "FORMAT")]
+        to: Option<Format>,
+        /// The BVH file whose hierarchy a .bvh output gets, when the input is not BVH.
+        #[arg(long, value_name = "BVH")]
+        skeleton: Option<PathBuf>,
+    },
+    /// List the loaded effects with their parameters.
+    Effects,
+    /// Plot a motion before and after effects, one panel per channel, as SVG.
+    Plot {
+        #[command(flatten)]
+        run: RunArgs,
+        /// Only these channels (comma-separated).
+        #[arg(long, value_delimiter = ',', value_name = "A,B")]
+        channels: Option<Vec<String>>,
+        /// The SVG file to write.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
+    /// Run golden-signal cases and print a pass/fail line for each.
+    Golden {
+        /// A folder of cases (searched recursively for folders with a chain.toml).
+        #[arg(default_value = "tests/golden")]
+        dir: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// The input motion.
+    input: PathBuf,
+    /// The input format [default: from the extension; .csv is adverb CSV].
+    #[arg(long, value_name = "FORMAT")]
+    from: Option<Format>,
+    /// The robot profile: a bundled name or a path to a .toml profile. Its joint limits clamp the
+    /// result; H2H and .scr files are read through its channel map.
+    #[arg(long, default_value = "khr1")]
+    robot: String,
+    /// A chain file of [[stage]] tables; its stages run before any --effect.
+    #[arg(long, value_name = "FILE")]
+    chain: Option<PathBuf>,
+    /// An effect stage: its id, then key=value params (lists comma-separated: gains=1,1.5).
+    /// Repeat for more stages; they run in order.
+    #[arg(long, num_args = 1.., value_names = ["ID", "KEY=VALUE"])]
+    effect: Vec<String>,
+    /// The --effect words grouped per occurrence (clap's derive flattens them; see `main`).
+    #[arg(skip)]
+    stages: Vec<Vec<String>>,
+}
+
+fn main() -> ExitCode {
+    let matches = Cli::command().get_matches();
+    let mut cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    // Each `--effect ID k=v ...` is one stage: regroup the words by occurrence.
+    if let Some((_, sub)) = matches.subcommand()
+        && let Ok(Some(groups)) = sub.try_get_occurrences::<String>("effect")
+    {
+        let stages = groups.map(|g| g.cloned().collect()).collect();
+        match &mut cli.command {
+            Command::Apply { run, .. } | Command::Plot { run, .. } => run.stages = stages,
+            Command::Effects | Command::Golden { .. } => {}
+        }
+    }
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    let effects = load_effects(&cli.global);
+    match cli.command {
+        Command::Apply {
+            run,
+            output,
+            to,
+            skeleton,
+        } => {
+            let (loaded, robot) = read_input(&run)?;
+            let result = run_chain(&effects, &run, loaded.motion.clone(), &robot)?;
+            let format = match to {
+                Some(f) => f,
+                None => Format::from_path(&output).with_context(|| {
+                    format!(
+                        "{}: say the output format with --to (csv, h2h, scr, bvh)",
+                        output.display()
+                    )
+                })?,
+            };
+            let skeleton = match skeleton {
+                Some(path) => Some(
+                    formats::read(&path, Format::Bvh, &robot)?
+                        .skeleton
+                        .expect("a BVH read has a skeleton"),
+                ),
+                None => loaded.skeleton,
+            };
+            let text = match format {
+                Format::Csv => formats::csv::write(&result.motion),
+                Format::H2h => formats::h2h::write(&result.motion, &robot, &output)?,
+                Format::Scr => formats::scr::write(&result.motion, &robot, 0, &output)?,
+                Format::Bvh => {
+                    let Some(skeleton) = skeleton else {
+                        bail!(
+                            "{}: BVH output needs a hierarchy: read a BVH, or give --skeleton FILE.bvh",
+                            output.display()
+                        );
+                    };
+                    bvh::write(&skeleton, &result.motion, &output)?
+                }
+            };
+            std::fs::write(&output, text)
+                .with_context(|| format!("writing {}", output.display()))?;
+            eprintln!(
+                "wrote {} ({} channels, {} frames @ {} Hz)",
+                output.display(),
+                result.motion.channels.len(),
+                result.motion.frames(),
+                result.motion.rate_hz
+            );
+            Ok(status(&result))
+        }
+        Command::Effects => {
+            print_effects(&effects);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Plot {
+            run,
+            channels,
+            output,
+        } => {
+            let (loaded, robot) = read_input(&run)?;
+            let result = run_chain(&effects, &run, loaded.motion.clone(), &robot)?;
+            plot::plot(&loaded.motion, &result.motion, channels.as_deref(), &output)?;
+            eprintln!("wrote {}", output.display());
+            Ok(status(&result))
+        }
+        Command::Golden { dir } => {
+            if !dir.is_dir() {
+                bail!("{}: no such folder of golden cases", dir.display());
+            }
+            let summary = golden::run_all(&effects, &dir, |case| match &case.failure {
+                None => println!("PASS {}", case.name),
+                Some(report) => {
+                    println!("FAIL {}", case.name);
+                    for line in report.lines() {
+                        println!("     {line}");
+                    }
+                }
+            })?;
+            if summary.cases.is_empty() {
+                bail!(
+                    "{}: no golden cases (folders with a chain.toml) found",
+                    dir.display()
+                );
+            }
+            println!("{} passed, {} failed", summary.passed(), summary.failed());
+            Ok(if summary.failed() == 0 {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+    }
+}
+
+fn load_effects(global: &Global) -> Effects {
+    let cache_dir = if global.no_cache {
+        None
+    } else {
+        global
+            .cache_dir
+            .clone()
+            .or_else(HostOptions::default_cache_dir)
+    };
+    let mut options = LoadOptions {
+        spec_dirs: global.specs.clone(),
+        ..LoadOptions::default()
+    };
+    options.host.cache_dir = cache_dir;
+    options.host.sandbox.memory_bytes = global.memory_mib << 20;
+    let started = Instant::now();
+    let (effects, errors) = Effects::load(&options);
+    for e in errors {
+        eprintln!("warning: effect not loaded: {e}");
+    }
+    let compiled = effects.plugins().iter().filter(|p| !p.was_cached()).count();
+    if compiled > 0 && options.host.cache_dir.is_some() {
+        eprintln!(
+            "compiled {compiled} plugin(s) in {:.1} s; later runs load them from the cache",
+            started.elapsed().as_secs_f64()
+        );
+    }
+    effects
+}
+
+fn read_input(run: &RunArgs) -> Result<(formats::Loaded, RobotProfile)> {
+    let robot = RobotProfile::resolve(&run.robot)?;
+    let format = match run.from {
+        Some(f) => f,
+        None => Format::from_path(&run.input).with_context(|| {
+            format!(
+                "{}: say the input format with --from (csv, h2h, scr, bvh)",
+                run.input.display()
+            )
+        })?,
+    };
+    Ok((formats::read(&run.input, format, &robot)?, robot))
+}
+
+fn run_chain(
+    effects: &Effects,
+    run: &RunArgs,
+    motion: Motion,
+    robot: &RobotProfile,
+) -> Result<ChainRun> {
+    let mut chain = match &run.chain {
+        Some(path) => Chain::load(path, effects)?,
+        None => Chain::default(),
+    };
+    for words in &run.stages {
+        chain.stages.push(Chain::stage_from_args(words, effects)?);
+    }
+    let result = effects.run(&chain, motion, Some(robot));
+    for failure in &result.failures {
+        eprintln!("warning: {failure}; stage skipped");
+    }
+    if result.clamped.total() > 0 {
+        eprintln!("note: {}", result.clamped);
+    }
+    Ok(result)
+}
+
+fn status(result: &ChainRun) -> ExitCode {
+    if result.failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    }
+}
+
+fn print_effects(effects: &Effects) {
+    for plugin in effects.plugins() {
+        let spec = plugin.spec();
+        println!("{} {} — {}", spec.id, plugin.version(), spec.name);
+        println!("    {}", spec.description);
+        if !spec.qualities.is_empty() {
+            println!("    serves: {}", spec.qualities.join(", "));
+        }
+        if spec.params.is_empty() {
+            println!("    no parameters");
+        }
+        for p in &spec.params {
+            let unit = if p.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
+            println!(
+                "    {:<14} {:<10} {:<24} default {}{unit}",
+                p.id,
+                p.kind.name(),
+                p.kind.range(),
+                p.default
+            );
+            println!("    {:<14} {}", "", p.doc);
+        }
+        println!();
+    }
+}

@@ -33,7 +33,12 @@ pub enum PlotError {
 
 /// Draws `after` over `before` (grey), one panel per channel (all, or those named), to an SVG
 /// file.
-pub fn plot(before: &Motion, after: &Motion, channels: Option<&[String]>, path: &Path) -> Result<(), PlotError> {
+pub fn plot(
+    before: &Motion,
+    after: &Motion,
+    channels: Option<&[String]>,
+    path: &Path,
+) -> Result<(), PlotError> {
     let names: Vec<String> = match channels {
         Some(names) => {
             for n in names {
@@ -49,7 +54,10 @@ pub fn plot(before: &Motion, after: &Motion, channels: Option<&[String]>, path: 
     if names.is_empty() {
         return Err(PlotError::Empty);
     }
-    let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw { path: path.display().to_string(), message: e.to_string() };
+    let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
     let height = PANEL_HEIGHT * names.len() as u32 + 40;
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
@@ -61,16 +69,29 @@ pub fn plot(before: &Motion, after: &Motion, channels: Option<&[String]>, path: 
         after.frames(),
         after.rate_hz
     );
-    title.titled(&caption, ("sans-serif", 16)).map_err(|e| draw_err(&e))?;
+    title
+        .titled(&caption, ("sans-serif", 16))
+        .map_err(|e| draw_err(&e))?;
     let duration = before.duration_s().max(after.duration_s()).max(1e-3);
     for (panel, name) in body.split_evenly((names.len(), 1)).iter().zip(&names) {
         let series = |m: &Motion| -> Vec<(f64, f64)> {
             m.channel(name)
-                .map(|c| c.samples.iter().enumerate().map(|(i, &s)| (i as f64 / m.rate_hz, f64::from(s))).collect())
+                .map(|c| {
+                    c.samples
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &s)| (i as f64 / m.rate_hz, f64::from(s)))
+                        .collect()
+                })
                 .unwrap_or_default()
         };
         let (b, a) = (series(before), series(after));
-        let (mut lo, mut hi) = b.iter().chain(&a).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(_, y)| (lo.min(y), hi.max(y)));
+        let (mut lo, mut hi) = b
+            .iter()
+            .chain(&a)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(_, y)| {
+                (lo.min(y), hi.max(y))
+            });
         if !lo.is_finite() {
             (lo, hi) = (0.0, 180.0);
         }
@@ -89,8 +110,12 @@ pub fn plot(before: &Motion, after: &Motion, channels: Option<&[String]>, path: 
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| draw_err(&e))?;
-        chart.draw_series(LineSeries::new(b, RGBColor(150, 150, 150).stroke_width(2))).map_err(|e| draw_err(&e))?;
-        chart.draw_series(LineSeries::new(a, RGBColor(31, 119, 180).stroke_width(2))).map_err(|e| draw_err(&e))?;
+        chart
+            .draw_series(LineSeries::new(b, RGBColor(150, 150, 150).stroke_width(2)))
+            .map_err(|e| draw_err(&e))?;
+        chart
+            .draw_series(LineSeries::new(a, RGBColor(31, 119, 180).stroke_width(2)))
+            .map_err(|e| draw_err(&e))?;
     }
     root.present().map_err(|e| draw_err(&e))?;
     Ok(())

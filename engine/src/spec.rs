@@ -31,7 +31,12 @@ pub enum ParamKind {
     /// Any text (e.g. a posture name the host resolves).
     Text,
     /// A list of reals, each in `min..=max`, with `min_len..=max_len` items.
-    FloatList { min: f64, max: f64, min_len: usize, max_len: usize },
+    FloatList {
+        min: f64,
+        max: f64,
+        min_len: usize,
+        max_len: usize,
+    },
 }
 
 impl ParamKind {
@@ -55,8 +60,17 @@ impl ParamKind {
             ParamKind::Bool => "true|false".into(),
             ParamKind::Enum { values } => values.join("|"),
             ParamKind::Text => "text".into(),
-            ParamKind::FloatList { min, max, min_len, max_len } => {
-                let len = if *max_len == usize::MAX { format!("{min_len}+") } else { format!("{min_len}..{max_len}") };
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            } => {
+                let len = if *max_len == usize::MAX {
+                    format!("{min_len}+")
+                } else {
+                    format!("{min_len}..{max_len}")
+                };
                 format!("{len} items, each {min}..{max}")
             }
         }
@@ -147,11 +161,29 @@ impl EffectSpec {
     pub fn parse(text: &str, path: &Path) -> Result<EffectSpec, ConfigError> {
         let raw: RawSpec = config::parse(text, path)?;
         let invalid = |line, key: &str, msg: String| ConfigError::invalid(path, line, key, msg);
-        if raw.id.is_empty() || !raw.id.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-') {
-            return Err(invalid(None, "id", format!("`{}` must be lowercase letters, digits and `-`", raw.id)));
+        if raw.id.is_empty()
+            || !raw
+                .id
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+        {
+            return Err(invalid(
+                None,
+                "id",
+                format!("`{}` must be lowercase letters, digits and `-`", raw.id),
+            ));
         }
         if !SUPPORTED_APIS.contains(&raw.api.as_str()) {
-            return Err(invalid(None, "api", format!("version {} is not one this engine loads ({}); rebuild the plugin against adverb-plugin {}", raw.api, SUPPORTED_APIS.join(", "), adverb_plugin::API_VERSION)));
+            return Err(invalid(
+                None,
+                "api",
+                format!(
+                    "version {} is not one this engine loads ({}); rebuild the plugin against adverb-plugin {}",
+                    raw.api,
+                    SUPPORTED_APIS.join(", "),
+                    adverb_plugin::API_VERSION
+                ),
+            ));
         }
         let mut params = Vec::new();
         let mut seen = HashSet::new();
@@ -159,7 +191,11 @@ impl EffectSpec {
             let line = Some(config::line_of(text, spanned.span().start));
             let p = spanned.into_inner();
             if !seen.insert(p.id.clone()) {
-                return Err(invalid(line, &format!("param.{}", p.id), "the id is used twice".into()));
+                return Err(invalid(
+                    line,
+                    &format!("param.{}", p.id),
+                    "the id is used twice".into(),
+                ));
             }
             let param = build_param(p).map_err(|(key, msg)| invalid(line, &key, msg))?;
             params.push(param);
@@ -185,8 +221,15 @@ impl EffectSpec {
 
     /// Every parameter at its default, with the given values applied over them after checking
     /// each against the spec.
-    pub fn resolve<'a>(&self, given: impl IntoIterator<Item = (&'a str, Value)>) -> Result<Params, ParamError> {
-        let mut params = Params::from_pairs(self.params.iter().map(|p| (p.id.clone(), p.default.clone())));
+    pub fn resolve<'a>(
+        &self,
+        given: impl IntoIterator<Item = (&'a str, Value)>,
+    ) -> Result<Params, ParamError> {
+        let mut params = Params::from_pairs(
+            self.params
+                .iter()
+                .map(|p| (p.id.clone(), p.default.clone())),
+        );
         for (id, value) in given {
             self.check(id, &value)?;
             params.set(id, value);
@@ -197,23 +240,56 @@ impl EffectSpec {
     /// Checks one value against parameter `id`: that it exists, has its type, and lies in its
     /// range, choices and list length.
     pub fn check(&self, id: &str, value: &Value) -> Result<(), ParamError> {
-        let spec = self.param(id).ok_or_else(|| self.error(id, ParamErrorKind::Unknown { known: self.param_list() }))?;
+        let spec = self.param(id).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::Unknown {
+                    known: self.param_list(),
+                },
+            )
+        })?;
         check(&spec.kind, value).map_err(|kind| self.error(id, kind))
     }
 
     /// Converts a `key=value` string from the command line into a value of the parameter's type.
     pub fn parse_value(&self, id: &str, text: &str) -> Result<Value, ParamError> {
-        let spec = self.param(id).ok_or_else(|| self.error(id, ParamErrorKind::Unknown { known: self.param_list() }))?;
+        let spec = self.param(id).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::Unknown {
+                    known: self.param_list(),
+                },
+            )
+        })?;
         parse_text(&spec.kind, text.trim()).ok_or_else(|| {
-            self.error(id, ParamErrorKind::WrongType { expected: spec.kind.name().into(), found: format!("`{text}`") })
+            self.error(
+                id,
+                ParamErrorKind::WrongType {
+                    expected: spec.kind.name().into(),
+                    found: format!("`{text}`"),
+                },
+            )
         })
     }
 
     /// Converts a TOML value (from a chain file) into a value of the parameter's type.
     pub fn toml_value(&self, id: &str, value: &toml::Value) -> Result<Value, ParamError> {
-        let spec = self.param(id).ok_or_else(|| self.error(id, ParamErrorKind::Unknown { known: self.param_list() }))?;
+        let spec = self.param(id).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::Unknown {
+                    known: self.param_list(),
+                },
+            )
+        })?;
         from_toml(&spec.kind, value).ok_or_else(|| {
-            self.error(id, ParamErrorKind::WrongType { expected: spec.kind.name().into(), found: format!("`{value}`") })
+            self.error(
+                id,
+                ParamErrorKind::WrongType {
+                    expected: spec.kind.name().into(),
+                    found: format!("`{value}`"),
+                },
+            )
         })
     }
 
@@ -227,19 +303,31 @@ impl EffectSpec {
         for p in &self.params {
             match built.param(&p.id) {
                 None => out.push(format!("parameter `{}` is not in the plugin", p.id)),
-                Some(b) if b.kind.name() != p.kind.name() => {
-                    out.push(format!("parameter `{}` is a {} here but a {} in the plugin", p.id, p.kind.name(), b.kind.name()))
-                }
-                Some(b) if b.kind != p.kind => out.push(format!("parameter `{}` allows {} here but {} in the plugin", p.id, p.kind.range(), b.kind.range())),
-                Some(b) if b.default != p.default => {
-                    out.push(format!("parameter `{}` defaults to {} here but {} in the plugin", p.id, p.default, b.default))
-                }
+                Some(b) if b.kind.name() != p.kind.name() => out.push(format!(
+                    "parameter `{}` is a {} here but a {} in the plugin",
+                    p.id,
+                    p.kind.name(),
+                    b.kind.name()
+                )),
+                Some(b) if b.kind != p.kind => out.push(format!(
+                    "parameter `{}` allows {} here but {} in the plugin",
+                    p.id,
+                    p.kind.range(),
+                    b.kind.range()
+                )),
+                Some(b) if b.default != p.default => out.push(format!(
+                    "parameter `{}` defaults to {} here but {} in the plugin",
+                    p.id, p.default, b.default
+                )),
                 Some(_) => {}
             }
         }
         for b in &built.params {
             if self.param(&b.id).is_none() {
-                out.push(format!("the plugin has parameter `{}`, this spec does not", b.id));
+                out.push(format!(
+                    "the plugin has parameter `{}`, this spec does not",
+                    b.id
+                ));
             }
         }
         out
@@ -254,15 +342,28 @@ impl EffectSpec {
     }
 
     fn error(&self, param: &str, kind: ParamErrorKind) -> ParamError {
-        ParamError { effect: self.id.clone(), param: param.to_string(), kind }
+        ParamError {
+            effect: self.id.clone(),
+            param: param.to_string(),
+            kind,
+        }
     }
 }
 
 fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
     let key = |k: &str| format!("param.{}.{k}", p.id);
-    let no = |k: &str, present: bool| if present { Err((key(k), format!("not allowed for a {} parameter", p.kind))) } else { Ok(()) };
+    let no = |k: &str, present: bool| {
+        if present {
+            Err((key(k), format!("not allowed for a {} parameter", p.kind)))
+        } else {
+            Ok(())
+        }
+    };
     let bounds = || -> Result<(f64, f64), (String, String)> {
-        let (min, max) = (p.min.unwrap_or(f64::NEG_INFINITY), p.max.unwrap_or(f64::INFINITY));
+        let (min, max) = (
+            p.min.unwrap_or(f64::NEG_INFINITY),
+            p.max.unwrap_or(f64::INFINITY),
+        );
         if min > max || min.is_nan() || max.is_nan() {
             return Err((key("min"), format!("min {min} is above max {max}")));
         }
@@ -281,22 +382,35 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
             let (min, max) = bounds()?;
             let whole = |x: f64| x.is_infinite() || x.fract() == 0.0;
             if !whole(min) || !whole(max) {
-                return Err((key("min"), "bounds of an int parameter must be whole numbers".into()));
+                return Err((
+                    key("min"),
+                    "bounds of an int parameter must be whole numbers".into(),
+                ));
             }
-            ParamKind::Int { min: min.max(i64::MIN as f64) as i64, max: max.min(i64::MAX as f64) as i64 }
+            ParamKind::Int {
+                min: min.max(i64::MIN as f64) as i64,
+                max: max.min(i64::MAX as f64) as i64,
+            }
         }
         "bool" | "text" => {
             no("min", p.min.is_some() || p.max.is_some())?;
             no("values", p.values.is_some())?;
             no("min_len", p.min_len.is_some() || p.max_len.is_some())?;
-            if p.kind == "bool" { ParamKind::Bool } else { ParamKind::Text }
+            if p.kind == "bool" {
+                ParamKind::Bool
+            } else {
+                ParamKind::Text
+            }
         }
         "enum" => {
             no("min", p.min.is_some() || p.max.is_some())?;
             no("min_len", p.min_len.is_some() || p.max_len.is_some())?;
             let values = p.values.clone().unwrap_or_default();
             if values.is_empty() {
-                return Err((key("values"), "an enum parameter needs a non-empty `values` list".into()));
+                return Err((
+                    key("values"),
+                    "an enum parameter needs a non-empty `values` list".into(),
+                ));
             }
             ParamKind::Enum { values }
         }
@@ -305,21 +419,42 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
             let (min, max) = bounds()?;
             let (min_len, max_len) = (p.min_len.unwrap_or(0), p.max_len.unwrap_or(usize::MAX));
             if min_len > max_len {
-                return Err((key("min_len"), format!("min_len {min_len} is above max_len {max_len}")));
+                return Err((
+                    key("min_len"),
+                    format!("min_len {min_len} is above max_len {max_len}"),
+                ));
             }
-            ParamKind::FloatList { min, max, min_len, max_len }
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            }
         }
         other => {
-            return Err((key("type"), format!("`{other}` is not a type (float, int, bool, enum, text, float-list)")));
+            return Err((
+                key("type"),
+                format!("`{other}` is not a type (float, int, bool, enum, text, float-list)"),
+            ));
         }
     };
     let Some(raw_default) = &p.default else {
         return Err((key("default"), "every parameter needs a default".into()));
     };
-    let default = from_toml(&kind, raw_default)
-        .ok_or_else(|| (key("default"), format!("`{raw_default}` is not a {}", kind.name())))?;
+    let default = from_toml(&kind, raw_default).ok_or_else(|| {
+        (
+            key("default"),
+            format!("`{raw_default}` is not a {}", kind.name()),
+        )
+    })?;
     check(&kind, &default).map_err(|e| (key("default"), e.to_string()))?;
-    Ok(ParamSpec { id: p.id, kind, default, unit: p.unit, doc: p.doc })
+    Ok(ParamSpec {
+        id: p.id,
+        kind,
+        default,
+        unit: p.unit,
+        doc: p.doc,
+    })
 }
 
 fn from_toml(kind: &ParamKind, v: &toml::Value) -> Option<Value> {
@@ -329,7 +464,12 @@ fn from_toml(kind: &ParamKind, v: &toml::Value) -> Option<Value> {
         ParamKind::Int { .. } => v.as_integer().map(Value::Int),
         ParamKind::Bool => v.as_bool().map(Value::Bool),
         ParamKind::Enum { .. } | ParamKind::Text => v.as_str().map(|s| Value::Text(s.to_string())),
-        ParamKind::FloatList { .. } => v.as_array()?.iter().map(real).collect::<Option<Vec<f64>>>().map(Value::FloatList),
+        ParamKind::FloatList { .. } => v
+            .as_array()?
+            .iter()
+            .map(real)
+            .collect::<Option<Vec<f64>>>()
+            .map(Value::FloatList),
     }
 }
 
@@ -344,33 +484,70 @@ fn parse_text(kind: &ParamKind, text: &str) -> Option<Value> {
         },
         ParamKind::Enum { .. } | ParamKind::Text => Some(Value::Text(text.to_string())),
         ParamKind::FloatList { .. } if text.is_empty() => Some(Value::FloatList(Vec::new())),
-        ParamKind::FloatList { .. } => {
-            text.split(',').map(|x| x.trim().parse().ok()).collect::<Option<Vec<f64>>>().map(Value::FloatList)
-        }
+        ParamKind::FloatList { .. } => text
+            .split(',')
+            .map(|x| x.trim().parse().ok())
+            .collect::<Option<Vec<f64>>>()
+            .map(Value::FloatList),
     }
 }
 
 /// Checks a value of the right type against the kind's range, choices and length.
 fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
     let in_range = |x: f64, min: f64, max: f64| {
-        if x.is_finite() && (min..=max).contains(&x) { Ok(()) } else { Err(ParamErrorKind::OutOfRange { value: x.to_string(), range: kind.range() }) }
+        if x.is_finite() && (min..=max).contains(&x) {
+            Ok(())
+        } else {
+            Err(ParamErrorKind::OutOfRange {
+                value: x.to_string(),
+                range: kind.range(),
+            })
+        }
     };
     match (kind, value) {
         (ParamKind::Float { min, max }, Value::Float(x)) => in_range(*x, *min, *max),
         (ParamKind::Int { min, max }, Value::Int(x)) => {
-            if (min..=max).contains(&x) { Ok(()) } else { Err(ParamErrorKind::OutOfRange { value: x.to_string(), range: kind.range() }) }
+            if (min..=max).contains(&x) {
+                Ok(())
+            } else {
+                Err(ParamErrorKind::OutOfRange {
+                    value: x.to_string(),
+                    range: kind.range(),
+                })
+            }
         }
         (ParamKind::Bool, Value::Bool(_)) | (ParamKind::Text, Value::Text(_)) => Ok(()),
         (ParamKind::Enum { values }, Value::Text(x)) => {
-            if values.contains(x) { Ok(()) } else { Err(ParamErrorKind::NotAChoice { value: x.clone(), choices: values.join(", ") }) }
+            if values.contains(x) {
+                Ok(())
+            } else {
+                Err(ParamErrorKind::NotAChoice {
+                    value: x.clone(),
+                    choices: values.join(", "),
+                })
+            }
         }
-        (ParamKind::FloatList { min, max, min_len, max_len }, Value::FloatList(xs)) => {
+        (
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            },
+            Value::FloatList(xs),
+        ) => {
             if !(min_len..=max_len).contains(&&xs.len()) {
-                return Err(ParamErrorKind::ListLength { len: xs.len(), range: kind.range() });
+                return Err(ParamErrorKind::ListLength {
+                    len: xs.len(),
+                    range: kind.range(),
+                });
             }
             xs.iter().try_for_each(|x| in_range(*x, *min, *max))
         }
-        (kind, value) => Err(ParamErrorKind::WrongType { expected: kind.name().into(), found: format!("a {}", value.type_name()) }),
+        (kind, value) => Err(ParamErrorKind::WrongType {
+            expected: kind.name().into(),
+            found: format!("a {}", value.type_name()),
+        }),
     }
 }
 
@@ -432,8 +609,20 @@ pub enum ParamErrorKind {
 
 impl fmt::Display for ParamSpec {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
-        write!(f, "{} ({}, {}, default {}{unit}): {}", self.id, self.kind.name(), self.kind.range(), self.default, self.doc)
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        write!(
+            f,
+            "{} ({}, {}, default {}{unit}): {}",
+            self.id,
+            self.kind.name(),
+            self.kind.range(),
+            self.default,
+            self.doc
+        )
     }
 }
 
@@ -463,9 +652,18 @@ mod tests {
     fn parses_every_type() {
         let s = full();
         assert_eq!(s.params.len(), 5);
-        assert_eq!(s.param("tension").unwrap().kind, ParamKind::Float { min: -1.0, max: 1.0 });
+        assert_eq!(
+            s.param("tension").unwrap().kind,
+            ParamKind::Float {
+                min: -1.0,
+                max: 1.0
+            }
+        );
         assert_eq!(s.param("steps").unwrap().default, Value::Int(7));
-        assert_eq!(s.param("gains").unwrap().kind.range(), "0..3 items, each 0..4");
+        assert_eq!(
+            s.param("gains").unwrap().kind.range(),
+            "0..3 items, each 0..4"
+        );
     }
 
     #[test]
@@ -477,24 +675,47 @@ mod tests {
         assert_eq!(p.text("boundary"), Ok("clamp".into()));
 
         let err = |id: &str, v: Value| s.resolve([(id, v)]).unwrap_err().to_string();
-        assert_eq!(err("tension", Value::Float(1.5)), "effect `demo`, parameter `tension`: 1.5 is outside -1..1");
-        assert_eq!(err("tension", Value::Float(f64::NAN)), "effect `demo`, parameter `tension`: NaN is outside -1..1");
+        assert_eq!(
+            err("tension", Value::Float(1.5)),
+            "effect `demo`, parameter `tension`: 1.5 is outside -1..1"
+        );
+        assert_eq!(
+            err("tension", Value::Float(f64::NAN)),
+            "effect `demo`, parameter `tension`: NaN is outside -1..1"
+        );
         assert!(err("steps", Value::Int(-1)).contains("-1 is outside 0..100"));
-        assert!(err("boundary", Value::Text("wrap".into())).contains("`wrap` is not one of clamp, reflect"));
+        assert!(
+            err("boundary", Value::Text("wrap".into()))
+                .contains("`wrap` is not one of clamp, reflect")
+        );
         assert!(err("gains", Value::FloatList(vec![1.0; 4])).contains("4 items given"));
         assert!(err("gains", Value::FloatList(vec![5.0])).contains("5 is outside"));
-        assert!(err("bias", Value::Float(0.0)).contains("no such parameter (it has tension, steps, keep_last, boundary, gains)"));
+        assert!(
+            err("bias", Value::Float(0.0))
+                .contains("no such parameter (it has tension, steps, keep_last, boundary, gains)")
+        );
         assert!(err("steps", Value::Float(1.0)).contains("expected a int, found a float"));
     }
 
     #[test]
     fn command_line_and_toml_values() {
         let s = full();
-        assert_eq!(s.parse_value("gains", "1,1.5, 2"), Ok(Value::FloatList(vec![1.0, 1.5, 2.0])));
+        assert_eq!(
+            s.parse_value("gains", "1,1.5, 2"),
+            Ok(Value::FloatList(vec![1.0, 1.5, 2.0]))
+        );
         assert_eq!(s.parse_value("gains", ""), Ok(Value::FloatList(vec![])));
         assert_eq!(s.parse_value("keep_last", "yes"), Ok(Value::Bool(true)));
-        assert!(s.parse_value("steps", "3.5").unwrap_err().to_string().contains("expected a int, found `3.5`"));
-        assert_eq!(s.toml_value("tension", &toml::Value::Integer(1)), Ok(Value::Float(1.0)));
+        assert!(
+            s.parse_value("steps", "3.5")
+                .unwrap_err()
+                .to_string()
+                .contains("expected a int, found `3.5`")
+        );
+        assert_eq!(
+            s.toml_value("tension", &toml::Value::Integer(1)),
+            Ok(Value::Float(1.0))
+        );
         assert!(s.toml_value("steps", &toml::Value::Float(1.0)).is_err());
     }
 
@@ -506,7 +727,13 @@ mod tests {
         b.params[1].default = Value::Int(3);
         b.params.pop();
         let d = a.contract_differences(&b);
-        assert_eq!(d, vec!["parameter `steps` defaults to 7 here but 3 in the plugin", "parameter `gains` is not in the plugin"]);
+        assert_eq!(
+            d,
+            vec![
+                "parameter `steps` defaults to 7 here but 3 in the plugin",
+                "parameter `gains` is not in the plugin"
+            ]
+        );
     }
 
     fn err(params: &str) -> ConfigError {
@@ -515,33 +742,61 @@ mod tests {
 
     #[test]
     fn spec_errors_name_line_and_key() {
-        let e = err("[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 2\nmin = 0\nmax = 1\ndoc = \"\"\n");
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 2\nmin = 0\nmax = 1\ndoc = \"\"\n",
+        );
         assert_eq!(e.line, Some(7));
-        assert!(e.to_string().contains("`param.x.default`: 2 is outside 0..1"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("`param.x.default`: 2 is outside 0..1"),
+            "{e}"
+        );
         let e = err("[[param]]\nid = \"x\"\ntype = \"float\"\nmin = 0\ndoc = \"\"\n");
         assert!(e.to_string().contains("needs a default"));
         let e = err("[[param]]\nid = \"x\"\ntype = \"complex\"\ndefault = 1\ndoc = \"\"\n");
         assert!(e.to_string().contains("`complex` is not a type"));
         let e = err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = 1\ndoc = \"\"\n");
         assert!(e.to_string().contains("`1` is not a bool"));
-        let e = err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\nmin = 0\ndoc = \"\"\n");
+        let e =
+            err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\nmin = 0\ndoc = \"\"\n");
         assert!(e.to_string().contains("`param.x.min`: not allowed"));
         let e = err("[[param]]\nid = \"x\"\ntype = \"enum\"\ndefault = \"a\"\ndoc = \"\"\n");
         assert!(e.to_string().contains("non-empty `values`"));
         let e = err("[[param]]\nid = \"x\"\ntype = \"int\"\ndefault = 1\nmin = 0.5\ndoc = \"\"\n");
         assert!(e.to_string().contains("whole numbers"));
-        let e = err("[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 1\nmin = 2\nmax = 1\ndoc = \"\"\n");
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 1\nmin = 2\nmax = 1\ndoc = \"\"\n",
+        );
         assert!(e.to_string().contains("min 2 is above max 1"));
-        let e = err("[[param]]\nid = \"x\"\ntype = \"float-list\"\ndefault = [1]\nmin_len = 2\ndoc = \"\"\n");
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"float-list\"\ndefault = [1]\nmin_len = 2\ndoc = \"\"\n",
+        );
         assert!(e.to_string().contains("1 items given"));
-        let e = err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\ndoc = \"\"\n[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\ndoc = \"\"\n");
-        assert!(e.to_string().contains("demo.toml:12: `param.x`: the id is used twice"), "{e}");
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\ndoc = \"\"\n[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\ndoc = \"\"\n",
+        );
+        assert!(
+            e.to_string()
+                .contains("demo.toml:12: `param.x`: the id is used twice"),
+            "{e}"
+        );
         let e = err("colour = \"red\"\n");
         assert_eq!(e.line, Some(7));
         assert!(matches!(e.kind, ConfigErrorKind::Syntax(_)));
-        let e = EffectSpec::parse(&HEAD.replace("api = \"0.1.0\"", "api = \"0.2.0\""), Path::new("d.toml")).unwrap_err();
-        assert!(e.to_string().contains("version 0.2.0 is not one this engine loads"));
-        let e = EffectSpec::parse(&HEAD.replace("id = \"demo\"", "id = \"Demo Effect\""), Path::new("d.toml")).unwrap_err();
+        let e = EffectSpec::parse(
+            &HEAD.replace("api = \"0.1.0\"", "api = \"0.2.0\""),
+            Path::new("d.toml"),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("version 0.2.0 is not one this engine loads")
+        );
+        let e = EffectSpec::parse(
+            &HEAD.replace("id = \"demo\"", "id = \"Demo Effect\""),
+            Path::new("d.toml"),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("lowercase"));
         let e = EffectSpec::parse("id = 3", Path::new("d.toml")).unwrap_err();
         assert_eq!(e.line, Some(1));

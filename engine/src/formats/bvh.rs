@@ -62,13 +62,23 @@ impl<'a> Lines<'a> {
                 return Ok((i + 1, line));
             }
         }
-        Err(FormatError::expected(self.path, self.last.max(1), expected, "the end of the file"))
+        Err(FormatError::expected(
+            self.path,
+            self.last.max(1),
+            expected,
+            "the end of the file",
+        ))
     }
 
     fn expect(&mut self, word: &str) -> Result<(), FormatError> {
         let (n, line) = self.next(&format!("`{word}`"))?;
         if line != word {
-            return Err(FormatError::expected(self.path, n, format!("`{word}`"), quote(line)));
+            return Err(FormatError::expected(
+                self.path,
+                n,
+                format!("`{word}`"),
+                quote(line),
+            ));
         }
         Ok(())
     }
@@ -76,19 +86,39 @@ impl<'a> Lines<'a> {
     fn offset(&mut self) -> Result<[f64; 3], FormatError> {
         let (n, line) = self.next("`OFFSET x y z`")?;
         let words: Vec<&str> = line.split_whitespace().collect();
-        let nums: Option<Vec<f64>> = words.get(1..).map(|w| w.iter().filter_map(|x| x.parse().ok()).collect());
+        let nums: Option<Vec<f64>> = words
+            .get(1..)
+            .map(|w| w.iter().filter_map(|x| x.parse().ok()).collect());
         match (words.first(), nums) {
-            (Some(&"OFFSET"), Some(v)) if v.len() == 3 && words.len() == 4 => Ok([v[0], v[1], v[2]]),
-            _ => Err(FormatError::expected(self.path, n, "`OFFSET x y z`", quote(line))),
+            (Some(&"OFFSET"), Some(v)) if v.len() == 3 && words.len() == 4 => {
+                Ok([v[0], v[1], v[2]])
+            }
+            _ => Err(FormatError::expected(
+                self.path,
+                n,
+                "`OFFSET x y z`",
+                quote(line),
+            )),
         }
     }
 }
 
-const CHANNEL_KINDS: [&str; 6] = ["Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"];
+const CHANNEL_KINDS: [&str; 6] = [
+    "Xposition",
+    "Yposition",
+    "Zposition",
+    "Xrotation",
+    "Yrotation",
+    "Zrotation",
+];
 
 /// Parses BVH text into its hierarchy and its motion; `path` is only used in errors.
 pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError> {
-    let mut lines = Lines { lines: text.lines().enumerate().peekable(), path, last: 0 };
+    let mut lines = Lines {
+        lines: text.lines().enumerate().peekable(),
+        path,
+        last: 0,
+    };
     lines.expect("HIERARCHY")?;
     let mut joints: Vec<Joint> = Vec::new();
     // Open braces: the joint each belongs to (None for an End Site).
@@ -100,7 +130,11 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
             "ROOT" | "JOINT" => {
                 let parent = open.last().copied().flatten();
                 if keyword == "ROOT" && !open.is_empty() || keyword == "JOINT" && parent.is_none() {
-                    let want = if keyword == "ROOT" { "`ROOT` at the top level" } else { "`JOINT` inside a joint" };
+                    let want = if keyword == "ROOT" {
+                        "`ROOT` at the top level"
+                    } else {
+                        "`JOINT` inside a joint"
+                    };
                     return Err(FormatError::expected(path, n, want, quote(line)));
                 }
                 let name = rest.trim().to_string();
@@ -116,15 +150,31 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
                     && count == Some(words.len() - 2)
                     && words[2..].iter().all(|w| CHANNEL_KINDS.contains(w));
                 if !ok {
-                    return Err(FormatError::expected(path, cn, "`CHANNELS n` followed by n of Xposition..Zrotation", quote(cline)));
+                    return Err(FormatError::expected(
+                        path,
+                        cn,
+                        "`CHANNELS n` followed by n of Xposition..Zrotation",
+                        quote(cline),
+                    ));
                 }
                 let channels = words[2..].iter().map(|w| w.to_string()).collect();
-                joints.push(Joint { name, parent, offset, channels, end_site: None });
+                joints.push(Joint {
+                    name,
+                    parent,
+                    offset,
+                    channels,
+                    end_site: None,
+                });
                 open.push(Some(joints.len() - 1));
             }
             "End" if rest.trim() == "Site" => {
                 let Some(Some(owner)) = open.last().copied() else {
-                    return Err(FormatError::expected(path, n, "`End Site` inside a joint", quote(line)));
+                    return Err(FormatError::expected(
+                        path,
+                        n,
+                        "`End Site` inside a joint",
+                        quote(line),
+                    ));
                 };
                 lines.expect("{")?;
                 joints[owner].end_site = Some(lines.offset()?);
@@ -137,12 +187,23 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
             }
             "MOTION" => {
                 if !open.is_empty() || joints.is_empty() {
-                    let want = if joints.is_empty() { "a `ROOT` joint before `MOTION`" } else { "`}` before `MOTION`" };
+                    let want = if joints.is_empty() {
+                        "a `ROOT` joint before `MOTION`"
+                    } else {
+                        "`}` before `MOTION`"
+                    };
                     return Err(FormatError::expected(path, n, want, "`MOTION`"));
                 }
                 break n;
             }
-            _ => return Err(FormatError::expected(path, n, "a `ROOT`, `JOINT`, `End Site`, `}` or `MOTION` line", quote(line))),
+            _ => {
+                return Err(FormatError::expected(
+                    path,
+                    n,
+                    "a `ROOT`, `JOINT`, `End Site`, `}` or `MOTION` line",
+                    quote(line),
+                ));
+            }
         }
     };
 
@@ -156,9 +217,14 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
         .strip_prefix("Frame Time:")
         .and_then(|v| v.trim().parse::<f64>().ok())
         .filter(|t| t.is_finite() && *t > 0.0)
-        .ok_or_else(|| FormatError::expected(path, n, "`Frame Time: seconds` (positive)", quote(line)))?;
+        .ok_or_else(|| {
+            FormatError::expected(path, n, "`Frame Time: seconds` (positive)", quote(line))
+        })?;
 
-    let skeleton = Skeleton { joints, frame_time_s };
+    let skeleton = Skeleton {
+        joints,
+        frame_time_s,
+    };
     let names = skeleton.channel_names();
     let mut columns = vec![Vec::with_capacity(frames); names.len()];
     for frame in 0..frames {
@@ -172,14 +238,32 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
             count += 1;
         }
         if count != names.len() {
-            return Err(FormatError::expected(path, n, format!("{} values (one per channel)", names.len()), format!("{count}")));
+            return Err(FormatError::expected(
+                path,
+                n,
+                format!("{} values (one per channel)", names.len()),
+                format!("{count}"),
+            ));
         }
     }
     if let Ok((n, line)) = lines.next("") {
-        return Err(FormatError::expected(path, n, format!("the end of the file after {frames} frames (line {motion_line} says so)"), quote(line)));
+        return Err(FormatError::expected(
+            path,
+            n,
+            format!("the end of the file after {frames} frames (line {motion_line} says so)"),
+            quote(line),
+        ));
     }
-    let channels = names.into_iter().zip(columns).map(|(name, samples)| Channel { name, samples }).collect();
-    let motion = Motion { rate_hz: 1.0 / frame_time_s, channels, speed: None };
+    let channels = names
+        .into_iter()
+        .zip(columns)
+        .map(|(name, samples)| Channel { name, samples })
+        .collect();
+    let motion = Motion {
+        rate_hz: 1.0 / frame_time_s,
+        channels,
+        speed: None,
+    };
     Ok((skeleton, motion))
 }
 
@@ -191,7 +275,11 @@ pub fn write(skeleton: &Skeleton, motion: &Motion, path: &Path) -> Result<String
     if given != names {
         return Err(FormatError::unrepresentable(
             path,
-            format!("the motion's {} channels are not the skeleton's {} channels in order", given.len(), names.len()),
+            format!(
+                "the motion's {} channels are not the skeleton's {} channels in order",
+                given.len(),
+                names.len()
+            ),
         ));
     }
     let mut out = String::from("HIERARCHY\n");
@@ -216,20 +304,48 @@ pub fn write(skeleton: &Skeleton, motion: &Motion, path: &Path) -> Result<String
         let depth = depth_of(i);
         close_to(&mut out, &mut open_depths, depth);
         let tab = "\t".repeat(depth);
-        let keyword = if joint.parent.is_none() { "ROOT" } else { "JOINT" };
+        let keyword = if joint.parent.is_none() {
+            "ROOT"
+        } else {
+            "JOINT"
+        };
         writeln!(out, "{tab}{keyword} {}\n{tab}{{", joint.name).unwrap();
         writeln!(out, "{tab}\tOFFSET {}", fmt3(&joint.offset)).unwrap();
-        writeln!(out, "{tab}\tCHANNELS {} {}", joint.channels.len(), joint.channels.join(" ")).unwrap();
+        writeln!(
+            out,
+            "{tab}\tCHANNELS {} {}",
+            joint.channels.len(),
+            joint.channels.join(" ")
+        )
+        .unwrap();
         if let Some(end) = &joint.end_site {
-            writeln!(out, "{tab}\tEnd Site\n{tab}\t{{\n{tab}\t\tOFFSET {}\n{tab}\t}}", fmt3(end)).unwrap();
+            writeln!(
+                out,
+                "{tab}\tEnd Site\n{tab}\t{{\n{tab}\t\tOFFSET {}\n{tab}\t}}",
+                fmt3(end)
+            )
+            .unwrap();
         }
         open_depths.push(depth);
     }
     close_to(&mut out, &mut open_depths, 0);
-    let frame_time = if (1.0 / skeleton.frame_time_s) == motion.rate_hz { skeleton.frame_time_s } else { 1.0 / motion.rate_hz };
-    writeln!(out, "MOTION\nFrames: {}\nFrame Time: {frame_time}", motion.frames()).unwrap();
+    let frame_time = if (1.0 / skeleton.frame_time_s) == motion.rate_hz {
+        skeleton.frame_time_s
+    } else {
+        1.0 / motion.rate_hz
+    };
+    writeln!(
+        out,
+        "MOTION\nFrames: {}\nFrame Time: {frame_time}",
+        motion.frames()
+    )
+    .unwrap();
     for frame in 0..motion.frames() {
-        let row: Vec<String> = motion.channels.iter().map(|c| c.samples[frame].to_string()).collect();
+        let row: Vec<String> = motion
+            .channels
+            .iter()
+            .map(|c| c.samples[frame].to_string())
+            .collect();
         writeln!(out, "{}", row.join(" ")).unwrap();
     }
     Ok(out)
@@ -249,7 +365,10 @@ mod tests {
         assert_eq!(s.joints[1].end_site, Some([0.0, 3.0, 0.0]));
         assert_eq!(m.rate_hz, 25.0);
         assert_eq!(m.channels[3].name, "Hips.Zrotation");
-        assert_eq!(m.channel("Chest.Zrotation").unwrap().samples, vec![9.0, -9.0]);
+        assert_eq!(
+            m.channel("Chest.Zrotation").unwrap().samples,
+            vec![9.0, -9.0]
+        );
     }
 
     #[test]
@@ -265,10 +384,19 @@ mod tests {
         let e = |t: &str| parse(t, Path::new("b.bvh")).unwrap_err().to_string();
         assert!(e("").contains("expected `HIERARCHY`, found the end of the file"));
         assert!(e(&SMALL.replace("Frames: 2", "Frames: 3")).contains("frame 2 of 3"));
-        assert!(e(&SMALL.replace("Frames: 2", "Frames: 1")).contains("b.bvh:20: expected the end of the file"));
+        assert!(
+            e(&SMALL.replace("Frames: 2", "Frames: 1"))
+                .contains("b.bvh:20: expected the end of the file")
+        );
         assert!(e(&SMALL.replace("CHANNELS 3 X", "CHANNELS 4 X")).starts_with("b.bvh:9:"));
-        assert!(e(&SMALL.replace("Zrotation\r\n\t\tEnd", "Wrotation\r\n\t\tEnd")).contains("n of Xposition..Zrotation"));
-        assert!(e(&SMALL.replace("OFFSET 0 5.5 0", "OFFSET 0 five 0")).starts_with("b.bvh:8: expected `OFFSET x y z`"));
+        assert!(
+            e(&SMALL.replace("Zrotation\r\n\t\tEnd", "Wrotation\r\n\t\tEnd"))
+                .contains("n of Xposition..Zrotation")
+        );
+        assert!(
+            e(&SMALL.replace("OFFSET 0 5.5 0", "OFFSET 0 five 0"))
+                .starts_with("b.bvh:8: expected `OFFSET x y z`")
+        );
         assert!(e(&SMALL.replace("-7 -8 -9", "-7 -8 nan")).contains("`Chest.Zrotation`"));
         assert!(e(&SMALL.replace("-7 -8 -9", "-7 -8")).starts_with("b.bvh:20: expected 9 values"));
         assert!(e(&SMALL.replace("Frame Time: 0.04", "Frame Time: 0")).contains("positive"));

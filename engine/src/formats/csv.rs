@@ -81,9 +81,17 @@ pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
     }
 
     let Some((names, speed_col)) = header else {
-        return Err(FormatError::expected(path, text.lines().count().max(1), "a header line of channel names", "none"));
+        return Err(FormatError::expected(
+            path,
+            text.lines().count().max(1),
+            "a header line of channel names",
+            "none",
+        ));
     };
-    let channels = names.into_iter().zip(columns).map(|(name, samples)| Channel { name, samples });
+    let channels = names
+        .into_iter()
+        .zip(columns)
+        .map(|(name, samples)| Channel { name, samples });
     Ok(Motion {
         rate_hz,
         channels: channels.collect(),
@@ -101,10 +109,20 @@ fn parse_header(
     let mut speed_col = None;
     for (col, cell) in cells.iter().enumerate() {
         if cell.is_empty() {
-            return Err(FormatError::expected(path, line, format!("a channel name in header column {}", col + 1), "an empty cell"));
+            return Err(FormatError::expected(
+                path,
+                line,
+                format!("a channel name in header column {}", col + 1),
+                "an empty cell",
+            ));
         }
         if !seen.insert(*cell) {
-            return Err(FormatError::expected(path, line, "distinct channel names", format!("`{cell}` twice")));
+            return Err(FormatError::expected(
+                path,
+                line,
+                "distinct channel names",
+                format!("`{cell}` twice"),
+            ));
         }
         if *cell == SPEED_COLUMN {
             speed_col = Some(col);
@@ -118,7 +136,12 @@ fn parse_header(
 fn parse_speed(cell: &str, path: &Path, line: usize) -> Result<u8, FormatError> {
     match cell.parse::<u8>() {
         Ok(s) if s <= 7 => Ok(s),
-        _ => Err(FormatError::expected(path, line, "a speed byte 0..7 in column `speed`", quote(cell))),
+        _ => Err(FormatError::expected(
+            path,
+            line,
+            "a speed byte 0..7 in column `speed`",
+            quote(cell),
+        )),
     }
 }
 
@@ -164,7 +187,13 @@ mod tests {
     fn reads_rate_header_frames_and_speed() {
         let m = p("# a comment\n# rate_hz: 50\na,speed,b\n1,4,2\n3,7,4.5\n").unwrap();
         assert_eq!(m.rate_hz, 50.0);
-        assert_eq!(m.channels, vec![Channel::new("a", vec![1.0, 3.0]), Channel::new("b", vec![2.0, 4.5])]);
+        assert_eq!(
+            m.channels,
+            vec![
+                Channel::new("a", vec![1.0, 3.0]),
+                Channel::new("b", vec![2.0, 4.5])
+            ]
+        );
         assert_eq!(m.speed, Some(vec![4, 7]));
     }
 
@@ -201,11 +230,18 @@ mod tests {
     fn errors_name_the_line_and_what_was_expected() {
         let e = error("a,b\n1,2\n1\n");
         assert_eq!(e.line, Some(3));
-        assert!(e.to_string().contains("m.csv:3: expected 2 comma-separated values"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("m.csv:3: expected 2 comma-separated values"),
+            "{e}"
+        );
 
         let e = error("a,b\n1,x\n");
         assert_eq!(e.line, Some(2));
-        assert!(e.to_string().contains("channel `b`") && e.to_string().contains("`x`"), "{e}");
+        assert!(
+            e.to_string().contains("channel `b`") && e.to_string().contains("`x`"),
+            "{e}"
+        );
 
         for bad in ["NaN", "inf", ""] {
             let e = error(&format!("a,b\n1,{bad}\n"));
@@ -220,8 +256,16 @@ mod tests {
         assert!(error("a,a\n").to_string().contains("`a` twice"));
         assert!(error("a,,b\n").to_string().contains("header column 2"));
         assert_eq!(error("# rate_hz: -3\na\n").line, Some(1));
-        assert!(error("# rate_hz: fast\na\n").to_string().contains("positive frame rate"));
-        assert!(error("a,speed\n1,8\n").to_string().contains("speed byte 0..7"));
+        assert!(
+            error("# rate_hz: fast\na\n")
+                .to_string()
+                .contains("positive frame rate")
+        );
+        assert!(
+            error("a,speed\n1,8\n")
+                .to_string()
+                .contains("speed byte 0..7")
+        );
         assert!(error("a,speed\n1,2.5\n").to_string().contains("speed byte"));
     }
 }

@@ -20,9 +20,17 @@ const LEAD: usize = 3;
 /// Parses H2H CSV text; `path` is only used in errors.
 pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, FormatError> {
     let mut rows = Vec::new();
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     if lines.next().is_none() {
-        return Err(FormatError::expected(path, 1, "a header line", "an empty file"));
+        return Err(FormatError::expected(
+            path,
+            1,
+            "a header line",
+            "an empty file",
+        ));
     }
     let width = LEAD + robot.slots();
     for (index, line) in lines {
@@ -32,7 +40,10 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
             return Err(FormatError::expected(
                 path,
                 line_no,
-                format!("at least {width} columns (bookkeeping, bookkeeping, speed, {} slots)", robot.slots()),
+                format!(
+                    "at least {width} columns (bookkeeping, bookkeeping, speed, {} slots)",
+                    robot.slots()
+                ),
                 format!("{} columns", cells.len()),
             ));
         }
@@ -40,7 +51,14 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
         let values = cells[LEAD..width]
             .iter()
             .enumerate()
-            .map(|(slot, cell)| parse_finite(cell, path, line_no, format!("slot {slot} (column {})", slot + LEAD)))
+            .map(|(slot, cell)| {
+                parse_finite(
+                    cell,
+                    path,
+                    line_no,
+                    format!("slot {slot} (column {})", slot + LEAD),
+                )
+            })
             .collect::<Result<Vec<f32>, _>>()?;
         rows.push(SlotRow { speed, values });
     }
@@ -70,7 +88,7 @@ mod tests {
     use super::*;
 
     fn row(speed: u8, set: &[(usize, i32)]) -> String {
-        let mut v = vec![225; 24];
+        let mut v = [225; 24];
         for &(slot, x) in set {
             v[slot] = x;
         }
@@ -81,9 +99,17 @@ mod tests {
     #[test]
     fn relative_angles_become_absolute_and_225_holds_home() {
         let robot = RobotProfile::khr1();
-        let text = format!("header\n{}{}", row(3, &[(2, 10), (5, -20)]), row(7, &[(2, -5)]));
+        let text = format!(
+            "header\n{}{}",
+            row(3, &[(2, 10), (5, -20)]),
+            row(7, &[(2, -5)])
+        );
         let m = parse(&text, Path::new("w.csv"), &robot).unwrap();
-        assert_eq!(m.channels.len(), 2, "only slots used somewhere become channels");
+        assert_eq!(
+            m.channels.len(),
+            2,
+            "only slots used somewhere become channels"
+        );
         assert_eq!(m.channel("left_elbow").unwrap().samples, vec![100.0, 85.0]);
         assert_eq!(m.channel("neck").unwrap().samples, vec![70.0, 90.0]);
         assert_eq!(m.speed, Some(vec![3, 7]));
@@ -92,22 +118,40 @@ mod tests {
     #[test]
     fn round_trip() {
         let robot = RobotProfile::khr1();
-        let text = format!("h\n{}{}", row(1, &[(0, 3), (20, -40), (22, 95)]), row(0, &[(0, 4), (20, 1), (22, -4)]));
+        let text = format!(
+            "h\n{}{}",
+            row(1, &[(0, 3), (20, -40), (22, 95)]),
+            row(0, &[(0, 4), (20, 1), (22, -4)])
+        );
         let m = parse(&text, Path::new("a"), &robot).unwrap();
-        let again = parse(&write(&m, &robot, Path::new("b")).unwrap(), Path::new("b"), &robot).unwrap();
+        let again = parse(
+            &write(&m, &robot, Path::new("b")).unwrap(),
+            Path::new("b"),
+            &robot,
+        )
+        .unwrap();
         assert_eq!(again, m);
     }
 
     #[test]
     fn malformed_rows_are_errors() {
         let robot = RobotProfile::khr1();
-        let e = parse("h\n1,2,3\n", Path::new("x.csv"), &robot).unwrap_err().to_string();
-        assert!(e.starts_with("x.csv:2: expected at least 27 columns"), "{e}");
+        let e = parse("h\n1,2,3\n", Path::new("x.csv"), &robot)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("x.csv:2: expected at least 27 columns"),
+            "{e}"
+        );
         let bad_speed = row(4, &[]).replacen(",4,", ",9,", 1);
-        let e = parse(&format!("h\n{bad_speed}"), Path::new("x.csv"), &robot).unwrap_err().to_string();
+        let e = parse(&format!("h\n{bad_speed}"), Path::new("x.csv"), &robot)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("speed byte 0..7"), "{e}");
         let bad_value = row(4, &[]).replace(",225\n", ",abc\n");
-        let e = parse(&format!("h\n{bad_value}"), Path::new("x.csv"), &robot).unwrap_err().to_string();
+        let e = parse(&format!("h\n{bad_value}"), Path::new("x.csv"), &robot)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("slot 23 (column 26)"), "{e}");
         assert!(parse("", Path::new("x.csv"), &robot).is_err());
     }

@@ -60,13 +60,20 @@ pub struct Loaded {
 /// their channel slots.
 pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded, FormatError> {
     let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
-    let motion_only = |m: Result<Motion, FormatError>| m.map(|motion| Loaded { motion, skeleton: None });
+    let motion_only = |m: Result<Motion, FormatError>| {
+        m.map(|motion| Loaded {
+            motion,
+            skeleton: None,
+        })
+    };
     match format {
         Format::Csv => motion_only(csv::parse(&text, path)),
         Format::H2h => motion_only(h2h::parse(&text, path, robot)),
         Format::Scr => motion_only(scr::parse(&text, path, robot)),
-        Format::Bvh => bvh::parse(&text, path)
-            .map(|(skeleton, motion)| Loaded { motion, skeleton: Some(skeleton) }),
+        Format::Bvh => bvh::parse(&text, path).map(|(skeleton, motion)| Loaded {
+            motion,
+            skeleton: Some(skeleton),
+        }),
     }
 }
 
@@ -104,7 +111,11 @@ pub enum FormatErrorKind {
 
 impl FormatError {
     pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
-        FormatError { path: path.to_path_buf(), line: None, kind: FormatErrorKind::Io(error) }
+        FormatError {
+            path: path.to_path_buf(),
+            line: None,
+            kind: FormatErrorKind::Io(error),
+        }
     }
 
     pub(crate) fn expected(
@@ -139,7 +150,11 @@ pub(crate) fn quote(text: &str) -> String {
         return "nothing".to_string();
     }
     let short: String = text.chars().take(40).collect();
-    if short.len() < text.len() { format!("`{short}…`") } else { format!("`{short}`") }
+    if short.len() < text.len() {
+        format!("`{short}…`")
+    } else {
+        format!("`{short}`")
+    }
 }
 
 /// Parses a finite number, or says what was expected.
@@ -151,6 +166,11 @@ pub(crate) fn parse_finite(
 ) -> Result<f32, FormatError> {
     match cell.trim().parse::<f32>() {
         Ok(x) if x.is_finite() => Ok(x),
-        _ => Err(FormatError::expected(path, line, format!("a finite number for {what}"), quote(cell))),
+        _ => Err(FormatError::expected(
+            path,
+            line,
+            format!("a finite number for {what}"),
+            quote(cell),
+        )),
     }
 }

@@ -37,14 +37,24 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
         match motion_no {
             None => motion_no = Some(words[1]),
             Some(m) if m != words[1] => {
-                return Err(FormatError::expected(path, line_no, format!("motion {m} (one motion per file)"), format!("motion {}", words[1])));
+                return Err(FormatError::expected(
+                    path,
+                    line_no,
+                    format!("motion {m} (one motion per file)"),
+                    format!("motion {}", words[1]),
+                ));
             }
             Some(_) => {}
         }
         let speed = slots::parse_speed(words[6], path, line_no)?;
         let values = &words[8..];
         if values.len() != robot.slots() {
-            return Err(FormatError::expected(path, line_no, format!("{} slot values after `ch`", robot.slots()), format!("{}", values.len())));
+            return Err(FormatError::expected(
+                path,
+                line_no,
+                format!("{} slot values after `ch`", robot.slots()),
+                format!("{}", values.len()),
+            ));
         }
         let values = values
             .iter()
@@ -57,7 +67,12 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
 }
 
 /// Writes a motion as a `.scr` script for board motion number `motion_no`.
-pub fn write(motion: &Motion, robot: &RobotProfile, motion_no: u8, path: &Path) -> Result<String, FormatError> {
+pub fn write(
+    motion: &Motion,
+    robot: &RobotProfile,
+    motion_no: u8,
+    path: &Path,
+) -> Result<String, FormatError> {
     let rows = slots::from_motion(motion, robot, false, path)?;
     let mut out = format!("# {} positions, written by adverb\n", rows.len());
     for (pos, (speed, values)) in rows.iter().enumerate() {
@@ -83,7 +98,10 @@ mod tests {
         let robot = RobotProfile::khr1();
         let m = parse(TWO, Path::new("g.scr"), &robot).unwrap();
         assert_eq!(m.channels.len(), 17);
-        assert_eq!(m.channel("left_shoulder_flexion").unwrap().samples, vec![0.0, 185.0]);
+        assert_eq!(
+            m.channel("left_shoulder_flexion").unwrap().samples,
+            vec![0.0, 185.0]
+        );
         assert_eq!(m.channel("neck").unwrap().samples, vec![90.0, -4.0]);
         assert_eq!(m.speed, Some(vec![4, 2]));
     }
@@ -102,7 +120,11 @@ mod tests {
     #[test]
     fn malformed_lines_are_errors() {
         let robot = RobotProfile::khr1();
-        let e = |t: &str| parse(t, Path::new("x.scr"), &robot).unwrap_err().to_string();
+        let e = |t: &str| {
+            parse(t, Path::new("x.scr"), &robot)
+                .unwrap_err()
+                .to_string()
+        };
         assert!(e("motion 1 pos 0\n").starts_with("x.scr:1: expected `motion M set pos P"));
         assert!(e("motion 1 set pos 0 speed 4 ch 1 2 3\n").contains("24 slot values"));
         assert!(e("motion 1 set pos 0 speed 12 ch 1\n").contains("speed byte"));

@@ -37,9 +37,16 @@ pub fn to_motion(rows: &[SlotRow], robot: &RobotProfile, relative: bool, rate_hz
                 v => v,
             })
             .collect();
-        channels.push(Channel { name: joint.name.clone(), samples });
+        channels.push(Channel {
+            name: joint.name.clone(),
+            samples,
+        });
     }
-    Motion { rate_hz, channels, speed: Some(rows.iter().map(|r| r.speed).collect()) }
+    Motion {
+        rate_hz,
+        channels,
+        speed: Some(rows.iter().map(|r| r.speed).collect()),
+    }
 }
 
 /// The inverse of [`to_motion`]: whole degrees per slot, 225 for slots the motion does not drive.
@@ -54,7 +61,10 @@ pub fn from_motion(
         let Some(joint) = robot.joint(&channel.name) else {
             return Err(FormatError::unrepresentable(
                 path,
-                format!("channel `{}` is not a joint of the {} profile", channel.name, robot.name),
+                format!(
+                    "channel `{}` is not a joint of the {} profile",
+                    channel.name, robot.name
+                ),
             ));
         };
         slot_of.push(joint.slot);
@@ -80,6 +90,11 @@ pub fn from_motion(
 pub fn parse_speed(cell: &str, path: &Path, line: usize) -> Result<u8, FormatError> {
     match cell.trim().parse::<u8>() {
         Ok(s) if s <= 7 => Ok(s),
-        _ => Err(FormatError::expected(path, line, "a speed byte 0..7", super::quote(cell))),
+        _ => Err(FormatError::expected(
+            path,
+            line,
+            "a speed byte 0..7",
+            super::quote(cell),
+        )),
     }
 }

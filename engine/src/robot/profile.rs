@@ -61,8 +61,17 @@ impl ClampReport {
 
 impl std::fmt::Display for ClampReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let parts: Vec<String> = self.clamped.iter().map(|(c, n)| format!("{c}: {n}")).collect();
-        write!(f, "{} samples clamped to joint limits ({})", self.total(), parts.join(", "))
+        let parts: Vec<String> = self
+            .clamped
+            .iter()
+            .map(|(c, n)| format!("{c}: {n}"))
+            .collect();
+        write!(
+            f,
+            "{} samples clamped to joint limits ({})",
+            self.total(),
+            parts.join(", ")
+        )
     }
 }
 
@@ -77,13 +86,18 @@ impl RobotProfile {
         match crate::bundled::ROBOTS.iter().find(|(f, _)| *f == file) {
             Some((f, text)) => Self::parse(text, &PathBuf::from("motions/robots").join(f)),
             None => {
-                let known: Vec<&str> =
-                    crate::bundled::ROBOTS.iter().map(|(f, _)| f.trim_end_matches(".toml")).collect();
+                let known: Vec<&str> = crate::bundled::ROBOTS
+                    .iter()
+                    .map(|(f, _)| f.trim_end_matches(".toml"))
+                    .collect();
                 Err(ConfigError::invalid(
                     &config::pseudo_path("robot"),
                     None,
                     "robot",
-                    format!("no bundled robot `{name_or_path}` (bundled: {}; or give a path to a .toml profile)", known.join(", ")),
+                    format!(
+                        "no bundled robot `{name_or_path}` (bundled: {}; or give a path to a .toml profile)",
+                        known.join(", ")
+                    ),
                 ))
             }
         }
@@ -110,7 +124,15 @@ impl RobotProfile {
         let bad = |key: &str, msg: String| Err(ConfigError::invalid(path, None, key, msg));
         let slots = self.slots();
         if self.home.len() != slots {
-            return bad("home", format!("{} values given, the robot has {slots} slots ({} boards x {})", self.home.len(), self.boards, self.slots_per_board));
+            return bad(
+                "home",
+                format!(
+                    "{} values given, the robot has {slots} slots ({} boards x {})",
+                    self.home.len(),
+                    self.boards,
+                    self.slots_per_board
+                ),
+            );
         }
         if !(self.max_velocity_dps.is_finite() && self.max_velocity_dps > 0.0) {
             return bad("max_velocity_dps", "must be a positive number".into());
@@ -121,7 +143,10 @@ impl RobotProfile {
         for j in &self.joints {
             let key = format!("joints.{}", j.name);
             if j.slot >= slots {
-                return bad(&key, format!("slot {} is past the last slot {}", j.slot, slots - 1));
+                return bad(
+                    &key,
+                    format!("slot {} is past the last slot {}", j.slot, slots - 1),
+                );
             }
             if !slots_seen.insert(j.slot) {
                 return bad(&key, format!("slot {} is used twice", j.slot));
@@ -130,11 +155,23 @@ impl RobotProfile {
                 return bad(&key, "the name is used twice".into());
             }
             if !(lo <= j.min && j.min <= j.max && j.max <= hi) {
-                return bad(&key, format!("limits {}..{} must satisfy {lo} <= min <= max <= {hi}", j.min, j.max));
+                return bad(
+                    &key,
+                    format!(
+                        "limits {}..{} must satisfy {lo} <= min <= max <= {hi}",
+                        j.min, j.max
+                    ),
+                );
             }
             let home = self.home[j.slot];
             if !(j.min..=j.max).contains(&home) {
-                return bad(&key, format!("home angle {home} is outside the joint's limits {}..{}", j.min, j.max));
+                return bad(
+                    &key,
+                    format!(
+                        "home angle {home} is outside the joint's limits {}..{}",
+                        j.min, j.max
+                    ),
+                );
             }
         }
         Ok(())
@@ -160,7 +197,9 @@ impl RobotProfile {
     pub fn clamp(&self, motion: &mut Motion) -> ClampReport {
         let mut report = ClampReport::default();
         for channel in &mut motion.channels {
-            let Some(joint) = self.joint(&channel.name) else { continue };
+            let Some(joint) = self.joint(&channel.name) else {
+                continue;
+            };
             let mut count = 0;
             for s in &mut channel.samples {
                 let c = s.clamp(joint.min, joint.max);
@@ -212,7 +251,9 @@ mod tests {
     }
 
     fn err(text: &str) -> String {
-        RobotProfile::parse(text, Path::new("r.toml")).unwrap_err().to_string()
+        RobotProfile::parse(text, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string()
     }
 
     const OK: &str = "name='r'\nboards=1\nslots_per_board=2\nhome=[90,90]\nmax_velocity_dps=100\n";
@@ -220,12 +261,37 @@ mod tests {
     #[test]
     fn bad_profiles_are_errors() {
         assert!(RobotProfile::parse(&format!("{OK}joints=[]"), Path::new("r")).is_ok());
-        assert!(err(&format!("{OK}joints=[{{slot=2,name='a',min=0,max=180}}]")).contains("past the last slot"));
-        assert!(err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=190}}]")).contains("0 <= min <= max <= 180"));
-        assert!(err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=80}}]")).contains("outside the joint's limits"));
-        assert!(err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=180}},{{slot=0,name='b',min=0,max=180}}]")).contains("used twice"));
-        assert!(err("name='r'\nboards=1\nslots_per_board=2\nhome=[90]\nmax_velocity_dps=1\njoints=[]").contains("`home`: 1 values given"));
-        assert!(err(&format!("{OK}joints=[]\ncolour='red'")).starts_with("r.toml:7: unknown field `colour`"));
-        assert!(RobotProfile::resolve("nao").unwrap_err().to_string().contains("bundled: khr1"));
+        assert!(
+            err(&format!("{OK}joints=[{{slot=2,name='a',min=0,max=180}}]"))
+                .contains("past the last slot")
+        );
+        assert!(
+            err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=190}}]"))
+                .contains("0 <= min <= max <= 180")
+        );
+        assert!(
+            err(&format!("{OK}joints=[{{slot=0,name='a',min=0,max=80}}]"))
+                .contains("outside the joint's limits")
+        );
+        assert!(
+            err(&format!(
+                "{OK}joints=[{{slot=0,name='a',min=0,max=180}},{{slot=0,name='b',min=0,max=180}}]"
+            ))
+            .contains("used twice")
+        );
+        assert!(
+            err("name='r'\nboards=1\nslots_per_board=2\nhome=[90]\nmax_velocity_dps=1\njoints=[]")
+                .contains("`home`: 1 values given")
+        );
+        assert!(
+            err(&format!("{OK}joints=[]\ncolour='red'"))
+                .starts_with("r.toml:7: unknown field `colour`")
+        );
+        assert!(
+            RobotProfile::resolve("nao")
+                .unwrap_err()
+                .to_string()
+                .contains("bundled: khr1")
+        );
     }
 }

@@ -57,9 +57,16 @@ pub mod __bindings {
             let channels = m
                 .channels
                 .into_iter()
-                .map(|c| crate::Channel { name: c.name, samples: c.samples })
+                .map(|c| crate::Channel {
+                    name: c.name,
+                    samples: c.samples,
+                })
                 .collect();
-            crate::Motion { rate_hz: m.rate_hz, channels, speed: m.speed }
+            crate::Motion {
+                rate_hz: m.rate_hz,
+                channels,
+                speed: m.speed,
+            }
         }
     }
 
@@ -68,9 +75,16 @@ pub mod __bindings {
             let channels = m
                 .channels
                 .into_iter()
-                .map(|c| wit::Channel { name: c.name, samples: c.samples })
+                .map(|c| wit::Channel {
+                    name: c.name,
+                    samples: c.samples,
+                })
                 .collect();
-            wit::Motion { rate_hz: m.rate_hz, channels, speed: m.speed }
+            wit::Motion {
+                rate_hz: m.rate_hz,
+                channels,
+                speed: m.speed,
+            }
         }
     }
 
@@ -125,7 +139,7 @@ macro_rules! export_effect {
                     $apply(&__b::params(params), motion.into()).map(::core::convert::Into::into)
                 }
             }
-            $crate::__bindings::export!(__Effect with_types_in $crate::__bindings);
+    $crate::__bindings::export!(__Effect with_types_in $crate::__bindings);
         };
     };
 }

@@ -12,7 +12,10 @@ pub struct Channel {
 impl Channel {
     /// A channel named `name` with the given samples.
     pub fn new(name: impl Into<String>, samples: Vec<f32>) -> Self {
-        Channel { name: name.into(), samples }
+        Channel {
+            name: name.into(),
+            samples,
+        }
     }
 }
 
@@ -33,7 +36,11 @@ pub struct Motion {
 impl Motion {
     /// A motion without speed bytes.
     pub fn new(rate_hz: f64, channels: Vec<Channel>) -> Self {
-        Motion { rate_hz, channels, speed: None }
+        Motion {
+            rate_hz,
+            channels,
+            speed: None,
+        }
     }
 
     /// The number of frames (that of the first channel; 0 for a motion without channels).

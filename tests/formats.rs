@@ -1,0 +1,135 @@
+//! Conversions without loss: BVH (the real motion capture in ../shared/data/bvh), H2H CSV and
+//! Fusion .scr, each to adverb CSV and back.
+
+use std::path::Path;
+
+use adverb::formats::{self, Format, bvh, csv, h2h, scr};
+use adverb::robot::RobotProfile;
+
+use crate::support::shared_data;
+
+fn via_csv(motion: &adverb::Motion) -> adverb::Motion {
+    csv::parse(&csv::write(motion), Path::new("via.csv")).unwrap()
+}
+
+#[test]
+fn real_bvh_files_round_trip_through_bvh_and_csv() {
+    let robot = RobotProfile::khr1();
+    // Joint and channel counts from `grep -cE "(JOINT|ROOT)"` and the sum of the CHANNELS lines.
+    for (file, joints, channels, frames, rate) in [
+        ("bvhtoolbox_test_mocapbank.bvh", 19, 60, 455, 1.0 / 0.033333),
+        ("bvhtools_test3_first120.bvh", 19, 111, 120, 1.0 / 0.041667),
+    ] {
+        let path = shared_data().join("bvh").join(file);
+        let loaded = formats::read(&path, Format::Bvh, &robot).unwrap();
+        let skeleton = loaded.skeleton.unwrap();
+        let motion = loaded.motion;
+        assert_eq!(skeleton.joints.len(), joints, "{file}");
+        assert_eq!(motion.channels.len(), channels, "{file}");
+        assert_eq!(motion.frames(), frames, "{file}");
+        assert_eq!(motion.rate_hz, rate, "{file}");
+
+        // BVH -> BVH keeps the hierarchy and every value.
+        let text = bvh::write(&skeleton, &motion, Path::new("out.bvh")).unwrap();
+        let (skeleton2, motion2) = bvh::parse(&text, Path::new("out.bvh")).unwrap();
+        assert_eq!(skeleton2, skeleton, "{file}");
+        assert_eq!(motion2, motion, "{file}");
+
+        // BVH -> adverb CSV -> BVH (with the original hierarchy) as well.
+        let back = via_csv(&motion);
+        assert_eq!(back, motion, "{file}");
+        let text2 = bvh::write(&skeleton, &back, Path::new("out.bvh")).unwrap();
+        assert_eq!(text2, text, "{file}");
+    }
+}
+
+#[test]
+fn a_real_bvh_value_is_where_the_file_has_it() {
+    let path = shared_data().join("bvh/bvhtoolbox_test_mocapbank.bvh");
+    let (_, motion) =
+        bvh::parse(&std::fs::read_to_string(path).unwrap(), Path::new("m.bvh")).unwrap();
+    // First motion row: -44.0003 93.5663 229.0256 -7.98 -20.33 -7.46 5.71 ...
+    assert_eq!(motion.channels[0].name, "Hips.Xposition");
+    assert_eq!(motion.channels[0].samples[0], -44.0003);
+    assert_eq!(motion.channels[3].name, "Hips.Zrotation");
+    assert_eq!(motion.channels[3].samples[0], -7.98);
+    assert_eq!(motion.channels[6].name, "Chest.Zrotation");
+    assert_eq!(motion.channels[6].samples[0], 5.71);
+}
+
+fn h2h_row(speed: u8, rel: &[i32; 24]) -> String {
+    let cells: Vec<String> = rel.iter().map(i32::to_string).collect();
+    format!("1,0,{speed},{}\n", cells.join(","))
+}
+
+#[test]
+fn h2h_converts_to_csv_and_back() {
+    let robot = RobotProfile::khr1();
+    let mut a = [225; 24];
+    let mut b = [225; 24];
+    for joint in &robot.joints {
+        a[joint.slot] = 0;
+        b[joint.slot] = if joint.slot < 12 { 20 } else { -5 };
+    }
+    b[5] = 225; // the neck unused in one row holds home
+    let text = format!(
+        "header\n{}{}{}",
+        h2h_row(4, &a),
+        h2h_row(2, &b),
+        h2h_row(7, &a)
+    );
+    let motion = h2h::parse(&text, Path::new("m.csv"), &robot).unwrap();
+    assert_eq!(motion.channels.len(), 17);
+    assert_eq!(
+        motion.channel("right_shoulder_rotation").unwrap().samples,
+        vec![175.0, 195.0, 175.0]
+    );
+    assert_eq!(
+        motion.channel("neck").unwrap().samples,
+        vec![90.0, 90.0, 90.0]
+    );
+    let back = via_csv(&motion);
+    assert_eq!(back, motion);
+    let again = h2h::parse(
+        &h2h::write(&back, &robot, Path::new("o.csv")).unwrap(),
+        Path::new("o.csv"),
+        &robot,
+    )
+    .unwrap();
+    assert_eq!(again, motion);
+}
+
+#[test]
+fn scr_converts_to_csv_and_back_to_the_same_script() {
+    let robot = RobotProfile::khr1();
+    let home: Vec<String> = robot.home.iter().map(|h| h.to_string()).collect();
+    let mut raised = home.clone();
+    raised[7] = "90".into();
+    raised[8] = "185".into(); // out of range values are kept as written
+    let script = format!(
+        "# 2 positions, written by adverb\nmotion 0 set pos 0 speed 4 ch {}\nmotion 0 set pos 1 speed 1 ch {}\n",
+        home.join(" "),
+        raised.join(" ")
+    );
+    let motion = scr::parse(&script, Path::new("m.scr"), &robot).unwrap();
+    let back = via_csv(&motion);
+    assert_eq!(back, motion);
+    let written = scr::write(&back, &robot, 0, Path::new("o.scr")).unwrap();
+    // The same script, except that unused slots are written as 225 (as the toolkit writes them).
+    let expected = script
+        .lines()
+        .map(|l| {
+            if l.starts_with('#') {
+                return l.to_string();
+            }
+            let mut words: Vec<String> = l.split(' ').map(String::from).collect();
+            for slot in [3, 4, 9, 10, 11, 17, 23] {
+                words[8 + slot] = "225".into();
+            }
+            words.join(" ")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    assert_eq!(written, expected);
+}

@@ -1,0 +1,149 @@
+//! The hostile fixture plugin, mode by mode: each failure is reported as a typed error naming
+//! the plugin, the chain skips the stage and goes on, and the engine keeps working.
+
+use adverb::Value;
+use adverb::chain::{Chain, Stage};
+use adverb::host::PluginErrorKind;
+
+use crate::support::{effects_with_fixtures, small_motion};
+
+fn hostile(mode: &str) -> Stage {
+    let effects = effects_with_fixtures();
+    let params = effects
+        .spec("hostile")
+        .unwrap()
+        .resolve([("mode", Value::Text(mode.into()))])
+        .unwrap();
+    Stage {
+        effect: "hostile".into(),
+        params,
+    }
+}
+
+/// Runs `hostile(mode)` then `passthrough`, and returns the single failure.
+fn failure_of(mode: &str) -> PluginErrorKind {
+    let effects = effects_with_fixtures();
+    let passthrough = Chain::stage_from_args(&["passthrough".to_string()], &effects).unwrap();
+    let chain = Chain {
+        stages: vec![hostile(mode), passthrough],
+    };
+    let input = small_motion();
+    let run = effects.run(&chain, input.clone(), None);
+    assert_eq!(run.failures.len(), 1, "{mode}: {:?}", run.failures);
+    assert_eq!(run.failures[0].plugin, "hostile");
+    assert_eq!(
+        run.motion, input,
+        "{mode}: the failed stage is skipped, the rest of the chain runs"
+    );
+    // The same plugin works again afterwards: no store is reused after a trap.
+    let ok = effects.run(
+        &Chain {
+            stages: vec![hostile("ok")],
+        },
+        input.clone(),
+        None,
+    );
+    assert!(ok.failures.is_empty(), "{mode}: {:?}", ok.failures);
+    run.failures[0].kind.clone()
+}
+
+#[test]
+fn a_trap_is_reported() {
+    let kind = failure_of("trap");
+    assert!(
+        matches!(kind, PluginErrorKind::Trap(ref m) if m.contains("unreachable")),
+        "{kind:?}"
+    );
+}
+
+#[test]
+fn an_endless_loop_runs_out_of_fuel() {
+    let kind = failure_of("spin");
+    assert!(
+        matches!(kind, PluginErrorKind::OutOfFuel { budget } if budget > 0),
+        "{kind:?}"
+    );
+    assert!(kind.to_string().contains("fuel budget"));
+}
+
+#[test]
+fn unbounded_allocation_hits_the_memory_cap() {
+    let kind = failure_of("hog");
+    assert_eq!(kind, PluginErrorKind::MemoryCap { limit_mib: 64 });
+}
+
+#[test]
+fn nan_and_infinity_are_refused() {
+    assert_eq!(
+        failure_of("nan"),
+        PluginErrorKind::NonFinite {
+            channel: "right_elbow".into(),
+            frame: 0,
+            value: "NaN".into()
+        }
+    );
+    assert!(
+        matches!(failure_of("infinity"), PluginErrorKind::NonFinite { ref value, .. } if value == "inf")
+    );
+}
+
+#[test]
+fn wrong_shapes_are_refused() {
+    for (mode, needle) in [
+        (
+            "drop-channel",
+            "channels [\"right_elbow\"], expected [\"right_elbow\", \"neck\"]",
+        ),
+        ("rename-channel", "right_elbow_renamed"),
+        ("ragged", "channel `neck` has 5 frames, `right_elbow` has 6"),
+        ("change-rate", "frame rate 40 Hz instead of 20 Hz"),
+    ] {
+        let kind = failure_of(mode);
+        assert!(
+            matches!(kind, PluginErrorKind::BadShape(ref m) if m.contains(needle)),
+            "{mode}: {kind:?}"
+        );
+    }
+}
+
+#[test]
+fn a_plugin_error_message_is_passed_on() {
+    assert_eq!(
+        failure_of("error"),
+        PluginErrorKind::Refused("hostile plugin refuses on purpose".into())
+    );
+}
+
+#[test]
+fn the_message_names_the_plugin() {
+    let effects = effects_with_fixtures();
+    let run = effects.run(
+        &Chain {
+            stages: vec![hostile("spin")],
+        },
+        small_motion(),
+        None,
+    );
+    let text = run.failures[0].to_string();
+    assert!(
+        text.starts_with("plugin `hostile`: ran out of its fuel budget"),
+        "{text}"
+    );
+}
+
+#[test]
+fn limits_are_enforced_after_the_chain() {
+    let effects = effects_with_fixtures();
+    let robot = adverb::robot::RobotProfile::khr1();
+    let mut input = small_motion();
+    input.channels[1].samples[2] = 200.0; // the neck's limit is 150
+    let run = effects.run(
+        &Chain {
+            stages: vec![hostile("ok")],
+        },
+        input,
+        Some(&robot),
+    );
+    assert_eq!(run.motion.channels[1].samples[2], 150.0);
+    assert_eq!(run.clamped.clamped, vec![("neck".to_string(), 1)]);
+}

@@ -1,0 +1,47 @@
+//! Shared helpers for the integration tests.
+
+use std::path::PathBuf;
+
+use adverb::effects::{Effects, LoadOptions};
+use adverb::host::HostOptions;
+use adverb::{Channel, Motion};
+
+/// The repository's top folder.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// `../shared/data`, beside the checkout (as on the developers' machines and in CI).
+pub fn shared_data() -> PathBuf {
+    repo().parent().unwrap().join("shared").join("data")
+}
+
+/// The bundled effects plus the hostile fixture, compiled without a cache.
+pub fn effects_with_fixtures() -> Effects {
+    let options = LoadOptions {
+        spec_dirs: vec![repo().join("tests/fixtures/specs")],
+        host: HostOptions {
+            cache_dir: None,
+            ..HostOptions::default()
+        },
+        ..LoadOptions::default()
+    };
+    let (effects, errors) = Effects::load(&options);
+    assert!(errors.is_empty(), "load errors: {errors:?}");
+    effects
+}
+
+/// A small two-channel motion.
+pub fn small_motion() -> Motion {
+    Motion {
+        rate_hz: 20.0,
+        channels: vec![
+            Channel::new("right_elbow", vec![90.0, 60.0, 20.0, 60.0, 90.0]),
+            Channel::new("neck", vec![90.0, 85.0, 80.0, 85.0, 90.0]),
+        ],
+        speed: Some(vec![4, 3, 2, 3, 4]),
+    }
+}
