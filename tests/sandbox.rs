@@ -9,15 +9,9 @@ use crate::support::{effects_with_fixtures, small_motion};
 
 fn hostile(mode: &str) -> Stage {
     let effects = effects_with_fixtures();
-    let params = effects
-        .spec("hostile")
-        .unwrap()
-        .resolve([("mode", Value::Text(mode.into()))])
-        .unwrap();
-    Stage {
-        effect: "hostile".into(),
-        params,
-    }
+    let spec = effects.spec("hostile").unwrap();
+    let params = spec.resolve([("mode", Value::Text(mode.into()))]).unwrap();
+    Stage::new(spec, params).unwrap()
 }
 
 /// Runs `hostile(mode)` then `passthrough`, and returns the single failure.

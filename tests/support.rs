@@ -1,6 +1,7 @@
 //! Shared helpers for the integration tests.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use adverb::effects::{Effects, LoadOptions};
 use adverb::host::HostOptions;
@@ -19,19 +20,29 @@ pub fn shared_data() -> PathBuf {
     repo().parent().unwrap().join("shared").join("data")
 }
 
-/// The bundled effects plus the hostile fixture, compiled without a cache.
-pub fn effects_with_fixtures() -> Effects {
-    let options = LoadOptions {
-        spec_dirs: vec![repo().join("tests/fixtures/specs")],
-        host: HostOptions {
-            cache_dir: None,
-            ..HostOptions::default()
-        },
-        ..LoadOptions::default()
-    };
-    let (effects, errors) = Effects::load(&options);
-    assert!(errors.is_empty(), "load errors: {errors:?}");
-    effects
+/// A compile cache shared by every test in this run (tests that check the cache itself make
+/// their own), so each plugin is compiled once per run, not once per test.
+pub fn shared_cache() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| tempfile::tempdir().unwrap()).path()
+}
+
+/// The bundled effects plus the hostile fixture, loaded once for the whole run.
+pub fn effects_with_fixtures() -> &'static Effects {
+    static EFFECTS: OnceLock<Effects> = OnceLock::new();
+    EFFECTS.get_or_init(|| {
+        let options = LoadOptions {
+            spec_dirs: vec![repo().join("tests/fixtures/specs")],
+            host: HostOptions {
+                cache_dir: Some(shared_cache().to_path_buf()),
+                ..HostOptions::default()
+            },
+            ..LoadOptions::default()
+        };
+        let (effects, errors) = Effects::load(&options);
+        assert!(errors.is_empty(), "load errors: {errors:?}");
+        effects
+    })
 }
 
 /// A small two-channel motion.

@@ -9,6 +9,7 @@
 //! or from the command line (`--effect kb-interp steps=3`). Every parameter is checked against
 //! its effect's spec when the chain is built, before any plugin runs.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -18,7 +19,8 @@ use toml::Spanned;
 use crate::config::{self, ConfigError, ConfigErrorKind};
 use crate::effects::Effects;
 use crate::host::PluginError;
-use crate::robot::ClampReport;
+use crate::robot::{ClampReport, Posture, RobotProfile};
+use crate::spec::EffectSpec;
 use crate::{Motion, Params, Value};
 
 /// One stage: an effect and its fully resolved parameters.
@@ -28,6 +30,51 @@ pub struct Stage {
     pub effect: String,
     /// Every parameter of the effect's spec, defaults filled in.
     pub params: Params,
+    /// Postures named by `host_fills` parameters: (the float-list parameter to fill, posture).
+    /// Their offsets depend on the motion's channels, so they are filled when the stage runs.
+    pub postures: Vec<(String, Posture)>,
+}
+
+impl Stage {
+    /// A stage of `spec`'s effect with resolved `params`, loading any posture a `host_fills`
+    /// parameter names.
+    pub fn new(spec: &EffectSpec, params: Params) -> Result<Stage, ConfigError> {
+        let mut postures = Vec::new();
+        for p in &spec.params {
+            let (Some(target), Some(Value::Text(name))) = (&p.host_fills, params.get(&p.id)) else {
+                continue;
+            };
+            if !name.is_empty() {
+                postures.push((target.clone(), Posture::resolve(name)?));
+            }
+        }
+        Ok(Stage {
+            effect: spec.id.clone(),
+            params,
+            postures,
+        })
+    }
+
+    /// The parameters for a run on `motion`: posture offsets filled in for its channels.
+    pub fn params_for(
+        &self,
+        motion: &Motion,
+        robot: Option<&RobotProfile>,
+    ) -> Result<Cow<'_, Params>, String> {
+        if self.postures.is_empty() {
+            return Ok(Cow::Borrowed(&self.params));
+        }
+        let Some(robot) = robot else {
+            return Err(
+                "a posture needs a robot profile (its offsets are posture minus home)".into(),
+            );
+        };
+        let mut params = self.params.clone();
+        for (target, posture) in &self.postures {
+            params.set(target, Value::FloatList(posture.offsets(motion, robot)));
+        }
+        Ok(Cow::Owned(params))
+    }
 }
 
 /// An ordered list of stages.
@@ -108,7 +155,11 @@ impl Chain {
             let params = spec
                 .resolve(given)
                 .map_err(|e| ConfigError::new(path, line, e))?;
-            stages.push(Stage { effect: id, params });
+            let stage = Stage::new(spec, params).map_err(|e| ConfigError {
+                line: e.line.or(line),
+                ..e
+            })?;
+            stages.push(stage);
         }
         Ok(Chain { stages })
     }
@@ -153,9 +204,6 @@ impl Chain {
         let params = spec
             .resolve(given)
             .map_err(|e| ConfigError::new(&origin, None, e))?;
-        Ok(Stage {
-            effect: id.clone(),
-            params,
-        })
+        Stage::new(spec, params)
     }
 }

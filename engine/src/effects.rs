@@ -128,11 +128,21 @@ impl Effects {
             let Some(plugin) = self.get(&stage.effect) else {
                 failures.push(PluginError {
                     plugin: stage.effect.clone(),
-                    kind: PluginErrorKind::Refused("not loaded".into()),
+                    kind: PluginErrorKind::Params("the effect is not loaded".into()),
                 });
                 continue;
             };
-            match self.host.apply(plugin, &stage.params, &motion) {
+            let params = match stage.params_for(&motion, robot) {
+                Ok(params) => params,
+                Err(why) => {
+                    failures.push(PluginError {
+                        plugin: stage.effect.clone(),
+                        kind: PluginErrorKind::Params(why),
+                    });
+                    continue;
+                }
+            };
+            match self.host.apply(plugin, &params, &motion) {
                 Ok(out) => motion = out,
                 Err(e) => failures.push(e),
             }

@@ -117,6 +117,9 @@ pub enum PluginErrorKind {
         /// The cap, in MiB.
         limit_mib: usize,
     },
+    /// The host could not prepare the stage's parameters (e.g. a posture without a robot).
+    #[error("{0}")]
+    Params(String),
     /// The plugin returned an error message of its own.
     #[error("{0}")]
     Refused(String),

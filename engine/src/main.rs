@@ -321,7 +321,7 @@ fn print_effects(effects: &Effects) {
                 p.id,
                 p.kind.name(),
                 p.kind.range(),
-                p.default
+                p.kind.show(&p.default)
             );
             println!("    {:<14} {}", "", p.doc);
         }

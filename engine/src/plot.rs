@@ -99,7 +99,7 @@ pub fn plot(
         let mut chart = ChartBuilder::on(panel)
             .caption(name, ("sans-serif", 14))
             .margin(6)
-            .x_label_area_size(28)
+            .x_label_area_size(36)
             .y_label_area_size(50)
             .build_cartesian_2d(0.0..duration, (lo - pad)..(hi + pad))
             .map_err(|e| draw_err(&e))?;

@@ -37,6 +37,15 @@ pub enum ParamKind {
         min_len: usize,
         max_len: usize,
     },
+    /// A table of `(x, y)` points, x strictly ascending, each coordinate in its range, with
+    /// `min_len..=max_len` points. Written `[[x, y], …]` in TOML and `x:y,x:y` on the command
+    /// line; it reaches the plugin as the flat list `x0, y0, x1, y1, …`.
+    Points {
+        x: (f64, f64),
+        y: (f64, f64),
+        min_len: usize,
+        max_len: usize,
+    },
 }
 
 impl ParamKind {
@@ -49,14 +58,24 @@ impl ParamKind {
             ParamKind::Enum { .. } => "enum",
             ParamKind::Text => "text",
             ParamKind::FloatList { .. } => "float-list",
+            ParamKind::Points { .. } => "points",
         }
     }
 
     /// A short description of the allowed values, e.g. `-1..1` or `clamp|reflect`.
     pub fn range(&self) -> String {
         match self {
-            ParamKind::Float { min, max } => format!("{min}..{max}"),
-            ParamKind::Int { min, max } => format!("{min}..{max}"),
+            ParamKind::Float { min, max } => bounds(*min, *max),
+            ParamKind::Int { min, max } => {
+                let open = |x: i64| {
+                    if x == i64::MIN || x == i64::MAX {
+                        f64::INFINITY.copysign(x as f64)
+                    } else {
+                        x as f64
+                    }
+                };
+                bounds(open(*min), open(*max))
+            }
             ParamKind::Bool => "true|false".into(),
             ParamKind::Enum { values } => values.join("|"),
             ParamKind::Text => "text".into(),
@@ -66,14 +85,56 @@ impl ParamKind {
                 min_len,
                 max_len,
             } => {
-                let len = if *max_len == usize::MAX {
-                    format!("{min_len}+")
-                } else {
-                    format!("{min_len}..{max_len}")
-                };
-                format!("{len} items, each {min}..{max}")
+                format!(
+                    "{} items, each {}",
+                    lengths(*min_len, *max_len),
+                    bounds(*min, *max)
+                )
             }
+            ParamKind::Points {
+                x,
+                y,
+                min_len,
+                max_len,
+            } => format!(
+                "{} points (x ascending, x {}, y {})",
+                lengths(*min_len, *max_len),
+                bounds(x.0, x.1),
+                bounds(y.0, y.1)
+            ),
         }
+    }
+
+    /// A value of this kind as a person writes it on the command line (points as `x:y,x:y`).
+    pub fn show(&self, value: &Value) -> String {
+        match (self, value) {
+            (ParamKind::Points { .. }, Value::FloatList(flat)) => flat
+                .chunks(2)
+                .map(|p| format!("{}:{}", p[0], p.get(1).copied().unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+                .join(","),
+            (_, Value::Text(t)) if t.is_empty() => "\"\"".into(),
+            (_, Value::FloatList(xs)) if xs.is_empty() => "[]".into(),
+            _ => value.to_string(),
+        }
+    }
+}
+
+/// `min..max`, or `any` / `>= min` / `<= max` where a bound is open.
+fn bounds(min: f64, max: f64) -> String {
+    match (min.is_finite(), max.is_finite()) {
+        (true, true) => format!("{min}..{max}"),
+        (true, false) => format!(">= {min}"),
+        (false, true) => format!("<= {max}"),
+        (false, false) => "any".into(),
+    }
+}
+
+fn lengths(min: usize, max: usize) -> String {
+    if max == usize::MAX {
+        format!("{min}+")
+    } else {
+        format!("{min}..{max}")
     }
 }
 
@@ -90,6 +151,9 @@ pub struct ParamSpec {
     pub unit: String,
     /// One line saying what it does.
     pub doc: String,
+    /// For a `text` parameter naming a posture: the `float-list` parameter the host fills with
+    /// that posture's offsets (posture − home, per channel) before the plugin runs.
+    pub host_fills: Option<String>,
 }
 
 /// An effect's spec.
@@ -146,6 +210,11 @@ struct RawParam {
     values: Option<Vec<String>>,
     min_len: Option<usize>,
     max_len: Option<usize>,
+    x_min: Option<f64>,
+    x_max: Option<f64>,
+    y_min: Option<f64>,
+    y_max: Option<f64>,
+    host_fills: Option<String>,
     #[serde(default)]
     unit: String,
     doc: String,
@@ -198,8 +267,26 @@ impl EffectSpec {
                 ));
             }
             let param = build_param(p).map_err(|(key, msg)| invalid(line, &key, msg))?;
-            params.push(param);
+            params.push((line, param));
         }
+        for (line, p) in &params {
+            let Some(target) = &p.host_fills else {
+                continue;
+            };
+            let fills_a_list = params
+                .iter()
+                .any(|(_, t)| &t.id == target && matches!(t.kind, ParamKind::FloatList { .. }));
+            if !fills_a_list || p.kind != ParamKind::Text {
+                return Err(invalid(
+                    *line,
+                    &format!("param.{}.host_fills", p.id),
+                    format!(
+                        "must be on a text parameter and name a float-list parameter of this spec (`{target}` is not one)"
+                    ),
+                ));
+            }
+        }
+        let params = params.into_iter().map(|(_, p)| p).collect();
         Ok(EffectSpec {
             id: raw.id,
             name: raw.name,
@@ -352,34 +439,52 @@ impl EffectSpec {
 
 fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
     let key = |k: &str| format!("param.{}.{k}", p.id);
-    let no = |k: &str, present: bool| {
-        if present {
-            Err((key(k), format!("not allowed for a {} parameter", p.kind)))
-        } else {
-            Ok(())
-        }
+    let refuse = |k: &str, present: bool| match present {
+        true => Err((key(k), format!("not allowed for a {} parameter", p.kind))),
+        false => Ok(()),
     };
-    let bounds = || -> Result<(f64, f64), (String, String)> {
-        let (min, max) = (
-            p.min.unwrap_or(f64::NEG_INFINITY),
-            p.max.unwrap_or(f64::INFINITY),
-        );
+    let range = |lo: Option<f64>, hi: Option<f64>, name: &str| {
+        let (min, max) = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
         if min > max || min.is_nan() || max.is_nan() {
-            return Err((key("min"), format!("min {min} is above max {max}")));
+            return Err((
+                key(name),
+                format!("{name} {min} is above the maximum {max}"),
+            ));
         }
         Ok((min, max))
     };
-    let kind = match p.kind.as_str() {
+    let lens = || {
+        let (min_len, max_len) = (p.min_len.unwrap_or(0), p.max_len.unwrap_or(usize::MAX));
+        if min_len > max_len {
+            return Err((
+                key("min_len"),
+                format!("min_len {min_len} is above max_len {max_len}"),
+            ));
+        }
+        Ok((min_len, max_len))
+    };
+    let kind_name = p.kind.as_str();
+    let has_bounds = p.min.is_some() || p.max.is_some();
+    let has_lens = p.min_len.is_some() || p.max_len.is_some();
+    let has_xy = p.x_min.is_some() || p.x_max.is_some() || p.y_min.is_some() || p.y_max.is_some();
+    refuse(
+        "min",
+        has_bounds && !matches!(kind_name, "float" | "int" | "float-list"),
+    )?;
+    refuse(
+        "min_len",
+        has_lens && !matches!(kind_name, "float-list" | "points"),
+    )?;
+    refuse("x_min", has_xy && kind_name != "points")?;
+    refuse("values", p.values.is_some() && kind_name != "enum")?;
+    refuse("host_fills", p.host_fills.is_some() && kind_name != "text")?;
+    let kind = match kind_name {
         "float" => {
-            no("values", p.values.is_some())?;
-            no("min_len", p.min_len.is_some() || p.max_len.is_some())?;
-            let (min, max) = bounds()?;
+            let (min, max) = range(p.min, p.max, "min")?;
             ParamKind::Float { min, max }
         }
         "int" => {
-            no("values", p.values.is_some())?;
-            no("min_len", p.min_len.is_some() || p.max_len.is_some())?;
-            let (min, max) = bounds()?;
+            let (min, max) = range(p.min, p.max, "min")?;
             let whole = |x: f64| x.is_infinite() || x.fract() == 0.0;
             if !whole(min) || !whole(max) {
                 return Err((
@@ -392,19 +497,9 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
                 max: max.min(i64::MAX as f64) as i64,
             }
         }
-        "bool" | "text" => {
-            no("min", p.min.is_some() || p.max.is_some())?;
-            no("values", p.values.is_some())?;
-            no("min_len", p.min_len.is_some() || p.max_len.is_some())?;
-            if p.kind == "bool" {
-                ParamKind::Bool
-            } else {
-                ParamKind::Text
-            }
-        }
+        "bool" => ParamKind::Bool,
+        "text" => ParamKind::Text,
         "enum" => {
-            no("min", p.min.is_some() || p.max.is_some())?;
-            no("min_len", p.min_len.is_some() || p.max_len.is_some())?;
             let values = p.values.clone().unwrap_or_default();
             if values.is_empty() {
                 return Err((
@@ -415,15 +510,8 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
             ParamKind::Enum { values }
         }
         "float-list" => {
-            no("values", p.values.is_some())?;
-            let (min, max) = bounds()?;
-            let (min_len, max_len) = (p.min_len.unwrap_or(0), p.max_len.unwrap_or(usize::MAX));
-            if min_len > max_len {
-                return Err((
-                    key("min_len"),
-                    format!("min_len {min_len} is above max_len {max_len}"),
-                ));
-            }
+            let (min, max) = range(p.min, p.max, "min")?;
+            let (min_len, max_len) = lens()?;
             ParamKind::FloatList {
                 min,
                 max,
@@ -431,10 +519,25 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
                 max_len,
             }
         }
+        "points" => {
+            let (min_len, max_len) = lens()?;
+            let (x, y) = (
+                range(p.x_min, p.x_max, "x_min")?,
+                range(p.y_min, p.y_max, "y_min")?,
+            );
+            ParamKind::Points {
+                x,
+                y,
+                min_len,
+                max_len,
+            }
+        }
         other => {
             return Err((
                 key("type"),
-                format!("`{other}` is not a type (float, int, bool, enum, text, float-list)"),
+                format!(
+                    "`{other}` is not a type (float, int, bool, enum, text, float-list, points)"
+                ),
             ));
         }
     };
@@ -454,6 +557,7 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
         default,
         unit: p.unit,
         doc: p.doc,
+        host_fills: p.host_fills,
     })
 }
 
@@ -470,10 +574,26 @@ fn from_toml(kind: &ParamKind, v: &toml::Value) -> Option<Value> {
             .map(real)
             .collect::<Option<Vec<f64>>>()
             .map(Value::FloatList),
+        ParamKind::Points { .. } => {
+            let mut flat = Vec::new();
+            for point in v.as_array()? {
+                match point.as_array()?.as_slice() {
+                    [x, y] => flat.extend([real(x)?, real(y)?]),
+                    _ => return None,
+                }
+            }
+            Some(Value::FloatList(flat))
+        }
     }
 }
 
 fn parse_text(kind: &ParamKind, text: &str) -> Option<Value> {
+    let reals = |items: &mut dyn Iterator<Item = &str>| {
+        items
+            .map(|x| x.trim().parse().ok())
+            .collect::<Option<Vec<f64>>>()
+            .map(Value::FloatList)
+    };
     match kind {
         ParamKind::Float { .. } => text.parse().ok().map(Value::Float),
         ParamKind::Int { .. } => text.parse().ok().map(Value::Int),
@@ -483,50 +603,46 @@ fn parse_text(kind: &ParamKind, text: &str) -> Option<Value> {
             _ => None,
         },
         ParamKind::Enum { .. } | ParamKind::Text => Some(Value::Text(text.to_string())),
-        ParamKind::FloatList { .. } if text.is_empty() => Some(Value::FloatList(Vec::new())),
-        ParamKind::FloatList { .. } => text
-            .split(',')
-            .map(|x| x.trim().parse().ok())
-            .collect::<Option<Vec<f64>>>()
-            .map(Value::FloatList),
+        ParamKind::FloatList { .. } | ParamKind::Points { .. } if text.is_empty() => {
+            Some(Value::FloatList(Vec::new()))
+        }
+        ParamKind::FloatList { .. } => reals(&mut text.split(',')),
+        ParamKind::Points { .. } => {
+            let pairs: Option<Vec<(&str, &str)>> =
+                text.split(',').map(|p| p.split_once(':')).collect();
+            reals(&mut pairs?.into_iter().flat_map(|(x, y)| [x, y]))
+        }
     }
 }
 
 /// Checks a value of the right type against the kind's range, choices and length.
 fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
-    let in_range = |x: f64, min: f64, max: f64| {
-        if x.is_finite() && (min..=max).contains(&x) {
-            Ok(())
-        } else {
-            Err(ParamErrorKind::OutOfRange {
-                value: x.to_string(),
-                range: kind.range(),
-            })
-        }
+    let out_of_range = |x: &dyn fmt::Display| ParamErrorKind::OutOfRange {
+        value: x.to_string(),
+        range: kind.range(),
+    };
+    let in_range = |x: f64, (min, max): (f64, f64)| match x.is_finite() && (min..=max).contains(&x)
+    {
+        true => Ok(()),
+        false => Err(out_of_range(&x)),
+    };
+    let length = |len: usize, min: usize, max: usize| match (min..=max).contains(&len) {
+        true => Ok(()),
+        false => Err(ParamErrorKind::ListLength {
+            len,
+            range: kind.range(),
+        }),
     };
     match (kind, value) {
-        (ParamKind::Float { min, max }, Value::Float(x)) => in_range(*x, *min, *max),
-        (ParamKind::Int { min, max }, Value::Int(x)) => {
-            if (min..=max).contains(&x) {
-                Ok(())
-            } else {
-                Err(ParamErrorKind::OutOfRange {
-                    value: x.to_string(),
-                    range: kind.range(),
-                })
-            }
-        }
+        (ParamKind::Float { min, max }, Value::Float(x)) => in_range(*x, (*min, *max)),
+        (ParamKind::Int { min, max }, Value::Int(x)) if (min..=max).contains(&x) => Ok(()),
+        (ParamKind::Int { .. }, Value::Int(x)) => Err(out_of_range(x)),
         (ParamKind::Bool, Value::Bool(_)) | (ParamKind::Text, Value::Text(_)) => Ok(()),
-        (ParamKind::Enum { values }, Value::Text(x)) => {
-            if values.contains(x) {
-                Ok(())
-            } else {
-                Err(ParamErrorKind::NotAChoice {
-                    value: x.clone(),
-                    choices: values.join(", "),
-                })
-            }
-        }
+        (ParamKind::Enum { values }, Value::Text(x)) if values.contains(x) => Ok(()),
+        (ParamKind::Enum { values }, Value::Text(x)) => Err(ParamErrorKind::NotAChoice {
+            value: x.clone(),
+            choices: values.join(", "),
+        }),
         (
             ParamKind::FloatList {
                 min,
@@ -536,13 +652,35 @@ fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
             },
             Value::FloatList(xs),
         ) => {
-            if !(min_len..=max_len).contains(&&xs.len()) {
-                return Err(ParamErrorKind::ListLength {
-                    len: xs.len(),
-                    range: kind.range(),
+            length(xs.len(), *min_len, *max_len)?;
+            xs.iter().try_for_each(|x| in_range(*x, (*min, *max)))
+        }
+        (
+            ParamKind::Points {
+                x,
+                y,
+                min_len,
+                max_len,
+            },
+            Value::FloatList(flat),
+        ) => {
+            if flat.len() % 2 != 0 {
+                return Err(ParamErrorKind::WrongType {
+                    expected: "points".into(),
+                    found: "an odd count of numbers".into(),
                 });
             }
-            xs.iter().try_for_each(|x| in_range(*x, *min, *max))
+            length(flat.len() / 2, *min_len, *max_len)?;
+            for (i, p) in flat.chunks(2).enumerate() {
+                in_range(p[0], *x)?;
+                in_range(p[1], *y)?;
+                if i > 0 && !(flat[2 * i - 2] < p[0]) {
+                    return Err(ParamErrorKind::NotAscending {
+                        at: p[0].to_string(),
+                    });
+                }
+            }
+            Ok(())
         }
         (kind, value) => Err(ParamErrorKind::WrongType {
             expected: kind.name().into(),
@@ -596,6 +734,12 @@ pub enum ParamErrorKind {
         value: String,
         /// The allowed values.
         choices: String,
+    },
+    /// Points whose x values do not ascend strictly.
+    #[error("the points' x values must ascend strictly (at x = {at})")]
+    NotAscending {
+        /// The first x that does not.
+        at: String,
     },
     /// A list with too few or too many items.
     #[error("{len} items given, allowed: {range}")]
@@ -767,7 +911,7 @@ mod tests {
         let e = err(
             "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 1\nmin = 2\nmax = 1\ndoc = \"\"\n",
         );
-        assert!(e.to_string().contains("min 2 is above max 1"));
+        assert!(e.to_string().contains("min 2 is above the maximum 1"));
         let e = err(
             "[[param]]\nid = \"x\"\ntype = \"float-list\"\ndefault = [1]\nmin_len = 2\ndoc = \"\"\n",
         );

@@ -29,9 +29,11 @@ extern crate self as adverb_plugin;
 
 mod motion;
 mod params;
+pub mod table;
 
 pub use motion::{Channel, Motion};
 pub use params::{Params, Value};
+pub use table::PiecewiseLinear;
 
 /// The version of the WIT contract (`plugins/wit/v0.1.0/effect.wit`) this SDK implements.
 pub const API_VERSION: &str = "0.1.0";

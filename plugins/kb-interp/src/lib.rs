@@ -1,0 +1,133 @@
+//! `kb-interp`: Kochanek-Bartels (TCB) spline interpolation between keyframes.
+//!
+//! Inserts `steps` frames between each pair of keyframes along a Hermite curve whose tangents
+//! are shaped by tension, continuity and bias (the thesis, section 9.1.1.1; exact contract in
+//! EFFECTS.md). The frame rate is kept, so the motion lasts `steps + 1` times longer, unless
+//! `keep_duration` raises the rate instead.
+
+use adverb_plugin::{Motion, Params};
+
+/// The TCB shape parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct Tcb {
+    /// Tension t: -1 loose/overshooting .. 1 tight.
+    pub tension: f32,
+    /// Continuity c: -1 sharp corners .. 1 inverted corners.
+    pub continuity: f32,
+    /// Bias b: negative leads (anticipation), positive lags (follow-through).
+    pub bias: f32,
+}
+
+/// Interpolates one channel: `(n-1)(steps+1)+1` samples for `n >= 2`, the input otherwise.
+pub fn interpolate(p: &[f32], steps: usize, tcb: Tcb) -> Vec<f32> {
+    let n = p.len();
+    if n < 2 {
+        return p.to_vec();
+    }
+    let Tcb {
+        tension: t,
+        continuity: c,
+        bias: b,
+    } = tcb;
+    // Tangent weights (thesis 9.1.1.1): incoming and outgoing differences.
+    let a1 = (1.0 - t) * (1.0 - c) * (1.0 + b) / 2.0;
+    let b1 = (1.0 - t) * (1.0 + c) * (1.0 - b) / 2.0;
+    let a2 = (1.0 - t) * (1.0 + c) * (1.0 + b) / 2.0;
+    let b2 = (1.0 - t) * (1.0 - c) * (1.0 - b) / 2.0;
+    // The Hermite basis depends only on k: compute it once.
+    let per = steps + 1;
+    let basis: Vec<[f32; 4]> = (0..per)
+        .map(|k| {
+            let s = k as f32 / per as f32;
+            let (s2, s3) = (s * s, s * s * s);
+            [
+                2.0 * s3 - 3.0 * s2 + 1.0,
+                -2.0 * s3 + 3.0 * s2,
+                s3 - 2.0 * s2 + s,
+                s3 - s2,
+            ]
+        })
+        .collect();
+    let at = |i: isize| p[i.clamp(0, n as isize - 1) as usize];
+    let mut out = Vec::with_capacity((n - 1) * per + 1);
+    for i in 0..n - 1 {
+        let i = i as isize;
+        let (prev, p0, p1, next) = (at(i - 1), at(i), at(i + 1), at(i + 2));
+        let t1 = a1 * (p0 - prev) + b1 * (p1 - p0);
+        let t2 = a2 * (p1 - p0) + b2 * (next - p1);
+        out.extend(
+            basis
+                .iter()
+                .map(|h| h[0] * p0 + h[1] * p1 + h[2] * t1 + h[3] * t2),
+        );
+    }
+    out.push(p[n - 1]);
+    out
+}
+
+/// The effect: every channel interpolated; each in-between frame takes the speed byte of the
+/// keyframe it leaves.
+pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
+    let steps = usize::try_from(params.int("steps")?).map_err(|_| "steps must be >= 0")?;
+    let tcb = Tcb {
+        tension: params.float("tension")? as f32,
+        continuity: params.float("continuity")? as f32,
+        bias: params.float("bias")? as f32,
+    };
+    let frames = motion.frames();
+    if frames < 2 {
+        return Ok(motion);
+    }
+    for channel in &mut motion.channels {
+        channel.samples = interpolate(&channel.samples, steps, tcb);
+    }
+    if let Some(speed) = &mut motion.speed {
+        let last = speed[frames - 1];
+        let mut expanded: Vec<u8> = speed[..frames - 1]
+            .iter()
+            .flat_map(|&s| std::iter::repeat_n(s, steps + 1))
+            .collect();
+        expanded.push(last);
+        *speed = expanded;
+    }
+    if params.bool("keep_duration")? {
+        motion.rate_hz *= (steps + 1) as f64;
+    }
+    Ok(motion)
+}
+
+adverb_plugin::export_effect! {
+    apply: apply,
+    spec: include_str!("../../../effect-specs/kb-interp.toml"),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PLAIN: Tcb = Tcb {
+        tension: 0.0,
+        continuity: 0.0,
+        bias: 0.0,
+    };
+
+    #[test]
+    fn keeps_keyframes_and_has_the_thesis_length() {
+        // Thesis figure 9.5: 5 keyframes, steps 7 -> 33 frames.
+        let out = interpolate(&[0.0, 10.0, 5.0, 20.0, 0.0], 7, PLAIN);
+        assert_eq!(out.len(), 33);
+        // Table 10.1: keyframes stay at indices 0, 4, 8, 12 with steps 3.
+        let out = interpolate(&[10.0, 20.0, 15.0, 25.0], 3, PLAIN);
+        assert_eq!(out.len(), 13);
+        for (i, key) in [(0, 10.0), (4, 20.0), (8, 15.0), (12, 25.0)] {
+            assert!((out[i] - key).abs() < 1e-5, "{i}: {}", out[i]);
+        }
+    }
+
+    #[test]
+    fn midpoint_by_hand() {
+        // P = [0, 10], ends duplicated: T1 = 0.5*(0) + 0.5*(10) = 5, T2 = 0.5*10 + 0.5*0 = 5.
+        // s = 1/2: h1 = 1/2, h2 = 1/2, h3 = 1/8, h4 = -1/8 -> 5 + 5/8 - 5/8 = 5.
+        assert_eq!(interpolate(&[0.0, 10.0], 1, PLAIN), vec![0.0, 5.0, 10.0]);
+    }
+}

@@ -1,0 +1,33 @@
+//! `posture`: posture superposition — a constant offset per joint, added to every frame.
+//!
+//! The physical state (tired: slouch; energetic: upright) shows in every motion. The host turns
+//! a posture name (`posture = "tired"`) into `offsets` (posture angle − home angle per joint);
+//! the plugin adds `weight · offset` to each channel.
+
+use adverb_plugin::{Motion, Params};
+
+/// The effect.
+pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
+    let offsets = params.float_list("offsets")?;
+    let weight = params.float("weight")?;
+    if offsets.is_empty() {
+        return Ok(motion);
+    }
+    if offsets.len() != motion.channels.len() {
+        return Err(format!(
+            "{} offsets given for {} channels (one per channel, in order)",
+            offsets.len(),
+            motion.channels.len()
+        ));
+    }
+    for (channel, offset) in motion.channels.iter_mut().zip(offsets) {
+        let add = (weight * offset) as f32;
+        channel.samples.iter_mut().for_each(|s| *s += add);
+    }
+    Ok(motion)
+}
+
+adverb_plugin::export_effect! {
+    apply: apply,
+    spec: include_str!("../../../effect-specs/posture.toml"),
+}

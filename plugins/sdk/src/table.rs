@@ -1,0 +1,79 @@
+//! Piecewise-linear functions given as points, the form every table parameter takes.
+
+/// A piecewise-linear function through `(x, y)` points with strictly ascending x, held constant
+/// beyond the first and last point.
+///
+/// A `points` parameter arrives as a flat list `x0, y0, x1, y1, …` (the host has already checked
+/// that x ascends and that the values lie in range); [`PiecewiseLinear::from_flat`] reads it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PiecewiseLinear {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+}
+
+impl PiecewiseLinear {
+    /// From a flat `x0, y0, x1, y1, …` list. Errors on an odd length, no points, or x not
+    /// strictly ascending.
+    pub fn from_flat(flat: &[f64]) -> Result<Self, String> {
+        if flat.len() % 2 != 0 || flat.is_empty() {
+            return Err(format!(
+                "a table needs (x, y) pairs, got {} numbers",
+                flat.len()
+            ));
+        }
+        let (xs, ys): (Vec<f64>, Vec<f64>) = flat.chunks(2).map(|p| (p[0], p[1])).unzip();
+        if xs.windows(2).any(|w| !(w[0] < w[1])) {
+            return Err("table x values must ascend strictly".into());
+        }
+        Ok(PiecewiseLinear { xs, ys })
+    }
+
+    /// The points' x values.
+    pub fn xs(&self) -> &[f64] {
+        &self.xs
+    }
+
+    /// The points' y values.
+    pub fn ys(&self) -> &[f64] {
+        &self.ys
+    }
+
+    /// The function's value at `x`.
+    pub fn eval(&self, x: f64) -> f64 {
+        let (xs, ys) = (&self.xs, &self.ys);
+        let last = xs.len() - 1;
+        if x <= xs[0] {
+            return ys[0];
+        }
+        if x >= xs[last] {
+            return ys[last];
+        }
+        // First point right of x; x lies strictly inside (xs[0], xs[last]).
+        let j = xs.partition_point(|&p| p <= x);
+        let (x0, x1, y0, y1) = (xs[j - 1], xs[j], ys[j - 1], ys[j]);
+        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_and_holds_the_ends() {
+        let f = PiecewiseLinear::from_flat(&[-1.0, -2.0, 0.0, 0.0, 1.0, 4.0]).unwrap();
+        assert_eq!(f.eval(-5.0), -2.0);
+        assert_eq!(f.eval(-0.5), -1.0);
+        assert_eq!(f.eval(0.0), 0.0);
+        assert_eq!(f.eval(0.25), 1.0);
+        assert_eq!(f.eval(1.0), 4.0);
+        assert_eq!(f.eval(9.0), 4.0);
+    }
+
+    #[test]
+    fn rejects_bad_tables() {
+        assert!(PiecewiseLinear::from_flat(&[]).is_err());
+        assert!(PiecewiseLinear::from_flat(&[0.0, 1.0, 2.0]).is_err());
+        assert!(PiecewiseLinear::from_flat(&[0.0, 1.0, 0.0, 2.0]).is_err());
+    }
+}

@@ -1,0 +1,65 @@
+//! `timewarp`: a true time-domain edit — slow down here, hurry there, same overall length.
+//!
+//! A piecewise-linear warp maps normalised output time u to normalised input time W(u); output
+//! frame i reads the input at W(i/(n−1))·(n−1), linearly interpolated. The identity table
+//! changes nothing; W must not run backwards.
+
+use adverb_plugin::{Motion, Params, PiecewiseLinear};
+
+/// The input position (in frames) each output frame reads.
+pub fn positions(n: usize, warp: &PiecewiseLinear) -> Vec<f64> {
+    let last = n.saturating_sub(1) as f64;
+    (0..n)
+        .map(|i| {
+            if n == 1 {
+                0.0
+            } else {
+                (warp.eval(i as f64 / last) * last).clamp(0.0, last)
+            }
+        })
+        .collect()
+}
+
+fn sample_at(p: &[f32], x: f64) -> f32 {
+    let i = x.floor() as usize;
+    if i + 1 >= p.len() {
+        return p[p.len() - 1];
+    }
+    let frac = (x - i as f64) as f32;
+    p[i] + frac * (p[i + 1] - p[i])
+}
+
+/// The effect.
+pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
+    let warp = PiecewiseLinear::from_flat(&params.float_list("table")?)?;
+    if warp.ys().windows(2).any(|w| w[1] < w[0]) {
+        return Err("the warp table runs backwards: its input times must not decrease".into());
+    }
+    let xs = positions(motion.frames(), &warp);
+    for channel in &mut motion.channels {
+        channel.samples = xs.iter().map(|&x| sample_at(&channel.samples, x)).collect();
+    }
+    if let Some(speed) = &mut motion.speed {
+        *speed = xs.iter().map(|&x| speed[x.floor() as usize]).collect();
+    }
+    Ok(motion)
+}
+
+adverb_plugin::export_effect! {
+    apply: apply,
+    spec: include_str!("../../../effect-specs/timewarp.toml"),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identity_and_a_slow_start() {
+        let id = PiecewiseLinear::from_flat(&[0.0, 0.0, 1.0, 1.0]).unwrap();
+        assert_eq!(positions(5, &id), vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+        // First half of the output covers the first quarter of the input.
+        let slow = PiecewiseLinear::from_flat(&[0.0, 0.0, 0.5, 0.25, 1.0, 1.0]).unwrap();
+        assert_eq!(positions(5, &slow), vec![0.0, 0.5, 1.0, 2.5, 4.0]);
+    }
+}

@@ -1,0 +1,151 @@
+//! `waveshape`: shaping a joint's signal through a piecewise-linear function.
+//!
+//! - `transfer` (Bruderlin-Williams): each sample, normalised to the channel's range, goes
+//!   through the table — caps, exaggerates or compresses the range of motion.
+//! - `add` (the thesis's superposition): the table, read over normalised time, is added
+//!   (scaled by the half-range) — envelopes and undulations at the start, middle or end.
+//! - `gain`: the table over time scales the excursion from the mean — a time-varying range.
+//!
+//! `mix` blends the shaped signal with the original. Presets (`sine`, `bell`) expand to
+//! tables. Contract: EFFECTS.md.
+
+use adverb_plugin::{Motion, Params, PiecewiseLinear};
+
+/// How many points a preset's table has.
+const PRESET_POINTS: usize = 65;
+
+/// How the table is applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Table over the normalised value.
+    Transfer,
+    /// Table over normalised time, added.
+    Add,
+    /// Table over normalised time, scaling the excursion from the mean.
+    Gain,
+}
+
+/// Shapes one channel; `mix` 1 gives the shaped signal, 0 the input.
+pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
+    let n = p.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let (lo, hi) = p
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &s| {
+            (lo.min(s.into()), hi.max(s.into()))
+        });
+    let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0);
+    let mean = p.iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64;
+    let tau = |i: usize| {
+        if n == 1 {
+            0.0
+        } else {
+            i as f64 / (n - 1) as f64
+        }
+    };
+    p.iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            let s = f64::from(s);
+            let shaped = match mode {
+                Mode::Transfer if half == 0.0 => s,
+                Mode::Transfer => mid + half * f.eval((s - mid) / half),
+                Mode::Add => s + half * f.eval(tau(i)),
+                Mode::Gain => mean + (s - mean) * (1.0 + f.eval(tau(i))),
+            };
+            (s + mix * (shaped - s)) as f32
+        })
+        .collect()
+}
+
+/// A preset's table over normalised time [0, 1].
+pub fn preset(name: &str, params: &Params) -> Result<Option<PiecewiseLinear>, String> {
+    let amplitude = params.float("amplitude")?;
+    let curve: Box<dyn Fn(f64) -> f64> = match name {
+        "none" => return Ok(None),
+        "sine" => {
+            let cycles = params.float("cycles")?;
+            Box::new(move |x| amplitude * (std::f64::consts::TAU * cycles * x).sin())
+        }
+        "bell" => {
+            let (center, width) = (params.float("center")?, params.float("width")?);
+            Box::new(move |x| amplitude * (-0.5 * ((x - center) / width).powi(2)).exp())
+        }
+        other => return Err(format!("unknown preset `{other}`")),
+    };
+    let flat: Vec<f64> = (0..PRESET_POINTS)
+        .flat_map(|i| {
+            let x = i as f64 / (PRESET_POINTS - 1) as f64;
+            [x, curve(x)]
+        })
+        .collect();
+    PiecewiseLinear::from_flat(&flat).map(Some)
+}
+
+/// The effect.
+pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
+    let mode = match params.text("mode")?.as_str() {
+        "transfer" => Mode::Transfer,
+        "add" => Mode::Add,
+        "gain" => Mode::Gain,
+        other => return Err(format!("mode `{other}` is not transfer, add or gain")),
+    };
+    let table = match preset(&params.text("preset")?, params)? {
+        Some(table) => table,
+        None => PiecewiseLinear::from_flat(&params.float_list("table")?)?,
+    };
+    let mix = params.float("mix")?;
+    for channel in &mut motion.channels {
+        channel.samples = shape(&channel.samples, mode, &table, mix);
+    }
+    Ok(motion)
+}
+
+adverb_plugin::export_effect! {
+    apply: apply,
+    spec: include_str!("../../../effect-specs/waveshape.toml"),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn identity() -> PiecewiseLinear {
+        PiecewiseLinear::from_flat(&[-1.0, -1.0, 1.0, 1.0]).unwrap()
+    }
+
+    #[test]
+    fn identity_transfer_changes_nothing() {
+        let p = [10.0, 30.0, 20.0, 50.0];
+        assert_eq!(shape(&p, Mode::Transfer, &identity(), 1.0), p.to_vec());
+    }
+
+    #[test]
+    fn a_flat_table_caps_the_range() {
+        // lo 0, hi 100: mid 50, half 50. Table flat beyond ±0.6 -> values capped to 20..80.
+        let cap = PiecewiseLinear::from_flat(&[-0.6, -0.6, 0.6, 0.6]).unwrap();
+        assert_eq!(
+            shape(&[0.0, 50.0, 100.0, 60.0], Mode::Transfer, &cap, 1.0),
+            vec![20.0, 50.0, 80.0, 60.0]
+        );
+        assert_eq!(
+            shape(&[0.0, 100.0], Mode::Transfer, &cap, 0.5),
+            vec![10.0, 90.0]
+        );
+    }
+
+    #[test]
+    fn add_and_gain_work_over_time() {
+        // half = 5; the table ramps 0 -> 1 over time: add 0, 2.5, 5.
+        let ramp = PiecewiseLinear::from_flat(&[0.0, 0.0, 1.0, 1.0]).unwrap();
+        assert_eq!(
+            shape(&[0.0, 10.0, 0.0], Mode::Add, &ramp, 1.0),
+            vec![0.0, 12.5, 5.0]
+        );
+        // mean 10/3; gain 1 + tau.
+        let g = shape(&[0.0, 10.0, 0.0], Mode::Gain, &ramp, 1.0);
+        assert!((g[1] - (10.0 / 3.0 + (20.0 / 3.0) * 1.5) as f32).abs() < 1e-5);
+    }
+}
