@@ -103,7 +103,6 @@ fn a_failing_stage_is_a_warning_with_the_plugin_name_and_exit_2() {
 
 #[test]
 fn effects_lists_every_spec() {
-    let dir = tempfile::tempdir().unwrap();
     let o = adverb(&["effects"]);
     assert!(o.status.success());
     let listing = text(&o.stdout);
@@ -161,7 +160,6 @@ fn plot_writes_an_svg_with_one_panel_per_channel() {
 
 #[test]
 fn golden_prints_a_line_per_case_and_a_summary() {
-    let dir = tempfile::tempdir().unwrap();
     let o = adverb(&["golden"]);
     let stdout = text(&o.stdout);
     assert!(o.status.success(), "{stdout}{}", text(&o.stderr));

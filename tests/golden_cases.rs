@@ -7,7 +7,7 @@ use crate::support::{effects_with_fixtures, repo};
 #[test]
 fn every_golden_case_passes() {
     let effects = effects_with_fixtures();
-    let summary = golden::run_all(&effects, &repo().join("tests/golden"), |_| {}).unwrap();
+    let summary = golden::run_all(effects, &repo().join("tests/golden"), |_| {}).unwrap();
     let failures: Vec<String> = summary
         .cases
         .iter()
@@ -25,7 +25,7 @@ fn every_golden_case_passes() {
 fn a_wrong_expected_value_fails_with_a_readable_report() {
     let effects = effects_with_fixtures();
     let summary = golden::run_all(
-        &effects,
+        effects,
         &repo().join("tests/fixtures/golden-failing"),
         |_| {},
     )
@@ -50,7 +50,7 @@ fn a_case_without_source_fails() {
     )
     .unwrap();
     let effects = effects_with_fixtures();
-    let err = golden::run_case(&effects, &case).unwrap_err();
+    let err = golden::run_case(effects, &case).unwrap_err();
     assert!(err.contains("SOURCE.md is missing"), "{err}");
 }
 
@@ -72,10 +72,10 @@ fn expect_error_cases_pass_only_on_that_error() {
         chain("error", "refuses on purpose"),
     )
     .unwrap();
-    assert_eq!(golden::run_case(&effects, &case), Ok(()));
+    assert_eq!(golden::run_case(effects, &case), Ok(()));
     std::fs::write(case.join("chain.toml"), chain("ok", "refuses on purpose")).unwrap();
     assert!(
-        golden::run_case(&effects, &case)
+        golden::run_case(effects, &case)
             .unwrap_err()
             .contains("every stage succeeded")
     );

@@ -17,7 +17,7 @@ fn hostile(mode: &str) -> Stage {
 /// Runs `hostile(mode)` then `passthrough`, and returns the single failure.
 fn failure_of(mode: &str) -> PluginErrorKind {
     let effects = effects_with_fixtures();
-    let passthrough = Chain::stage_from_args(&["passthrough".to_string()], &effects).unwrap();
+    let passthrough = Chain::stage_from_args(&["passthrough".to_string()], effects).unwrap();
     let chain = Chain {
         stages: vec![hostile(mode), passthrough],
     };

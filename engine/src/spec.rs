@@ -674,7 +674,7 @@ fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
             for (i, p) in flat.chunks(2).enumerate() {
                 in_range(p[0], *x)?;
                 in_range(p[1], *y)?;
-                if i > 0 && !(flat[2 * i - 2] < p[0]) {
+                if i > 0 && flat[2 * i - 2] >= p[0] {
                     return Err(ParamErrorKind::NotAscending {
                         at: p[0].to_string(),
                     });

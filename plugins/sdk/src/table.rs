@@ -15,14 +15,17 @@ impl PiecewiseLinear {
     /// From a flat `x0, y0, x1, y1, …` list. Errors on an odd length, no points, or x not
     /// strictly ascending.
     pub fn from_flat(flat: &[f64]) -> Result<Self, String> {
-        if flat.len() % 2 != 0 || flat.is_empty() {
+        if !flat.len().is_multiple_of(2) || flat.is_empty() {
             return Err(format!(
                 "a table needs (x, y) pairs, got {} numbers",
                 flat.len()
             ));
         }
         let (xs, ys): (Vec<f64>, Vec<f64>) = flat.chunks(2).map(|p| (p[0], p[1])).unzip();
-        if xs.windows(2).any(|w| !(w[0] < w[1])) {
+        if xs
+            .windows(2)
+            .any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+        {
             return Err("table x values must ascend strictly".into());
         }
         Ok(PiecewiseLinear { xs, ys })
