@@ -5,6 +5,7 @@
 //! | `sandbox` | every hostile plugin is caught, named and survived |
 //! | `loading` | spec/plugin agreement, the compile cache, bad wasm |
 //! | `formats` | H2H, .scr and BVH (the real files in ../shared/data/bvh) convert without loss |
+//! | `generic` | every effect: defaults in range, deterministic, the promised shape |
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
 //! | `cli` | the `adverb` command's stable forms |
 
@@ -12,6 +13,7 @@ mod support;
 
 mod cli;
 mod formats;
+mod generic;
 mod golden_cases;
 mod loading;
 mod sandbox;
