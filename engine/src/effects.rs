@@ -142,9 +142,8 @@ impl Effects {
                     continue;
                 }
             };
-            match self.host.apply(plugin, &params, &motion) {
-                Ok(out) => motion = out,
-                Err(e) => failures.push(e),
+            if let Err(e) = self.host.apply(plugin, &params, &mut motion) {
+                failures.push(e);
             }
         }
         let clamped = robot.map(|r| r.clamp(&mut motion)).unwrap_or_default();

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 use wasmtime::component::{Component, Linker};
-use wasmtime::{Config, Engine, Store, Trap};
+use wasmtime::{Config, Engine, InstanceAllocationStrategy, PoolingAllocationConfig, Store, Trap};
 
 use crate::spec::{EffectSpec, SUPPORTED_APIS};
 use crate::{Channel, Motion, Params, Value};
@@ -24,6 +24,9 @@ mod wit {
     });
     pub use adverb::effect::types::*;
 }
+
+/// How many plugin calls may run at once (each holds one pooled instance slot while it runs).
+const POOL_SLOTS: u32 = 64;
 
 /// Resource limits for one plugin call.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -235,6 +238,18 @@ impl PluginHost {
         let mut config = Config::new();
         config.consume_fuel(true);
         config.cranelift_opt_level(wasmtime::OptLevel::Speed);
+        // Every call instantiates afresh; a pool of pre-reserved slots makes that cheap, and
+        // keeping a slot's pages resident (zeroed by memset on release, which touches only what
+        // the call used) spares the page faults a fresh mapping takes on every call.
+        let mut pool = PoolingAllocationConfig::new();
+        pool.total_component_instances(POOL_SLOTS)
+            .total_core_instances(4 * POOL_SLOTS)
+            .total_memories(POOL_SLOTS)
+            .total_tables(2 * POOL_SLOTS)
+            .max_memory_size(options.sandbox.memory_bytes)
+            .linear_memory_keep_resident(options.sandbox.memory_bytes)
+            .table_keep_resident(64 << 10);
+        config.allocation_strategy(InstanceAllocationStrategy::Pooling(pool));
         let engine = Engine::new(&config).expect("the engine configuration is valid");
         // No host functions at all: the sandbox is the empty linker.
         let linker = Linker::new(&engine);
@@ -303,37 +318,26 @@ impl PluginHost {
         })
     }
 
-    /// Runs a plugin once on a motion with fully resolved parameters, and checks the result.
-    pub fn apply(
-        &self,
-        plugin: &Plugin,
-        params: &Params,
-        motion: &Motion,
-    ) -> Result<Motion, PluginError> {
-        let fail = |kind| PluginError {
-            plugin: plugin.spec.id.clone(),
-            kind,
-        };
+    /// Runs a plugin once on a motion with fully resolved parameters and checks the result,
+    /// replacing `motion` with it. On an error `motion` is left as it was, so a chain can skip
+    /// the stage. The motion is moved across, not copied, on the host side.
+    pub fn apply(&self, plugin: &Plugin, params: &Params, motion: &mut Motion) -> Result<(), PluginError> {
+        let fail = |kind| PluginError { plugin: plugin.spec.id.clone(), kind };
         let samples = motion.channels.iter().map(|c| c.samples.len()).sum();
         let budget = self.options.sandbox.fuel_for(samples);
         let mut store = self.store(budget);
         let wit_params = to_wit_params(params);
-        let wit_motion = to_wit_motion(motion);
+        let wit_input = into_wit_motion(std::mem::replace(motion, Motion::new(0.0, Vec::new())));
         let result = plugin
             .pre
             .instantiate(&mut store)
-            .and_then(|effect| effect.call_apply(&mut store, &wit_params, &wit_motion))
-            .map_err(|e| {
-                fail(classify(
-                    e,
-                    &store,
-                    budget,
-                    self.options.sandbox.memory_bytes,
-                ))
-            })?;
+            .and_then(|effect| effect.call_apply(&mut store, &wit_params, &wit_input));
+        *motion = from_wit_motion(wit_input);
+        let result = result.map_err(|e| fail(classify(e, &store, budget, self.options.sandbox.memory_bytes)))?;
         let out = from_wit_motion(result.map_err(|m| fail(PluginErrorKind::Refused(m)))?);
         check_output(&plugin.spec, motion, &out).map_err(fail)?;
-        Ok(out)
+        *motion = out;
+        Ok(())
     }
 
     fn store(&self, fuel: u64) -> Store<CallState> {
@@ -508,18 +512,11 @@ fn to_wit_params(params: &Params) -> Vec<wit::Param> {
         .collect()
 }
 
-fn to_wit_motion(m: &Motion) -> wit::Motion {
+fn into_wit_motion(m: Motion) -> wit::Motion {
     wit::Motion {
         rate_hz: m.rate_hz,
-        channels: m
-            .channels
-            .iter()
-            .map(|c| wit::Channel {
-                name: c.name.clone(),
-                samples: c.samples.clone(),
-            })
-            .collect(),
-        speed: m.speed.clone(),
+        channels: m.channels.into_iter().map(|c| wit::Channel { name: c.name, samples: c.samples }).collect(),
+        speed: m.speed,
     }
 }
 
