@@ -138,7 +138,14 @@ fn build_plugins(root: &Path, crates: &[String]) -> PathBuf {
     // SIMD is measured 3-5x faster for these signal loops. A 128 KiB shadow stack (Rust's
     // default is 1 MiB) keeps a plugin's memory small, and every call starts a fresh memory:
     // less to map, fault in and reset per call.
-    cmd.env("CARGO_ENCODED_RUSTFLAGS", ["-Ctarget-feature=+simd128", "-Clink-arg=-zstack-size=131072"].join("\x1f"));
+    cmd.env(
+        "CARGO_ENCODED_RUSTFLAGS",
+        [
+            "-Ctarget-feature=+simd128",
+            "-Clink-arg=-zstack-size=131072",
+        ]
+        .join("\x1f"),
+    );
     let output = cmd
         .output()
         .expect("could not run cargo to build the plugins");

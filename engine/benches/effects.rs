@@ -17,18 +17,42 @@ use adverb::host::HostOptions;
 use adverb::robot::RobotProfile;
 use adverb::{Channel, Motion, Params};
 
+// The same allocator as the `adverb` binary, for the native and the WebAssembly runs alike.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 type Native = fn(&Params, Motion) -> Result<Motion, String>;
 
 /// The plugins with the parameters they are measured with (ordinary, non-trivial settings).
 fn cases() -> Vec<(&'static str, Native, Vec<(&'static str, &'static str)>)> {
     vec![
-        ("kb-interp", kb_interp::apply, vec![("steps", "7"), ("tension", "0.3")]),
+        (
+            "kb-interp",
+            kb_interp::apply,
+            vec![("steps", "7"), ("tension", "0.3")],
+        ),
         ("resample", resample::apply, vec![("rate", "0.7")]),
-        ("multires", multires::apply, vec![("gains", "1,1.4,1.4,1.2")]),
-        ("waveshape", waveshape::apply, vec![("table", "-1:-1,-0.3:-0.6,0.3:0.6,1:1")]),
+        (
+            "multires",
+            multires::apply,
+            vec![("gains", "1,1.4,1.4,1.2")],
+        ),
+        (
+            "waveshape",
+            waveshape::apply,
+            vec![("table", "-1:-1,-0.3:-0.6,0.3:0.6,1:1")],
+        ),
         ("posture", posture::apply, vec![("weight", "0.8")]),
-        ("displace", displace::apply, vec![("points", "10:5,40:-5,80:8")]),
-        ("timewarp", timewarp::apply, vec![("table", "0:0,0.6:0.33,1:1")]),
+        (
+            "displace",
+            displace::apply,
+            vec![("points", "10:5,40:-5,80:8")],
+        ),
+        (
+            "timewarp",
+            timewarp::apply,
+            vec![("table", "0:0,0.6:0.33,1:1")],
+        ),
         ("passthrough", passthrough::apply, vec![]),
     ]
 }
@@ -40,7 +64,8 @@ fn motion(channels: usize, frames: usize) -> Motion {
             let samples = (0..frames)
                 .map(|i| {
                     let t = i as f32 / 20.0;
-                    90.0 + 40.0 * (0.7 * t + c as f32).sin() + 6.0 * (5.3 * t + 0.5 * c as f32).sin()
+                    90.0 + 40.0 * (0.7 * t + c as f32).sin()
+                        + 6.0 * (5.3 * t + 0.5 * c as f32).sin()
                 })
                 .collect();
             Channel::new(format!("ch{c}"), samples)
@@ -78,8 +103,10 @@ fn us(d: Duration) -> String {
 
 fn params(effects: &Effects, id: &str, given: &[(&str, &str)], channels: usize) -> Params {
     let spec = effects.spec(id).unwrap();
-    let mut values: Vec<(&str, adverb::Value)> =
-        given.iter().map(|(k, v)| (*k, spec.parse_value(k, v).unwrap())).collect();
+    let mut values: Vec<(&str, adverb::Value)> = given
+        .iter()
+        .map(|(k, v)| (*k, spec.parse_value(k, v).unwrap()))
+        .collect();
     if id == "posture" {
         let offsets = (0..channels).map(|c| (c % 7) as f64 - 3.0).collect();
         values.push(("offsets", adverb::Value::FloatList(offsets)));
@@ -91,7 +118,10 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let cache = tempfile::tempdir().unwrap();
     let options = LoadOptions {
-        host: HostOptions { cache_dir: Some(cache.path().to_path_buf()), ..HostOptions::default() },
+        host: HostOptions {
+            cache_dir: Some(cache.path().to_path_buf()),
+            ..HostOptions::default()
+        },
         ..LoadOptions::default()
     };
 
@@ -126,16 +156,28 @@ fn main() {
             if frames == 10_000 && id != "passthrough" {
                 worst_large = worst_large.max(ratio);
             }
-            println!("| {id} | {channels} x {frames} | {} | {} | {ratio:.2} |", us(t_native), us(t_wasm));
+            println!(
+                "| {id} | {channels} x {frames} | {} | {} | {ratio:.2} |",
+                us(t_native),
+                us(t_wasm)
+            );
         }
     }
-    println!("\nworst ratio at 24 x 10000 over the effects (passthrough aside): {worst_large:.2}\n");
+    println!(
+        "\nworst ratio at 24 x 10000 over the effects (passthrough aside): {worst_large:.2}\n"
+    );
 
     println!("## Start-up: load all {plugins} shipped plugins\n");
     println!("| cache | ms |\n|---|---:|");
-    println!("| cold (compile, write cache) | {:.1} |", cold.as_secs_f64() * 1e3);
+    println!(
+        "| cold (compile, write cache) | {:.1} |",
+        cold.as_secs_f64() * 1e3
+    );
     println!("| warm (read cache) | {:.1} |", warm.as_secs_f64() * 1e3);
-    println!("\nratio cold / warm: {:.1}\n", cold.as_secs_f64() / warm.as_secs_f64());
+    println!(
+        "\nratio cold / warm: {:.1}\n",
+        cold.as_secs_f64() / warm.as_secs_f64()
+    );
 
     thesis_chain(&effects, quick);
 }
@@ -150,7 +192,9 @@ fn thesis_chain(effects: &Effects, quick: bool) {
         .enumerate()
         .map(|(c, j)| {
             let home = robot.home[j.slot];
-            let samples = (0..keys).map(|i| home + 20.0 * ((i as f32) * 0.37 + c as f32).sin()).collect();
+            let samples = (0..keys)
+                .map(|i| home + 20.0 * ((i as f32) * 0.37 + c as f32).sin())
+                .collect();
             Channel::new(j.name.clone(), samples)
         })
         .collect();
@@ -179,20 +223,39 @@ fn thesis_chain(effects: &Effects, quick: bool) {
     });
     let out = effects.run(&chain, input.clone(), Some(&robot)).motion;
 
-    println!("## The thesis chain (kb-interp steps 7 → resample 2 → multires → posture tired), 17 x {keys} keyframes → {} frames\n", out.frames());
+    println!(
+        "## The thesis chain (kb-interp steps 7 → resample 2 → multires → posture tired), 17 x {keys} keyframes → {} frames\n",
+        out.frames()
+    );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/reference/bench_chain.py");
     let rounds = if quick { "3" } else { "15" };
-    let numpy = Command::new("python3").arg(&script).arg(&csv).arg(rounds).output();
+    let numpy = Command::new("python3")
+        .arg(&script)
+        .arg(&csv)
+        .arg(rounds)
+        .output();
     match numpy {
         Ok(o) if o.status.success() => {
             let text = String::from_utf8_lossy(&o.stdout);
             let secs: f64 = text.trim().parse().expect("bench_chain.py prints seconds");
             println!("| implementation | ms per run |\n|---|---:|");
-            println!("| adverb (WebAssembly plugins, fuel on, limits) | {:.2} |", t_adverb.as_secs_f64() * 1e3);
-            println!("| NumPy reference (tests/reference/effects.py) | {:.2} |", secs * 1e3);
-            println!("\nadverb is {:.1}x faster than NumPy", secs / t_adverb.as_secs_f64());
+            println!(
+                "| adverb (WebAssembly plugins, fuel on, limits) | {:.2} |",
+                t_adverb.as_secs_f64() * 1e3
+            );
+            println!(
+                "| NumPy reference (tests/reference/effects.py) | {:.2} |",
+                secs * 1e3
+            );
+            println!(
+                "\nadverb is {:.1}x faster than NumPy",
+                secs / t_adverb.as_secs_f64()
+            );
         }
-        Ok(o) => println!("NumPy reference failed (pip install -r tests/reference/requirements.txt?): {}", String::from_utf8_lossy(&o.stderr)),
+        Ok(o) => println!(
+            "NumPy reference failed (pip install -r tests/reference/requirements.txt?): {}",
+            String::from_utf8_lossy(&o.stderr)
+        ),
         Err(e) => println!("NumPy reference not run: {e}"),
     }
 }

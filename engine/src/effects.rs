@@ -15,7 +15,8 @@ use crate::{Motion, bundled};
 pub struct LoadOptions {
     /// Load the specs and plugins built into adverb.
     pub bundled: bool,
-    /// Extra folders of `*.toml` specs; a spec here replaces a bundled one with the same id.
+    /// Extra folders of `*.toml` specs (or single spec files); a spec here replaces a bundled
+    /// one with the same id.
     pub spec_dirs: Vec<PathBuf>,
     /// Cache and sandbox settings.
     pub host: HostOptions,
@@ -155,7 +156,11 @@ impl Effects {
     }
 }
 
+/// The `*.toml` files in a folder, sorted; or the path itself when it is a file.
 fn spec_files(dir: &Path, errors: &mut Vec<LoadError>) -> Vec<PathBuf> {
+    if dir.is_file() {
+        return vec![dir.to_path_buf()];
+    }
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
         Err(e) => {

@@ -2,13 +2,15 @@
 //! precompiled artifacts), checks each plugin against its spec, and runs it in a sandbox.
 //!
 //! Sandbox: the linker defines no imports at all, so a plugin that wants files, a clock, the
-//! network or the environment fails to load; every call gets a fresh `Store` with a fuel budget
-//! (scaled with the motion's sample count) and a memory cap; a store is dropped after its call,
-//! so nothing survives a trap. Whatever a plugin returns is checked (shape, rate, finiteness)
-//! before the engine uses it.
+//! network or the environment fails to load; every call gets a fuel budget (scaled with the
+//! motion's sample count) and runs under a memory cap. A plugin's store and instance are kept
+//! for its next call only after a fully successful call; after a trap, fuel or memory
+//! exhaustion, an error or a malformed result they are dropped, so nothing survives a failure.
+//! Whatever a plugin returns is checked (shape, rate, finiteness) before the engine uses it.
 
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use sha2::{Digest, Sha256};
 use wasmtime::component::{Component, Linker};
@@ -25,8 +27,11 @@ mod wit {
     pub use adverb::effect::types::*;
 }
 
-/// How many plugin calls may run at once (each holds one pooled instance slot while it runs).
+/// How many plugin instances may exist at once (running, or kept idle between calls).
 const POOL_SLOTS: u32 = 64;
+
+/// How many idle instances each plugin keeps for its next calls.
+const IDLE_INSTANCES: usize = 2;
 
 /// Resource limits for one plugin call.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -170,6 +175,15 @@ pub struct Plugin {
     pre: wit::EffectPre<CallState>,
     version: String,
     cached: bool,
+    /// Instances whose last call succeeded, kept for the next call: no instantiation, and their
+    /// memory is already grown and mapped. An instance that failed in any way is dropped.
+    idle: Mutex<Vec<Warm>>,
+}
+
+/// A live instance and its store.
+struct Warm {
+    store: Store<CallState>,
+    effect: wit::Effect,
 }
 
 impl Plugin {
@@ -315,28 +329,56 @@ impl PluginHost {
             pre,
             version: description.version,
             cached,
+            idle: Mutex::new(Vec::new()),
         })
     }
 
     /// Runs a plugin once on a motion with fully resolved parameters and checks the result,
     /// replacing `motion` with it. On an error `motion` is left as it was, so a chain can skip
     /// the stage. The motion is moved across, not copied, on the host side.
-    pub fn apply(&self, plugin: &Plugin, params: &Params, motion: &mut Motion) -> Result<(), PluginError> {
-        let fail = |kind| PluginError { plugin: plugin.spec.id.clone(), kind };
+    ///
+    /// Each call gets the fuel budget for its size and a reset memory-cap flag. It runs in an
+    /// instance kept from an earlier successful call of this plugin when there is one, else in
+    /// a fresh one; after any failure the instance is dropped, never reused.
+    pub fn apply(
+        &self,
+        plugin: &Plugin,
+        params: &Params,
+        motion: &mut Motion,
+    ) -> Result<(), PluginError> {
+        let fail = |kind| PluginError {
+            plugin: plugin.spec.id.clone(),
+            kind,
+        };
         let samples = motion.channels.iter().map(|c| c.samples.len()).sum();
         let budget = self.options.sandbox.fuel_for(samples);
-        let mut store = self.store(budget);
+        let memory = self.options.sandbox.memory_bytes;
+        let warm = plugin.idle.lock().expect("no panics while held").pop();
+        let Warm { mut store, effect } = match warm {
+            Some(warm) => warm,
+            None => {
+                let mut store = self.store(budget);
+                let effect = plugin
+                    .pre
+                    .instantiate(&mut store)
+                    .map_err(|e| fail(classify(e, &store, budget, memory)))?;
+                Warm { store, effect }
+            }
+        };
+        store.set_fuel(budget).expect("fuel is enabled");
+        store.data_mut().cap.hit = false;
         let wit_params = to_wit_params(params);
         let wit_input = into_wit_motion(std::mem::replace(motion, Motion::new(0.0, Vec::new())));
-        let result = plugin
-            .pre
-            .instantiate(&mut store)
-            .and_then(|effect| effect.call_apply(&mut store, &wit_params, &wit_input));
+        let result = effect.call_apply(&mut store, &wit_params, &wit_input);
         *motion = from_wit_motion(wit_input);
-        let result = result.map_err(|e| fail(classify(e, &store, budget, self.options.sandbox.memory_bytes)))?;
+        let result = result.map_err(|e| fail(classify(e, &store, budget, memory)))?;
         let out = from_wit_motion(result.map_err(|m| fail(PluginErrorKind::Refused(m)))?);
         check_output(&plugin.spec, motion, &out).map_err(fail)?;
         *motion = out;
+        let mut idle = plugin.idle.lock().expect("no panics while held");
+        if idle.len() < IDLE_INSTANCES {
+            idle.push(Warm { store, effect });
+        }
         Ok(())
     }
 
@@ -485,7 +527,19 @@ fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), P
         )));
     }
     for c in &out.channels {
-        if let Some(frame) = c.samples.iter().position(|s| !s.is_finite()) {
+        // Count non-finite samples (all-ones exponent) branch-free, so the scan vectorises; look
+        // for the first one only when there is one.
+        let bad: u32 = c
+            .samples
+            .iter()
+            .map(|s| u32::from(s.to_bits() & 0x7f80_0000 == 0x7f80_0000))
+            .sum();
+        if bad > 0 {
+            let frame = c
+                .samples
+                .iter()
+                .position(|s| !s.is_finite())
+                .expect("counted above");
             return Err(PluginErrorKind::NonFinite {
                 channel: c.name.clone(),
                 frame,
@@ -515,7 +569,14 @@ fn to_wit_params(params: &Params) -> Vec<wit::Param> {
 fn into_wit_motion(m: Motion) -> wit::Motion {
     wit::Motion {
         rate_hz: m.rate_hz,
-        channels: m.channels.into_iter().map(|c| wit::Channel { name: c.name, samples: c.samples }).collect(),
+        channels: m
+            .channels
+            .into_iter()
+            .map(|c| wit::Channel {
+                name: c.name,
+                samples: c.samples,
+            })
+            .collect(),
         speed: m.speed,
     }
 }

@@ -14,6 +14,12 @@ use adverb::host::HostOptions;
 use adverb::robot::RobotProfile;
 use adverb::{Motion, golden, plot};
 
+// mimalloc keeps freed memory for reuse: glibc's malloc returned it to the kernel and took page
+// faults again on every plugin call, for motions of a few hundred KiB (measured: 2x on a 17 x
+// 8000 passthrough).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Expressive motion for a small humanoid robot: keyframe motions (verbs) through chains of
 /// sandboxed WebAssembly effects (adverbs).
 #[derive(Parser)]
@@ -27,8 +33,8 @@ struct Cli {
 
 #[derive(Args)]
 struct Global {
-    /// Also load the effect specs (*.toml) in DIR; a spec here replaces a bundled one of the same
-    /// id. Its `wasm` path is relative to the spec file.
+    /// Also load the effect specs (*.toml) in DIR, or the one spec file DIR names; a spec here
+    /// replaces a bundled one of the same id. Its `wasm` path is relative to the spec file.
     #[arg(long, value_name = "DIR", global = true)]
     specs: Vec<PathBuf>,
     /// Where compiled plugins are cached [default: $ADVERB_CACHE_DIR, else ~/.cache/adverb].

@@ -34,37 +34,43 @@ pub fn interpolate(p: &[f32], steps: usize, tcb: Tcb) -> Vec<f32> {
     let b1 = (1.0 - t) * (1.0 + c) * (1.0 - b) / 2.0;
     let a2 = (1.0 - t) * (1.0 + c) * (1.0 + b) / 2.0;
     let b2 = (1.0 - t) * (1.0 - c) * (1.0 - b) / 2.0;
-    // The Hermite basis depends only on k: compute it once.
+    // The Hermite basis depends only on k: compute it once, as four arrays so that the inner
+    // loop below is four multiply-adds over contiguous lanes (it vectorises).
     let per = steps + 1;
-    let basis: Vec<[f32; 4]> = (0..per)
-        .map(|k| {
-            let s = k as f32 / per as f32;
-            let (s2, s3) = (s * s, s * s * s);
-            [
-                2.0 * s3 - 3.0 * s2 + 1.0,
-                -2.0 * s3 + 3.0 * s2,
-                s3 - 2.0 * s2 + s,
-                s3 - s2,
-            ]
-        })
-        .collect();
+    let mut h = [
+        vec![0.0f32; per],
+        vec![0.0f32; per],
+        vec![0.0f32; per],
+        vec![0.0f32; per],
+    ];
+    for k in 0..per {
+        let s = k as f32 / per as f32;
+        let (s2, s3) = (s * s, s * s * s);
+        h[0][k] = 2.0 * s3 - 3.0 * s2 + 1.0;
+        h[1][k] = -2.0 * s3 + 3.0 * s2;
+        h[2][k] = s3 - 2.0 * s2 + s;
+        h[3][k] = s3 - s2;
+    }
     let at = |i: isize| p[i.clamp(0, n as isize - 1) as usize];
-    let mut out = Vec::with_capacity((n - 1) * per + 1);
-    for i in 0..n - 1 {
+    let mut out = vec![0.0f32; (n - 1) * per + 1];
+    for (i, segment) in out.chunks_exact_mut(per).enumerate() {
         let i = i as isize;
         let (prev, p0, p1, next) = (at(i - 1), at(i), at(i + 1), at(i + 2));
         let t1 = a1 * (p0 - prev) + b1 * (p1 - p0);
         let t2 = a2 * (p1 - p0) + b2 * (next - p1);
-        out.extend(
-            basis
-                .iter()
-                .map(|h| h[0] * p0 + h[1] * p1 + h[2] * t1 + h[3] * t2),
-        );
+        for ((((o, h1), h2), h3), h4) in segment
+            .iter_mut()
+            .zip(&h[0])
+            .zip(&h[1])
+            .zip(&h[2])
+            .zip(&h[3])
+        {
+            *o = h1 * p0 + h2 * p1 + h3 * t1 + h4 * t2;
+        }
     }
-    out.push(p[n - 1]);
+    out[(n - 1) * per] = p[n - 1];
     out
 }
-
 /// The effect: every channel interpolated; each in-between frame takes the speed byte of the
 /// keyframe it leaves.
 pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {

@@ -58,6 +58,35 @@ impl PiecewiseLinear {
     }
 }
 
+impl PiecewiseLinear {
+    /// The function at `n` evenly spaced points over [0, 1] (`i / (n - 1)`; just 0 for `n = 1`),
+    /// walking the segments once instead of searching for each point.
+    pub fn eval_over_unit(&self, n: usize) -> Vec<f64> {
+        let mut j = 0;
+        let last = self.xs.len() - 1;
+        (0..n)
+            .map(|i| {
+                let x = if n == 1 {
+                    0.0
+                } else {
+                    i as f64 / (n - 1) as f64
+                };
+                if x <= self.xs[0] {
+                    return self.ys[0];
+                }
+                if x >= self.xs[last] {
+                    return self.ys[last];
+                }
+                while self.xs[j + 1] <= x {
+                    j += 1;
+                }
+                let (x0, x1, y0, y1) = (self.xs[j], self.xs[j + 1], self.ys[j], self.ys[j + 1]);
+                y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,6 +100,22 @@ mod tests {
         assert_eq!(f.eval(0.25), 1.0);
         assert_eq!(f.eval(1.0), 4.0);
         assert_eq!(f.eval(9.0), 4.0);
+    }
+
+    #[test]
+    fn eval_over_unit_agrees_with_eval() {
+        let f = PiecewiseLinear::from_flat(&[0.1, 1.0, 0.4, -2.0, 0.45, 3.0, 0.9, 0.5]).unwrap();
+        for n in [1, 2, 7, 101] {
+            let fast = f.eval_over_unit(n);
+            for (i, y) in fast.iter().enumerate() {
+                let x = if n == 1 {
+                    0.0
+                } else {
+                    i as f64 / (n - 1) as f64
+                };
+                assert_eq!(*y, f.eval(x), "n {n} i {i}");
+            }
+        }
     }
 
     #[test]

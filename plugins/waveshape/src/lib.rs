@@ -33,31 +33,37 @@ pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
     }
     let (lo, hi) = p
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &s| {
-            (lo.min(s.into()), hi.max(s.into()))
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &s| {
+            (lo.min(s), hi.max(s))
         });
+    let (lo, hi) = (f64::from(lo), f64::from(hi));
     let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0);
-    let mean = p.iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64;
-    let tau = |i: usize| {
-        if n == 1 {
-            0.0
-        } else {
-            i as f64 / (n - 1) as f64
+    let blend = |s: f64, shaped: f64| (s + mix * (shaped - s)) as f32;
+    match mode {
+        Mode::Transfer if half == 0.0 => p.to_vec(),
+        Mode::Transfer => p
+            .iter()
+            .map(|&s| {
+                let s = f64::from(s);
+                blend(s, mid + half * f.eval((s - mid) / half))
+            })
+            .collect(),
+        Mode::Add => {
+            let over_time = f.eval_over_unit(n);
+            p.iter()
+                .zip(over_time)
+                .map(|(&s, y)| blend(s.into(), f64::from(s) + half * y))
+                .collect()
         }
-    };
-    p.iter()
-        .enumerate()
-        .map(|(i, &s)| {
-            let s = f64::from(s);
-            let shaped = match mode {
-                Mode::Transfer if half == 0.0 => s,
-                Mode::Transfer => mid + half * f.eval((s - mid) / half),
-                Mode::Add => s + half * f.eval(tau(i)),
-                Mode::Gain => mean + (s - mean) * (1.0 + f.eval(tau(i))),
-            };
-            (s + mix * (shaped - s)) as f32
-        })
-        .collect()
+        Mode::Gain => {
+            let mean = p.iter().map(|&s| f64::from(s)).sum::<f64>() / n as f64;
+            let over_time = f.eval_over_unit(n);
+            p.iter()
+                .zip(over_time)
+                .map(|(&s, y)| blend(s.into(), mean + (f64::from(s) - mean) * (1.0 + y)))
+                .collect()
+        }
+    }
 }
 
 /// A preset's table over normalised time [0, 1].
