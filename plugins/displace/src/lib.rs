@@ -34,10 +34,14 @@ pub fn natural_spline(xs: &[f64], ys: &[f64], n: usize) -> Vec<f64> {
             m[i + 1] = (rhs[i] - upper[i] * m[i + 2]) / diag[i];
         }
     }
+    // The frames ascend, so the segment index only moves forward.
+    let mut j = 0;
     (0..n)
         .map(|f| {
             let x = f as f64;
-            let j = xs.partition_point(|&p| p <= x).clamp(1, k - 1) - 1;
+            while j + 2 < k && xs[j + 1] <= x {
+                j += 1;
+            }
             let (x0, x1, hj) = (xs[j], xs[j + 1], h[j]);
             let (a, b) = ((x1 - x) / hj, (x - x0) / hj);
             a * ys[j]
@@ -67,7 +71,10 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
     let mut ys = vec![0.0];
     ys.extend_from_slice(table.ys());
     ys.push(0.0);
-    let offset = natural_spline(&xs, &ys, n);
+    let offset: Vec<f32> = natural_spline(&xs, &ys, n)
+        .into_iter()
+        .map(|d| d as f32)
+        .collect();
     let wanted = params.text("channels")?;
     let names: Vec<&str> = wanted
         .split(',')
@@ -80,7 +87,7 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
     for channel in &mut motion.channels {
         if names.is_empty() || names.contains(&channel.name.as_str()) {
             for (s, d) in channel.samples.iter_mut().zip(&offset) {
-                *s += *d as f32;
+                *s += d;
             }
         }
     }

@@ -51,26 +51,47 @@ pub fn interpolate(p: &[f32], steps: usize, tcb: Tcb) -> Vec<f32> {
         h[2][k] = s3 - 2.0 * s2 + s;
         h[3][k] = s3 - s2;
     }
-    let at = |i: isize| p[i.clamp(0, n as isize - 1) as usize];
     let mut out = vec![0.0f32; (n - 1) * per + 1];
-    for (i, segment) in out.chunks_exact_mut(per).enumerate() {
-        let i = i as isize;
-        let (prev, p0, p1, next) = (at(i - 1), at(i), at(i + 1), at(i + 2));
-        let t1 = a1 * (p0 - prev) + b1 * (p1 - p0);
-        let t2 = a2 * (p1 - p0) + b2 * (next - p1);
-        for ((((o, h1), h2), h3), h4) in segment
-            .iter_mut()
-            .zip(&h[0])
-            .zip(&h[1])
-            .zip(&h[2])
-            .zip(&h[3])
-        {
-            *o = h1 * p0 + h2 * p1 + h3 * t1 + h4 * t2;
-        }
+    let segments = &mut out[..(n - 1) * per];
+    // The common step counts get a fixed-size inner loop, unrolled into straight SIMD code.
+    match per {
+        4 => fill::<4>(segments, p, &h, [a1, b1, a2, b2]),
+        8 => fill::<8>(segments, p, &h, [a1, b1, a2, b2]),
+        _ => fill::<0>(segments, p, &h, [a1, b1, a2, b2]),
     }
     out[(n - 1) * per] = p[n - 1];
     out
 }
+/// Writes every segment's `per` frames. `N` is `per` when known at compile time, 0 otherwise.
+fn fill<const N: usize>(out: &mut [f32], p: &[f32], h: &[Vec<f32>; 4], [a1, b1, a2, b2]: [f32; 4]) {
+    let n = p.len();
+    let per = h[0].len();
+    let at = |i: usize| p[i.min(n - 1)];
+    for (i, segment) in out.chunks_exact_mut(per).enumerate() {
+        let (prev, p0, p1, next) = (p[i.saturating_sub(1)], p[i], at(i + 1), at(i + 2));
+        let t1 = a1 * (p0 - prev) + b1 * (p1 - p0);
+        let t2 = a2 * (p1 - p0) + b2 * (next - p1);
+        if N > 0 {
+            let segment: &mut [f32; N] = segment.try_into().expect("chunks of N");
+            let hs: [&[f32; N]; 4] =
+                std::array::from_fn(|j| h[j].as_slice().try_into().expect("N basis values"));
+            for k in 0..N {
+                segment[k] = hs[0][k] * p0 + hs[1][k] * p1 + hs[2][k] * t1 + hs[3][k] * t2;
+            }
+        } else {
+            for ((((o, h1), h2), h3), h4) in segment
+                .iter_mut()
+                .zip(&h[0])
+                .zip(&h[1])
+                .zip(&h[2])
+                .zip(&h[3])
+            {
+                *o = h1 * p0 + h2 * p1 + h3 * t1 + h4 * t2;
+            }
+        }
+    }
+}
+
 /// The effect: every channel interpolated; each in-between frame takes the speed byte of the
 /// keyframe it leaves.
 pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {

@@ -38,31 +38,38 @@ pub fn band_count(m: usize) -> usize {
     if m < 2 { 0 } else { m.ilog2() as usize }
 }
 
-/// One low-pass level: the kernel with its taps `spacing` frames apart.
-fn smooth(g: &[f32], spacing: usize, boundary: Boundary, out: &mut Vec<f32>) {
+/// One low-pass level: the kernel with its taps `spacing` frames apart. The signal is first
+/// extended by `2 * spacing` samples on each side by the boundary rule, so that the loop over
+/// the frames is one uniform multiply-add that vectorises, with no boundary test inside.
+fn smooth(
+    g: &[f32],
+    spacing: usize,
+    boundary: Boundary,
+    padded: &mut Vec<f32>,
+    out: &mut Vec<f32>,
+) {
     let m = g.len();
-    out.clear();
-    out.resize(m, 0.0);
     let reach = 2 * spacing;
-    // The interior needs no boundary rule; it is the hot loop and vectorises.
-    let (start, end) = (reach.min(m), m.saturating_sub(reach).max(reach.min(m)));
-    for i in start..end {
-        out[i] = KERNEL[0] * g[i - reach]
-            + KERNEL[1] * g[i - spacing]
-            + KERNEL[2] * g[i]
-            + KERNEL[3] * g[i + spacing]
-            + KERNEL[4] * g[i + reach];
-    }
-    let edge = |i: usize| {
-        (0..5)
-            .map(|j| {
-                KERNEL[j] * g[boundary.index(i as isize + (j as isize - 2) * spacing as isize, m)]
-            })
-            .sum::<f32>()
-    };
-    for i in (0..start).chain(end..m) {
-        out[i] = edge(i);
-    }
+    padded.clear();
+    padded.extend((0..reach).map(|k| g[boundary.index(k as isize - reach as isize, m)]));
+    padded.extend_from_slice(g);
+    padded.extend((0..reach).map(|k| g[boundary.index((m + k) as isize, m)]));
+    out.clear();
+    let taps = |offset: usize| &padded[offset..offset + m];
+    let (t0, t1, t2, t3, t4) = (
+        taps(0),
+        taps(spacing),
+        taps(reach),
+        taps(reach + spacing),
+        taps(2 * reach),
+    );
+    out.extend((0..m).map(|i| {
+        KERNEL[0] * t0[i]
+            + KERNEL[1] * t1[i]
+            + KERNEL[2] * t2[i]
+            + KERNEL[3] * t3[i]
+            + KERNEL[4] * t4[i]
+    }));
 }
 
 /// The band decomposition of a channel: `bands[k] = G_k − G_{k+1}` for k = 0..fb−1 (band 0 is
@@ -70,10 +77,10 @@ fn smooth(g: &[f32], spacing: usize, boundary: Boundary, out: &mut Vec<f32>) {
 pub fn decompose(p: &[f32], boundary: Boundary) -> (Vec<Vec<f32>>, Vec<f32>) {
     let fb = band_count(p.len());
     let mut g = p.to_vec();
-    let mut next = Vec::with_capacity(p.len());
+    let (mut next, mut padded) = (Vec::with_capacity(p.len()), Vec::new());
     let mut bands = Vec::with_capacity(fb);
     for k in 0..fb {
-        smooth(&g, 1 << k, boundary, &mut next);
+        smooth(&g, 1 << k, boundary, &mut padded, &mut next);
         bands.push(g.iter().zip(&next).map(|(a, b)| a - b).collect());
         std::mem::swap(&mut g, &mut next);
     }
@@ -84,10 +91,10 @@ pub fn decompose(p: &[f32], boundary: Boundary) -> (Vec<Vec<f32>>, Vec<f32>) {
 pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
     let fb = band_count(p.len());
     let mut g = p.to_vec();
-    let mut next = Vec::with_capacity(p.len());
+    let (mut next, mut padded) = (Vec::with_capacity(p.len()), Vec::new());
     let mut out = vec![0.0f32; p.len()];
     for k in 0..fb {
-        smooth(&g, 1 << k, boundary, &mut next);
+        smooth(&g, 1 << k, boundary, &mut padded, &mut next);
         let gain = gains.get(k).copied().unwrap_or(1.0);
         for ((o, a), b) in out.iter_mut().zip(&g).zip(&next) {
             *o += gain * (a - b);

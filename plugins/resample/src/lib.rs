@@ -28,15 +28,18 @@ pub fn positions(n: usize, rate: f64, keep_last: bool) -> Vec<f64> {
     xs
 }
 
-/// The sample at fractional position `x` (linear interpolation).
+/// The sample at fractional position `x >= 0` (linear interpolation). Truncation stands in for
+/// `floor` (x is never negative), which natively is a libm call on baseline x86-64.
 fn sample_at(p: &[f32], x: f64) -> f32 {
-    let nearest = x.round();
-    if (x - nearest).abs() <= SNAP {
-        return p[nearest as usize];
+    let i = x as usize;
+    let frac = x - i as f64;
+    if frac <= SNAP {
+        return p[i];
     }
-    let i = x.floor() as usize;
-    let frac = (x - i as f64) as f32;
-    p[i] + frac * (p[i + 1] - p[i])
+    if frac >= 1.0 - SNAP {
+        return p[i + 1];
+    }
+    p[i] + frac as f32 * (p[i + 1] - p[i])
 }
 
 /// The effect.

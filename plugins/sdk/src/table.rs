@@ -51,8 +51,13 @@ impl PiecewiseLinear {
         if x >= xs[last] {
             return ys[last];
         }
-        // First point right of x; x lies strictly inside (xs[0], xs[last]).
-        let j = xs.partition_point(|&p| p <= x);
+        // First point right of x; x lies strictly inside (xs[0], xs[last]). Short tables (the
+        // usual case) are counted without branches, which is faster than a search there.
+        let j = if xs.len() <= 16 {
+            xs.iter().map(|&p| usize::from(p <= x)).sum()
+        } else {
+            xs.partition_point(|&p| p <= x)
+        };
         let (x0, x1, y0, y1) = (xs[j - 1], xs[j], ys[j - 1], ys[j]);
         y0 + (y1 - y0) * (x - x0) / (x1 - x0)
     }

@@ -21,7 +21,8 @@ pub fn positions(n: usize, warp: &PiecewiseLinear) -> Vec<f64> {
 }
 
 fn sample_at(p: &[f32], x: f64) -> f32 {
-    let i = x.floor() as usize;
+    let i = x as usize; // x >= 0: truncation is floor
+
     if i + 1 >= p.len() {
         return p[p.len() - 1];
     }
@@ -40,7 +41,7 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
         channel.samples = xs.iter().map(|&x| sample_at(&channel.samples, x)).collect();
     }
     if let Some(speed) = &mut motion.speed {
-        *speed = xs.iter().map(|&x| speed[x.floor() as usize]).collect();
+        *speed = xs.iter().map(|&x| speed[x as usize]).collect();
     }
     Ok(motion)
 }
