@@ -222,6 +222,26 @@ fn thesis_chain(effects: &Effects, quick: bool) {
         black_box(run);
     });
     let out = effects.run(&chain, input.clone(), Some(&robot)).motion;
+    // Where the time goes: each stage alone, on the motion it sees in the chain.
+    let mut stage_input = input.clone();
+    let mut stage_times = Vec::new();
+    for stage in &chain.stages {
+        let plugin = effects.get(&stage.effect).unwrap();
+        let params = stage
+            .params_for(&stage_input, Some(&robot))
+            .unwrap()
+            .into_owned();
+        let t = time(quick, || {
+            let mut m = stage_input.clone();
+            effects.host().apply(plugin, &params, &mut m).unwrap();
+            black_box(m);
+        });
+        effects
+            .host()
+            .apply(plugin, &params, &mut stage_input)
+            .unwrap();
+        stage_times.push((stage.effect.clone(), t, stage_input.frames()));
+    }
 
     println!(
         "## The thesis chain (kb-interp steps 7 → resample 2 → multires → posture tired), 17 x {keys} keyframes → {} frames\n",
@@ -248,9 +268,13 @@ fn thesis_chain(effects: &Effects, quick: bool) {
                 secs * 1e3
             );
             println!(
-                "\nadverb is {:.1}x faster than NumPy",
+                "\nadverb is {:.1}x faster than NumPy\n",
                 secs / t_adverb.as_secs_f64()
             );
+            println!("| stage (adverb, alone) | frames out | ms |\n|---|---:|---:|");
+            for (id, t, frames) in &stage_times {
+                println!("| {id} | {frames} | {:.3} |", t.as_secs_f64() * 1e3);
+            }
         }
         Ok(o) => println!(
             "NumPy reference failed (pip install -r tests/reference/requirements.txt?): {}",

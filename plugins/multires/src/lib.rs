@@ -51,9 +51,19 @@ fn smooth(
     let m = g.len();
     let reach = 2 * spacing;
     padded.clear();
-    padded.extend((0..reach).map(|k| g[boundary.index(k as isize - reach as isize, m)]));
+    match boundary {
+        Boundary::Clamp => padded.resize(reach, g[0]),
+        Boundary::Reflect => {
+            padded.extend((0..reach).map(|k| g[boundary.index(k as isize - reach as isize, m)]))
+        }
+    }
     padded.extend_from_slice(g);
-    padded.extend((0..reach).map(|k| g[boundary.index((m + k) as isize, m)]));
+    match boundary {
+        Boundary::Clamp => padded.resize(reach + m + reach, g[m - 1]),
+        Boundary::Reflect => {
+            padded.extend((0..reach).map(|k| g[boundary.index((m + k) as isize, m)]))
+        }
+    }
     out.clear();
     let taps = |offset: usize| &padded[offset..offset + m];
     let (t0, t1, t2, t3, t4) = (
@@ -88,21 +98,25 @@ pub fn decompose(p: &[f32], boundary: Boundary) -> (Vec<Vec<f32>>, Vec<f32>) {
 }
 
 /// Filters one channel: `G_fb + Σ gains[k]·L_k`, missing gains 1.
+///
+/// Since the bands telescope (`G_fb + Σ L_k = p`), this equals `p + Σ (gains[k] − 1)·L_k`: only
+/// the levels up to the last gain that is not 1 need computing, not all ⌊log₂ m⌋ of them.
 pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
-    let fb = band_count(p.len());
+    let levels = gains
+        .iter()
+        .rposition(|&g| g != 1.0)
+        .map_or(0, |k| k + 1)
+        .min(band_count(p.len()));
+    let mut out = p.to_vec();
     let mut g = p.to_vec();
     let (mut next, mut padded) = (Vec::with_capacity(p.len()), Vec::new());
-    let mut out = vec![0.0f32; p.len()];
-    for k in 0..fb {
+    for (k, &gain) in gains.iter().enumerate().take(levels) {
         smooth(&g, 1 << k, boundary, &mut padded, &mut next);
-        let gain = gains.get(k).copied().unwrap_or(1.0);
+        let extra = gain - 1.0;
         for ((o, a), b) in out.iter_mut().zip(&g).zip(&next) {
-            *o += gain * (a - b);
+            *o += extra * (a - b);
         }
         std::mem::swap(&mut g, &mut next);
-    }
-    for (o, r) in out.iter_mut().zip(&g) {
-        *o += r;
     }
     out
 }
@@ -126,9 +140,6 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
             "{} gains given, but a {m}-frame motion has {fb} bands (⌊log₂ {m}⌋)",
             gains.len()
         ));
-    }
-    if gains.iter().all(|&g| g == 1.0) {
-        return Ok(motion);
     }
     for channel in &mut motion.channels {
         channel.samples = filter(&channel.samples, &gains, boundary);
@@ -163,6 +174,25 @@ mod tests {
         let idx: Vec<usize> = (-4..8).map(|q| Boundary::Reflect.index(q, 4)).collect();
         assert_eq!(idx, vec![2, 3, 2, 1, 0, 1, 2, 3, 2, 1, 0, 1]);
         assert_eq!(Boundary::Clamp.index(-3, 4), 0);
+    }
+
+    #[test]
+    fn filter_equals_the_contract_formula() {
+        let p: Vec<f32> = (0..50).map(|i| ((i * 13) % 17) as f32).collect();
+        let gains = [0.5, 1.0, 2.0];
+        for boundary in [Boundary::Clamp, Boundary::Reflect] {
+            let (bands, rest) = decompose(&p, boundary);
+            let fast = filter(&p, &gains, boundary);
+            for i in 0..p.len() {
+                let slow: f32 = rest[i]
+                    + bands
+                        .iter()
+                        .enumerate()
+                        .map(|(k, b)| gains.get(k).unwrap_or(&1.0) * b[i])
+                        .sum::<f32>();
+                assert!((fast[i] - slow).abs() < 1e-4, "{i}: {} vs {slow}", fast[i]);
+            }
+        }
     }
 
     #[test]

@@ -28,35 +28,40 @@ pub fn positions(n: usize, rate: f64, keep_last: bool) -> Vec<f64> {
     xs
 }
 
-/// The sample at fractional position `x >= 0` (linear interpolation). Truncation stands in for
-/// `floor` (x is never negative), which natively is a libm call on baseline x86-64.
-fn sample_at(p: &[f32], x: f64) -> f32 {
-    let i = x as usize;
-    let frac = x - i as f64;
-    if frac <= SNAP {
-        return p[i];
-    }
-    if frac >= 1.0 - SNAP {
-        return p[i + 1];
-    }
-    p[i] + frac as f32 * (p[i + 1] - p[i])
+/// Where output frame k reads: the two input frames around position k·rate and the weight of
+/// the second. A position within `SNAP` of a whole frame reads that frame alone (weight 0).
+/// Computed once per call and shared by every channel, so the per-sample work is one
+/// multiply-add without branches.
+fn taps(xs: &[f64], n: usize) -> Vec<(u32, u32, f32)> {
+    xs.iter()
+        .map(|&x| {
+            let nearest = (x + 0.5) as usize; // x >= 0: round half up without libm
+            if (x - nearest as f64).abs() <= SNAP {
+                return (nearest as u32, nearest as u32, 0.0);
+            }
+            let i = x as usize;
+            (i as u32, (i + 1).min(n - 1) as u32, (x - i as f64) as f32)
+        })
+        .collect()
 }
 
 /// The effect.
 pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let xs = positions(
-        motion.frames(),
-        params.float("rate")?,
-        params.bool("keep_last")?,
-    );
+    let n = motion.frames();
+    let xs = positions(n, params.float("rate")?, params.bool("keep_last")?);
+    let taps = taps(&xs, n);
     for channel in &mut motion.channels {
-        channel.samples = xs.iter().map(|&x| sample_at(&channel.samples, x)).collect();
+        let p = &channel.samples;
+        channel.samples = taps
+            .iter()
+            .map(|&(i0, i1, w)| {
+                let (a, b) = (p[i0 as usize], p[i1 as usize]);
+                a + w * (b - a)
+            })
+            .collect();
     }
     if let Some(speed) = &mut motion.speed {
-        *speed = xs
-            .iter()
-            .map(|&x| speed[(x + SNAP).floor() as usize])
-            .collect();
+        *speed = xs.iter().map(|&x| speed[(x + SNAP) as usize]).collect();
     }
     Ok(motion)
 }
@@ -80,6 +85,9 @@ mod tests {
     #[test]
     fn decimal_rates_reach_the_end() {
         assert_eq!(positions(4, 0.3, false).len(), 11);
-        assert_eq!(sample_at(&[0.0, 10.0], 0.25), 2.5);
+        assert_eq!(
+            taps(&[0.25, 1.0 - 1e-12], 2),
+            vec![(0, 1, 0.25), (1, 1, 0.0)]
+        );
     }
 }
