@@ -108,6 +108,41 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
+/// The text of a bundled file by name (`khr1` → `<folder>/khr1.<ext>`, compiled in), or of the
+/// file at `name_or_path` when it ends with `.<ext>`; with the path to name in errors.
+pub(crate) fn bundled_or_file(
+    name_or_path: &str,
+    ext: &str,
+    bundled: &[(&str, &str)],
+    folder: &str,
+    what: &str,
+) -> Result<(String, PathBuf), ConfigError> {
+    if name_or_path.ends_with(&format!(".{ext}")) {
+        let path = PathBuf::from(name_or_path);
+        return Ok((read(&path)?, path));
+    }
+    let file = format!("{name_or_path}.{ext}");
+    match bundled.iter().find(|(f, _)| *f == file) {
+        Some((f, text)) => Ok((text.to_string(), Path::new(folder).join(f))),
+        None => {
+            let known: Vec<&str> = bundled
+                .iter()
+                .map(|(f, _)| f.trim_end_matches(&format!(".{ext}")))
+                .collect();
+            let message = format!(
+                "no bundled {what} `{name_or_path}` (bundled: {}; or give a path to a .{ext} file)",
+                known.join(", ")
+            );
+            Err(ConfigError::invalid(
+                &pseudo_path(what),
+                None,
+                what,
+                message,
+            ))
+        }
+    }
+}
+
 /// A path that stands for something that is not a file, for use in errors.
 pub fn pseudo_path(name: &str) -> PathBuf {
     PathBuf::from(format!("<{name}>"))

@@ -327,27 +327,13 @@ impl EffectSpec {
     /// Checks one value against parameter `id`: that it exists, has its type, and lies in its
     /// range, choices and list length.
     pub fn check(&self, id: &str, value: &Value) -> Result<(), ParamError> {
-        let spec = self.param(id).ok_or_else(|| {
-            self.error(
-                id,
-                ParamErrorKind::Unknown {
-                    known: self.param_list(),
-                },
-            )
-        })?;
+        let spec = self.param_or_error(id)?;
         check(&spec.kind, value).map_err(|kind| self.error(id, kind))
     }
 
     /// Converts a `key=value` string from the command line into a value of the parameter's type.
     pub fn parse_value(&self, id: &str, text: &str) -> Result<Value, ParamError> {
-        let spec = self.param(id).ok_or_else(|| {
-            self.error(
-                id,
-                ParamErrorKind::Unknown {
-                    known: self.param_list(),
-                },
-            )
-        })?;
+        let spec = self.param_or_error(id)?;
         parse_text(&spec.kind, text.trim()).ok_or_else(|| {
             self.error(
                 id,
@@ -361,14 +347,7 @@ impl EffectSpec {
 
     /// Converts a TOML value (from a chain file) into a value of the parameter's type.
     pub fn toml_value(&self, id: &str, value: &toml::Value) -> Result<Value, ParamError> {
-        let spec = self.param(id).ok_or_else(|| {
-            self.error(
-                id,
-                ParamErrorKind::Unknown {
-                    known: self.param_list(),
-                },
-            )
-        })?;
+        let spec = self.param_or_error(id)?;
         from_toml(&spec.kind, value).ok_or_else(|| {
             self.error(
                 id,
@@ -418,6 +397,17 @@ impl EffectSpec {
             }
         }
         out
+    }
+
+    fn param_or_error(&self, id: &str) -> Result<&ParamSpec, ParamError> {
+        self.param(id).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::Unknown {
+                    known: self.param_list(),
+                },
+            )
+        })
     }
 
     fn param_list(&self) -> String {
@@ -749,25 +739,6 @@ pub enum ParamErrorKind {
         /// The allowed lengths and item range.
         range: String,
     },
-}
-
-impl fmt::Display for ParamSpec {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let unit = if self.unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {}", self.unit)
-        };
-        write!(
-            f,
-            "{} ({}, {}, default {}{unit}): {}",
-            self.id,
-            self.kind.name(),
-            self.kind.range(),
-            self.default,
-            self.doc
-        )
-    }
 }
 
 #[cfg(test)]

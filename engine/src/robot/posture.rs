@@ -3,7 +3,7 @@
 //! tired slouch, energetic upright). A posture is a one-frame adverb CSV in
 //! `motions/postures/<name>.csv`, or any such file by path.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::RobotProfile;
 use crate::config::{self, ConfigError};
@@ -21,29 +21,14 @@ pub struct Posture {
 impl Posture {
     /// A bundled posture by name (`tired`, `energetic`, `neutral`), or a path to a `.csv`.
     pub fn resolve(name_or_path: &str) -> Result<Posture, ConfigError> {
-        if name_or_path.ends_with(".csv") {
-            let path = Path::new(name_or_path);
-            return Self::parse(&config::read(path)?, path);
-        }
-        let file = format!("{name_or_path}.csv");
-        match bundled::POSTURES.iter().find(|(f, _)| *f == file) {
-            Some((f, text)) => Self::parse(text, &PathBuf::from("motions/postures").join(f)),
-            None => {
-                let known: Vec<&str> = bundled::POSTURES
-                    .iter()
-                    .map(|(f, _)| f.trim_end_matches(".csv"))
-                    .collect();
-                Err(ConfigError::invalid(
-                    &config::pseudo_path("posture"),
-                    None,
-                    "posture",
-                    format!(
-                        "no bundled posture `{name_or_path}` (bundled: {}; or give a path to a .csv)",
-                        known.join(", ")
-                    ),
-                ))
-            }
-        }
+        let (text, path) = config::bundled_or_file(
+            name_or_path,
+            "csv",
+            bundled::POSTURES,
+            "motions/postures",
+            "posture",
+        )?;
+        Self::parse(&text, &path)
     }
 
     /// Parses a one-frame adverb CSV.

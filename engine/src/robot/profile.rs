@@ -3,7 +3,7 @@
 //! is a second file.
 
 use std::collections::HashSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Deserialize;
 
@@ -79,28 +79,14 @@ impl RobotProfile {
     /// A profile by name (`khr1`, one of the bundled `motions/robots/*.toml`) or by path to a
     /// `.toml` file.
     pub fn resolve(name_or_path: &str) -> Result<RobotProfile, ConfigError> {
-        if name_or_path.ends_with(".toml") {
-            return Self::load(Path::new(name_or_path));
-        }
-        let file = format!("{name_or_path}.toml");
-        match crate::bundled::ROBOTS.iter().find(|(f, _)| *f == file) {
-            Some((f, text)) => Self::parse(text, &PathBuf::from("motions/robots").join(f)),
-            None => {
-                let known: Vec<&str> = crate::bundled::ROBOTS
-                    .iter()
-                    .map(|(f, _)| f.trim_end_matches(".toml"))
-                    .collect();
-                Err(ConfigError::invalid(
-                    &config::pseudo_path("robot"),
-                    None,
-                    "robot",
-                    format!(
-                        "no bundled robot `{name_or_path}` (bundled: {}; or give a path to a .toml profile)",
-                        known.join(", ")
-                    ),
-                ))
-            }
-        }
+        let (text, path) = config::bundled_or_file(
+            name_or_path,
+            "toml",
+            crate::bundled::ROBOTS,
+            "motions/robots",
+            "robot",
+        )?;
+        Self::parse(&text, &path)
     }
 
     /// The bundled KHR-1 profile.
