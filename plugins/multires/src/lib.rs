@@ -38,18 +38,10 @@ pub fn band_count(m: usize) -> usize {
     if m < 2 { 0 } else { m.ilog2() as usize }
 }
 
-/// One low-pass level: the kernel with its taps `spacing` frames apart. The signal is first
-/// extended by `2 * spacing` samples on each side by the boundary rule, so that the loop over
-/// the frames is one uniform multiply-add that vectorises, with no boundary test inside.
-fn smooth(
-    g: &[f32],
-    spacing: usize,
-    boundary: Boundary,
-    padded: &mut Vec<f32>,
-    out: &mut Vec<f32>,
-) {
-    let m = g.len();
-    let reach = 2 * spacing;
+/// Extends `g` by `2 * spacing` samples on each side by the boundary rule, into `padded`, so
+/// that the level's loop is one uniform multiply-add that vectorises, with no boundary test.
+fn pad(g: &[f32], spacing: usize, boundary: Boundary, padded: &mut Vec<f32>) {
+    let (m, reach) = (g.len(), 2 * spacing);
     padded.clear();
     match boundary {
         Boundary::Clamp => padded.resize(reach, g[0]),
@@ -64,16 +56,25 @@ fn smooth(
             padded.extend((0..reach).map(|k| g[boundary.index((m + k) as isize, m)]))
         }
     }
+}
+
+/// The five taps of a padded level, each a slice of `m` samples: `[i - 2s, i - s, i, i + s, i + 2s]`.
+fn taps(padded: &[f32], spacing: usize, m: usize) -> [&[f32]; 5] {
+    std::array::from_fn(|j| &padded[j * spacing..j * spacing + m])
+}
+
+/// One low-pass level: the kernel with its taps `spacing` frames apart.
+fn smooth(
+    g: &[f32],
+    spacing: usize,
+    boundary: Boundary,
+    padded: &mut Vec<f32>,
+    out: &mut Vec<f32>,
+) {
+    pad(g, spacing, boundary, padded);
+    let [t0, t1, t2, t3, t4] = taps(padded, spacing, g.len());
     out.clear();
-    let taps = |offset: usize| &padded[offset..offset + m];
-    let (t0, t1, t2, t3, t4) = (
-        taps(0),
-        taps(spacing),
-        taps(reach),
-        taps(reach + spacing),
-        taps(2 * reach),
-    );
-    out.extend((0..m).map(|i| {
+    out.extend((0..g.len()).map(|i| {
         KERNEL[0] * t0[i]
             + KERNEL[1] * t1[i]
             + KERNEL[2] * t2[i]
@@ -102,19 +103,31 @@ pub fn decompose(p: &[f32], boundary: Boundary) -> (Vec<Vec<f32>>, Vec<f32>) {
 /// Since the bands telescope (`G_fb + Σ L_k = p`), this equals `p + Σ (gains[k] − 1)·L_k`: only
 /// the levels up to the last gain that is not 1 need computing, not all ⌊log₂ m⌋ of them.
 pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
+    let m = p.len();
     let levels = gains
         .iter()
         .rposition(|&g| g != 1.0)
         .map_or(0, |k| k + 1)
-        .min(band_count(p.len()));
+        .min(band_count(m));
     let mut out = p.to_vec();
     let mut g = p.to_vec();
-    let (mut next, mut padded) = (Vec::with_capacity(p.len()), Vec::new());
+    let (mut next, mut padded) = (vec![0.0f32; m], Vec::new());
     for (k, &gain) in gains.iter().enumerate().take(levels) {
-        smooth(&g, 1 << k, boundary, &mut padded, &mut next);
+        pad(&g, 1 << k, boundary, &mut padded);
+        let [t0, t1, t2, t3, t4] = taps(&padded, 1 << k, m);
         let extra = gain - 1.0;
-        for ((o, a), b) in out.iter_mut().zip(&g).zip(&next) {
-            *o += extra * (a - b);
+        // G_{k+1} and the output's band term in one pass; t2 is G_k itself. Every slice is
+        // re-cut to length m so the loop has no bounds checks and vectorises.
+        let (t0, t1, t2, t3, t4) = (&t0[..m], &t1[..m], &t2[..m], &t3[..m], &t4[..m]);
+        let (acc, lower) = (&mut out[..m], &mut next[..m]);
+        for i in 0..m {
+            let smooth = KERNEL[0] * t0[i]
+                + KERNEL[1] * t1[i]
+                + KERNEL[2] * t2[i]
+                + KERNEL[3] * t3[i]
+                + KERNEL[4] * t4[i];
+            acc[i] += extra * (t2[i] - smooth);
+            lower[i] = smooth;
         }
         std::mem::swap(&mut g, &mut next);
     }
