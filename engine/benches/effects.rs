@@ -23,8 +23,11 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 type Native = fn(&Params, Motion) -> Result<Motion, String>;
 
+/// An effect id, its native `apply`, and the `key=value` parameters it is measured with.
+type Case = (&'static str, Native, Vec<(&'static str, &'static str)>);
+
 /// The plugins with the parameters they are measured with (ordinary, non-trivial settings).
-fn cases() -> Vec<(&'static str, Native, Vec<(&'static str, &'static str)>)> {
+fn cases() -> Vec<Case> {
     vec![
         (
             "kb-interp",

@@ -37,20 +37,14 @@ pub fn interpolate(p: &[f32], steps: usize, tcb: Tcb) -> Vec<f32> {
     // The Hermite basis depends only on k: compute it once, as four arrays so that the inner
     // loop below is four multiply-adds over contiguous lanes (it vectorises).
     let per = steps + 1;
-    let mut h = [
-        vec![0.0f32; per],
-        vec![0.0f32; per],
-        vec![0.0f32; per],
-        vec![0.0f32; per],
+    let s = |k: usize| k as f32 / per as f32;
+    let basis = |f: fn(f32) -> f32| (0..per).map(|k| f(s(k))).collect::<Vec<f32>>();
+    let h = [
+        basis(|s| 2.0 * s * s * s - 3.0 * s * s + 1.0),
+        basis(|s| -2.0 * s * s * s + 3.0 * s * s),
+        basis(|s| s * s * s - 2.0 * s * s + s),
+        basis(|s| s * s * s - s * s),
     ];
-    for k in 0..per {
-        let s = k as f32 / per as f32;
-        let (s2, s3) = (s * s, s * s * s);
-        h[0][k] = 2.0 * s3 - 3.0 * s2 + 1.0;
-        h[1][k] = -2.0 * s3 + 3.0 * s2;
-        h[2][k] = s3 - 2.0 * s2 + s;
-        h[3][k] = s3 - s2;
-    }
     let mut out = vec![0.0f32; (n - 1) * per + 1];
     let segments = &mut out[..(n - 1) * per];
     // The common step counts get a fixed-size inner loop, unrolled into straight SIMD code.

@@ -9,7 +9,13 @@
 pub struct PiecewiseLinear {
     xs: Vec<f64>,
     ys: Vec<f64>,
+    /// For tables of up to `SMALL` points: the x values padded with +inf, so that finding a
+    /// segment is a fixed count of compares (no loop, no branch) in the hot path.
+    small: Option<[f64; SMALL]>,
 }
+
+/// The size of table that [`PiecewiseLinear::eval`] searches without a loop.
+const SMALL: usize = 16;
 
 impl PiecewiseLinear {
     /// From a flat `x0, y0, x1, y1, …` list. Errors on an odd length, no points, or x not
@@ -28,7 +34,9 @@ impl PiecewiseLinear {
         {
             return Err("table x values must ascend strictly".into());
         }
-        Ok(PiecewiseLinear { xs, ys })
+        let small = (xs.len() <= SMALL)
+            .then(|| std::array::from_fn(|i| xs.get(i).copied().unwrap_or(f64::INFINITY)));
+        Ok(PiecewiseLinear { xs, ys, small })
     }
 
     /// The points' x values.
@@ -51,12 +59,10 @@ impl PiecewiseLinear {
         if x >= xs[last] {
             return ys[last];
         }
-        // First point right of x; x lies strictly inside (xs[0], xs[last]). Short tables (the
-        // usual case) are counted without branches, which is faster than a search there.
-        let j = if xs.len() <= 16 {
-            xs.iter().map(|&p| usize::from(p <= x)).sum()
-        } else {
-            xs.partition_point(|&p| p <= x)
+        // First point right of x; x lies strictly inside (xs[0], xs[last]).
+        let j = match &self.small {
+            Some(padded) => padded.iter().map(|&p| usize::from(p <= x)).sum(),
+            None => xs.partition_point(|&p| p <= x),
         };
         let (x0, x1, y0, y1) = (xs[j - 1], xs[j], ys[j - 1], ys[j]);
         y0 + (y1 - y0) * (x - x0) / (x1 - x0)
