@@ -24,7 +24,7 @@ mod wit {
         path: "../plugins/wit/v0.1.0",
         world: "effect",
     });
-    pub use adverb::effect::types::*;
+    pub use self::adverb::effect::types::*;
 }
 
 /// How many plugin instances may exist at once (running, or kept idle between calls).
