@@ -252,9 +252,9 @@ impl PluginHost {
         let mut config = Config::new();
         config.consume_fuel(true);
         config.cranelift_opt_level(wasmtime::OptLevel::Speed);
-        // Every call instantiates afresh; a pool of pre-reserved slots makes that cheap, and
-        // keeping a slot's pages resident (zeroed by memset on release, which touches only what
-        // the call used) spares the page faults a fresh mapping takes on every call.
+        // A call without an idle instance instantiates one; a pool of pre-reserved slots makes
+        // that cheap, and keeping a slot's pages resident (zeroed by memset on release, which
+        // touches only what was used) spares the page faults a fresh mapping would take.
         let mut pool = PoolingAllocationConfig::new();
         pool.total_component_instances(POOL_SLOTS)
             .total_core_instances(4 * POOL_SLOTS)
@@ -272,11 +272,6 @@ impl PluginHost {
             linker,
             options,
         }
-    }
-
-    /// The sandbox limits.
-    pub fn sandbox(&self) -> Sandbox {
-        self.options.sandbox
     }
 
     /// Loads a plugin from its wasm bytes (a component, or a core module built with
