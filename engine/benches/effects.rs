@@ -40,6 +40,12 @@ fn cases() -> Vec<Case> {
             multires::apply,
             vec![("gains", "1,1.4,1.4,1.2")],
         ),
+        // Six bands shaped (damp the finest, raise the middle): more filtering per sample.
+        (
+            "multires",
+            multires::apply,
+            vec![("gains", "0.8,1.2,1.4,1.4,1.3,1.2")],
+        ),
         (
             "waveshape",
             waveshape::apply,
@@ -159,8 +165,12 @@ fn main() {
             if frames == 10_000 && id != "passthrough" {
                 worst_large = worst_large.max(ratio);
             }
+            let label = match given.first() {
+                Some(("gains", g)) => format!("{id} (gains {g})"),
+                _ => id.to_string(),
+            };
             println!(
-                "| {id} | {channels} x {frames} | {} | {} | {ratio:.2} |",
+                "| {label} | {channels} x {frames} | {} | {} | {ratio:.2} |",
                 us(t_native),
                 us(t_wasm)
             );

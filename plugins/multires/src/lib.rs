@@ -116,22 +116,54 @@ pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
         pad(&g, 1 << k, boundary, &mut padded);
         let [t0, t1, t2, t3, t4] = taps(&padded, 1 << k, m);
         let extra = gain - 1.0;
-        // G_{k+1} and the output's band term in one pass; t2 is G_k itself. Every slice is
-        // re-cut to length m so the loop has no bounds checks and vectorises.
-        let (t0, t1, t2, t3, t4) = (&t0[..m], &t1[..m], &t2[..m], &t3[..m], &t4[..m]);
-        let (acc, lower) = (&mut out[..m], &mut next[..m]);
-        for i in 0..m {
+        // G_{k+1} and the output's band term in one pass; t2 is G_k itself. Blocks of BLOCK
+        // frames make a long straight-line loop body: it vectorises, and the sandbox's fuel
+        // accounting (charged per loop iteration) costs less per frame.
+        let body = m / BLOCK * BLOCK;
+        for start in (0..body).step_by(BLOCK) {
+            let range = start..start + BLOCK;
+            let taps = [
+                &t0[range.clone()],
+                &t1[range.clone()],
+                &t2[range.clone()],
+                &t3[range.clone()],
+                &t4[range.clone()],
+            ];
+            let taps: [&[f32; BLOCK]; 5] = taps.map(|t| t.try_into().expect("BLOCK frames"));
+            let acc: &mut [f32; BLOCK] =
+                (&mut out[range.clone()]).try_into().expect("BLOCK frames");
+            let lower: &mut [f32; BLOCK] = (&mut next[range]).try_into().expect("BLOCK frames");
+            level(&taps, acc, lower, extra);
+        }
+        for i in body..m {
             let smooth = KERNEL[0] * t0[i]
                 + KERNEL[1] * t1[i]
                 + KERNEL[2] * t2[i]
                 + KERNEL[3] * t3[i]
                 + KERNEL[4] * t4[i];
-            acc[i] += extra * (t2[i] - smooth);
-            lower[i] = smooth;
+            out[i] += extra * (t2[i] - smooth);
+            next[i] = smooth;
         }
         std::mem::swap(&mut g, &mut next);
     }
     out
+}
+
+/// Frames per block of [`level`].
+const BLOCK: usize = 16;
+
+/// One block of one level: `lower = smooth(G_k)`, `acc += extra * (G_k - lower)`.
+#[inline(always)]
+fn level(t: &[&[f32; BLOCK]; 5], acc: &mut [f32; BLOCK], lower: &mut [f32; BLOCK], extra: f32) {
+    for i in 0..BLOCK {
+        let smooth = KERNEL[0] * t[0][i]
+            + KERNEL[1] * t[1][i]
+            + KERNEL[2] * t[2][i]
+            + KERNEL[3] * t[3][i]
+            + KERNEL[4] * t[4][i];
+        acc[i] += extra * (t[2][i] - smooth);
+        lower[i] = smooth;
+    }
 }
 
 /// The effect.
