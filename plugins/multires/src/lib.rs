@@ -150,7 +150,7 @@ pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
 }
 
 /// Frames per block of [`level`].
-const BLOCK: usize = 16;
+const BLOCK: usize = 32;
 
 /// One block of one level: `lower = smooth(G_k)`, `acc += extra * (G_k - lower)`.
 #[inline(always)]
