@@ -120,20 +120,20 @@ pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
         // frames make a long straight-line loop body: it vectorises, and the sandbox's fuel
         // accounting (charged per loop iteration) costs less per frame.
         let body = m / BLOCK * BLOCK;
-        for start in (0..body).step_by(BLOCK) {
-            let range = start..start + BLOCK;
-            let taps = [
-                &t0[range.clone()],
-                &t1[range.clone()],
-                &t2[range.clone()],
-                &t3[range.clone()],
-                &t4[range.clone()],
-            ];
-            let taps: [&[f32; BLOCK]; 5] = taps.map(|t| t.try_into().expect("BLOCK frames"));
-            let acc: &mut [f32; BLOCK] =
-                (&mut out[range.clone()]).try_into().expect("BLOCK frames");
-            let lower: &mut [f32; BLOCK] = (&mut next[range]).try_into().expect("BLOCK frames");
-            level(&taps, acc, lower, extra);
+        let blocks = out[..body]
+            .chunks_exact_mut(BLOCK)
+            .zip(next[..body].chunks_exact_mut(BLOCK))
+            .zip(
+                blocks_of(t0, body)
+                    .zip(blocks_of(t1, body))
+                    .zip(blocks_of(t2, body))
+                    .zip(blocks_of(t3, body))
+                    .zip(blocks_of(t4, body)),
+            );
+        for ((acc, lower), ((((b0, b1), b2), b3), b4)) in blocks {
+            let acc: &mut [f32; BLOCK] = acc.try_into().expect("exact");
+            let lower: &mut [f32; BLOCK] = lower.try_into().expect("exact");
+            level(&[b0, b1, b2, b3, b4], acc, lower, extra);
         }
         for i in body..m {
             let smooth = KERNEL[0] * t0[i]
@@ -147,6 +147,13 @@ pub fn filter(p: &[f32], gains: &[f32], boundary: Boundary) -> Vec<f32> {
         std::mem::swap(&mut g, &mut next);
     }
     out
+}
+
+/// The first `body` samples as `BLOCK`-sized arrays (exact chunks: the views cost no checks).
+fn blocks_of(t: &[f32], body: usize) -> impl Iterator<Item = &[f32; BLOCK]> {
+    t[..body]
+        .chunks_exact(BLOCK)
+        .map(|c| c.try_into().expect("exact chunks"))
 }
 
 /// Frames per block of [`level`].
