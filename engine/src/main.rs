@@ -143,7 +143,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             skeleton,
         } => {
             let (loaded, robot) = read_input(&run)?;
-            let result = run_chain(&effects, &run, loaded.motion.clone(), &robot)?;
+            let result = run_chain(&effects, &run, loaded.motion, &robot)?;
             let format = match to {
                 Some(f) => f,
                 None => Format::from_path(&output).with_context(|| {
