@@ -147,7 +147,8 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
                 let words: Vec<&str> = cline.split_whitespace().collect();
                 let count = words.get(1).and_then(|w| w.parse::<usize>().ok());
                 let ok = words.first() == Some(&"CHANNELS")
-                    && count == Some(words.len() - 2)
+                    && count.is_some()
+                    && count == words.len().checked_sub(2)
                     && words[2..].iter().all(|w| CHANNEL_KINDS.contains(w));
                 if !ok {
                     return Err(FormatError::expected(
@@ -389,6 +390,10 @@ mod tests {
                 .contains("b.bvh:20: expected the end of the file")
         );
         assert!(e(&SMALL.replace("CHANNELS 3 X", "CHANNELS 4 X")).starts_with("b.bvh:9:"));
+        assert!(
+            e(&SMALL.replace("CHANNELS 3 Xrotation Yrotation Zrotation", "CHANNELS"))
+                .starts_with("b.bvh:9:")
+        );
         assert!(
             e(&SMALL.replace("Zrotation\r\n\t\tEnd", "Wrotation\r\n\t\tEnd"))
                 .contains("n of Xposition..Zrotation")
