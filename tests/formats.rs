@@ -133,3 +133,84 @@ fn scr_converts_to_csv_and_back_to_the_same_script() {
         + "\n";
     assert_eq!(written, expected);
 }
+
+/// Every reader, on a few thousand corruptions of real files (bytes replaced, lines cut or
+/// doubled): an error or a motion, never a panic.
+#[test]
+fn readers_never_panic_on_corrupt_input() {
+    let robot = RobotProfile::khr1();
+    let bvh =
+        std::fs::read_to_string(shared_data().join("bvh/bvhtools_test3_first120.bvh")).unwrap();
+    let csv = std::fs::read_to_string(crate::support::repo().join("motions/dance.csv")).unwrap();
+    let home: Vec<String> = robot.home.iter().map(|h| h.to_string()).collect();
+    let scr = format!("motion 0 set pos 0 speed 4 ch {}\n", home.join(" ")).repeat(3);
+    let h2h = format!(
+        "h\n{}",
+        format!("0,0,4,{}\n", vec!["225"; 24].join(",")).repeat(3)
+    );
+    let pieces = [
+        "", "\n", ",", " ", "-", "nan", "1e999", "{", "}", "225", "CHANNELS", "Frames:", "#",
+    ];
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = |n: usize| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % n.max(1) as u64) as usize
+    };
+    for (text, format) in [
+        (bvh, Format::Bvh),
+        (csv, Format::Csv),
+        (scr, Format::Scr),
+        (h2h, Format::H2h),
+    ] {
+        let (mut ok, mut refused) = (0, 0);
+        for _ in 0..300 {
+            let mut t: Vec<char> = text.chars().collect();
+            for _ in 0..1 + next(4) {
+                let at = next(t.len());
+                match next(3) {
+                    0 => {
+                        t.truncate(at);
+                    }
+                    1 => {
+                        let piece: Vec<char> = pieces[next(pieces.len())].chars().collect();
+                        let end = (at + next(8)).min(t.len());
+                        t.splice(at..end, piece);
+                    }
+                    _ => {
+                        let line: Vec<char> = t[at..]
+                            .iter()
+                            .take_while(|&&c| c != '\n')
+                            .copied()
+                            .collect();
+                        t.splice(at..at, line);
+                    }
+                }
+            }
+            let mutated: String = t.into_iter().collect();
+            let path = Path::new("mutated");
+            let result = match format {
+                Format::Bvh => bvh::parse(&mutated, path).map(|(_, m)| m),
+                Format::Csv => csv::parse(&mutated, path),
+                Format::Scr => scr::parse(&mutated, path, &robot),
+                Format::H2h => h2h::parse(&mutated, path, &robot),
+            };
+            match result {
+                Ok(_) => ok += 1,
+                Err(e) => {
+                    assert!(
+                        e.to_string().starts_with("mutated"),
+                        "errors name the file: {e}"
+                    );
+                    refused += 1;
+                }
+            }
+        }
+        // The corruptions reach both outcomes, so the readers' error paths were exercised.
+        assert!(
+            ok > 0 && refused > 0,
+            "{format:?}: {ok} read, {refused} refused"
+        );
+    }
+}
