@@ -219,6 +219,8 @@ case("waveshape", "preset-sine-add", "reference", "The sine preset (2 cycles, am
      bundled("wave-right-arm"), [("kb-interp", {"steps": 4}), ("waveshape", {"mode": "add", "preset": "sine", "cycles": 2.0, "amplitude": 0.3})])
 case("waveshape", "preset-bell-gain", "reference", "The bell preset (centre 0.7, width 0.1, amplitude 1) as a time-varying gain: a burst of range late in the motion.",
      bundled("dance"), [("kb-interp", {"steps": 3}), ("waveshape", {"mode": "gain", "preset": "bell", "center": 0.7, "width": 0.1, "amplitude": 1.0})])
+case("waveshape", "edge-extreme-presets", "reference", "The preset extremes: a sine of 50 cycles at amplitude -2 added, on a real motion.",
+     bundled("shake-head"), [("kb-interp", {"steps": 9}), ("waveshape", {"mode": "add", "preset": "sine", "cycles": 50.0, "amplitude": -2.0})])
 case("waveshape", "edge-zero-frames", "identity", "No frames.", motion(20, a=[]), [("waveshape", {"mode": "add"})])
 case("waveshape", "edge-one-frame-add", "hand", "One frame: lo = hi, half = 0, so add contributes 0: unchanged.", motion(20, a=[9]),
      [("waveshape", {"mode": "add", "table": [[0, 3], [1, 3]]})], expected=motion(20, a=[9]))
@@ -239,6 +241,8 @@ case("posture", "real-energetic", "reference", "The energetic posture at full we
 case("posture", "error-wrong-count", "error", "One offset per channel: 1 offset for 2 channels is an error.",
      motion(20, a=[0], b=[0]), [("posture", {"offsets": [1.0]})], error="1 offsets given for 2 channels")
 case("posture", "edge-zero-frames", "identity", "No frames.", motion(20, a=[]), [("posture", {"offsets": [5.0]})])
+case("posture", "edge-one-frame", "hand", "One frame [10], offset 4, weight 0.25: [11].", motion(20, a=[10]),
+     [("posture", {"offsets": [4.0], "weight": 0.25})], expected=motion(20, a=[11]))
 case("posture", "edge-largest-offsets", "hand", "The largest offsets, +-180, at weight 1.", motion(20, a=[0, 0], b=[0, 0]),
      [("posture", {"offsets": [180.0, -180.0]})], expected=motion(20, a=[180, 180], b=[-180, -180]))
 
@@ -255,6 +259,15 @@ case("displace", "error-point-at-the-end", "error", "A point at frame 0 cannot m
 case("displace", "edge-constant-all-channels", "reference", "A constant two-channel motion, all channels displaced.",
      motion(20, a=[50] * 9, b=[10] * 9), [("displace", {"points": [[3, -6], [5, 6]]})])
 
+case("displace", "edge-zero-frames", "identity", "No frames, no points: unchanged.", motion(20, a=[]), [("displace", {})])
+case("displace", "edge-one-frame", "identity", "One frame, no points: unchanged.", motion(20, a=[7]), [("displace", {})])
+case("displace", "error-point-at-last-frame", "error", "Two frames: a point at frame 1, the last, cannot move (the spline is zero there).",
+     motion(20, a=[0, 1]), [("displace", {"points": [[1, 3]]})], error="not strictly inside")
+case("displace", "edge-two-frames-fractional-point", "reference", "Two frames with a point between them at frame 0.5: the spline bulges between the ends.",
+     motion(20, a=[0, 10]), [("displace", {"points": [[0.5, 3]]})])
+case("displace", "edge-largest-delta", "reference", "The largest legal deltas, +-180, at two points of a real motion's hips.",
+     bundled("bow"), [("displace", {"points": [[2, 180], [3, -180]], "channels": "left_hip_flexion"})])
+
 # ------------------------------------------------------------------------------ timewarp
 case("timewarp", "identity", "identity", "The identity table changes nothing.", bundled("wave-right-arm"), [("timewarp", {})])
 case("timewarp", "hand-slow-start", "hand",
@@ -267,6 +280,8 @@ case("timewarp", "error-backwards", "error", "A table whose input time decreases
      motion(20, a=[0, 1, 2]), [("timewarp", {"table": [[0, 0], [0.5, 0.8], [1, 0.6]]})], error="runs backwards")
 case("timewarp", "edge-one-frame", "identity", "One frame reads itself.", motion(20, a=[3]), [("timewarp", {"table": [[0, 0.5], [1, 0.5]]})])
 case("timewarp", "edge-zero-frames", "identity", "No frames.", motion(20, a=[]), [("timewarp", {})])
+case("timewarp", "edge-two-frames", "hand", "Two frames [0, 10] with table [[0,0.5],[1,1]]: u = 0, 1 -> W = 0.5, 1 -> positions 0.5, 1 -> [5, 10].",
+     motion(20, a=[0, 10]), [("timewarp", {"table": [[0, 0.5], [1, 1]]})], expected=motion(20, a=[5, 10]))
 case("timewarp", "edge-hold", "hand", "Table [[0,0.5],[1,0.5]] holds the middle frame: [0, 10, 20] -> [10, 10, 10].",
      motion(20, a=[0, 10, 20]), [("timewarp", {"table": [[0, 0.5], [1, 0.5]]})], expected=motion(20, a=[10, 10, 10]))
 
