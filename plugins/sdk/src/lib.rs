@@ -27,10 +27,12 @@
 // Lets the generated bindings name this crate the same way from inside and outside it.
 extern crate self as adverb_plugin;
 
+pub mod frames;
 mod motion;
 mod params;
 pub mod table;
 
+pub use frames::FrameReader;
 pub use motion::{Channel, Motion};
 pub use params::{Params, Value};
 pub use table::PiecewiseLinear;

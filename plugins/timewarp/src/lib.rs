@@ -4,7 +4,7 @@
 //! frame i reads the input at W(i/(n−1))·(n−1), linearly interpolated. The identity table
 //! changes nothing; W must not run backwards.
 
-use adverb_plugin::{Motion, Params, PiecewiseLinear};
+use adverb_plugin::{FrameReader, Motion, Params, PiecewiseLinear};
 
 /// The input position (in frames) each output frame reads.
 pub fn positions(n: usize, warp: &PiecewiseLinear) -> Vec<f64> {
@@ -20,29 +20,14 @@ pub fn positions(n: usize, warp: &PiecewiseLinear) -> Vec<f64> {
         .collect()
 }
 
-fn sample_at(p: &[f32], x: f64) -> f32 {
-    let i = x as usize; // x >= 0: truncation is floor
-
-    if i + 1 >= p.len() {
-        return p[p.len() - 1];
-    }
-    let frac = (x - i as f64) as f32;
-    p[i] + frac * (p[i + 1] - p[i])
-}
-
 /// The effect.
 pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
     let warp = PiecewiseLinear::from_flat(&params.float_list("table")?)?;
     if warp.ys().windows(2).any(|w| w[1] < w[0]) {
         return Err("the warp table runs backwards: its input times must not decrease".into());
     }
-    let xs = positions(motion.frames(), &warp);
-    for channel in &mut motion.channels {
-        channel.samples = xs.iter().map(|&x| sample_at(&channel.samples, x)).collect();
-    }
-    if let Some(speed) = &mut motion.speed {
-        *speed = xs.iter().map(|&x| speed[x as usize]).collect();
-    }
+    let n = motion.frames();
+    FrameReader::new(&positions(n, &warp), n).apply(&mut motion);
     Ok(motion)
 }
 
