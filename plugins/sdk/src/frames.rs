@@ -36,6 +36,7 @@ impl FrameReader {
     }
 
     /// One channel read at the positions, linearly interpolated.
+    #[inline]
     pub fn read(&self, samples: &[f32]) -> Vec<f32> {
         self.taps
             .iter()
