@@ -7,6 +7,7 @@
 //! | `formats` | H2H, .scr and BVH (the real files in ../shared/data/bvh) convert without loss |
 //! | `generic` | every effect: defaults in range, deterministic, the promised shape |
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
+//! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cli` | the `adverb` command's stable forms |
 
 mod support;
@@ -16,4 +17,5 @@ mod formats;
 mod generic;
 mod golden_cases;
 mod loading;
+mod robot;
 mod sandbox;

@@ -16,6 +16,8 @@ pub mod h2h;
 pub mod scr;
 mod slots;
 
+pub use slots::{DEFAULT_SPEED, UNUSED};
+
 use std::fmt;
 use std::path::{Path, PathBuf};
 

@@ -1,8 +1,13 @@
-//! The robot layer. For now: robot profiles (channel maps, home pose, joint and velocity
-//! limits) and postures.
+//! The robot layer: robot profiles (channel maps, home pose, joint and velocity limits),
+//! postures, the RCB-1 protocol and serial driver, the KHR-1 simulator, and the player.
 
+pub mod clock;
+pub mod driver;
+pub mod player;
 mod posture;
 mod profile;
+pub mod rcb1;
+pub mod sim;
 
 pub use posture::Posture;
 pub use profile::{ClampReport, Joint, RobotProfile};
