@@ -231,3 +231,147 @@ fn malformed_input_names_file_and_line() {
         text(&o.stderr)
     );
 }
+
+/// `adverb sim` in one process, `adverb play --port <pty> --chain …` in another: the frames the
+/// simulator logged are the expected clamped frames.
+#[test]
+fn play_to_a_separate_sim_process_logs_the_expected_clamped_frames() {
+    use std::io::{BufRead, BufReader};
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("frames.csv");
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args(["sim", "--sim-log", log.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut path = String::new();
+    BufReader::new(sim.stdout.take().unwrap())
+        .read_line(&mut path)
+        .unwrap();
+    let path = path.trim().to_string();
+    assert!(path.starts_with("/dev/"), "{path}");
+
+    let input = dir.path().join("in.csv");
+    std::fs::write(
+        &input,
+        "# rate_hz: 10\nneck,left_knee\n90,115\n100,115\n150,115\n",
+    )
+    .unwrap();
+    let chain = dir.path().join("chain.toml");
+    std::fs::write(
+        &chain,
+        "[[stage]]\neffect = \"posture\"\nparams = { offsets = [10, -180], weight = 0.5 }\n",
+    )
+    .unwrap();
+    let o = adverb(&[
+        "play",
+        input.to_str().unwrap(),
+        "--port",
+        &path,
+        "--chain",
+        chain.to_str().unwrap(),
+        "--speed",
+        "2",
+    ]);
+    // Stop the simulator (SIGINT, as Ctrl-C) so it flushes its log.
+    Command::new("kill")
+        .args(["-INT", &sim.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sim.wait().unwrap().success());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).starts_with("3 frames, mean period "),
+        "{}",
+        text(&o.stdout)
+    );
+
+    // By hand: out = in + 0.5 * offset → neck 95, 105, 155; knee 25 everywhere. The chain's
+    // clamp (neck 30..150) gives neck 95, 105, 150. At 10 Hz and 360 deg/s a joint may move 36
+    // degrees a frame, from home (neck 90, knee 115): the knee goes 79, 43, 25, and the neck's
+    // last step (105 → 150) is held to 141. Every other slot holds home.
+    let home = [
+        5, 0, 90, 0, 0, 90, 175, 180, 90, 0, 0, 0, 88, 115, 115, 90, 92, 0, 92, 65, 65, 90, 88, 0,
+    ];
+    let expected: Vec<String> = [(95, 79), (105, 43), (141, 25)]
+        .iter()
+        .map(|&(neck, knee)| {
+            let mut s = home;
+            s[5] = neck;
+            s[14] = knee;
+            let s: Vec<String> = s.iter().map(|v| v.to_string()).collect();
+            format!("2,{}", s.join(","))
+        })
+        .collect();
+    let text_log = std::fs::read_to_string(&log).unwrap();
+    let rows: Vec<&str> = text_log
+        .lines()
+        .skip(1)
+        .map(|l| l.split_once(',').unwrap().1)
+        .collect();
+    assert_eq!(rows, expected);
+}
+
+#[test]
+fn robot_commands_work_against_the_in_process_simulator() {
+    let o = adverb(&["robot", "--port", "sim", "get-pos"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains(" 5  neck                     90"), "{out}");
+    assert!(out.contains(" 3  (unused)"), "{out}");
+    let o = adverb(&[
+        "robot",
+        "--port",
+        "sim",
+        "upload",
+        "motions/wave-right-arm.csv",
+        "--slot",
+        "40",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("motion slot 40 does not exist"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = adverb(&[
+        "robot",
+        "--port",
+        "sim",
+        "upload",
+        "motions/wave-right-arm.csv",
+        "--slot",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("stored 11 positions as motion 3"));
+    let o = adverb(&["robot", "--port", "/dev/nonexistent-tty", "get-pos"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("cannot open /dev/nonexistent-tty"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn play_stops_safely_when_the_port_vanishes() {
+    let o = adverb(&[
+        "play",
+        "motions/wave-right-arm.csv",
+        "--port",
+        "sim",
+        "--vanish-after",
+        "3",
+        "--rate-hz",
+        "50",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("the motion did not finish: stopped at frame 3 of 11"),
+        "{err}"
+    );
+    assert!(err.contains("the port is gone"), "{err}");
+}

@@ -213,7 +213,14 @@ fn played_frames_arrive_clamped_and_velocity_limited() {
     let sim = sim(Faults::default(), Some(&log));
     let mut d = driver(&sim);
     let start = d.positions().unwrap();
-    let frames = Frames::new(&test_motion(), &RobotProfile::khr1(), &start, Some(1), None).unwrap();
+    let frames = Frames::new(
+        &test_motion(),
+        &RobotProfile::khr1(),
+        Some(&start),
+        Some(1),
+        None,
+    )
+    .unwrap();
     let report = play(&mut d, &frames, &AtomicBool::new(false), false).unwrap();
     assert_eq!(report.frames, 6);
     assert!(!report.interrupted);
@@ -246,7 +253,7 @@ fn play_through(faults: Faults) -> FaultyRun {
     let neck: Vec<f32> = (0..40).map(|i| 92.0 + 2.0 * i.min(40 - i) as f32).collect();
     let motion = Motion::new(50.0, vec![Channel::new("neck", neck)]);
     let start = khr1_home();
-    let frames = Frames::new(&motion, &robot, &start, Some(0), None).unwrap();
+    let frames = Frames::new(&motion, &robot, Some(&start), Some(0), None).unwrap();
     let result = play(&mut d, &frames, &AtomicBool::new(false), false);
     drop(d);
     let _ = sim.stop();

@@ -1,4 +1,7 @@
-//! The `adverb` command: apply effect chains to motions, list effects, plot, run golden cases.
+//! The `adverb` command: apply effect chains to motions, list effects, plot, run golden cases,
+//! and drive the robot (or its simulator).
+
+mod commands;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -13,6 +16,7 @@ use adverb::formats::{self, Format, bvh};
 use adverb::host::HostOptions;
 use adverb::robot::RobotProfile;
 use adverb::{Motion, golden, plot};
+use commands::robot::{PortArgs, RobotAction, SimArgs};
 
 // mimalloc keeps freed memory for reuse: glibc's malloc returned it to the kernel and took page
 // faults again on every plugin call, for motions of a few hundred KiB (measured: 2x on a 17 x
@@ -86,6 +90,45 @@ enum Command {
         #[arg(default_value = "tests/golden")]
         dir: PathBuf,
     },
+    /// Run a motion through effects and stream it to the robot (or `--port sim`).
+    ///
+    /// The result is clamped to the joint limits, each frame's change is held to the robot's
+    /// max velocity starting from the pose the robot reports, and frames go out on a
+    /// deadline-based clock. Ctrl-C stops and the robot holds its pose. Prints the timing
+    /// (frames, mean period, p50/p99 lateness) at the end.
+    Play {
+        #[command(flatten)]
+        run: RunArgs,
+        #[command(flatten)]
+        port: PortArgs,
+        /// The RCB-1 speed byte for every frame, 0 (fastest) ..= 7 [default: the motion's speed
+        /// column, else 4].
+        #[arg(long, value_name = "0-7")]
+        speed: Option<u8>,
+        /// Play at this frame rate instead of the motion's own.
+        #[arg(long, value_name = "R")]
+        rate_hz: Option<f64>,
+    },
+    /// Emulate the KHR-1's two RCB-1 boards on a pseudo-terminal until Ctrl-C.
+    ///
+    /// Prints the device path (first line of stdout) for `--port`.
+    Sim {
+        /// The robot profile whose home pose the boards start in.
+        #[arg(long, default_value = "khr1")]
+        robot: String,
+        #[command(flatten)]
+        sim: SimArgs,
+    },
+    /// Talk to the robot's boards: read poses, trims, store and play motions.
+    Robot {
+        /// The robot profile (channel map, boards).
+        #[arg(long, default_value = "khr1")]
+        robot: String,
+        #[command(flatten)]
+        port: PortArgs,
+        #[command(subcommand)]
+        action: RobotAction,
+    },
 }
 
 #[derive(Args)]
@@ -120,8 +163,13 @@ fn main() -> ExitCode {
     {
         let stages = groups.map(|g| g.cloned().collect()).collect();
         match &mut cli.command {
-            Command::Apply { run, .. } | Command::Plot { run, .. } => run.stages = stages,
-            Command::Effects | Command::Golden { .. } => {}
+            Command::Apply { run, .. } | Command::Plot { run, .. } | Command::Play { run, .. } => {
+                run.stages = stages
+            }
+            Command::Effects
+            | Command::Golden { .. }
+            | Command::Sim { .. }
+            | Command::Robot { .. } => {}
         }
     }
     match run(cli) {
@@ -134,8 +182,36 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<ExitCode> {
+    // The commands that run no effects do not load them.
+    match &cli.command {
+        Command::Sim { robot, sim } => {
+            commands::robot::sim(robot, sim)?;
+            return Ok(ExitCode::SUCCESS);
+        }
+        Command::Robot {
+            robot,
+            port,
+            action,
+        } => {
+            commands::robot::robot(robot, port, action)?;
+            return Ok(ExitCode::SUCCESS);
+        }
+        _ => {}
+    }
     let effects = load_effects(&cli.global);
     match cli.command {
+        Command::Sim { .. } | Command::Robot { .. } => unreachable!("handled above"),
+        Command::Play {
+            run,
+            port,
+            speed,
+            rate_hz,
+        } => {
+            let (loaded, robot) = read_input(&run)?;
+            let result = run_chain(&effects, &run, loaded.motion, &robot)?;
+            commands::robot::play(&result.motion, &robot, &port, speed, rate_hz)?;
+            Ok(status(&result))
+        }
         Command::Apply {
             run,
             output,

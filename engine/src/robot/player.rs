@@ -53,12 +53,13 @@ pub enum PlayError {
 
 impl Frames {
     /// Safe frames for `motion` on `robot`, starting from `start` (the pose the robot is in, one
-    /// value per slot). `speed` overrides the motion's speed bytes (default: the RCB-1's 4);
-    /// `rate_hz` overrides its frame rate.
+    /// value per slot), or with no velocity limit when `start` is `None` (keyframes stored in
+    /// board memory, which the board paces by their speed byte). `speed` overrides the motion's
+    /// speed bytes (default: the RCB-1's 4); `rate_hz` overrides its frame rate.
     pub fn new(
         motion: &Motion,
         robot: &RobotProfile,
-        start: &[u8],
+        start: Option<&[u8]>,
         speed: Option<u8>,
         rate_hz: Option<f64>,
     ) -> Result<Frames, PlayError> {
@@ -71,6 +72,9 @@ impl Frames {
         if let Some(s) = speed.filter(|&s| s > rcb1::SLOWEST_SPEED) {
             return Err(PlayError::Invalid(format!("speed {s} is outside 0..=7")));
         }
+        let home: Vec<u8> = robot.home.iter().map(|h| h.round() as u8).collect();
+        let limited = start.is_some();
+        let start = start.unwrap_or(&home);
         if start.len() != robot.slots() {
             return Err(PlayError::Invalid(format!(
                 "start pose has {} slots, the {} has {}",
@@ -96,7 +100,6 @@ impl Frames {
             columns.push((joint, &channel.samples));
         }
         // Unused slots and joints the motion does not drive hold home.
-        let home: Vec<u8> = robot.home.iter().map(|h| h.round() as u8).collect();
         let step = (robot.max_velocity_dps as f64 / rate_hz).floor().max(1.0) as i32;
         let mut prev: Vec<u8> = start.to_vec();
         // A slot outside its joint's limits at the start is first brought inside them.
@@ -123,7 +126,7 @@ impl Frames {
             for joint in &robot.joints {
                 let s = joint.slot;
                 let delta = i32::from(target[s]) - i32::from(prev[s]);
-                if delta.abs() > step {
+                if limited && delta.abs() > step {
                     target[s] = (i32::from(prev[s]) + delta.signum() * step) as u8;
                     frames.slowed += 1;
                 }
@@ -267,7 +270,7 @@ mod tests {
             10.0,
             vec![Channel::new("neck", vec![100.0, 200.0, 10.0, 10.0, 10.0])],
         );
-        let f = Frames::new(&m, &robot, &start, None, None).unwrap();
+        let f = Frames::new(&m, &robot, Some(&start), None, None).unwrap();
         let neck: Vec<u8> = f.slots.iter().map(|s| s[5]).collect();
         // By hand: 100 (step 10 <= 36); 150 (clamped from 200, step 50 -> 136); then towards 30:
         // 136-36=100, 100-36=64, 64-34=30.
@@ -288,14 +291,14 @@ mod tests {
         let robot = RobotProfile::khr1();
         let start = vec![90; 24];
         let m = Motion::new(10.0, vec![Channel::new("tail", vec![1.0])]);
-        let e = Frames::new(&m, &robot, &start, None, None)
+        let e = Frames::new(&m, &robot, Some(&start), None, None)
             .unwrap_err()
             .to_string();
         assert!(e.contains("`tail` is not a joint of the KHR-1"), "{e}");
         let m = Motion::new(10.0, vec![Channel::new("neck", vec![1.0])]);
-        assert!(Frames::new(&m, &robot, &start, Some(8), None).is_err());
-        assert!(Frames::new(&m, &robot, &start, None, Some(0.0)).is_err());
-        assert!(Frames::new(&m, &robot, &start[..3], None, None).is_err());
+        assert!(Frames::new(&m, &robot, Some(&start), Some(8), None).is_err());
+        assert!(Frames::new(&m, &robot, Some(&start), None, Some(0.0)).is_err());
+        assert!(Frames::new(&m, &robot, Some(&start[..3]), None, None).is_err());
     }
 
     #[test]
