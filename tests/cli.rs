@@ -375,3 +375,40 @@ fn play_stops_safely_when_the_port_vanishes() {
     );
     assert!(err.contains("the port is gone"), "{err}");
 }
+
+#[test]
+fn figure_draws_a_front_and_a_side_view_per_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figure.svg");
+    let o = adverb(&[
+        "figure",
+        "motions/wave-right-arm.csv",
+        "--frames",
+        "0,3,6",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    for f in [
+        "frame 0 (0.00 s), front",
+        "frame 3 (0.75 s), side",
+        "frame 6 (1.50 s), front",
+    ] {
+        assert!(svg.contains(f), "{f}");
+    }
+    let o = adverb(&[
+        "figure",
+        "motions/wave-right-arm.csv",
+        "--frames",
+        "99",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("frame 99 is past the motion's last frame 10"),
+        "{}",
+        text(&o.stderr)
+    );
+}

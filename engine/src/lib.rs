@@ -9,17 +9,19 @@
 //! | module | holds |
 //! |---|---|
 //! | [`formats`] | adverb CSV, Heart-to-Heart CSV, Fusion `.scr`, BVH |
-//! | [`robot`] | robot profiles: channel map, home pose, limits |
+//! | [`robot`] | robot profiles, the RCB-1 protocol and driver, the simulator, the player, kinematics |
 //! | [`spec`] | effect specs and parameter validation |
 //! | [`host`] | the wasmtime plugin host: compile cache, sandbox, result checks |
 //! | [`effects`] | the registry of loaded effects, and running chains |
 //! | [`chain`] | chains from TOML files or the command line |
 //! | [`golden`] | golden-signal test cases |
 //! | [`plot`] | before/after SVG plots |
+//! | [`figure`] | stick figures of robot poses (forward kinematics) as SVG |
 
 pub mod chain;
 pub mod config;
 pub mod effects;
+pub mod figure;
 pub mod formats;
 pub mod golden;
 pub mod host;

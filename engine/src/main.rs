@@ -15,7 +15,7 @@ use adverb::effects::{Effects, LoadOptions};
 use adverb::formats::{self, Format, bvh};
 use adverb::host::HostOptions;
 use adverb::robot::RobotProfile;
-use adverb::{Motion, golden, plot};
+use adverb::{Motion, figure, golden, plot};
 use commands::robot::{PortArgs, RobotAction, SimArgs};
 
 // mimalloc keeps freed memory for reuse: glibc's malloc returned it to the kernel and took page
@@ -90,6 +90,17 @@ enum Command {
         #[arg(default_value = "tests/golden")]
         dir: PathBuf,
     },
+    /// Draw the robot's pose at some frames as a stick figure (front and side views), SVG.
+    Figure {
+        #[command(flatten)]
+        run: RunArgs,
+        /// The frames to draw (comma-separated) [default: six spread over the motion].
+        #[arg(long, value_delimiter = ',', value_name = "F,F")]
+        frames: Option<Vec<usize>>,
+        /// The SVG file to write.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
     /// Run a motion through effects and stream it to the robot (or `--port sim`).
     ///
     /// The result is clamped to the joint limits, each frame's change is held to the robot's
@@ -163,9 +174,10 @@ fn main() -> ExitCode {
     {
         let stages = groups.map(|g| g.cloned().collect()).collect();
         match &mut cli.command {
-            Command::Apply { run, .. } | Command::Plot { run, .. } | Command::Play { run, .. } => {
-                run.stages = stages
-            }
+            Command::Apply { run, .. }
+            | Command::Plot { run, .. }
+            | Command::Play { run, .. }
+            | Command::Figure { run, .. } => run.stages = stages,
             Command::Effects
             | Command::Golden { .. }
             | Command::Sim { .. }
@@ -201,6 +213,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
     let effects = load_effects(&cli.global);
     match cli.command {
         Command::Sim { .. } | Command::Robot { .. } => unreachable!("handled above"),
+        Command::Figure {
+            run,
+            frames,
+            output,
+        } => {
+            let (loaded, robot) = read_input(&run)?;
+            let result = run_chain(&effects, &run, loaded.motion, &robot)?;
+            let frames = frames.unwrap_or_else(|| figure::spread(result.motion.frames(), 6));
+            figure::figure(&result.motion, &robot, &frames, &output)?;
+            println!("wrote {} ({} frames)", output.display(), frames.len());
+            Ok(status(&result))
+        }
         Command::Play {
             run,
             port,

@@ -1,8 +1,10 @@
 //! The robot layer: robot profiles (channel maps, home pose, joint and velocity limits),
-//! postures, the RCB-1 protocol and serial driver, the KHR-1 simulator, and the player.
+//! postures, the RCB-1 protocol and serial driver, the KHR-1 simulator, the player, and
+//! kinematics.
 
 pub mod clock;
 pub mod driver;
+pub mod kinematics;
 pub mod player;
 mod posture;
 mod profile;

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use super::kinematics::Body;
 use crate::Motion;
 use crate::config::{self, ConfigError};
 
@@ -43,6 +44,9 @@ pub struct RobotProfile {
     pub max_velocity_dps: f32,
     /// The servos.
     pub joints: Vec<Joint>,
+    /// Link geometry for kinematics and the stick figure, if the profile has it.
+    #[serde(default)]
+    pub kinematics: Option<Body>,
 }
 
 /// How many samples the limits changed, per channel.
@@ -160,6 +164,24 @@ impl RobotProfile {
                 );
             }
         }
+        if let Some(body) = &self.kinematics {
+            for limb in &body.limbs {
+                let key = format!("kinematics.limb.{}", limb.name);
+                if let Err(e) = limb.base() {
+                    return bad(&key, e);
+                }
+                for j in &limb.links {
+                    if self.joint(&j.joint).is_none() {
+                        return bad(&key, format!("`{}` is not a joint of this robot", j.joint));
+                    }
+                }
+            }
+            for name in &body.torso {
+                if !body.limbs.iter().any(|l| &l.name == name) {
+                    return bad("kinematics.torso", format!("no limb named `{name}`"));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -234,6 +256,54 @@ mod tests {
         assert_eq!(m.channels[0].samples, vec![0.0, 90.0, 180.0]);
         assert_eq!(m.channels[1].samples, vec![-400.0]);
         assert_eq!(r.clamped, vec![("left_elbow".to_string(), 2)]);
+    }
+
+    /// The bundled geometry, checked by hand: at home every limb hangs straight down; raising
+    /// the right arm sideways (flexion 180 → 90) puts the hand level with the shoulder, out to
+    /// the right; swinging the left arm forward (rotation 5 → 95) points it straight ahead.
+    #[test]
+    fn khr1_kinematics_by_hand() {
+        let p = RobotProfile::khr1();
+        let body = p.kinematics.as_ref().unwrap();
+        let pose = |slots: &[f32]| {
+            body.pose(slots, &p.home, |n| p.joint(n).map(|j| j.slot))
+                .unwrap()
+                .into_iter()
+                .map(|l| (l.name, l.points.last().unwrap().coords))
+                .collect::<std::collections::HashMap<_, _>>()
+        };
+        let near =
+            |a: nalgebra::Vector3<f64>, b: [f64; 3]| (a - nalgebra::Vector3::from(b)).norm() < 1e-9;
+        let home = pose(&p.home);
+        assert!(
+            near(home["right_arm"], [0.0, -55.0, 100.0 - 135.0]),
+            "{}",
+            home["right_arm"]
+        );
+        assert!(
+            near(home["left_leg"], [45.0, 24.0, -158.0]),
+            "{}",
+            home["left_leg"]
+        );
+        assert!(near(home["head"], [30.0, 0.0, 140.0]));
+        let mut raised = p.home.clone();
+        raised[7] = 90.0;
+        assert!(near(
+            pose(&raised)["right_arm"],
+            [0.0, -55.0 - 135.0, 100.0]
+        ));
+        let mut forward = p.home.clone();
+        forward[0] = 95.0;
+        assert!(near(pose(&forward)["left_arm"], [135.0, 55.0, 100.0]));
+        // Bending the left knee (115 → 145) moves the left foot backwards and up.
+        let mut bent = p.home.clone();
+        bent[14] = 145.0;
+        let sole = body
+            .pose(&bent, &p.home, |n| p.joint(n).map(|j| j.slot))
+            .unwrap();
+        let left_leg = sole.iter().find(|l| l.name == "left_leg").unwrap();
+        let ankle = left_leg.points[4];
+        assert!(ankle.x < -30.0 && ankle.z > -126.0, "{ankle}");
     }
 
     fn err(text: &str) -> String {
