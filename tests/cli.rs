@@ -412,3 +412,44 @@ fn figure_draws_a_front_and_a_side_view_per_frame() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn ctrl_c_stops_play_and_reports_the_frames_sent() {
+    use std::io::{BufRead, BufReader, Read};
+    let mut play = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "play",
+            "motions/wave-right-arm.csv",
+            "--port",
+            "sim",
+            "--rate-hz",
+            "2",
+        ])
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it streams (11 frames at 2 Hz take 5.5 s), then interrupt after about two.
+    let mut stderr = BufReader::new(play.stderr.take().unwrap());
+    let mut err = String::new();
+    while !err.contains("playing 11 frames") {
+        assert!(stderr.read_line(&mut err).unwrap() > 0, "{err}");
+    }
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    Command::new("kill")
+        .args(["-INT", &play.id().to_string()])
+        .status()
+        .unwrap();
+    stderr.read_to_string(&mut err).unwrap();
+    let o = play.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("stopped by Ctrl-C after"), "{err}");
+    assert!(err.contains("the robot holds its pose"), "{err}");
+    assert!(
+        text(&o.stdout).contains("(interrupted)"),
+        "{}",
+        text(&o.stdout)
+    );
+}

@@ -233,7 +233,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
         } => {
             let (loaded, robot) = read_input(&run)?;
             let result = run_chain(&effects, &run, loaded.motion, &robot)?;
-            commands::robot::play(&result.motion, &robot, &port, speed, rate_hz)?;
+            if !commands::robot::play(&result.motion, &robot, &port, speed, rate_hz)? {
+                // Interrupted by Ctrl-C: the shell's convention for SIGINT.
+                return Ok(ExitCode::from(130));
+            }
             Ok(status(&result))
         }
         Command::Apply {

@@ -172,14 +172,15 @@ pub fn sim(robot: &str, args: &SimArgs) -> Result<()> {
     Ok(())
 }
 
-/// Plays `motion` (already through its chain and clamped) on the robot.
+/// Plays `motion` (already through its chain and clamped) on the robot. Returns false when
+/// Ctrl-C stopped it early.
 pub fn play(
     motion: &adverb::Motion,
     robot: &RobotProfile,
     port: &PortArgs,
     speed: Option<u8>,
     rate_hz: Option<f64>,
-) -> Result<()> {
+) -> Result<bool> {
     let mut conn = port.connect(robot)?;
     let start = conn
         .driver
@@ -192,6 +193,7 @@ pub fn play(
             frames.clamped, frames.slowed, robot.max_velocity_dps
         );
     }
+    catch_ctrl_c();
     eprintln!(
         "playing {} frames at {} Hz ({:.2} s) on {}",
         frames.len(),
@@ -199,7 +201,6 @@ pub fn play(
         frames.len() as f64 / frames.rate_hz,
         conn.sim.as_ref().map_or(port.port.as_str(), |s| s.path())
     );
-    catch_ctrl_c();
     let result = player::play(&mut conn.driver, &frames, &STOP, false);
     let outcome = match result {
         Ok(report) => {
@@ -210,7 +211,7 @@ pub fn play(
                 );
             }
             println!("{report}");
-            Ok(())
+            Ok(!report.interrupted)
         }
         Err(e) => Err(anyhow::Error::new(e).context("the motion did not finish")),
     };
