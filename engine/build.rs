@@ -20,7 +20,7 @@ fn main() {
     for watched in [
         "plugins",
         "effect-specs",
-        "motions/robots",
+        "motions",
         "tests/fixtures/specs",
         "Cargo.lock",
     ] {
@@ -57,6 +57,20 @@ fn main() {
         "Bundled robot profiles",
         &root.join("motions/robots"),
         "toml",
+    );
+    embed_texts(
+        &mut code,
+        "RULES",
+        "Bundled interaction rules",
+        &root.join("effect-specs/rules"),
+        "toml",
+    );
+    embed_texts(
+        &mut code,
+        "MOTIONS",
+        "Bundled basic motions",
+        &root.join("motions"),
+        "csv",
     );
     embed_texts(
         &mut code,

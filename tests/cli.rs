@@ -453,3 +453,64 @@ fn ctrl_c_stops_play_and_reports_the_frames_sent() {
         text(&o.stdout)
     );
 }
+
+#[test]
+fn explain_shows_the_rules_fired_and_a_chain_edited_in_toml() {
+    let o = adverb(&["explain", "you are stupid", "--state", "anger:0.5"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("trigger `insult`: anger again, intensity rises to 0.75"),
+        "{out}"
+    );
+    assert!(
+        out.contains("after: anger 0.75 (rage), neutral, 115 bpm"),
+        "{out}"
+    );
+    assert!(out.contains("motion: push-ups (free flow)"), "{out}");
+    // rate at 0.75: halfway between 1.2 (0.5) and 2.5 (1.0).
+    assert!(
+        out.contains("--effect resample keep_last=false rate=1.85")
+            || out.contains("--effect resample rate=1.85"),
+        "{out}"
+    );
+
+    // A rule author changes the rate mapping in a copy of the rules: no recompiling.
+    let dir = tempfile::tempdir().unwrap();
+    let rules = dir.path().join("my-rules.toml");
+    let text_rules = std::fs::read_to_string(repo().join("effect-specs/rules/default.toml"))
+        .unwrap()
+        .replace(
+            "rate = { intensity = [[0.0, 0.7], [0.5, 1.2], [1.0, 2.5]] }",
+            "rate = { intensity = [[0.0, 0.5], [1.0, 3.0]] }",
+        );
+    std::fs::write(&rules, text_rules).unwrap();
+    let o = adverb(&[
+        "explain",
+        "--rules",
+        rules.to_str().unwrap(),
+        "you are stupid",
+        "--state",
+        "anger:0.5",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // 0.5 + 0.75 × 2.5 = 2.375.
+    assert!(
+        text(&o.stdout).contains("rate=2.375"),
+        "{}",
+        text(&o.stdout)
+    );
+
+    // A value outside the effect's spec is caught with the stage's line.
+    let bad = std::fs::read_to_string(&rules)
+        .unwrap()
+        .replace("steps = 3", "steps = 999");
+    std::fs::write(&rules, bad).unwrap();
+    let o = adverb(&["explain", "--rules", rules.to_str().unwrap(), "hello"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("my-rules.toml:") && err.contains("`steps`"),
+        "{err}"
+    );
+}

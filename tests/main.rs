@@ -8,11 +8,13 @@
 //! | `generic` | every effect: defaults in range, deterministic, the promised shape |
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
+//! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
 
 mod support;
 
 mod cli;
+mod cognition;
 mod formats;
 mod generic;
 mod golden_cases;

@@ -164,6 +164,42 @@ impl Chain {
         Ok(Chain { stages })
     }
 
+    /// Builds a chain from stages given as effect ids and TOML parameter values (what the
+    /// cognition layer computes); `origin` names where they came from in errors, with `line`
+    /// per stage if known.
+    pub fn from_values<'a>(
+        stages: impl IntoIterator<Item = (&'a str, &'a BTreeMap<String, toml::Value>, Option<usize>)>,
+        origin: &Path,
+        effects: &Effects,
+    ) -> Result<Chain, ConfigError> {
+        let mut out = Vec::new();
+        for (id, values, line) in stages {
+            let spec = effects.spec(id).ok_or_else(|| {
+                ConfigError::new(
+                    origin,
+                    line,
+                    ConfigErrorKind::UnknownEffect {
+                        id: id.to_string(),
+                        known: effects.ids(),
+                    },
+                )
+            })?;
+            let mut given = Vec::new();
+            for (key, value) in values {
+                let v = spec
+                    .toml_value(key, value)
+                    .and_then(|v| spec.check(key, &v).map(|()| v))
+                    .map_err(|e| ConfigError::new(origin, line, e))?;
+                given.push((key.as_str(), v));
+            }
+            let params = spec
+                .resolve(given)
+                .map_err(|e| ConfigError::new(origin, line, e))?;
+            out.push(Stage::new(spec, params)?);
+        }
+        Ok(Chain { stages: out })
+    }
+
     /// Builds a stage from command-line words: the effect id, then `key=value` items (list
     /// values are comma-separated: `gains=1,1.5,1.5`).
     pub fn stage_from_args(words: &[String], effects: &Effects) -> Result<Stage, ConfigError> {

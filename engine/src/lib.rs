@@ -14,11 +14,13 @@
 //! | [`host`] | the wasmtime plugin host: compile cache, sandbox, result checks |
 //! | [`effects`] | the registry of loaded effects, and running chains |
 //! | [`chain`] | chains from TOML files or the command line |
+//! | [`cognition`] | emotions, interaction rules (TOML), person memory (SQLite) |
 //! | [`golden`] | golden-signal test cases |
 //! | [`plot`] | before/after SVG plots |
 //! | [`figure`] | stick figures of robot poses (forward kinematics) as SVG |
 
 pub mod chain;
+pub mod cognition;
 pub mod config;
 pub mod effects;
 pub mod figure;

@@ -120,6 +120,9 @@ enum Command {
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
     },
+    /// Run sentences through the interaction rules: which rules fire, the new state, the motion
+    /// and its chain.
+    Explain(commands::explain::ExplainArgs),
     /// Emulate the KHR-1's two RCB-1 boards on a pseudo-terminal until Ctrl-C.
     ///
     /// Prints the device path (first line of stdout) for `--port`.
@@ -181,7 +184,8 @@ fn main() -> ExitCode {
             Command::Effects
             | Command::Golden { .. }
             | Command::Sim { .. }
-            | Command::Robot { .. } => {}
+            | Command::Robot { .. }
+            | Command::Explain(_) => {}
         }
     }
     match run(cli) {
@@ -213,6 +217,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
     let effects = load_effects(&cli.global);
     match cli.command {
         Command::Sim { .. } | Command::Robot { .. } => unreachable!("handled above"),
+        Command::Explain(args) => {
+            commands::explain::explain(&args, &effects)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Figure {
             run,
             frames,

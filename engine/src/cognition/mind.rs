@@ -1,0 +1,531 @@
+//! The robot's mind: one turn of the interaction rule system. What perception and dialogue
+//! found goes in ([`Input`], the thesis's I_PC); what the robot does comes out ([`Response`],
+//! I_CR). Every rule that fires is named in [`Response::fired`], so `adverb explain` can say why.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use super::rules::{Flip, Flow, Rules, Source};
+
+/// An emotion and how strongly it is felt.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mood {
+    /// A declared emotion's name.
+    pub emotion: String,
+    /// 0..=1, in steps.
+    pub intensity: f64,
+}
+
+/// The whole state the rules act on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    pub mood: Mood,
+    /// A declared physical state's name.
+    pub physical: String,
+}
+
+/// A person the vision layer recognised, with how their last interaction ended (from memory).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Person {
+    pub name: String,
+    /// The state their last interaction ended in, if they have one.
+    pub last: Option<State>,
+}
+
+/// One turn's perception and dialogue.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Input {
+    /// What the user said, if anything.
+    pub sentence: Option<String>,
+    /// What the chatbot answered.
+    pub reply: Option<String>,
+    /// How many faces the camera sees, if there is a camera.
+    pub faces: Option<usize>,
+    /// Who is there, if recognised (or given with `--user`).
+    pub person: Option<Person>,
+}
+
+/// A reserved command's effect on the session (what the cognition layer does not act on).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    ShowState,
+    HideState,
+    Quit,
+}
+
+/// One stage of the chain the response asks for: an effect and concrete parameter values (TOML
+/// values, checked against the effect's spec when the chain is built).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StagePlan {
+    pub effect: String,
+    pub params: BTreeMap<String, toml::Value>,
+}
+
+/// What the robot does this turn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// The chatbot's reply, to print and speak.
+    pub reply: Option<String>,
+    /// The basic motion to play, if any.
+    pub motion: Option<String>,
+    /// A sound file to play with it.
+    pub music: Option<std::path::PathBuf>,
+    /// May the next action interrupt this one?
+    pub flow: Flow,
+    /// The adverb chain for the motion.
+    pub chain: Vec<StagePlan>,
+    /// The state after the turn.
+    pub state: State,
+    /// Its region name, e.g. `annoyance`.
+    pub region: String,
+    /// The heartbeat.
+    pub bpm: f64,
+    /// The rules that fired, in order, as sentences.
+    pub fired: Vec<String>,
+    /// A reserved command for the session.
+    pub command: Option<Command>,
+    /// The interaction ended this turn (all faces gone).
+    pub ended: bool,
+}
+
+/// What a reserved command did: the session command, the motion to play, and a sentence.
+type Handled = (Option<Command>, Option<String>, String);
+
+/// The interaction rule system, with its state between turns.
+#[derive(Debug, Clone)]
+pub struct Mind {
+    rules: Rules,
+    state: State,
+    interacting: bool,
+    faces: usize,
+    /// Context variables (Topic, It, Username, …).
+    context: BTreeMap<String, String>,
+    /// Which triggers fired in each of the last turns (newest last).
+    history: VecDeque<Vec<String>>,
+    next_gesture: usize,
+    turns: usize,
+}
+
+impl Mind {
+    /// A mind in the rules' start state (rule 1).
+    pub fn new(rules: Rules) -> Mind {
+        let state = State {
+            mood: Mood {
+                emotion: rules.start_emotion.clone(),
+                intensity: rules.start_intensity,
+            },
+            physical: rules.start_physical.clone(),
+        };
+        Mind {
+            rules,
+            state,
+            interacting: false,
+            faces: 0,
+            context: BTreeMap::new(),
+            history: VecDeque::new(),
+            next_gesture: 0,
+            turns: 0,
+        }
+    }
+
+    /// The rules it runs.
+    pub fn rules(&self) -> &Rules {
+        &self.rules
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Puts the mind in `state` (e.g. `adverb explain --state`).
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+
+    /// Marks the interaction as already under way (so the next input is not a greeting).
+    pub fn set_interacting(&mut self, interacting: bool) {
+        self.interacting = interacting;
+    }
+
+    /// The captured context variables.
+    pub fn context(&self) -> &BTreeMap<String, String> {
+        &self.context
+    }
+
+    /// Turns taken so far.
+    pub fn turns(&self) -> usize {
+        self.turns
+    }
+
+    /// The heartbeat at `intensity` (rule 8).
+    pub fn bpm(&self, intensity: f64) -> f64 {
+        self.rules.min_bpm + (self.rules.max_bpm - self.rules.min_bpm) * intensity
+    }
+
+    /// The region name of a mood: mild up to 1/3, basic up to 2/3, intense above; 0 is calm.
+    pub fn region(&self, mood: &Mood) -> String {
+        let Some(e) = self.rules.emotion(&mood.emotion) else {
+            return mood.emotion.clone();
+        };
+        match mood.intensity {
+            i if i <= 0.0 => self.rules.calm_name.clone(),
+            i if i <= 1.0 / 3.0 + 1e-9 => e.regions[0].clone(),
+            i if i <= 2.0 / 3.0 + 1e-9 => e.regions[1].clone(),
+            _ => e.regions[2].clone(),
+        }
+    }
+
+    /// Stirs `emotion` once (rules 5 and 7); returns what happened, as a sentence.
+    fn stir(&mut self, emotion: &str, why: &str) -> String {
+        let step = self.rules.step;
+        let before = self.state.mood.clone();
+        let opposite = self
+            .rules
+            .emotion(&before.emotion)
+            .is_some_and(|e| e.opposite == emotion);
+        if before.intensity <= 0.0 {
+            // Nothing is felt: the new emotion starts at one step, whatever it is.
+            self.state.mood = Mood {
+                emotion: emotion.into(),
+                intensity: step,
+            };
+            format!("{why}: {emotion} starts at {step}")
+        } else if before.emotion == emotion {
+            self.state.mood.intensity = round(before.intensity + step).min(1.0);
+            format!(
+                "{why}: {emotion} again, intensity rises to {}",
+                self.state.mood.intensity
+            )
+        } else if opposite {
+            let lowered = round(before.intensity - self.rules.opposite_steps * step);
+            if lowered < 0.0 {
+                let flipped = match self.rules.flip {
+                    Flip::OneMinusPrevious => 1.0 - before.intensity,
+                    Flip::Remainder => -lowered,
+                    Flip::Fixed(x) => x,
+                };
+                self.state.mood = Mood {
+                    emotion: emotion.into(),
+                    intensity: round(flipped).clamp(0.0, 1.0),
+                };
+                format!(
+                    "{why}: the opposite of {} lowers it below 0, so it flips to {emotion} at {}",
+                    before.emotion, self.state.mood.intensity
+                )
+            } else {
+                self.state.mood.intensity = lowered;
+                format!(
+                    "{why}: the opposite of {}, intensity falls to {lowered}",
+                    before.emotion
+                )
+            }
+        } else {
+            self.state.mood = Mood {
+                emotion: emotion.into(),
+                intensity: step,
+            };
+            format!("{why}: {emotion} replaces {}, at {step}", before.emotion)
+        }
+    }
+
+    /// One turn.
+    pub fn turn(&mut self, input: &Input) -> Response {
+        self.turns += 1;
+        let mut fired = Vec::new();
+        let sentence = input
+            .sentence
+            .as_deref()
+            .map(str::trim)
+            .filter(|s| !s.is_empty());
+        let response = |mind: &Mind, fired: Vec<String>| Response {
+            reply: input.reply.clone(),
+            motion: None,
+            music: None,
+            flow: Flow::Free,
+            chain: Vec::new(),
+            state: mind.state.clone(),
+            region: mind.region(&mind.state.mood),
+            bpm: mind.bpm(mind.state.mood.intensity),
+            fired,
+            command: None,
+            ended: false,
+        };
+
+        // Reserved commands act alone.
+        if let Some(s) = sentence
+            && let Some(r) = self.command(s)
+        {
+            let (command, motion, what) = match r {
+                Ok(x) => x,
+                Err(e) => {
+                    let mut out = response(self, vec![e]);
+                    out.reply = None;
+                    return out;
+                }
+            };
+            fired.push(what);
+            let mut out = response(self, fired);
+            out.reply = None;
+            out.command = command;
+            if let Some(m) = motion {
+                out.chain = self.chain();
+                out.motion = Some(m);
+            }
+            return out;
+        }
+
+        // Faces: a face where there was none starts the interaction; none left ends it.
+        let mut ended = false;
+        let appeared = match input.faces {
+            Some(n) => {
+                let before = self.faces;
+                self.faces = n;
+                if n == 0 && before > 0 && self.interacting {
+                    self.interacting = false;
+                    ended = true;
+                    fired.push("all faces gone: the interaction ends".into());
+                }
+                n > 0 && before == 0
+            }
+            None => false,
+        };
+
+        // Rule 2 (or a returning person's memory).
+        let mut stirred = false;
+        let mut motion: Option<(String, Flow, Option<std::path::PathBuf>)> = None;
+        if !self.interacting && (sentence.is_some() || appeared) {
+            self.interacting = true;
+            match input
+                .person
+                .as_ref()
+                .and_then(|p| p.last.as_ref().map(|l| (p, l)))
+            {
+                Some((p, last)) => {
+                    self.state = last.clone();
+                    fired.push(format!(
+                        "{} is back: the robot starts where their last interaction ended ({} {}, {})",
+                        p.name, last.mood.emotion, last.mood.intensity, last.physical
+                    ));
+                }
+                None => {
+                    let e = self.rules.greet_emotion.clone();
+                    fired.push(self.stir(&e, "rule 2, an interaction starts"));
+                }
+            }
+            stirred = true;
+            if sentence.is_none() {
+                motion = Some((self.rules.greet_motion.clone(), Flow::Free, None));
+                fired.push(format!("a face appeared: {}", self.rules.greet_motion));
+            }
+        }
+
+        // Context variables.
+        for c in &self.rules.captures {
+            let text = match c.from {
+                Source::Input => sentence,
+                Source::Reply => input.reply.as_deref(),
+            };
+            if let Some(value) = text
+                .and_then(|t| c.pattern.captures(t))
+                .and_then(|m| m.get(1))
+            {
+                let value = value.as_str().to_string();
+                if c.variable == "Topic" && self.context.get("Topic").is_some_and(|t| *t != value) {
+                    fired.push(format!("the subject changes to {value}"));
+                }
+                fired.push(format!("captured {} = {value}", c.variable));
+                self.context.insert(c.variable.clone(), value);
+            }
+        }
+        if let Some(p) = &input.person {
+            self.context.insert("Username".into(), p.name.clone());
+        }
+
+        // Rule 3: actions; the first match wins.
+        if let Some(s) = sentence
+            && let Some(a) = self.rules.actions.iter().find(|a| a.pattern.is_match(s))
+        {
+            fired.push(format!("rule 3, action `{}`: {}", a.name, a.motion));
+            motion = Some((a.motion.clone(), a.flow, a.music.clone()));
+        }
+
+        // Rules 5 and 7: triggers, then trends.
+        let mut seen = Vec::new();
+        if let Some(s) = sentence {
+            let matching: Vec<_> = self
+                .rules
+                .triggers
+                .iter()
+                .filter(|t| t.pattern.is_match(s))
+                .cloned()
+                .collect();
+            for t in matching {
+                seen.push(t.name.clone());
+                if let Some(e) = &t.emotion {
+                    fired.push(self.stir(e, &format!("trigger `{}`", t.name)));
+                    stirred = true;
+                }
+                if let Some(p) = &t.physical {
+                    fired.push(format!("trigger `{}`: physical state {p}", t.name));
+                    self.state.physical = p.clone();
+                }
+            }
+        }
+        if sentence.is_some() {
+            self.history.push_back(seen.clone());
+            while self.history.len() > self.rules.trend_window {
+                self.history.pop_front();
+            }
+            let trends: Vec<_> = self.rules.trends.clone();
+            for t in trends.iter().filter(|t| seen.contains(&t.trigger)) {
+                let count = self
+                    .history
+                    .iter()
+                    .filter(|turn| turn.contains(&t.trigger))
+                    .count();
+                if count >= t.at_least {
+                    let why = format!(
+                        "trend `{}` ({} {count} times in the last {} turns)",
+                        t.name,
+                        t.trigger,
+                        self.history.len()
+                    );
+                    match &t.emotion {
+                        Some(e) => fired.push(self.stir(e, &why)),
+                        None => fired.push(why),
+                    }
+                }
+            }
+        }
+
+        // Rule 6: an input that stirs nothing bores the robot.
+        if sentence.is_some() && !stirred {
+            let before = self.state.mood.intensity;
+            self.state.mood.intensity = round(before - self.rules.decay).max(0.0);
+            fired.push(format!(
+                "rule 6, nothing stirred: intensity decays to {}",
+                self.state.mood.intensity
+            ));
+        }
+
+        // The motion: an action, else the stirred emotion's, else a gesture (rule 4).
+        if motion.is_none() && sentence.is_some() {
+            if stirred && let Some(e) = self.rules.emotion(&self.state.mood.emotion) {
+                fired.push(format!("rule 9, {} shows as {}", e.name, e.motion));
+                motion = Some((e.motion.clone(), Flow::Free, None));
+            } else {
+                let g = self.rules.gestures[self.next_gesture % self.rules.gestures.len()].clone();
+                self.next_gesture += 1;
+                fired.push(format!("rule 4, ordinary conversation: gesture {g}"));
+                motion = Some((g, Flow::Free, None));
+            }
+        }
+
+        let mut out = response(self, fired);
+        out.ended = ended;
+        if let Some((m, flow, music)) = motion {
+            out.motion = Some(m);
+            out.flow = flow;
+            out.music = music;
+            out.chain = self.chain();
+        }
+        out
+    }
+
+    /// Handles a reserved command: `(session command, motion to play, what happened)`, or an
+    /// error sentence; `None` when `s` is no command.
+    fn command(&mut self, s: &str) -> Option<Result<Handled, String>> {
+        let c = &self.rules.commands;
+        if c.show_state.is_match(s) {
+            return Some(Ok((
+                Some(Command::ShowState),
+                None,
+                "command: show the state".into(),
+            )));
+        }
+        if c.hide_state.is_match(s) {
+            return Some(Ok((
+                Some(Command::HideState),
+                None,
+                "command: hide the state".into(),
+            )));
+        }
+        if c.quit.is_match(s) {
+            return Some(Ok((Some(Command::Quit), None, "command: quit".into())));
+        }
+        if let Some(m) = c.play.captures(s) {
+            let motion = m.get(1).map_or("", |g| g.as_str()).to_string();
+            return Some(Ok((
+                None,
+                Some(motion.clone()),
+                format!("command: play {motion}"),
+            )));
+        }
+        if let Some(m) = c.set_mood.captures(s) {
+            let p = m.get(1).map_or("", |g| g.as_str()).to_lowercase();
+            if !self.rules.physical.contains_key(&p) {
+                let known: Vec<&String> = self.rules.physical.keys().collect();
+                return Some(Err(format!("no physical state `{p}` (known: {known:?})")));
+            }
+            self.state.physical = p.clone();
+            return Some(Ok((None, None, format!("command: physical state {p}"))));
+        }
+        if let Some(m) = c.set_emotion.captures(s) {
+            let e = m.get(1).map_or("", |g| g.as_str()).to_lowercase();
+            let i: Option<f64> = m.get(2).and_then(|g| g.as_str().parse().ok());
+            if self.rules.emotion(&e).is_none() {
+                let known: Vec<&str> = self
+                    .rules
+                    .emotions
+                    .iter()
+                    .map(|x| x.name.as_str())
+                    .collect();
+                return Some(Err(format!(
+                    "no emotion `{e}` (known: {})",
+                    known.join(", ")
+                )));
+            }
+            let Some(i) = i.filter(|i| (0.0..=1.0).contains(i)) else {
+                return Some(Err("the intensity must be a number within 0..=1".into()));
+            };
+            self.state.mood = Mood {
+                emotion: e.clone(),
+                intensity: i,
+            };
+            return Some(Ok((None, None, format!("command: emotion {e} at {i}"))));
+        }
+        None
+    }
+
+    /// The chain for the current state: the rules' stages at the effective intensity (the
+    /// intensity plus the physical state's shift), then the physical state's posture.
+    pub fn chain(&self) -> Vec<StagePlan> {
+        let physical = self.rules.physical.get(&self.state.physical);
+        let shift = physical.map_or(0.0, |p| p.shift);
+        let x = (self.state.mood.intensity + shift).clamp(0.0, 1.0);
+        let mut chain: Vec<StagePlan> = self
+            .rules
+            .chain
+            .iter()
+            .map(|s| StagePlan {
+                effect: s.effect.clone(),
+                params: s.params.iter().map(|(k, v)| (k.clone(), v.at(x))).collect(),
+            })
+            .collect();
+        if let Some(p) = physical.filter(|p| !p.posture.is_empty()) {
+            chain.push(StagePlan {
+                effect: "posture".into(),
+                params: BTreeMap::from([
+                    ("posture".into(), toml::Value::String(p.posture.clone())),
+                    ("weight".into(), toml::Value::Float(p.weight)),
+                ]),
+            });
+        }
+        chain
+    }
+}
+
+/// Rounds away float noise from repeated steps (0.1 + 0.2 style), to 1e-9.
+fn round(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
+}

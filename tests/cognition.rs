@@ -1,0 +1,571 @@
+//! Scenario tests of the interaction rules: sequences of inputs through the bundled default
+//! rules, checking emotion, intensity, bpm, motion and the concrete chain after each turn. The
+//! expected numbers are worked by hand from the default rules file (step 0.25, decay 0.25,
+//! opposite 2 steps, flip 1 − previous, 70..130 bpm, the chain tables).
+
+use adverb::cognition::{Command, Input, Memory, Mind, Mood, Person, Rules, State, TurnRecord};
+
+fn mind() -> Mind {
+    Mind::new(Rules::default_rules())
+}
+
+fn say(text: &str) -> Input {
+    Input {
+        sentence: Some(text.into()),
+        ..Input::default()
+    }
+}
+
+/// (emotion, intensity, bpm, motion) after a turn.
+fn after(mind: &mut Mind, text: &str) -> (String, f64, f64, Option<String>) {
+    let r = mind.turn(&say(text));
+    (
+        r.state.mood.emotion,
+        r.state.mood.intensity,
+        r.bpm,
+        r.motion,
+    )
+}
+
+fn param(r: &adverb::cognition::Response, effect: &str, key: &str) -> toml::Value {
+    r.chain.iter().find(|s| s.effect == effect).unwrap().params[key].clone()
+}
+
+fn close(v: &toml::Value, want: f64) -> bool {
+    (v.as_float().unwrap() - want).abs() < 1e-9
+}
+
+#[test]
+fn rule_1_starts_neutral_with_low_joy() {
+    let m = mind();
+    assert_eq!(
+        m.state().mood,
+        Mood {
+            emotion: "joy".into(),
+            intensity: 0.25
+        }
+    );
+    assert_eq!(m.state().physical, "neutral");
+    assert_eq!(m.region(&m.state().mood), "serenity");
+}
+
+#[test]
+fn rule_2_joy_rises_when_an_interaction_starts() {
+    // By the first input...
+    let mut m = mind();
+    let (e, i, bpm, _) = after(&mut m, "what is the weather");
+    // joy 0.25 + 0.25; the start counts as stirred, so no decay; 70 + 60 * 0.5 bpm.
+    assert_eq!((e.as_str(), i, bpm), ("joy", 0.5, 100.0));
+    // ...or by a face appearing, which also greets.
+    let mut m = mind();
+    let r = m.turn(&Input {
+        faces: Some(1),
+        ..Input::default()
+    });
+    assert_eq!(r.state.mood.intensity, 0.5);
+    assert_eq!(r.motion.as_deref(), Some("greet"));
+    // Only once per interaction.
+    let r = m.turn(&Input {
+        faces: Some(1),
+        ..Input::default()
+    });
+    assert_eq!((r.state.mood.intensity, r.motion), (0.5, None));
+}
+
+#[test]
+fn rule_3_keywords_trigger_actions_and_commands_work() {
+    let mut m = mind();
+    m.set_interacting(true);
+    let r = m.turn(&say("let's dance!"));
+    assert_eq!(r.motion.as_deref(), Some("dance"));
+    assert_eq!(r.flow, adverb::cognition::Flow::Bound);
+    for greeting in ["Hello robot", "hi", "ok bye", "Goodbye!"] {
+        assert_eq!(
+            m.turn(&say(greeting)).motion.as_deref(),
+            Some("greet"),
+            "{greeting}"
+        );
+    }
+    let r = m.turn(&say("SET MOOD TIRED"));
+    assert_eq!((r.state.physical.as_str(), r.motion), ("tired", None));
+    let r = m.turn(&say("set emotion anger 0.75"));
+    assert_eq!(
+        r.state.mood,
+        Mood {
+            emotion: "anger".into(),
+            intensity: 0.75
+        }
+    );
+    assert_eq!(r.region, "rage");
+    assert_eq!(m.turn(&say("SHOW STATE")).command, Some(Command::ShowState));
+    assert_eq!(m.turn(&say("HIDE STATE")).command, Some(Command::HideState));
+    assert_eq!(m.turn(&say("QUIT")).command, Some(Command::Quit));
+    let r = m.turn(&say("PLAY push-ups"));
+    assert_eq!(r.motion.as_deref(), Some("push-ups"));
+    assert!(!r.chain.is_empty());
+    // Commands change nothing else: the state is as SET EMOTION left it.
+    assert_eq!(r.state.mood.intensity, 0.75);
+    let r = m.turn(&say("SET EMOTION glee 0.5"));
+    assert!(r.fired[0].contains("no emotion `glee`"), "{:?}", r.fired);
+    assert_eq!(r.state.mood.emotion, "anger");
+}
+
+#[test]
+fn rule_4_ordinary_conversation_plays_gestures_in_turn() {
+    let mut m = mind();
+    m.set_interacting(true);
+    let motions: Vec<_> = ["the weather", "the news", "the time", "my car"]
+        .iter()
+        .map(|s| m.turn(&say(s)).motion.unwrap())
+        .collect();
+    assert_eq!(
+        motions,
+        ["wave-right-arm", "flap-arms", "bow", "wave-right-arm"]
+    );
+}
+
+#[test]
+fn rule_5_the_same_mood_again_raises_it() {
+    let mut m = mind();
+    m.set_interacting(true);
+    // joy 0.25 → anger replaces it at one step (annoyance), then a second insult: anger 0.5.
+    let (e, i, _, motion) = after(&mut m, "you are stupid");
+    assert_eq!(
+        (e.as_str(), i, motion.as_deref()),
+        ("anger", 0.25, Some("push-ups"))
+    );
+    assert_eq!(m.region(&m.state().mood), "annoyance");
+    let (e, i, bpm, _) = after(&mut m, "you idiot");
+    assert_eq!((e.as_str(), i, bpm), ("anger", 0.5, 100.0));
+    assert_eq!(m.region(&m.state().mood), "anger");
+}
+
+#[test]
+fn rule_6_nothing_stirred_decays_to_zero_and_stays() {
+    let mut m = mind();
+    m.set_state(State {
+        mood: Mood {
+            emotion: "anger".into(),
+            intensity: 0.75,
+        },
+        physical: "neutral".into(),
+    });
+    m.set_interacting(true);
+    let seq: Vec<f64> = (0..5).map(|_| after(&mut m, "hmm okay").1).collect();
+    assert_eq!(seq, [0.5, 0.25, 0.0, 0.0, 0.0]);
+    assert_eq!(m.region(&m.state().mood), "calm");
+    assert_eq!(m.bpm(0.0), 70.0);
+}
+
+#[test]
+fn rule_7_the_opposite_lowers_twice_then_flips() {
+    let mut m = mind();
+    m.set_interacting(true);
+    m.set_state(State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 1.0,
+        },
+        physical: "neutral".into(),
+    });
+    // 1.0 − 2 × 0.25 = 0.5: still joy.
+    assert_eq!(after(&mut m, "that is sad").0, "joy");
+    assert_eq!(m.state().mood.intensity, 0.5);
+    // 0.5 − 0.5 = 0: still joy, at 0 (not below).
+    assert_eq!(after(&mut m, "my cat died").1, 0.0);
+    // From 0 nothing is felt: sadness starts at one step.
+    assert_eq!(after(&mut m, "so sad").0, "sadness");
+    assert_eq!(m.state().mood.intensity, 0.25);
+    // Sadness 0.25, then joy: 0.25 − 0.5 < 0 → flips to joy at 1 − 0.25 = 0.75 (the thesis).
+    let (e, i, bpm, _) = after(&mut m, "you are clever");
+    assert_eq!((e.as_str(), i, bpm), ("joy", 0.75, 115.0));
+    assert_eq!(m.region(&m.state().mood), "ecstasy");
+}
+
+#[test]
+fn rule_7_flip_is_configurable() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../effect-specs/rules/default.toml"
+    ))
+    .unwrap()
+    .replace("flip = \"one-minus-previous\"", "flip = \"remainder\"");
+    let rules = Rules::parse(&text, std::path::Path::new("r.toml")).unwrap();
+    let mut m = Mind::new(rules);
+    m.set_interacting(true);
+    m.set_state(State {
+        mood: Mood {
+            emotion: "sadness".into(),
+            intensity: 0.25,
+        },
+        physical: "neutral".into(),
+    });
+    // 0.25 − 0.5 = −0.25: flips with the remainder, 0.25.
+    assert_eq!(after(&mut m, "you are clever").1, 0.25);
+}
+
+#[test]
+fn rule_8_the_heartbeat_is_proportional_to_intensity() {
+    let m = mind();
+    let bpm: Vec<f64> = [0.0, 0.25, 0.5, 0.75, 1.0]
+        .iter()
+        .map(|&i| m.bpm(i))
+        .collect();
+    assert_eq!(bpm, [70.0, 85.0, 100.0, 115.0, 130.0]);
+}
+
+#[test]
+fn rule_9_intensity_sets_the_chain_and_the_emotion_the_motion() {
+    let mut m = mind();
+    m.set_interacting(true);
+    m.set_state(State {
+        mood: Mood {
+            emotion: "anger".into(),
+            intensity: 0.75,
+        },
+        physical: "neutral".into(),
+    });
+    let r = m.turn(&say("you are stupid"));
+    // anger 1.0: rate 2.5, gains [1, 1.5, 1.5], tension −0.3.
+    assert_eq!(r.state.mood.intensity, 1.0);
+    assert_eq!(r.motion.as_deref(), Some("push-ups"));
+    assert!(close(&param(&r, "resample", "rate"), 2.5));
+    assert!(close(&param(&r, "kb-interp", "tension"), -0.3));
+    assert_eq!(
+        param(&r, "multires", "gains"),
+        toml::Value::Array(vec![1.0.into(), 1.5.into(), 1.5.into()])
+    );
+    // Joy at the same intensity: the same chain, another motion.
+    m.set_state(State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 0.75,
+        },
+        physical: "neutral".into(),
+    });
+    let r2 = m.turn(&say("you are great"));
+    assert_eq!(r2.motion.as_deref(), Some("flap-arms"));
+    assert_eq!(r2.chain, r.chain);
+    // Low intensity: smaller and slower. joy 0.25 (after a joy trigger from 0): rate between
+    // 0.7 (at 0) and 1.2 (at 0.5) → 0.95; gains 0.7 + 0.5 × 0.4 = 0.9.
+    m.set_state(State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 0.0,
+        },
+        physical: "neutral".into(),
+    });
+    let r3 = m.turn(&say("nice"));
+    assert!(close(&param(&r3, "resample", "rate"), 0.95));
+    let gains = param(&r3, "multires", "gains");
+    let g: Vec<f64> = gains
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
+    assert!((g[1] - 0.9).abs() < 1e-9, "{g:?}");
+}
+
+#[test]
+fn tired_adds_the_slouch_and_shifts_the_chain_down() {
+    let mut m = mind();
+    m.set_interacting(true);
+    m.set_state(State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 0.5,
+        },
+        physical: "tired".into(),
+    });
+    let r = m.turn(&say("you are great"));
+    // joy 0.75, tired shift −0.25 → the chain at 0.5: rate 1.2.
+    assert!(close(&param(&r, "resample", "rate"), 1.2));
+    let last = r.chain.last().unwrap();
+    assert_eq!(last.effect, "posture");
+    assert_eq!(last.params["posture"], toml::Value::String("tired".into()));
+}
+
+#[test]
+fn context_variables_and_trends() {
+    let mut m = mind();
+    m.set_interacting(true);
+    m.turn(&Input {
+        sentence: Some("my name is Ada".into()),
+        reply: Some("Nice to meet you, I am happy".into()),
+        ..Input::default()
+    });
+    assert_eq!(m.context()["Username"], "Ada");
+    assert_eq!(m.context()["Robotmood"], "happy");
+    m.turn(&say("tell me about music"));
+    let r = m.turn(&say("tell me about football"));
+    assert_eq!(m.context()["Topic"], "football");
+    assert!(
+        r.fired
+            .iter()
+            .any(|f| f.contains("subject changes to football")),
+        "{:?}",
+        r.fired
+    );
+    // Three insults in five turns: the trend raises anger one more step.
+    for _ in 0..2 {
+        m.turn(&say("stupid"));
+    }
+    let r = m.turn(&say("idiot"));
+    // anger 0.25, 0.5, then 0.75 from the trigger and 1.0 from the trend.
+    assert_eq!(r.state.mood.intensity, 1.0);
+    assert!(
+        r.fired
+            .iter()
+            .any(|f| f.contains("trend `repeated insults`")),
+        "{:?}",
+        r.fired
+    );
+}
+
+#[test]
+fn a_returning_person_starts_where_they_left_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("memory.sqlite");
+    {
+        let mut mem = Memory::open(&path).unwrap();
+        let sour = State {
+            mood: Mood {
+                emotion: "sadness".into(),
+                intensity: 0.5,
+            },
+            physical: "tired".into(),
+        };
+        let id = mem.begin("Ada", &sour).unwrap();
+        mem.record_turn(
+            id,
+            &TurnRecord {
+                input: Some("bye"),
+                reply: Some("bye"),
+                keywords: vec!["greet".into()],
+            },
+            &sour,
+        )
+        .unwrap();
+        mem.end(id, &sour).unwrap();
+    }
+    let mem = Memory::open(&path).unwrap();
+    let last = mem.last_interaction("Ada").unwrap().unwrap();
+    assert_eq!(last.turns, 1);
+    let mut m = mind();
+    let r = m.turn(&Input {
+        faces: Some(1),
+        person: Some(Person {
+            name: "Ada".into(),
+            last: Some(last.state),
+        }),
+        ..Input::default()
+    });
+    // Unhappy at once, not joy + 1.
+    assert_eq!(
+        r.state.mood,
+        Mood {
+            emotion: "sadness".into(),
+            intensity: 0.5
+        }
+    );
+    assert_eq!(r.state.physical, "tired");
+    assert!(r.fired[0].contains("Ada is back"), "{:?}", r.fired);
+    // A stranger gets the ordinary greeting.
+    assert!(mem.last_interaction("Bob").unwrap().is_none());
+}
+
+#[test]
+fn all_faces_gone_ends_the_interaction() {
+    let mut m = mind();
+    m.turn(&Input {
+        faces: Some(1),
+        ..Input::default()
+    });
+    let r = m.turn(&Input {
+        faces: Some(0),
+        ..Input::default()
+    });
+    assert!(r.ended);
+    // The next face starts a new interaction: joy rises again.
+    let r = m.turn(&Input {
+        faces: Some(2),
+        ..Input::default()
+    });
+    assert_eq!(r.state.mood.intensity, 0.75);
+}
+
+#[test]
+fn malformed_rule_files_name_the_line_and_key() {
+    let good = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../effect-specs/rules/default.toml"
+    ))
+    .unwrap();
+    let err = |from: &str, to: &str| {
+        assert!(good.contains(from), "{from}");
+        let text = good.replacen(from, to, 1);
+        Rules::parse(&text, std::path::Path::new("rules.toml"))
+            .unwrap_err()
+            .to_string()
+    };
+    let line_of = |needle: &str| good.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let e = err("opposite = \"sadness\"", "opposite = \"fear\"");
+    assert!(
+        e.contains("`emotion.joy.opposite`") && e.contains("`fear`'s opposite is `anger`"),
+        "{e}"
+    );
+    let e = err("pattern = '\\bdance\\b'", "pattern = '(dance'");
+    assert!(
+        e.starts_with(&format!("rules.toml:{}:", line_of("name = \"dance\"") - 1)),
+        "{e}"
+    );
+    assert!(
+        e.contains("`action.dance.pattern`: not a valid regex"),
+        "{e}"
+    );
+    let e = err("step = 0.25", "step = 0");
+    assert!(
+        e.starts_with(&format!(
+            "rules.toml:{}: `intensity.step`",
+            line_of("step = 0.25")
+        )),
+        "{e}"
+    );
+    let e = err("emotion = \"anger\"\n", "emotion = \"wrath\"\n");
+    assert!(e.contains("unknown emotion `wrath`"), "{e}");
+    let e = err("flip = \"one-minus-previous\"", "flip = \"sideways\"");
+    assert!(e.contains("`intensity.flip`"), "{e}");
+    let e = err(
+        "rate = { intensity = [[0.0, 0.7], [0.5, 1.2], [1.0, 2.5]] }",
+        "rate = { intensity = [[0.5, 0.7], [0.2, 1.2]] }",
+    );
+    assert!(
+        e.contains("`chain.stage.resample.params.rate`: intensities must ascend"),
+        "{e}"
+    );
+    let e = err("[heartbeat]", "[heartbeat]\ncolour = 1");
+    assert!(e.contains("unknown field `colour`"), "{e}");
+    let e = err("quit = '^\\s*(quit|exit)\\s*$'", "");
+    assert!(e.contains("`commands.quit`: missing"), "{e}");
+}
+
+/// Not a test on its own: the child process of `memory_survives_sigkill`, which runs it with
+/// `ADVERB_MEMORY_CHILD` set. It records turns until it is killed.
+#[test]
+fn memory_child_writer() {
+    let Ok(path) = std::env::var("ADVERB_MEMORY_CHILD") else {
+        return;
+    };
+    use std::io::Write;
+    let mut mem = Memory::open(std::path::Path::new(&path)).unwrap();
+    let state = State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 0.5,
+        },
+        physical: "neutral".into(),
+    };
+    let id = mem.begin("Ada", &state).unwrap();
+    for n in 1..=100_000 {
+        let input = format!("sentence {n}");
+        mem.record_turn(
+            id,
+            &TurnRecord {
+                input: Some(&input),
+                reply: Some("ok"),
+                keywords: vec![],
+            },
+            &state,
+        )
+        .unwrap();
+        // Said only after the commit returned: every turn announced must survive the kill.
+        println!("committed {n}");
+        std::io::stdout().flush().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+#[test]
+fn memory_survives_sigkill() {
+    use std::io::{BufRead, BufReader};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("memory.sqlite");
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "cognition::memory_child_writer",
+            "--exact",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env("ADVERB_MEMORY_CHILD", &path)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut committed = 0;
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    while committed < 40 {
+        let line = lines.next().expect("the child stopped early").unwrap();
+        if let Some(n) = line.strip_prefix("committed ") {
+            committed = n.parse().unwrap();
+        }
+    }
+    // Mid-session, without warning.
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let mem = Memory::open(&path).unwrap();
+    let last = mem.last_interaction("Ada").unwrap().unwrap();
+    assert!(
+        last.turns >= committed,
+        "{} turns kept, {committed} committed",
+        last.turns
+    );
+    let turns = mem.turns(last.id).unwrap();
+    assert_eq!(turns.len() as i64, last.turns);
+    for (i, (input, _)) in turns.iter().enumerate() {
+        assert_eq!(
+            input.as_deref(),
+            Some(format!("sentence {}", i + 1).as_str())
+        );
+    }
+    assert_eq!(
+        last.ended, None,
+        "killed mid-session: the interaction never ended"
+    );
+}
+
+#[test]
+fn memory_migrates_and_refuses_a_newer_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("memory.sqlite");
+    let mut mem = Memory::open(&path).unwrap();
+    assert_eq!(mem.version().unwrap(), 2);
+    let state = State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 0.5,
+        },
+        physical: "neutral".into(),
+    };
+    mem.begin("Ada", &state).unwrap();
+    mem.set_predicate("Ada", "topic", "music").unwrap();
+    mem.set_predicate("Ada", "topic", "robots").unwrap();
+    assert_eq!(
+        mem.predicates("Ada").unwrap(),
+        [("topic".to_string(), "robots".to_string())]
+    );
+    drop(mem);
+    // Reopening runs no migration twice and keeps the data.
+    let mem = Memory::open(&path).unwrap();
+    assert_eq!(mem.predicates("Ada").unwrap().len(), 1);
+    drop(mem);
+    let db = rusqlite::Connection::open(&path).unwrap();
+    db.pragma_update(None, "user_version", 99).unwrap();
+    drop(db);
+    let e = Memory::open(&path).err().unwrap().to_string();
+    assert!(
+        e.contains("schema version 99 is newer than this adverb's 2"),
+        "{e}"
+    );
+}
