@@ -10,6 +10,7 @@
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
+//! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
 mod support;
 
@@ -21,3 +22,5 @@ mod golden_cases;
 mod loading;
 mod robot;
 mod sandbox;
+#[cfg(feature = "vision")]
+mod vision;

@@ -16,6 +16,7 @@
 //! | [`chain`] | chains from TOML files or the command line |
 //! | [`cognition`] | emotions, interaction rules (TOML), person memory (SQLite) |
 //! | [`golden`] | golden-signal test cases |
+//! | `vision` | face detection and recognition with OpenCV (the `vision` feature) |
 //! | [`plot`] | before/after SVG plots |
 //! | [`figure`] | stick figures of robot poses (forward kinematics) as SVG |
 
@@ -30,6 +31,8 @@ pub mod host;
 pub mod plot;
 pub mod robot;
 pub mod spec;
+#[cfg(feature = "vision")]
+pub mod vision;
 
 pub use adverb_plugin::{Channel, Motion, Params, Value};
 

@@ -123,6 +123,14 @@ enum Command {
     /// Run sentences through the interaction rules: which rules fire, the new state, the motion
     /// and its chain.
     Explain(commands::explain::ExplainArgs),
+    /// Detect, enrol and recognise faces (OpenCV).
+    #[cfg(feature = "vision")]
+    Faces {
+        #[command(flatten)]
+        detect: commands::faces::DetectArgs,
+        #[command(subcommand)]
+        command: commands::faces::FacesCommand,
+    },
     /// Emulate the KHR-1's two RCB-1 boards on a pseudo-terminal until Ctrl-C.
     ///
     /// Prints the device path (first line of stdout) for `--port`.
@@ -186,6 +194,8 @@ fn main() -> ExitCode {
             | Command::Sim { .. }
             | Command::Robot { .. }
             | Command::Explain(_) => {}
+            #[cfg(feature = "vision")]
+            Command::Faces { .. } => {}
         }
     }
     match run(cli) {
@@ -212,11 +222,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::robot::robot(robot, port, action)?;
             return Ok(ExitCode::SUCCESS);
         }
+        #[cfg(feature = "vision")]
+        Command::Faces { detect, command } => {
+            commands::faces::faces(detect, command)?;
+            return Ok(ExitCode::SUCCESS);
+        }
         _ => {}
     }
     let effects = load_effects(&cli.global);
     match cli.command {
         Command::Sim { .. } | Command::Robot { .. } => unreachable!("handled above"),
+        #[cfg(feature = "vision")]
+        Command::Faces { .. } => unreachable!("handled above"),
         Command::Explain(args) => {
             commands::explain::explain(&args, &effects)?;
             Ok(ExitCode::SUCCESS)

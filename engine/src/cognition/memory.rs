@@ -168,6 +168,30 @@ impl Memory {
             .map_err(self.err())
     }
 
+    /// Remembers `name` (if new) with a reference to their enrolled face data.
+    pub fn enrol(&mut self, name: &str, face_ref: &str) -> Result<(), MemoryError> {
+        let t = now();
+        self.db
+            .execute(
+                "INSERT INTO person (name, first_seen, last_seen, face_ref) VALUES (?1, ?2, ?2, ?3)
+                 ON CONFLICT(name) DO UPDATE SET face_ref = ?3",
+                params![name, t, face_ref],
+            )
+            .map(|_| ())
+            .map_err(self.err())
+    }
+
+    /// The enrolled face data reference of `name`, if any.
+    pub fn face_ref(&self, name: &str) -> Result<Option<String>, MemoryError> {
+        self.db
+            .query_row("SELECT face_ref FROM person WHERE name = ?1", [name], |r| {
+                r.get(0)
+            })
+            .optional()
+            .map(Option::flatten)
+            .map_err(self.err())
+    }
+
     /// Starts an interaction with `name` (remembering them if new) in `state`; returns its id.
     pub fn begin(&mut self, name: &str, state: &State) -> Result<i64, MemoryError> {
         let path = self.path.clone();

@@ -1,0 +1,308 @@
+//! Perception with OpenCV (`--features vision`): the golden detections of
+//! `../shared/data/faces/SOURCES.md`, enrolment and recognition across photos, and face events
+//! on a real video clip made from the stills.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use adverb::vision::{
+    DetectParams, Detector, FaceEvent, FaceSpace, Frames, Gallery, Lbph, Outcome, Preparer, Source,
+    Thresholds, Tracker,
+};
+
+use crate::support::shared_data;
+
+fn photo(name: &str) -> PathBuf {
+    shared_data().join("faces").join(name)
+}
+
+fn first_frame(path: &Path) -> opencv::core::Mat {
+    Frames::open(&Source::Path(path.to_path_buf()))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .1
+}
+
+/// The boxes SOURCES.md gives for OpenCV 4.6's default frontal cascade, gray, 1.1, 5, 30 × 30.
+#[test]
+fn detection_reproduces_the_golden_boxes() {
+    let mut d = Detector::new(None, DetectParams::default()).unwrap();
+    for (file, want) in [
+        ("astronaut.png", Some((177, 66, 95, 95))),
+        ("obama.jpg", Some((342, 95, 300, 300))),
+        ("obama2.jpg", Some((139, 243, 343, 343))),
+        ("biden.jpg", Some((433, 211, 314, 314))),
+        ("camera.png", None),
+        ("obama_partial_face.jpg", None),
+    ] {
+        let faces = d.detect(&first_frame(&photo(file))).unwrap();
+        let largest = faces.first().map(|f| (f.x, f.y, f.w, f.h));
+        assert_eq!(largest, want, "{file}: {faces:?}");
+    }
+}
+
+/// Enrols `people` (name, photo) into a fresh gallery; returns the crops.
+fn enrolled(
+    people: &[(&str, &str)],
+) -> (
+    tempfile::TempDir,
+    Vec<(String, opencv::core::Mat)>,
+    Preparer,
+    Detector,
+) {
+    let dir = tempfile::tempdir().unwrap();
+    let gallery = Gallery::new(&dir.path().join("faces"));
+    let mut detector = Detector::new(None, DetectParams::default()).unwrap();
+    let mut preparer = Preparer::new(None);
+    assert!(
+        preparer.aligns(),
+        "Debian's opencv-data has the eye cascade"
+    );
+    for (name, file) in people {
+        let image = first_frame(&photo(file));
+        let face = detector.detect(&image).unwrap()[0];
+        let crop = preparer.prepare(&image, face).unwrap();
+        gallery.enrol(name, &[crop]).unwrap();
+    }
+    let faces = gallery.load().unwrap();
+    (dir, faces, preparer, detector)
+}
+
+#[test]
+fn a_person_enrolled_from_one_photo_is_recognised_in_another_and_a_stranger_is_unknown() {
+    let (_dir, faces, mut preparer, mut detector) =
+        enrolled(&[("obama", "obama.jpg"), ("biden", "biden.jpg")]);
+    assert_eq!(faces.len(), 2);
+    let crop = |file: &str, p: &mut Preparer, d: &mut Detector| {
+        let image = first_frame(&photo(file));
+        let face = d.detect(&image).unwrap()[0];
+        p.prepare(&image, face).unwrap()
+    };
+    let obama2 = crop("obama2.jpg", &mut preparer, &mut detector);
+    let astronaut = crop("astronaut.png", &mut preparer, &mut detector);
+
+    // LBPH, the robust one: a wide margin between the same person and a stranger.
+    let lbph = Lbph::train(&faces).unwrap();
+    let (name, d_same) = lbph.predict(&obama2).unwrap();
+    assert_eq!(name, "obama");
+    let (_, d_stranger) = lbph.predict(&astronaut).unwrap();
+    assert!(
+        d_same < Lbph::DEFAULT_THRESHOLD && d_stranger > Lbph::DEFAULT_THRESHOLD,
+        "{d_same} {d_stranger}"
+    );
+
+    // PCA eigenfaces with the thesis's outcomes and the default thresholds.
+    let space = FaceSpace::train(&faces, 20).unwrap();
+    let t = Thresholds::default();
+    let d = space.distances(&obama2).unwrap();
+    assert_eq!(
+        Outcome::from_distances(&d, t),
+        Outcome::Known("obama".into()),
+        "{d:?}"
+    );
+    let d = space.distances(&astronaut).unwrap();
+    assert_eq!(Outcome::from_distances(&d, t), Outcome::Unknown, "{d:?}");
+    // An enrolled photo is at distance 0 from itself.
+    let d = space.distances(&faces[1].1).unwrap();
+    assert!(d.to_nearest < 1e-6 && d.nearest == "obama", "{d:?}");
+}
+
+#[test]
+fn the_four_outcomes() {
+    let t = Thresholds {
+        face: 10.0,
+        person: 5.0,
+    };
+    let d = |f: f64, p: f64| adverb::vision::Distances {
+        from_face_space: f,
+        to_nearest: p,
+        nearest: "ada".into(),
+    };
+    assert_eq!(Outcome::from_distances(&d(20.0, 9.0), t), Outcome::NotAFace);
+    assert_eq!(
+        Outcome::from_distances(&d(20.0, 1.0), t),
+        Outcome::NearPerson("ada".into())
+    );
+    assert_eq!(Outcome::from_distances(&d(2.0, 9.0), t), Outcome::Unknown);
+    assert_eq!(
+        Outcome::from_distances(&d(2.0, 1.0), t),
+        Outcome::Known("ada".into())
+    );
+}
+
+/// A 640 × 480 clip: 10 frames of camera.png (no face), 10 of astronaut.png, 10 of camera.png,
+/// letterboxed, written as an image sequence and as an MPEG-4 video with ffmpeg.
+pub fn make_clip(dir: &Path) -> PathBuf {
+    let seq = dir.join("seq");
+    std::fs::create_dir_all(&seq).unwrap();
+    // Every frame as 3-channel BGR: a sequence reader keeps the first frame's pixel format.
+    let load = |name: &str| first_frame(&photo(name));
+    let (empty, face) = (load("camera.png"), load("astronaut.png"));
+    for i in 0..30 {
+        let frame = if (10..20).contains(&i) { &face } else { &empty };
+        let file = seq.join(format!("{i:03}.png"));
+        let written =
+            opencv::imgcodecs::imwrite(file.to_str().unwrap(), frame, &opencv::core::Vector::new());
+        assert!(written.unwrap());
+    }
+    let clip = dir.join("clip.avi");
+    let status = Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-y", "-framerate", "10", "-i"])
+        .arg(seq.join("%03d.png"))
+        .args([
+            "-vf",
+            "scale=480:480,pad=640:480:80:0",
+            "-c:v",
+            "mpeg4",
+            "-q:v",
+            "2",
+        ])
+        .arg(&clip)
+        .status()
+        .expect("ffmpeg (Debian package ffmpeg) makes the test clip");
+    assert!(status.success());
+    clip
+}
+
+fn events(source: Source) -> Vec<(String, FaceEvent)> {
+    let mut detector = Detector::new(None, DetectParams::default()).unwrap();
+    let mut tracker = Tracker::default();
+    let mut out = Vec::new();
+    for frame in Frames::open(&source).unwrap() {
+        let (label, image) = frame.unwrap();
+        let n = detector.detect(&image).unwrap().len();
+        out.extend(
+            tracker
+                .update(n, None)
+                .into_iter()
+                .map(|e| (label.clone(), e)),
+        );
+    }
+    out
+}
+
+#[test]
+fn watching_a_clip_gives_appear_and_disappear_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = make_clip(dir.path());
+    // The lossless image sequence, through OpenCV's image-sequence reader: exactly these.
+    let want = vec![
+        ("frame 10".to_string(), FaceEvent::Appeared(1)),
+        ("frame 20".to_string(), FaceEvent::Gone),
+    ];
+    assert_eq!(events(Source::Path(dir.path().join("seq/%03d.png"))), want);
+    // The compressed, letterboxed video: the face appears at frame 10 and is gone at frame 20
+    // (the cascade finds a second, spurious face in the first frames after the cut).
+    let got = events(Source::Path(clip));
+    assert!(
+        matches!(got.first(), Some((f, FaceEvent::Appeared(_))) if f == "frame 10"),
+        "{got:?}"
+    );
+    assert_eq!(
+        got.last(),
+        Some(&("frame 20".to_string(), FaceEvent::Gone)),
+        "{got:?}"
+    );
+    let between = &got[1..got.len() - 1];
+    assert!(
+        between
+            .iter()
+            .all(|(_, e)| matches!(e, FaceEvent::CountChanged { .. })),
+        "{got:?}"
+    );
+}
+
+#[test]
+fn a_missing_camera_is_a_clear_error() {
+    // No camera 7 on a CI machine: OpenCV opens "successfully" with is_opened() false.
+    match Frames::open(&Source::Camera(7)) {
+        Err(e) => assert!(e.to_string().contains("camera 7 did not open"), "{e}"),
+        Ok(_) => eprintln!("note: this machine has a camera 7"),
+    }
+    let e = Frames::open(&Source::Path("no/such/file.png".into()))
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("no/such/file.png"), "{e}");
+}
+
+#[test]
+fn faces_commands_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let adverb = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_adverb"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = adverb(&[
+        "faces",
+        "detect",
+        photo("obama.jpg").to_str().unwrap(),
+        "-o",
+        dir.path().join("a.png").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).lines().next(),
+        Some("342 95 300 300")
+    );
+    assert!(dir.path().join("a.png").is_file());
+    for (name, file) in [("obama", "obama.jpg"), ("biden", "biden.jpg")] {
+        let o = adverb(&[
+            "faces",
+            "enroll",
+            name,
+            photo(file).to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let who = |file: &str, method: &str| {
+        let o = adverb(&[
+            "faces",
+            "who",
+            photo(file).to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+            "--method",
+            method,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).trim().to_string()
+    };
+    assert_eq!(who("obama2.jpg", "pca"), "obama");
+    assert_eq!(who("obama2.jpg", "lbph"), "obama");
+    assert_eq!(who("astronaut.png", "lbph"), "unknown");
+    assert_eq!(who("camera.png", "pca"), "no face");
+    // The person memory knows where their face data is.
+    let memory = adverb::cognition::Memory::open(&data.join("memory.sqlite")).unwrap();
+    assert!(
+        memory
+            .face_ref("obama")
+            .unwrap()
+            .unwrap()
+            .ends_with("faces/obama")
+    );
+    let o = adverb(&[
+        "faces",
+        "enroll",
+        "nobody",
+        photo("camera.png").to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("camera.png: no face found"));
+    let clip = make_clip(dir.path());
+    let o = adverb(&["faces", "watch", "--video", clip.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("frame 10: appeared") && out.ends_with("frame 20: gone\n"),
+        "{out}"
+    );
+}
