@@ -15,6 +15,8 @@
 mod support;
 
 mod cli;
+#[cfg(feature = "vision")]
+mod clip;
 mod cognition;
 mod formats;
 mod generic;

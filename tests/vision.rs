@@ -132,38 +132,8 @@ fn the_four_outcomes() {
     );
 }
 
-/// A 640 × 480 clip: 10 frames of camera.png (no face), 10 of astronaut.png, 10 of camera.png,
-/// letterboxed, written as an image sequence and as an MPEG-4 video with ffmpeg.
-pub fn make_clip(dir: &Path) -> PathBuf {
-    let seq = dir.join("seq");
-    std::fs::create_dir_all(&seq).unwrap();
-    // Every frame as 3-channel BGR: a sequence reader keeps the first frame's pixel format.
-    let load = |name: &str| first_frame(&photo(name));
-    let (empty, face) = (load("camera.png"), load("astronaut.png"));
-    for i in 0..30 {
-        let frame = if (10..20).contains(&i) { &face } else { &empty };
-        let file = seq.join(format!("{i:03}.png"));
-        let written =
-            opencv::imgcodecs::imwrite(file.to_str().unwrap(), frame, &opencv::core::Vector::new());
-        assert!(written.unwrap());
-    }
-    let clip = dir.join("clip.avi");
-    let status = Command::new("ffmpeg")
-        .args(["-loglevel", "error", "-y", "-framerate", "10", "-i"])
-        .arg(seq.join("%03d.png"))
-        .args([
-            "-vf",
-            "scale=480:480,pad=640:480:80:0",
-            "-c:v",
-            "mpeg4",
-            "-q:v",
-            "2",
-        ])
-        .arg(&clip)
-        .status()
-        .expect("ffmpeg (Debian package ffmpeg) makes the test clip");
-    assert!(status.success());
-    clip
+fn make_clip(dir: &Path) -> PathBuf {
+    crate::clip::make_clip(&shared_data().join("faces"), dir)
 }
 
 fn events(source: Source) -> Vec<(String, FaceEvent)> {

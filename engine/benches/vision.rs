@@ -4,55 +4,17 @@
 //! Target: ≥ 15 fps on one core.
 
 use std::path::PathBuf;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use adverb::vision::{DetectParams, Detector, Frames, Source};
 use opencv::core::Mat;
 use opencv::prelude::*;
 
-fn photo(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/data/faces")
-        .join(name)
-}
+#[path = "../../tests/clip.rs"]
+mod clip;
 
-fn clip(dir: &std::path::Path) -> PathBuf {
-    let seq = dir.join("seq");
-    std::fs::create_dir_all(&seq).unwrap();
-    let load = |n: &str| {
-        Frames::open(&Source::Path(photo(n)))
-            .unwrap()
-            .next()
-            .unwrap()
-            .unwrap()
-            .1
-    };
-    let (empty, face) = (load("camera.png"), load("astronaut.png"));
-    for i in 0..30 {
-        let frame = if (10..20).contains(&i) { &face } else { &empty };
-        let file = seq.join(format!("{i:03}.png"));
-        opencv::imgcodecs::imwrite(file.to_str().unwrap(), frame, &opencv::core::Vector::new())
-            .unwrap();
-    }
-    let out = dir.join("clip.avi");
-    let ok = Command::new("ffmpeg")
-        .args(["-loglevel", "error", "-y", "-framerate", "10", "-i"])
-        .arg(seq.join("%03d.png"))
-        .args([
-            "-vf",
-            "scale=480:480,pad=640:480:80:0",
-            "-c:v",
-            "mpeg4",
-            "-q:v",
-            "2",
-        ])
-        .arg(&out)
-        .status()
-        .expect("ffmpeg")
-        .success();
-    assert!(ok);
-    out
+fn faces_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/faces")
 }
 
 fn fps(frames: &[Mat], seconds: f64, downscale: f64) -> (usize, f64) {
@@ -76,7 +38,7 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let seconds = if quick { 1.0 } else { 5.0 };
     let dir = tempfile::tempdir().unwrap();
-    let frames: Vec<Mat> = Frames::open(&Source::Path(clip(dir.path())))
+    let frames: Vec<Mat> = Frames::open(&Source::Path(clip::make_clip(&faces_dir(), dir.path())))
         .unwrap()
         .map(|f| f.unwrap().1)
         .collect();

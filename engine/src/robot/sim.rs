@@ -686,3 +686,42 @@ impl Line {
         Ok(true)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Faults, ConfigError> {
+        let faults: Faults = config::parse(text, Path::new("faults.toml"))?;
+        faults.check(Path::new("faults.toml"))?;
+        Ok(faults)
+    }
+
+    #[test]
+    fn faults_files_parse_with_defaults_and_errors() {
+        let f = parse("drop_percent = 2.5\nvanish_after_frames = 10\n").unwrap();
+        assert_eq!(f.drop_percent, 2.5);
+        assert_eq!(f.vanish_after_frames, Some(10));
+        assert_eq!(f.delay_ms, 50.0);
+        let e = parse("corrupt_percent = 120\n").unwrap_err().to_string();
+        assert!(
+            e.contains("`corrupt_percent`: must be within 0..=100"),
+            "{e}"
+        );
+        let e = parse("dropp_percent = 1\n").unwrap_err().to_string();
+        assert!(
+            e.starts_with("faults.toml:1: unknown field `dropp_percent`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn travel_time_follows_the_speed_model() {
+        let a = [90; CHANNELS];
+        let mut b = a;
+        b[3] = 120;
+        // 30 degrees at speed 0 (2.8 ms/degree) = 84 ms; small moves count as 10 degrees.
+        assert_eq!(travel_time(&a, &b, 0), Duration::from_secs_f64(0.084));
+        assert_eq!(travel_time(&a, &a, 7), Duration::from_secs_f64(0.178));
+    }
+}
