@@ -67,6 +67,20 @@ fn main() {
     );
     embed_texts(
         &mut code,
+        "AIML",
+        "The bundled personality's AIML files",
+        &root.join("effect-specs/aiml"),
+        "aiml",
+    );
+    embed_texts(
+        &mut code,
+        "AIML_PROPERTIES",
+        "The bundled personality's bot properties",
+        &root.join("effect-specs/aiml"),
+        "properties",
+    );
+    embed_texts(
+        &mut code,
         "MOTIONS",
         "Bundled basic motions",
         &root.join("motions"),

@@ -514,3 +514,69 @@ fn explain_shows_the_rules_fired_and_a_chain_edited_in_toml() {
         "{err}"
     );
 }
+
+#[test]
+fn aiml_transcript_loads_a_folder_in_order_and_prints_the_exact_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let aiml = dir.path().join("bot");
+    std::fs::create_dir_all(aiml.join("b")).unwrap();
+    let cat = |p: &str, t: &str| {
+        format!("<category><pattern>{p}</pattern><template>{t}</template></category>")
+    };
+    // Sorted path order: a.aiml, then b/c.aiml, whose HI replaces a.aiml's.
+    std::fs::write(
+        aiml.join("a.aiml"),
+        format!(
+            "<aiml>{}{}</aiml>",
+            cat("HI", "first"),
+            cat("LEARN", "<learn>extra.xml</learn>ok")
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        aiml.join("b/c.aiml"),
+        format!(
+            "<aiml>{}{}</aiml>",
+            cat("HI", "Hello, <bot name=\"name\"/>!"),
+            cat("BAD", "x<p>y</p>")
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        aiml.join("extra.xml"),
+        format!("<aiml>{}</aiml>", cat("NEW", "learned")),
+    )
+    .unwrap();
+    std::fs::write(
+        aiml.join("broken.aiml"),
+        "<aiml><category><pattern>X</pattern></category></aiml>",
+    )
+    .unwrap();
+    let props = dir.path().join("bot.properties");
+    std::fs::write(&props, "# the name\nname = Kay\n").unwrap();
+    let inputs = dir.path().join("inputs.txt");
+    std::fs::write(
+        &inputs,
+        "#@session one\nhi\nnew\nlearn\nnew\n\nbad\nunknown words\n",
+    )
+    .unwrap();
+    let o = adverb(&[
+        "aiml",
+        "transcript",
+        "--aiml",
+        aiml.to_str().unwrap(),
+        "--bot-file",
+        props.to_str().unwrap(),
+        inputs.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(
+        text(&o.stdout),
+        "#@session one\n> hi\n< Hello, Kay!\n> new\n<\n> learn\n< ok\n> new\n< learned\n\n> bad\n< x\\ny\n> unknown words\n<\n"
+    );
+    assert!(
+        text(&o.stderr).contains("broken.aiml:1: a category needs a <pattern> and a <template>"),
+        "{}",
+        text(&o.stderr)
+    );
+}

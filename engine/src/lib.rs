@@ -14,6 +14,7 @@
 //! | [`host`] | the wasmtime plugin host: compile cache, sandbox, result checks |
 //! | [`effects`] | the registry of loaded effects, and running chains |
 //! | [`chain`] | chains from TOML files or the command line |
+//! | [`dialogue`] | the AIML interpreter and its sessions |
 //! | [`cognition`] | emotions, interaction rules (TOML), person memory (SQLite) |
 //! | [`golden`] | golden-signal test cases |
 //! | `vision` | face detection and recognition with OpenCV (the `vision` feature) |
@@ -23,6 +24,7 @@
 pub mod chain;
 pub mod cognition;
 pub mod config;
+pub mod dialogue;
 pub mod effects;
 pub mod figure;
 pub mod formats;

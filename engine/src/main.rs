@@ -120,6 +120,11 @@ enum Command {
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
     },
+    /// Talk to the AIML chatbot, or replay a transcript of inputs.
+    Aiml {
+        #[command(subcommand)]
+        command: commands::aiml::AimlCommand,
+    },
     /// Run sentences through the interaction rules: which rules fire, the new state, the motion
     /// and its chain.
     Explain(commands::explain::ExplainArgs),
@@ -193,7 +198,8 @@ fn main() -> ExitCode {
             | Command::Golden { .. }
             | Command::Sim { .. }
             | Command::Robot { .. }
-            | Command::Explain(_) => {}
+            | Command::Explain(_)
+            | Command::Aiml { .. } => {}
             #[cfg(feature = "vision")]
             Command::Faces { .. } => {}
         }
@@ -222,6 +228,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::robot::robot(robot, port, action)?;
             return Ok(ExitCode::SUCCESS);
         }
+        Command::Aiml { command } => {
+            commands::aiml::aiml(command)?;
+            return Ok(ExitCode::SUCCESS);
+        }
         #[cfg(feature = "vision")]
         Command::Faces { detect, command } => {
             commands::faces::faces(detect, command)?;
@@ -231,7 +241,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
     let effects = load_effects(&cli.global);
     match cli.command {
-        Command::Sim { .. } | Command::Robot { .. } => unreachable!("handled above"),
+        Command::Sim { .. } | Command::Robot { .. } | Command::Aiml { .. } => {
+            unreachable!("handled above")
+        }
         #[cfg(feature = "vision")]
         Command::Faces { .. } => unreachable!("handled above"),
         Command::Explain(args) => {

@@ -1,5 +1,6 @@
 //! Subcommands of the `adverb` binary that have grown past a few lines.
 
+pub mod aiml;
 pub mod explain;
 #[cfg(feature = "vision")]
 pub mod faces;

@@ -1,0 +1,105 @@
+//! `adverb aiml`: AIML transcripts and an interactive prompt.
+
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+
+use adverb::dialogue::{Bot, Session, bundled_bot, parse_properties, transcript};
+
+/// Which bot to load.
+#[derive(Args)]
+pub struct BotArgs {
+    /// A folder of AIML files (searched recursively) [default: the bundled personality].
+    #[arg(long, value_name = "DIR")]
+    pub aiml: Option<PathBuf>,
+    /// Bot properties, `key=value` lines [default: the bundled personality's].
+    #[arg(long, value_name = "FILE")]
+    pub bot_file: Option<PathBuf>,
+    /// Seed for `<random>`, so a transcript is repeatable.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl BotArgs {
+    fn load(&self) -> Result<Bot> {
+        let started = Instant::now();
+        let properties = match &self.bot_file {
+            Some(f) => parse_properties(
+                &std::fs::read_to_string(f).with_context(|| f.display().to_string())?,
+            ),
+            None => Default::default(),
+        };
+        let (bot, warnings) = match &self.aiml {
+            None => bundled_bot(self.seed, properties),
+            Some(dir) => {
+                let mut bot = Bot::new(properties, self.seed);
+                let warnings = bot
+                    .load_dir(dir)
+                    .with_context(|| dir.display().to_string())?;
+                (bot, warnings)
+            }
+        };
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+        eprintln!(
+            "loaded {} categories in {:.2} s",
+            bot.size(),
+            started.elapsed().as_secs_f64()
+        );
+        Ok(bot)
+    }
+}
+
+/// `adverb aiml …`
+#[derive(Subcommand)]
+pub enum AimlCommand {
+    /// Replay an inputs file and print the transcript (`> input` / `< response` lines).
+    Transcript {
+        #[command(flatten)]
+        bot: BotArgs,
+        /// The inputs, one per line (`#` lines are copied, `#@session NAME` starts afresh).
+        inputs: PathBuf,
+    },
+    /// Talk to the bot at a prompt (an empty line or end of input quits).
+    Chat {
+        #[command(flatten)]
+        bot: BotArgs,
+    },
+}
+
+/// Runs one `adverb aiml` command.
+pub fn aiml(command: &AimlCommand) -> Result<()> {
+    match command {
+        AimlCommand::Transcript { bot, inputs } => {
+            let mut bot = bot.load()?;
+            let text =
+                std::fs::read_to_string(inputs).with_context(|| inputs.display().to_string())?;
+            print!("{}", transcript(&mut bot, &text));
+            for w in bot.warnings.drain(..) {
+                eprintln!("warning: {w}");
+            }
+        }
+        AimlCommand::Chat { bot } => {
+            let mut bot = bot.load()?;
+            let mut session = Session::new("chat");
+            let stdin = std::io::stdin();
+            loop {
+                print!("> ");
+                std::io::stdout().flush()?;
+                let mut line = String::new();
+                if stdin.lock().read_line(&mut line)? == 0 || line.trim().is_empty() {
+                    break;
+                }
+                println!("{}", bot.respond(&mut session, line.trim()));
+                for w in bot.warnings.drain(..) {
+                    eprintln!("warning: {w}");
+                }
+            }
+        }
+    }
+    Ok(())
+}

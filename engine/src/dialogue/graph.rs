@@ -1,0 +1,171 @@
+//! The graphmaster: every category's path (pattern words, `<THAT>`, that words, `<TOPIC>`, topic
+//! words) in one tree, matched word by word with `_` before exact words before `*`, each
+//! wildcard taking one word or more, backtracking when a branch fails.
+
+use std::collections::HashMap;
+
+/// Separates the pattern from the that part of a path.
+pub const THAT: &str = "<THAT>";
+/// Separates the that part from the topic part of a path.
+pub const TOPIC: &str = "<TOPIC>";
+
+#[derive(Debug, Default, Clone)]
+struct Node {
+    words: HashMap<String, usize>,
+    underscore: Option<usize>,
+    star: Option<usize>,
+    template: Option<usize>,
+}
+
+/// Where the wildcards of a match fell: word ranges of the input path, by part.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Stars {
+    /// `(start, end)` word ranges (end exclusive) into the path, in order.
+    pub ranges: Vec<(usize, usize)>,
+}
+
+/// The tree.
+#[derive(Debug, Clone)]
+pub struct Graph {
+    nodes: Vec<Node>,
+}
+
+impl Default for Graph {
+    fn default() -> Self {
+        Graph {
+            nodes: vec![Node::default()],
+        }
+    }
+}
+
+impl Graph {
+    /// Adds a path ending in `template`; a path already there gets the new template (later
+    /// files win). Returns the template it replaced, if any.
+    pub fn insert(&mut self, path: &[String], template: usize) -> Option<usize> {
+        let mut at = 0;
+        for w in path {
+            let next = match w.as_str() {
+                "_" => self.nodes[at].underscore,
+                "*" => self.nodes[at].star,
+                _ => self.nodes[at].words.get(w).copied(),
+            };
+            at = match next {
+                Some(n) => n,
+                None => {
+                    self.nodes.push(Node::default());
+                    let n = self.nodes.len() - 1;
+                    match w.as_str() {
+                        "_" => self.nodes[at].underscore = Some(n),
+                        "*" => self.nodes[at].star = Some(n),
+                        _ => {
+                            self.nodes[at].words.insert(w.clone(), n);
+                        }
+                    }
+                    n
+                }
+            };
+        }
+        self.nodes[at].template.replace(template)
+    }
+
+    /// The template whose path matches `path` best, with where its wildcards fell.
+    pub fn find(&self, path: &[&str]) -> Option<(usize, Stars)> {
+        let mut stars = Vec::new();
+        let t = self.walk(0, path, 0, &mut stars)?;
+        Some((t, Stars { ranges: stars }))
+    }
+
+    fn walk(
+        &self,
+        node: usize,
+        path: &[&str],
+        i: usize,
+        stars: &mut Vec<(usize, usize)>,
+    ) -> Option<usize> {
+        let n = &self.nodes[node];
+        if i == path.len() {
+            return n.template;
+        }
+        let word = path[i];
+        let marker = word == THAT || word == TOPIC;
+        // A wildcard takes words up to (not including) the next part's marker.
+        let part_end = path[i..]
+            .iter()
+            .position(|w| *w == THAT || *w == TOPIC)
+            .map_or(path.len(), |p| i + p);
+        let wildcard = |child: Option<usize>, stars: &mut Vec<(usize, usize)>| {
+            let child = child?;
+            if marker {
+                return None;
+            }
+            for end in i + 1..=part_end {
+                stars.push((i, end));
+                if let Some(t) = self.walk(child, path, end, stars) {
+                    return Some(t);
+                }
+                stars.pop();
+            }
+            None
+        };
+        if let Some(t) = wildcard(n.underscore, stars) {
+            return Some(t);
+        }
+        if let Some(&child) = n.words.get(word)
+            && let Some(t) = self.walk(child, path, i + 1, stars)
+        {
+            return Some(t);
+        }
+        wildcard(n.star, stars)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn priority_underscore_word_star_with_backtracking() {
+        let mut g = Graph::default();
+        g.insert(&path("HELLO * <THAT> * <TOPIC> *"), 1);
+        g.insert(&path("HELLO ROBOT <THAT> * <TOPIC> *"), 2);
+        g.insert(&path("_ ROBOT <THAT> * <TOPIC> *"), 3);
+        g.insert(&path("* <THAT> * <TOPIC> *"), 4);
+        g.insert(&path("HELLO * FRIEND <THAT> * <TOPIC> *"), 5);
+        let find = |s: &str| {
+            g.find(&s.split_whitespace().collect::<Vec<_>>())
+                .map(|(t, _)| t)
+        };
+        // _ ROBOT beats HELLO ROBOT.
+        assert_eq!(find("HELLO ROBOT <THAT> X <TOPIC> Y"), Some(3));
+        assert_eq!(find("HELLO THERE <THAT> X <TOPIC> Y"), Some(1));
+        // HELLO * FRIEND needs backtracking past HELLO *'s shorter match.
+        assert_eq!(find("HELLO MY GOOD FRIEND <THAT> X <TOPIC> Y"), Some(5));
+        assert_eq!(find("GOODBYE <THAT> X <TOPIC> Y"), Some(4));
+        // A wildcard takes at least one word.
+        assert_eq!(find("HELLO <THAT> X <TOPIC> Y"), Some(4));
+    }
+
+    #[test]
+    fn stars_by_part_and_later_wins() {
+        let mut g = Graph::default();
+        assert_eq!(
+            g.insert(&path("I LIKE * <THAT> DO YOU LIKE * <TOPIC> *"), 1),
+            None
+        );
+        assert_eq!(
+            g.insert(&path("I LIKE * <THAT> DO YOU LIKE * <TOPIC> *"), 2),
+            Some(1)
+        );
+        let p: Vec<&str> = "I LIKE RED CARS <THAT> DO YOU LIKE CARS <TOPIC> MOTORS"
+            .split(' ')
+            .collect();
+        let (t, stars) = g.find(&p).unwrap();
+        assert_eq!(t, 2);
+        // I0 LIKE1 RED2 CARS3 <THAT>4 DO5 YOU6 LIKE7 CARS8 <TOPIC>9 MOTORS10
+        assert_eq!(stars.ranges, vec![(2, 4), (8, 9), (10, 11)]);
+    }
+}
