@@ -580,3 +580,19 @@ fn aiml_transcript_loads_a_folder_in_order_and_prints_the_exact_format() {
         text(&o.stderr)
     );
 }
+
+/// Real espeak-ng (Debian package espeak-ng; `.ci/run` installs it): a WAV with a real duration
+/// comes out, on a machine with or without a sound card.
+#[test]
+fn espeak_writes_a_wav_with_a_duration() {
+    use adverb::dialogue::{Backend, Speaker, wav_duration};
+    let dir = tempfile::tempdir().unwrap();
+    let mut speaker = Speaker::new(Backend::Espeak);
+    speaker.wav_dir = dir.path().to_path_buf();
+    let d = speaker
+        .synthesize("Hello, I am Kay.", &dir.path().join("hello.wav"))
+        .unwrap();
+    assert!(d > std::time::Duration::from_millis(300), "{d:?}");
+    let wav = speaker.say("Nice to meet you.").unwrap().unwrap();
+    assert!(wav_duration(&wav).unwrap() > std::time::Duration::from_millis(300));
+}

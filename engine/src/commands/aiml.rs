@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use adverb::dialogue::{Bot, Session, bundled_bot, parse_properties, transcript};
+use adverb::dialogue::{Backend, Bot, Session, Speaker, bundled_bot, parse_properties, transcript};
 
 /// Which bot to load.
 #[derive(Args)]
@@ -68,6 +68,9 @@ pub enum AimlCommand {
     Chat {
         #[command(flatten)]
         bot: BotArgs,
+        /// Speak the replies.
+        #[arg(long, value_enum, default_value = "none")]
+        speak: Backend,
     },
 }
 
@@ -83,8 +86,9 @@ pub fn aiml(command: &AimlCommand) -> Result<()> {
                 eprintln!("warning: {w}");
             }
         }
-        AimlCommand::Chat { bot } => {
+        AimlCommand::Chat { bot, speak } => {
             let mut bot = bot.load()?;
+            let speaker = Speaker::new(*speak);
             let mut session = Session::new("chat");
             let stdin = std::io::stdin();
             loop {
@@ -94,7 +98,11 @@ pub fn aiml(command: &AimlCommand) -> Result<()> {
                 if stdin.lock().read_line(&mut line)? == 0 || line.trim().is_empty() {
                     break;
                 }
-                println!("{}", bot.respond(&mut session, line.trim()));
+                let reply = bot.respond(&mut session, line.trim());
+                println!("{reply}");
+                if let Err(e) = speaker.say(&reply) {
+                    eprintln!("warning: {e}");
+                }
                 for w in bot.warnings.drain(..) {
                     eprintln!("warning: {w}");
                 }

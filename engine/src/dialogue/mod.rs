@@ -10,10 +10,12 @@ use std::collections::BTreeMap;
 mod aiml;
 mod bot;
 mod graph;
+mod speech;
 mod subs;
 
 pub use aiml::{AimlWarning, Category, Elem, Node};
 pub use bot::{Bot, HISTORY, MAX_DEPTH, Session, aiml_files, parse_properties};
+pub use speech::{Backend, Speaker, SpeechError, wav_duration};
 
 /// Replays `inputs` through `bot` as a transcript: each input line sent as is and printed as
 /// `> input`, then `< response` (a bare `<` for an empty response; newlines as `\n`). Lines
