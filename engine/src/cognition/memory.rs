@@ -88,6 +88,23 @@ pub struct Interaction {
     pub state: State,
 }
 
+/// Where adverb keeps what it learns about people (memory, enrolled faces) unless told:
+/// `$ADVERB_DATA_DIR`, else `$XDG_DATA_HOME/adverb`, else `~/.local/share/adverb` — never inside
+/// a checkout.
+pub fn default_data_dir() -> std::path::PathBuf {
+    use std::path::PathBuf;
+    if let Some(dir) = std::env::var_os("ADVERB_DATA_DIR") {
+        return dir.into();
+    }
+    if let Some(dir) = std::env::var_os("XDG_DATA_HOME") {
+        return PathBuf::from(dir).join("adverb");
+    }
+    match std::env::var_os("HOME") {
+        Some(h) => PathBuf::from(h).join(".local/share/adverb"),
+        None => PathBuf::from("adverb-data"),
+    }
+}
+
 /// The person memory file.
 pub struct Memory {
     db: Connection,

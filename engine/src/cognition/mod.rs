@@ -11,6 +11,6 @@ mod memory;
 mod mind;
 mod rules;
 
-pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord};
+pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord, default_data_dir};
 pub use mind::{Command, Input, Mind, Mood, Person, Response, StagePlan, State};
 pub use rules::{Flip, Flow, ParamRule, Rules};

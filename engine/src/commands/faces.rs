@@ -61,8 +61,9 @@ pub enum Method {
 /// Recognition options.
 #[derive(Args, Clone)]
 pub struct RecogniseArgs {
-    /// The data folder: enrolled faces in DIR/faces, the person memory in DIR/memory.sqlite.
-    #[arg(long, value_name = "DIR", default_value = "adverb-data")]
+    /// The data folder: enrolled faces in DIR/faces, the person memory in DIR/memory.sqlite
+    /// [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+    #[arg(long, value_name = "DIR", default_value_os_t = adverb::cognition::default_data_dir())]
     pub data: PathBuf,
     /// The recogniser.
     #[arg(long, value_enum, default_value = "pca")]
@@ -147,7 +148,8 @@ pub enum FacesCommand {
         name: String,
         #[arg(required = true)]
         images: Vec<PathBuf>,
-        #[arg(long, value_name = "DIR", default_value = "adverb-data")]
+        /// The data folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+        #[arg(long, value_name = "DIR", default_value_os_t = adverb::cognition::default_data_dir())]
         data: PathBuf,
     },
     /// Say who the largest face in a photo is.
