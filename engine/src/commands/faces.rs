@@ -63,7 +63,7 @@ pub enum Method {
 pub struct RecogniseArgs {
     /// The data folder: enrolled faces in DIR/faces, the person memory in DIR/memory.sqlite
     /// [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
-    #[arg(long, value_name = "DIR", default_value_os_t = adverb::cognition::default_data_dir())]
+    #[arg(long, value_name = "DIR", default_value_os_t = adverb::cognition::default_data_dir(), hide_default_value = true)]
     pub data: PathBuf,
     /// The recogniser.
     #[arg(long, value_enum, default_value = "pca")]
@@ -149,7 +149,7 @@ pub enum FacesCommand {
         #[arg(required = true)]
         images: Vec<PathBuf>,
         /// The data folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
-        #[arg(long, value_name = "DIR", default_value_os_t = adverb::cognition::default_data_dir())]
+        #[arg(long, value_name = "DIR", default_value_os_t = adverb::cognition::default_data_dir(), hide_default_value = true)]
         data: PathBuf,
     },
     /// Say who the largest face in a photo is.
