@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::aiml::{AimlWarning, Category, Elem, Node, categories};
+use super::aiml::{AimlWarning, Elem, Node, categories};
 use super::graph::{Graph, Stars, THAT, TOPIC};
 use super::subs;
 
@@ -51,7 +51,8 @@ impl Session {
 /// A loaded AIML bot.
 pub struct Bot {
     graph: Graph,
-    categories: Vec<Category>,
+    /// Every category's template, by the id its path ends in.
+    templates: Vec<Vec<Node>>,
     properties: BTreeMap<String, String>,
     /// Where `<learn>` may read from.
     root: Option<PathBuf>,
@@ -96,7 +97,7 @@ impl Bot {
     pub fn new(properties: BTreeMap<String, String>, seed: u64) -> Bot {
         Bot {
             graph: Graph::default(),
-            categories: Vec::new(),
+            templates: Vec::new(),
             properties,
             root: None,
             rng: fastrand::Rng::with_seed(seed),
@@ -132,8 +133,8 @@ impl Bot {
             path.extend(c.that.iter().cloned());
             path.push(TOPIC.into());
             path.extend(c.topic.iter().cloned());
-            let id = self.categories.len();
-            self.categories.push(c);
+            let id = self.templates.len();
+            self.templates.push(c.template);
             self.graph.insert(&path, id);
         }
         warnings
@@ -141,7 +142,7 @@ impl Bot {
 
     /// How many categories are loaded (later duplicates included).
     pub fn size(&self) -> usize {
-        self.categories.len()
+        self.templates.len()
     }
 
     /// A bot property.
@@ -203,7 +204,7 @@ impl Bot {
         words.push(TOPIC.into());
         words.extend(topic);
         let m = Match { words, stars };
-        let template = self.categories[id].template.clone();
+        let template = self.templates[id].clone();
         let out = self.eval(&template, session, &m, depth);
         subs::squeeze(&out)
     }

@@ -9,12 +9,30 @@ pub const THAT: &str = "<THAT>";
 /// Separates the that part from the topic part of a path.
 pub const TOPIC: &str = "<TOPIC>";
 
-#[derive(Debug, Default, Clone)]
+const NONE: u32 = u32::MAX;
+
+/// A node: its wildcard children and template (`NONE` when absent). Exact-word children live in
+/// the graph's one edge map, keyed by (node, interned word): ALICE has ~94k categories and a
+/// map per node cost more memory than the rest of the bot.
+#[derive(Debug, Clone, Copy)]
 struct Node {
-    words: HashMap<String, usize>,
-    underscore: Option<usize>,
-    star: Option<usize>,
-    template: Option<usize>,
+    underscore: u32,
+    star: u32,
+    template: u32,
+}
+
+impl Default for Node {
+    fn default() -> Self {
+        Node {
+            underscore: NONE,
+            star: NONE,
+            template: NONE,
+        }
+    }
+}
+
+fn some(x: u32) -> Option<usize> {
+    (x != NONE).then_some(x as usize)
 }
 
 /// Where the wildcards of a match fell: word ranges of the input path, by part.
@@ -28,50 +46,77 @@ pub struct Stars {
 #[derive(Debug, Clone)]
 pub struct Graph {
     nodes: Vec<Node>,
+    words: HashMap<String, u32>,
+    edges: HashMap<(u32, u32), u32>,
 }
 
 impl Default for Graph {
     fn default() -> Self {
         Graph {
             nodes: vec![Node::default()],
+            words: HashMap::new(),
+            edges: HashMap::new(),
         }
     }
 }
 
 impl Graph {
+    fn new_node(&mut self) -> u32 {
+        self.nodes.push(Node::default());
+        (self.nodes.len() - 1) as u32
+    }
+
     /// Adds a path ending in `template`; a path already there gets the new template (later
     /// files win). Returns the template it replaced, if any.
     pub fn insert(&mut self, path: &[String], template: usize) -> Option<usize> {
-        let mut at = 0;
+        let mut at = 0u32;
         for w in path {
-            let next = match w.as_str() {
-                "_" => self.nodes[at].underscore,
-                "*" => self.nodes[at].star,
-                _ => self.nodes[at].words.get(w).copied(),
-            };
-            at = match next {
-                Some(n) => n,
-                None => {
-                    self.nodes.push(Node::default());
-                    let n = self.nodes.len() - 1;
-                    match w.as_str() {
-                        "_" => self.nodes[at].underscore = Some(n),
-                        "*" => self.nodes[at].star = Some(n),
-                        _ => {
-                            self.nodes[at].words.insert(w.clone(), n);
+            at = match w.as_str() {
+                "_" | "*" => {
+                    let slot = if w == "_" {
+                        self.nodes[at as usize].underscore
+                    } else {
+                        self.nodes[at as usize].star
+                    };
+                    if slot != NONE {
+                        slot
+                    } else {
+                        let n = self.new_node();
+                        let node = &mut self.nodes[at as usize];
+                        if w == "_" {
+                            node.underscore = n
+                        } else {
+                            node.star = n
+                        }
+                        n
+                    }
+                }
+                _ => {
+                    let next_word = self.words.len() as u32;
+                    let word = *self.words.entry(w.clone()).or_insert(next_word);
+                    match self.edges.get(&(at, word)) {
+                        Some(&n) => n,
+                        None => {
+                            let n = self.new_node();
+                            self.edges.insert((at, word), n);
+                            n
                         }
                     }
-                    n
                 }
             };
         }
-        self.nodes[at].template.replace(template)
+        let old = std::mem::replace(&mut self.nodes[at as usize].template, template as u32);
+        some(old)
     }
 
     /// The template whose path matches `path` best, with where its wildcards fell.
     pub fn find(&self, path: &[&str]) -> Option<(usize, Stars)> {
+        let ids: Vec<u32> = path
+            .iter()
+            .map(|w| self.words.get(*w).copied().unwrap_or(NONE))
+            .collect();
         let mut stars = Vec::new();
-        let t = self.walk(0, path, 0, &mut stars)?;
+        let t = self.walk(0, path, &ids, 0, &mut stars)?;
         Some((t, Stars { ranges: stars }))
     }
 
@@ -79,12 +124,13 @@ impl Graph {
         &self,
         node: usize,
         path: &[&str],
+        ids: &[u32],
         i: usize,
         stars: &mut Vec<(usize, usize)>,
     ) -> Option<usize> {
-        let n = &self.nodes[node];
+        let n = self.nodes[node];
         if i == path.len() {
-            return n.template;
+            return some(n.template);
         }
         let word = path[i];
         let marker = word == THAT || word == TOPIC;
@@ -93,14 +139,14 @@ impl Graph {
             .iter()
             .position(|w| *w == THAT || *w == TOPIC)
             .map_or(path.len(), |p| i + p);
-        let wildcard = |child: Option<usize>, stars: &mut Vec<(usize, usize)>| {
-            let child = child?;
+        let wildcard = |child: u32, stars: &mut Vec<(usize, usize)>| {
+            let child = some(child)?;
             if marker {
                 return None;
             }
             for end in i + 1..=part_end {
                 stars.push((i, end));
-                if let Some(t) = self.walk(child, path, end, stars) {
+                if let Some(t) = self.walk(child, path, ids, end, stars) {
                     return Some(t);
                 }
                 stars.pop();
@@ -110,8 +156,9 @@ impl Graph {
         if let Some(t) = wildcard(n.underscore, stars) {
             return Some(t);
         }
-        if let Some(&child) = n.words.get(word)
-            && let Some(t) = self.walk(child, path, i + 1, stars)
+        if ids[i] != NONE
+            && let Some(&child) = self.edges.get(&(node as u32, ids[i]))
+            && let Some(t) = self.walk(child as usize, path, ids, i + 1, stars)
         {
             return Some(t);
         }
