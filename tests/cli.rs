@@ -1,18 +1,11 @@
 //! The `adverb` command's stable forms, run as a user runs them.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
 use crate::support::repo;
 
-fn adverb(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .args(args)
-        .current_dir(repo())
-        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
-        .output()
-        .unwrap()
-}
+use crate::support::adverb;
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()

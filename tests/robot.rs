@@ -13,7 +13,7 @@ use adverb::robot::sim::{Faults, SimConfig, Simulator};
 use adverb::{Channel, Motion};
 
 fn khr1_home() -> Vec<u8> {
-    RobotProfile::khr1().home.iter().map(|&h| h as u8).collect()
+    RobotProfile::khr1().home_positions()
 }
 
 fn sim(faults: Faults, log: Option<&std::path::Path>) -> Simulator {

@@ -56,3 +56,13 @@ pub fn small_motion() -> Motion {
         speed: Some(vec![4, 3, 2, 3, 4]),
     }
 }
+
+/// Runs the `adverb` binary from the repository's top folder, with this run's compile cache.
+pub fn adverb(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args(args)
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", shared_cache())
+        .output()
+        .unwrap()
+}

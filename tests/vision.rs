@@ -3,7 +3,6 @@
 //! on a real video clip made from the stills.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use adverb::vision::{
     DetectParams, Detector, FaceEvent, FaceSpace, Frames, Gallery, Lbph, Outcome, Preparer, Source,
@@ -201,12 +200,7 @@ fn a_missing_camera_is_a_clear_error() {
 fn faces_commands_end_to_end() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
-    let adverb = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_adverb"))
-            .args(args)
-            .output()
-            .unwrap()
-    };
+    let adverb = crate::support::adverb;
     let o = adverb(&[
         "faces",
         "detect",

@@ -36,7 +36,7 @@ fn frames(n: usize, rate_hz: f64) -> Frames {
     let neck: Vec<f32> = (0..n).map(|i| 80.0 + (i % 20) as f32).collect();
     let motion = Motion::new(rate_hz, vec![Channel::new("neck", neck)]);
     let robot = RobotProfile::khr1();
-    let home: Vec<u8> = robot.home.iter().map(|&h| h as u8).collect();
+    let home = robot.home_positions();
     Frames::new(&motion, &robot, Some(&home), Some(0), None).expect("frames")
 }
 

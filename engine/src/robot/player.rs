@@ -72,7 +72,7 @@ impl Frames {
         if let Some(s) = speed.filter(|&s| s > rcb1::SLOWEST_SPEED) {
             return Err(PlayError::Invalid(format!("speed {s} is outside 0..=7")));
         }
-        let home: Vec<u8> = robot.home.iter().map(|h| h.round() as u8).collect();
+        let home = robot.home_positions();
         let limited = start.is_some();
         let start = start.unwrap_or(&home);
         if start.len() != robot.slots() {
@@ -264,7 +264,7 @@ mod tests {
     #[test]
     fn frames_clamp_hold_home_and_limit_velocity() {
         let robot = RobotProfile::khr1();
-        let start: Vec<u8> = robot.home.iter().map(|&h| h as u8).collect();
+        let start = robot.home_positions();
         // neck: limits 30..150, home 90; 360 deg/s at 10 Hz allows 36 degrees a frame.
         let m = Motion::new(
             10.0,

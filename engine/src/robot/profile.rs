@@ -185,6 +185,15 @@ impl RobotProfile {
         Ok(())
     }
 
+    /// The home pose as servo bytes, one per slot (what the boards are sent).
+    pub fn home_positions(&self) -> Vec<u8> {
+        let (lo, hi) = SERVO_RANGE_DEG;
+        self.home
+            .iter()
+            .map(|&h| h.round().clamp(lo, hi) as u8)
+            .collect()
+    }
+
     /// All channel slots over all boards.
     pub fn slots(&self) -> usize {
         self.boards * self.slots_per_board

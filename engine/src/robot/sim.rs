@@ -110,11 +110,7 @@ impl SimConfig {
     /// A faithful KHR-1: the profile's home pose, line rate on, 0.5 ms reply latency, no faults.
     pub fn khr1(robot: &super::RobotProfile) -> SimConfig {
         SimConfig {
-            home: robot
-                .home
-                .iter()
-                .map(|&h| h.round().clamp(0.0, 180.0) as u8)
-                .collect(),
+            home: robot.home_positions(),
             bytes_per_s: Some(LINE_BYTES_PER_S),
             reply_latency: Duration::from_micros(500),
             faults: Faults::default(),
