@@ -16,12 +16,14 @@
 //! | [`chain`] | chains from TOML files or the command line |
 //! | [`dialogue`] | the AIML interpreter and its sessions |
 //! | [`cognition`] | emotions, interaction rules (TOML), person memory (SQLite) |
+//! | [`chat`] | the interactive robot: dialogue, cognition and motion in one session |
 //! | [`golden`] | golden-signal test cases |
 //! | `vision` | face detection and recognition with OpenCV (the `vision` feature) |
 //! | [`plot`] | before/after SVG plots |
 //! | [`figure`] | stick figures of robot poses (forward kinematics) as SVG |
 
 pub mod chain;
+pub mod chat;
 pub mod cognition;
 pub mod config;
 pub mod dialogue;

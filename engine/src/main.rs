@@ -120,6 +120,20 @@ enum Command {
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
     },
+    /// Talk with the robot: dialogue, emotions and expressive motion, on the simulated KHR-1 by
+    /// default.
+    ///
+    /// Each line you type goes to the chatbot and the interaction rules; the reply is printed
+    /// (and spoken with --speak), and the motion the rules choose runs through its adverb chain
+    /// and plays on the robot while you type the next line. A state line follows each turn.
+    /// Reserved commands: SHOW STATE, HIDE STATE, SET MOOD <physical>, SET EMOTION <e> <i>,
+    /// PLAY <motion>, QUIT. Lines can be piped in for a scripted session.
+    Chat(Box<commands::chat::ChatArgs>),
+    /// Experiment logs: `adverb experiment report FILE`.
+    Experiment {
+        #[command(subcommand)]
+        command: commands::chat::ExperimentCommand,
+    },
     /// Talk to the AIML chatbot, or replay a transcript of inputs.
     Aiml {
         #[command(subcommand)]
@@ -199,6 +213,8 @@ fn main() -> ExitCode {
             | Command::Sim { .. }
             | Command::Robot { .. }
             | Command::Explain(_)
+            | Command::Chat(_)
+            | Command::Experiment { .. }
             | Command::Aiml { .. } => {}
             #[cfg(feature = "vision")]
             Command::Faces { .. } => {}
@@ -232,6 +248,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::aiml::aiml(command)?;
             return Ok(ExitCode::SUCCESS);
         }
+        Command::Experiment { command } => {
+            commands::chat::experiment(command)?;
+            return Ok(ExitCode::SUCCESS);
+        }
         #[cfg(feature = "vision")]
         Command::Faces { detect, command } => {
             commands::faces::faces(detect, command)?;
@@ -241,9 +261,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
     let effects = load_effects(&cli.global);
     match cli.command {
-        Command::Sim { .. } | Command::Robot { .. } | Command::Aiml { .. } => {
+        Command::Sim { .. }
+        | Command::Robot { .. }
+        | Command::Aiml { .. }
+        | Command::Experiment { .. } => {
             unreachable!("handled above")
         }
+        Command::Chat(args) => commands::chat::chat(&args, &effects),
         #[cfg(feature = "vision")]
         Command::Faces { .. } => unreachable!("handled above"),
         Command::Explain(args) => {

@@ -60,6 +60,27 @@ pub struct StagePlan {
     pub params: BTreeMap<String, toml::Value>,
 }
 
+impl std::fmt::Display for StagePlan {
+    /// As `adverb apply` takes it after `--effect`: `resample rate=1.2`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.effect)?;
+        for (k, v) in &self.params {
+            write!(f, " {k}={}", cli_value(v))?;
+        }
+        Ok(())
+    }
+}
+
+/// How a parameter value is written on the command line (lists comma-separated).
+fn cli_value(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) => format!("{}", (x * 1000.0).round() / 1000.0),
+        toml::Value::Array(items) => items.iter().map(cli_value).collect::<Vec<_>>().join(","),
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
 /// What the robot does this turn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Response {
@@ -81,6 +102,8 @@ pub struct Response {
     pub bpm: f64,
     /// The rules that fired, in order, as sentences.
     pub fired: Vec<String>,
+    /// The names of the actions and triggers that fired (what the person memory keeps).
+    pub keywords: Vec<String>,
     /// A reserved command for the session.
     pub command: Option<Command>,
     /// The interaction ended this turn (all faces gone).
@@ -145,6 +168,11 @@ impl Mind {
     /// Marks the interaction as already under way (so the next input is not a greeting).
     pub fn set_interacting(&mut self, interacting: bool) {
         self.interacting = interacting;
+    }
+
+    /// Is an interaction under way (someone talked, or a face appeared, and has not gone)?
+    pub fn interacting(&self) -> bool {
+        self.interacting
     }
 
     /// The captured context variables.
@@ -247,6 +275,7 @@ impl Mind {
             region: mind.region(&mind.state.mood),
             bpm: mind.bpm(mind.state.mood.intensity),
             fired,
+            keywords: Vec::new(),
             command: None,
             ended: false,
         };
@@ -342,9 +371,11 @@ impl Mind {
         }
 
         // Rule 3: actions; the first match wins.
+        let mut keywords = Vec::new();
         if let Some(s) = sentence
             && let Some(a) = self.rules.actions.iter().find(|a| a.pattern.is_match(s))
         {
+            keywords.push(a.name.clone());
             fired.push(format!("rule 3, action `{}`: {}", a.name, a.motion));
             motion = Some((a.motion.clone(), a.flow, a.music.clone()));
         }
@@ -421,7 +452,9 @@ impl Mind {
             }
         }
 
+        keywords.extend(seen);
         let mut out = response(self, fired);
+        out.keywords = keywords;
         out.ended = ended;
         if let Some((m, flow, music)) = motion {
             out.motion = Some(m);

@@ -13,4 +13,4 @@ mod rules;
 
 pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord, default_data_dir};
 pub use mind::{Command, Input, Mind, Mood, Person, Response, StagePlan, State};
-pub use rules::{Flip, Flow, ParamRule, Rules};
+pub use rules::{Commands, Flip, Flow, ParamRule, Rules};

@@ -181,6 +181,22 @@ pub struct Commands {
     pub quit: Regex,
 }
 
+impl Commands {
+    /// Is `sentence` a reserved command (which the chatbot never sees)?
+    pub fn matches(&self, sentence: &str) -> bool {
+        [
+            &self.set_mood,
+            &self.set_emotion,
+            &self.show_state,
+            &self.hide_state,
+            &self.play,
+            &self.quit,
+        ]
+        .iter()
+        .any(|r| r.is_match(sentence))
+    }
+}
+
 /// A whole rules file, checked.
 #[derive(Debug, Clone)]
 pub struct Rules {

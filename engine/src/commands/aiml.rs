@@ -24,7 +24,8 @@ pub struct BotArgs {
 }
 
 impl BotArgs {
-    fn load(&self) -> Result<Bot> {
+    /// Loads the bot, printing load warnings and the time taken.
+    pub fn load(&self) -> Result<Bot> {
         let started = Instant::now();
         let properties = match &self.bot_file {
             Some(f) => parse_properties(

@@ -82,16 +82,6 @@ fn describe(mind: &Mind, state: &State) -> String {
     )
 }
 
-/// How a parameter value is written on the command line (`--effect id key=value`).
-fn cli_value(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Float(x) => format!("{}", (x * 1000.0).round() / 1000.0),
-        toml::Value::Array(items) => items.iter().map(cli_value).collect::<Vec<_>>().join(","),
-        toml::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
 fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     println!("fired:");
     for f in &r.fired {
@@ -117,12 +107,7 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
         )?;
         println!("chain:");
         for s in &r.chain {
-            let params: Vec<String> = s
-                .params
-                .iter()
-                .map(|(k, v)| format!("{k}={}", cli_value(v)))
-                .collect();
-            println!("  --effect {} {}", s.effect, params.join(" "));
+            println!("  --effect {s}");
         }
     }
     Ok(())

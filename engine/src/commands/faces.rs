@@ -34,7 +34,7 @@ pub struct DetectArgs {
 }
 
 impl DetectArgs {
-    fn detector(&self, live: bool) -> Result<Detector> {
+    pub fn detector(&self, live: bool) -> Result<Detector> {
         let downscale = self.downscale.unwrap_or(if live { 2.0 } else { 1.0 });
         if !(downscale.is_finite() && downscale >= 1.0) {
             bail!("--downscale must be at least 1");
@@ -83,13 +83,13 @@ pub struct RecogniseArgs {
 }
 
 /// A trained recogniser.
-enum Recogniser {
+pub enum Recogniser {
     Pca(FaceSpace, Thresholds),
     Lbph(Lbph, f64),
 }
 
 impl RecogniseArgs {
-    fn recogniser(&self) -> Result<Recogniser> {
+    pub fn recogniser(&self) -> Result<Recogniser> {
         let faces = Gallery::new(&self.data.join("faces")).load()?;
         Ok(match self.method {
             Method::Pca => Recogniser::Pca(
@@ -106,7 +106,7 @@ impl RecogniseArgs {
 
 impl Recogniser {
     /// The outcome and a note of the distances.
-    fn who(&self, crop: &opencv::core::Mat) -> Result<(Outcome, String)> {
+    pub fn who(&self, crop: &opencv::core::Mat) -> Result<(Outcome, String)> {
         Ok(match self {
             Recogniser::Pca(space, t) => {
                 let d = space.distances(crop)?;

@@ -56,11 +56,11 @@ pub struct SimArgs {
     pub log: Option<PathBuf>,
     /// Seed of the fault generator.
     #[arg(long, value_name = "N", default_value_t = 1)]
-    pub seed: u64,
+    pub fault_seed: u64,
 }
 
 impl SimArgs {
-    fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
+    pub fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
         let mut faults = match &self.faults {
             Some(path) => Faults::load(path)?,
             None => Faults::default(),
@@ -91,7 +91,7 @@ impl SimArgs {
         config.bytes_per_s = (!self.no_line_rate).then_some(self.bytes_per_s);
         config.reply_latency = Duration::from_secs_f64(self.latency_ms / 1000.0);
         config.faults = faults;
-        config.seed = self.seed;
+        config.seed = self.fault_seed;
         config.log = self.log.clone();
         Ok(config)
     }

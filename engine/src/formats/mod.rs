@@ -58,6 +58,21 @@ pub struct Loaded {
     pub skeleton: Option<bvh::Skeleton>,
 }
 
+/// A bundled basic motion by name (`greet`, `dance`: `motions/<name>.csv`, compiled in), or an
+/// adverb CSV file by path; the cognition rules name motions this way.
+pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigError> {
+    let (text, path) = crate::config::bundled_or_file(
+        name_or_path,
+        "csv",
+        crate::bundled::MOTIONS,
+        "motions",
+        "motion",
+    )?;
+    csv::parse(&text, &path).map_err(|e| {
+        crate::config::ConfigError::invalid(&path, e.line, "motion", e.kind.to_string())
+    })
+}
+
 /// Reads a motion file in the given format. H2H and `.scr` files need the robot profile to name
 /// their channel slots.
 pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded, FormatError> {

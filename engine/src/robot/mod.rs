@@ -5,6 +5,7 @@
 pub mod clock;
 pub mod driver;
 pub mod kinematics;
+pub mod performer;
 pub mod player;
 mod posture;
 mod profile;

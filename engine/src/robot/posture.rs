@@ -57,6 +57,25 @@ impl Posture {
         })
     }
 
+    /// Adds to `motion` every joint this posture names and the motion does not drive, holding
+    /// the robot's home angle. The posture effect offsets only the channels a motion has, so this
+    /// is what lets a wave of the arm slouch when the robot is tired; played alone, the added
+    /// channels change nothing (the player holds undriven joints at home anyway).
+    pub fn widen(&self, motion: &mut Motion, robot: &RobotProfile) {
+        for (name, _) in &self.angles {
+            if motion.channel(name).is_some() {
+                continue;
+            }
+            if let Some(j) = robot.joint(name) {
+                let home = robot.home[j.slot];
+                motion.channels.push(crate::Channel::new(
+                    name.clone(),
+                    vec![home; motion.frames()],
+                ));
+            }
+        }
+    }
+
     /// The offset (posture − home) for each channel of `motion`, in its order; 0 for channels
     /// the posture does not name or the robot does not have.
     pub fn offsets(&self, motion: &Motion, robot: &RobotProfile) -> Vec<f64> {
@@ -82,6 +101,19 @@ impl Posture {
 mod tests {
     use super::*;
     use crate::Channel;
+
+    #[test]
+    fn widen_adds_the_posture_joints_at_home_and_keeps_the_rest() {
+        let robot = RobotProfile::khr1();
+        let p = Posture::parse("neck,left_knee\n70,133\n", std::path::Path::new("p.csv")).unwrap();
+        let mut m = Motion::new(4.0, vec![Channel::new("neck", vec![80.0, 100.0])]);
+        p.widen(&mut m, &robot);
+        // The neck is the motion's own; the knee comes in at its home, 115 (khr1.toml slot 14).
+        assert_eq!(m.channels.len(), 2);
+        assert_eq!(m.channels[0].samples, [80.0, 100.0]);
+        assert_eq!(m.channels[1].name, "left_knee");
+        assert_eq!(m.channels[1].samples, [115.0, 115.0]);
+    }
 
     #[test]
     fn bundled_postures_name_only_khr1_joints_within_limits() {

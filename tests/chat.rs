@@ -1,0 +1,305 @@
+//! `adverb chat` end to end: scripted sessions through a pipe, checked in the transcript, the
+//! simulator's frame log and the person memory; experiment mode and its report; a failing
+//! plugin and a vanishing serial line survived.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use adverb::cognition::Memory;
+use adverb::robot::RobotProfile;
+
+use crate::support::{adverb, repo, shared_cache};
+
+/// Runs `adverb chat ARGS` with `input` piped in.
+fn chat(args: &[&str], input: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .arg("chat")
+        .args(args)
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", shared_cache())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The state line printed after the turn whose input was `input` (the first such turn).
+fn state_after<'a>(stdout: &'a str, input: &str) -> &'a str {
+    let mut lines = stdout.lines().skip_while(|l| *l != format!("> {input}"));
+    lines
+        .next()
+        .unwrap_or_else(|| panic!("no turn `{input}` in:\n{stdout}"));
+    lines
+        .take_while(|l| !l.starts_with("> "))
+        .find(|l| l.trim_start().starts_with('['))
+        .unwrap_or_else(|| panic!("no state line after `{input}` in:\n{stdout}"))
+}
+
+/// A number after `key` in a state line (`bpm` comes after its number: `100 bpm`).
+fn number(line: &str, key: &str) -> f64 {
+    let words: Vec<&str> = line.split([' ', '·', '[', ']']).collect();
+    let i = words
+        .iter()
+        .position(|w| w.starts_with(key))
+        .unwrap_or_else(|| panic!("no `{key}` in {line}"));
+    let w = if key == "bpm" {
+        words[i - 1]
+    } else {
+        &words[i][key.len()..]
+    };
+    w.split(',').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_scripted_session_greets_gets_angry_slouches_and_is_remembered() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let record = dir.path().join("rec");
+    let args = [
+        "--data",
+        data.to_str().unwrap(),
+        "--record",
+        record.to_str().unwrap(),
+        "--user",
+        "ada",
+    ];
+    let script = "hello\nyou are stupid\nyou are stupid\nSET MOOD TIRED\ntell me about dancing\n";
+    let o = chat(&args, script);
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}\n{}", text(&o.stderr));
+
+    // "hello" greets.
+    let hello = state_after(&out, "hello");
+    assert!(hello.contains("· greet (free flow)"), "{hello}");
+    assert!(
+        out.contains("Kay: "),
+        "the bundled personality answers:\n{out}"
+    );
+    // Insults raise anger and the heartbeat, and make the gestures bigger and faster: the
+    // resample rate (speed) and the middle multires gains (amplitude) rise with the intensity.
+    let first = state_after(&out, "you are stupid");
+    let second = out
+        .split("> you are stupid")
+        .nth(2)
+        .and_then(|rest| rest.lines().find(|l| l.trim_start().starts_with('[')))
+        .unwrap();
+    assert!(first.contains("[anger 0.25 (annoyance)"), "{first}");
+    assert!(second.contains("[anger 0.5 (anger)"), "{second}");
+    assert!(number(second, "bpm") > number(first, "bpm"));
+    assert!(number(second, "rate=") > number(first, "rate="));
+    let gain = |l: &str| -> f64 {
+        let g = l.split("gains=").nth(1).unwrap();
+        g.split(',').nth(1).unwrap().parse().unwrap()
+    };
+    assert!(gain(second) > gain(first), "{first}\n{second}");
+    // SET MOOD TIRED: the next motion slouches (the tired posture is its last stage).
+    let tired = state_after(&out, "tell me about dancing");
+    assert!(tired.contains("· tired ·"), "{tired}");
+    assert!(
+        tired.ends_with("→ posture posture=tired weight=0.8]"),
+        "{tired}"
+    );
+
+    // The simulator's log holds the frames. The last motion's last frame slouches: the left
+    // knee (slot 14, home 115; the tired posture's 133 at weight 0.8) is bent about 14 degrees
+    // beyond home. Then the session's end sends the robot home: the last row is the home pose.
+    let log = std::fs::read_to_string(record.join("sim-log.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = log
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 40, "{} frames logged", rows.len());
+    let robot = RobotProfile::khr1();
+    let knee = robot.joint("left_knee").unwrap().slot;
+    let home = robot.home_positions();
+    let slouch = rows[rows.len() - 2][2 + knee];
+    let want = f64::from(home[knee]) + 0.8 * (133.0 - f64::from(home[knee]));
+    assert!((slouch - want).abs() <= 1.0, "knee {slouch}, want {want}");
+    let last: Vec<u8> = rows.last().unwrap()[2..].iter().map(|&v| v as u8).collect();
+    assert_eq!(last, home, "the robot went home at the end");
+    // Each turn's motion and a figure of the last one were recorded.
+    assert!(record.join("turn-001-greet.csv").exists());
+    assert!(record.join("last-motion.svg").exists());
+
+    // The person memory: one ended interaction with the turns (not the command), keywords
+    // and the state it ended in.
+    let memory = Memory::open(&data.join("memory.sqlite")).unwrap();
+    let i = memory.last_interaction("ada").unwrap().unwrap();
+    assert!(i.ended.is_some());
+    assert_eq!(i.turns, 4);
+    assert!(
+        i.keywords.contains(&"insult".to_string()),
+        "{:?}",
+        i.keywords
+    );
+    assert!(
+        i.keywords.contains(&"greet".to_string()),
+        "{:?}",
+        i.keywords
+    );
+    assert_eq!(i.state.physical, "tired");
+    let turns = memory.turns(i.id).unwrap();
+    assert_eq!(turns[0].0.as_deref(), Some("hello"));
+
+    // The next session with ada starts where this one ended (annoyed, tired), not afresh.
+    let o = chat(&args, "hello again\n");
+    let out = text(&o.stdout);
+    let again = state_after(&out, "hello again");
+    assert!(again.contains("· tired ·"), "{again}");
+    assert!(again.trim_start().starts_with("[anger"), "{again}");
+}
+
+#[test]
+fn experiment_mode_hides_the_state_logs_trials_and_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("trials.csv");
+    let args = [
+        "--data",
+        dir.path().to_str().unwrap(),
+        "--experiment",
+        "--log",
+        log.to_str().unwrap(),
+        "--no-wait",
+    ];
+    // Three motions: greet (joy), push-ups (anger), bow (sadness, via "sad"); two right guesses
+    // (one as a region name), one wrong, and a word that is no emotion.
+    let script = "hello\nGUESS joy\nyou are stupid\nGUESS annoyance\nSHOW STATE\ni am sad\nGUESS happy\nGUESS fear\n";
+    let o = chat(&args, script);
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}");
+    assert!(!out.contains("[joy"), "the state is hidden:\n{out}");
+    assert!(out.contains("the state stays hidden in experiment mode"));
+    assert!(out.contains("`happy` is no emotion of the rules"), "{out}");
+    assert!(out.contains("guess recorded: anger"), "{out}");
+
+    let r = adverb(&["experiment", "report", log.to_str().unwrap()]);
+    let report = text(&r.stdout);
+    assert!(r.status.success(), "{}", text(&r.stderr));
+    // By hand: joy 1/1, anger 1/1, sadness 0/1 -> 2 of 3 = 66.7 %, short of 75 %.
+    assert!(report.contains("| joy | 1 | 1 | 1 | 100.0 % |"), "{report}");
+    assert!(
+        report.contains("| sadness | 1 | 1 | 0 | 0.0 % |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("success rate 66.7 % falls short of the thesis's criterion of 75 %"),
+        "{report}"
+    );
+    let missing = adverb(&["experiment", "report", "no-such-log.csv"]);
+    assert_eq!(missing.status.code(), Some(1));
+}
+
+/// The bundled rules with a trapping stage in the chain.
+fn rules_with_a_trapping_stage(dir: &Path) -> std::path::PathBuf {
+    let rules = std::fs::read_to_string(repo().join("effect-specs/rules/default.toml")).unwrap()
+        + "\n[[chain.stage]]\neffect = \"hostile\"\nparams = { mode = \"trap\" }\n";
+    let path = dir.join("rules.toml");
+    std::fs::write(&path, rules).unwrap();
+    path
+}
+
+#[test]
+fn a_trapping_plugin_and_a_vanishing_line_never_end_the_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let rules = rules_with_a_trapping_stage(dir.path());
+    let specs = repo().join("tests/fixtures/specs");
+    let o = chat(
+        &[
+            "--specs",
+            specs.to_str().unwrap(),
+            "--rules",
+            rules.to_str().unwrap(),
+            "--data",
+            dir.path().to_str().unwrap(),
+            "--vanish-after",
+            "10",
+        ],
+        "hello\nyou are great\nwhat is your name\n",
+    );
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}\n{}", text(&o.stderr));
+    assert!(
+        out.contains("note: plugin `hostile`: trapped"),
+        "the failing stage is named:\n{out}"
+    );
+    assert!(out.contains("stage skipped"));
+    assert!(
+        out.contains("serial line lost") && out.contains("continuing without motion"),
+        "{out}"
+    );
+    // After the line is gone, the conversation goes on (and says the motion was not played).
+    let after = out.split("> what is your name").nth(1).unwrap();
+    assert!(after.contains("Kay: My name is Kay."), "{out}");
+    assert!(after.contains("motion not played: no robot on"), "{out}");
+}
+
+#[test]
+fn bad_options_are_errors_before_the_session() {
+    let o = chat(&["--rules", "no-such-rules"], "hello\n");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("no bundled rules `no-such-rules`"));
+    let o = chat(&["--port", "/dev/no-such-robot"], "hello\n");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("/dev/no-such-robot"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = chat(&["--experiment"], "");
+    assert_eq!(o.status.code(), Some(2), "clap: --experiment needs --log");
+}
+
+#[test]
+fn ctrl_c_ends_the_session_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args(["chat", "--data", dir.path().to_str().unwrap(), "--no-wait"])
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", shared_cache())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all(b"hello\n").unwrap();
+    // The input stays open: only Ctrl-C (SIGINT) ends this session, mid-motion.
+    let memory_file = dir.path().join("memory.sqlite");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while Memory::open(&memory_file)
+        .ok()
+        .and_then(|m| m.last_interaction("guest").ok().flatten())
+        .is_none_or(|i| i.turns == 0)
+    {
+        assert!(std::time::Instant::now() < deadline, "no turn recorded");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    drop(stdin);
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    let i = Memory::open(&memory_file)
+        .unwrap()
+        .last_interaction("guest")
+        .unwrap()
+        .unwrap();
+    assert!(i.ended.is_some(), "the interaction was closed");
+    assert!(text(&o.stderr).contains("session with guest saved"));
+}
