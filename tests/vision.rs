@@ -270,3 +270,53 @@ fn faces_commands_end_to_end() {
         "{out}"
     );
 }
+
+/// `adverb chat --video`: a face appearing with no input starts the interaction with a greeting;
+/// the face going ends it in the person memory.
+#[test]
+fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
+    use std::process::{Command, Stdio};
+
+    let dir = tempfile::tempdir().unwrap();
+    make_clip(dir.path());
+    let seq = dir.path().join("seq/%03d.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "chat",
+            "--data",
+            dir.path().to_str().unwrap(),
+            "--video",
+            seq.to_str().unwrap(),
+            "--fps",
+            "20",
+        ])
+        .current_dir(crate::support::repo())
+        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Nobody types: the face (frames 10..20, 0.5 s to 1 s at 20 fps) does it all. Then the
+    // input ends.
+    let stdin = child.stdin.take().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    drop(stdin);
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let appeared = out.find("(camera: appeared 1)").expect(&out);
+    let gone = out.find("(camera: gone)").expect(&out);
+    assert!(appeared < gone);
+    assert!(
+        out[appeared..gone].contains("· greet (free flow)"),
+        "the robot greets the face:\n{out}"
+    );
+    let memory = adverb::cognition::Memory::open(&dir.path().join("memory.sqlite")).unwrap();
+    let i = memory.last_interaction("guest").unwrap().unwrap();
+    assert!(i.ended.is_some(), "the face going ended the interaction");
+}

@@ -88,8 +88,8 @@ fn main() {
             DriverOptions::default(),
         )
         .expect("simulator");
-        let memory = Memory::open(&data.path().join(format!("memory-{moving}.sqlite")))
-            .expect("memory");
+        let memory =
+            Memory::open(&data.path().join(format!("memory-{moving}.sqlite"))).expect("memory");
         let (bot, _) = bundled_bot(1, BTreeMap::new());
         let (mut chat, _) = Chat::new(
             &effects,

@@ -302,7 +302,7 @@ impl<'e> Chat<'e> {
         } else {
             self.remember(text, &r, &mut turn.notes);
         }
-        if self.show_state {
+        if self.show_state && !turn.quit {
             turn.state_line = Some(self.state_line(&r));
         }
         turn.reply = r.reply.clone().filter(|s| !s.is_empty());
