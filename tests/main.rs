@@ -10,11 +10,13 @@
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
+//! | `aiml` | the AIML interpreter agrees with python-aiml on the conformance suite |
 //! | `chat` | `adverb chat` end to end: transcript, simulator log, person memory, experiments, faults |
 //! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
 mod support;
 
+mod aiml;
 mod chat;
 mod cli;
 #[cfg(feature = "vision")]

@@ -4,10 +4,12 @@ use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
-use adverb::dialogue::{Backend, Bot, Session, Speaker, bundled_bot, parse_properties, transcript};
+use adverb::dialogue::{
+    Backend, Bot, Session, Speaker, bundled_bot, compare, parse_properties, transcript,
+};
 
 /// Which bot to load.
 #[derive(Args)]
@@ -65,6 +67,15 @@ pub enum AimlCommand {
         /// The inputs, one per line (`#` lines are copied, `#@session NAME` starts afresh).
         inputs: PathBuf,
     },
+    /// Compare two transcripts of the same inputs answer by answer (e.g. adverb's against
+    /// python-aiml's), skipping answers marked #@nocompare or #@quirk. Exit 1 on any
+    /// disagreement.
+    Compare {
+        /// The reference transcript.
+        expected: PathBuf,
+        /// The transcript to check.
+        actual: PathBuf,
+    },
     /// Talk to the bot at a prompt (an empty line or end of input quits).
     Chat {
         #[command(flatten)]
@@ -85,6 +96,16 @@ pub fn aiml(command: &AimlCommand) -> Result<()> {
             print!("{}", transcript(&mut bot, &text));
             for w in bot.warnings.drain(..) {
                 eprintln!("warning: {w}");
+            }
+        }
+        AimlCommand::Compare { expected, actual } => {
+            let read =
+                |p: &PathBuf| std::fs::read_to_string(p).with_context(|| p.display().to_string());
+            let c = compare(&read(expected)?, &read(actual)?)
+                .with_context(|| format!("{} against {}", expected.display(), actual.display()))?;
+            println!("{c}");
+            if !c.disagreements.is_empty() {
+                bail!("{} answers disagree", c.disagreements.len());
             }
         }
         AimlCommand::Chat { bot, speak } => {

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::aiml::{AimlWarning, Elem, Node, categories};
+use super::aiml::{AimlWarning, Category, Elem, Node, categories};
 use super::graph::{Graph, Stars, THAT, TOPIC};
 use super::subs;
 
@@ -61,6 +61,20 @@ pub struct Bot {
     pub warnings: Vec<String>,
 }
 
+/// One file's categories and load warnings.
+type Parsed = (Vec<Category>, Vec<AimlWarning>);
+
+/// Parses one AIML document, with `<bot name="…"/>` in patterns read from `properties`.
+fn parse(text: &str, file: &Path, properties: &BTreeMap<String, String>) -> Parsed {
+    let bot = |name: &str| {
+        properties
+            .get(&name.to_lowercase())
+            .cloned()
+            .unwrap_or_default()
+    };
+    categories(text, file, &bot)
+}
+
 /// Bot properties from `key=value` lines (`#` comments).
 pub fn parse_properties(text: &str) -> BTreeMap<String, String> {
     text.lines()
@@ -107,26 +121,58 @@ impl Bot {
 
     /// Loads every `*.aiml` under `dir` (sorted path order; a later category with the same
     /// path replaces an earlier one). `<learn>` may then read files inside `dir` only.
+    ///
+    /// The files are read and parsed on every core at once (ALICE's 63 files: most of the load
+    /// time); their categories then go into the graph one file after another, in path order.
     pub fn load_dir(&mut self, dir: &Path) -> std::io::Result<Vec<AimlWarning>> {
         self.root = Some(dir.canonicalize()?);
+        let files = aiml_files(dir)?;
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(files.len().max(1));
+        let properties = &self.properties;
+        let mut parsed: Vec<(usize, std::io::Result<Parsed>)> = std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    scope.spawn(|| {
+                        let mut done = Vec::new();
+                        loop {
+                            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(file) = files.get(i) else { break };
+                            let result = std::fs::read(file).map(|bytes| {
+                                parse(&String::from_utf8_lossy(&bytes), file, properties)
+                            });
+                            done.push((i, result));
+                        }
+                        done
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().expect("a parser thread panicked"))
+                .collect()
+        });
+        parsed.sort_by_key(|(i, _)| *i);
         let mut warnings = Vec::new();
-        for file in aiml_files(dir)? {
-            let text = std::fs::read(&file)?;
-            warnings.extend(self.add_text(&String::from_utf8_lossy(&text), &file));
+        for (_, result) in parsed {
+            let (cats, w) = result?;
+            self.insert(cats);
+            warnings.extend(w);
         }
         Ok(warnings)
     }
 
     /// Adds the categories of one AIML document.
     pub fn add_text(&mut self, text: &str, file: &Path) -> Vec<AimlWarning> {
-        let properties = &self.properties;
-        let bot = |name: &str| {
-            properties
-                .get(&name.to_lowercase())
-                .cloned()
-                .unwrap_or_default()
-        };
-        let (cats, warnings) = categories(text, file, &bot);
+        let (cats, warnings) = parse(text, file, &self.properties);
+        self.insert(cats);
+        warnings
+    }
+
+    /// Puts categories into the graph, in order (a later one with the same path wins).
+    fn insert(&mut self, cats: Vec<Category>) {
         for c in cats {
             let mut path = c.pattern.clone();
             path.push(THAT.into());
@@ -137,7 +183,6 @@ impl Bot {
             self.templates.push(c.template);
             self.graph.insert(&path, id);
         }
-        warnings
     }
 
     /// How many categories are loaded (later duplicates included).
@@ -150,18 +195,18 @@ impl Bot {
         self.properties.get(name).map_or("", String::as_str)
     }
 
-    /// The reply to `input`: each sentence answered in turn, the answers joined.
+    /// The reply to `input`: each sentence answered in turn, each answer followed by two spaces,
+    /// the whole trimmed (python-aiml's joining, so multi-sentence transcripts agree).
     pub fn respond(&mut self, session: &mut Session, input: &str) -> String {
-        let mut replies = Vec::new();
+        let mut out = String::new();
         for sentence in subs::sentences(input) {
             Session::remember(&mut session.inputs, sentence.clone());
             let reply = self.reply(session, &sentence, 0);
-            Session::remember(&mut session.outputs, reply.clone());
-            if !reply.is_empty() {
-                replies.push(reply);
-            }
+            out.push_str(&reply);
+            out.push_str("  ");
+            Session::remember(&mut session.outputs, reply);
         }
-        replies.join(" ")
+        out.trim().to_string()
     }
 
     /// The reply to one sentence at srai depth `depth`.
@@ -536,10 +581,11 @@ mod tests {
                 "Bob likes red cars"
             ]
         );
-        // Two sentences, two answers; contractions are expanded before matching.
+        // Two sentences, two answers joined by two spaces (python-aiml's joining); contractions
+        // are expanded before matching.
         assert_eq!(
             chat(&mut b, &["My name is Ada. I'm hungry"]),
-            ["Hello Ada. Noted."]
+            ["Hello Ada.  Noted."]
         );
     }
 
