@@ -4,16 +4,16 @@
 
 use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 
 use adverb::cognition::Memory;
 use adverb::robot::RobotProfile;
 
 use crate::support::{adverb, repo, shared_cache};
 
-/// Runs `adverb chat ARGS` with `input` piped in.
-fn chat(args: &[&str], input: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
+/// Starts `adverb chat ARGS` with its input, output and errors piped.
+fn spawn_chat(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_adverb"))
         .arg("chat")
         .args(args)
         .current_dir(repo())
@@ -22,7 +22,12 @@ fn chat(args: &[&str], input: &str) -> Output {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+/// Runs `adverb chat ARGS` with `input` piped in.
+fn chat(args: &[&str], input: &str) -> Output {
+    let mut child = spawn_chat(args);
     child
         .stdin
         .take()
@@ -266,15 +271,7 @@ fn bad_options_are_errors_before_the_session() {
 #[test]
 fn ctrl_c_ends_the_session_cleanly() {
     let dir = tempfile::tempdir().unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .args(["chat", "--data", dir.path().to_str().unwrap(), "--no-wait"])
-        .current_dir(repo())
-        .env("ADVERB_CACHE_DIR", shared_cache())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_chat(&["--data", dir.path().to_str().unwrap(), "--no-wait"]);
     let mut stdin = child.stdin.take().unwrap();
     stdin.write_all(b"hello\n").unwrap();
     // The input stays open: only Ctrl-C (SIGINT) ends this session, mid-motion.
@@ -302,4 +299,66 @@ fn ctrl_c_ends_the_session_cleanly() {
         .unwrap();
     assert!(i.ended.is_some(), "the interaction was closed");
     assert!(text(&o.stderr).contains("session with guest saved"));
+}
+
+/// Starts `adverb sim` and returns it with the pseudo-terminal it serves.
+fn start_sim() -> (Child, String) {
+    use std::io::{BufRead, BufReader};
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .arg("sim")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut path = String::new();
+    BufReader::new(sim.stdout.take().unwrap())
+        .read_line(&mut path)
+        .unwrap();
+    (sim, path.trim().to_string())
+}
+
+fn stop(mut sim: Child) {
+    Command::new("kill")
+        .args(["-INT", &sim.id().to_string()])
+        .status()
+        .unwrap();
+    sim.wait().unwrap();
+}
+
+/// `--port` to a robot that goes away and comes back (a second simulator behind the same
+/// symlink, as a replugged USB adapter comes back under /dev/serial/by-id): the loss is reported,
+/// the conversation goes on without motion, and the next motion finds the robot again.
+#[test]
+fn a_lost_port_is_reported_and_reconnected() {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("robot");
+    let (sim, path) = start_sim();
+    std::os::unix::fs::symlink(&path, &link).unwrap();
+    let mut child = spawn_chat(&[
+        "--port",
+        link.to_str().unwrap(),
+        "--data",
+        dir.path().to_str().unwrap(),
+    ]);
+    let mut stdin = child.stdin.take().unwrap();
+    let pause = |s| std::thread::sleep(std::time::Duration::from_secs(s));
+    stdin.write_all(b"hello\n").unwrap();
+    pause(4);
+    stop(sim);
+    stdin.write_all(b"you are great\n").unwrap();
+    pause(2);
+    let (sim, path) = start_sim();
+    std::fs::remove_file(&link).unwrap();
+    std::os::unix::fs::symlink(&path, &link).unwrap();
+    stdin.write_all(b"what is your name\n").unwrap();
+    drop(stdin);
+    let o = child.wait_with_output().unwrap();
+    stop(sim);
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}\n{}", text(&o.stderr));
+    let lost = out.find("serial line lost").expect(&out);
+    let back = out.find("the robot is back on").expect(&out);
+    assert!(lost < back, "{out}");
+    let after = &out[back..];
+    assert!(!after.contains("motion not played"), "{out}");
 }

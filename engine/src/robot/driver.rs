@@ -410,6 +410,7 @@ impl Driver {
 }
 
 /// Pseudo-terminals (the simulator) have no modem lines.
+/// Is `path` (or what a symlink at `path` points to) a pseudo-terminal?
 fn is_pty(path: &str) -> bool {
-    path.starts_with("/dev/pts/")
+    std::fs::canonicalize(path).is_ok_and(|p| p.starts_with("/dev/pts/"))
 }
