@@ -1,8 +1,9 @@
-//! The AIML interpreter against python-aiml 0.9.3: the conformance suite in `tests/aiml/conformance`
-//! replayed through adverb and compared answer by answer with `expected.txt`, which python-aiml
-//! wrote (`tests/reference/aiml_transcript.py`; CI re-runs it and checks the file is what it
-//! writes). Only the answers the inputs mark `#@nocompare` (random, clock) or `#@quirk` (a
-//! deviation documented in docs/dialogue.md) are skipped.
+//! The AIML interpreter against python-aiml 0.9.3: the conformance suite in
+//! `tests/aiml/conformance` replayed through adverb and compared answer by answer with
+//! `expected.txt`, which python-aiml wrote (`tests/reference/aiml_transcript.py`; CI re-runs it
+//! and checks every compared answer of the file is what it writes). Only the answers the inputs
+//! mark `#@nocompare` (random, clock) or `#@quirk` (a deviation documented in docs/dialogue.md)
+//! are skipped.
 
 use std::collections::BTreeMap;
 
