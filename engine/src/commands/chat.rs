@@ -130,6 +130,8 @@ pub fn experiment(command: &ExperimentCommand) -> Result<()> {
 enum Input {
     Line(String),
     End,
+    /// The line editor's printer, for lines that arrive while it shows a prompt.
+    Printer(Box<dyn rustyline::ExternalPrinter + Send>),
     #[cfg(feature = "vision")]
     Faces(adverb::vision::FaceEvent),
     #[cfg(feature = "vision")]
@@ -144,6 +146,9 @@ fn read_lines(tx: Sender<Input>, ack: Receiver<()>, terminal: bool) {
             let _ = tx.send(Input::End);
             return;
         };
+        if let Ok(printer) = editor.create_external_printer() {
+            let _ = tx.send(Input::Printer(Box::new(printer)));
+        }
         loop {
             match editor.readline("you> ") {
                 Ok(line) => {
@@ -186,21 +191,41 @@ fn speaker(backend: Backend) -> Option<Sender<String>> {
     Some(tx)
 }
 
-fn print_turn(turn: &Turn, name: &str) {
-    if let Some(reply) = &turn.reply {
-        println!("{name}: {reply}");
-    }
-    if let Some(line) = &turn.state_line {
-        println!("  {line}");
-    }
-    for n in &turn.notes {
-        println!("  note: {n}");
-    }
+/// Where the session's lines go: stdout, or through the line editor while it shows a prompt, so
+/// a camera event or a lost serial line does not overwrite what is being typed.
+#[derive(Default)]
+struct Screen {
+    printer: Option<Box<dyn rustyline::ExternalPrinter + Send>>,
 }
 
-fn print_notes(notes: impl IntoIterator<Item = String>) {
-    for n in notes {
-        println!("  note: {n}");
+impl Screen {
+    fn show(&mut self, lines: Vec<String>) {
+        if lines.is_empty() {
+            return;
+        }
+        let text = lines.join("\n") + "\n";
+        if let Some(p) = &mut self.printer
+            && p.print(text.clone()).is_ok()
+        {
+            return;
+        }
+        print!("{text}");
+    }
+
+    fn turn(&mut self, turn: &Turn, name: &str) {
+        let mut lines = Vec::new();
+        if let Some(reply) = &turn.reply {
+            lines.push(format!("{name}: {reply}"));
+        }
+        if let Some(line) = &turn.state_line {
+            lines.push(format!("  {line}"));
+        }
+        lines.extend(turn.notes.iter().map(|n| format!("  note: {n}")));
+        self.show(lines);
+    }
+
+    fn notes(&mut self, notes: impl IntoIterator<Item = String>) {
+        self.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
     }
 }
 
@@ -263,7 +288,8 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         hide_state: args.hide_state,
     };
     let (mut chat, notes) = Chat::new(effects, robot, bot, rules, performer, Some(memory), options);
-    print_notes(notes);
+    let mut screen = Screen::default();
+    screen.notes(notes);
 
     catch_ctrl_c();
     let terminal = std::io::stdin().is_terminal();
@@ -277,7 +303,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
 
     let mut interrupted = false;
     loop {
-        print_notes(chat.performer().events().iter().filter_map(describe));
+        screen.notes(chat.performer().events().iter().filter_map(describe));
         if STOP.load(Ordering::Relaxed) {
             interrupted = true;
             break;
@@ -289,9 +315,13 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         };
         let turn = match input {
             Input::End => break,
+            Input::Printer(p) => {
+                screen.printer = Some(p);
+                continue;
+            }
             Input::Line(line) => {
                 if !terminal {
-                    println!("> {line}");
+                    screen.show(vec![format!("> {line}")]);
                 }
                 if line.trim().is_empty() {
                     let _ = ack_tx.send(());
@@ -301,7 +331,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
             }
             #[cfg(feature = "vision")]
             Input::Camera(message) => {
-                print_notes([format!("camera: {message}")]);
+                screen.notes([format!("camera: {message}")]);
                 continue;
             }
             #[cfg(feature = "vision")]
@@ -309,40 +339,40 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
                 use adverb::vision::FaceEvent;
                 let count = match event {
                     FaceEvent::Recognised(who) => {
-                        print_notes(chat.recognised(&who));
+                        screen.notes(chat.recognised(&who));
                         continue;
                     }
                     FaceEvent::Appeared(n) | FaceEvent::CountChanged { to: n, .. } => n,
                     FaceEvent::Gone => 0,
                 };
-                println!("(camera: {event})");
+                screen.show(vec![format!("(camera: {event})")]);
                 let turn = chat.faces(count);
-                print_turn(&turn, &name);
+                screen.turn(&turn, &name);
                 continue;
             }
         };
-        print_turn(&turn, &name);
+        screen.turn(&turn, &name);
         if let (Some(voice), Some(reply)) = (&voice, &turn.reply) {
             let _ = voice.send(reply.clone());
         }
         if wait {
             let events = chat.performer().wait_idle(&STOP);
-            print_notes(events.iter().filter_map(describe));
+            screen.notes(events.iter().filter_map(describe));
         }
         std::io::stdout().flush()?;
-        let _ = ack_tx.send(());
         if turn.quit {
             break;
         }
+        let _ = ack_tx.send(());
     }
     if !interrupted {
         // The last motion plays out before the robot goes home.
         let events = chat.performer().wait_idle(&STOP);
-        print_notes(events.iter().filter_map(describe));
+        screen.notes(events.iter().filter_map(describe));
     }
     let person = chat.person().to_string();
     let (notes, summary) = chat.close();
-    print_notes(notes);
+    screen.notes(notes);
     eprintln!("session with {person} saved in {}", memory_file.display());
     if let Some(s) = summary {
         eprintln!("simulator: {s}");
