@@ -9,7 +9,7 @@ use std::process::{Child, Command, Output, Stdio};
 use adverb::cognition::Memory;
 use adverb::robot::RobotProfile;
 
-use crate::support::{adverb, repo, shared_cache};
+use crate::support::{adverb, interrupt, repo, shared_cache, start_sim};
 
 /// Starts `adverb chat ARGS` with its input, output and errors piped.
 fn spawn_chat(args: &[&str]) -> Child {
@@ -285,10 +285,7 @@ fn ctrl_c_ends_the_session_cleanly() {
         assert!(std::time::Instant::now() < deadline, "no turn recorded");
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
+    interrupt(&child);
     let o = child.wait_with_output().unwrap();
     drop(stdin);
     assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
@@ -301,27 +298,8 @@ fn ctrl_c_ends_the_session_cleanly() {
     assert!(text(&o.stderr).contains("session with guest saved"));
 }
 
-/// Starts `adverb sim` and returns it with the pseudo-terminal it serves.
-fn start_sim() -> (Child, String) {
-    use std::io::{BufRead, BufReader};
-    let mut sim = Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .arg("sim")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut path = String::new();
-    BufReader::new(sim.stdout.take().unwrap())
-        .read_line(&mut path)
-        .unwrap();
-    (sim, path.trim().to_string())
-}
-
 fn stop(mut sim: Child) {
-    Command::new("kill")
-        .args(["-INT", &sim.id().to_string()])
-        .status()
-        .unwrap();
+    interrupt(&sim);
     sim.wait().unwrap();
 }
 
@@ -332,7 +310,7 @@ fn stop(mut sim: Child) {
 fn a_lost_port_is_reported_and_reconnected() {
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("robot");
-    let (sim, path) = start_sim();
+    let (sim, path) = start_sim(&[]);
     std::os::unix::fs::symlink(&path, &link).unwrap();
     let mut child = spawn_chat(&[
         "--port",
@@ -347,7 +325,7 @@ fn a_lost_port_is_reported_and_reconnected() {
     stop(sim);
     stdin.write_all(b"you are great\n").unwrap();
     pause(2);
-    let (sim, path) = start_sim();
+    let (sim, path) = start_sim(&[]);
     std::fs::remove_file(&link).unwrap();
     std::os::unix::fs::symlink(&path, &link).unwrap();
     stdin.write_all(b"what is your name\n").unwrap();

@@ -229,21 +229,9 @@ fn malformed_input_names_file_and_line() {
 /// simulator logged are the expected clamped frames.
 #[test]
 fn play_to_a_separate_sim_process_logs_the_expected_clamped_frames() {
-    use std::io::{BufRead, BufReader};
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("frames.csv");
-    let mut sim = Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .args(["sim", "--sim-log", log.to_str().unwrap()])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut path = String::new();
-    BufReader::new(sim.stdout.take().unwrap())
-        .read_line(&mut path)
-        .unwrap();
-    let path = path.trim().to_string();
-    assert!(path.starts_with("/dev/"), "{path}");
+    let (mut sim, path) = crate::support::start_sim(&["--sim-log", log.to_str().unwrap()]);
 
     let input = dir.path().join("in.csv");
     std::fs::write(
@@ -268,10 +256,7 @@ fn play_to_a_separate_sim_process_logs_the_expected_clamped_frames() {
         "2",
     ]);
     // Stop the simulator (SIGINT, as Ctrl-C) so it flushes its log.
-    Command::new("kill")
-        .args(["-INT", &sim.id().to_string()])
-        .status()
-        .unwrap();
+    crate::support::interrupt(&sim);
     assert!(sim.wait().unwrap().success());
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
@@ -431,10 +416,7 @@ fn ctrl_c_stops_play_and_reports_the_frames_sent() {
         assert!(stderr.read_line(&mut err).unwrap() > 0, "{err}");
     }
     std::thread::sleep(std::time::Duration::from_millis(800));
-    Command::new("kill")
-        .args(["-INT", &play.id().to_string()])
-        .status()
-        .unwrap();
+    crate::support::interrupt(&play);
     stderr.read_to_string(&mut err).unwrap();
     let o = play.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{err}");

@@ -66,3 +66,31 @@ pub fn adverb(args: &[&str]) -> std::process::Output {
         .output()
         .unwrap()
 }
+
+/// Starts `adverb sim ARGS`; returns it with the pseudo-terminal path it prints first.
+pub fn start_sim(args: &[&str]) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    let mut sim = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .arg("sim")
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut path = String::new();
+    BufReader::new(sim.stdout.take().unwrap())
+        .read_line(&mut path)
+        .unwrap();
+    let path = path.trim().to_string();
+    assert!(path.starts_with("/dev/"), "{path}");
+    (sim, path)
+}
+
+/// Sends `child` SIGINT, as Ctrl-C does.
+pub fn interrupt(child: &std::process::Child) {
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}

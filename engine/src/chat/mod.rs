@@ -22,7 +22,7 @@ use regex::Regex;
 use crate::Motion;
 use crate::chain::Chain;
 use crate::cognition::{
-    Command, Flow, Input, Memory, Mind, Person, Response, Rules, StagePlan, State, TurnRecord,
+    Command, Flow, Input, Memory, Mind, Person, Response, Rules, StagePlan, TurnRecord,
 };
 use crate::dialogue::{Bot, Session};
 use crate::effects::Effects;
@@ -169,16 +169,6 @@ impl<'e> Chat<'e> {
         (chat, notes)
     }
 
-    /// The rules in use.
-    pub fn rules(&self) -> &Rules {
-        self.mind.rules()
-    }
-
-    /// The mind's state.
-    pub fn state(&self) -> &State {
-        self.mind.state()
-    }
-
     /// The performer (for its events and the simulator).
     pub fn performer(&mut self) -> &mut Performer {
         &mut self.performer
@@ -187,11 +177,6 @@ impl<'e> Chat<'e> {
     /// Who the robot is talking to.
     pub fn person(&self) -> &str {
         &self.person.name
-    }
-
-    /// Is the state line shown?
-    pub fn shows_state(&self) -> bool {
-        self.show_state
     }
 
     /// Takes `name` as the person present: their last state and dialogue predicates from memory.

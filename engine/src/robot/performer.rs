@@ -154,11 +154,6 @@ impl Performer {
         &self.port
     }
 
-    /// The in-process simulator, if that is the robot.
-    pub fn simulator(&self) -> Option<&Simulator> {
-        self.sim.as_ref()
-    }
-
     /// Plays `cue`: at once if nothing plays or the current motion is interruptible, else after
     /// the current one.
     pub fn cue(&mut self, cue: Cue) {
