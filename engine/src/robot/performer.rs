@@ -429,3 +429,101 @@ impl Worker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Channel;
+
+    /// A neck sweep of `frames` frames at 20 Hz.
+    fn sweep(frames: usize) -> Motion {
+        let neck = (0..frames).map(|i| 80.0 + (i % 10) as f32).collect();
+        Motion::new(20.0, vec![Channel::new("neck", neck)])
+    }
+
+    fn performer() -> Performer {
+        let robot = RobotProfile::khr1();
+        let mut config = SimConfig::khr1(&robot);
+        config.bytes_per_s = None;
+        Performer::start(RobotPort::Sim(config), &robot, DriverOptions::default()).unwrap()
+    }
+
+    fn cue(id: u64, frames: usize, interruptible: bool) -> Cue {
+        Cue {
+            id,
+            motion: sweep(frames),
+            interruptible,
+            speed: None,
+        }
+    }
+
+    #[test]
+    fn a_free_motion_gives_way_and_a_bound_one_plays_to_its_end() {
+        let stop = AtomicBool::new(false);
+        let mut p = performer();
+        // Free: 40 frames (2 s) cut short by the next cue.
+        p.cue(cue(1, 40, true));
+        std::thread::sleep(Duration::from_millis(200));
+        // Bound: 10 frames (0.5 s); the cue after it waits for all of them.
+        p.cue(cue(2, 10, false));
+        std::thread::sleep(Duration::from_millis(100));
+        p.cue(cue(3, 2, true));
+        let events = p.wait_idle(&stop);
+        let finished: Vec<(u64, usize, bool)> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Finished {
+                    id,
+                    sent,
+                    interrupted,
+                } => Some((*id, *sent, *interrupted)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(finished.len(), 3, "{events:?}");
+        let (id, sent, interrupted) = finished[0];
+        assert!(id == 1 && interrupted && sent < 40, "{finished:?}");
+        assert_eq!(finished[1], (2, 10, false));
+        assert_eq!(finished[2], (3, 2, false));
+        // The last cue started only once the bound motion had finished.
+        let at = |want: &dyn Fn(&Event) -> bool| events.iter().position(want).unwrap();
+        let bound_done = at(&|e| matches!(e, Event::Finished { id: 2, .. }));
+        let last_started = at(&|e| matches!(e, Event::Started { id: 3, .. }));
+        assert!(bound_done < last_started, "{events:?}");
+        let (events, summary) = p.finish(4);
+        assert!(
+            events.iter().all(|e| !matches!(e, Event::Lost(_))),
+            "{events:?}"
+        );
+        assert!(summary.is_some());
+    }
+
+    #[test]
+    fn stop_skips_what_waits_behind_a_bound_motion() {
+        let stop = AtomicBool::new(false);
+        let mut p = performer();
+        p.cue(cue(1, 20, false));
+        p.cue(cue(2, 5, true));
+        std::thread::sleep(Duration::from_millis(100));
+        p.stop();
+        let events = p.wait_idle(&stop);
+        assert!(
+            events.iter().any(|e| matches!(
+                e,
+                Event::Finished {
+                    id: 1,
+                    interrupted: true,
+                    ..
+                }
+            )),
+            "{events:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|e| matches!(e, Event::Skipped { id: 2, .. })),
+            "{events:?}"
+        );
+        assert!(!p.busy());
+    }
+}
