@@ -4,25 +4,16 @@
 
 use std::io::Write;
 use std::path::Path;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Output};
 
 use adverb::cognition::Memory;
 use adverb::robot::RobotProfile;
 
-use crate::support::{adverb, interrupt, repo, shared_cache, start_sim};
+use crate::support::{adverb, interrupt, repo, spawn_adverb, start_sim};
 
 /// Starts `adverb chat ARGS` with its input, output and errors piped.
 fn spawn_chat(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .arg("chat")
-        .args(args)
-        .current_dir(repo())
-        .env("ADVERB_CACHE_DIR", shared_cache())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
+    spawn_adverb(&[&["chat"], args].concat())
 }
 
 /// Runs `adverb chat ARGS` with `input` piped in.

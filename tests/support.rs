@@ -94,3 +94,18 @@ pub fn interrupt(child: &std::process::Child) {
         .unwrap();
     assert!(status.success());
 }
+
+/// Starts `adverb ARGS` from the repository's top folder, with this run's compile cache and its
+/// input, output and errors piped (for sessions fed line by line).
+pub fn spawn_adverb(args: &[&str]) -> std::process::Child {
+    use std::process::Stdio;
+    std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args(args)
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", shared_cache())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}

@@ -275,28 +275,18 @@ fn faces_commands_end_to_end() {
 /// the face going ends it in the person memory.
 #[test]
 fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
-    use std::process::{Command, Stdio};
-
     let dir = tempfile::tempdir().unwrap();
     make_clip(dir.path());
     let seq = dir.path().join("seq/%03d.png");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .args([
-            "chat",
-            "--data",
-            dir.path().to_str().unwrap(),
-            "--video",
-            seq.to_str().unwrap(),
-            "--fps",
-            "20",
-        ])
-        .current_dir(crate::support::repo())
-        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = crate::support::spawn_adverb(&[
+        "chat",
+        "--data",
+        dir.path().to_str().unwrap(),
+        "--video",
+        seq.to_str().unwrap(),
+        "--fps",
+        "20",
+    ]);
     // Nobody types: the face (frames 10..20, 0.5 s to 1 s at 20 fps) does it all. Then the
     // input ends.
     let stdin = child.stdin.take().unwrap();
