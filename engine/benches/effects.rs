@@ -4,7 +4,9 @@
 //! (kb-interp → resample → multires → posture) next to the NumPy reference doing the same chain
 //! on the same data. Prints tables; ratios are WebAssembly time / native time.
 //!
-//! `cargo bench --bench effects -- --quick` runs fewer iterations (a smoke test).
+//! `cargo bench --bench effects -- --quick` runs fewer iterations (a smoke test);
+//! `cargo bench --bench effects -- posture` measures only the plugins whose id contains
+//! `posture` (and skips start-up and the chain), for profiling one plugin.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -124,7 +126,10 @@ fn params(effects: &Effects, id: &str, given: &[(&str, &str)], channels: usize) 
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    // `cargo bench` passes `--bench`; any other word that is not a flag selects plugins.
+    let only: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
     let cache = tempfile::tempdir().unwrap();
     let options = LoadOptions {
         host: HostOptions {
@@ -148,7 +153,10 @@ fn main() {
     println!("| plugin | size (channels x frames) | native µs | wasm µs | ratio |");
     println!("|---|---|---:|---:|---:|");
     let mut worst_large: f64 = 0.0;
-    for (id, native, given) in cases() {
+    let selected = cases()
+        .into_iter()
+        .filter(|(id, ..)| only.is_empty() || only.iter().any(|w| id.contains(w.as_str())));
+    for (id, native, given) in selected {
         for (channels, frames) in [(17, 100), (17, 1000), (24, 10_000)] {
             let m = motion(channels, frames);
             let p = params(&effects, id, &given, channels);
@@ -179,6 +187,9 @@ fn main() {
     println!(
         "\nworst ratio at 24 x 10000 over the effects (passthrough aside): {worst_large:.2}\n"
     );
+    if !only.is_empty() {
+        return;
+    }
 
     println!("## Start-up: load all {plugins} shipped plugins\n");
     println!("| cache | ms |\n|---|---:|");
