@@ -9,13 +9,15 @@
 pub struct PiecewiseLinear {
     xs: Vec<f64>,
     ys: Vec<f64>,
-    /// For tables of up to `SMALL` points: the x values padded with +inf, so that finding a
-    /// segment is a fixed count of compares (no loop, no branch) in the hot path.
-    small: Option<[f64; SMALL]>,
+    /// Each segment's slope, so evaluating is a multiply, not a divide (a divide costs as much
+    /// as the rest of the evaluation together).
+    slopes: Vec<f64>,
 }
 
-/// The size of table that [`PiecewiseLinear::eval`] searches without a loop.
-const SMALL: usize = 16;
+/// Tables up to this many points are searched front to back, larger ones by bisection. On a
+/// motion, consecutive samples mostly stay in one segment, so the short scan's branches are
+/// predicted well.
+const SCAN: usize = 8;
 
 impl PiecewiseLinear {
     /// From a flat `x0, y0, x1, y1, …` list. Errors on an odd length, no points, or x not
@@ -34,9 +36,10 @@ impl PiecewiseLinear {
         {
             return Err("table x values must ascend strictly".into());
         }
-        let small = (xs.len() <= SMALL)
-            .then(|| std::array::from_fn(|i| xs.get(i).copied().unwrap_or(f64::INFINITY)));
-        Ok(PiecewiseLinear { xs, ys, small })
+        let slopes = (1..xs.len())
+            .map(|k| (ys[k] - ys[k - 1]) / (xs[k] - xs[k - 1]))
+            .collect();
+        Ok(PiecewiseLinear { xs, ys, slopes })
     }
 
     /// The points' x values.
@@ -59,13 +62,15 @@ impl PiecewiseLinear {
         if x >= xs[last] {
             return ys[last];
         }
-        // First point right of x; x lies strictly inside (xs[0], xs[last]).
-        let j = match &self.small {
-            Some(padded) => padded.iter().map(|&p| usize::from(p <= x)).sum(),
-            None => xs.partition_point(|&p| p <= x),
+        // The segment x is in: x lies strictly inside (xs[0], xs[last]), so it is the count of
+        // inner points at or left of x.
+        let inner = &xs[1..last];
+        let k = if inner.len() <= SCAN {
+            inner.iter().take_while(|&&p| p <= x).count()
+        } else {
+            inner.partition_point(|&p| p <= x)
         };
-        let (x0, x1, y0, y1) = (xs[j - 1], xs[j], ys[j - 1], ys[j]);
-        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        ys[k] + self.slopes[k] * (x - xs[k])
     }
 }
 
@@ -91,8 +96,7 @@ impl PiecewiseLinear {
                 while self.xs[j + 1] <= x {
                     j += 1;
                 }
-                let (x0, x1, y0, y1) = (self.xs[j], self.xs[j + 1], self.ys[j], self.ys[j + 1]);
-                y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+                self.ys[j] + self.slopes[j] * (x - self.xs[j])
             })
             .collect()
     }

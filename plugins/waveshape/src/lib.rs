@@ -33,21 +33,25 @@ pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
     }
     let (lo, hi) = p
         .iter()
+        // Compares, not `f32::min`/`max`: those have IEEE minNum semantics, which WebAssembly's
+        // `f32.min` lacks, so on wasm32 they become a call to a libm function per sample.
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &s| {
-            (lo.min(s), hi.max(s))
+            (if s < lo { s } else { lo }, if s > hi { s } else { hi })
         });
     let (lo, hi) = (f64::from(lo), f64::from(hi));
     let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0);
     let blend = |s: f64, shaped: f64| (s + mix * (shaped - s)) as f32;
     match mode {
         Mode::Transfer if half == 0.0 => p.to_vec(),
-        Mode::Transfer => p
-            .iter()
-            .map(|&s| {
-                let s = f64::from(s);
-                blend(s, mid + half * f.eval((s - mid) / half))
-            })
-            .collect(),
+        Mode::Transfer => {
+            let per_half = 1.0 / half;
+            p.iter()
+                .map(|&s| {
+                    let s = f64::from(s);
+                    blend(s, mid + half * f.eval((s - mid) * per_half))
+                })
+                .collect()
+        }
         Mode::Add => {
             let over_time = f.eval_over_unit(n);
             p.iter()
