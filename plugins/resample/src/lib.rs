@@ -17,7 +17,8 @@ pub fn positions(n: usize, rate: f64, keep_last: bool) -> Vec<f64> {
     let mut xs: Vec<f64> = (0..)
         .map(|k| k as f64 * rate)
         .take_while(|&x| x <= end + SNAP)
-        .map(|x| x.min(end))
+        // A compare, not `f64::min`: on wasm32 that is a libm call (IEEE minNum semantics).
+        .map(|x| if x > end { end } else { x })
         .collect();
     if keep_last && xs.last().is_some_and(|&x| x < end - SNAP) {
         xs.push(end);

@@ -13,13 +13,21 @@ pub const SNAP: f64 = 1e-9;
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameReader {
     taps: Vec<(u32, u32, f32)>,
+    /// The input's frame count: every tap index is below it.
+    frames: usize,
 }
 
 impl FrameReader {
     /// A reader for input positions `positions` (frames, each in `0..=frames-1`) of a motion with
-    /// `frames` frames.
+    /// `frames` frames. A motion without frames has no position to read: its reader reads nothing.
     pub fn new(positions: &[f64], frames: usize) -> Self {
-        let last = frames.saturating_sub(1);
+        if frames == 0 {
+            return FrameReader {
+                taps: Vec::new(),
+                frames,
+            };
+        }
+        let last = frames - 1;
         let taps = positions
             .iter()
             .map(|&x| {
@@ -32,16 +40,26 @@ impl FrameReader {
                 (i as u32, (i + 1).min(last) as u32, (x - i as f64) as f32)
             })
             .collect();
-        FrameReader { taps }
+        FrameReader { taps, frames }
     }
 
     /// One channel read at the positions, linearly interpolated.
+    ///
+    /// Panics if `samples` does not have the `frames` samples the reader was made for.
     #[inline]
     pub fn read(&self, samples: &[f32]) -> Vec<f32> {
+        assert_eq!(samples.len(), self.frames, "a channel of the motion it was made for");
         self.taps
             .iter()
             .map(|&(i0, i1, w)| {
-                let (a, b) = (samples[i0 as usize], samples[i1 as usize]);
+                // SAFETY: `new` clamps every index to `frames - 1`, and `samples` has `frames`
+                // samples (asserted above). Unchecked, the loop has no branch per sample.
+                let (a, b) = unsafe {
+                    (
+                        *samples.get_unchecked(i0 as usize),
+                        *samples.get_unchecked(i1 as usize),
+                    )
+                };
                 a + w * (b - a)
             })
             .collect()
@@ -72,6 +90,15 @@ mod tests {
         let r = FrameReader::new(&[0.0, 0.25, 1.0 - 1e-12, 1.5, 2.0], 3);
         assert_eq!(r.read(&[0.0, 10.0, 30.0]), vec![0.0, 2.5, 10.0, 20.0, 30.0]);
         assert_eq!(r.taps[2], (1, 1, 0.0));
+    }
+
+    #[test]
+    fn no_frames_read_nothing_and_a_wrong_length_is_refused() {
+        let empty = FrameReader::new(&[0.0, 0.5], 0);
+        assert_eq!(empty.read(&[]), Vec::<f32>::new());
+        let r = FrameReader::new(&[0.0, 2.0], 3);
+        let short = std::panic::catch_unwind(|| r.read(&[1.0, 2.0]));
+        assert!(short.is_err(), "two samples for a three-frame reader must not be read");
     }
 
     #[test]
