@@ -48,21 +48,37 @@ impl FrameReader {
     /// Panics if `samples` does not have the `frames` samples the reader was made for.
     #[inline]
     pub fn read(&self, samples: &[f32]) -> Vec<f32> {
-        assert_eq!(samples.len(), self.frames, "a channel of the motion it was made for");
-        self.taps
-            .iter()
-            .map(|&(i0, i1, w)| {
-                // SAFETY: `new` clamps every index to `frames - 1`, and `samples` has `frames`
-                // samples (asserted above). Unchecked, the loop has no branch per sample.
-                let (a, b) = unsafe {
-                    (
-                        *samples.get_unchecked(i0 as usize),
-                        *samples.get_unchecked(i1 as usize),
-                    )
-                };
-                a + w * (b - a)
-            })
-            .collect()
+        assert_eq!(
+            samples.len(),
+            self.frames,
+            "a channel of the motion it was made for"
+        );
+        let lerp = |&(i0, i1, w): &(u32, u32, f32)| {
+            // SAFETY: `new` clamps every index to `frames - 1`, and `samples` has `frames`
+            // samples (asserted above). Unchecked, the loop has no branch per sample.
+            let (a, b) = unsafe {
+                (
+                    *samples.get_unchecked(i0 as usize),
+                    *samples.get_unchecked(i1 as usize),
+                )
+            };
+            a + w * (b - a)
+        };
+        // Blocks of `BLOCK` taps: WebAssembly fuel is charged per loop iteration, so an
+        // unrolled block costs one charge instead of `BLOCK`.
+        const BLOCK: usize = 8;
+        let mut out = vec![0.0; self.taps.len()];
+        let mut outs = out.chunks_exact_mut(BLOCK);
+        let mut taps = self.taps.chunks_exact(BLOCK);
+        for (o, t) in (&mut outs).zip(&mut taps) {
+            for k in 0..BLOCK {
+                o[k] = lerp(&t[k]);
+            }
+        }
+        for (o, t) in outs.into_remainder().iter_mut().zip(taps.remainder()) {
+            *o = lerp(t);
+        }
+        out
     }
 
     /// Every channel read at the positions; each speed byte is that of the frame at (or just
@@ -98,7 +114,10 @@ mod tests {
         assert_eq!(empty.read(&[]), Vec::<f32>::new());
         let r = FrameReader::new(&[0.0, 2.0], 3);
         let short = std::panic::catch_unwind(|| r.read(&[1.0, 2.0]));
-        assert!(short.is_err(), "two samples for a three-frame reader must not be read");
+        assert!(
+            short.is_err(),
+            "two samples for a three-frame reader must not be read"
+        );
     }
 
     #[test]

@@ -12,12 +12,15 @@ pub struct PiecewiseLinear {
     /// Each segment's slope, so evaluating is a multiply, not a divide (a divide costs as much
     /// as the rest of the evaluation together).
     slopes: Vec<f64>,
+    /// For tables of up to `SCAN + 2` points (hand-written tables are): the inner x values
+    /// padded with +inf, so finding a segment is a fixed count of compares, with no loop
+    /// (WebAssembly charges fuel per loop iteration) and no branch.
+    inner: Option<[f64; SCAN]>,
 }
 
-/// Tables up to this many points are searched front to back, larger ones by bisection. On a
-/// motion, consecutive samples mostly stay in one segment, so the short scan's branches are
-/// predicted well.
-const SCAN: usize = 8;
+/// How many inner points a table may have and still be searched without a loop; larger tables
+/// are bisected.
+const SCAN: usize = 4;
 
 impl PiecewiseLinear {
     /// From a flat `x0, y0, x1, y1, …` list. Errors on an odd length, no points, or x not
@@ -39,7 +42,20 @@ impl PiecewiseLinear {
         let slopes = (1..xs.len())
             .map(|k| (ys[k] - ys[k - 1]) / (xs[k] - xs[k - 1]))
             .collect();
-        Ok(PiecewiseLinear { xs, ys, slopes })
+        let inner = (xs.len() <= SCAN + 2).then(|| {
+            std::array::from_fn(|i| {
+                xs.get(i + 1)
+                    .filter(|_| i + 2 < xs.len())
+                    .copied()
+                    .unwrap_or(f64::INFINITY)
+            })
+        });
+        Ok(PiecewiseLinear {
+            xs,
+            ys,
+            slopes,
+            inner,
+        })
     }
 
     /// The points' x values.
@@ -64,11 +80,9 @@ impl PiecewiseLinear {
         }
         // The segment x is in: x lies strictly inside (xs[0], xs[last]), so it is the count of
         // inner points at or left of x.
-        let inner = &xs[1..last];
-        let k = if inner.len() <= SCAN {
-            inner.iter().take_while(|&&p| p <= x).count()
-        } else {
-            inner.partition_point(|&p| p <= x)
+        let k = match &self.inner {
+            Some(padded) => padded.iter().map(|&p| usize::from(p <= x)).sum(),
+            None => xs[1..last].partition_point(|&p| p <= x),
         };
         ys[k] + self.slopes[k] * (x - xs[k])
     }
