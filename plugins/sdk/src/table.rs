@@ -42,12 +42,14 @@ impl PiecewiseLinear {
         let slopes = (1..xs.len())
             .map(|k| (ys[k] - ys[k - 1]) / (xs[k] - xs[k - 1]))
             .collect();
+        // Inner points are xs[1..last]; slot i holds xs[i + 1] while that is one.
         let inner = (xs.len() <= SCAN + 2).then(|| {
             std::array::from_fn(|i| {
-                xs.get(i + 1)
-                    .filter(|_| i + 2 < xs.len())
-                    .copied()
-                    .unwrap_or(f64::INFINITY)
+                if i + 2 < xs.len() {
+                    xs[i + 1]
+                } else {
+                    f64::INFINITY
+                }
             })
         });
         Ok(PiecewiseLinear {
