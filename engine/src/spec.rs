@@ -108,13 +108,13 @@ impl ParamKind {
     /// A value of this kind as a person writes it on the command line (points as `x:y,x:y`).
     pub fn show(&self, value: &Value) -> String {
         match (self, value) {
+            (_, Value::FloatList(xs)) if xs.is_empty() => "[]".into(),
             (ParamKind::Points { .. }, Value::FloatList(flat)) => flat
                 .chunks(2)
                 .map(|p| format!("{}:{}", p[0], p.get(1).copied().unwrap_or(f64::NAN)))
                 .collect::<Vec<_>>()
                 .join(","),
             (_, Value::Text(t)) if t.is_empty() => "\"\"".into(),
-            (_, Value::FloatList(xs)) if xs.is_empty() => "[]".into(),
             _ => value.to_string(),
         }
     }
@@ -779,6 +779,29 @@ mod tests {
             s.param("gains").unwrap().kind.range(),
             "0..3 items, each 0..4"
         );
+    }
+
+    #[test]
+    fn show_writes_values_as_typed_on_the_command_line() {
+        let points = ParamKind::Points {
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+            min_len: 0,
+            max_len: 4,
+        };
+        assert_eq!(
+            points.show(&Value::FloatList(vec![0.0, 0.5, 1.0, 1.0])),
+            "0:0.5,1:1"
+        );
+        assert_eq!(points.show(&Value::FloatList(vec![])), "[]");
+        let list = ParamKind::FloatList {
+            min: 0.0,
+            max: 4.0,
+            min_len: 0,
+            max_len: 3,
+        };
+        assert_eq!(list.show(&Value::FloatList(vec![])), "[]");
+        assert_eq!(ParamKind::Text.show(&Value::Text(String::new())), "\"\"");
     }
 
     #[test]

@@ -7,9 +7,9 @@
 
 use adverb_plugin::{Motion, Params};
 
-/// The kernel [1/16, 1/4, 3/8, 1/4, 1/16] on its five taps, term by term as EFFECTS.md and the
-/// NumPy reference write it. (Adding the symmetric taps first saves two multiplies: measured 6 %
-/// faster natively but only 3 % as WebAssembly, where the loop is bound by its loads.)
+/// The kernel [1/16, 1/4, 3/8, 1/4, 1/16] on its five taps, term by term in the order EFFECTS.md
+/// and the NumPy reference write it. (Adding the symmetric taps first would save two multiplies:
+/// measured 6 % faster natively, 3 % as WebAssembly.)
 #[inline(always)]
 fn kernel(t0: f32, t1: f32, t2: f32, t3: f32, t4: f32) -> f32 {
     (1.0 / 16.0) * t0 + (1.0 / 4.0) * t1 + (3.0 / 8.0) * t2 + (1.0 / 4.0) * t3 + (1.0 / 16.0) * t4
