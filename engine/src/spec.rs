@@ -593,7 +593,10 @@ fn parse_text(kind: &ParamKind, text: &str) -> Option<Value> {
             _ => None,
         },
         ParamKind::Enum { .. } | ParamKind::Text => Some(Value::Text(text.to_string())),
-        ParamKind::FloatList { .. } | ParamKind::Points { .. } if text.is_empty() => {
+        // Empty, or `[]` as `adverb effects` shows an empty default.
+        ParamKind::FloatList { .. } | ParamKind::Points { .. }
+            if text.is_empty() || text == "[]" =>
+        {
             Some(Value::FloatList(Vec::new()))
         }
         ParamKind::FloatList { .. } => reals(&mut text.split(',')),
@@ -802,6 +805,14 @@ mod tests {
         };
         assert_eq!(list.show(&Value::FloatList(vec![])), "[]");
         assert_eq!(ParamKind::Text.show(&Value::Text(String::new())), "\"\"");
+        // What is shown can be typed back.
+        for kind in [&points, &list] {
+            assert_eq!(parse_text(kind, "[]"), Some(Value::FloatList(vec![])));
+        }
+        assert_eq!(
+            parse_text(&points, "0:0.5,1:1"),
+            Some(Value::FloatList(vec![0.0, 0.5, 1.0, 1.0]))
+        );
     }
 
     #[test]
