@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use adverb::dialogue::{Bot, compare, parse_properties, transcript};
+use adverb_dialogue::{Bot, compare, parse_properties, transcript};
 
 use crate::support::repo;
 

@@ -6,8 +6,8 @@ use std::io::Write;
 use std::path::Path;
 use std::process::{Child, Output};
 
-use adverb::cognition::Memory;
-use adverb::robot::RobotProfile;
+use adverb_cognition::Memory;
+use adverb_core::robot::RobotProfile;
 
 use crate::support::{adverb, interrupt, repo, spawn_adverb, start_sim};
 

@@ -24,8 +24,9 @@ fn apply_passthrough_returns_the_input_unchanged() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let read =
-        |p: &Path| adverb::formats::csv::parse(&std::fs::read_to_string(p).unwrap(), p).unwrap();
+    let read = |p: &Path| {
+        adverb_core::formats::csv::parse(&std::fs::read_to_string(p).unwrap(), p).unwrap()
+    };
     assert_eq!(read(&out), read(&repo().join("motions/wave-right-arm.csv")));
 }
 
@@ -201,8 +202,9 @@ fn bvh_in_bvh_out_and_csv_with_skeleton() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let p =
-        |f: &Path| adverb::formats::bvh::parse(&std::fs::read_to_string(f).unwrap(), f).unwrap();
+    let p = |f: &Path| {
+        adverb_core::formats::bvh::parse(&std::fs::read_to_string(f).unwrap(), f).unwrap()
+    };
     assert_eq!(p(&out), p(&bvh));
 }
 
@@ -560,7 +562,7 @@ fn aiml_transcript_loads_a_folder_in_order_and_prints_the_exact_format() {
 /// comes out, on a machine with or without a sound card.
 #[test]
 fn espeak_writes_a_wav_with_a_duration() {
-    use adverb::dialogue::{Backend, Speaker, wav_duration};
+    use adverb_dialogue::{Backend, Speaker, wav_duration};
     let dir = tempfile::tempdir().unwrap();
     let mut speaker = Speaker::new(Backend::Espeak);
     speaker.wav_dir = dir.path().to_path_buf();

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use adverb::vision::{Frames, Source};
+use adverb_vision::{Frames, Source};
 
 /// Writes the clip into `dir`; returns the video's path.
 pub fn make_clip(faces: &Path, dir: &Path) -> PathBuf {
@@ -20,8 +20,11 @@ pub fn make_clip(faces: &Path, dir: &Path) -> PathBuf {
     for i in 0..30 {
         let frame = if (10..20).contains(&i) { &face } else { &empty };
         let file = seq.join(format!("{i:03}.png"));
-        let written =
-            opencv::imgcodecs::imwrite(file.to_str().unwrap(), frame, &opencv::core::Vector::new());
+        let written = adverb_vision::opencv::imgcodecs::imwrite(
+            file.to_str().unwrap(),
+            frame,
+            &adverb_vision::opencv::core::Vector::new(),
+        );
         assert!(written.unwrap());
     }
     let clip = dir.join("clip.avi");

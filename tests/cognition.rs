@@ -3,7 +3,7 @@
 //! expected numbers are worked by hand from the default rules file (step 0.25, decay 0.25,
 //! opposite 2 steps, flip 1 − previous, 70..130 bpm, the chain tables).
 
-use adverb::cognition::{Command, Input, Memory, Mind, Mood, Person, Rules, State, TurnRecord};
+use adverb_cognition::{Command, Input, Memory, Mind, Mood, Person, Rules, State, TurnRecord};
 
 fn mind() -> Mind {
     Mind::new(Rules::default_rules())
@@ -27,7 +27,7 @@ fn after(mind: &mut Mind, text: &str) -> (String, f64, f64, Option<String>) {
     )
 }
 
-fn param(r: &adverb::cognition::Response, effect: &str, key: &str) -> toml::Value {
+fn param(r: &adverb_cognition::Response, effect: &str, key: &str) -> toml::Value {
     r.chain.iter().find(|s| s.effect == effect).unwrap().params[key].clone()
 }
 
@@ -78,7 +78,7 @@ fn rule_3_keywords_trigger_actions_and_commands_work() {
     m.set_interacting(true);
     let r = m.turn(&say("let's dance!"));
     assert_eq!(r.motion.as_deref(), Some("dance"));
-    assert_eq!(r.flow, adverb::cognition::Flow::Bound);
+    assert_eq!(r.flow, adverb_cognition::Flow::Bound);
     for greeting in ["Hello robot", "hi", "ok bye", "Goodbye!"] {
         assert_eq!(
             m.turn(&say(greeting)).motion.as_deref(),
@@ -186,7 +186,7 @@ fn rule_7_the_opposite_lowers_twice_then_flips() {
 fn rule_7_flip_is_configurable() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../effect-specs/rules/default.toml"
+        "/../../effect-specs/rules/default.toml"
     ))
     .unwrap()
     .replace("flip = \"one-minus-previous\"", "flip = \"remainder\"");
@@ -399,7 +399,7 @@ fn all_faces_gone_ends_the_interaction() {
 fn malformed_rule_files_name_the_line_and_key() {
     let good = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../effect-specs/rules/default.toml"
+        "/../../effect-specs/rules/default.toml"
     ))
     .unwrap();
     let err = |from: &str, to: &str| {

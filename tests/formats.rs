@@ -3,12 +3,12 @@
 
 use std::path::Path;
 
-use adverb::formats::{self, Format, bvh, csv, h2h, scr};
-use adverb::robot::RobotProfile;
+use adverb_core::formats::{self, Format, bvh, csv, h2h, scr};
+use adverb_core::robot::RobotProfile;
 
 use crate::support::shared_data;
 
-fn via_csv(motion: &adverb::Motion) -> adverb::Motion {
+fn via_csv(motion: &adverb_core::Motion) -> adverb_core::Motion {
     csv::parse(&csv::write(motion), Path::new("via.csv")).unwrap()
 }
 

@@ -2,13 +2,13 @@
 //! in their ranges, the same input gives the same output twice, the output has the shape the
 //! spec promises, and every effect has golden cases.
 
-use adverb::chain::{Chain, Stage};
-use adverb::formats::{self, Format};
-use adverb::robot::RobotProfile;
+use adverb_core::chain::{Chain, Stage};
+use adverb_core::formats::{self, Format};
+use adverb_core::robot::RobotProfile;
 
 use crate::support::{effects_with_fixtures, repo};
 
-fn bundled_motions() -> Vec<(String, adverb::Motion)> {
+fn bundled_motions() -> Vec<(String, adverb_core::Motion)> {
     let robot = RobotProfile::khr1();
     let mut out = Vec::new();
     for entry in std::fs::read_dir(repo().join("motions")).unwrap().flatten() {
@@ -54,8 +54,8 @@ fn same_input_same_output_and_the_promised_shape() {
             stages: vec![stage],
         };
         for (name, motion) in bundled_motions() {
-            let first = effects.run(&chain, motion.clone(), Some(&robot));
-            let second = effects.run(&chain, motion.clone(), Some(&robot));
+            let first = chain.run(effects, motion.clone(), Some(&robot));
+            let second = chain.run(effects, motion.clone(), Some(&robot));
             assert!(
                 first.failures.is_empty(),
                 "{} on {name}: {:?}",
@@ -67,7 +67,7 @@ fn same_input_same_output_and_the_promised_shape() {
                 "{} on {name} is not deterministic",
                 spec.id
             );
-            let names = |m: &adverb::Motion| {
+            let names = |m: &adverb_core::Motion| {
                 m.channels
                     .iter()
                     .map(|c| c.name.clone())
@@ -98,8 +98,8 @@ fn every_bundled_effect_has_golden_cases_including_an_identity() {
         if id == "hostile" {
             continue;
         }
-        let cases =
-            adverb::golden::find_cases(&repo().join("tests/golden").join(id)).unwrap_or_default();
+        let cases = adverb_core::golden::find_cases(&repo().join("tests/golden").join(id))
+            .unwrap_or_default();
         assert!(cases.len() >= 2, "{id}: {} golden cases", cases.len());
         let has_identity = cases.iter().any(|c| {
             c.file_name()

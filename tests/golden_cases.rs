@@ -1,6 +1,6 @@
 //! The golden-signal cases under tests/golden, and the harness itself.
 
-use adverb::golden;
+use adverb_core::golden;
 
 use crate::support::{effects_with_fixtures, repo};
 

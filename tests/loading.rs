@@ -3,14 +3,18 @@
 
 use std::fs;
 
-use adverb::effects::{Effects, LoadError, LoadOptions};
-use adverb::host::{HostOptions, PluginErrorKind, PluginHost};
-use adverb::spec::EffectSpec;
+use adverb_core::effects::{Effects, LoadError, LoadOptions};
+use adverb_core::host::{HostOptions, PluginErrorKind, PluginHost};
+use adverb_core::spec::EffectSpec;
 
 use crate::support::repo;
 
+/// The hostile fixture's spec, for a copy in another folder: its wasm path (relative to
+/// `tests/fixtures/specs/`) made absolute.
 fn hostile_spec_text() -> String {
-    fs::read_to_string(repo().join("tests/fixtures/specs/hostile.toml")).unwrap()
+    let text = fs::read_to_string(repo().join("tests/fixtures/specs/hostile.toml")).unwrap();
+    let built = repo().join("target/plugin-build");
+    text.replace("../../../target/plugin-build", &built.display().to_string())
 }
 
 fn load_dir(dir: &std::path::Path, cache: Option<std::path::PathBuf>) -> (Effects, Vec<LoadError>) {

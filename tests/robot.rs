@@ -5,12 +5,12 @@ use std::io::{Read, Write};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use adverb::robot::RobotProfile;
-use adverb::robot::driver::{Driver, DriverError, DriverOptions};
-use adverb::robot::player::{Frames, PlayError, PlayReport, play};
-use adverb::robot::rcb1::{Reply, Request};
-use adverb::robot::sim::{Faults, SimConfig, Simulator};
-use adverb::{Channel, Motion};
+use adverb_core::robot::RobotProfile;
+use adverb_core::{Channel, Motion};
+use adverb_robot::driver::{Driver, DriverError, DriverOptions};
+use adverb_robot::player::{Frames, PlayError, PlayReport, play};
+use adverb_robot::rcb1::{Reply, Request};
+use adverb_robot::sim::{Faults, SimConfig, Simulator};
 
 fn khr1_home() -> Vec<u8> {
     RobotProfile::khr1().home_positions()

@@ -1,9 +1,9 @@
 //! The hostile fixture plugin, mode by mode: each failure is reported as a typed error naming
 //! the plugin, the chain skips the stage and goes on, and the engine keeps working.
 
-use adverb::Value;
-use adverb::chain::{Chain, Stage};
-use adverb::host::PluginErrorKind;
+use adverb_core::Value;
+use adverb_core::chain::{Chain, Stage};
+use adverb_core::host::PluginErrorKind;
 
 use crate::support::{effects_with_fixtures, small_motion};
 
@@ -22,7 +22,7 @@ fn failure_of(mode: &str) -> PluginErrorKind {
         stages: vec![hostile(mode), passthrough],
     };
     let input = small_motion();
-    let run = effects.run(&chain, input.clone(), None);
+    let run = chain.run(effects, input.clone(), None);
     assert_eq!(run.failures.len(), 1, "{mode}: {:?}", run.failures);
     assert_eq!(run.failures[0].plugin, "hostile");
     assert_eq!(
@@ -30,13 +30,10 @@ fn failure_of(mode: &str) -> PluginErrorKind {
         "{mode}: the failed stage is skipped, the rest of the chain runs"
     );
     // The same plugin works again afterwards: no store is reused after a trap.
-    let ok = effects.run(
-        &Chain {
-            stages: vec![hostile("ok")],
-        },
-        input.clone(),
-        None,
-    );
+    let ok = Chain {
+        stages: vec![hostile("ok")],
+    }
+    .run(effects, input.clone(), None);
     assert!(ok.failures.is_empty(), "{mode}: {:?}", ok.failures);
     run.failures[0].kind.clone()
 }
@@ -111,13 +108,10 @@ fn a_plugin_error_message_is_passed_on() {
 #[test]
 fn the_message_names_the_plugin() {
     let effects = effects_with_fixtures();
-    let run = effects.run(
-        &Chain {
-            stages: vec![hostile("spin")],
-        },
-        small_motion(),
-        None,
-    );
+    let run = Chain {
+        stages: vec![hostile("spin")],
+    }
+    .run(effects, small_motion(), None);
     let text = run.failures[0].to_string();
     assert!(
         text.starts_with("plugin `hostile`: ran out of its fuel budget"),
@@ -128,16 +122,13 @@ fn the_message_names_the_plugin() {
 #[test]
 fn limits_are_enforced_after_the_chain() {
     let effects = effects_with_fixtures();
-    let robot = adverb::robot::RobotProfile::khr1();
+    let robot = adverb_core::robot::RobotProfile::khr1();
     let mut input = small_motion();
     input.channels[1].samples[2] = 200.0; // the neck's limit is 150
-    let run = effects.run(
-        &Chain {
-            stages: vec![hostile("ok")],
-        },
-        input,
-        Some(&robot),
-    );
+    let run = Chain {
+        stages: vec![hostile("ok")],
+    }
+    .run(effects, input, Some(&robot));
     assert_eq!(run.motion.channels[1].samples[2], 150.0);
     assert_eq!(run.clamped.clamped, vec![("neck".to_string(), 1)]);
 }

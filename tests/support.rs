@@ -3,14 +3,15 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use adverb::effects::{Effects, LoadOptions};
-use adverb::host::HostOptions;
-use adverb::{Channel, Motion};
+use adverb_core::effects::{Effects, LoadOptions};
+use adverb_core::host::HostOptions;
+use adverb_core::{Channel, Motion};
 
 /// The repository's top folder.
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
+        .ancestors()
+        .nth(2)
         .unwrap()
         .to_path_buf()
 }

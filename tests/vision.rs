@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use adverb::vision::{
+use adverb_vision::{
     DetectParams, Detector, FaceEvent, FaceSpace, Frames, Gallery, Lbph, Outcome, Preparer, Source,
     Thresholds, Tracker,
 };
@@ -15,7 +15,7 @@ fn photo(name: &str) -> PathBuf {
     shared_data().join("faces").join(name)
 }
 
-fn first_frame(path: &Path) -> opencv::core::Mat {
+fn first_frame(path: &Path) -> adverb_vision::opencv::core::Mat {
     Frames::open(&Source::Path(path.to_path_buf()))
         .unwrap()
         .next()
@@ -47,7 +47,7 @@ fn enrolled(
     people: &[(&str, &str)],
 ) -> (
     tempfile::TempDir,
-    Vec<(String, opencv::core::Mat)>,
+    Vec<(String, adverb_vision::opencv::core::Mat)>,
     Preparer,
     Detector,
 ) {
@@ -114,7 +114,7 @@ fn the_four_outcomes() {
         face: 10.0,
         person: 5.0,
     };
-    let d = |f: f64, p: f64| adverb::vision::Distances {
+    let d = |f: f64, p: f64| adverb_vision::Distances {
         from_face_space: f,
         to_nearest: p,
         nearest: "ada".into(),
@@ -243,7 +243,7 @@ fn faces_commands_end_to_end() {
     assert_eq!(who("astronaut.png", "lbph"), "unknown");
     assert_eq!(who("camera.png", "pca"), "no face");
     // The person memory knows where their face data is.
-    let memory = adverb::cognition::Memory::open(&data.join("memory.sqlite")).unwrap();
+    let memory = adverb_cognition::Memory::open(&data.join("memory.sqlite")).unwrap();
     assert!(
         memory
             .face_ref("obama")
@@ -306,7 +306,7 @@ fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
         out[appeared..gone].contains("· greet (free flow)"),
         "the robot greets the face:\n{out}"
     );
-    let memory = adverb::cognition::Memory::open(&dir.path().join("memory.sqlite")).unwrap();
+    let memory = adverb_cognition::Memory::open(&dir.path().join("memory.sqlite")).unwrap();
     let i = memory.last_interaction("guest").unwrap().unwrap();
     assert!(i.ended.is_some(), "the face going ended the interaction");
 }

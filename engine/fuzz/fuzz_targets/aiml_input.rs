@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::sync::Mutex;
 
-use adverb::dialogue::{Bot, Session};
+use adverb_dialogue::{Bot, Session};
 use libfuzzer_sys::fuzz_target;
 
 const AIML: &str = r#"<aiml version="1.0.1">

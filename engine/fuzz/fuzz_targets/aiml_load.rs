@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use adverb::dialogue::{Bot, Session};
+use adverb_dialogue::{Bot, Session};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

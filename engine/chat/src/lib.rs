@@ -1,0 +1,483 @@
+//! The interactive robot: the thesis's whole system as one session.
+//!
+//! Each turn, what the user said (or a face that appeared) goes to the chatbot
+//! ([`adverb_dialogue`]) and then, with the reply, to the rules ([`adverb_cognition`]); the
+//! motion they choose runs through its adverb chain ([`adverb_core::effects`]) and is handed to the
+//! [`Performer`], which plays it on the robot or the simulator while the next input is read.
+//! [`Chat`] is that loop without any terminal: the `adverb chat` command and the latency
+//! benchmark drive it the same way.
+//!
+//! Nothing a turn does can end the session: a plugin that fails is skipped, a chain that cannot
+//! be built or a motion that cannot be read plays nothing, the person memory failing is a note,
+//! a lost serial line stops motion until the port is back. Each such thing is a [`Turn::notes`]
+//! line for the user.
+
+pub mod experiment;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use regex::Regex;
+
+use adverb_cognition::{
+    Command, Flow, Input, Memory, Mind, Person, Response, Rules, StagePlan, TurnRecord,
+};
+use adverb_core::Motion;
+use adverb_core::chain::Chain;
+use adverb_core::effects::Effects;
+use adverb_core::robot::RobotProfile;
+use adverb_dialogue::{Bot, Session};
+use adverb_robot::performer::{Cue, Event, Performer};
+use experiment::{Trial, TrialLog};
+
+/// How a session runs.
+#[derive(Debug, Clone)]
+pub struct ChatOptions {
+    /// Who is talking when no camera says (the person memory keys on it).
+    pub user: String,
+    /// Experiment mode: the state stays hidden, `GUESS <emotion>` is taken, trials go to this
+    /// log.
+    pub experiment: Option<PathBuf>,
+    /// Write each turn's motion (adverb CSV) here, and a figure of the last one at the end.
+    pub record: Option<PathBuf>,
+    /// Start with the state line hidden (`SHOW STATE` shows it).
+    pub hide_state: bool,
+}
+
+impl Default for ChatOptions {
+    fn default() -> Self {
+        ChatOptions {
+            user: "guest".into(),
+            experiment: None,
+            record: None,
+            hide_state: false,
+        }
+    }
+}
+
+/// What one turn did.
+#[derive(Debug, Clone)]
+pub struct Turn {
+    /// The chatbot's answer, to print and speak.
+    pub reply: Option<String>,
+    /// What the rules decided (`None` for a `GUESS`).
+    pub response: Option<Response>,
+    /// The motion handed to the performer: its cue id and name.
+    pub cue: Option<(u64, String)>,
+    /// The state line (emotion, intensity, bpm, physical state, motion, chain), unless hidden.
+    pub state_line: Option<String>,
+    /// Problems and notices, one line each.
+    pub notes: Vec<String>,
+    /// The user asked to end the session.
+    pub quit: bool,
+    /// When the input arrived (the start of the text-to-motion latency).
+    pub received: Instant,
+}
+
+impl Turn {
+    fn new(received: Instant) -> Turn {
+        Turn {
+            reply: None,
+            response: None,
+            cue: None,
+            state_line: None,
+            notes: Vec::new(),
+            quit: false,
+            received,
+        }
+    }
+}
+
+/// One person's session with the robot.
+pub struct Chat<'e> {
+    effects: &'e Effects,
+    robot: RobotProfile,
+    bot: Bot,
+    dialogue: Session,
+    mind: Mind,
+    memory: Option<Memory>,
+    person: Person,
+    /// The person memory's id of the interaction under way.
+    interaction: Option<i64>,
+    performer: Performer,
+    show_state: bool,
+    log: Option<TrialLog>,
+    /// The last motion shown in experiment mode, waiting for its guess.
+    trial: Option<Trial>,
+    guess: Regex,
+    record: Option<PathBuf>,
+    last_motion: Option<Motion>,
+    turns: usize,
+    next_cue: u64,
+}
+
+/// The lines a performer event is worth telling the user; the routine ones (started, finished)
+/// are silent.
+pub fn describe(event: &Event) -> Option<String> {
+    match event {
+        Event::Skipped { why, .. } => Some(format!("motion not played: {why}")),
+        Event::Lost(why) => Some(format!(
+            "serial line lost ({why}); continuing without motion until the port is back"
+        )),
+        Event::Reconnected(port) => Some(format!("the robot is back on {port}")),
+        Event::Started { .. } | Event::Finished { .. } => None,
+    }
+}
+
+impl<'e> Chat<'e> {
+    /// A session of `bot` and `rules` driving `performer`'s robot, remembering people in
+    /// `memory` (if any). The person's last interaction and dialogue predicates are read now.
+    pub fn new(
+        effects: &'e Effects,
+        robot: RobotProfile,
+        bot: Bot,
+        rules: Rules,
+        performer: Performer,
+        memory: Option<Memory>,
+        options: ChatOptions,
+    ) -> (Chat<'e>, Vec<String>) {
+        let mut chat = Chat {
+            effects,
+            robot,
+            bot,
+            dialogue: Session::new(&options.user),
+            mind: Mind::new(rules),
+            memory,
+            person: Person {
+                name: options.user.clone(),
+                last: None,
+            },
+            interaction: None,
+            performer,
+            show_state: options.experiment.is_none() && !options.hide_state,
+            log: options.experiment.as_deref().map(TrialLog::new),
+            trial: None,
+            guess: Regex::new(r"(?i)^\s*guess\s+(\w+)\s*$").expect("a valid pattern"),
+            record: options.record,
+            last_motion: None,
+            turns: 0,
+            next_cue: 0,
+        };
+        let mut notes = Vec::new();
+        chat.meet(&options.user, &mut notes);
+        if let Some(dir) = &chat.record
+            && let Err(e) = std::fs::create_dir_all(dir)
+        {
+            notes.push(format!("--record {}: {e}", dir.display()));
+            chat.record = None;
+        }
+        (chat, notes)
+    }
+
+    /// The performer (for its events and the simulator).
+    pub fn performer(&mut self) -> &mut Performer {
+        &mut self.performer
+    }
+
+    /// Who the robot is talking to.
+    pub fn person(&self) -> &str {
+        &self.person.name
+    }
+
+    /// Takes `name` as the person present: their last state and dialogue predicates from memory.
+    fn meet(&mut self, name: &str, notes: &mut Vec<String>) {
+        self.person = Person {
+            name: name.into(),
+            last: None,
+        };
+        self.dialogue = Session::new(name);
+        let Some(memory) = &self.memory else { return };
+        match memory.last_interaction(name) {
+            Ok(last) => self.person.last = last.map(|i| i.state),
+            Err(e) => notes.push(format!("person memory: {e}")),
+        }
+        match memory.predicates(name) {
+            Ok(p) => self.dialogue.predicates.extend(p),
+            Err(e) => notes.push(format!("person memory: {e}")),
+        }
+    }
+
+    /// A person the camera recognised: when no interaction is under way, the robot will greet
+    /// them as someone it remembers.
+    pub fn recognised(&mut self, name: &str) -> Vec<String> {
+        let mut notes = Vec::new();
+        if self.person.name != name && self.interaction.is_none() {
+            self.meet(name, &mut notes);
+            notes.push(format!("recognised {name}"));
+        }
+        notes
+    }
+
+    /// Faces seen by the camera: `count` where there were none starts the interaction (the
+    /// robot greets), none left ends it.
+    pub fn faces(&mut self, count: usize) -> Turn {
+        let mut turn = Turn::new(Instant::now());
+        let input = Input {
+            faces: Some(count),
+            person: Some(self.person.clone()),
+            ..Input::default()
+        };
+        if count > 0 && self.interaction.is_none() {
+            let name = self.person.name.clone();
+            self.person.last = self
+                .memory
+                .as_ref()
+                .and_then(|m| m.last_interaction(&name).ok().flatten())
+                .map(|i| i.state);
+        }
+        let r = self.mind.turn(&input);
+        self.respond(&mut turn, None, false, r);
+        turn
+    }
+
+    /// What the user said.
+    pub fn say(&mut self, text: &str) -> Turn {
+        let mut turn = Turn::new(Instant::now());
+        let text = text.trim();
+        if self.log.is_some()
+            && let Some(g) = self.guess.captures(text)
+        {
+            self.take_guess(&g[1], &mut turn);
+            return turn;
+        }
+        // A reserved command is for the robot, not the chatbot.
+        let command = self.mind.rules().commands.matches(text);
+        let reply = if command {
+            None
+        } else {
+            let reply = self.bot.respond(&mut self.dialogue, text);
+            turn.notes.extend(
+                self.bot
+                    .warnings
+                    .drain(..)
+                    .map(|w| format!("dialogue: {w}")),
+            );
+            Some(reply)
+        };
+        let input = Input {
+            sentence: Some(text.into()),
+            reply,
+            faces: None,
+            person: Some(self.person.clone()),
+        };
+        let r = self.mind.turn(&input);
+        self.respond(&mut turn, Some(text), command, r);
+        turn
+    }
+
+    /// Acts on the rules' response: session commands, memory, the motion, the state line.
+    fn respond(&mut self, turn: &mut Turn, text: Option<&str>, command: bool, r: Response) {
+        self.turns += 1;
+        match r.command {
+            Some(Command::ShowState) if self.log.is_some() => turn
+                .notes
+                .push("the state stays hidden in experiment mode".into()),
+            Some(Command::ShowState) => self.show_state = true,
+            Some(Command::HideState) => self.show_state = false,
+            Some(Command::Quit) => turn.quit = true,
+            None => {}
+        }
+        // The motion first: the robot should move as soon as it can; the memory can wait.
+        if let Some(name) = &r.motion {
+            self.perform(turn, name, &r);
+        }
+        if command {
+            // What the command did, or why it could not.
+            turn.notes.extend(r.fired.iter().cloned());
+        } else {
+            self.remember(text, &r, &mut turn.notes);
+        }
+        if self.show_state && !turn.quit {
+            turn.state_line = Some(self.state_line(&r));
+        }
+        turn.reply = r.reply.clone().filter(|s| !s.is_empty());
+        turn.response = Some(r);
+    }
+
+    /// Writes the turn to the person memory (starting the interaction on its first turn).
+    fn remember(&mut self, text: Option<&str>, r: &Response, notes: &mut Vec<String>) {
+        let Some(memory) = &mut self.memory else {
+            return;
+        };
+        let mut errors = Vec::new();
+        if self.interaction.is_none() && self.mind.interacting() {
+            match memory.begin(&self.person.name, &r.state) {
+                Ok(id) => self.interaction = Some(id),
+                Err(e) => errors.push(e),
+            }
+        }
+        if let Some(id) = self.interaction {
+            let record = TurnRecord {
+                input: text,
+                reply: r.reply.as_deref(),
+                keywords: r.keywords.clone(),
+            };
+            if let Err(e) = memory.record_turn(id, &record, &r.state) {
+                errors.push(e);
+            }
+            if r.ended {
+                errors.extend(self.close_interaction().err());
+            }
+        }
+        notes.extend(errors.into_iter().map(|e| format!("person memory: {e}")));
+    }
+
+    /// Ends the interaction under way in the memory, keeping the dialogue's predicates.
+    fn close_interaction(&mut self) -> Result<(), adverb_cognition::MemoryError> {
+        let (Some(memory), Some(id)) = (&mut self.memory, self.interaction.take()) else {
+            return Ok(());
+        };
+        memory.end(id, self.mind.state())?;
+        for (k, v) in &self.dialogue.predicates {
+            memory.set_predicate(&self.person.name, k, v)?;
+        }
+        Ok(())
+    }
+
+    /// Runs motion `name` through the response's chain and cues it.
+    fn perform(&mut self, turn: &mut Turn, name: &str, r: &Response) {
+        let mut motion = match adverb_core::formats::basic_motion(name) {
+            Ok(m) => m,
+            Err(e) => {
+                turn.notes.push(format!("motion not played: {e}"));
+                return;
+            }
+        };
+        let stages = r.chain.iter().map(|s| (s.effect.as_str(), &s.params, None));
+        let chain = match Chain::from_values(stages, &self.mind.rules().path, self.effects) {
+            Ok(c) => c,
+            Err(e) => {
+                turn.notes.push(format!("motion not played: {e}"));
+                return;
+            }
+        };
+        // A posture shows on the whole body, not only on the joints the motion moves.
+        for (_, posture) in chain.stages.iter().flat_map(|s| &s.postures) {
+            posture.widen(&mut motion, &self.robot);
+        }
+        let run = chain.run(self.effects, motion, Some(&self.robot));
+        for f in &run.failures {
+            turn.notes.push(format!("{f}; stage skipped"));
+        }
+        if let Some(dir) = &self.record {
+            let path = dir.join(format!("turn-{:03}-{name}.csv", self.turns));
+            if let Err(e) = std::fs::write(&path, adverb_core::formats::csv::write(&run.motion)) {
+                turn.notes.push(format!("{}: {e}", path.display()));
+            }
+        }
+        self.next_cue += 1;
+        let id = self.next_cue;
+        self.last_motion = Some(run.motion.clone());
+        self.performer.cue(Cue {
+            id,
+            motion: run.motion,
+            interruptible: r.flow == Flow::Free,
+            speed: None,
+        });
+        turn.cue = Some((id, name.to_string()));
+        if let Some(log) = &self.log {
+            if let Some(t) = self.trial.take()
+                && let Err(e) = log.append(&t)
+            {
+                turn.notes.push(format!("experiment log: {e}"));
+            }
+            self.trial = Some(Trial {
+                time_s: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0.0, |d| d.as_secs_f64()),
+                person: self.person.name.clone(),
+                turn: self.turns,
+                emotion: r.state.mood.emotion.clone(),
+                intensity: r.state.mood.intensity,
+                region: r.region.clone(),
+                physical: r.state.physical.clone(),
+                motion: name.into(),
+                chain: chain_text(&r.chain, " | "),
+                guess: None,
+            });
+        }
+    }
+
+    /// Records the observer's guess for the last motion shown.
+    fn take_guess(&mut self, word: &str, turn: &mut Turn) {
+        let word = word.to_lowercase();
+        let rules = self.mind.rules();
+        let emotion = rules
+            .emotions
+            .iter()
+            .find(|e| e.name == word || e.regions.contains(&word))
+            .map(|e| e.name.clone())
+            .or_else(|| (word == rules.calm_name).then(|| word.clone()));
+        let Some(emotion) = emotion else {
+            let known: Vec<&str> = rules.emotions.iter().map(|e| e.name.as_str()).collect();
+            turn.notes.push(format!(
+                "`{word}` is no emotion of the rules (guess one of: {}, or a region name)",
+                known.join(", ")
+            ));
+            return;
+        };
+        match &mut self.trial {
+            None => turn.notes.push("no motion to guess yet".into()),
+            Some(t) => {
+                if t.guess.is_some() {
+                    turn.notes.push("guess changed".into());
+                }
+                t.guess = Some(emotion.clone());
+                turn.notes.push(format!("guess recorded: {emotion}"));
+            }
+        }
+    }
+
+    fn state_line(&self, r: &Response) -> String {
+        let m = &r.state.mood;
+        let motion = match &r.motion {
+            Some(name) => format!("{name} ({} flow)", r.flow),
+            None => "no motion".into(),
+        };
+        let mut line = format!(
+            "[{} {} ({}) · {} · {:.0} bpm · {motion}",
+            m.emotion, m.intensity, r.region, r.state.physical, r.bpm
+        );
+        if r.motion.is_some() && !r.chain.is_empty() {
+            line.push_str(" · ");
+            line.push_str(&chain_text(&r.chain, " → "));
+        }
+        line.push(']');
+        line
+    }
+
+    /// Ends the session: the last trial is logged, the interaction closed in the memory (with the
+    /// dialogue's predicates), the robot sent home, and, with `record`, a figure of the last
+    /// motion drawn. Returns the notes and the simulator's summary.
+    pub fn close(mut self) -> (Vec<String>, Option<String>) {
+        let mut notes = Vec::new();
+        if let (Some(log), Some(t)) = (&self.log, self.trial.take())
+            && let Err(e) = log.append(&t)
+        {
+            notes.push(format!("experiment log: {e}"));
+        }
+        if let Err(e) = self.close_interaction() {
+            notes.push(format!("person memory: {e}"));
+        }
+        if let (Some(dir), Some(m)) = (&self.record, &self.last_motion) {
+            let path = dir.join("last-motion.svg");
+            let frames = adverb_core::figure::spread(m.frames(), 6);
+            match adverb_core::figure::figure(m, &self.robot, &frames, &path) {
+                Ok(()) => notes.push(format!("wrote {}", path.display())),
+                Err(e) => notes.push(e.to_string()),
+            }
+        }
+        let (events, summary) = self.performer.finish(4);
+        notes.extend(events.iter().filter_map(describe));
+        (notes, summary)
+    }
+}
+
+/// A chain as its `--effect` stages joined by `sep`.
+pub fn chain_text(chain: &[StagePlan], sep: &str) -> String {
+    chain
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(sep)
+}

@@ -1,0 +1,467 @@
+//! `adverb chat`: the interactive robot at a prompt (or fed by a pipe), and `adverb experiment
+//! report`.
+
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+
+use adverb_chat::{Chat, ChatOptions, Turn, describe, experiment};
+use adverb_cognition::{Memory, Rules, default_data_dir};
+use adverb_core::effects::Effects;
+use adverb_core::robot::RobotProfile;
+use adverb_dialogue::{Backend, Speaker};
+use adverb_robot::driver::DriverOptions;
+use adverb_robot::performer::{Performer, RobotPort};
+
+use super::aiml::BotArgs;
+use super::robot::{STOP, SimArgs, catch_ctrl_c};
+
+/// The `chat` command's arguments.
+#[derive(Args)]
+pub struct ChatArgs {
+    /// The robot's serial device (reopened when it comes back after a loss) [default: the
+    /// KHR-1 simulator in this process].
+    #[arg(long, value_name = "DEV", conflicts_with = "sim")]
+    pub port: Option<String>,
+    /// Use the in-process KHR-1 simulator (the default).
+    #[arg(long)]
+    pub sim: bool,
+    /// How long to wait for a board's reply, milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 30)]
+    pub timeout_ms: u64,
+    #[command(flatten)]
+    pub simulator: SimArgs,
+    #[command(flatten)]
+    pub bot: BotArgs,
+    /// The interaction rules: a bundled name (`default`) or a rules .toml file.
+    #[arg(long, default_value = "default")]
+    pub rules: String,
+    /// The robot profile.
+    #[arg(long, default_value = "khr1")]
+    pub robot: String,
+    /// The person memory folder (its memory.sqlite; enrolled faces in DIR/faces)
+    /// [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// Who is typing, when no camera says.
+    #[arg(long, value_name = "NAME", default_value = "guest")]
+    pub user: String,
+    /// Speak the replies.
+    #[arg(long, default_value = "none", value_parser = super::choice(&Backend::ALL, Backend::name, Backend::summary))]
+    pub speak: Backend,
+    /// Start with the state line hidden (SHOW STATE shows it).
+    #[arg(long)]
+    pub hide_state: bool,
+    /// Read the next piped line while the motion still plays (by default a piped session lets
+    /// each motion finish first, as a person waiting for the robot would; a terminal never
+    /// waits).
+    #[arg(long)]
+    pub no_wait: bool,
+    /// Write the simulator's frame log, each turn's motion (CSV) and a figure of the last
+    /// motion (SVG) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub record: Option<PathBuf>,
+    /// Experiment mode: the state is hidden, the observer types GUESS <emotion> after a motion,
+    /// and every trial is appended to --log.
+    #[arg(long, requires = "trial_log")]
+    pub experiment: bool,
+    /// The experiment's trial log (CSV), appended to.
+    #[arg(
+        long = "log",
+        id = "trial_log",
+        value_name = "FILE",
+        requires = "experiment"
+    )]
+    pub trial_log: Option<PathBuf>,
+    #[cfg(feature = "vision")]
+    #[command(flatten)]
+    pub camera: CameraArgs,
+}
+
+/// Where the robot's eyes look (the `vision` feature).
+#[cfg(feature = "vision")]
+#[derive(Args, Clone)]
+pub struct CameraArgs {
+    /// A camera index.
+    #[arg(long, conflicts_with_all = ["video", "faces"])]
+    pub camera: Option<i32>,
+    /// A video file or image sequence, played at --fps.
+    #[arg(long, conflicts_with = "faces")]
+    pub video: Option<PathBuf>,
+    /// A folder of images in name order, played at --fps.
+    #[arg(long, value_name = "DIR")]
+    pub faces: Option<PathBuf>,
+    /// Frames a second to take from a video or folder (a camera paces itself).
+    #[arg(long, default_value_t = 10.0)]
+    pub fps: f64,
+    /// The Haar cascade [default: $ADVERB_CASCADE, else Debian's opencv-data frontal face].
+    #[arg(long, value_name = "XML")]
+    pub cascade: Option<PathBuf>,
+}
+
+/// `adverb experiment …`
+#[derive(Subcommand)]
+pub enum ExperimentCommand {
+    /// The success rate of a trial log, overall and per emotion, against the thesis's 75 %.
+    Report {
+        /// A log written by `adverb chat --experiment --log FILE`.
+        log: PathBuf,
+    },
+}
+
+/// Runs `adverb experiment …`.
+pub fn experiment(command: &ExperimentCommand) -> Result<()> {
+    let ExperimentCommand::Report { log } = command;
+    let trials = experiment::read(log)?;
+    if trials.is_empty() {
+        bail!("{}: no trials", log.display());
+    }
+    println!("{}", experiment::report(&trials));
+    Ok(())
+}
+
+/// What the session loop waits on.
+enum Input {
+    Line(String),
+    End,
+    /// The line editor's printer, for lines that arrive while it shows a prompt.
+    Printer(Box<dyn rustyline::ExternalPrinter + Send>),
+    #[cfg(feature = "vision")]
+    Faces(adverb_vision::FaceEvent),
+    #[cfg(feature = "vision")]
+    Camera(String),
+}
+
+/// Reads lines on a thread: with history and editing on a terminal (prompting only after the
+/// previous turn's output, which `ack` signals), plain lines from a pipe.
+fn read_lines(tx: Sender<Input>, ack: Receiver<()>, terminal: bool) {
+    if terminal {
+        let Ok(mut editor) = rustyline::DefaultEditor::new() else {
+            let _ = tx.send(Input::End);
+            return;
+        };
+        if let Ok(printer) = editor.create_external_printer() {
+            let _ = tx.send(Input::Printer(Box::new(printer)));
+        }
+        loop {
+            match editor.readline("you> ") {
+                Ok(line) => {
+                    let _ = editor.add_history_entry(line.as_str());
+                    if tx.send(Input::Line(line)).is_err() || ack.recv().is_err() {
+                        return;
+                    }
+                }
+                // Ctrl-C, Ctrl-D, or a read error: the session ends.
+                Err(_) => {
+                    let _ = tx.send(Input::End);
+                    return;
+                }
+            }
+        }
+    }
+    for line in std::io::stdin().lock().lines() {
+        let Ok(line) = line else { break };
+        if tx.send(Input::Line(line)).is_err() || ack.recv().is_err() {
+            return;
+        }
+    }
+    let _ = tx.send(Input::End);
+}
+
+/// Speaks replies one after another on a thread, so the next input is read meanwhile.
+fn speaker(backend: Backend) -> Option<Sender<String>> {
+    if matches!(backend, Backend::None) {
+        return None;
+    }
+    let (tx, rx) = mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        let speaker = Speaker::new(backend);
+        for text in rx {
+            if let Err(e) = speaker.say(&text) {
+                eprintln!("note: speech: {e}");
+            }
+        }
+    });
+    Some(tx)
+}
+
+/// Where the session's lines go: stdout, or through the line editor while it shows a prompt, so
+/// a camera event or a lost serial line does not overwrite what is being typed.
+#[derive(Default)]
+struct Screen {
+    printer: Option<Box<dyn rustyline::ExternalPrinter + Send>>,
+}
+
+impl Screen {
+    fn show(&mut self, lines: Vec<String>) {
+        if lines.is_empty() {
+            return;
+        }
+        let text = lines.join("\n") + "\n";
+        if let Some(p) = &mut self.printer
+            && p.print(text.clone()).is_ok()
+        {
+            return;
+        }
+        print!("{text}");
+    }
+
+    fn turn(&mut self, turn: &Turn, name: &str) {
+        let mut lines = Vec::new();
+        if let Some(reply) = &turn.reply {
+            lines.push(format!("{name}: {reply}"));
+        }
+        if let Some(line) = &turn.state_line {
+            lines.push(format!("  {line}"));
+        }
+        lines.extend(turn.notes.iter().map(|n| format!("  note: {n}")));
+        self.show(lines);
+    }
+
+    fn notes(&mut self, notes: impl IntoIterator<Item = String>) {
+        self.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
+    }
+}
+
+/// Runs `adverb chat`.
+pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
+    let robot = RobotProfile::resolve(&args.robot)?;
+    let rules = Rules::resolve(&args.rules)?;
+    rules.check_effects(effects)?;
+    let rules_path = rules.path.clone();
+    let bot = args.bot.load()?;
+    let name = match bot.property("name") {
+        "" => "robot".to_string(),
+        n => n.to_string(),
+    };
+
+    let data = args.data.clone().unwrap_or_else(default_data_dir);
+    std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
+    let memory_file = data.join("memory.sqlite");
+    let memory = Memory::open(&memory_file)?;
+
+    let port = match &args.port {
+        Some(dev) => RobotPort::Device(dev.clone()),
+        None => {
+            let mut config = args.simulator.config(&robot)?;
+            if config.log.is_none()
+                && let Some(dir) = &args.record
+            {
+                std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+                config.log = Some(dir.join("sim-log.csv"));
+            }
+            RobotPort::Sim(config)
+        }
+    };
+    let simulated = matches!(port, RobotPort::Sim(_));
+    let options = DriverOptions {
+        timeout: Duration::from_millis(args.timeout_ms),
+        ..DriverOptions::default()
+    };
+    let performer = Performer::start(port, &robot, options).context("connecting to the robot")?;
+    eprintln!(
+        "adverb chat: {name} ({} categories), rules {}, {} on {}, memory {}",
+        bot.size(),
+        rules_path.display(),
+        if simulated {
+            format!("{} simulator", robot.name)
+        } else {
+            robot.name.clone()
+        },
+        performer.port(),
+        memory_file.display()
+    );
+    eprintln!(
+        "type QUIT (or end the input) to finish; SHOW STATE, HIDE STATE, SET MOOD TIRED, PLAY <motion> work at any time"
+    );
+
+    let options = ChatOptions {
+        user: args.user.clone(),
+        experiment: args.trial_log.clone().filter(|_| args.experiment),
+        record: args.record.clone(),
+        hide_state: args.hide_state,
+    };
+    let (mut chat, notes) = Chat::new(effects, robot, bot, rules, performer, Some(memory), options);
+    let mut screen = Screen::default();
+    screen.notes(notes);
+
+    catch_ctrl_c();
+    let terminal = std::io::stdin().is_terminal();
+    let wait = !terminal && !args.no_wait;
+    let (tx, rx) = mpsc::channel();
+    let (ack_tx, ack_rx) = mpsc::channel();
+    #[cfg(feature = "vision")]
+    watch(&args.camera, &data, tx.clone());
+    std::thread::spawn(move || read_lines(tx, ack_rx, terminal));
+    let voice = speaker(args.speak);
+
+    let mut interrupted = false;
+    loop {
+        screen.notes(chat.performer().events().iter().filter_map(describe));
+        if STOP.load(Ordering::Relaxed) {
+            interrupted = true;
+            break;
+        }
+        let input = match rx.recv_timeout(Duration::from_millis(50)) {
+            Ok(i) => i,
+            Err(mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        };
+        let turn = match input {
+            Input::End => break,
+            Input::Printer(p) => {
+                screen.printer = Some(p);
+                continue;
+            }
+            Input::Line(line) => {
+                if !terminal {
+                    screen.show(vec![format!("> {line}")]);
+                }
+                if line.trim().is_empty() {
+                    let _ = ack_tx.send(());
+                    continue;
+                }
+                chat.say(&line)
+            }
+            #[cfg(feature = "vision")]
+            Input::Camera(message) => {
+                screen.notes([format!("camera: {message}")]);
+                continue;
+            }
+            #[cfg(feature = "vision")]
+            Input::Faces(event) => {
+                use adverb_vision::FaceEvent;
+                let count = match event {
+                    FaceEvent::Recognised(who) => {
+                        screen.notes(chat.recognised(&who));
+                        continue;
+                    }
+                    FaceEvent::Appeared(n) | FaceEvent::CountChanged { to: n, .. } => n,
+                    FaceEvent::Gone => 0,
+                };
+                screen.show(vec![format!("(camera: {event})")]);
+                let turn = chat.faces(count);
+                screen.turn(&turn, &name);
+                continue;
+            }
+        };
+        screen.turn(&turn, &name);
+        if let (Some(voice), Some(reply)) = (&voice, &turn.reply) {
+            let _ = voice.send(reply.clone());
+        }
+        if wait {
+            let events = chat.performer().wait_idle(&STOP);
+            screen.notes(events.iter().filter_map(describe));
+        }
+        std::io::stdout().flush()?;
+        if turn.quit {
+            break;
+        }
+        let _ = ack_tx.send(());
+    }
+    if !interrupted {
+        // The last motion plays out before the robot goes home.
+        let events = chat.performer().wait_idle(&STOP);
+        screen.notes(events.iter().filter_map(describe));
+    }
+    let person = chat.person().to_string();
+    let (notes, summary) = chat.close();
+    screen.notes(notes);
+    eprintln!("session with {person} saved in {}", memory_file.display());
+    if let Some(s) = summary {
+        eprintln!("simulator: {s}");
+    }
+    Ok(if interrupted {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Starts the camera thread: face events (a recognised person before the greeting it causes)
+/// into the session loop.
+#[cfg(feature = "vision")]
+fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
+    use super::faces::{DetectArgs, Method, RecogniseArgs};
+    use adverb_vision::{FaceEvent, Frames, Lbph, Outcome, Preparer, Source, Thresholds, Tracker};
+
+    let (source, paced) = match (&camera.camera, &camera.video, &camera.faces) {
+        (Some(i), _, _) => (Source::Camera(*i), false),
+        (_, Some(v), _) => (Source::Path(v.clone()), true),
+        (_, _, Some(d)) => (Source::Path(d.clone()), true),
+        _ => return,
+    };
+    let detect = DetectArgs {
+        cascade: camera.cascade.clone(),
+        scale_factor: 1.1,
+        min_neighbors: 5,
+        min_size: 30,
+        downscale: None,
+    };
+    let recognise = RecogniseArgs {
+        data: data.to_path_buf(),
+        method: Method::Pca,
+        components: 20,
+        face_threshold: Thresholds::default().face,
+        person_threshold: Thresholds::default().person,
+        lbph_threshold: Lbph::DEFAULT_THRESHOLD,
+    };
+    let period = Duration::from_secs_f64(1.0 / camera.fps.max(0.1));
+    std::thread::spawn(move || {
+        let fail = |e: anyhow::Error| {
+            let _ = tx.send(Input::Camera(format!("{e:#}; going on without it")));
+        };
+        let mut detector = match detect.detector(true) {
+            Ok(d) => d,
+            Err(e) => return fail(e),
+        };
+        // Nobody enrolled is fine: faces are still seen, just not named.
+        let recogniser = recognise.recogniser().ok();
+        let mut preparer = Preparer::new(detect.cascade.as_deref());
+        let frames = match Frames::open(&source) {
+            Ok(f) => f,
+            Err(e) => return fail(e.into()),
+        };
+        let mut tracker = Tracker::default();
+        for frame in frames {
+            let started = std::time::Instant::now();
+            let (_, image) = match frame {
+                Ok(f) => f,
+                Err(e) => return fail(e.into()),
+            };
+            let found = match detector.detect(&image) {
+                Ok(f) => f,
+                Err(e) => return fail(e.into()),
+            };
+            let person = match (&recogniser, found.first()) {
+                (Some(r), Some(&face)) => preparer
+                    .prepare(&image, face)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|crop| r.who(&crop))
+                    .ok()
+                    .and_then(|(o, _)| match o {
+                        Outcome::Known(name) => Some(name),
+                        _ => None,
+                    }),
+                _ => None,
+            };
+            let mut events = tracker.update(found.len(), person.as_deref());
+            // Who it is first, so the greeting is for them.
+            events.sort_by_key(|e| !matches!(e, FaceEvent::Recognised(_)));
+            for e in events {
+                if tx.send(Input::Faces(e)).is_err() {
+                    return;
+                }
+            }
+            if paced {
+                std::thread::sleep(period.saturating_sub(started.elapsed()));
+            }
+        }
+    });
+}

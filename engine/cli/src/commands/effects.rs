@@ -1,0 +1,121 @@
+//! Loading the effects (the options every command shares), `adverb effects` and `adverb golden`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use adverb_core::effects::{Effects, LoadOptions};
+use adverb_core::golden;
+use adverb_core::host::HostOptions;
+
+/// Where effects come from and how they run: options of every command.
+#[derive(Args)]
+pub struct EffectOptions {
+    /// Also load the effect specs (*.toml) in DIR, or the one spec file DIR names; a spec here
+    /// replaces a bundled one of the same id. Its `wasm` path is relative to the spec file.
+    #[arg(long, value_name = "DIR", global = true)]
+    specs: Vec<PathBuf>,
+    /// Where compiled plugins are cached [default: $ADVERB_CACHE_DIR, else ~/.cache/adverb].
+    #[arg(long, value_name = "DIR", global = true)]
+    cache_dir: Option<PathBuf>,
+    /// Compile plugins every time instead of using the cache.
+    #[arg(long, global = true)]
+    no_cache: bool,
+    /// The memory cap of each plugin call, in MiB.
+    #[arg(long, value_name = "MIB", default_value_t = 64, global = true)]
+    memory_mib: usize,
+}
+
+impl EffectOptions {
+    /// Loads the bundled effects and any `--specs`; a plugin that fails to load is a warning.
+    pub fn load(&self) -> Effects {
+        let cache_dir = if self.no_cache {
+            None
+        } else {
+            self.cache_dir
+                .clone()
+                .or_else(HostOptions::default_cache_dir)
+        };
+        let mut options = LoadOptions {
+            spec_dirs: self.specs.clone(),
+            ..LoadOptions::default()
+        };
+        options.host.cache_dir = cache_dir;
+        options.host.sandbox.memory_bytes = self.memory_mib << 20;
+        let started = Instant::now();
+        let (effects, errors) = Effects::load(&options);
+        for e in errors {
+            eprintln!("warning: effect not loaded: {e}");
+        }
+        let compiled = effects.plugins().iter().filter(|p| !p.was_cached()).count();
+        if compiled > 0 && options.host.cache_dir.is_some() {
+            eprintln!(
+                "compiled {compiled} plugin(s) in {:.1} s; later runs load them from the cache",
+                started.elapsed().as_secs_f64()
+            );
+        }
+        effects
+    }
+}
+
+/// `adverb effects`: every loaded effect with its parameters.
+pub fn list(effects: &Effects) {
+    for plugin in effects.plugins() {
+        let spec = plugin.spec();
+        println!("{} {} — {}", spec.id, plugin.version(), spec.name);
+        println!("    {}", spec.description);
+        if !spec.qualities.is_empty() {
+            println!("    serves: {}", spec.qualities.join(", "));
+        }
+        if spec.params.is_empty() {
+            println!("    no parameters");
+        }
+        for p in &spec.params {
+            let unit = if p.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
+            println!(
+                "    {:<14} {:<10} {:<24} default {}{unit}",
+                p.id,
+                p.kind.name(),
+                p.kind.range(),
+                p.kind.show(&p.default)
+            );
+            println!("    {:<14} {}", "", p.doc);
+        }
+        println!();
+    }
+}
+
+/// `adverb golden`: every case under `dir`, a PASS/FAIL line each; fails when any case fails.
+pub fn golden(dir: &Path, effects: &Effects) -> Result<ExitCode> {
+    if !dir.is_dir() {
+        bail!("{}: no such folder of golden cases", dir.display());
+    }
+    let summary = golden::run_all(effects, dir, |case| match &case.failure {
+        None => println!("PASS {}", case.name),
+        Some(report) => {
+            println!("FAIL {}", case.name);
+            for line in report.lines() {
+                println!("     {line}");
+            }
+        }
+    })?;
+    if summary.cases.is_empty() {
+        bail!(
+            "{}: no golden cases (folders with a chain.toml) found",
+            dir.display()
+        );
+    }
+    println!("{} passed, {} failed", summary.passed(), summary.failed());
+    Ok(if summary.failed() == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}

@@ -1,0 +1,159 @@
+//! `adverb explain`: runs sentences through the interaction rules and shows why the robot does
+//! what it does.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use adverb_cognition::{Input, Memory, Mind, Mood, Person, Response, Rules, State};
+use adverb_core::chain::Chain;
+use adverb_core::effects::Effects;
+
+/// The `explain` command's arguments.
+#[derive(Args)]
+pub struct ExplainArgs {
+    /// The sentences, one turn each, in order.
+    #[arg(required = true, value_name = "SENTENCE")]
+    pub sentences: Vec<String>,
+    /// The rules: a bundled name (`default`) or a path to a rules .toml file.
+    #[arg(long, default_value = "default")]
+    pub rules: String,
+    /// Start from this state: EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired.
+    #[arg(long, value_name = "STATE")]
+    pub state: Option<String>,
+    /// Treat the first sentence as the start of an interaction (rule 2 fires).
+    #[arg(long)]
+    pub new: bool,
+    /// The chatbot's reply to capture context from (for every turn).
+    #[arg(long, value_name = "TEXT")]
+    pub reply: Option<String>,
+    /// Who is talking; with --data, a person the robot remembers starts where they left off.
+    #[arg(long, value_name = "NAME")]
+    pub person: Option<String>,
+    /// The person memory folder (its `memory.sqlite`), read only by explain.
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+}
+
+fn parse_state(text: &str, rules: &Rules) -> Result<State> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let (emotion, intensity, physical) = match parts.as_slice() {
+        [e, i] => (*e, *i, rules.start_physical.as_str()),
+        [e, i, p] => (*e, *i, *p),
+        _ => bail!("--state {text}: write EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired"),
+    };
+    if rules.emotion(emotion).is_none() {
+        bail!(
+            "--state: no emotion `{emotion}` in {}",
+            rules.path.display()
+        );
+    }
+    if !rules.physical.contains_key(physical) {
+        bail!(
+            "--state: no physical state `{physical}` in {}",
+            rules.path.display()
+        );
+    }
+    let intensity: f64 = intensity
+        .parse()
+        .ok()
+        .filter(|i| (0.0..=1.0).contains(i))
+        .with_context(|| {
+            format!("--state: intensity `{intensity}` is not a number within 0..=1")
+        })?;
+    Ok(State {
+        mood: Mood {
+            emotion: emotion.into(),
+            intensity,
+        },
+        physical: physical.into(),
+    })
+}
+
+fn describe(mind: &Mind, state: &State) -> String {
+    format!(
+        "{} {} ({}), {}, {:.0} bpm",
+        state.mood.emotion,
+        state.mood.intensity,
+        mind.region(&state.mood),
+        state.physical,
+        mind.bpm(state.mood.intensity)
+    )
+}
+
+fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
+    println!("fired:");
+    for f in &r.fired {
+        println!("  - {f}");
+    }
+    if r.fired.is_empty() {
+        println!("  (nothing)");
+    }
+    println!("after: {}", describe(mind, &r.state));
+    if let Some(c) = &r.command {
+        println!("command: {c:?}");
+    }
+    match &r.motion {
+        Some(m) => println!("motion: {m} ({} flow)", r.flow),
+        None => println!("motion: none"),
+    }
+    if !r.chain.is_empty() {
+        // Built against the loaded effects, so a bad value is reported here, not at play time.
+        Chain::from_values(
+            r.chain.iter().map(|s| (s.effect.as_str(), &s.params, None)),
+            &mind.rules().path,
+            effects,
+        )?;
+        println!("chain:");
+        for s in &r.chain {
+            println!("  --effect {s}");
+        }
+    }
+    Ok(())
+}
+
+/// Runs `adverb explain`.
+pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
+    let rules = Rules::resolve(&args.rules)?;
+    rules.check_effects(effects)?;
+    println!("rules: {}", rules.path.display());
+    let mut mind = Mind::new(rules);
+    if let Some(s) = &args.state {
+        let state = parse_state(s, mind.rules())?;
+        mind.set_state(state);
+    }
+    mind.set_interacting(!args.new);
+    let last = match (&args.person, &args.data) {
+        (Some(name), Some(dir)) => {
+            let memory = Memory::open(&dir.join("memory.sqlite"))?;
+            memory.last_interaction(name)?.map(|i| i.state)
+        }
+        _ => None,
+    };
+    let person = args.person.as_ref().map(|name| Person {
+        name: name.clone(),
+        last,
+    });
+    for (i, sentence) in args.sentences.iter().enumerate() {
+        println!();
+        println!("turn {}: {sentence:?}", i + 1);
+        println!("before: {}", describe(&mind, mind.state()));
+        let input = Input {
+            sentence: Some(sentence.clone()),
+            reply: args.reply.clone(),
+            faces: None,
+            person: person.clone(),
+        };
+        let r = mind.turn(&input);
+        print_response(&mind, &r, effects)?;
+    }
+    if !mind.context().is_empty() {
+        println!();
+        println!("context:");
+        for (k, v) in mind.context() {
+            println!("  {k} = {v}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,292 @@
+//! `adverb faces`: detection, enrolment and recognition from the command line (the `vision`
+//! feature).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand, ValueEnum};
+
+use adverb_cognition::Memory;
+use adverb_vision::{
+    DetectParams, Detector, FaceSpace, Frames, Gallery, Lbph, Outcome, Preparer, Source,
+    Thresholds, Tracker, annotate,
+};
+
+/// Detection options shared by every `faces` command.
+#[derive(Args, Clone)]
+pub struct DetectArgs {
+    /// The Haar cascade [default: $ADVERB_CASCADE, else Debian's opencv-data frontal face].
+    #[arg(long, value_name = "XML", global = true)]
+    pub cascade: Option<PathBuf>,
+    /// How much the image shrinks per pyramid level.
+    #[arg(long, default_value_t = 1.1, global = true)]
+    pub scale_factor: f64,
+    /// How many overlapping detections a face needs.
+    #[arg(long, default_value_t = 5, global = true)]
+    pub min_neighbors: i32,
+    /// The smallest face, pixels.
+    #[arg(long, default_value_t = 30, global = true)]
+    pub min_size: i32,
+    /// Detect on frames shrunk by this factor (boxes scaled back) [default: 1 for detect, enroll
+    /// and who, so OpenCV's boxes are exact; 2 for watch, four times less work on live video].
+    #[arg(long, value_name = "K", global = true)]
+    pub downscale: Option<f64>,
+}
+
+impl DetectArgs {
+    pub fn detector(&self, live: bool) -> Result<Detector> {
+        let downscale = self.downscale.unwrap_or(if live { 2.0 } else { 1.0 });
+        if !(downscale.is_finite() && downscale >= 1.0) {
+            bail!("--downscale must be at least 1");
+        }
+        let params = DetectParams {
+            scale_factor: self.scale_factor,
+            min_neighbors: self.min_neighbors,
+            min_size: self.min_size,
+            downscale,
+        };
+        Ok(Detector::new(self.cascade.as_deref(), params)?)
+    }
+}
+
+/// The recogniser.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Method {
+    /// PCA eigenfaces with the thesis's four outcomes.
+    Pca,
+    /// OpenCV's local binary pattern histograms: known or unknown.
+    Lbph,
+}
+
+/// Recognition options.
+#[derive(Args, Clone)]
+pub struct RecogniseArgs {
+    /// The data folder: enrolled faces in DIR/faces, the person memory in DIR/memory.sqlite
+    /// [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+    #[arg(long, value_name = "DIR", default_value_os_t = adverb_cognition::default_data_dir(), hide_default_value = true)]
+    pub data: PathBuf,
+    /// The recogniser.
+    #[arg(long, value_enum, default_value = "pca")]
+    pub method: Method,
+    /// PCA: eigenfaces to keep.
+    #[arg(long, default_value_t = 20)]
+    pub components: usize,
+    /// PCA: above this distance from face space (RMS grey levels), not a face.
+    #[arg(long, default_value_t = Thresholds::default().face)]
+    pub face_threshold: f64,
+    /// PCA: above this distance to the nearest person (RMS grey levels), not them.
+    #[arg(long, default_value_t = Thresholds::default().person)]
+    pub person_threshold: f64,
+    /// LBPH: above this distance, not the nearest person.
+    #[arg(long, default_value_t = Lbph::DEFAULT_THRESHOLD)]
+    pub lbph_threshold: f64,
+}
+
+/// A trained recogniser.
+pub enum Recogniser {
+    Pca(FaceSpace, Thresholds),
+    Lbph(Lbph, f64),
+}
+
+impl RecogniseArgs {
+    pub fn recogniser(&self) -> Result<Recogniser> {
+        let faces = Gallery::new(&self.data.join("faces")).load()?;
+        Ok(match self.method {
+            Method::Pca => Recogniser::Pca(
+                FaceSpace::train(&faces, self.components)?,
+                Thresholds {
+                    face: self.face_threshold,
+                    person: self.person_threshold,
+                },
+            ),
+            Method::Lbph => Recogniser::Lbph(Lbph::train(&faces)?, self.lbph_threshold),
+        })
+    }
+}
+
+impl Recogniser {
+    /// The outcome and a note of the distances.
+    pub fn who(&self, crop: &adverb_vision::opencv::core::Mat) -> Result<(Outcome, String)> {
+        Ok(match self {
+            Recogniser::Pca(space, t) => {
+                let d = space.distances(crop)?;
+                let note = format!(
+                    "distance from face space {:.1}, to nearest ({}) {:.1}",
+                    d.from_face_space, d.nearest, d.to_nearest
+                );
+                (Outcome::from_distances(&d, *t), note)
+            }
+            Recogniser::Lbph(model, threshold) => {
+                let (name, distance) = model.predict(crop)?;
+                let outcome = if distance <= *threshold {
+                    Outcome::Known(name.clone())
+                } else {
+                    Outcome::Unknown
+                };
+                (
+                    outcome,
+                    format!("LBPH distance to nearest ({name}) {distance:.1}"),
+                )
+            }
+        })
+    }
+}
+
+/// `adverb faces …`
+#[derive(Subcommand)]
+pub enum FacesCommand {
+    /// Print one line per face, `x y w h`, largest first (per frame for a video or folder).
+    Detect {
+        /// An image, a video, an image sequence (`frames/%03d.png`) or a folder of images.
+        input: PathBuf,
+        /// Write the (first) image with the faces drawn on it.
+        #[arg(short, long, value_name = "PNG")]
+        output: Option<PathBuf>,
+    },
+    /// Enrol a person from photos (the largest face of each).
+    Enroll {
+        name: String,
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
+        /// The data folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+        #[arg(long, value_name = "DIR", default_value_os_t = adverb_cognition::default_data_dir(), hide_default_value = true)]
+        data: PathBuf,
+    },
+    /// Say who the largest face in a photo is.
+    Who {
+        image: PathBuf,
+        #[command(flatten)]
+        recognise: RecogniseArgs,
+    },
+    /// Print face events (appeared, gone, count changed, recognised) frame by frame.
+    Watch {
+        /// A camera index.
+        #[arg(long, conflicts_with_all = ["video", "faces"])]
+        camera: Option<i32>,
+        /// A video file or image sequence.
+        #[arg(long, conflicts_with = "faces")]
+        video: Option<PathBuf>,
+        /// A folder of images, in name order.
+        #[arg(long)]
+        faces: Option<PathBuf>,
+        /// Recognise the largest face (needs enrolled people in --data).
+        #[arg(long)]
+        recognise: bool,
+        #[command(flatten)]
+        options: RecogniseArgs,
+    },
+}
+
+/// Runs one `adverb faces` command.
+pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
+    let mut detector = detect.detector(matches!(command, FacesCommand::Watch { .. }))?;
+    let mut preparer = Preparer::new(detect.cascade.as_deref());
+    let mut prepare =
+        |image: &adverb_vision::opencv::core::Mat, face| preparer.prepare(image, face);
+    match command {
+        FacesCommand::Detect { input, output } => {
+            let frames: Vec<_> =
+                Frames::open(&Source::Path(input.clone()))?.collect::<Result<_, _>>()?;
+            let many = frames.len() > 1;
+            for (i, (label, mut image)) in frames.into_iter().enumerate() {
+                let found = detector.detect(&image)?;
+                if many {
+                    println!("# {label}");
+                }
+                for f in &found {
+                    println!("{f}");
+                }
+                if i == 0
+                    && let Some(out) = output
+                {
+                    annotate(&mut image, &found)?;
+                    write_png(out, &image)?;
+                }
+            }
+        }
+        FacesCommand::Enroll { name, images, data } => {
+            let gallery = Gallery::new(&data.join("faces"));
+            let mut crops = Vec::new();
+            for path in images {
+                let (_, image) = Frames::open(&Source::Path(path.clone()))?
+                    .next()
+                    .with_context(|| format!("{}: no image", path.display()))??;
+                let Some(&face) = detector.detect(&image)?.first() else {
+                    bail!("{}: no face found", path.display());
+                };
+                crops.push(prepare(&image, face)?);
+            }
+            let files = gallery.enrol(name, &crops)?;
+            std::fs::create_dir_all(data).with_context(|| data.display().to_string())?;
+            let mut memory = Memory::open(&data.join("memory.sqlite"))?;
+            memory.enrol(name, &gallery.dir().join(name).display().to_string())?;
+            println!(
+                "enrolled {name}: {} face(s) in {}",
+                files.len(),
+                gallery.dir().join(name).display()
+            );
+        }
+        FacesCommand::Who { image, recognise } => {
+            let recogniser = recognise.recogniser()?;
+            let (_, frame) = Frames::open(&Source::Path(image.clone()))?
+                .next()
+                .with_context(|| format!("{}: no image", image.display()))??;
+            let Some(&face) = detector.detect(&frame)?.first() else {
+                println!("no face");
+                return Ok(());
+            };
+            let (outcome, note) = recogniser.who(&prepare(&frame, face)?)?;
+            println!("{outcome}");
+            eprintln!("face {face}; {note}");
+        }
+        FacesCommand::Watch {
+            camera,
+            video,
+            faces,
+            recognise,
+            options,
+        } => {
+            let source = match (camera, video, faces) {
+                (Some(i), _, _) => Source::Camera(*i),
+                (_, Some(v), _) => Source::Path(v.clone()),
+                (_, _, Some(d)) => Source::Path(d.clone()),
+                _ => bail!("say where to watch: --camera N, --video FILE or --faces DIR"),
+            };
+            let recogniser = if *recognise {
+                Some(options.recogniser()?)
+            } else {
+                None
+            };
+            let mut tracker = Tracker::default();
+            for frame in Frames::open(&source)? {
+                let (label, image) = frame?;
+                let found = detector.detect(&image)?;
+                let person = match (&recogniser, found.first()) {
+                    (Some(r), Some(&face)) => match r.who(&prepare(&image, face)?)?.0 {
+                        Outcome::Known(name) => Some(name),
+                        _ => None,
+                    },
+                    _ => None,
+                };
+                for event in tracker.update(found.len(), person.as_deref()) {
+                    println!("{label}: {event}");
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn write_png(path: &Path, image: &adverb_vision::opencv::core::Mat) -> Result<()> {
+    let ok = adverb_vision::opencv::imgcodecs::imwrite(
+        path.display().to_string(),
+        image,
+        &adverb_vision::opencv::core::Vector::new(),
+    )
+    .with_context(|| path.display().to_string())?;
+    if !ok {
+        bail!("{}: could not write the image", path.display());
+    }
+    println!("wrote {}", path.display());
+    Ok(())
+}

@@ -1,0 +1,215 @@
+//! The commands that run one chain over one motion file: `apply`, `plot`, `figure` and `play`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::builder::ArgAction;
+use clap::{Arg, ArgMatches, Args, FromArgMatches};
+
+use adverb_core::chain::{Chain, ChainRun};
+use adverb_core::effects::Effects;
+use adverb_core::formats::{self, Format, bvh};
+use adverb_core::robot::RobotProfile;
+use adverb_core::{figure, plot};
+
+use super::robot::PortArgs;
+
+/// A motion file and the chain to run over it.
+#[derive(Args)]
+pub struct RunArgs {
+    /// The input motion.
+    input: PathBuf,
+    /// The input format [default: from the extension; .csv is adverb CSV].
+    #[arg(long, value_name = "FORMAT", value_parser = super::choice(&Format::ALL, Format::name, Format::summary))]
+    from: Option<Format>,
+    /// The robot profile: a bundled name or a path to a .toml profile. Its joint limits clamp the
+    /// result; H2H and .scr files are read through its channel map.
+    #[arg(long, default_value = "khr1")]
+    robot: String,
+    /// A chain file of [[stage]] tables; its stages run before any --effect.
+    #[arg(long, value_name = "FILE")]
+    chain: Option<PathBuf>,
+    #[command(flatten)]
+    effects: EffectStages,
+}
+
+/// The `--effect ID KEY=VALUE…` stages, one per occurrence. clap's derive would flatten every
+/// occurrence's words into one list and lose where each stage starts, so this type reads the
+/// occurrences itself.
+#[derive(Debug, Clone, Default)]
+struct EffectStages(Vec<Vec<String>>);
+
+impl FromArgMatches for EffectStages {
+    fn from_arg_matches(matches: &ArgMatches) -> Result<Self, clap::Error> {
+        let stages = matches
+            .get_occurrences::<String>("effect")
+            .map(|groups| groups.map(|words| words.cloned().collect()).collect())
+            .unwrap_or_default();
+        Ok(EffectStages(stages))
+    }
+
+    fn update_from_arg_matches(&mut self, matches: &ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(matches)?;
+        Ok(())
+    }
+}
+
+impl Args for EffectStages {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        cmd.arg(
+            Arg::new("effect")
+                .long("effect")
+                .num_args(1..)
+                .value_names(["ID", "KEY=VALUE"])
+                .action(ArgAction::Append)
+                .help(
+                    "An effect stage: its id, then key=value params (lists comma-separated: \
+                     gains=1,1.5). Repeat for more stages; they run in order",
+                ),
+        )
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+impl RunArgs {
+    /// Reads the input and its robot profile, runs the chain (file stages, then `--effect`
+    /// stages) and reports skipped stages and clamps on stderr.
+    fn run(&self, effects: &Effects) -> Result<(formats::Loaded, ChainRun, RobotProfile)> {
+        let robot = RobotProfile::resolve(&self.robot)?;
+        let format = match self.from {
+            Some(f) => f,
+            None => Format::from_path(&self.input).with_context(|| {
+                format!(
+                    "{}: say the input format with --from (csv, h2h, scr, bvh)",
+                    self.input.display()
+                )
+            })?,
+        };
+        let loaded = formats::read(&self.input, format, &robot)?;
+        let mut chain = match &self.chain {
+            Some(path) => Chain::load(path, effects)?,
+            None => Chain::default(),
+        };
+        for words in &self.effects.0 {
+            chain.stages.push(Chain::stage_from_args(words, effects)?);
+        }
+        let result = chain.run(effects, loaded.motion.clone(), Some(&robot));
+        for failure in &result.failures {
+            eprintln!("warning: {failure}; stage skipped");
+        }
+        if result.clamped.total() > 0 {
+            eprintln!("note: {}", result.clamped);
+        }
+        Ok((loaded, result, robot))
+    }
+}
+
+/// 0, or 2 when a stage failed and was skipped (the result was still written).
+fn status(result: &ChainRun) -> ExitCode {
+    if result.failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    }
+}
+
+/// `adverb apply`: the chain's result written in the output's format.
+pub fn apply(
+    run: &RunArgs,
+    output: &Path,
+    to: Option<Format>,
+    skeleton: Option<&Path>,
+    effects: &Effects,
+) -> Result<ExitCode> {
+    let (loaded, result, robot) = run.run(effects)?;
+    let format = match to {
+        Some(f) => f,
+        None => Format::from_path(output).with_context(|| {
+            format!(
+                "{}: say the output format with --to (csv, h2h, scr, bvh)",
+                output.display()
+            )
+        })?,
+    };
+    let skeleton = match skeleton {
+        Some(path) => Some(
+            formats::read(path, Format::Bvh, &robot)?
+                .skeleton
+                .expect("a BVH read has a skeleton"),
+        ),
+        None => loaded.skeleton,
+    };
+    let text = match format {
+        Format::Csv => formats::csv::write(&result.motion),
+        Format::H2h => formats::h2h::write(&result.motion, &robot, output)?,
+        Format::Scr => formats::scr::write(&result.motion, &robot, 0, output)?,
+        Format::Bvh => {
+            let Some(skeleton) = skeleton else {
+                bail!(
+                    "{}: BVH output needs a hierarchy: read a BVH, or give --skeleton FILE.bvh",
+                    output.display()
+                );
+            };
+            bvh::write(&skeleton, &result.motion, output)?
+        }
+    };
+    std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
+    eprintln!(
+        "wrote {} ({} channels, {} frames @ {} Hz)",
+        output.display(),
+        result.motion.channels.len(),
+        result.motion.frames(),
+        result.motion.rate_hz
+    );
+    Ok(status(&result))
+}
+
+/// `adverb plot`: before and after, one panel per channel.
+pub fn plot(
+    run: &RunArgs,
+    channels: Option<&[String]>,
+    output: &Path,
+    effects: &Effects,
+) -> Result<ExitCode> {
+    let (loaded, result, _) = run.run(effects)?;
+    plot::plot(&loaded.motion, &result.motion, channels, output)?;
+    eprintln!("wrote {}", output.display());
+    Ok(status(&result))
+}
+
+/// `adverb figure`: stick figures of the result at some frames.
+pub fn figure(
+    run: &RunArgs,
+    frames: Option<&[usize]>,
+    output: &Path,
+    effects: &Effects,
+) -> Result<ExitCode> {
+    let (_, result, robot) = run.run(effects)?;
+    let frames = match frames {
+        Some(frames) => frames.to_vec(),
+        None => figure::spread(result.motion.frames(), 6),
+    };
+    figure::figure(&result.motion, &robot, &frames, output)?;
+    println!("wrote {} ({} frames)", output.display(), frames.len());
+    Ok(status(&result))
+}
+
+/// `adverb play`: the result streamed to the robot; 130 when Ctrl-C stopped it.
+pub fn play(
+    run: &RunArgs,
+    port: &PortArgs,
+    speed: Option<u8>,
+    rate_hz: Option<f64>,
+    effects: &Effects,
+) -> Result<ExitCode> {
+    let (_, result, robot) = run.run(effects)?;
+    if !super::robot::play(&result.motion, &robot, port, speed, rate_hz)? {
+        // Interrupted by Ctrl-C: the shell's convention for SIGINT.
+        return Ok(ExitCode::from(130));
+    }
+    Ok(status(&result))
+}

@@ -1,0 +1,346 @@
+//! The robot commands of the `adverb` binary: `sim`, `play` and `robot`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+
+use adverb_core::robot::RobotProfile;
+use adverb_robot::driver::{Driver, DriverOptions};
+use adverb_robot::player::{self, Frames};
+use adverb_robot::sim::{Faults, LINE_BYTES_PER_S, SimConfig, Simulator};
+
+/// Set by Ctrl-C: the simulator stops, the player stops and the robot holds its pose.
+pub static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Installs the Ctrl-C handler (once; later calls are no-ops).
+pub fn catch_ctrl_c() {
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
+}
+
+/// How the simulator behaves (for `adverb sim`, and `--port sim` of `play` and `robot`).
+#[derive(Args, Clone)]
+pub struct SimArgs {
+    /// Do not emulate the line's byte rate (replies come as fast as the pty carries them).
+    #[arg(long)]
+    pub no_line_rate: bool,
+    /// The emulated line's rate in bytes per second (115200 baud 8N1 carries 11520).
+    #[arg(long, value_name = "N", default_value_t = LINE_BYTES_PER_S)]
+    pub bytes_per_s: f64,
+    /// Time from a command's last byte to its reply's first, milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 0.5)]
+    pub latency_ms: f64,
+    /// A faults TOML file (drop_percent, corrupt_percent, delay_percent, delay_ms,
+    /// vanish_after_frames); the flags below override it.
+    #[arg(long, value_name = "FILE")]
+    pub faults: Option<PathBuf>,
+    /// Percent of bytes lost on the line.
+    #[arg(long, value_name = "PERCENT")]
+    pub drop: Option<f64>,
+    /// Percent of bytes with a flipped bit.
+    #[arg(long, value_name = "PERCENT")]
+    pub corrupt: Option<f64>,
+    /// Percent of replies held back past the timeout (see --delay-ms).
+    #[arg(long, value_name = "PERCENT")]
+    pub delay: Option<f64>,
+    /// How long a delayed reply is held, milliseconds.
+    #[arg(long, value_name = "MS")]
+    pub delay_ms: Option<f64>,
+    /// Close the port after N frames, as if the cable were pulled.
+    #[arg(long, value_name = "N")]
+    pub vanish_after: Option<u64>,
+    /// Log every accepted frame (time, speed, 24 positions) to this CSV.
+    #[arg(long = "sim-log", value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// Seed of the fault generator.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub fault_seed: u64,
+}
+
+impl SimArgs {
+    pub fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
+        let mut faults = match &self.faults {
+            Some(path) => Faults::load(path)?,
+            None => Faults::default(),
+        };
+        if let Some(v) = self.drop {
+            faults.drop_percent = v;
+        }
+        if let Some(v) = self.corrupt {
+            faults.corrupt_percent = v;
+        }
+        if let Some(v) = self.delay {
+            faults.delay_percent = v;
+        }
+        if let Some(v) = self.delay_ms {
+            faults.delay_ms = v;
+        }
+        if self.vanish_after.is_some() {
+            faults.vanish_after_frames = self.vanish_after;
+        }
+        faults.check(Path::new("<command line>"))?;
+        if !(self.latency_ms.is_finite() && self.latency_ms >= 0.0) {
+            bail!("--latency-ms must be >= 0");
+        }
+        if !(self.bytes_per_s.is_finite() && self.bytes_per_s > 0.0) {
+            bail!("--bytes-per-s must be positive");
+        }
+        let mut config = SimConfig::khr1(robot);
+        config.bytes_per_s = (!self.no_line_rate).then_some(self.bytes_per_s);
+        config.reply_latency = Duration::from_secs_f64(self.latency_ms / 1000.0);
+        config.faults = faults;
+        config.seed = self.fault_seed;
+        config.log = self.log.clone();
+        Ok(config)
+    }
+}
+
+/// Where the robot is and how to talk to it.
+#[derive(Args, Clone)]
+pub struct PortArgs {
+    /// The serial device of the robot (e.g. /dev/ttyUSB0, or the path `adverb sim` printed),
+    /// or `sim` for an in-process simulator.
+    #[arg(long, value_name = "DEV")]
+    pub port: String,
+    /// How long to wait for a board's reply, milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 30)]
+    pub timeout_ms: u64,
+    #[command(flatten)]
+    pub sim: SimArgs,
+}
+
+/// An open line to the robot, with the simulator behind it when `--port sim`.
+pub struct Connection {
+    pub driver: Driver,
+    pub sim: Option<Simulator>,
+}
+
+impl PortArgs {
+    pub fn connect(&self, robot: &RobotProfile) -> Result<Connection> {
+        let sim = match self.port.as_str() {
+            "sim" => {
+                Some(Simulator::start(self.sim.config(robot)?).context("starting the simulator")?)
+            }
+            _ => None,
+        };
+        let path = sim.as_ref().map_or(self.port.as_str(), |s| s.path());
+        let options = DriverOptions {
+            timeout: Duration::from_millis(self.timeout_ms),
+            ..DriverOptions::default()
+        };
+        let boards = u8::try_from(robot.boards).context("too many boards")?;
+        let driver = Driver::open(path, boards, options)?;
+        Ok(Connection { driver, sim })
+    }
+}
+
+impl Connection {
+    /// Stops the in-process simulator, if any, and says what it saw.
+    pub fn finish(self) -> Result<()> {
+        drop(self.driver);
+        if let Some(sim) = self.sim {
+            eprintln!("simulator: {}", sim.stats().summary());
+            sim.stop().context("stopping the simulator")?;
+        }
+        Ok(())
+    }
+}
+
+/// `adverb sim`: runs the simulator until Ctrl-C.
+pub fn sim(robot: &str, args: &SimArgs) -> Result<()> {
+    let robot = RobotProfile::resolve(robot)?;
+    let sim = Simulator::start(args.config(&robot)?).context("starting the simulator")?;
+    catch_ctrl_c();
+    println!("{}", sim.path());
+    eprintln!(
+        "{} simulator ({} boards) on {} — use it as --port {}; Ctrl-C stops",
+        robot.name,
+        robot.boards,
+        sim.path(),
+        sim.path()
+    );
+    while !STOP.load(Ordering::Relaxed) && sim.is_running() {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    if !sim.is_running() {
+        eprintln!("the port vanished (fault injection)");
+    }
+    eprintln!("{}", sim.stats().summary());
+    sim.stop().context("stopping the simulator")?;
+    Ok(())
+}
+
+/// Plays `motion` (already through its chain and clamped) on the robot. Returns false when
+/// Ctrl-C stopped it early.
+pub fn play(
+    motion: &adverb_core::Motion,
+    robot: &RobotProfile,
+    port: &PortArgs,
+    speed: Option<u8>,
+    rate_hz: Option<f64>,
+) -> Result<bool> {
+    let mut conn = port.connect(robot)?;
+    let start = conn
+        .driver
+        .positions()
+        .context("reading the robot's pose before playing")?;
+    let frames = Frames::new(motion, robot, Some(&start), speed, rate_hz)?;
+    if frames.clamped > 0 || frames.slowed > 0 {
+        eprintln!(
+            "note: {} samples clamped to joint limits, {} held to the max velocity ({} deg/s)",
+            frames.clamped, frames.slowed, robot.max_velocity_dps
+        );
+    }
+    catch_ctrl_c();
+    eprintln!(
+        "playing {} frames at {} Hz ({:.2} s) on {}",
+        frames.len(),
+        frames.rate_hz,
+        frames.len() as f64 / frames.rate_hz,
+        conn.sim.as_ref().map_or(port.port.as_str(), |s| s.path())
+    );
+    let result = player::play(&mut conn.driver, &frames, &STOP, false);
+    let outcome = match result {
+        Ok(report) => {
+            if report.interrupted {
+                eprintln!(
+                    "stopped by Ctrl-C after {} frames; the robot holds its pose",
+                    report.frames
+                );
+            }
+            println!("{report}");
+            Ok(!report.interrupted)
+        }
+        Err(e) => Err(anyhow::Error::new(e).context("the motion did not finish")),
+    };
+    conn.finish()?;
+    outcome
+}
+
+/// `adverb robot <action>`.
+#[derive(Subcommand, Clone)]
+pub enum RobotAction {
+    /// Print the current servo positions.
+    GetPos,
+    /// Print the home position (or, with --set, make the current pose the home position).
+    Home {
+        /// Store the current pose as home (an EEPROM write).
+        #[arg(long)]
+        set: bool,
+    },
+    /// Move to the stored home position.
+    GoHome {
+        /// Servo speed, 0 (fastest) ..= 7.
+        #[arg(long, default_value_t = 4)]
+        speed: u8,
+    },
+    /// Print the servo trims (or set them with --set).
+    Trims {
+        /// All 24 trims, comma-separated, each −20..=19.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "T,T,..."
+        )]
+        set: Option<Vec<i8>>,
+    },
+    /// Store a motion in board memory (at most 100 positions; slots 0..=39).
+    Upload {
+        /// The motion file (adverb CSV, H2H, .scr or BVH by extension).
+        motion: PathBuf,
+        /// The motion slot to write.
+        #[arg(long)]
+        slot: u8,
+        /// Servo speed for every position [default: the file's speed column, else 4].
+        #[arg(long)]
+        speed: Option<u8>,
+    },
+    /// Play a motion stored in board memory.
+    PlayStored {
+        /// The motion slot.
+        motion: u8,
+    },
+    /// Play a scenario stored in board memory.
+    PlayScenario {
+        /// The scenario bank, 0..=3.
+        scenario: u8,
+    },
+    /// Print the software switch bits (or set them with --set: 1 sleep, 2 motions enabled).
+    Switches {
+        #[arg(long)]
+        set: Option<u8>,
+    },
+}
+
+fn print_slots(robot: &RobotProfile, values: &[impl std::fmt::Display]) {
+    for (slot, v) in values.iter().enumerate() {
+        let name = robot.joint_at(slot).map_or("(unused)", |j| j.name.as_str());
+        println!("{slot:>2}  {name:<24} {v}");
+    }
+}
+
+/// Runs one `adverb robot` action.
+pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<()> {
+    let robot = RobotProfile::resolve(robot_name)?;
+    let mut conn = port.connect(&robot)?;
+    let d = &mut conn.driver;
+    match action {
+        RobotAction::GetPos => print_slots(&robot, &d.positions()?),
+        RobotAction::Home { set: false } => print_slots(&robot, &d.home()?),
+        RobotAction::Home { set: true } => {
+            d.set_home_from_current()?;
+            println!("the current pose is now the home position");
+        }
+        RobotAction::GoHome { speed } => {
+            d.go_home(*speed)?;
+            println!("moving to the home position");
+        }
+        RobotAction::Trims { set: None } => print_slots(&robot, &d.trims()?),
+        RobotAction::Trims { set: Some(t) } => {
+            d.set_trims(t)?;
+            println!("trims set");
+        }
+        RobotAction::Upload {
+            motion,
+            slot,
+            speed,
+        } => {
+            let format = adverb_core::formats::Format::from_path(motion)
+                .with_context(|| format!("{}: unknown motion format", motion.display()))?;
+            let loaded = adverb_core::formats::read(motion, format, &robot)?;
+            let frames = Frames::new(&loaded.motion, &robot, None, *speed, None)?;
+            if frames.clamped > 0 {
+                eprintln!("note: {} samples clamped to joint limits", frames.clamped);
+            }
+            let keyframes: Vec<(u8, Vec<u8>)> = frames
+                .speed
+                .iter()
+                .copied()
+                .zip(frames.slots.iter().cloned())
+                .collect();
+            d.upload(*slot, &keyframes)?;
+            println!("stored {} positions as motion {slot}", keyframes.len());
+        }
+        RobotAction::PlayStored { motion } => {
+            d.play_stored(*motion)?;
+            println!("playing stored motion {motion}");
+        }
+        RobotAction::PlayScenario { scenario } => {
+            d.play_scenario(*scenario)?;
+            println!("playing scenario {scenario}");
+        }
+        RobotAction::Switches { set: None } => {
+            for (board, bits) in d.switches()?.iter().enumerate() {
+                println!("board {board}: {bits:#04x}");
+            }
+        }
+        RobotAction::Switches { set: Some(bits) } => {
+            d.set_switches(*bits)?;
+            println!("switch bits set to {bits:#04x}");
+        }
+    }
+    conn.finish()
+}

@@ -1,0 +1,216 @@
+//! The `adverb` command: apply effect chains to motions, list effects, plot, run golden cases,
+//! and drive the robot (or its simulator).
+
+mod commands;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+
+use adverb_core::formats::Format;
+use commands::effects::EffectOptions;
+use commands::motion::RunArgs;
+use commands::robot::{PortArgs, RobotAction, SimArgs};
+
+// mimalloc keeps freed memory for reuse: glibc's malloc returned it to the kernel and took page
+// faults again on every plugin call, for motions of a few hundred KiB (measured: 2x on a 17 x
+// 8000 passthrough).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// Expressive motion for a small humanoid robot: keyframe motions (verbs) through chains of
+/// sandboxed WebAssembly effects (adverbs).
+#[derive(Parser)]
+#[command(name = "adverb", version, about, long_about = None)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options every command takes.
+#[derive(Args)]
+struct Global {
+    #[command(flatten)]
+    effects: EffectOptions,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a motion through effects and write the result.
+    ///
+    /// Exit status: 0 on success, 1 on an error (nothing written), 2 when the result was written
+    /// but a stage failed and was skipped.
+    Apply {
+        #[command(flatten)]
+        run: RunArgs,
+        /// The output file; its extension picks the format (.csv adverb CSV, .scr, .bvh).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// The output format, when the extension does not say (h2h must be asked for).
+        #[arg(long, value_name = "FORMAT", value_parser = commands::choice(&Format::ALL, Format::name, Format::summary))]
+        to: Option<Format>,
+        /// The BVH file whose hierarchy a .bvh output gets, when the input is not BVH.
+        #[arg(long, value_name = "BVH")]
+        skeleton: Option<PathBuf>,
+    },
+    /// List the loaded effects with their parameters.
+    Effects,
+    /// Plot a motion before and after effects, one panel per channel, as SVG.
+    Plot {
+        #[command(flatten)]
+        run: RunArgs,
+        /// Only these channels (comma-separated).
+        #[arg(long, value_delimiter = ',', value_name = "A,B")]
+        channels: Option<Vec<String>>,
+        /// The SVG file to write.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
+    /// Run golden-signal cases and print a pass/fail line for each.
+    Golden {
+        /// A folder of cases (searched recursively for folders with a chain.toml).
+        #[arg(default_value = "tests/golden")]
+        dir: PathBuf,
+    },
+    /// Draw the robot's pose at some frames as a stick figure (front and side views), SVG.
+    Figure {
+        #[command(flatten)]
+        run: RunArgs,
+        /// The frames to draw (comma-separated) [default: six spread over the motion].
+        #[arg(long, value_delimiter = ',', value_name = "F,F")]
+        frames: Option<Vec<usize>>,
+        /// The SVG file to write.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
+    /// Run a motion through effects and stream it to the robot (or `--port sim`).
+    ///
+    /// The result is clamped to the joint limits, each frame's change is held to the robot's
+    /// max velocity starting from the pose the robot reports, and frames go out on a
+    /// deadline-based clock. Ctrl-C stops and the robot holds its pose. Prints the timing
+    /// (frames, mean period, p50/p99 lateness) at the end.
+    Play {
+        #[command(flatten)]
+        run: RunArgs,
+        #[command(flatten)]
+        port: PortArgs,
+        /// The RCB-1 speed byte for every frame, 0 (fastest) ..= 7 [default: the motion's speed
+        /// column, else 4].
+        #[arg(long, value_name = "0-7")]
+        speed: Option<u8>,
+        /// Play at this frame rate instead of the motion's own.
+        #[arg(long, value_name = "R")]
+        rate_hz: Option<f64>,
+    },
+    /// Talk with the robot: dialogue, emotions and expressive motion, on the simulated KHR-1 by
+    /// default.
+    ///
+    /// Each line you type goes to the chatbot and the interaction rules; the reply is printed
+    /// (and spoken with --speak), and the motion the rules choose runs through its adverb chain
+    /// and plays on the robot while you type the next line. A state line follows each turn.
+    /// Reserved commands: SHOW STATE, HIDE STATE, SET MOOD <physical>, SET EMOTION <e> <i>,
+    /// PLAY <motion>, QUIT. Lines can be piped in for a scripted session.
+    Chat(Box<commands::chat::ChatArgs>),
+    /// Experiment logs: `adverb experiment report FILE`.
+    Experiment {
+        #[command(subcommand)]
+        command: commands::chat::ExperimentCommand,
+    },
+    /// Talk to the AIML chatbot, or replay a transcript of inputs.
+    Aiml {
+        #[command(subcommand)]
+        command: commands::aiml::AimlCommand,
+    },
+    /// Run sentences through the interaction rules: which rules fire, the new state, the motion
+    /// and its chain.
+    Explain(commands::explain::ExplainArgs),
+    /// Detect, enrol and recognise faces (OpenCV).
+    #[cfg(feature = "vision")]
+    Faces {
+        #[command(flatten)]
+        detect: commands::faces::DetectArgs,
+        #[command(subcommand)]
+        command: commands::faces::FacesCommand,
+    },
+    /// Emulate the KHR-1's two RCB-1 boards on a pseudo-terminal until Ctrl-C.
+    ///
+    /// Prints the device path (first line of stdout) for `--port`.
+    Sim {
+        /// The robot profile whose home pose the boards start in.
+        #[arg(long, default_value = "khr1")]
+        robot: String,
+        #[command(flatten)]
+        sim: SimArgs,
+    },
+    /// Talk to the robot's boards: read poses, trims, store and play motions.
+    Robot {
+        /// The robot profile (channel map, boards).
+        #[arg(long, default_value = "khr1")]
+        robot: String,
+        #[command(flatten)]
+        port: PortArgs,
+        #[command(subcommand)]
+        action: RobotAction,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs one command. Effects are loaded only by the commands that run them.
+fn run(cli: Cli) -> Result<ExitCode> {
+    let effects = || cli.global.effects.load();
+    let done = |r: Result<()>| r.map(|()| ExitCode::SUCCESS);
+    match &cli.command {
+        Command::Apply {
+            run,
+            output,
+            to,
+            skeleton,
+        } => commands::motion::apply(run, output, *to, skeleton.as_deref(), &effects()),
+        Command::Plot {
+            run,
+            channels,
+            output,
+        } => commands::motion::plot(run, channels.as_deref(), output, &effects()),
+        Command::Figure {
+            run,
+            frames,
+            output,
+        } => commands::motion::figure(run, frames.as_deref(), output, &effects()),
+        Command::Play {
+            run,
+            port,
+            speed,
+            rate_hz,
+        } => commands::motion::play(run, port, *speed, *rate_hz, &effects()),
+        Command::Effects => {
+            commands::effects::list(&effects());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Golden { dir } => commands::effects::golden(dir, &effects()),
+        Command::Chat(args) => commands::chat::chat(args, &effects()),
+        Command::Explain(args) => done(commands::explain::explain(args, &effects())),
+        Command::Experiment { command } => done(commands::chat::experiment(command)),
+        Command::Aiml { command } => done(commands::aiml::aiml(command)),
+        #[cfg(feature = "vision")]
+        Command::Faces { detect, command } => done(commands::faces::faces(detect, command)),
+        Command::Sim { robot, sim } => done(commands::robot::sim(robot, sim)),
+        Command::Robot {
+            robot,
+            port,
+            action,
+        } => done(commands::robot::robot(robot, port, action)),
+    }
+}

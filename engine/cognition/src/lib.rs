@@ -1,0 +1,21 @@
+//! Cognition: the thesis's interaction rule system, declared in a TOML rules file.
+//!
+//! Perception and dialogue give an [`Input`] (faces, who it is, the user's sentence, the bot's
+//! reply); [`Mind::turn`] applies the [`Rules`] — Plutchik emotions with intensity in steps,
+//! the heartbeat, physical states, keyword actions and triggers, context capture, trends — and
+//! gives a [`Response`]: the motion, its adverb chain with concrete parameters, the flow and the
+//! new state, with every rule that fired named. [`Memory`] keeps each person across sessions in
+//! SQLite.
+
+mod memory;
+mod mind;
+mod rules;
+
+/// The bundled interaction rules, compiled in from `effect-specs/rules/`.
+pub mod bundled {
+    include!(concat!(env!("OUT_DIR"), "/bundled.rs"));
+}
+
+pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord, default_data_dir};
+pub use mind::{Command, Input, Mind, Mood, Person, Response, StagePlan, State};
+pub use rules::{Commands, Flip, Flow, ParamRule, Rules};

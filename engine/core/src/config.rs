@@ -1,0 +1,235 @@
+//! Errors and parsing shared by adverb's TOML files: effect specs, chains, robot profiles and
+//! golden cases. Every error names the file and, where it can, the line and the key.
+
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+
+/// An error in one of adverb's TOML files.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {kind}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct ConfigError {
+    /// The file (or a name like `<command line>` for values that came from elsewhere).
+    pub path: PathBuf,
+    /// The 1-based line, when known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub kind: ConfigErrorKind,
+}
+
+/// What is wrong with a TOML file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigErrorKind {
+    /// The file could not be read.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// Not valid TOML, an unknown key, or a value of the wrong type.
+    #[error("{0}")]
+    Syntax(String),
+    /// A key whose value breaks a rule of the file.
+    #[error("`{key}`: {message}")]
+    Invalid {
+        /// The key (dotted path) in the file.
+        key: String,
+        /// What is wrong with its value.
+        message: String,
+    },
+    /// A chain names an effect that is not loaded.
+    #[error("unknown effect `{id}` (loaded effects: {known})")]
+    UnknownEffect {
+        /// The effect id named.
+        id: String,
+        /// The ids that are loaded, comma-separated.
+        known: String,
+    },
+    /// A parameter value that its effect's spec does not allow.
+    #[error(transparent)]
+    Param(Box<ParamError>),
+}
+
+impl From<ParamError> for ConfigErrorKind {
+    fn from(e: ParamError) -> Self {
+        ConfigErrorKind::Param(Box::new(e))
+    }
+}
+
+impl ConfigError {
+    /// An error of `kind` in `path`, at `line` when known.
+    pub fn new(path: &Path, line: Option<usize>, kind: impl Into<ConfigErrorKind>) -> Self {
+        ConfigError {
+            path: path.to_path_buf(),
+            line,
+            kind: kind.into(),
+        }
+    }
+
+    /// A key whose value breaks a rule of the file.
+    pub fn invalid(
+        path: &Path,
+        line: Option<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Self::new(
+            path,
+            line,
+            ConfigErrorKind::Invalid {
+                key: key.into(),
+                message: message.into(),
+            },
+        )
+    }
+}
+
+/// A parameter value that its effect's spec does not allow.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("effect `{effect}`, parameter `{param}`: {kind}")]
+pub struct ParamError {
+    /// The effect's id.
+    pub effect: String,
+    /// The parameter's id as given.
+    pub param: String,
+    /// What is wrong.
+    pub kind: ParamErrorKind,
+}
+
+/// What is wrong with a parameter value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamErrorKind {
+    /// The effect has no parameter of that name.
+    #[error("no such parameter ({known})")]
+    Unknown {
+        /// The parameters it has.
+        known: String,
+    },
+    /// A value that is not of the parameter's type.
+    #[error("expected a {expected}, found {found}")]
+    WrongType {
+        /// The parameter's type.
+        expected: String,
+        /// What was given.
+        found: String,
+    },
+    /// A number outside the allowed range.
+    #[error("{value} is outside {range}")]
+    OutOfRange {
+        /// The number given.
+        value: String,
+        /// The allowed range.
+        range: String,
+    },
+    /// An enum value that is not one of its choices.
+    #[error("`{value}` is not one of {choices}")]
+    NotAChoice {
+        /// The value given.
+        value: String,
+        /// The allowed values.
+        choices: String,
+    },
+    /// Points whose x values do not ascend strictly.
+    #[error("the points' x values must ascend strictly (at x = {at})")]
+    NotAscending {
+        /// The first x that does not.
+        at: String,
+    },
+    /// A list with too few or too many items.
+    #[error("{len} items given, allowed: {range}")]
+    ListLength {
+        /// The number of items given.
+        len: usize,
+        /// The allowed lengths and item range.
+        range: String,
+    },
+}
+
+/// Reads a file, naming it in the error.
+pub fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|e| ConfigError::new(path, None, e))
+}
+
+/// Deserializes TOML text, turning the parser's error into one with a line number.
+pub fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of(text, s.start));
+        ConfigError::new(
+            path,
+            line,
+            ConfigErrorKind::Syntax(e.message().trim().to_string()),
+        )
+    })
+}
+
+/// The 1-based line of a byte offset.
+pub fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The text of a bundled file by name (`khr1` → `<folder>/khr1.<ext>`, compiled in), or of the
+/// file at `name_or_path` when it ends with `.<ext>`; with the path to name in errors.
+pub fn bundled_or_file(
+    name_or_path: &str,
+    ext: &str,
+    bundled: &[(&str, &str)],
+    folder: &str,
+    what: &str,
+) -> Result<(String, PathBuf), ConfigError> {
+    if name_or_path.ends_with(&format!(".{ext}")) {
+        let path = PathBuf::from(name_or_path);
+        return Ok((read(&path)?, path));
+    }
+    let file = format!("{name_or_path}.{ext}");
+    match bundled.iter().find(|(f, _)| *f == file) {
+        Some((f, text)) => Ok((text.to_string(), Path::new(folder).join(f))),
+        None => {
+            let known: Vec<&str> = bundled
+                .iter()
+                .map(|(f, _)| f.trim_end_matches(&format!(".{ext}")))
+                .collect();
+            let message = format!(
+                "no bundled {what} `{name_or_path}` (bundled: {}; or give a path to a .{ext} file)",
+                known.join(", ")
+            );
+            Err(ConfigError::invalid(
+                &pseudo_path(what),
+                None,
+                what,
+                message,
+            ))
+        }
+    }
+}
+
+/// A path that stands for something that is not a file, for use in errors.
+pub fn pseudo_path(name: &str) -> PathBuf {
+    PathBuf::from(format!("<{name}>"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct T {
+        a: i32,
+    }
+
+    #[test]
+    fn syntax_errors_have_lines() {
+        let e = parse::<T>("a = 1\nb = 2\n", Path::new("x.toml")).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(
+            e.to_string().starts_with("x.toml:2: unknown field `b`"),
+            "{e}"
+        );
+        let e = parse::<T>("\n\na = \"no\"\n", Path::new("x.toml")).unwrap_err();
+        assert_eq!(e.line, Some(3));
+    }
+}

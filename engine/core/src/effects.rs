@@ -1,0 +1,176 @@
+//! The effect registry: every spec found (the bundled `effect-specs/` and any folders given),
+//! each with its plugin loaded and checked. A chain runs on it (`chain::Chain::run`).
+
+use std::path::{Path, PathBuf};
+
+use crate::bundled;
+use crate::config::ConfigError;
+use crate::host::{HostOptions, Plugin, PluginError, PluginErrorKind, PluginHost};
+use crate::spec::EffectSpec;
+
+/// Where to find effects.
+#[derive(Debug, Clone)]
+pub struct LoadOptions {
+    /// Load the specs and plugins built into adverb.
+    pub bundled: bool,
+    /// Extra folders of `*.toml` specs (or single spec files); a spec here replaces a bundled
+    /// one with the same id.
+    pub spec_dirs: Vec<PathBuf>,
+    /// Cache and sandbox settings.
+    pub host: HostOptions,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            bundled: true,
+            spec_dirs: Vec::new(),
+            host: HostOptions {
+                cache_dir: HostOptions::default_cache_dir(),
+                ..HostOptions::default()
+            },
+        }
+    }
+}
+
+/// An effect that could not be loaded; the others still are.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// Its spec file is malformed.
+    #[error(transparent)]
+    Spec(#[from] ConfigError),
+    /// Its plugin is missing, malformed, or disagrees with the spec.
+    #[error(transparent)]
+    Plugin(#[from] PluginError),
+}
+
+/// The loaded effects.
+pub struct Effects {
+    host: PluginHost,
+    plugins: Vec<Plugin>,
+}
+
+impl Effects {
+    /// Loads every effect the options name. Effects that fail to load are returned as errors
+    /// beside the registry, so one broken plugin does not take the others down.
+    pub fn load(options: &LoadOptions) -> (Effects, Vec<LoadError>) {
+        let host = PluginHost::new(options.host.clone());
+        let mut specs: Vec<(EffectSpec, Option<PathBuf>)> = Vec::new();
+        let mut errors = Vec::new();
+        if options.bundled {
+            for (file, text) in bundled::SPECS {
+                match EffectSpec::parse(text, &Path::new("effect-specs").join(file)) {
+                    Ok(spec) => specs.push((spec, None)),
+                    Err(e) => errors.push(e.into()),
+                }
+            }
+        }
+        for dir in &options.spec_dirs {
+            for file in spec_files(dir, &mut errors) {
+                match EffectSpec::load(&file) {
+                    Ok(spec) => {
+                        specs.retain(|(s, _)| s.id != spec.id);
+                        specs.push((spec, file.parent().map(Path::to_path_buf)));
+                    }
+                    Err(e) => errors.push(e.into()),
+                }
+            }
+        }
+        specs.sort_by(|a, b| a.0.id.cmp(&b.0.id));
+        let mut plugins = Vec::new();
+        for (spec, dir) in specs {
+            match wasm_bytes(&spec, dir.as_deref()).and_then(|bytes| host.load(spec, &bytes)) {
+                Ok(plugin) => plugins.push(plugin),
+                Err(e) => errors.push(e.into()),
+            }
+        }
+        (Effects { host, plugins }, errors)
+    }
+
+    /// The loaded plugins, by id.
+    pub fn plugins(&self) -> &[Plugin] {
+        &self.plugins
+    }
+
+    /// The plugin with this id.
+    pub fn get(&self, id: &str) -> Option<&Plugin> {
+        self.plugins.iter().find(|p| p.spec().id == id)
+    }
+
+    /// The spec of the effect with this id.
+    pub fn spec(&self, id: &str) -> Option<&EffectSpec> {
+        self.get(id).map(Plugin::spec)
+    }
+
+    /// The loaded ids, comma-separated (for messages).
+    pub fn ids(&self) -> String {
+        let ids: Vec<&str> = self.plugins.iter().map(|p| p.spec().id.as_str()).collect();
+        if ids.is_empty() {
+            "none".into()
+        } else {
+            ids.join(", ")
+        }
+    }
+
+    /// The host that runs the plugins.
+    pub fn host(&self) -> &PluginHost {
+        &self.host
+    }
+}
+
+/// The `*.toml` files in a folder, sorted; or the path itself when it is a file.
+fn spec_files(dir: &Path, errors: &mut Vec<LoadError>) -> Vec<PathBuf> {
+    if dir.is_file() {
+        return vec![dir.to_path_buf()];
+    }
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) => {
+            errors.push(ConfigError::new(dir, None, e).into());
+            return Vec::new();
+        }
+    };
+    let mut files: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// The spec's wasm: the file beside the spec if there is one, else the built-in plugin of
+/// that file name.
+fn wasm_bytes(spec: &EffectSpec, spec_dir: Option<&Path>) -> Result<Vec<u8>, PluginError> {
+    if let Some(dir) = spec_dir {
+        let path = dir.join(&spec.wasm);
+        if path.is_file() {
+            return std::fs::read(&path).map_err(|e| PluginError {
+                plugin: spec.id.clone(),
+                kind: PluginErrorKind::Read {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                },
+            });
+        }
+    }
+    let name = Path::new(&spec.wasm)
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    match bundled::PLUGINS.iter().find(|(file, _)| *file == name) {
+        Some((_, bytes)) => Ok(bytes.to_vec()),
+        None => {
+            let looked = spec_dir
+                .map(|d| d.join(&spec.wasm).display().to_string())
+                .unwrap_or_else(|| spec.wasm.clone());
+            Err(PluginError {
+                plugin: spec.id.clone(),
+                kind: PluginErrorKind::Read {
+                    path: looked,
+                    message: "no such file, and no built-in plugin of that name".into(),
+                },
+            })
+        }
+    }
+}

@@ -1,0 +1,216 @@
+//! Motion file formats: reading them into a [`Motion`] and writing them back.
+//!
+//! | format | module | angles | notes |
+//! |---|---|---|---|
+//! | adverb CSV | [`csv`] | as stored | the canonical, lossless format |
+//! | Heart-to-Heart CSV | [`h2h`] | relative to the robot's home | 225 = unused channel |
+//! | Fusion `.scr` | [`scr`] | absolute | 225 = unused channel |
+//! | BVH | [`bvh`] | motion capture rotations and positions | keeps its hierarchy for export |
+//!
+//! Every reader reports malformed input as a [`FormatError`] naming the file, the line, what was
+//! expected and what was found; none panics.
+
+pub mod bvh;
+pub mod csv;
+pub mod h2h;
+pub mod scr;
+mod slots;
+
+pub use slots::{DEFAULT_SPEED, UNUSED};
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::Motion;
+use crate::robot::RobotProfile;
+
+/// A motion file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// adverb CSV (`.csv`): the canonical format.
+    Csv,
+    /// Kondo Heart-to-Heart CSV: angles relative to home.
+    H2h,
+    /// RoadNarrows Fusion shell script (`.scr`): absolute angles.
+    Scr,
+    /// BVH motion capture (`.bvh`).
+    Bvh,
+}
+
+impl Format {
+    /// Every format, in the order help text lists them.
+    pub const ALL: [Format; 4] = [Format::Csv, Format::H2h, Format::Scr, Format::Bvh];
+
+    /// The name a user types (`--from h2h`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::H2h => "h2h",
+            Format::Scr => "scr",
+            Format::Bvh => "bvh",
+        }
+    }
+
+    /// One line saying what the format is.
+    pub fn summary(self) -> &'static str {
+        match self {
+            Format::Csv => "adverb CSV (`.csv`): the canonical format",
+            Format::H2h => "Kondo Heart-to-Heart CSV: angles relative to home",
+            Format::Scr => "RoadNarrows Fusion shell script (`.scr`): absolute angles",
+            Format::Bvh => "BVH motion capture (`.bvh`)",
+        }
+    }
+
+    /// The format a path's extension names (`.csv` is adverb CSV; H2H must be asked for).
+    pub fn from_path(path: &Path) -> Option<Format> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "csv" => Some(Format::Csv),
+            "scr" => Some(Format::Scr),
+            "bvh" => Some(Format::Bvh),
+            _ => None,
+        }
+    }
+}
+
+/// A motion read from a file, with what its format carries besides the signals.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The signals.
+    pub motion: Motion,
+    /// The BVH hierarchy, when the file was BVH (needed to write BVH again).
+    pub skeleton: Option<bvh::Skeleton>,
+}
+
+/// A bundled basic motion by name (`greet`, `dance`: `motions/<name>.csv`, compiled in), or an
+/// adverb CSV file by path; the cognition rules name motions this way.
+pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigError> {
+    let (text, path) = crate::config::bundled_or_file(
+        name_or_path,
+        "csv",
+        crate::bundled::MOTIONS,
+        "motions",
+        "motion",
+    )?;
+    csv::parse(&text, &path).map_err(|e| {
+        crate::config::ConfigError::invalid(&path, e.line, "motion", e.kind.to_string())
+    })
+}
+
+/// Reads a motion file in the given format. H2H and `.scr` files need the robot profile to name
+/// their channel slots.
+pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded, FormatError> {
+    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
+    let motion_only = |m: Result<Motion, FormatError>| {
+        m.map(|motion| Loaded {
+            motion,
+            skeleton: None,
+        })
+    };
+    match format {
+        Format::Csv => motion_only(csv::parse(&text, path)),
+        Format::H2h => motion_only(h2h::parse(&text, path, robot)),
+        Format::Scr => motion_only(scr::parse(&text, path, robot)),
+        Format::Bvh => bvh::parse(&text, path).map(|(skeleton, motion)| Loaded {
+            motion,
+            skeleton: Some(skeleton),
+        }),
+    }
+}
+
+/// A malformed or unreadable motion file.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {kind}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct FormatError {
+    /// The file.
+    pub path: PathBuf,
+    /// The 1-based line, when the problem is on one.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub kind: FormatErrorKind,
+}
+
+/// What is wrong with a motion file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FormatErrorKind {
+    /// The file could not be read or written.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// Something other than what the format allows at this place.
+    #[error("expected {expected}, found {found}")]
+    Expected {
+        /// What the format allows here.
+        expected: String,
+        /// What the file has.
+        found: String,
+    },
+    /// A motion that this format cannot hold.
+    #[error("{0}")]
+    Unrepresentable(String),
+}
+
+impl FormatError {
+    pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
+        FormatError {
+            path: path.to_path_buf(),
+            line: None,
+            kind: FormatErrorKind::Io(error),
+        }
+    }
+
+    pub(crate) fn expected(
+        path: &Path,
+        line: usize,
+        expected: impl fmt::Display,
+        found: impl fmt::Display,
+    ) -> Self {
+        FormatError {
+            path: path.to_path_buf(),
+            line: Some(line),
+            kind: FormatErrorKind::Expected {
+                expected: expected.to_string(),
+                found: found.to_string(),
+            },
+        }
+    }
+
+    pub(crate) fn unrepresentable(path: &Path, why: impl fmt::Display) -> Self {
+        FormatError {
+            path: path.to_path_buf(),
+            line: None,
+            kind: FormatErrorKind::Unrepresentable(why.to_string()),
+        }
+    }
+}
+
+/// Quotes a piece of input for an error message, shortened if long.
+pub(crate) fn quote(text: &str) -> String {
+    let text = text.trim();
+    if text.is_empty() {
+        return "nothing".to_string();
+    }
+    let short: String = text.chars().take(40).collect();
+    if short.len() < text.len() {
+        format!("`{short}…`")
+    } else {
+        format!("`{short}`")
+    }
+}
+
+/// Parses a finite number, or says what was expected.
+pub(crate) fn parse_finite(
+    cell: &str,
+    path: &Path,
+    line: usize,
+    what: impl fmt::Display,
+) -> Result<f32, FormatError> {
+    match cell.trim().parse::<f32>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(FormatError::expected(
+            path,
+            line,
+            format!("a finite number for {what}"),
+            quote(cell),
+        )),
+    }
+}

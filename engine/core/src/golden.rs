@@ -1,0 +1,294 @@
+//! Golden-signal cases: a folder `tests/golden/<effect>/<case>/` holding
+//!
+//! - `input.csv` — the input motion (adverb CSV);
+//! - `chain.toml` — the stages to run (`[[stage]]`, as in a chain file), plus optional
+//!   `tolerance` (degrees, default 1e-4), `robot` (clamp to that profile's limits after the
+//!   chain) and `expect_error` (the case passes when a stage fails with a message containing it);
+//! - `expected.csv` — the expected output (not needed with `expect_error`);
+//! - `SOURCE.md` — where the expected numbers came from (a hand derivation, the thesis, or a
+//!   reference script): required, because a golden value made by the code under test proves
+//!   nothing.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::Motion;
+use crate::chain::{Chain, RawStage};
+use crate::config::{self, ConfigError};
+use crate::effects::Effects;
+use crate::formats::csv;
+use crate::robot::RobotProfile;
+
+/// The tolerance of a case that does not set one, in degrees.
+pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+
+/// How many differing frames a failure report shows per channel.
+const SHOWN_FRAMES: usize = 3;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCase {
+    tolerance: Option<f64>,
+    robot: Option<String>,
+    expect_error: Option<String>,
+    #[serde(default)]
+    stage: Vec<RawStage>,
+}
+
+/// The result of one case.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// The case folder, relative to the folder searched.
+    pub name: String,
+    /// Why it failed; `None` when it passed.
+    pub failure: Option<String>,
+}
+
+/// The results of a folder of cases.
+#[derive(Debug, Clone, Default)]
+pub struct Summary {
+    /// One result per case, in path order.
+    pub cases: Vec<CaseResult>,
+}
+
+impl Summary {
+    /// Cases that passed.
+    pub fn passed(&self) -> usize {
+        self.cases.iter().filter(|c| c.failure.is_none()).count()
+    }
+
+    /// Cases that failed.
+    pub fn failed(&self) -> usize {
+        self.cases.len() - self.passed()
+    }
+}
+
+/// Every case folder (one holding a `chain.toml`) under `dir`, in path order.
+pub fn find_cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if d.join("chain.toml").is_file() {
+            found.push(d.clone());
+        }
+        for entry in std::fs::read_dir(&d)? {
+            let path = entry?.path();
+            if path.is_dir() {
+                stack.push(path);
+            }
+        }
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// Runs every case under `dir`, calling `progress` after each.
+pub fn run_all(
+    effects: &Effects,
+    dir: &Path,
+    mut progress: impl FnMut(&CaseResult),
+) -> std::io::Result<Summary> {
+    let mut summary = Summary::default();
+    for case in find_cases(dir)? {
+        let name = case
+            .strip_prefix(dir)
+            .unwrap_or(&case)
+            .display()
+            .to_string();
+        let failure = run_case(effects, &case).err();
+        let result = CaseResult {
+            name: if name.is_empty() {
+                case.display().to_string()
+            } else {
+                name
+            },
+            failure,
+        };
+        progress(&result);
+        summary.cases.push(result);
+    }
+    Ok(summary)
+}
+
+/// Runs one case folder: `Ok` when it passes, else a readable report of why not.
+pub fn run_case(effects: &Effects, dir: &Path) -> Result<(), String> {
+    let source = dir.join("SOURCE.md");
+    if !source.is_file() {
+        return Err(format!(
+            "{} is missing: say where the expected numbers came from",
+            source.display()
+        ));
+    }
+    let chain_path = dir.join("chain.toml");
+    let text = config::read(&chain_path).map_err(|e| e.to_string())?;
+    let raw: RawCase = config::parse(&text, &chain_path).map_err(|e| e.to_string())?;
+    let tolerance = raw.tolerance.unwrap_or(DEFAULT_TOLERANCE);
+    let robot = raw
+        .robot
+        .as_deref()
+        .map(RobotProfile::resolve)
+        .transpose()
+        .map_err(|e: ConfigError| e.to_string())?;
+    let chain =
+        Chain::from_raw(raw.stage, &text, &chain_path, effects).map_err(|e| e.to_string())?;
+    let input = read_csv(&dir.join("input.csv"))?;
+    let run = chain.run(effects, input, robot.as_ref());
+
+    if let Some(wanted) = raw.expect_error {
+        return match run
+            .failures
+            .iter()
+            .find(|f| f.to_string().contains(&wanted))
+        {
+            Some(_) => Ok(()),
+            None if run.failures.is_empty() => Err(format!(
+                "expected an error containing {wanted:?}, but every stage succeeded"
+            )),
+            None => Err(format!(
+                "expected an error containing {wanted:?}, got: {}",
+                join(&run.failures)
+            )),
+        };
+    }
+    if !run.failures.is_empty() {
+        return Err(format!("a stage failed: {}", join(&run.failures)));
+    }
+    let expected = read_csv(&dir.join("expected.csv"))?;
+    compare(&expected, &run.motion, tolerance)
+}
+
+fn join(errors: &[impl std::fmt::Display]) -> String {
+    errors
+        .iter()
+        .map(|e| e.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+fn read_csv(path: &Path) -> Result<Motion, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    csv::parse(&text, path).map_err(|e| e.to_string())
+}
+
+/// Compares two motions: rate, channel names, lengths, speed bytes, and every sample within
+/// `tolerance`. The report shows the first differing frames of each channel.
+pub fn compare(expected: &Motion, actual: &Motion, tolerance: f64) -> Result<(), String> {
+    let mut report = String::new();
+    let rel = (expected.rate_hz - actual.rate_hz).abs() / expected.rate_hz.abs().max(1e-12);
+    if rel > 1e-9 {
+        writeln!(
+            report,
+            "rate: expected {} Hz, actual {} Hz",
+            expected.rate_hz, actual.rate_hz
+        )
+        .unwrap();
+    }
+    let names = |m: &Motion| {
+        m.channels
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if names(expected) != names(actual) {
+        writeln!(
+            report,
+            "channels: expected [{}], actual [{}]",
+            names(expected),
+            names(actual)
+        )
+        .unwrap();
+        return Err(report);
+    }
+    if expected.frames() != actual.frames() {
+        writeln!(
+            report,
+            "frames: expected {}, actual {}",
+            expected.frames(),
+            actual.frames()
+        )
+        .unwrap();
+    }
+    if expected.speed != actual.speed {
+        writeln!(
+            report,
+            "speed bytes: expected {:?}, actual {:?}",
+            expected.speed, actual.speed
+        )
+        .unwrap();
+    }
+    for (e, a) in expected.channels.iter().zip(&actual.channels) {
+        let differing: Vec<usize> = (0..e.samples.len().min(a.samples.len()))
+            .filter(|&i| (f64::from(e.samples[i]) - f64::from(a.samples[i])).abs() > tolerance)
+            .collect();
+        if differing.is_empty() {
+            continue;
+        }
+        writeln!(
+            report,
+            "channel `{}`: {} frames differ by more than {tolerance}:",
+            e.name,
+            differing.len()
+        )
+        .unwrap();
+        for &i in differing.iter().take(SHOWN_FRAMES) {
+            let (x, y) = (e.samples[i], a.samples[i]);
+            writeln!(
+                report,
+                "  frame {i:>5}: expected {x:>12.6}  actual {y:>12.6}  diff {:>+12.6}",
+                y - x
+            )
+            .unwrap();
+        }
+    }
+    if report.is_empty() {
+        Ok(())
+    } else {
+        Err(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Channel;
+
+    #[test]
+    fn compare_reports_first_differing_frames_per_channel() {
+        let e = Motion::new(
+            20.0,
+            vec![
+                Channel::new("a", vec![0.0; 10]),
+                Channel::new("b", vec![1.0; 10]),
+            ],
+        );
+        let mut a = e.clone();
+        assert!(compare(&e, &a, 1e-4).is_ok());
+        for i in 2..8 {
+            a.channels[0].samples[i] = 0.5;
+        }
+        let report = compare(&e, &a, 1e-4).unwrap_err();
+        assert!(report.contains("channel `a`: 6 frames differ"), "{report}");
+        assert!(
+            report.contains("frame     2: expected     0.000000  actual     0.500000"),
+            "{report}"
+        );
+        assert!(
+            !report.contains("frame     5"),
+            "only the first three are shown: {report}"
+        );
+        assert!(!report.contains("channel `b`"));
+        a.rate_hz = 40.0;
+        a.channels.iter_mut().for_each(|c| {
+            c.samples.pop();
+        });
+        let report = compare(&e, &a, 1e-4).unwrap_err();
+        assert!(
+            report.contains("rate: expected 20 Hz, actual 40 Hz")
+                && report.contains("frames: expected 10, actual 9"),
+            "{report}"
+        );
+    }
+}

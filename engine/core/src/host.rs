@@ -1,0 +1,595 @@
+//! The WebAssembly plugin host: compiles effect components once (with an on-disk cache of
+//! precompiled artifacts), checks each plugin against its spec, and runs it in a sandbox.
+//!
+//! Sandbox: the linker defines no imports at all, so a plugin that wants files, a clock, the
+//! network or the environment fails to load; every call gets a fuel budget (scaled with the
+//! motion's sample count) and runs under a memory cap. A plugin's store and instance are kept
+//! for its next call only after a fully successful call; after a trap, fuel or memory
+//! exhaustion, an error or a malformed result they are dropped, so nothing survives a failure.
+//! Whatever a plugin returns is checked (shape, rate, finiteness) before the engine uses it.
+
+use std::hash::{Hash, Hasher};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use sha2::{Digest, Sha256};
+use wasmtime::component::{Component, Linker};
+use wasmtime::{Config, Engine, InstanceAllocationStrategy, PoolingAllocationConfig, Store, Trap};
+
+use crate::spec::{EffectSpec, SUPPORTED_APIS};
+use crate::{Channel, Motion, Params, Value};
+
+mod wit {
+    wasmtime::component::bindgen!({
+        path: "../../plugins/wit/v0.1.0",
+        world: "effect",
+    });
+    pub use self::adverb::effect::types::*;
+}
+
+/// How many plugin instances may exist at once (running, or kept idle between calls).
+const POOL_SLOTS: u32 = 64;
+
+/// How many idle instances each plugin keeps for its next calls.
+const IDLE_INSTANCES: usize = 2;
+
+/// Resource limits for one plugin call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sandbox {
+    /// The most linear memory a plugin may hold, in bytes (64 MiB by default).
+    pub memory_bytes: usize,
+    /// Fuel (roughly, WebAssembly instructions) every call gets regardless of size.
+    pub fuel_base: u64,
+    /// Extra fuel per input sample (channels x frames).
+    pub fuel_per_sample: u64,
+}
+
+impl Default for Sandbox {
+    fn default() -> Self {
+        Sandbox {
+            memory_bytes: 64 << 20,
+            fuel_base: 200_000_000,
+            fuel_per_sample: 20_000,
+        }
+    }
+}
+
+impl Sandbox {
+    /// The fuel a call on `samples` input samples gets.
+    pub fn fuel_for(&self, samples: usize) -> u64 {
+        self.fuel_base
+            .saturating_add(self.fuel_per_sample.saturating_mul(samples as u64))
+    }
+}
+
+/// A plugin that failed to load or to run. It names the plugin; the chain skips the stage.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("plugin `{plugin}`: {kind}")]
+pub struct PluginError {
+    /// The effect id.
+    pub plugin: String,
+    /// What went wrong.
+    pub kind: PluginErrorKind,
+}
+
+/// What went wrong with a plugin.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PluginErrorKind {
+    /// The wasm file could not be found or read.
+    #[error("cannot read {path}: {message}")]
+    Read {
+        /// Where it was looked for.
+        path: String,
+        /// Why it failed.
+        message: String,
+    },
+    /// Not a valid component (or SDK-built core module), or it does not implement the world.
+    #[error("not a valid adverb:effect@0.1.0 plugin: {0}")]
+    Invalid(String),
+    /// The plugin imports something; plugins may import nothing.
+    #[error(
+        "it imports something, and plugins may import nothing (build it for wasm32-unknown-unknown with adverb-plugin): {0}"
+    )]
+    Imports(String),
+    /// Built against a WIT version this engine does not load.
+    #[error(
+        "built against API {found}, this engine loads {supported}; rebuild it with the current adverb-plugin"
+    )]
+    ApiVersion {
+        /// The plugin's API version.
+        found: String,
+        /// The versions this engine loads.
+        supported: String,
+    },
+    /// The spec stamped into the plugin disagrees with the spec file it is loaded with.
+    #[error("it was built against a different spec than {spec}: {}. Rebuild the plugin (`cargo build`), or fix the spec", differences.join("; "))]
+    SpecMismatch {
+        /// The spec file.
+        spec: String,
+        /// What differs.
+        differences: Vec<String>,
+    },
+    /// The plugin trapped (a panic, an out-of-bounds access, `unreachable`...).
+    #[error("trapped: {0}")]
+    Trap(String),
+    /// The call used up its fuel budget (an endless or far too slow loop).
+    #[error("ran out of its fuel budget of {budget} (an endless or far too slow loop?)")]
+    OutOfFuel {
+        /// The budget the call had.
+        budget: u64,
+    },
+    /// The plugin tried to grow its memory past the cap.
+    #[error("tried to use more than its memory cap of {limit_mib} MiB")]
+    MemoryCap {
+        /// The cap, in MiB.
+        limit_mib: usize,
+    },
+    /// A chain names this effect, but it is not loaded.
+    #[error("the effect is not loaded")]
+    NotLoaded,
+    /// The stage names a posture, and its offsets (posture minus home) need a robot profile.
+    #[error("a posture needs a robot profile (its offsets are posture minus home)")]
+    NeedsRobot,
+    /// The plugin returned an error message of its own.
+    #[error("{0}")]
+    Refused(String),
+    /// The result is not a motion this stage may return.
+    #[error("returned a malformed motion: {0}")]
+    BadShape(String),
+    /// The result holds NaN or an infinity.
+    #[error("returned {value} in channel `{channel}` at frame {frame}")]
+    NonFinite {
+        /// The channel.
+        channel: String,
+        /// The frame.
+        frame: usize,
+        /// The value (`NaN`, `inf`, `-inf`).
+        value: String,
+    },
+}
+
+/// Where compiled plugins are cached, and how.
+#[derive(Debug, Clone, Default)]
+pub struct HostOptions {
+    /// The folder for precompiled artifacts; `None` compiles every time.
+    pub cache_dir: Option<PathBuf>,
+    /// Limits for each call.
+    pub sandbox: Sandbox,
+}
+
+impl HostOptions {
+    /// The default cache folder: `$ADVERB_CACHE_DIR`, else `$XDG_CACHE_HOME/adverb`, else
+    /// `~/.cache/adverb`.
+    pub fn default_cache_dir() -> Option<PathBuf> {
+        if let Some(dir) = std::env::var_os("ADVERB_CACHE_DIR") {
+            return Some(dir.into());
+        }
+        if let Some(dir) = std::env::var_os("XDG_CACHE_HOME") {
+            return Some(PathBuf::from(dir).join("adverb"));
+        }
+        std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache").join("adverb"))
+    }
+}
+
+/// A loaded, checked plugin, ready to instantiate.
+pub struct Plugin {
+    spec: EffectSpec,
+    pre: wit::EffectPre<CallState>,
+    version: String,
+    cached: bool,
+    /// Instances whose last call succeeded, kept for the next call: no instantiation, and their
+    /// memory is already grown and mapped. An instance that failed in any way is dropped.
+    idle: Mutex<Vec<Warm>>,
+}
+
+/// A live instance and its store.
+struct Warm {
+    store: Store<CallState>,
+    effect: wit::Effect,
+}
+
+impl Plugin {
+    /// The spec the plugin was loaded with.
+    pub fn spec(&self) -> &EffectSpec {
+        &self.spec
+    }
+
+    /// The plugin crate's version, as the plugin reports it.
+    pub fn version(&self) -> &str {
+        &self.version
+    }
+
+    /// Whether its compiled code came from the cache.
+    pub fn was_cached(&self) -> bool {
+        self.cached
+    }
+}
+
+/// Per-call state: the memory cap and whether it was hit.
+struct CallState {
+    cap: MemoryCap,
+}
+
+struct MemoryCap {
+    limit: usize,
+    hit: bool,
+}
+
+impl wasmtime::ResourceLimiter for MemoryCap {
+    fn memory_growing(
+        &mut self,
+        _current: usize,
+        desired: usize,
+        _max: Option<usize>,
+    ) -> wasmtime::Result<bool> {
+        if desired > self.limit {
+            self.hit = true;
+            // An error (not `Ok(false)`) ends the call at once instead of letting the guest's
+            // allocator abort with a less helpful trap.
+            return Err(wasmtime::Error::msg("memory cap exceeded"));
+        }
+        Ok(true)
+    }
+
+    fn table_growing(
+        &mut self,
+        _current: usize,
+        desired: usize,
+        _max: Option<usize>,
+    ) -> wasmtime::Result<bool> {
+        Ok(desired <= 100_000)
+    }
+}
+
+/// Compiles and runs plugins.
+pub struct PluginHost {
+    engine: Engine,
+    linker: Linker<CallState>,
+    options: HostOptions,
+}
+
+impl PluginHost {
+    /// A host with the given cache and sandbox settings.
+    pub fn new(options: HostOptions) -> PluginHost {
+        let mut config = Config::new();
+        config.consume_fuel(true);
+        config.cranelift_opt_level(wasmtime::OptLevel::Speed);
+        // A call without an idle instance instantiates one; a pool of pre-reserved slots makes
+        // that cheap, and keeping a slot's pages resident (zeroed by memset on release, which
+        // touches only what was used) spares the page faults a fresh mapping would take.
+        let mut pool = PoolingAllocationConfig::new();
+        pool.total_component_instances(POOL_SLOTS)
+            .total_core_instances(4 * POOL_SLOTS)
+            .total_memories(POOL_SLOTS)
+            .total_tables(2 * POOL_SLOTS)
+            .max_memory_size(options.sandbox.memory_bytes)
+            .linear_memory_keep_resident(options.sandbox.memory_bytes)
+            .table_keep_resident(64 << 10);
+        config.allocation_strategy(InstanceAllocationStrategy::Pooling(pool));
+        let engine = Engine::new(&config).expect("the engine configuration is valid");
+        // No host functions at all: the sandbox is the empty linker.
+        let linker = Linker::new(&engine);
+        PluginHost {
+            engine,
+            linker,
+            options,
+        }
+    }
+
+    /// Loads a plugin from its wasm bytes (a component, or a core module built with
+    /// adverb-plugin, which is turned into a component here), compiling it or taking it from the
+    /// cache, and checks it against `spec`.
+    pub fn load(&self, spec: EffectSpec, wasm: &[u8]) -> Result<Plugin, PluginError> {
+        let fail = |kind| PluginError {
+            plugin: spec.id.clone(),
+            kind,
+        };
+        let (component, cached) = self.compile(wasm).map_err(&fail)?;
+        let pre = self
+            .linker
+            .instantiate_pre(&component)
+            .map_err(|e| fail(PluginErrorKind::Imports(format!("{e:#}"))))?;
+        let pre = wit::EffectPre::new(pre)
+            .map_err(|e| fail(PluginErrorKind::Invalid(format!("{e:#}"))))?;
+
+        let mut store = self.store(self.options.sandbox.fuel_base);
+        let description = pre
+            .instantiate(&mut store)
+            .and_then(|effect| effect.call_describe(&mut store))
+            .map_err(|e| {
+                fail(classify(
+                    e,
+                    &store,
+                    self.options.sandbox.fuel_base,
+                    self.options.sandbox.memory_bytes,
+                ))
+            })?;
+        if !SUPPORTED_APIS.contains(&description.api_version.as_str()) {
+            return Err(fail(PluginErrorKind::ApiVersion {
+                found: description.api_version,
+                supported: SUPPORTED_APIS.join(", "),
+            }));
+        }
+        let built_path = PathBuf::from(format!("<spec built into {}>", spec.wasm));
+        let differences = match EffectSpec::parse(&description.spec, &built_path) {
+            Ok(built) => spec.contract_differences(&built),
+            Err(e) => vec![format!("its built-in spec does not parse: {e}")],
+        };
+        if !differences.is_empty() {
+            return Err(fail(PluginErrorKind::SpecMismatch {
+                spec: spec.path.display().to_string(),
+                differences,
+            }));
+        }
+        Ok(Plugin {
+            spec,
+            pre,
+            version: description.version,
+            cached,
+            idle: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// Runs a plugin once on a motion with fully resolved parameters and checks the result,
+    /// replacing `motion` with it. On an error `motion` is left as it was, so a chain can skip
+    /// the stage. The motion is moved across, not copied, on the host side.
+    ///
+    /// Each call gets the fuel budget for its size and a reset memory-cap flag. It runs in an
+    /// instance kept from an earlier successful call of this plugin when there is one, else in
+    /// a fresh one; after any failure the instance is dropped, never reused.
+    pub fn apply(
+        &self,
+        plugin: &Plugin,
+        params: &Params,
+        motion: &mut Motion,
+    ) -> Result<(), PluginError> {
+        let fail = |kind| PluginError {
+            plugin: plugin.spec.id.clone(),
+            kind,
+        };
+        let samples = motion.channels.iter().map(|c| c.samples.len()).sum();
+        let budget = self.options.sandbox.fuel_for(samples);
+        let memory = self.options.sandbox.memory_bytes;
+        let warm = plugin.idle.lock().expect("no panics while held").pop();
+        let Warm { mut store, effect } = match warm {
+            Some(warm) => warm,
+            None => {
+                let mut store = self.store(budget);
+                let effect = plugin
+                    .pre
+                    .instantiate(&mut store)
+                    .map_err(|e| fail(classify(e, &store, budget, memory)))?;
+                Warm { store, effect }
+            }
+        };
+        store.set_fuel(budget).expect("fuel is enabled");
+        store.data_mut().cap.hit = false;
+        let wit_params = to_wit_params(params);
+        let wit_input = into_wit_motion(std::mem::replace(motion, Motion::new(0.0, Vec::new())));
+        let result = effect.call_apply(&mut store, &wit_params, &wit_input);
+        *motion = from_wit_motion(wit_input);
+        let result = result.map_err(|e| fail(classify(e, &store, budget, memory)))?;
+        let out = from_wit_motion(result.map_err(|m| fail(PluginErrorKind::Refused(m)))?);
+        check_output(&plugin.spec, motion, &out).map_err(fail)?;
+        *motion = out;
+        let mut idle = plugin.idle.lock().expect("no panics while held");
+        if idle.len() < IDLE_INSTANCES {
+            idle.push(Warm { store, effect });
+        }
+        Ok(())
+    }
+
+    fn store(&self, fuel: u64) -> Store<CallState> {
+        let state = CallState {
+            cap: MemoryCap {
+                limit: self.options.sandbox.memory_bytes,
+                hit: false,
+            },
+        };
+        let mut store = Store::new(&self.engine, state);
+        store.limiter(|s| &mut s.cap);
+        store.set_fuel(fuel).expect("fuel is enabled");
+        store
+    }
+
+    /// Compiles wasm to a component, through the cache when there is one.
+    fn compile(&self, wasm: &[u8]) -> Result<(Component, bool), PluginErrorKind> {
+        let cache_file = self
+            .options
+            .cache_dir
+            .as_ref()
+            .map(|dir| dir.join(self.cache_key(wasm)));
+        // Read into memory rather than mapped, so another process replacing or truncating the
+        // file cannot pull pages out from under running code.
+        if let Some(bytes) = cache_file.as_ref().and_then(|f| std::fs::read(f).ok()) {
+            // SAFETY: the bytes were written by `Component::serialize` of this very engine build
+            // (the key includes the engine's compatibility hash) into adverb's own cache folder;
+            // wasmtime still checks their header and refuses an incompatible or foreign artifact.
+            if let Ok(component) = unsafe { Component::deserialize(&self.engine, &bytes) } {
+                return Ok((component, true));
+            }
+        }
+        let bytes = componentize(wasm)?;
+        let component = Component::new(&self.engine, &bytes)
+            .map_err(|e| PluginErrorKind::Invalid(format!("{e:#}")))?;
+        if let Some(file) = &cache_file {
+            // A cache that cannot be written only costs time, so it is not an error.
+            let _ = write_atomically(file, &component);
+        }
+        Ok((component, false))
+    }
+
+    fn cache_key(&self, wasm: &[u8]) -> String {
+        let digest = Sha256::digest(wasm);
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        self.engine
+            .precompile_compatibility_hash()
+            .hash(&mut hasher);
+        let hex: String = digest.iter().take(16).map(|b| format!("{b:02x}")).collect();
+        format!("{hex}-{:016x}.cwasm", hasher.finish())
+    }
+}
+
+fn write_atomically(file: &Path, component: &Component) -> std::io::Result<()> {
+    let bytes = component.serialize().map_err(std::io::Error::other)?;
+    let dir = file.parent().expect("cache files live in a folder");
+    std::fs::create_dir_all(dir)?;
+    let tmp = dir.join(format!(
+        ".{}.{}",
+        file.file_name().unwrap().to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, file)
+}
+
+/// A component as is; a core module (what `cargo build --target wasm32-unknown-unknown` makes
+/// of an adverb-plugin crate) wrapped into a component from the type information the SDK
+/// embeds.
+fn componentize(wasm: &[u8]) -> Result<Vec<u8>, PluginErrorKind> {
+    const CORE_VERSION: [u8; 4] = [1, 0, 0, 0];
+    if wasm.len() < 8 || &wasm[..4] != b"\0asm" {
+        return Err(PluginErrorKind::Invalid("not a WebAssembly file".into()));
+    }
+    if wasm[4..8] != CORE_VERSION {
+        return Ok(wasm.to_vec());
+    }
+    wit_component::ComponentEncoder::default()
+        .module(wasm)
+        .and_then(|e| e.validate(true).encode())
+        .map_err(|e| PluginErrorKind::Invalid(format!("could not make a component of this core module (was it built with adverb-plugin?): {e:#}")))
+}
+
+fn classify(
+    error: wasmtime::Error,
+    store: &Store<CallState>,
+    budget: u64,
+    memory: usize,
+) -> PluginErrorKind {
+    if store.data().cap.hit {
+        return PluginErrorKind::MemoryCap {
+            limit_mib: memory >> 20,
+        };
+    }
+    match error.downcast_ref::<Trap>() {
+        Some(Trap::OutOfFuel) => PluginErrorKind::OutOfFuel { budget },
+        Some(trap) => PluginErrorKind::Trap(trap.to_string()),
+        None => PluginErrorKind::Trap(format!("{error:#}")),
+    }
+}
+
+/// The rules every result obeys: the input's channels in order, one length for all channels
+/// (and the speed bytes), the input's rate unless the spec allows a change, finite samples.
+fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), PluginErrorKind> {
+    let names = |m: &Motion| {
+        m.channels
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>()
+    };
+    if names(input) != names(out) {
+        return Err(PluginErrorKind::BadShape(format!(
+            "channels {:?}, expected {:?}",
+            names(out),
+            names(input)
+        )));
+    }
+    let frames = out.frames();
+    if let Some(c) = out.channels.iter().find(|c| c.samples.len() != frames) {
+        return Err(PluginErrorKind::BadShape(format!(
+            "channel `{}` has {} frames, `{}` has {frames}",
+            c.name,
+            c.samples.len(),
+            out.channels[0].name
+        )));
+    }
+    if let Some(speed) = &out.speed
+        && speed.len() != frames
+    {
+        return Err(PluginErrorKind::BadShape(format!(
+            "{} speed bytes for {frames} frames",
+            speed.len()
+        )));
+    }
+    if !(out.rate_hz.is_finite() && out.rate_hz > 0.0) {
+        return Err(PluginErrorKind::BadShape(format!(
+            "frame rate {}",
+            out.rate_hz
+        )));
+    }
+    if out.rate_hz != input.rate_hz && !spec.changes_rate {
+        return Err(PluginErrorKind::BadShape(format!(
+            "frame rate {} Hz instead of {} Hz (its spec does not say `changes_rate = true`)",
+            out.rate_hz, input.rate_hz
+        )));
+    }
+    for c in &out.channels {
+        // Count non-finite samples (all-ones exponent) branch-free, so the scan vectorises; look
+        // for the first one only when there is one.
+        let bad: u32 = c
+            .samples
+            .iter()
+            .map(|s| u32::from(s.to_bits() & 0x7f80_0000 == 0x7f80_0000))
+            .sum();
+        if bad > 0 {
+            let frame = c
+                .samples
+                .iter()
+                .position(|s| !s.is_finite())
+                .expect("counted above");
+            return Err(PluginErrorKind::NonFinite {
+                channel: c.name.clone(),
+                frame,
+                value: c.samples[frame].to_string(),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn to_wit_params(params: &Params) -> Vec<wit::Param> {
+    params
+        .iter()
+        .map(|(name, value)| wit::Param {
+            name: name.to_string(),
+            value: match value {
+                Value::Float(x) => wit::Value::Float(*x),
+                Value::Int(x) => wit::Value::Int(*x),
+                Value::Bool(x) => wit::Value::Boolean(*x),
+                Value::Text(x) => wit::Value::Text(x.clone()),
+                Value::FloatList(x) => wit::Value::FloatList(x.clone()),
+            },
+        })
+        .collect()
+}
+
+fn into_wit_motion(m: Motion) -> wit::Motion {
+    wit::Motion {
+        rate_hz: m.rate_hz,
+        channels: m
+            .channels
+            .into_iter()
+            .map(|c| wit::Channel {
+                name: c.name,
+                samples: c.samples,
+            })
+            .collect(),
+        speed: m.speed,
+    }
+}
+
+fn from_wit_motion(m: wit::Motion) -> Motion {
+    Motion {
+        rate_hz: m.rate_hz,
+        channels: m
+            .channels
+            .into_iter()
+            .map(|c| Channel {
+                name: c.name,
+                samples: c.samples,
+            })
+            .collect(),
+        speed: m.speed,
+    }
+}

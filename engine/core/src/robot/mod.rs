@@ -1,0 +1,8 @@
+//! The robot's model: robot profiles (channel maps, home pose, joint and velocity limits) and
+//! kinematics. Postures (the `posture` module) are motion files over a profile; talking to the
+//! robot is `adverb-robot`'s job.
+
+pub mod kinematics;
+mod profile;
+
+pub use profile::{ClampReport, Joint, RobotProfile};

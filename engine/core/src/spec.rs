@@ -1,0 +1,891 @@
+//! Effect specs (`effect-specs/<id>.toml`): what an effect is, which WebAssembly file implements
+//! it, and every parameter with its type, range, default, unit and doc.
+//!
+//! The spec is the source of truth for parameters. The host checks every value against it
+//! ([`EffectSpec::resolve`]) before a plugin runs, and fills in defaults, so a plugin only reads.
+
+use std::collections::HashSet;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::config::{self, ConfigError, ParamError, ParamErrorKind};
+use crate::{Params, Value};
+
+/// The WIT contract versions this engine loads.
+pub const SUPPORTED_APIS: &[&str] = &[adverb_plugin::API_VERSION];
+
+/// A parameter's type, with the rules its values obey.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamKind {
+    /// A real number in `min..=max`.
+    Float { min: f64, max: f64 },
+    /// A whole number in `min..=max`.
+    Int { min: i64, max: i64 },
+    /// `true` or `false`.
+    Bool,
+    /// One of a fixed set of names.
+    Enum { values: Vec<String> },
+    /// Any text (e.g. a posture name the host resolves).
+    Text,
+    /// A list of reals, each in `min..=max`, with `min_len..=max_len` items.
+    FloatList {
+        min: f64,
+        max: f64,
+        min_len: usize,
+        max_len: usize,
+    },
+    /// A table of `(x, y)` points, x strictly ascending, each coordinate in its range, with
+    /// `min_len..=max_len` points. Written `[[x, y], …]` in TOML and `x:y,x:y` on the command
+    /// line; it reaches the plugin as the flat list `x0, y0, x1, y1, …`.
+    Points {
+        x: (f64, f64),
+        y: (f64, f64),
+        min_len: usize,
+        max_len: usize,
+    },
+}
+
+impl ParamKind {
+    /// The spec's name for this type.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ParamKind::Float { .. } => "float",
+            ParamKind::Int { .. } => "int",
+            ParamKind::Bool => "bool",
+            ParamKind::Enum { .. } => "enum",
+            ParamKind::Text => "text",
+            ParamKind::FloatList { .. } => "float-list",
+            ParamKind::Points { .. } => "points",
+        }
+    }
+
+    /// A short description of the allowed values, e.g. `-1..1` or `clamp|reflect`.
+    pub fn range(&self) -> String {
+        match self {
+            ParamKind::Float { min, max } => bounds(*min, *max),
+            ParamKind::Int { min, max } => {
+                let open = |x: i64| {
+                    if x == i64::MIN || x == i64::MAX {
+                        f64::INFINITY.copysign(x as f64)
+                    } else {
+                        x as f64
+                    }
+                };
+                bounds(open(*min), open(*max))
+            }
+            ParamKind::Bool => "true|false".into(),
+            ParamKind::Enum { values } => values.join("|"),
+            ParamKind::Text => "text".into(),
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            } => {
+                format!(
+                    "{} items, each {}",
+                    lengths(*min_len, *max_len),
+                    bounds(*min, *max)
+                )
+            }
+            ParamKind::Points {
+                x,
+                y,
+                min_len,
+                max_len,
+            } => format!(
+                "{} points (x ascending, x {}, y {})",
+                lengths(*min_len, *max_len),
+                bounds(x.0, x.1),
+                bounds(y.0, y.1)
+            ),
+        }
+    }
+
+    /// A value of this kind as a person writes it on the command line (points as `x:y,x:y`).
+    pub fn show(&self, value: &Value) -> String {
+        match (self, value) {
+            (_, Value::FloatList(xs)) if xs.is_empty() => "[]".into(),
+            (ParamKind::Points { .. }, Value::FloatList(flat)) => flat
+                .chunks(2)
+                .map(|p| format!("{}:{}", p[0], p.get(1).copied().unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+                .join(","),
+            (_, Value::Text(t)) if t.is_empty() => "\"\"".into(),
+            _ => value.to_string(),
+        }
+    }
+}
+
+/// `min..max`, or `any` / `>= min` / `<= max` where a bound is open.
+fn bounds(min: f64, max: f64) -> String {
+    match (min.is_finite(), max.is_finite()) {
+        (true, true) => format!("{min}..{max}"),
+        (true, false) => format!(">= {min}"),
+        (false, true) => format!("<= {max}"),
+        (false, false) => "any".into(),
+    }
+}
+
+fn lengths(min: usize, max: usize) -> String {
+    if max == usize::MAX {
+        format!("{min}+")
+    } else {
+        format!("{min}..{max}")
+    }
+}
+
+/// One parameter of an effect.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSpec {
+    /// The stable id used in chains, on the command line and by the plugin.
+    pub id: String,
+    /// Its type and allowed values.
+    pub kind: ParamKind,
+    /// The value used when none is given.
+    pub default: Value,
+    /// The unit shown to people (`deg`, `x`, `frames`, or empty).
+    pub unit: String,
+    /// One line saying what it does.
+    pub doc: String,
+    /// For a `text` parameter naming a posture: the `float-list` parameter the host fills with
+    /// that posture's offsets (posture − home, per channel) before the plugin runs.
+    pub host_fills: Option<String>,
+}
+
+/// An effect's spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EffectSpec {
+    /// The stable id, e.g. `kb-interp`.
+    pub id: String,
+    /// The name shown to people.
+    pub name: String,
+    /// The plugin's version.
+    pub version: String,
+    /// The WIT contract version the plugin implements.
+    pub api: String,
+    /// The WebAssembly file: relative to the spec's folder, else one built into adverb.
+    pub wasm: String,
+    /// What the effect does.
+    pub description: String,
+    /// The LMA / Disney qualities it serves, e.g. `Exaggeration`, `Time Effort`.
+    pub qualities: Vec<String>,
+    /// Whether the effect may change the frame rate.
+    pub changes_rate: bool,
+    /// The parameters, in order.
+    pub params: Vec<ParamSpec>,
+    /// The file the spec came from.
+    pub path: PathBuf,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    id: String,
+    name: String,
+    version: String,
+    api: String,
+    wasm: String,
+    description: String,
+    #[serde(default)]
+    qualities: Vec<String>,
+    #[serde(default)]
+    changes_rate: bool,
+    #[serde(default, rename = "param")]
+    params: Vec<Spanned<RawParam>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParam {
+    id: String,
+    #[serde(rename = "type")]
+    kind: String,
+    default: Option<toml::Value>,
+    min: Option<f64>,
+    max: Option<f64>,
+    values: Option<Vec<String>>,
+    min_len: Option<usize>,
+    max_len: Option<usize>,
+    x_min: Option<f64>,
+    x_max: Option<f64>,
+    y_min: Option<f64>,
+    y_max: Option<f64>,
+    host_fills: Option<String>,
+    #[serde(default)]
+    unit: String,
+    doc: String,
+}
+
+impl EffectSpec {
+    /// Reads a spec file.
+    pub fn load(path: &Path) -> Result<EffectSpec, ConfigError> {
+        Self::parse(&config::read(path)?, path)
+    }
+
+    /// Parses and checks spec text; `path` is used in errors and to find the wasm file.
+    pub fn parse(text: &str, path: &Path) -> Result<EffectSpec, ConfigError> {
+        let raw: RawSpec = config::parse(text, path)?;
+        let invalid = |line, key: &str, msg: String| ConfigError::invalid(path, line, key, msg);
+        if raw.id.is_empty()
+            || !raw
+                .id
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+        {
+            return Err(invalid(
+                None,
+                "id",
+                format!("`{}` must be lowercase letters, digits and `-`", raw.id),
+            ));
+        }
+        if !SUPPORTED_APIS.contains(&raw.api.as_str()) {
+            return Err(invalid(
+                None,
+                "api",
+                format!(
+                    "version {} is not one this engine loads ({}); rebuild the plugin against adverb-plugin {}",
+                    raw.api,
+                    SUPPORTED_APIS.join(", "),
+                    adverb_plugin::API_VERSION
+                ),
+            ));
+        }
+        let mut params = Vec::new();
+        let mut seen = HashSet::new();
+        for spanned in raw.params {
+            let line = Some(config::line_of(text, spanned.span().start));
+            let p = spanned.into_inner();
+            if !seen.insert(p.id.clone()) {
+                return Err(invalid(
+                    line,
+                    &format!("param.{}", p.id),
+                    "the id is used twice".into(),
+                ));
+            }
+            let param = build_param(p).map_err(|(key, msg)| invalid(line, &key, msg))?;
+            params.push((line, param));
+        }
+        for (line, p) in &params {
+            let Some(target) = &p.host_fills else {
+                continue;
+            };
+            let fills_a_list = params
+                .iter()
+                .any(|(_, t)| &t.id == target && matches!(t.kind, ParamKind::FloatList { .. }));
+            if !fills_a_list || p.kind != ParamKind::Text {
+                return Err(invalid(
+                    *line,
+                    &format!("param.{}.host_fills", p.id),
+                    format!(
+                        "must be on a text parameter and name a float-list parameter of this spec (`{target}` is not one)"
+                    ),
+                ));
+            }
+        }
+        let params = params.into_iter().map(|(_, p)| p).collect();
+        Ok(EffectSpec {
+            id: raw.id,
+            name: raw.name,
+            version: raw.version,
+            api: raw.api,
+            wasm: raw.wasm,
+            description: raw.description,
+            qualities: raw.qualities,
+            changes_rate: raw.changes_rate,
+            params,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The parameter called `id`.
+    pub fn param(&self, id: &str) -> Option<&ParamSpec> {
+        self.params.iter().find(|p| p.id == id)
+    }
+
+    /// Every parameter at its default, with the given values applied over them after checking
+    /// each against the spec.
+    pub fn resolve<'a>(
+        &self,
+        given: impl IntoIterator<Item = (&'a str, Value)>,
+    ) -> Result<Params, ParamError> {
+        let mut params = Params::from_pairs(
+            self.params
+                .iter()
+                .map(|p| (p.id.clone(), p.default.clone())),
+        );
+        for (id, value) in given {
+            self.check(id, &value)?;
+            params.set(id, value);
+        }
+        Ok(params)
+    }
+
+    /// Checks one value against parameter `id`: that it exists, has its type, and lies in its
+    /// range, choices and list length.
+    pub fn check(&self, id: &str, value: &Value) -> Result<(), ParamError> {
+        let spec = self.param_or_error(id)?;
+        check(&spec.kind, value).map_err(|kind| self.error(id, kind))
+    }
+
+    /// Converts a `key=value` string from the command line into a value of the parameter's type.
+    pub fn parse_value(&self, id: &str, text: &str) -> Result<Value, ParamError> {
+        let spec = self.param_or_error(id)?;
+        parse_text(&spec.kind, text.trim()).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::WrongType {
+                    expected: spec.kind.name().into(),
+                    found: format!("`{text}`"),
+                },
+            )
+        })
+    }
+
+    /// Converts a TOML value (from a chain file) into a value of the parameter's type.
+    pub fn toml_value(&self, id: &str, value: &toml::Value) -> Result<Value, ParamError> {
+        let spec = self.param_or_error(id)?;
+        from_toml(&spec.kind, value).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::WrongType {
+                    expected: spec.kind.name().into(),
+                    found: format!("`{value}`"),
+                },
+            )
+        })
+    }
+
+    /// Where this spec and another disagree on what the plugin must accept: id, parameter ids,
+    /// types and defaults. Empty when they agree.
+    pub fn contract_differences(&self, built: &EffectSpec) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.id != built.id {
+            out.push(format!("id `{}` vs `{}`", self.id, built.id));
+        }
+        for p in &self.params {
+            match built.param(&p.id) {
+                None => out.push(format!("parameter `{}` is not in the plugin", p.id)),
+                Some(b) if b.kind.name() != p.kind.name() => out.push(format!(
+                    "parameter `{}` is a {} here but a {} in the plugin",
+                    p.id,
+                    p.kind.name(),
+                    b.kind.name()
+                )),
+                Some(b) if b.kind != p.kind => out.push(format!(
+                    "parameter `{}` allows {} here but {} in the plugin",
+                    p.id,
+                    p.kind.range(),
+                    b.kind.range()
+                )),
+                Some(b) if b.default != p.default => out.push(format!(
+                    "parameter `{}` defaults to {} here but {} in the plugin",
+                    p.id, p.default, b.default
+                )),
+                Some(_) => {}
+            }
+        }
+        for b in &built.params {
+            if self.param(&b.id).is_none() {
+                out.push(format!(
+                    "the plugin has parameter `{}`, this spec does not",
+                    b.id
+                ));
+            }
+        }
+        out
+    }
+
+    fn param_or_error(&self, id: &str) -> Result<&ParamSpec, ParamError> {
+        self.param(id).ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::Unknown {
+                    known: self.param_list(),
+                },
+            )
+        })
+    }
+
+    fn param_list(&self) -> String {
+        if self.params.is_empty() {
+            return "it has none".into();
+        }
+        let ids: Vec<&str> = self.params.iter().map(|p| p.id.as_str()).collect();
+        format!("it has {}", ids.join(", "))
+    }
+
+    fn error(&self, param: &str, kind: ParamErrorKind) -> ParamError {
+        ParamError {
+            effect: self.id.clone(),
+            param: param.to_string(),
+            kind,
+        }
+    }
+}
+
+fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
+    let key = |k: &str| format!("param.{}.{k}", p.id);
+    let refuse = |k: &str, present: bool| match present {
+        true => Err((key(k), format!("not allowed for a {} parameter", p.kind))),
+        false => Ok(()),
+    };
+    let range = |lo: Option<f64>, hi: Option<f64>, name: &str| {
+        let (min, max) = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
+        if min > max || min.is_nan() || max.is_nan() {
+            return Err((
+                key(name),
+                format!("{name} {min} is above the maximum {max}"),
+            ));
+        }
+        Ok((min, max))
+    };
+    let lens = || {
+        let (min_len, max_len) = (p.min_len.unwrap_or(0), p.max_len.unwrap_or(usize::MAX));
+        if min_len > max_len {
+            return Err((
+                key("min_len"),
+                format!("min_len {min_len} is above max_len {max_len}"),
+            ));
+        }
+        Ok((min_len, max_len))
+    };
+    let kind_name = p.kind.as_str();
+    let has_bounds = p.min.is_some() || p.max.is_some();
+    let has_lens = p.min_len.is_some() || p.max_len.is_some();
+    let has_xy = p.x_min.is_some() || p.x_max.is_some() || p.y_min.is_some() || p.y_max.is_some();
+    refuse(
+        "min",
+        has_bounds && !matches!(kind_name, "float" | "int" | "float-list"),
+    )?;
+    refuse(
+        "min_len",
+        has_lens && !matches!(kind_name, "float-list" | "points"),
+    )?;
+    refuse("x_min", has_xy && kind_name != "points")?;
+    refuse("values", p.values.is_some() && kind_name != "enum")?;
+    refuse("host_fills", p.host_fills.is_some() && kind_name != "text")?;
+    let kind = match kind_name {
+        "float" => {
+            let (min, max) = range(p.min, p.max, "min")?;
+            ParamKind::Float { min, max }
+        }
+        "int" => {
+            let (min, max) = range(p.min, p.max, "min")?;
+            let whole = |x: f64| x.is_infinite() || x.fract() == 0.0;
+            if !whole(min) || !whole(max) {
+                return Err((
+                    key("min"),
+                    "bounds of an int parameter must be whole numbers".into(),
+                ));
+            }
+            ParamKind::Int {
+                min: min.max(i64::MIN as f64) as i64,
+                max: max.min(i64::MAX as f64) as i64,
+            }
+        }
+        "bool" => ParamKind::Bool,
+        "text" => ParamKind::Text,
+        "enum" => {
+            let values = p.values.clone().unwrap_or_default();
+            if values.is_empty() {
+                return Err((
+                    key("values"),
+                    "an enum parameter needs a non-empty `values` list".into(),
+                ));
+            }
+            ParamKind::Enum { values }
+        }
+        "float-list" => {
+            let (min, max) = range(p.min, p.max, "min")?;
+            let (min_len, max_len) = lens()?;
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            }
+        }
+        "points" => {
+            let (min_len, max_len) = lens()?;
+            let (x, y) = (
+                range(p.x_min, p.x_max, "x_min")?,
+                range(p.y_min, p.y_max, "y_min")?,
+            );
+            ParamKind::Points {
+                x,
+                y,
+                min_len,
+                max_len,
+            }
+        }
+        other => {
+            return Err((
+                key("type"),
+                format!(
+                    "`{other}` is not a type (float, int, bool, enum, text, float-list, points)"
+                ),
+            ));
+        }
+    };
+    let Some(raw_default) = &p.default else {
+        return Err((key("default"), "every parameter needs a default".into()));
+    };
+    let default = from_toml(&kind, raw_default).ok_or_else(|| {
+        (
+            key("default"),
+            format!("`{raw_default}` is not a {}", kind.name()),
+        )
+    })?;
+    check(&kind, &default).map_err(|e| (key("default"), e.to_string()))?;
+    Ok(ParamSpec {
+        id: p.id,
+        kind,
+        default,
+        unit: p.unit,
+        doc: p.doc,
+        host_fills: p.host_fills,
+    })
+}
+
+fn from_toml(kind: &ParamKind, v: &toml::Value) -> Option<Value> {
+    let real = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    match kind {
+        ParamKind::Float { .. } => real(v).map(Value::Float),
+        ParamKind::Int { .. } => v.as_integer().map(Value::Int),
+        ParamKind::Bool => v.as_bool().map(Value::Bool),
+        ParamKind::Enum { .. } | ParamKind::Text => v.as_str().map(|s| Value::Text(s.to_string())),
+        ParamKind::FloatList { .. } => v
+            .as_array()?
+            .iter()
+            .map(real)
+            .collect::<Option<Vec<f64>>>()
+            .map(Value::FloatList),
+        ParamKind::Points { .. } => {
+            let mut flat = Vec::new();
+            for point in v.as_array()? {
+                match point.as_array()?.as_slice() {
+                    [x, y] => flat.extend([real(x)?, real(y)?]),
+                    _ => return None,
+                }
+            }
+            Some(Value::FloatList(flat))
+        }
+    }
+}
+
+fn parse_text(kind: &ParamKind, text: &str) -> Option<Value> {
+    let reals = |items: &mut dyn Iterator<Item = &str>| {
+        items
+            .map(|x| x.trim().parse().ok())
+            .collect::<Option<Vec<f64>>>()
+            .map(Value::FloatList)
+    };
+    match kind {
+        ParamKind::Float { .. } => text.parse().ok().map(Value::Float),
+        ParamKind::Int { .. } => text.parse().ok().map(Value::Int),
+        ParamKind::Bool => match text {
+            "true" | "yes" | "on" | "1" => Some(Value::Bool(true)),
+            "false" | "no" | "off" | "0" => Some(Value::Bool(false)),
+            _ => None,
+        },
+        ParamKind::Enum { .. } | ParamKind::Text => Some(Value::Text(text.to_string())),
+        // Empty, or `[]` as `adverb effects` shows an empty default.
+        ParamKind::FloatList { .. } | ParamKind::Points { .. }
+            if text.is_empty() || text == "[]" =>
+        {
+            Some(Value::FloatList(Vec::new()))
+        }
+        ParamKind::FloatList { .. } => reals(&mut text.split(',')),
+        ParamKind::Points { .. } => {
+            let pairs: Option<Vec<(&str, &str)>> =
+                text.split(',').map(|p| p.split_once(':')).collect();
+            reals(&mut pairs?.into_iter().flat_map(|(x, y)| [x, y]))
+        }
+    }
+}
+
+/// Checks a value of the right type against the kind's range, choices and length.
+fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
+    let out_of_range = |x: &dyn fmt::Display| ParamErrorKind::OutOfRange {
+        value: x.to_string(),
+        range: kind.range(),
+    };
+    let in_range = |x: f64, (min, max): (f64, f64)| match x.is_finite() && (min..=max).contains(&x)
+    {
+        true => Ok(()),
+        false => Err(out_of_range(&x)),
+    };
+    let length = |len: usize, min: usize, max: usize| match (min..=max).contains(&len) {
+        true => Ok(()),
+        false => Err(ParamErrorKind::ListLength {
+            len,
+            range: kind.range(),
+        }),
+    };
+    match (kind, value) {
+        (ParamKind::Float { min, max }, Value::Float(x)) => in_range(*x, (*min, *max)),
+        (ParamKind::Int { min, max }, Value::Int(x)) if (min..=max).contains(&x) => Ok(()),
+        (ParamKind::Int { .. }, Value::Int(x)) => Err(out_of_range(x)),
+        (ParamKind::Bool, Value::Bool(_)) | (ParamKind::Text, Value::Text(_)) => Ok(()),
+        (ParamKind::Enum { values }, Value::Text(x)) if values.contains(x) => Ok(()),
+        (ParamKind::Enum { values }, Value::Text(x)) => Err(ParamErrorKind::NotAChoice {
+            value: x.clone(),
+            choices: values.join(", "),
+        }),
+        (
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            },
+            Value::FloatList(xs),
+        ) => {
+            length(xs.len(), *min_len, *max_len)?;
+            xs.iter().try_for_each(|x| in_range(*x, (*min, *max)))
+        }
+        (
+            ParamKind::Points {
+                x,
+                y,
+                min_len,
+                max_len,
+            },
+            Value::FloatList(flat),
+        ) => {
+            if flat.len() % 2 != 0 {
+                return Err(ParamErrorKind::WrongType {
+                    expected: "points".into(),
+                    found: "an odd count of numbers".into(),
+                });
+            }
+            length(flat.len() / 2, *min_len, *max_len)?;
+            for (i, p) in flat.chunks(2).enumerate() {
+                in_range(p[0], *x)?;
+                in_range(p[1], *y)?;
+                if i > 0 && flat[2 * i - 2] >= p[0] {
+                    return Err(ParamErrorKind::NotAscending {
+                        at: p[0].to_string(),
+                    });
+                }
+            }
+            Ok(())
+        }
+        (kind, value) => Err(ParamErrorKind::WrongType {
+            expected: kind.name().into(),
+            found: format!("a {}", value.type_name()),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ConfigErrorKind;
+
+    const HEAD: &str = "id = \"demo\"\nname = \"Demo\"\nversion = \"0.1.0\"\napi = \"0.1.0\"\nwasm = \"demo.wasm\"\ndescription = \"d\"\n";
+
+    fn spec(params: &str) -> Result<EffectSpec, ConfigError> {
+        EffectSpec::parse(&format!("{HEAD}{params}"), Path::new("demo.toml"))
+    }
+
+    fn full() -> EffectSpec {
+        spec(
+            "[[param]]\nid = \"tension\"\ntype = \"float\"\ndefault = 0\nmin = -1\nmax = 1\ndoc = \"t\"\n\
+             [[param]]\nid = \"steps\"\ntype = \"int\"\ndefault = 7\nmin = 0\nmax = 100\ndoc = \"s\"\n\
+             [[param]]\nid = \"keep_last\"\ntype = \"bool\"\ndefault = false\ndoc = \"k\"\n\
+             [[param]]\nid = \"boundary\"\ntype = \"enum\"\nvalues = [\"clamp\", \"reflect\"]\ndefault = \"clamp\"\ndoc = \"b\"\n\
+             [[param]]\nid = \"gains\"\ntype = \"float-list\"\ndefault = []\nmin = 0\nmax = 4\nmax_len = 3\ndoc = \"g\"\n",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn parses_every_type() {
+        let s = full();
+        assert_eq!(s.params.len(), 5);
+        assert_eq!(
+            s.param("tension").unwrap().kind,
+            ParamKind::Float {
+                min: -1.0,
+                max: 1.0
+            }
+        );
+        assert_eq!(s.param("steps").unwrap().default, Value::Int(7));
+        assert_eq!(
+            s.param("gains").unwrap().kind.range(),
+            "0..3 items, each 0..4"
+        );
+    }
+
+    #[test]
+    fn show_writes_values_as_typed_on_the_command_line() {
+        let points = ParamKind::Points {
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+            min_len: 0,
+            max_len: 4,
+        };
+        assert_eq!(
+            points.show(&Value::FloatList(vec![0.0, 0.5, 1.0, 1.0])),
+            "0:0.5,1:1"
+        );
+        assert_eq!(points.show(&Value::FloatList(vec![])), "[]");
+        let list = ParamKind::FloatList {
+            min: 0.0,
+            max: 4.0,
+            min_len: 0,
+            max_len: 3,
+        };
+        assert_eq!(list.show(&Value::FloatList(vec![])), "[]");
+        assert_eq!(ParamKind::Text.show(&Value::Text(String::new())), "\"\"");
+        // What is shown can be typed back.
+        for kind in [&points, &list] {
+            assert_eq!(parse_text(kind, "[]"), Some(Value::FloatList(vec![])));
+        }
+        assert_eq!(
+            parse_text(&points, "0:0.5,1:1"),
+            Some(Value::FloatList(vec![0.0, 0.5, 1.0, 1.0]))
+        );
+    }
+
+    #[test]
+    fn resolve_fills_defaults_and_checks_values() {
+        let s = full();
+        let p = s.resolve([("tension", Value::Float(0.5))]).unwrap();
+        assert_eq!(p.float("tension"), Ok(0.5));
+        assert_eq!(p.int("steps"), Ok(7));
+        assert_eq!(p.text("boundary"), Ok("clamp".into()));
+
+        let err = |id: &str, v: Value| s.resolve([(id, v)]).unwrap_err().to_string();
+        assert_eq!(
+            err("tension", Value::Float(1.5)),
+            "effect `demo`, parameter `tension`: 1.5 is outside -1..1"
+        );
+        assert_eq!(
+            err("tension", Value::Float(f64::NAN)),
+            "effect `demo`, parameter `tension`: NaN is outside -1..1"
+        );
+        assert!(err("steps", Value::Int(-1)).contains("-1 is outside 0..100"));
+        assert!(
+            err("boundary", Value::Text("wrap".into()))
+                .contains("`wrap` is not one of clamp, reflect")
+        );
+        assert!(err("gains", Value::FloatList(vec![1.0; 4])).contains("4 items given"));
+        assert!(err("gains", Value::FloatList(vec![5.0])).contains("5 is outside"));
+        assert!(
+            err("bias", Value::Float(0.0))
+                .contains("no such parameter (it has tension, steps, keep_last, boundary, gains)")
+        );
+        assert!(err("steps", Value::Float(1.0)).contains("expected a int, found a float"));
+    }
+
+    #[test]
+    fn command_line_and_toml_values() {
+        let s = full();
+        assert_eq!(
+            s.parse_value("gains", "1,1.5, 2"),
+            Ok(Value::FloatList(vec![1.0, 1.5, 2.0]))
+        );
+        assert_eq!(s.parse_value("gains", ""), Ok(Value::FloatList(vec![])));
+        assert_eq!(s.parse_value("keep_last", "yes"), Ok(Value::Bool(true)));
+        assert!(
+            s.parse_value("steps", "3.5")
+                .unwrap_err()
+                .to_string()
+                .contains("expected a int, found `3.5`")
+        );
+        assert_eq!(
+            s.toml_value("tension", &toml::Value::Integer(1)),
+            Ok(Value::Float(1.0))
+        );
+        assert!(s.toml_value("steps", &toml::Value::Float(1.0)).is_err());
+    }
+
+    #[test]
+    fn contract_differences_name_what_to_rebuild() {
+        let a = full();
+        let mut b = full();
+        assert!(a.contract_differences(&b).is_empty());
+        b.params[1].default = Value::Int(3);
+        b.params.pop();
+        let d = a.contract_differences(&b);
+        assert_eq!(
+            d,
+            vec![
+                "parameter `steps` defaults to 7 here but 3 in the plugin",
+                "parameter `gains` is not in the plugin"
+            ]
+        );
+    }
+
+    fn err(params: &str) -> ConfigError {
+        spec(params).unwrap_err()
+    }
+
+    #[test]
+    fn spec_errors_name_line_and_key() {
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 2\nmin = 0\nmax = 1\ndoc = \"\"\n",
+        );
+        assert_eq!(e.line, Some(7));
+        assert!(
+            e.to_string()
+                .contains("`param.x.default`: 2 is outside 0..1"),
+            "{e}"
+        );
+        let e = err("[[param]]\nid = \"x\"\ntype = \"float\"\nmin = 0\ndoc = \"\"\n");
+        assert!(e.to_string().contains("needs a default"));
+        let e = err("[[param]]\nid = \"x\"\ntype = \"complex\"\ndefault = 1\ndoc = \"\"\n");
+        assert!(e.to_string().contains("`complex` is not a type"));
+        let e = err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = 1\ndoc = \"\"\n");
+        assert!(e.to_string().contains("`1` is not a bool"));
+        let e =
+            err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\nmin = 0\ndoc = \"\"\n");
+        assert!(e.to_string().contains("`param.x.min`: not allowed"));
+        let e = err("[[param]]\nid = \"x\"\ntype = \"enum\"\ndefault = \"a\"\ndoc = \"\"\n");
+        assert!(e.to_string().contains("non-empty `values`"));
+        let e = err("[[param]]\nid = \"x\"\ntype = \"int\"\ndefault = 1\nmin = 0.5\ndoc = \"\"\n");
+        assert!(e.to_string().contains("whole numbers"));
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 1\nmin = 2\nmax = 1\ndoc = \"\"\n",
+        );
+        assert!(e.to_string().contains("min 2 is above the maximum 1"));
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"float-list\"\ndefault = [1]\nmin_len = 2\ndoc = \"\"\n",
+        );
+        assert!(e.to_string().contains("1 items given"));
+        let e = err(
+            "[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\ndoc = \"\"\n[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = true\ndoc = \"\"\n",
+        );
+        assert!(
+            e.to_string()
+                .contains("demo.toml:12: `param.x`: the id is used twice"),
+            "{e}"
+        );
+        let e = err("colour = \"red\"\n");
+        assert_eq!(e.line, Some(7));
+        assert!(matches!(e.kind, ConfigErrorKind::Syntax(_)));
+        let e = EffectSpec::parse(
+            &HEAD.replace("api = \"0.1.0\"", "api = \"0.2.0\""),
+            Path::new("d.toml"),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("version 0.2.0 is not one this engine loads")
+        );
+        let e = EffectSpec::parse(
+            &HEAD.replace("id = \"demo\"", "id = \"Demo Effect\""),
+            Path::new("d.toml"),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("lowercase"));
+        let e = EffectSpec::parse("id = 3", Path::new("d.toml")).unwrap_err();
+        assert_eq!(e.line, Some(1));
+    }
+}

@@ -1,0 +1,20 @@
+//! adverb's robot I/O: everything that talks to a KHR-1 or pretends to be one.
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`rcb1`] | the RCB-1 protocol: every command and reply, both directions of the wire format |
+//! | [`driver`] | the serial driver: one request, one checked reply, retries, reconnects |
+//! | [`sim`] | the two-board simulator behind a pseudo-terminal, with injectable line faults |
+//! | [`player`] | streaming a motion's frames on a deadline clock, with joint and velocity limits |
+//! | [`performer`] | a background thread that plays cue after cue (for the interactive robot) |
+//! | [`clock`] | the sleep-until-deadline clock both use |
+//!
+//! The robot's model (profiles, postures, kinematics) lives in [`adverb_core::robot`]; this
+//! crate only moves bytes and time.
+
+pub mod clock;
+pub mod driver;
+pub mod performer;
+pub mod player;
+pub mod rcb1;
+pub mod sim;

@@ -1,0 +1,530 @@
+//! The performer: plays motions on the robot in the background while the conversation goes on.
+//!
+//! [`Performer::cue`] hands it a motion; a thread owns the serial line and streams the motion's
+//! safe frames on a deadline clock (as [`crate::player::play`] does). A cue marked
+//! `interruptible` (the rules' *free* flow) gives way at once to the next cue; a *bound* one plays
+//! to its end and the next waits. The performer remembers the last pose it sent, so a new motion
+//! starts from where the robot is without asking the boards. When the line fails it says so,
+//! drops the port and plays nothing until a later cue finds the port again (a device path is
+//! reopened on every cue; the in-process simulator cannot come back once it has vanished).
+
+use std::collections::{HashSet, VecDeque};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crate::clock::sleep_until;
+use crate::driver::{Driver, DriverError, DriverOptions};
+use crate::player::Frames;
+use crate::rcb1;
+use crate::sim::{SimConfig, Simulator};
+use adverb_core::Motion;
+use adverb_core::robot::RobotProfile;
+
+/// The part of a frame wait that is spun rather than slept (as the player's clock does).
+const SPIN: Duration = Duration::from_micros(1500);
+
+/// Where the robot is.
+#[derive(Debug, Clone)]
+pub enum RobotPort {
+    /// A serial device (`/dev/ttyUSB0`, or a pseudo-terminal an `adverb sim` printed).
+    Device(String),
+    /// The KHR-1 simulator, started in this process.
+    Sim(SimConfig),
+}
+
+/// One motion to play.
+#[derive(Debug, Clone)]
+pub struct Cue {
+    /// Names the cue in the [`Event`]s about it.
+    pub id: u64,
+    /// The motion, through its chain and clamped.
+    pub motion: Motion,
+    /// May the next cue cut it short (free flow)?
+    pub interruptible: bool,
+    /// The RCB-1 speed byte for every frame [default: the motion's speed column, else 4].
+    pub speed: Option<u8>,
+}
+
+/// What the performer did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A cue's first frame was acknowledged by the boards at `at`.
+    Started {
+        id: u64,
+        at: Instant,
+        frames: usize,
+        /// Samples the joint limits changed, and samples the velocity limit held back.
+        clamped: usize,
+        slowed: usize,
+    },
+    /// A cue ended: all its frames sent, or cut short by a later cue or [`Performer::stop`].
+    Finished {
+        id: u64,
+        sent: usize,
+        interrupted: bool,
+    },
+    /// A cue was not played (no robot on the line, or a motion the robot cannot play).
+    Skipped { id: u64, why: String },
+    /// The line failed; motion stops until the port comes back.
+    Lost(String),
+    /// The port is back.
+    Reconnected(String),
+}
+
+enum Job {
+    Play(Cue),
+    Stop,
+    Home(u8),
+}
+
+/// The background player of one robot.
+pub struct Performer {
+    jobs: Option<Sender<Job>>,
+    events: Receiver<Event>,
+    thread: Option<JoinHandle<()>>,
+    sim: Option<Simulator>,
+    /// Cues handed over and not yet finished or skipped.
+    outstanding: HashSet<u64>,
+    port: String,
+}
+
+/// Why the performer could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum PerformerError {
+    #[error("starting the simulator: {0}")]
+    Sim(#[source] std::io::Error),
+    #[error(transparent)]
+    Driver(#[from] DriverError),
+}
+
+impl Performer {
+    /// Connects to the robot at `port` and reads its pose. A device that does not open is an
+    /// error here (a wrong path should be said at once); a line lost later is only an [`Event`].
+    pub fn start(
+        port: RobotPort,
+        robot: &RobotProfile,
+        options: DriverOptions,
+    ) -> Result<Performer, PerformerError> {
+        let sim = match &port {
+            RobotPort::Sim(config) => {
+                Some(Simulator::start(config.clone()).map_err(PerformerError::Sim)?)
+            }
+            RobotPort::Device(_) => None,
+        };
+        let path = match (&port, &sim) {
+            (_, Some(s)) => s.path().to_string(),
+            (RobotPort::Device(p), None) => p.clone(),
+            (RobotPort::Sim(_), None) => unreachable!("the simulator started above"),
+        };
+        let boards = u8::try_from(robot.boards).unwrap_or(u8::MAX);
+        let mut driver = Driver::open(&path, boards, options)?;
+        let pose = driver.positions()?;
+        let (jobs, job_rx) = mpsc::channel();
+        let (event_tx, events) = mpsc::channel();
+        let mut worker = Worker {
+            robot: robot.clone(),
+            port: path.clone(),
+            reopen: matches!(port, RobotPort::Device(_)),
+            options,
+            boards,
+            driver: Some(driver),
+            pose,
+            jobs: job_rx,
+            events: event_tx,
+            current: None,
+            queue: VecDeque::new(),
+        };
+        let thread = std::thread::Builder::new()
+            .name("performer".into())
+            .spawn(move || worker.run())
+            .map_err(PerformerError::Sim)?;
+        Ok(Performer {
+            jobs: Some(jobs),
+            events,
+            thread: Some(thread),
+            sim,
+            outstanding: HashSet::new(),
+            port: path,
+        })
+    }
+
+    /// The port it plays on (the simulator's pseudo-terminal for [`RobotPort::Sim`]).
+    pub fn port(&self) -> &str {
+        &self.port
+    }
+
+    /// Plays `cue`: at once if nothing plays or the current motion is interruptible, else after
+    /// the current one.
+    pub fn cue(&mut self, cue: Cue) {
+        self.outstanding.insert(cue.id);
+        self.send(Job::Play(cue));
+    }
+
+    /// Stops the current motion (the robot holds its pose) and forgets queued ones.
+    pub fn stop(&mut self) {
+        self.send(Job::Stop);
+    }
+
+    fn send(&mut self, job: Job) {
+        // The worker only ends when this side drops the sender, so a send cannot fail.
+        if let Some(jobs) = &self.jobs {
+            let _ = jobs.send(job);
+        }
+    }
+
+    fn note(&mut self, e: &Event) {
+        match e {
+            Event::Finished { id, .. } | Event::Skipped { id, .. } => {
+                self.outstanding.remove(id);
+            }
+            _ => {}
+        }
+    }
+
+    /// The events so far, without waiting.
+    pub fn events(&mut self) -> Vec<Event> {
+        let events: Vec<Event> = self.events.try_iter().collect();
+        events.iter().for_each(|e| self.note(e));
+        events
+    }
+
+    /// Waits for the next event, at most `timeout`.
+    pub fn next_event(&mut self, timeout: Duration) -> Option<Event> {
+        let e = self.events.recv_timeout(timeout).ok()?;
+        self.note(&e);
+        Some(e)
+    }
+
+    /// True while a cue is playing or waiting.
+    pub fn busy(&self) -> bool {
+        !self.outstanding.is_empty()
+    }
+
+    /// Waits until every cue has finished or been skipped, or `stop` is set; returns the events
+    /// meanwhile.
+    pub fn wait_idle(&mut self, stop: &AtomicBool) -> Vec<Event> {
+        let mut out = Vec::new();
+        while self.busy() && !stop.load(Ordering::Relaxed) {
+            match self.next_event(Duration::from_millis(100)) {
+                Some(e) => out.push(e),
+                None if self.thread.as_ref().is_none_or(|t| t.is_finished()) => break,
+                None => {}
+            }
+        }
+        out
+    }
+
+    /// Stops the current motion, sends the robot to its home pose at `speed`, and ends the
+    /// thread and the simulator. Returns the last events and the simulator's summary.
+    pub fn finish(mut self, speed: u8) -> (Vec<Event>, Option<String>) {
+        self.send(Job::Stop);
+        self.send(Job::Home(speed));
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        let events = self.events();
+        let summary = self.sim.take().map(|sim| {
+            let summary = sim.stats().summary();
+            let _ = sim.stop();
+            summary
+        });
+        (events, summary)
+    }
+}
+
+impl Drop for Performer {
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The motion being played.
+struct Playing {
+    id: u64,
+    frames: Frames,
+    interruptible: bool,
+    next: usize,
+    t0: Instant,
+}
+
+impl Playing {
+    fn deadline(&self) -> Instant {
+        self.t0 + Duration::from_secs_f64(self.next as f64 / self.frames.rate_hz)
+    }
+}
+
+/// The performer's thread.
+struct Worker {
+    robot: RobotProfile,
+    port: String,
+    /// Try the port again on a later cue (a device, not the in-process simulator).
+    reopen: bool,
+    options: DriverOptions,
+    boards: u8,
+    driver: Option<Driver>,
+    /// The last pose sent (or read), one value per slot.
+    pose: Vec<u8>,
+    jobs: Receiver<Job>,
+    events: Sender<Event>,
+    current: Option<Playing>,
+    queue: VecDeque<Cue>,
+}
+
+impl Worker {
+    fn emit(&self, e: Event) {
+        let _ = self.events.send(e);
+    }
+
+    fn run(&mut self) {
+        loop {
+            let job = match &self.current {
+                None => match self.jobs.recv() {
+                    Ok(j) => Some(j),
+                    Err(_) => return,
+                },
+                Some(p) => {
+                    let wait = p
+                        .deadline()
+                        .saturating_duration_since(Instant::now())
+                        .saturating_sub(SPIN);
+                    match self.jobs.recv_timeout(wait) {
+                        Ok(j) => Some(j),
+                        Err(RecvTimeoutError::Timeout) => None,
+                        Err(RecvTimeoutError::Disconnected) => return,
+                    }
+                }
+            };
+            match job {
+                Some(Job::Play(cue)) => match &self.current {
+                    Some(p) if !p.interruptible => self.queue.push_back(cue),
+                    _ => {
+                        self.interrupt();
+                        self.begin(cue);
+                    }
+                },
+                Some(Job::Stop) => {
+                    self.interrupt();
+                    for cue in std::mem::take(&mut self.queue) {
+                        self.emit(Event::Skipped {
+                            id: cue.id,
+                            why: "stopped before it began".into(),
+                        });
+                    }
+                }
+                Some(Job::Home(speed)) => {
+                    if let Some(d) = &mut self.driver
+                        && let Err(e) = d.go_home(speed.min(rcb1::SLOWEST_SPEED))
+                    {
+                        self.emit(Event::Lost(format!("going home: {e}")));
+                    }
+                }
+                None => self.step(),
+            }
+        }
+    }
+
+    /// Ends the current motion early, if there is one.
+    fn interrupt(&mut self) {
+        if let Some(p) = self.current.take() {
+            self.emit(Event::Finished {
+                id: p.id,
+                sent: p.next,
+                interrupted: true,
+            });
+        }
+    }
+
+    /// Starts `cue` from the last pose, sending its first frame now.
+    fn begin(&mut self, cue: Cue) {
+        if self.driver.is_none()
+            && self.reopen
+            && let Ok(mut d) = Driver::open(&self.port, self.boards, self.options)
+            && let Ok(pose) = d.positions()
+        {
+            self.pose = pose;
+            self.driver = Some(d);
+            self.emit(Event::Reconnected(self.port.clone()));
+        }
+        if self.driver.is_none() {
+            self.emit(Event::Skipped {
+                id: cue.id,
+                why: format!("no robot on {}", self.port),
+            });
+            return;
+        }
+        match Frames::new(&cue.motion, &self.robot, Some(&self.pose), cue.speed, None) {
+            Err(e) => self.emit(Event::Skipped {
+                id: cue.id,
+                why: e.to_string(),
+            }),
+            Ok(frames) if frames.is_empty() => self.emit(Event::Finished {
+                id: cue.id,
+                sent: 0,
+                interrupted: false,
+            }),
+            Ok(frames) => {
+                self.current = Some(Playing {
+                    id: cue.id,
+                    frames,
+                    interruptible: cue.interruptible,
+                    next: 0,
+                    t0: Instant::now(),
+                });
+                self.step();
+            }
+        }
+    }
+
+    /// Sends the current motion's next frame at its deadline.
+    fn step(&mut self) {
+        let (Some(p), Some(driver)) = (&mut self.current, &mut self.driver) else {
+            return;
+        };
+        sleep_until(p.deadline());
+        let i = p.next;
+        let slots = &p.frames.slots[i];
+        if let Err(e) = driver.set_positions(slots, p.frames.speed[i]) {
+            let (id, frames) = (p.id, p.frames.len());
+            self.current = None;
+            self.driver = None;
+            self.emit(Event::Lost(format!(
+                "{}: stopped at frame {i} of {frames}: {e}",
+                self.port
+            )));
+            self.emit(Event::Finished {
+                id,
+                sent: i,
+                interrupted: true,
+            });
+            return;
+        }
+        self.pose.clone_from(slots);
+        p.next += 1;
+        if i == 0 {
+            let started = Event::Started {
+                id: p.id,
+                at: Instant::now(),
+                frames: p.frames.len(),
+                clamped: p.frames.clamped,
+                slowed: p.frames.slowed,
+            };
+            let _ = self.events.send(started);
+        }
+        if p.next == p.frames.len() {
+            let done = Event::Finished {
+                id: p.id,
+                sent: p.next,
+                interrupted: false,
+            };
+            self.current = None;
+            self.emit(done);
+            if let Some(cue) = self.queue.pop_front() {
+                self.begin(cue);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use adverb_core::Channel;
+
+    /// A neck sweep of `frames` frames at 20 Hz.
+    fn sweep(frames: usize) -> Motion {
+        let neck = (0..frames).map(|i| 80.0 + (i % 10) as f32).collect();
+        Motion::new(20.0, vec![Channel::new("neck", neck)])
+    }
+
+    fn performer() -> Performer {
+        let robot = RobotProfile::khr1();
+        let mut config = SimConfig::khr1(&robot);
+        config.bytes_per_s = None;
+        Performer::start(RobotPort::Sim(config), &robot, DriverOptions::default()).unwrap()
+    }
+
+    fn cue(id: u64, frames: usize, interruptible: bool) -> Cue {
+        Cue {
+            id,
+            motion: sweep(frames),
+            interruptible,
+            speed: None,
+        }
+    }
+
+    #[test]
+    fn a_free_motion_gives_way_and_a_bound_one_plays_to_its_end() {
+        let stop = AtomicBool::new(false);
+        let mut p = performer();
+        // Free: 40 frames (2 s) cut short by the next cue.
+        p.cue(cue(1, 40, true));
+        std::thread::sleep(Duration::from_millis(200));
+        // Bound: 10 frames (0.5 s); the cue after it waits for all of them.
+        p.cue(cue(2, 10, false));
+        std::thread::sleep(Duration::from_millis(100));
+        p.cue(cue(3, 2, true));
+        let events = p.wait_idle(&stop);
+        let finished: Vec<(u64, usize, bool)> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Finished {
+                    id,
+                    sent,
+                    interrupted,
+                } => Some((*id, *sent, *interrupted)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(finished.len(), 3, "{events:?}");
+        let (id, sent, interrupted) = finished[0];
+        assert!(id == 1 && interrupted && sent < 40, "{finished:?}");
+        assert_eq!(finished[1], (2, 10, false));
+        assert_eq!(finished[2], (3, 2, false));
+        // The last cue started only once the bound motion had finished.
+        let at = |want: &dyn Fn(&Event) -> bool| events.iter().position(want).unwrap();
+        let bound_done = at(&|e| matches!(e, Event::Finished { id: 2, .. }));
+        let last_started = at(&|e| matches!(e, Event::Started { id: 3, .. }));
+        assert!(bound_done < last_started, "{events:?}");
+        let (events, summary) = p.finish(4);
+        assert!(
+            events.iter().all(|e| !matches!(e, Event::Lost(_))),
+            "{events:?}"
+        );
+        assert!(summary.is_some());
+    }
+
+    #[test]
+    fn stop_skips_what_waits_behind_a_bound_motion() {
+        let stop = AtomicBool::new(false);
+        let mut p = performer();
+        p.cue(cue(1, 20, false));
+        p.cue(cue(2, 5, true));
+        std::thread::sleep(Duration::from_millis(100));
+        p.stop();
+        let events = p.wait_idle(&stop);
+        assert!(
+            events.iter().any(|e| matches!(
+                e,
+                Event::Finished {
+                    id: 1,
+                    interrupted: true,
+                    ..
+                }
+            )),
+            "{events:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|e| matches!(e, Event::Skipped { id: 2, .. })),
+            "{events:?}"
+        );
+        assert!(!p.busy());
+    }
+}

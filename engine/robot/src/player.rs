@@ -1,0 +1,312 @@
+//! The player: turns a motion into safe servo frames and streams them on a steady clock.
+//!
+//! [`Frames::new`] maps named channels to the robot's slots (unused slots hold home), clamps to
+//! the joint limits and limits each frame's change to the profile's max velocity, starting from
+//! the pose the robot reports. [`play`] sends frame *i* at `start + i / rate` (deadlines, so
+//! lateness never accumulates into drift) and measures how late each send started.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use crate::clock::sleep_until;
+use crate::driver::{Driver, DriverError};
+use crate::rcb1;
+use adverb_core::Motion;
+use adverb_core::robot::RobotProfile;
+
+/// Servo frames ready to send: whole degrees for every slot, inside every limit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frames {
+    /// Frames per second.
+    pub rate_hz: f64,
+    /// Every slot of every board, per frame.
+    pub slots: Vec<Vec<u8>>,
+    /// The RCB-1 speed byte per frame.
+    pub speed: Vec<u8>,
+    /// Samples the joint limits changed.
+    pub clamped: usize,
+    /// Samples the velocity limit held back.
+    pub slowed: usize,
+}
+
+/// Why a motion cannot be played.
+#[derive(Debug, thiserror::Error)]
+pub enum PlayError {
+    /// A channel the robot does not have.
+    #[error("channel `{channel}` is not a joint of the {robot} (joints: {known})")]
+    UnknownChannel {
+        channel: String,
+        robot: String,
+        known: String,
+    },
+    /// A bad speed or rate.
+    #[error("{0}")]
+    Invalid(String),
+    /// The line failed before or during the motion. Frames before `frame` were sent.
+    #[error("stopped at frame {frame} of {frames}: {source}")]
+    Line {
+        frame: usize,
+        frames: usize,
+        #[source]
+        source: DriverError,
+    },
+}
+
+impl Frames {
+    /// Safe frames for `motion` on `robot`, starting from `start` (the pose the robot is in, one
+    /// value per slot), or with no velocity limit when `start` is `None` (keyframes stored in
+    /// board memory, which the board paces by their speed byte). `speed` overrides the motion's
+    /// speed bytes (default: the RCB-1's 4); `rate_hz` overrides its frame rate.
+    pub fn new(
+        motion: &Motion,
+        robot: &RobotProfile,
+        start: Option<&[u8]>,
+        speed: Option<u8>,
+        rate_hz: Option<f64>,
+    ) -> Result<Frames, PlayError> {
+        let rate_hz = rate_hz.unwrap_or(motion.rate_hz);
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return Err(PlayError::Invalid(format!(
+                "frame rate {rate_hz} Hz must be positive"
+            )));
+        }
+        if let Some(s) = speed.filter(|&s| s > rcb1::SLOWEST_SPEED) {
+            return Err(PlayError::Invalid(format!("speed {s} is outside 0..=7")));
+        }
+        let home = robot.home_positions();
+        let limited = start.is_some();
+        let start = start.unwrap_or(&home);
+        if start.len() != robot.slots() {
+            return Err(PlayError::Invalid(format!(
+                "start pose has {} slots, the {} has {}",
+                start.len(),
+                robot.name,
+                robot.slots()
+            )));
+        }
+        let mut columns = Vec::new();
+        for channel in &motion.channels {
+            let Some(joint) = robot.joint(&channel.name) else {
+                return Err(PlayError::UnknownChannel {
+                    channel: channel.name.clone(),
+                    robot: robot.name.clone(),
+                    known: robot
+                        .joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            };
+            columns.push((joint, &channel.samples));
+        }
+        // Unused slots and joints the motion does not drive hold home.
+        let step = (robot.max_velocity_dps as f64 / rate_hz).floor().max(1.0) as i32;
+        let mut prev: Vec<u8> = start.to_vec();
+        // A slot outside its joint's limits at the start is first brought inside them.
+        for joint in &robot.joints {
+            prev[joint.slot] = clamp_to(prev[joint.slot] as f32, joint.min, joint.max);
+        }
+        let mut frames = Frames {
+            rate_hz,
+            slots: Vec::with_capacity(motion.frames()),
+            speed: Vec::with_capacity(motion.frames()),
+            clamped: 0,
+            slowed: 0,
+        };
+        for i in 0..motion.frames() {
+            let mut target = home.clone();
+            for (joint, samples) in &columns {
+                let v = samples[i];
+                let c = clamp_to(v, joint.min, joint.max);
+                if !(joint.min..=joint.max).contains(&v) {
+                    frames.clamped += 1;
+                }
+                target[joint.slot] = c;
+            }
+            for joint in &robot.joints {
+                let s = joint.slot;
+                let delta = i32::from(target[s]) - i32::from(prev[s]);
+                if limited && delta.abs() > step {
+                    target[s] = (i32::from(prev[s]) + delta.signum() * step) as u8;
+                    frames.slowed += 1;
+                }
+            }
+            let byte = speed
+                .or_else(|| motion.speed.as_ref().map(|s| s[i].min(rcb1::SLOWEST_SPEED)))
+                .unwrap_or(adverb_core::formats::DEFAULT_SPEED);
+            frames.speed.push(byte);
+            frames.slots.push(target.clone());
+            prev = target;
+        }
+        Ok(frames)
+    }
+
+    /// How many frames.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// True for a motion of no frames.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+}
+
+/// Rounds to whole degrees inside `min..=max` (NaN goes to the middle of the range; the engine's
+/// result checks keep NaN out, this is the last line of defence).
+fn clamp_to(v: f32, min: f32, max: f32) -> u8 {
+    let v = if v.is_nan() { (min + max) / 2.0 } else { v };
+    v.clamp(min, max).round().clamp(min.ceil(), max.floor()) as u8
+}
+
+/// How the streaming went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlayReport {
+    /// Frames sent.
+    pub frames: usize,
+    /// True when the stop flag ended the motion early.
+    pub interrupted: bool,
+    /// Mean time between the starts of consecutive frames.
+    pub mean_period: Duration,
+    /// Median lateness of a frame's start against its deadline.
+    pub p50_late: Duration,
+    /// 99th-percentile lateness.
+    pub p99_late: Duration,
+    /// Worst lateness.
+    pub max_late: Duration,
+    /// Retries the driver needed.
+    pub retries: u64,
+}
+
+impl std::fmt::Display for PlayReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let ms = |d: Duration| d.as_secs_f64() * 1000.0;
+        write!(
+            f,
+            "{} frames{}, mean period {:.3} ms, lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, \
+             {} retries",
+            self.frames,
+            if self.interrupted {
+                " (interrupted)"
+            } else {
+                ""
+            },
+            ms(self.mean_period),
+            ms(self.p50_late),
+            ms(self.p99_late),
+            ms(self.max_late),
+            self.retries
+        )
+    }
+}
+
+/// Streams `frames` to the robot, one frame per period, until done or `stop` is set (the
+/// robot then holds the last pose sent). `unpaced` sends as fast as the line allows (the
+/// throughput benchmark).
+pub fn play(
+    driver: &mut Driver,
+    frames: &Frames,
+    stop: &AtomicBool,
+    unpaced: bool,
+) -> Result<PlayReport, PlayError> {
+    let period = Duration::from_secs_f64(1.0 / frames.rate_hz);
+    let retries_before = driver.stats().retries;
+    let mut late = Vec::with_capacity(frames.len());
+    let mut starts = Vec::with_capacity(frames.len());
+    let mut interrupted = false;
+    let t0 = Instant::now();
+    for (i, (slots, &speed)) in frames.slots.iter().zip(&frames.speed).enumerate() {
+        if stop.load(Ordering::Relaxed) {
+            interrupted = true;
+            break;
+        }
+        let deadline = t0 + period * i as u32;
+        if !unpaced {
+            sleep_until(deadline);
+        }
+        let now = Instant::now();
+        late.push(now.saturating_duration_since(deadline));
+        starts.push(now);
+        driver
+            .set_positions(slots, speed)
+            .map_err(|source| PlayError::Line {
+                frame: i,
+                frames: frames.len(),
+                source,
+            })?;
+    }
+    late.sort();
+    let pick = |q: f64| {
+        late.get(((late.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or_default()
+    };
+    let mean_period = match starts.len() {
+        0 | 1 => Duration::ZERO,
+        n => (starts[n - 1] - starts[0]) / (n as u32 - 1),
+    };
+    Ok(PlayReport {
+        frames: starts.len(),
+        interrupted,
+        mean_period,
+        p50_late: pick(0.5),
+        p99_late: pick(0.99),
+        max_late: late.last().copied().unwrap_or_default(),
+        retries: driver.stats().retries - retries_before,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use adverb_core::Channel;
+
+    #[test]
+    fn frames_clamp_hold_home_and_limit_velocity() {
+        let robot = RobotProfile::khr1();
+        let start = robot.home_positions();
+        // neck: limits 30..150, home 90; 360 deg/s at 10 Hz allows 36 degrees a frame.
+        let m = Motion::new(
+            10.0,
+            vec![Channel::new("neck", vec![100.0, 200.0, 10.0, 10.0, 10.0])],
+        );
+        let f = Frames::new(&m, &robot, Some(&start), None, None).unwrap();
+        let neck: Vec<u8> = f.slots.iter().map(|s| s[5]).collect();
+        // By hand: 100 (step 10 <= 36); 150 (clamped from 200, step 50 -> 136); then towards 30:
+        // 136-36=100, 100-36=64, 64-34=30.
+        assert_eq!(neck, [100, 136, 100, 64, 30]);
+        assert_eq!(f.clamped, 4);
+        assert_eq!(f.slowed, 3);
+        for s in &f.slots {
+            // Every other slot holds home.
+            for (i, v) in s.iter().enumerate().filter(|(i, _)| *i != 5) {
+                assert_eq!(*v as f32, robot.home[i]);
+            }
+        }
+        assert_eq!(f.speed, [4; 5]);
+    }
+
+    #[test]
+    fn unknown_channels_and_bad_options_are_errors() {
+        let robot = RobotProfile::khr1();
+        let start = vec![90; 24];
+        let m = Motion::new(10.0, vec![Channel::new("tail", vec![1.0])]);
+        let e = Frames::new(&m, &robot, Some(&start), None, None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`tail` is not a joint of the KHR-1"), "{e}");
+        let m = Motion::new(10.0, vec![Channel::new("neck", vec![1.0])]);
+        assert!(Frames::new(&m, &robot, Some(&start), Some(8), None).is_err());
+        assert!(Frames::new(&m, &robot, Some(&start), None, Some(0.0)).is_err());
+        assert!(Frames::new(&m, &robot, Some(&start[..3]), None, None).is_err());
+    }
+
+    #[test]
+    fn nan_never_leaves_the_limits() {
+        assert_eq!(clamp_to(f32::NAN, 30.0, 150.0), 90);
+        assert_eq!(clamp_to(-4.0, 0.0, 180.0), 0);
+        assert_eq!(clamp_to(185.0, 0.0, 180.0), 180);
+        assert_eq!(clamp_to(60.4, 60.5, 120.0), 61);
+    }
+}
