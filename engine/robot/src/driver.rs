@@ -58,35 +58,6 @@ pub enum DriverError {
     Memory(String),
 }
 
-/// A readable name for a command, for errors.
-fn command_name(request: &Request) -> &'static str {
-    use Request::*;
-    match request {
-        SetBoardId { .. } => "set-board-id (FF 5A)",
-        GetBoardId => "get-board-id (FE)",
-        SetPositions { .. } => "set-positions (FD)",
-        GetPositions { .. } => "get-positions (FC)",
-        SetHomeFromCurrent { .. } => "set-home (FB)",
-        GetHome { .. } => "get-home (FA)",
-        WriteMotionPosition { .. } => "write-motion-position (F9)",
-        ReadMotionPosition { .. } => "read-motion-position (F8)",
-        SetMotionCount { .. } => "set-motion-count (F7)",
-        GetMotionCount { .. } => "get-motion-count (F6)",
-        SetScenarioEntry { .. } => "set-scenario-entry (F5)",
-        GetScenarioEntry { .. } => "get-scenario-entry (F4)",
-        SetScenarioCount { .. } => "set-scenario-count (F3)",
-        GetScenarioCount { .. } => "get-scenario-count (F2)",
-        SetSwitches { .. } => "set-switches (F1)",
-        GetSwitches { .. } => "get-switches (F0)",
-        PlayMotion { .. } => "play-motion (EF)",
-        PlayScenario { .. } => "play-scenario (EE)",
-        SetRemoteKey { .. } => "set-remote-key (ED)",
-        GetRemoteKey { .. } => "get-remote-key (EC)",
-        SetTrims { .. } => "set-trims (E9)",
-        GetTrims { .. } => "get-trims (E8)",
-    }
-}
-
 /// Counters of the driver's work.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct DriverStats {
@@ -170,7 +141,7 @@ impl Driver {
             }
         }
         Err(DriverError::NoReply {
-            command: command_name(request),
+            command: request.name(),
             board: request.board(),
             tries: self.options.tries.max(1),
             last,

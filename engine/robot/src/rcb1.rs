@@ -42,70 +42,6 @@ pub type Positions = [u8; CHANNELS];
 /// Twelve servo trims of one board, degrees.
 pub type Trims = [i8; CHANNELS];
 
-/// One command to a board. `board` is the target board's ID (0: upper body, 1: legs on a KHR-1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Request {
-    /// `FF 5A`: give the first board on the line a new ID.
-    SetBoardId { id: u8 },
-    /// `FE`: ask the first board on the line for its ID.
-    GetBoardId,
-    /// `FD`: move the servos now, at `speed` (0 fastest ..= 7 slowest).
-    SetPositions {
-        board: u8,
-        speed: u8,
-        positions: Positions,
-    },
-    /// `FC`: read the current positions.
-    GetPositions { board: u8 },
-    /// `FB`: make the current position the home position.
-    SetHomeFromCurrent { board: u8 },
-    /// `FA`: read the home position.
-    GetHome { board: u8 },
-    /// `F9`: write keyframe `position` of stored `motion`.
-    WriteMotionPosition {
-        board: u8,
-        motion: u8,
-        position: u8,
-        speed: u8,
-        positions: Positions,
-    },
-    /// `F8`: read keyframe `position` of stored `motion`.
-    ReadMotionPosition { board: u8, motion: u8, position: u8 },
-    /// `F7`: set how many keyframes stored `motion` has.
-    SetMotionCount { board: u8, motion: u8, count: u8 },
-    /// `F6`: read how many keyframes stored `motion` has.
-    GetMotionCount { board: u8, motion: u8 },
-    /// `F5`: set entry `index` of `scenario` to a stored motion.
-    SetScenarioEntry {
-        board: u8,
-        scenario: u8,
-        index: u8,
-        motion: u8,
-    },
-    /// `F4`: read entry `index` of `scenario`.
-    GetScenarioEntry { board: u8, scenario: u8, index: u8 },
-    /// `F3`: set how many entries `scenario` has.
-    SetScenarioCount { board: u8, scenario: u8, count: u8 },
-    /// `F2`: read how many entries `scenario` has.
-    GetScenarioCount { board: u8, scenario: u8 },
-    /// `F1`: set the software switch bits ([`SWITCH_SLEEP`], [`SWITCH_MOTION`]).
-    SetSwitches { board: u8, bits: u8 },
-    /// `F0`: read the software switch bits.
-    GetSwitches { board: u8 },
-    /// `EF`: play a stored motion.
-    PlayMotion { board: u8, motion: u8 },
-    /// `EE`: play a stored scenario.
-    PlayScenario { board: u8, scenario: u8 },
-    /// `ED`: set the remote-control entry of `key` (three bytes, passed through).
-    SetRemoteKey { board: u8, key: u8, entry: [u8; 3] },
-    /// `EC`: read the remote-control entry of `key`.
-    GetRemoteKey { board: u8, key: u8 },
-    /// `E9`: set the servo trims.
-    SetTrims { board: u8, trims: Trims },
-    /// `E8`: read the servo trims.
-    GetTrims { board: u8 },
-}
-
 /// What a board answers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Reply {
@@ -197,107 +133,251 @@ fn check_trims(trims: &Trims) -> Result<(), ProtocolError> {
     Ok(())
 }
 
-fn twelve(bytes: &[u8]) -> Positions {
-    let mut out = [0; CHANNELS];
-    out.copy_from_slice(&bytes[..CHANNELS]);
-    out
+/// A value as it travels on the line: how many bytes it takes, and both directions.
+trait Wire: Sized {
+    /// Bytes on the line.
+    const LEN: usize;
+    fn put(&self, out: &mut Vec<u8>);
+    /// Reads the value from exactly [`Wire::LEN`] bytes.
+    fn take(bytes: &[u8]) -> Result<Self, ProtocolError>;
 }
 
-fn trims_from_wire(bytes: &[u8]) -> Trims {
-    twelve(bytes).map(|b| b as i8 - 20)
+impl Wire for u8 {
+    const LEN: usize = 1;
+    fn put(&self, out: &mut Vec<u8>) {
+        out.push(*self);
+    }
+    fn take(bytes: &[u8]) -> Result<Self, ProtocolError> {
+        Ok(bytes[0])
+    }
 }
 
-/// The wire length (checksum included) of a command that starts with `code`, or `None` if no
-/// command starts with that byte.
-pub fn request_len(code: u8) -> Option<usize> {
-    Some(match code {
-        0xFF => 4,
-        0xFE => 2,
-        0xFD => 16,
-        0xFC | 0xFB | 0xFA | 0xF0 | 0xE8 => 3,
-        0xF9 => 18,
-        0xF8 | 0xF7 | 0xF4 | 0xF3 => 5,
-        0xF6 | 0xF2 | 0xF1 | 0xEF | 0xEE | 0xEC => 4,
-        0xF5 => 6,
-        0xED => 7,
-        0xE9 => 15,
-        _ => return None,
-    })
+impl<const N: usize> Wire for [u8; N] {
+    const LEN: usize = N;
+    fn put(&self, out: &mut Vec<u8>) {
+        out.extend(self);
+    }
+    fn take(bytes: &[u8]) -> Result<Self, ProtocolError> {
+        Ok(bytes.try_into().expect("take gets exactly LEN bytes"))
+    }
+}
+
+/// Trims travel as value + 20 (0..=39).
+impl Wire for Trims {
+    const LEN: usize = CHANNELS;
+    fn put(&self, out: &mut Vec<u8>) {
+        out.extend(self.map(|t| (t + 20) as u8));
+    }
+    fn take(bytes: &[u8]) -> Result<Self, ProtocolError> {
+        if let Some(&t) = bytes.iter().find(|&&t| t > 39) {
+            return Err(ProtocolError::OutOfRange {
+                field: "trim (on the wire)",
+                value: t.into(),
+                range: "0..=39",
+            });
+        }
+        let wire: Positions = bytes.try_into().expect("take gets exactly LEN bytes");
+        Ok(wire.map(|b| b as i8 - 20))
+    }
+}
+
+/// The shape of a command's reply.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Answer {
+    /// `board ACK`.
+    Ack,
+    /// `id checksum` (to `GetBoardId`: the answering board names itself).
+    BoardId,
+    /// `board data×12 checksum`.
+    Positions,
+    /// `board speed data×12 checksum`.
+    MotionPosition,
+    /// `board data checksum`.
+    Byte,
+    /// `board data×3 checksum`.
+    RemoteKey,
+    /// `board trim×12 checksum` (trims + 20).
+    Trims,
+}
+
+impl Answer {
+    /// The reply's wire length, checksum included.
+    const fn len(self) -> usize {
+        match self {
+            Answer::Ack | Answer::BoardId => 2,
+            Answer::Byte => 3,
+            Answer::RemoteKey => 5,
+            Answer::Positions | Answer::Trims => 2 + CHANNELS,
+            Answer::MotionPosition => 3 + CHANNELS,
+        }
+    }
+}
+
+/// The one table of the protocol: each command's variant, code byte, fixed bytes after the code,
+/// fields in wire order with their types, its name in messages, the board that answers, and the
+/// shape of its reply.
+/// Request and reply lengths, encoding and decoding all follow from it, so a command added here
+/// cannot get a length that disagrees with its fields.
+macro_rules! commands {
+    ($(
+        $(#[doc = $doc:literal])*
+        $name:ident = $code:literal $([$($fixed:literal),*])? $({ $($field:ident: $ty:ty),* })?
+            named $label:literal, board $board:expr, answer $answer:ident;
+    )*) => {
+        /// One command to a board. `board` is the target board's ID (0: upper body, 1: legs on a
+        /// KHR-1).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Request {
+            $($(#[doc = $doc])* $name $({ $($field: $ty),* })?,)*
+        }
+
+        /// The wire length (checksum included) of a command that starts with `code`, or `None`
+        /// if no command starts with that byte.
+        pub fn request_len(code: u8) -> Option<usize> {
+            match code {
+                $($code => Some(1 $($(+ { let _ = $fixed; 1 })*)? $($(+ <$ty as Wire>::LEN)*)? + 1),)*
+                _ => None,
+            }
+        }
+
+        impl Request {
+            /// The command byte.
+            pub fn code(&self) -> u8 {
+                match self {
+                    $(Request::$name { .. } => $code,)*
+                }
+            }
+
+            /// A readable name, with the code bytes, for errors (`set-positions (FD)`).
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(Request::$name { .. } => $label,)*
+                }
+            }
+
+            /// The board that answers: the addressed board, or the first board on the line (ID
+            /// 0) for the two ID commands, which carry no address.
+            #[allow(unused_variables)]
+            pub fn board(&self) -> u8 {
+                match *self {
+                    $(Request::$name { $($($field),*)? } => $board,)*
+                }
+            }
+
+            fn answer(&self) -> Answer {
+                match self {
+                    $(Request::$name { .. } => Answer::$answer,)*
+                }
+            }
+
+            /// The bytes after the code, before the checksum.
+            fn put_body(&self, out: &mut Vec<u8>) {
+                match self {
+                    $(Request::$name { $($($field),*)? } => {
+                        $($(out.push($fixed);)*)?
+                        $($(Wire::put($field, out);)*)?
+                    })*
+                }
+            }
+
+            /// Reads the bytes after the code (checksum excluded) of a command with this code.
+            #[allow(unused_assignments, unused_mut, unused_variables)]
+            fn take_body(code: u8, body: &[u8]) -> Result<Request, ProtocolError> {
+                match code {
+                    $($code => {
+                        let mut at = 0;
+                        $($(
+                            if body[at] != $fixed {
+                                return Err(ProtocolError::UnknownCommand(code));
+                            }
+                            at += 1;
+                        )*)?
+                        $($(
+                            let $field = <$ty as Wire>::take(&body[at..at + <$ty as Wire>::LEN])?;
+                            at += <$ty as Wire>::LEN;
+                        )*)?
+                        Ok(Request::$name { $($($field),*)? })
+                    })*
+                    _ => Err(ProtocolError::UnknownCommand(code)),
+                }
+            }
+        }
+    };
+}
+
+commands! {
+    /// `FF 5A`: give the first board on the line a new ID.
+    SetBoardId = 0xFF [0x5A] { id: u8 }
+        named "set-board-id (FF 5A)", board id, answer Ack;
+    /// `FE`: ask the first board on the line for its ID.
+    GetBoardId = 0xFE
+        named "get-board-id (FE)", board 0, answer BoardId;
+    /// `FD`: move the servos now, at `speed` (0 fastest ..= 7 slowest).
+    SetPositions = 0xFD { board: u8, speed: u8, positions: Positions }
+        named "set-positions (FD)", board board, answer Ack;
+    /// `FC`: read the current positions.
+    GetPositions = 0xFC { board: u8 }
+        named "get-positions (FC)", board board, answer Positions;
+    /// `FB`: make the current position the home position.
+    SetHomeFromCurrent = 0xFB { board: u8 }
+        named "set-home (FB)", board board, answer Ack;
+    /// `FA`: read the home position.
+    GetHome = 0xFA { board: u8 }
+        named "get-home (FA)", board board, answer Positions;
+    /// `F9`: write keyframe `position` of stored `motion`.
+    WriteMotionPosition = 0xF9 { board: u8, motion: u8, position: u8, speed: u8, positions: Positions }
+        named "write-motion-position (F9)", board board, answer Ack;
+    /// `F8`: read keyframe `position` of stored `motion`.
+    ReadMotionPosition = 0xF8 { board: u8, motion: u8, position: u8 }
+        named "read-motion-position (F8)", board board, answer MotionPosition;
+    /// `F7`: set how many keyframes stored `motion` has.
+    SetMotionCount = 0xF7 { board: u8, motion: u8, count: u8 }
+        named "set-motion-count (F7)", board board, answer Ack;
+    /// `F6`: read how many keyframes stored `motion` has.
+    GetMotionCount = 0xF6 { board: u8, motion: u8 }
+        named "get-motion-count (F6)", board board, answer Byte;
+    /// `F5`: set entry `index` of `scenario` to a stored motion.
+    SetScenarioEntry = 0xF5 { board: u8, scenario: u8, index: u8, motion: u8 }
+        named "set-scenario-entry (F5)", board board, answer Ack;
+    /// `F4`: read entry `index` of `scenario`.
+    GetScenarioEntry = 0xF4 { board: u8, scenario: u8, index: u8 }
+        named "get-scenario-entry (F4)", board board, answer Byte;
+    /// `F3`: set how many entries `scenario` has.
+    SetScenarioCount = 0xF3 { board: u8, scenario: u8, count: u8 }
+        named "set-scenario-count (F3)", board board, answer Ack;
+    /// `F2`: read how many entries `scenario` has.
+    GetScenarioCount = 0xF2 { board: u8, scenario: u8 }
+        named "get-scenario-count (F2)", board board, answer Byte;
+    /// `F1`: set the software switch bits ([`SWITCH_SLEEP`], [`SWITCH_MOTION`]).
+    SetSwitches = 0xF1 { board: u8, bits: u8 }
+        named "set-switches (F1)", board board, answer Ack;
+    /// `F0`: read the software switch bits.
+    GetSwitches = 0xF0 { board: u8 }
+        named "get-switches (F0)", board board, answer Byte;
+    /// `EF`: play a stored motion.
+    PlayMotion = 0xEF { board: u8, motion: u8 }
+        named "play-motion (EF)", board board, answer Ack;
+    /// `EE`: play a stored scenario.
+    PlayScenario = 0xEE { board: u8, scenario: u8 }
+        named "play-scenario (EE)", board board, answer Ack;
+    /// `ED`: set the remote-control entry of `key` (three bytes, passed through).
+    SetRemoteKey = 0xED { board: u8, key: u8, entry: [u8; 3] }
+        named "set-remote-key (ED)", board board, answer Ack;
+    /// `EC`: read the remote-control entry of `key`.
+    GetRemoteKey = 0xEC { board: u8, key: u8 }
+        named "get-remote-key (EC)", board board, answer RemoteKey;
+    /// `E9`: set the servo trims.
+    SetTrims = 0xE9 { board: u8, trims: Trims }
+        named "set-trims (E9)", board board, answer Ack;
+    /// `E8`: read the servo trims.
+    GetTrims = 0xE8 { board: u8 }
+        named "get-trims (E8)", board board, answer Trims;
 }
 
 impl Request {
-    /// The command byte.
-    pub fn code(&self) -> u8 {
-        use Request::*;
-        match self {
-            SetBoardId { .. } => 0xFF,
-            GetBoardId => 0xFE,
-            SetPositions { .. } => 0xFD,
-            GetPositions { .. } => 0xFC,
-            SetHomeFromCurrent { .. } => 0xFB,
-            GetHome { .. } => 0xFA,
-            WriteMotionPosition { .. } => 0xF9,
-            ReadMotionPosition { .. } => 0xF8,
-            SetMotionCount { .. } => 0xF7,
-            GetMotionCount { .. } => 0xF6,
-            SetScenarioEntry { .. } => 0xF5,
-            GetScenarioEntry { .. } => 0xF4,
-            SetScenarioCount { .. } => 0xF3,
-            GetScenarioCount { .. } => 0xF2,
-            SetSwitches { .. } => 0xF1,
-            GetSwitches { .. } => 0xF0,
-            PlayMotion { .. } => 0xEF,
-            PlayScenario { .. } => 0xEE,
-            SetRemoteKey { .. } => 0xED,
-            GetRemoteKey { .. } => 0xEC,
-            SetTrims { .. } => 0xE9,
-            GetTrims { .. } => 0xE8,
-        }
-    }
-
-    /// The board that answers: the addressed board, or the first board on the line (ID 0) for
-    /// the two ID commands, which carry no address.
-    pub fn board(&self) -> u8 {
-        use Request::*;
-        match *self {
-            SetBoardId { id } => id,
-            GetBoardId => 0,
-            SetPositions { board, .. }
-            | GetPositions { board }
-            | SetHomeFromCurrent { board }
-            | GetHome { board }
-            | WriteMotionPosition { board, .. }
-            | ReadMotionPosition { board, .. }
-            | SetMotionCount { board, .. }
-            | GetMotionCount { board, .. }
-            | SetScenarioEntry { board, .. }
-            | GetScenarioEntry { board, .. }
-            | SetScenarioCount { board, .. }
-            | GetScenarioCount { board, .. }
-            | SetSwitches { board, .. }
-            | GetSwitches { board }
-            | PlayMotion { board, .. }
-            | PlayScenario { board, .. }
-            | SetRemoteKey { board, .. }
-            | GetRemoteKey { board, .. }
-            | SetTrims { board, .. }
-            | GetTrims { board } => board,
-        }
-    }
-
     /// The wire length of this command's reply.
     pub fn reply_len(&self) -> usize {
-        use Request::*;
-        match self {
-            GetPositions { .. } | GetHome { .. } | GetTrims { .. } => 14,
-            ReadMotionPosition { .. } => 15,
-            GetMotionCount { .. }
-            | GetScenarioEntry { .. }
-            | GetScenarioCount { .. }
-            | GetSwitches { .. } => 3,
-            GetRemoteKey { .. } => 5,
-            _ => 2,
-        }
+        self.answer().len()
     }
 
     /// Checks every value against the RCB-1's ranges.
@@ -306,6 +386,8 @@ impl Request {
         let motion = |m| check("motion", m, MOTIONS - 1, "0..=39");
         let scenario = |s| check("scenario", s, SCENARIOS - 1, "0..=3");
         let speed = |s| check("speed", s, SLOWEST_SPEED, "0..=7");
+        let position_index = |p| check("position index", p, POSITIONS - 1, "0..=99");
+        let scenario_index = |i| check("scenario index", i, SCENARIO_ENTRIES - 1, "0..=199");
         match *self {
             SetPositions {
                 speed: s,
@@ -323,7 +405,7 @@ impl Request {
                 ..
             } => {
                 motion(m)?;
-                check("position index", position, POSITIONS - 1, "0..=99")?;
+                position_index(position)?;
                 speed(s)?;
                 check_positions(positions)
             }
@@ -333,7 +415,7 @@ impl Request {
                 ..
             } => {
                 motion(m)?;
-                check("position index", position, POSITIONS - 1, "0..=99")
+                position_index(position)
             }
             SetMotionCount {
                 motion: m, count, ..
@@ -349,14 +431,14 @@ impl Request {
                 ..
             } => {
                 scenario(s)?;
-                check("scenario index", index, SCENARIO_ENTRIES - 1, "0..=199")?;
+                scenario_index(index)?;
                 motion(m)
             }
             GetScenarioEntry {
                 scenario: s, index, ..
             } => {
                 scenario(s)?;
-                check("scenario index", index, SCENARIO_ENTRIES - 1, "0..=199")
+                scenario_index(index)
             }
             SetScenarioCount {
                 scenario: s, count, ..
@@ -367,84 +449,24 @@ impl Request {
             GetScenarioCount { scenario: s, .. } | PlayScenario { scenario: s, .. } => scenario(s),
             SetSwitches { bits, .. } => check("switch bits", bits, 0x03, "0..=3"),
             SetTrims { ref trims, .. } => check_trims(trims),
-            _ => Ok(()),
+            // Commands whose every value is valid.
+            SetBoardId { .. }
+            | GetBoardId
+            | GetPositions { .. }
+            | SetHomeFromCurrent { .. }
+            | GetHome { .. }
+            | GetSwitches { .. }
+            | SetRemoteKey { .. }
+            | GetRemoteKey { .. }
+            | GetTrims { .. } => Ok(()),
         }
     }
 
     /// The command's bytes, checksum included. Refuses values the board cannot take.
     pub fn encode(&self) -> Result<Vec<u8>, ProtocolError> {
-        use Request::*;
         self.validate()?;
         let mut out = vec![self.code()];
-        match *self {
-            SetBoardId { id } => out.extend([0x5A, id]),
-            GetBoardId => {}
-            SetPositions {
-                board,
-                speed,
-                positions,
-            } => {
-                out.extend([board, speed]);
-                out.extend(positions);
-            }
-            GetPositions { board }
-            | SetHomeFromCurrent { board }
-            | GetHome { board }
-            | GetSwitches { board }
-            | GetTrims { board } => out.push(board),
-            WriteMotionPosition {
-                board,
-                motion,
-                position,
-                speed,
-                positions,
-            } => {
-                out.extend([board, motion, position, speed]);
-                out.extend(positions);
-            }
-            ReadMotionPosition {
-                board,
-                motion,
-                position,
-            } => out.extend([board, motion, position]),
-            SetMotionCount {
-                board,
-                motion,
-                count,
-            } => out.extend([board, motion, count]),
-            GetMotionCount { board, motion } | PlayMotion { board, motion } => {
-                out.extend([board, motion])
-            }
-            SetScenarioEntry {
-                board,
-                scenario,
-                index,
-                motion,
-            } => out.extend([board, scenario, index, motion]),
-            GetScenarioEntry {
-                board,
-                scenario,
-                index,
-            } => out.extend([board, scenario, index]),
-            SetScenarioCount {
-                board,
-                scenario,
-                count,
-            } => out.extend([board, scenario, count]),
-            GetScenarioCount { board, scenario } | PlayScenario { board, scenario } => {
-                out.extend([board, scenario])
-            }
-            SetSwitches { board, bits } => out.extend([board, bits]),
-            SetRemoteKey { board, key, entry } => {
-                out.extend([board, key]);
-                out.extend(entry);
-            }
-            GetRemoteKey { board, key } => out.extend([board, key]),
-            SetTrims { board, trims } => {
-                out.push(board);
-                out.extend(trims.map(|t| (t + 20) as u8));
-            }
-        }
+        self.put_body(&mut out);
         out.push(checksum(&out));
         debug_assert_eq!(Some(out.len()), request_len(out[0]));
         Ok(out)
@@ -453,7 +475,6 @@ impl Request {
     /// Parses one whole command (checksum included), as a board does. Values outside the
     /// RCB-1's ranges are errors, so a board never acts on them.
     pub fn decode(bytes: &[u8]) -> Result<Request, ProtocolError> {
-        use Request::*;
         let Some(&code) = bytes.first() else {
             return Err(ProtocolError::Short {
                 expected: 1,
@@ -470,99 +491,7 @@ impl Request {
                 got: chk[0],
             });
         }
-        let b = &body[1..];
-        let request = match code {
-            0xFF if b[0] != 0x5A => return Err(ProtocolError::UnknownCommand(code)),
-            0xFF => SetBoardId { id: b[1] },
-            0xFE => GetBoardId,
-            0xFD => SetPositions {
-                board: b[0],
-                speed: b[1],
-                positions: twelve(&b[2..]),
-            },
-            0xFC => GetPositions { board: b[0] },
-            0xFB => SetHomeFromCurrent { board: b[0] },
-            0xFA => GetHome { board: b[0] },
-            0xF9 => WriteMotionPosition {
-                board: b[0],
-                motion: b[1],
-                position: b[2],
-                speed: b[3],
-                positions: twelve(&b[4..]),
-            },
-            0xF8 => ReadMotionPosition {
-                board: b[0],
-                motion: b[1],
-                position: b[2],
-            },
-            0xF7 => SetMotionCount {
-                board: b[0],
-                motion: b[1],
-                count: b[2],
-            },
-            0xF6 => GetMotionCount {
-                board: b[0],
-                motion: b[1],
-            },
-            0xF5 => SetScenarioEntry {
-                board: b[0],
-                scenario: b[1],
-                index: b[2],
-                motion: b[3],
-            },
-            0xF4 => GetScenarioEntry {
-                board: b[0],
-                scenario: b[1],
-                index: b[2],
-            },
-            0xF3 => SetScenarioCount {
-                board: b[0],
-                scenario: b[1],
-                count: b[2],
-            },
-            0xF2 => GetScenarioCount {
-                board: b[0],
-                scenario: b[1],
-            },
-            0xF1 => SetSwitches {
-                board: b[0],
-                bits: b[1],
-            },
-            0xF0 => GetSwitches { board: b[0] },
-            0xEF => PlayMotion {
-                board: b[0],
-                motion: b[1],
-            },
-            0xEE => PlayScenario {
-                board: b[0],
-                scenario: b[1],
-            },
-            0xED => SetRemoteKey {
-                board: b[0],
-                key: b[1],
-                entry: [b[2], b[3], b[4]],
-            },
-            0xEC => GetRemoteKey {
-                board: b[0],
-                key: b[1],
-            },
-            0xE9 => {
-                let wire = twelve(&b[1..]);
-                if let Some(&t) = wire.iter().find(|&&t| t > 39) {
-                    return Err(ProtocolError::OutOfRange {
-                        field: "trim (on the wire)",
-                        value: t.into(),
-                        range: "0..=39",
-                    });
-                }
-                SetTrims {
-                    board: b[0],
-                    trims: trims_from_wire(&wire),
-                }
-            }
-            0xE8 => GetTrims { board: b[0] },
-            _ => unreachable!("request_len knows only these codes"),
-        };
+        let request = Request::take_body(code, &body[1..])?;
         request.validate()?;
         Ok(request)
     }
@@ -572,23 +501,22 @@ impl Request {
     /// # Panics
     /// If `reply` is not a kind of reply this command has: that is a bug in the caller.
     pub fn encode_reply(&self, reply: &Reply) -> Vec<u8> {
-        let board = self.board();
-        let mut out = vec![board];
-        match (*reply, self.reply_len()) {
-            (Reply::Ack, 2) => {
+        let mut out = vec![self.board()];
+        match (self.answer(), *reply) {
+            (Answer::Ack, Reply::Ack) => {
                 out.push(ACK);
                 return out;
             }
-            (Reply::BoardId(id), 2) => out[0] = id,
-            (Reply::Positions(p), 14) => out.extend(p),
-            (Reply::MotionPosition { speed, positions }, 15) => {
+            (Answer::BoardId, Reply::BoardId(id)) => out[0] = id,
+            (Answer::Positions, Reply::Positions(p)) => p.put(&mut out),
+            (Answer::MotionPosition, Reply::MotionPosition { speed, positions }) => {
                 out.push(speed);
-                out.extend(positions);
+                positions.put(&mut out);
             }
-            (Reply::Byte(v), 3) => out.push(v),
-            (Reply::RemoteKey(e), 5) => out.extend(e),
-            (Reply::Trims(t), 14) => out.extend(t.map(|t| (t + 20) as u8)),
-            (reply, _) => panic!("{reply:?} is not a reply to {self:?}"),
+            (Answer::Byte, Reply::Byte(v)) => out.push(v),
+            (Answer::RemoteKey, Reply::RemoteKey(e)) => e.put(&mut out),
+            (Answer::Trims, Reply::Trims(t)) => t.put(&mut out),
+            (_, reply) => panic!("{reply:?} is not a reply to {self:?}"),
         }
         out.push(checksum(&out));
         out
@@ -596,11 +524,9 @@ impl Request {
 
     /// Parses this command's reply as the host receives it.
     pub fn decode_reply(&self, bytes: &[u8]) -> Result<Reply, ProtocolError> {
-        use Request::*;
-        let expected = self.reply_len();
-        length(bytes, expected)?;
-        let board = self.board();
-        if let GetBoardId = self {
+        let answer = self.answer();
+        length(bytes, answer.len())?;
+        if answer == Answer::BoardId {
             let want = checksum(&bytes[..1]);
             if bytes[1] != want {
                 return Err(ProtocolError::Checksum {
@@ -610,19 +536,20 @@ impl Request {
             }
             return Ok(Reply::BoardId(bytes[0]));
         }
+        let board = self.board();
         if bytes[0] != board {
             return Err(ProtocolError::WrongBoard {
                 expected: board,
                 got: bytes[0],
             });
         }
-        if expected == 2 {
+        if answer == Answer::Ack {
             return match bytes[1] {
                 ACK => Ok(Reply::Ack),
                 other => Err(ProtocolError::NotAck(other)),
             };
         }
-        let (body, chk) = bytes.split_at(expected - 1);
+        let (body, chk) = bytes.split_at(answer.len() - 1);
         let want = checksum(body);
         if chk[0] != want {
             return Err(ProtocolError::Checksum {
@@ -631,15 +558,16 @@ impl Request {
             });
         }
         let d = &body[1..];
-        Ok(match self {
-            GetPositions { .. } | GetHome { .. } => Reply::Positions(twelve(d)),
-            GetTrims { .. } => Reply::Trims(trims_from_wire(d)),
-            ReadMotionPosition { .. } => Reply::MotionPosition {
+        Ok(match answer {
+            Answer::Positions => Reply::Positions(Wire::take(d)?),
+            Answer::Trims => Reply::Trims(Wire::take(d)?),
+            Answer::MotionPosition => Reply::MotionPosition {
                 speed: d[0],
-                positions: twelve(&d[1..]),
+                positions: Wire::take(&d[1..])?,
             },
-            GetRemoteKey { .. } => Reply::RemoteKey([d[0], d[1], d[2]]),
-            _ => Reply::Byte(d[0]),
+            Answer::RemoteKey => Reply::RemoteKey(Wire::take(d)?),
+            Answer::Byte => Reply::Byte(d[0]),
+            Answer::Ack | Answer::BoardId => unreachable!("answered above"),
         })
     }
 }
@@ -655,6 +583,10 @@ fn length(bytes: &[u8], expected: usize) -> Result<(), ProtocolError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn twelve(bytes: &[u8]) -> Positions {
+        bytes[..CHANNELS].try_into().unwrap()
+    }
     use proptest::prelude::*;
 
     #[test]
