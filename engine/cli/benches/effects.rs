@@ -1,5 +1,5 @@
-//! `cargo bench --bench effects`: every shipped plugin as WebAssembly (fuel on, a fresh store
-//! per call, exactly as a chain runs it) next to a native build of the same crate, at three
+//! `cargo bench --bench effects`: every shipped plugin as WebAssembly (fuel on, the
+//! instance kept from its last successful call, exactly as a chain runs it) next to a native build of the same crate, at three
 //! motion sizes; start-up with a cold and a warm compile cache; and the thesis chain
 //! (kb-interp → resample → multires → posture) next to the NumPy reference doing the same chain
 //! on the same data. Prints tables; ratios are WebAssembly time / native time.

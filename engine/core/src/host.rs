@@ -19,6 +19,9 @@ use wasmtime::{Config, Engine, InstanceAllocationStrategy, PoolingAllocationConf
 use crate::spec::{EffectSpec, SUPPORTED_APIS};
 use crate::{Channel, Motion, Params, Value};
 
+/// The bindings of contract v0.1.0, the one version this host loads. A new contract version gets
+/// a module of its own beside this one (the WIT files are frozen), and the host converts its
+/// types to these.
 mod wit {
     wasmtime::component::bindgen!({
         path: "../../plugins/wit/v0.1.0",
