@@ -1,8 +1,8 @@
-//! `cargo bench --bench effects`: every shipped plugin as WebAssembly (fuel on, the
-//! instance kept from its last successful call, exactly as a chain runs it) next to a native build of the same crate, at three
-//! motion sizes; start-up with a cold and a warm compile cache; and the thesis chain
-//! (kb-interp → resample → multires → posture) next to the NumPy reference doing the same chain
-//! on the same data. Prints tables; ratios are WebAssembly time / native time.
+//! `cargo bench --bench effects`: every shipped plugin as WebAssembly (fuel on, the instance
+//! kept from its last successful call, exactly as a chain runs it) next to a native build of the
+//! same crate, at three motion sizes; start-up with a cold and a warm compile cache; and the
+//! thesis chain (kb-interp → resample → multires → posture) next to the NumPy reference doing
+//! the same chain on the same data. Prints tables; ratios are WebAssembly time / native time.
 //!
 //! `cargo bench --bench effects -- --quick` runs fewer iterations (a smoke test);
 //! `cargo bench --bench effects -- posture` measures only the plugins whose id contains
