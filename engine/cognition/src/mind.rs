@@ -113,6 +113,26 @@ pub struct Response {
 /// What a reserved command did: the session command, the motion to play, and a sentence.
 type Handled = (Option<Command>, Option<String>, String);
 
+/// The context variable whose change the rules report as a change of subject.
+pub const TOPIC: &str = "Topic";
+/// The context variable that holds the recognised person's name.
+pub const USERNAME: &str = "Username";
+
+/// What the rules of one turn have decided so far.
+#[derive(Default)]
+struct Turn {
+    /// The rules that fired, as sentences.
+    fired: Vec<String>,
+    /// The actions and triggers that fired.
+    keywords: Vec<String>,
+    /// Did a rule stir an emotion (so rule 6 does not apply)?
+    stirred: bool,
+    /// The motion chosen, with its flow and music.
+    motion: Option<(String, Flow, Option<std::path::PathBuf>)>,
+    /// The interaction ended.
+    ended: bool,
+}
+
 /// The interaction rule system, with its state between turns.
 #[derive(Debug, Clone)]
 pub struct Mind {
@@ -256,99 +276,142 @@ impl Mind {
         }
     }
 
-    /// One turn.
+    /// One turn: a reserved command acts alone; otherwise the faces, then the thesis's rules in
+    /// order, each in its own method below.
     pub fn turn(&mut self, input: &Input) -> Response {
         self.turns += 1;
-        let mut fired = Vec::new();
         let sentence = input
             .sentence
             .as_deref()
             .map(str::trim)
             .filter(|s| !s.is_empty());
-        let response = |mind: &Mind, fired: Vec<String>| Response {
+        if let Some(s) = sentence
+            && let Some(handled) = self.command(s)
+        {
+            return self.command_response(input, handled);
+        }
+        let mut turn = Turn::default();
+        let appeared = self.faces(input, &mut turn);
+        self.rule_2_interaction_starts(input, sentence.is_some(), appeared, &mut turn);
+        self.capture_context(input, sentence, &mut turn);
+        if let Some(s) = sentence {
+            self.rule_3_action(s, &mut turn);
+            let seen = self.rule_5_triggers(s, &mut turn);
+            self.rule_7_trends(&seen, &mut turn);
+            self.rule_6_boredom(&mut turn);
+            self.rule_4_and_9_motion(&mut turn);
+            turn.keywords.extend(seen);
+        }
+        let mut out = self.response(input, turn.fired);
+        out.keywords = turn.keywords;
+        out.ended = turn.ended;
+        if let Some((m, flow, music)) = turn.motion {
+            out.motion = Some(m);
+            out.flow = flow;
+            out.music = music;
+            out.chain = self.chain();
+        }
+        out
+    }
+
+    /// A response that only reports the state, with `fired` as its reasons.
+    fn response(&self, input: &Input, fired: Vec<String>) -> Response {
+        Response {
             reply: input.reply.clone(),
             motion: None,
             music: None,
             flow: Flow::Free,
             chain: Vec::new(),
-            state: mind.state.clone(),
-            region: mind.region(&mind.state.mood),
-            bpm: mind.bpm(mind.state.mood.intensity),
+            state: self.state.clone(),
+            region: self.region(&self.state.mood),
+            bpm: self.bpm(self.state.mood.intensity),
             fired,
             keywords: Vec::new(),
             command: None,
             ended: false,
-        };
+        }
+    }
 
-        // Reserved commands act alone.
-        if let Some(s) = sentence
-            && let Some(r) = self.command(s)
+    /// What a reserved command answers: no chatbot reply, its session command, and its motion
+    /// (`PLAY`) with the current chain.
+    fn command_response(&self, input: &Input, handled: Result<Handled, String>) -> Response {
+        let (command, motion, what) = match handled {
+            Ok(handled) => handled,
+            Err(e) => {
+                let mut out = self.response(input, vec![e]);
+                out.reply = None;
+                return out;
+            }
+        };
+        let mut out = self.response(input, vec![what]);
+        out.reply = None;
+        out.command = command;
+        if let Some(m) = motion {
+            out.chain = self.chain();
+            out.motion = Some(m);
+        }
+        out
+    }
+
+    /// Faces: a face where there was none starts the interaction (the return value); none left
+    /// ends it.
+    fn faces(&mut self, input: &Input, turn: &mut Turn) -> bool {
+        let Some(n) = input.faces else {
+            return false;
+        };
+        let before = self.faces;
+        self.faces = n;
+        if n == 0 && before > 0 && self.interacting {
+            self.interacting = false;
+            turn.ended = true;
+            turn.fired
+                .push("all faces gone: the interaction ends".into());
+        }
+        n > 0 && before == 0
+    }
+
+    /// Rule 2: an interaction starts with the greeting emotion, or where a returning person's
+    /// last interaction ended; a face that appears without words is greeted with a motion.
+    fn rule_2_interaction_starts(
+        &mut self,
+        input: &Input,
+        spoken: bool,
+        appeared: bool,
+        turn: &mut Turn,
+    ) {
+        if self.interacting || !(spoken || appeared) {
+            return;
+        }
+        self.interacting = true;
+        match input
+            .person
+            .as_ref()
+            .and_then(|p| p.last.as_ref().map(|l| (p, l)))
         {
-            let (command, motion, what) = match r {
-                Ok(x) => x,
-                Err(e) => {
-                    let mut out = response(self, vec![e]);
-                    out.reply = None;
-                    return out;
-                }
-            };
-            fired.push(what);
-            let mut out = response(self, fired);
-            out.reply = None;
-            out.command = command;
-            if let Some(m) = motion {
-                out.chain = self.chain();
-                out.motion = Some(m);
+            Some((p, last)) => {
+                self.state = last.clone();
+                turn.fired.push(format!(
+                    "{} is back: the robot starts where their last interaction ended ({} {}, {})",
+                    p.name, last.mood.emotion, last.mood.intensity, last.physical
+                ));
             }
-            return out;
-        }
-
-        // Faces: a face where there was none starts the interaction; none left ends it.
-        let mut ended = false;
-        let appeared = match input.faces {
-            Some(n) => {
-                let before = self.faces;
-                self.faces = n;
-                if n == 0 && before > 0 && self.interacting {
-                    self.interacting = false;
-                    ended = true;
-                    fired.push("all faces gone: the interaction ends".into());
-                }
-                n > 0 && before == 0
-            }
-            None => false,
-        };
-
-        // Rule 2 (or a returning person's memory).
-        let mut stirred = false;
-        let mut motion: Option<(String, Flow, Option<std::path::PathBuf>)> = None;
-        if !self.interacting && (sentence.is_some() || appeared) {
-            self.interacting = true;
-            match input
-                .person
-                .as_ref()
-                .and_then(|p| p.last.as_ref().map(|l| (p, l)))
-            {
-                Some((p, last)) => {
-                    self.state = last.clone();
-                    fired.push(format!(
-                        "{} is back: the robot starts where their last interaction ended ({} {}, {})",
-                        p.name, last.mood.emotion, last.mood.intensity, last.physical
-                    ));
-                }
-                None => {
-                    let e = self.rules.greet_emotion.clone();
-                    fired.push(self.stir(&e, "rule 2, an interaction starts"));
-                }
-            }
-            stirred = true;
-            if sentence.is_none() {
-                motion = Some((self.rules.greet_motion.clone(), Flow::Free, None));
-                fired.push(format!("a face appeared: {}", self.rules.greet_motion));
+            None => {
+                let e = self.rules.greet_emotion.clone();
+                turn.fired
+                    .push(self.stir(&e, "rule 2, an interaction starts"));
             }
         }
+        turn.stirred = true;
+        if !spoken {
+            let greet = self.rules.greet_motion.clone();
+            turn.fired.push(format!("a face appeared: {greet}"));
+            turn.motion = Some((greet, Flow::Free, None));
+        }
+    }
 
-        // Context variables.
+    /// Context variables captured from the input and the reply; the recognised person is the
+    /// `Username`.
+    fn capture_context(&mut self, input: &Input, sentence: Option<&str>, turn: &mut Turn) {
         for c in &self.rules.captures {
             let text = match c.from {
                 Source::Input => sentence,
@@ -359,110 +422,121 @@ impl Mind {
                 .and_then(|m| m.get(1))
             {
                 let value = value.as_str().to_string();
-                if c.variable == "Topic" && self.context.get("Topic").is_some_and(|t| *t != value) {
-                    fired.push(format!("the subject changes to {value}"));
+                if c.variable == TOPIC && self.context.get(TOPIC).is_some_and(|t| *t != value) {
+                    turn.fired.push(format!("the subject changes to {value}"));
                 }
-                fired.push(format!("captured {} = {value}", c.variable));
+                turn.fired
+                    .push(format!("captured {} = {value}", c.variable));
                 self.context.insert(c.variable.clone(), value);
             }
         }
         if let Some(p) = &input.person {
-            self.context.insert("Username".into(), p.name.clone());
+            self.context.insert(USERNAME.into(), p.name.clone());
         }
+    }
 
-        // Rule 3: actions; the first match wins.
-        let mut keywords = Vec::new();
-        if let Some(s) = sentence
-            && let Some(a) = self.rules.actions.iter().find(|a| a.pattern.is_match(s))
+    /// Rule 3: a keyword action; the first match wins.
+    fn rule_3_action(&mut self, sentence: &str, turn: &mut Turn) {
+        if let Some(a) = self
+            .rules
+            .actions
+            .iter()
+            .find(|a| a.pattern.is_match(sentence))
         {
-            keywords.push(a.name.clone());
-            fired.push(format!("rule 3, action `{}`: {}", a.name, a.motion));
-            motion = Some((a.motion.clone(), a.flow, a.music.clone()));
+            turn.keywords.push(a.name.clone());
+            turn.fired
+                .push(format!("rule 3, action `{}`: {}", a.name, a.motion));
+            turn.motion = Some((a.motion.clone(), a.flow, a.music.clone()));
         }
+    }
 
-        // Rules 5 and 7: triggers, then trends.
+    /// Rule 5: every trigger that matches stirs its emotion and sets its physical state.
+    /// Returns the names of those that fired.
+    fn rule_5_triggers(&mut self, sentence: &str, turn: &mut Turn) -> Vec<String> {
+        let matching: Vec<_> = self
+            .rules
+            .triggers
+            .iter()
+            .filter(|t| t.pattern.is_match(sentence))
+            .cloned()
+            .collect();
         let mut seen = Vec::new();
-        if let Some(s) = sentence {
-            let matching: Vec<_> = self
-                .rules
-                .triggers
+        for t in matching {
+            seen.push(t.name.clone());
+            if let Some(e) = &t.emotion {
+                turn.fired
+                    .push(self.stir(e, &format!("trigger `{}`", t.name)));
+                turn.stirred = true;
+            }
+            if let Some(p) = &t.physical {
+                turn.fired
+                    .push(format!("trigger `{}`: physical state {p}", t.name));
+                self.state.physical = p.clone();
+            }
+        }
+        seen
+    }
+
+    /// Rule 7's trends: a trigger seen often enough in the last turns raises its emotion again.
+    fn rule_7_trends(&mut self, seen: &[String], turn: &mut Turn) {
+        self.history.push_back(seen.to_vec());
+        while self.history.len() > self.rules.trend_window {
+            self.history.pop_front();
+        }
+        let trends: Vec<_> = self.rules.trends.clone();
+        for t in trends.iter().filter(|t| seen.contains(&t.trigger)) {
+            let count = self
+                .history
                 .iter()
-                .filter(|t| t.pattern.is_match(s))
-                .cloned()
-                .collect();
-            for t in matching {
-                seen.push(t.name.clone());
-                if let Some(e) = &t.emotion {
-                    fired.push(self.stir(e, &format!("trigger `{}`", t.name)));
-                    stirred = true;
-                }
-                if let Some(p) = &t.physical {
-                    fired.push(format!("trigger `{}`: physical state {p}", t.name));
-                    self.state.physical = p.clone();
-                }
-            }
-        }
-        if sentence.is_some() {
-            self.history.push_back(seen.clone());
-            while self.history.len() > self.rules.trend_window {
-                self.history.pop_front();
-            }
-            let trends: Vec<_> = self.rules.trends.clone();
-            for t in trends.iter().filter(|t| seen.contains(&t.trigger)) {
-                let count = self
-                    .history
-                    .iter()
-                    .filter(|turn| turn.contains(&t.trigger))
-                    .count();
-                if count >= t.at_least {
-                    let why = format!(
-                        "trend `{}` ({} {count} times in the last {} turns)",
-                        t.name,
-                        t.trigger,
-                        self.history.len()
-                    );
-                    match &t.emotion {
-                        Some(e) => fired.push(self.stir(e, &why)),
-                        None => fired.push(why),
-                    }
+                .filter(|turn| turn.contains(&t.trigger))
+                .count();
+            if count >= t.at_least {
+                let why = format!(
+                    "trend `{}` ({} {count} times in the last {} turns)",
+                    t.name,
+                    t.trigger,
+                    self.history.len()
+                );
+                match &t.emotion {
+                    Some(e) => turn.fired.push(self.stir(e, &why)),
+                    None => turn.fired.push(why),
                 }
             }
         }
+    }
 
-        // Rule 6: an input that stirs nothing bores the robot.
-        if sentence.is_some() && !stirred {
-            let before = self.state.mood.intensity;
-            self.state.mood.intensity = round(before - self.rules.decay).max(0.0);
-            fired.push(format!(
-                "rule 6, nothing stirred: intensity decays to {}",
-                self.state.mood.intensity
-            ));
+    /// Rule 6: an input that stirs nothing bores the robot.
+    fn rule_6_boredom(&mut self, turn: &mut Turn) {
+        if turn.stirred {
+            return;
         }
+        let before = self.state.mood.intensity;
+        self.state.mood.intensity = round(before - self.rules.decay).max(0.0);
+        turn.fired.push(format!(
+            "rule 6, nothing stirred: intensity decays to {}",
+            self.state.mood.intensity
+        ));
+    }
 
-        // The motion: an action, else the stirred emotion's, else a gesture (rule 4).
-        if motion.is_none() && sentence.is_some() {
-            if stirred && let Some(e) = self.rules.emotion(&self.state.mood.emotion) {
-                fired.push(format!("rule 9, {} shows as {}", e.name, e.motion));
-                motion = Some((e.motion.clone(), Flow::Free, None));
-            } else {
-                let g = self.rules.gestures[self.next_gesture % self.rules.gestures.len()].clone();
-                self.next_gesture += 1;
-                fired.push(format!("rule 4, ordinary conversation: gesture {g}"));
-                motion = Some((g, Flow::Free, None));
-            }
+    /// The motion when no action chose one: the stirred emotion's (rule 9), else the next
+    /// conversational gesture (rule 4).
+    fn rule_4_and_9_motion(&mut self, turn: &mut Turn) {
+        if turn.motion.is_some() {
+            return;
         }
-
-        keywords.extend(seen);
-        let mut out = response(self, fired);
-        out.keywords = keywords;
-        out.ended = ended;
-        if let Some((m, flow, music)) = motion {
-            out.motion = Some(m);
-            out.flow = flow;
-            out.music = music;
-            out.chain = self.chain();
+        if turn.stirred
+            && let Some(e) = self.rules.emotion(&self.state.mood.emotion)
+        {
+            turn.fired
+                .push(format!("rule 9, {} shows as {}", e.name, e.motion));
+            turn.motion = Some((e.motion.clone(), Flow::Free, None));
+        } else {
+            let g = self.rules.gestures[self.next_gesture % self.rules.gestures.len()].clone();
+            self.next_gesture += 1;
+            turn.fired
+                .push(format!("rule 4, ordinary conversation: gesture {g}"));
+            turn.motion = Some((g, Flow::Free, None));
         }
-        out
     }
 
     /// Handles a reserved command: `(session command, motion to play, what happened)`, or an
