@@ -4,6 +4,7 @@
 //! opposite 2 steps, flip 1 − previous, 70..130 bpm, the chain tables).
 
 use adverb_cognition::{Command, Input, Memory, Mind, Mood, Person, Rules, State, TurnRecord};
+use adverb_core::Value;
 
 fn mind() -> Mind {
     Mind::new(Rules::default_rules())
@@ -27,12 +28,12 @@ fn after(mind: &mut Mind, text: &str) -> (String, f64, f64, Option<String>) {
     )
 }
 
-fn param(r: &adverb_cognition::Response, effect: &str, key: &str) -> toml::Value {
+fn param(r: &adverb_cognition::Response, effect: &str, key: &str) -> Value {
     r.chain.iter().find(|s| s.effect == effect).unwrap().params[key].clone()
 }
 
-fn close(v: &toml::Value, want: f64) -> bool {
-    (v.as_float().unwrap() - want).abs() < 1e-9
+fn close(v: &Value, want: f64) -> bool {
+    matches!(v, Value::Float(x) if (x - want).abs() < 1e-9)
 }
 
 #[test]
@@ -233,7 +234,7 @@ fn rule_9_intensity_sets_the_chain_and_the_emotion_the_motion() {
     assert!(close(&param(&r, "kb-interp", "tension"), -0.3));
     assert_eq!(
         param(&r, "multires", "gains"),
-        toml::Value::Array(vec![1.0.into(), 1.5.into(), 1.5.into()])
+        Value::FloatList(vec![1.0, 1.5, 1.5])
     );
     // Joy at the same intensity: the same chain, another motion.
     m.set_state(State {
@@ -257,13 +258,9 @@ fn rule_9_intensity_sets_the_chain_and_the_emotion_the_motion() {
     });
     let r3 = m.turn(&say("nice"));
     assert!(close(&param(&r3, "resample", "rate"), 0.95));
-    let gains = param(&r3, "multires", "gains");
-    let g: Vec<f64> = gains
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_float().unwrap())
-        .collect();
+    let Value::FloatList(g) = param(&r3, "multires", "gains") else {
+        panic!("gains are a list")
+    };
     assert!((g[1] - 0.9).abs() < 1e-9, "{g:?}");
 }
 
@@ -283,7 +280,7 @@ fn tired_adds_the_slouch_and_shifts_the_chain_down() {
     assert!(close(&param(&r, "resample", "rate"), 1.2));
     let last = r.chain.last().unwrap();
     assert_eq!(last.effect, "posture");
-    assert_eq!(last.params["posture"], toml::Value::String("tired".into()));
+    assert_eq!(last.params["posture"], Value::Text("tired".into()));
 }
 
 #[test]

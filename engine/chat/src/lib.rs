@@ -20,10 +20,9 @@ use std::time::Instant;
 use regex::Regex;
 
 use adverb_cognition::{
-    Command, Flow, Input, Memory, Mind, Person, Response, Rules, StagePlan, TurnRecord,
+    Command, Flow, Input, Memory, Mind, Person, Response, Rules, StagePlan, TurnRecord, build_chain,
 };
 use adverb_core::Motion;
-use adverb_core::chain::Chain;
 use adverb_core::effects::Effects;
 use adverb_core::robot::RobotProfile;
 use adverb_dialogue::{Bot, Session};
@@ -343,8 +342,7 @@ impl<'e> Chat<'e> {
                 return;
             }
         };
-        let stages = r.chain.iter().map(|s| (s.effect.as_str(), &s.params, None));
-        let chain = match Chain::from_values(stages, &self.mind.rules().path, self.effects) {
+        let chain = match build_chain(&r.chain, &self.mind.rules().path, self.effects) {
             Ok(c) => c,
             Err(e) => {
                 turn.notes.push(format!("motion not played: {e}"));
@@ -429,15 +427,11 @@ impl<'e> Chat<'e> {
     }
 
     fn state_line(&self, r: &Response) -> String {
-        let m = &r.state.mood;
         let motion = match &r.motion {
             Some(name) => format!("{name} ({} flow)", r.flow),
             None => "no motion".into(),
         };
-        let mut line = format!(
-            "[{} {} ({}) · {} · {:.0} bpm · {motion}",
-            m.emotion, m.intensity, r.region, r.state.physical, r.bpm
-        );
+        let mut line = format!("[{} · {motion}", self.mind.state_text(&r.state, " · "));
         if r.motion.is_some() && !r.chain.is_empty() {
             line.push_str(" · ");
             line.push_str(&chain_text(&r.chain, " → "));

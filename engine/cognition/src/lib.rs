@@ -17,5 +17,7 @@ pub mod bundled {
 }
 
 pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord, default_data_dir};
-pub use mind::{Command, Input, Mind, Mood, Person, Response, StagePlan, State};
-pub use rules::{Commands, Flip, Flow, ParamRule, Rules};
+pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME};
+pub use rules::{
+    Commands, Flip, Flow, POSTURE_EFFECT, ParamRule, Rules, StagePlan, StageRule, build_chain,
+};

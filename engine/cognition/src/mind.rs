@@ -4,7 +4,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use super::rules::{Flip, Flow, Rules, Source};
+use super::rules::{Flip, Flow, Rules, Source, StagePlan};
 
 /// An emotion and how strongly it is felt.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,35 +50,6 @@ pub enum Command {
     ShowState,
     HideState,
     Quit,
-}
-
-/// One stage of the chain the response asks for: an effect and concrete parameter values (TOML
-/// values, checked against the effect's spec when the chain is built).
-#[derive(Debug, Clone, PartialEq)]
-pub struct StagePlan {
-    pub effect: String,
-    pub params: BTreeMap<String, toml::Value>,
-}
-
-impl std::fmt::Display for StagePlan {
-    /// As `adverb apply` takes it after `--effect`: `resample rate=1.2`.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.effect)?;
-        for (k, v) in &self.params {
-            write!(f, " {k}={}", cli_value(v))?;
-        }
-        Ok(())
-    }
-}
-
-/// How a parameter value is written on the command line (lists comma-separated).
-fn cli_value(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Float(x) => format!("{}", (x * 1000.0).round() / 1000.0),
-        toml::Value::Array(items) => items.iter().map(cli_value).collect::<Vec<_>>().join(","),
-        toml::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
 }
 
 /// What the robot does this turn.
@@ -605,30 +576,30 @@ impl Mind {
     }
 
     /// The chain for the current state: the rules' stages at the effective intensity (the
-    /// intensity plus the physical state's shift), then the physical state's posture.
+    /// intensity plus the physical state's shift), then the physical state's stages.
     pub fn chain(&self) -> Vec<StagePlan> {
         let physical = self.rules.physical.get(&self.state.physical);
         let shift = physical.map_or(0.0, |p| p.shift);
         let x = (self.state.mood.intensity + shift).clamp(0.0, 1.0);
-        let mut chain: Vec<StagePlan> = self
-            .rules
-            .chain
-            .iter()
-            .map(|s| StagePlan {
-                effect: s.effect.clone(),
-                params: s.params.iter().map(|(k, v)| (k.clone(), v.at(x))).collect(),
-            })
-            .collect();
-        if let Some(p) = physical.filter(|p| !p.posture.is_empty()) {
-            chain.push(StagePlan {
-                effect: "posture".into(),
-                params: BTreeMap::from([
-                    ("posture".into(), toml::Value::String(p.posture.clone())),
-                    ("weight".into(), toml::Value::Float(p.weight)),
-                ]),
-            });
-        }
-        chain
+        let rules = self.rules.chain.iter().map(|s| s.plan(x));
+        let extra = physical
+            .into_iter()
+            .flat_map(|p| &p.stages)
+            .map(|s| s.plan(x));
+        rules.chain(extra).collect()
+    }
+
+    /// The state as one line of text, its parts joined by `sep`: `anger 0.5 (anger), tired,
+    /// 100 bpm`.
+    pub fn state_text(&self, state: &State, sep: &str) -> String {
+        format!(
+            "{} {} ({}){sep}{}{sep}{:.0} bpm",
+            state.mood.emotion,
+            state.mood.intensity,
+            self.region(&state.mood),
+            state.physical,
+            self.bpm(state.mood.intensity)
+        )
     }
 }
 

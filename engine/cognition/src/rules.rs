@@ -8,13 +8,15 @@ use regex::{Regex, RegexBuilder};
 use serde::Deserialize;
 use toml::Spanned;
 
+use adverb_core::Value;
 use adverb_core::config::{self, ConfigError};
 
 /// A piecewise-linear function of intensity, or a constant: one chain parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamRule {
-    /// The same value at every intensity.
-    Constant(toml::Value),
+    /// The same value at every intensity (typed by how it is written: `3` an int, `3.0` a float,
+    /// `[[x, y], …]` points; the effect's spec converts ints and floats where it must).
+    Constant(Value),
     /// `(intensity, value)` breakpoints, intensity ascending; values are numbers or lists of
     /// numbers of one length, interpolated element-wise and held flat outside the table.
     Table(Vec<(f64, Vec<f64>, bool)>),
@@ -22,7 +24,7 @@ pub enum ParamRule {
 
 impl ParamRule {
     /// The value at intensity `x`.
-    pub fn at(&self, x: f64) -> toml::Value {
+    pub fn at(&self, x: f64) -> Value {
         match self {
             ParamRule::Constant(v) => v.clone(),
             ParamRule::Table(points) => {
@@ -42,9 +44,9 @@ impl ParamRule {
                 };
                 let is_list = first.2;
                 if is_list {
-                    toml::Value::Array(values.into_iter().map(toml::Value::Float).collect())
+                    Value::FloatList(values)
                 } else {
-                    toml::Value::Float(values[0])
+                    Value::Float(values[0])
                 }
             }
         }
@@ -70,6 +72,70 @@ pub struct StageRule {
     pub line: usize,
 }
 
+impl StageRule {
+    /// The stage with every parameter's value at intensity `x`.
+    pub fn plan(&self, x: f64) -> StagePlan {
+        StagePlan {
+            effect: self.effect.clone(),
+            params: self
+                .params
+                .iter()
+                .map(|(k, v)| (k.clone(), v.at(x)))
+                .collect(),
+            line: Some(self.line),
+        }
+    }
+}
+
+/// One stage of the chain a response asks for: an effect and typed parameter values, checked
+/// against the effect's spec when the chain is built ([`build_chain`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StagePlan {
+    /// The effect id.
+    pub effect: String,
+    /// Its parameter values (the rest take their defaults).
+    pub params: BTreeMap<String, Value>,
+    /// The line of the rules file the stage comes from.
+    pub line: Option<usize>,
+}
+
+impl std::fmt::Display for StagePlan {
+    /// As `adverb apply` takes it after `--effect`: `resample rate=1.2`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.effect)?;
+        for (k, v) in &self.params {
+            match v {
+                Value::Float(x) => write!(f, " {k}={}", round_3(*x))?,
+                Value::FloatList(xs) => {
+                    let items: Vec<String> = xs.iter().map(|x| round_3(*x).to_string()).collect();
+                    write!(f, " {k}={}", items.join(","))?
+                }
+                other => write!(f, " {k}={other}")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A value as the state line shows it: to 3 decimals.
+fn round_3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+/// The chain a plan asks for, built against the loaded effects (each value checked against its
+/// spec); errors name `origin` (the rules file) and the stage's line.
+pub fn build_chain(
+    plan: &[StagePlan],
+    origin: &Path,
+    effects: &adverb_core::effects::Effects,
+) -> Result<adverb_core::chain::Chain, ConfigError> {
+    adverb_core::chain::Chain::from_plan(
+        plan.iter().map(|s| (s.effect.as_str(), &s.params, s.line)),
+        origin,
+        effects,
+    )
+}
+
 /// An emotion: its opposite, the names of its regions, the motion that shows it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmotionRule {
@@ -81,16 +147,23 @@ pub struct EmotionRule {
     pub motion: String,
 }
 
-/// A physical state: its posture and how it shifts the chain.
+/// A physical state: how it shifts the chain, and the stages it adds after it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhysicalRule {
-    /// A posture name or file (the posture effect's `posture`), empty for none.
+    /// A posture name or file, empty for none.
     pub posture: String,
-    /// How much of the posture (the posture effect's `weight`).
+    /// How much of the posture.
     pub weight: f64,
     /// Added to the intensity the chain is computed at: negative = smaller and slower.
     pub shift: f64,
+    /// The stages this state appends to every chain: the posture's, when it has one.
+    pub stages: Vec<StageRule>,
 }
+
+/// The bundled effect that a physical state's `posture` and `weight` are written for (the
+/// file's shorthand for a stage `{ effect = "posture", params = { posture, weight } }`): its id
+/// and its two parameters.
+pub const POSTURE_EFFECT: (&str, &str, &str) = ("posture", "posture", "weight");
 
 /// Whether a new action may cut into a running one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -508,12 +581,28 @@ impl Rules {
                     "must be within -1..=1".into(),
                 ));
             }
+            let (effect, posture, weight) = POSTURE_EFFECT;
+            let stages = match p.posture.is_empty() {
+                true => Vec::new(),
+                false => vec![StageRule {
+                    effect: effect.into(),
+                    params: BTreeMap::from([
+                        (
+                            posture.into(),
+                            ParamRule::Constant(Value::Text(p.posture.clone())),
+                        ),
+                        (weight.into(), ParamRule::Constant(Value::Float(p.weight))),
+                    ]),
+                    line: config::line_of(text, span.start),
+                }],
+            };
             physical.insert(
                 name.clone(),
                 PhysicalRule {
                     posture: p.posture.clone(),
                     weight: p.weight,
                     shift: p.shift,
+                    stages,
                 },
             );
         }
@@ -780,8 +869,8 @@ impl Rules {
     }
 
     /// Checks the chain mapping against the loaded effects at every intensity where a
-    /// parameter has a corner (and 0 and 1), in every physical state: an unknown effect or a
-    /// value outside its spec is an error with the stage's line.
+    /// parameter has a corner (and 0 and 1), and every physical state's stages: an unknown
+    /// effect, posture or a value outside its spec is an error with the stage's line.
     pub fn check_effects(
         &self,
         effects: &adverb_core::effects::Effects,
@@ -793,32 +882,12 @@ impl Rules {
             }
         }
         for &x in &xs {
-            let values: Vec<BTreeMap<String, toml::Value>> = self
-                .chain
-                .iter()
-                .map(|s| s.params.iter().map(|(k, v)| (k.clone(), v.at(x))).collect())
-                .collect();
-            adverb_core::chain::Chain::from_values(
-                self.chain
-                    .iter()
-                    .zip(&values)
-                    .map(|(s, v)| (s.effect.as_str(), v, Some(s.line))),
-                &self.path,
-                effects,
-            )?;
+            let plan: Vec<StagePlan> = self.chain.iter().map(|s| s.plan(x)).collect();
+            build_chain(&plan, &self.path, effects)?;
         }
-        for (name, p) in &self.physical {
-            if p.posture.is_empty() {
-                continue;
-            }
-            adverb_core::posture::Posture::resolve(&p.posture).map_err(|e| {
-                ConfigError::invalid(
-                    &self.path,
-                    None,
-                    format!("physical.{name}.posture"),
-                    e.to_string(),
-                )
-            })?;
+        for p in self.physical.values() {
+            let plan: Vec<StagePlan> = p.stages.iter().map(|s| s.plan(0.0)).collect();
+            build_chain(&plan, &self.path, effects)?;
         }
         Ok(())
     }
@@ -839,7 +908,7 @@ fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
                 "a function of intensity is written {{ intensity = [[0.0, a], [1.0, b]] }} (got keys {keys:?})"
             ));
         }
-        other => return Ok(ParamRule::Constant(other.clone())),
+        other => return constant(other).map(ParamRule::Constant),
     };
     let number = |v: &toml::Value| match v {
         toml::Value::Float(x) => Some(*x),
@@ -887,6 +956,32 @@ fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
     Ok(ParamRule::Table(points))
 }
 
+/// A constant parameter value, typed by how it is written.
+fn constant(value: &toml::Value) -> Result<Value, String> {
+    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    Ok(match value {
+        toml::Value::Integer(i) => Value::Int(*i),
+        toml::Value::Float(x) => Value::Float(*x),
+        toml::Value::Boolean(b) => Value::Bool(*b),
+        toml::Value::String(s) => Value::Text(s.clone()),
+        toml::Value::Array(items) => {
+            let mut flat = Vec::new();
+            for item in items {
+                match item {
+                    toml::Value::Array(pair) if pair.len() == 2 => {
+                        for v in pair {
+                            flat.push(number(v).ok_or_else(|| format!("{v} is not a number"))?);
+                        }
+                    }
+                    v => flat.push(number(v).ok_or_else(|| format!("{v} is not a number"))?),
+                }
+            }
+            Value::FloatList(flat)
+        }
+        other => return Err(format!("{other} is not a parameter value")),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -907,17 +1002,14 @@ mod tests {
                 ["x"]
                 .clone();
         let rule = param_rule(&v).unwrap();
-        assert_eq!(rule.at(0.5), toml::Value::Float(1.6));
-        assert_eq!(rule.at(-1.0), toml::Value::Float(0.7));
+        assert_eq!(rule.at(0.5), Value::Float(1.6));
+        assert_eq!(rule.at(-1.0), Value::Float(0.7));
         let v: toml::Value =
             toml::from_str::<toml::Table>("x = { intensity = [[0.0, [1, 0.8]], [1.0, [1, 1.6]]] }")
                 .unwrap()["x"]
                 .clone();
         let rule = param_rule(&v).unwrap();
-        assert_eq!(
-            rule.at(0.25),
-            toml::Value::Array(vec![1.0.into(), 1.0.into()])
-        );
+        assert_eq!(rule.at(0.25), Value::FloatList(vec![1.0, 1.0]));
         for bad in [
             "x = { intensity = [] }",
             "x = { intensity = [[0.5, 1], [0.2, 2]] }",

@@ -150,18 +150,18 @@ impl Chain {
         })
     }
 
-    /// Builds a chain from stages given as effect ids and TOML parameter values (what the
-    /// cognition layer computes); `origin` names where they came from in errors, with `line`
-    /// per stage if known.
-    pub fn from_values<'a>(
-        stages: impl IntoIterator<Item = (&'a str, &'a BTreeMap<String, toml::Value>, Option<usize>)>,
+    /// Builds a chain from stages a program computed (the cognition layer's plan): effect ids
+    /// with typed values, each checked against its effect's spec. `origin` names where they came
+    /// from in errors, with `line` per stage if known.
+    pub fn from_plan<'a>(
+        stages: impl IntoIterator<Item = (&'a str, &'a BTreeMap<String, Value>, Option<usize>)>,
         origin: &Path,
         effects: &Effects,
     ) -> Result<Chain, ConfigError> {
         let stages = stages.into_iter().map(|(id, values, line)| {
             let given = values
                 .iter()
-                .map(|(key, value)| (key.as_str(), Given::Toml(value), line));
+                .map(|(key, value)| (key.as_str(), Given::Value(value), line));
             build_stage(effects, id, given, origin, line)
         });
         Ok(Chain {
@@ -235,8 +235,10 @@ impl Chain {
 enum Given<'a> {
     /// `key=value` on the command line.
     Text(&'a str),
-    /// A value in a TOML file (a chain, a golden case, the rules).
+    /// A value in a TOML file (a chain or a golden case).
     Toml(&'a toml::Value),
+    /// A typed value a program computed (an int where the spec wants a float is taken).
+    Value(&'a Value),
 }
 
 /// The one way a stage is built, whatever it came from: the effect looked up, each value given
@@ -266,6 +268,7 @@ fn build_stage<'a>(
         let value = match value {
             Given::Text(text) => spec.parse_value(key, text),
             Given::Toml(value) => spec.toml_value(key, value),
+            Given::Value(value) => spec.coerce(key, value),
         };
         let value = value.map_err(|e| ConfigError::new(path, value_line.or(line), e))?;
         values.push((key, value));

@@ -345,6 +345,35 @@ impl EffectSpec {
         })
     }
 
+    /// Takes a typed value for parameter `id`, converting a whole number between `int` and
+    /// `float` where the parameter wants the other (a computed value does not know the spec).
+    pub fn coerce(&self, id: &str, value: &Value) -> Result<Value, ParamError> {
+        let spec = self.param_or_error(id)?;
+        let converted = match (&spec.kind, value) {
+            (ParamKind::Float { .. }, Value::Int(i)) => Some(Value::Float(*i as f64)),
+            (ParamKind::Int { .. }, Value::Float(x)) if x.fract() == 0.0 && x.abs() < 9e15 => {
+                Some(Value::Int(*x as i64))
+            }
+            (ParamKind::Float { .. }, Value::Float(_))
+            | (ParamKind::Int { .. }, Value::Int(_))
+            | (ParamKind::Bool, Value::Bool(_))
+            | (ParamKind::Enum { .. } | ParamKind::Text, Value::Text(_))
+            | (ParamKind::FloatList { .. } | ParamKind::Points { .. }, Value::FloatList(_)) => {
+                Some(value.clone())
+            }
+            _ => None,
+        };
+        converted.ok_or_else(|| {
+            self.error(
+                id,
+                ParamErrorKind::WrongType {
+                    expected: spec.kind.name().into(),
+                    found: format!("a {} ({value})", value.type_name()),
+                },
+            )
+        })
+    }
+
     /// Converts a TOML value (from a chain file) into a value of the parameter's type.
     pub fn toml_value(&self, id: &str, value: &toml::Value) -> Result<Value, ParamError> {
         let spec = self.param_or_error(id)?;

@@ -6,8 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use adverb_cognition::{Input, Memory, Mind, Mood, Person, Response, Rules, State};
-use adverb_core::chain::Chain;
+use adverb_cognition::{Input, Memory, Mind, Mood, Person, Response, Rules, State, build_chain};
 use adverb_core::effects::Effects;
 
 /// The `explain` command's arguments.
@@ -71,17 +70,6 @@ fn parse_state(text: &str, rules: &Rules) -> Result<State> {
     })
 }
 
-fn describe(mind: &Mind, state: &State) -> String {
-    format!(
-        "{} {} ({}), {}, {:.0} bpm",
-        state.mood.emotion,
-        state.mood.intensity,
-        mind.region(&state.mood),
-        state.physical,
-        mind.bpm(state.mood.intensity)
-    )
-}
-
 fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     println!("fired:");
     for f in &r.fired {
@@ -90,7 +78,7 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     if r.fired.is_empty() {
         println!("  (nothing)");
     }
-    println!("after: {}", describe(mind, &r.state));
+    println!("after: {}", mind.state_text(&r.state, ", "));
     if let Some(c) = &r.command {
         println!("command: {c:?}");
     }
@@ -100,11 +88,7 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     }
     if !r.chain.is_empty() {
         // Built against the loaded effects, so a bad value is reported here, not at play time.
-        Chain::from_values(
-            r.chain.iter().map(|s| (s.effect.as_str(), &s.params, None)),
-            &mind.rules().path,
-            effects,
-        )?;
+        build_chain(&r.chain, &mind.rules().path, effects)?;
         println!("chain:");
         for s in &r.chain {
             println!("  --effect {s}");
@@ -138,7 +122,7 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
     for (i, sentence) in args.sentences.iter().enumerate() {
         println!();
         println!("turn {}: {sentence:?}", i + 1);
-        println!("before: {}", describe(&mind, mind.state()));
+        println!("before: {}", mind.state_text(mind.state(), ", "));
         let input = Input {
             sentence: Some(sentence.clone()),
             reply: args.reply.clone(),
