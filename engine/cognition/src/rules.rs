@@ -255,18 +255,29 @@ pub struct Commands {
 }
 
 impl Commands {
+    /// The commands' keys in the rules file's `[commands]`, in the order of the fields above.
+    pub const KEYS: [&str; 6] = [
+        "set_mood",
+        "set_emotion",
+        "show_state",
+        "hide_state",
+        "play",
+        "quit",
+    ];
+
     /// Is `sentence` a reserved command (which the chatbot never sees)?
     pub fn matches(&self, sentence: &str) -> bool {
-        [
-            &self.set_mood,
-            &self.set_emotion,
-            &self.show_state,
-            &self.hide_state,
-            &self.play,
-            &self.quit,
-        ]
-        .iter()
-        .any(|r| r.is_match(sentence))
+        let Commands {
+            set_mood,
+            set_emotion,
+            show_state,
+            hide_state,
+            play,
+            quit,
+        } = self;
+        [set_mood, set_emotion, show_state, hide_state, play, quit]
+            .iter()
+            .any(|r| r.is_match(sentence))
     }
 }
 
@@ -479,368 +490,36 @@ impl Rules {
         Self::resolve("default").expect("the bundled default rules are valid")
     }
 
-    /// Parses and checks rules text; `path` is used in errors.
+    /// Parses and checks rules text; `path` is used in errors. serde checks the shape (keys,
+    /// types); each section's own rules are checked by one function below, in file order.
     pub fn parse(text: &str, path: &Path) -> Result<Rules, ConfigError> {
         let raw: RawRules = config::parse(text, path)?;
-        let line = |span: std::ops::Range<usize>| Some(config::line_of(text, span.start));
-        let bad = |span: std::ops::Range<usize>, key: &str, msg: String| {
-            ConfigError::invalid(path, line(span), key, msg)
+        let file = File { text, path };
+        let emotions = file.emotions(&raw.emotion)?;
+        let physical = file.physical(&raw.physical)?;
+        let known = Known {
+            file: &file,
+            emotions: &emotions,
+            physical: &physical,
         };
-        let regex = |span: std::ops::Range<usize>, key: &str, pattern: &str| {
-            RegexBuilder::new(pattern)
-                .case_insensitive(true)
-                .build()
-                .map_err(|e| bad(span, key, format!("not a valid regex: {e}")))
-        };
-
-        // Emotions and opposites.
-        let mut emotions = Vec::new();
-        for e in &raw.emotion {
-            let (span, e) = (e.span(), e.get_ref());
-            if emotions.iter().any(|x: &EmotionRule| x.name == e.name) {
-                return Err(bad(
-                    span,
-                    "emotion.name",
-                    format!("`{}` is declared twice", e.name),
-                ));
-            }
-            if e.regions.len() != 3 {
-                return Err(bad(
-                    span,
-                    &format!("emotion.{}.regions", e.name),
-                    format!(
-                        "needs 3 names (mild, basic, intense), got {}",
-                        e.regions.len()
-                    ),
-                ));
-            }
-            emotions.push(EmotionRule {
-                name: e.name.clone(),
-                opposite: e.opposite.clone(),
-                regions: e.regions.clone(),
-                motion: e.motion.clone(),
-            });
-        }
-        for (e, raw_e) in emotions.iter().zip(&raw.emotion) {
-            let other = emotions.iter().find(|x| x.name == e.opposite);
-            match other {
-                Some(o) if o.opposite == e.name => {}
-                Some(o) => {
-                    return Err(bad(
-                        raw_e.span(),
-                        &format!("emotion.{}.opposite", e.name),
-                        format!(
-                            "`{}`'s opposite is `{}`, not `{}`",
-                            o.name, o.opposite, e.name
-                        ),
-                    ));
-                }
-                None => {
-                    return Err(bad(
-                        raw_e.span(),
-                        &format!("emotion.{}.opposite", e.name),
-                        format!("no emotion `{}` is declared", e.opposite),
-                    ));
-                }
-            }
-        }
-        let names = || {
-            emotions
-                .iter()
-                .map(|e| e.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let known_emotion = |span: std::ops::Range<usize>, key: &str, name: &str| {
-            if emotions.iter().any(|e| e.name == name) {
-                Ok(name.to_string())
-            } else {
-                Err(bad(
-                    span,
-                    key,
-                    format!("unknown emotion `{name}` (declared: {})", names()),
-                ))
-            }
-        };
-
-        // Physical states.
-        let mut physical = BTreeMap::new();
-        for (name, p) in &raw.physical {
-            let (span, p) = (p.span(), p.get_ref());
-            if !(0.0..=1.0).contains(&p.weight) {
-                return Err(bad(
-                    span,
-                    &format!("physical.{name}.weight"),
-                    "must be within 0..=1".into(),
-                ));
-            }
-            if !(-1.0..=1.0).contains(&p.shift) {
-                return Err(bad(
-                    span,
-                    &format!("physical.{name}.shift"),
-                    "must be within -1..=1".into(),
-                ));
-            }
-            let (effect, posture, weight) = POSTURE_EFFECT;
-            let stages = match p.posture.is_empty() {
-                true => Vec::new(),
-                false => vec![StageRule {
-                    effect: effect.into(),
-                    params: BTreeMap::from([
-                        (
-                            posture.into(),
-                            ParamRule::Constant(Value::Text(p.posture.clone())),
-                        ),
-                        (weight.into(), ParamRule::Constant(Value::Float(p.weight))),
-                    ]),
-                    line: config::line_of(text, span.start),
-                }],
-            };
-            physical.insert(
-                name.clone(),
-                PhysicalRule {
-                    posture: p.posture.clone(),
-                    weight: p.weight,
-                    shift: p.shift,
-                    stages,
-                },
-            );
-        }
-        let states = || physical.keys().cloned().collect::<Vec<_>>().join(", ");
-        let known_physical = |span: std::ops::Range<usize>, key: &str, name: &str| {
-            if physical.contains_key(name) {
-                Ok(name.to_string())
-            } else {
-                Err(bad(
-                    span,
-                    key,
-                    format!("unknown physical state `{name}` (declared: {})", states()),
-                ))
-            }
-        };
-
-        // Start, intensity, heartbeat.
         let s = &raw.start;
-        let start_emotion = known_emotion(s.emotion.span(), "start.emotion", s.emotion.get_ref())?;
-        let greet_emotion = known_emotion(
-            s.greet_emotion.span(),
-            "start.greet_emotion",
-            s.greet_emotion.get_ref(),
-        )?;
-        let start_physical =
-            known_physical(s.physical.span(), "start.physical", s.physical.get_ref())?;
-        let unit = |v: &Spanned<f64>, key: &str, lo_open: bool| {
-            let x = *v.get_ref();
-            let ok = if lo_open {
-                x > 0.0 && x <= 1.0
-            } else {
-                (0.0..=1.0).contains(&x)
-            };
-            if ok {
-                Ok(x)
-            } else {
-                let range = if lo_open { "0 < x <= 1" } else { "0..=1" };
-                Err(bad(v.span(), key, format!("{x} must be within {range}")))
-            }
-        };
-        let start_intensity = unit(&s.intensity, "start.intensity", false)?;
+        let start_emotion = known.emotion(&s.emotion, "start.emotion")?;
+        let greet_emotion = known.emotion(&s.greet_emotion, "start.greet_emotion")?;
+        let start_physical = known.physical(&s.physical, "start.physical")?;
+        let start_intensity = file.unit(&s.intensity, "start.intensity", false)?;
         let i = &raw.intensity;
-        let step = unit(&i.step, "intensity.step", true)?;
-        let decay = unit(&i.decay, "intensity.decay", false)?;
-        let opposite_steps = *i.opposite_steps.get_ref();
-        if !(opposite_steps > 0.0 && opposite_steps.is_finite()) {
-            return Err(bad(
-                i.opposite_steps.span(),
-                "intensity.opposite_steps",
-                "must be positive".into(),
-            ));
-        }
-        let flip = match i.flip.get_ref() {
-            toml::Value::String(s) if s == "one-minus-previous" => Flip::OneMinusPrevious,
-            toml::Value::String(s) if s == "remainder" => Flip::Remainder,
-            toml::Value::Float(x) if (0.0..=1.0).contains(x) => Flip::Fixed(*x),
-            toml::Value::Integer(x) if (0..=1).contains(x) => Flip::Fixed(*x as f64),
-            other => {
-                return Err(bad(
-                    i.flip.span(),
-                    "intensity.flip",
-                    format!(
-                        "{other} is not \"one-minus-previous\", \"remainder\" or an intensity 0..=1"
-                    ),
-                ));
-            }
-        };
-        let (min_bpm, max_bpm) = (
-            *raw.heartbeat.min_bpm.get_ref(),
-            *raw.heartbeat.max_bpm.get_ref(),
-        );
-        if !(min_bpm > 0.0 && max_bpm >= min_bpm) {
-            return Err(bad(
-                raw.heartbeat.max_bpm.span(),
-                "heartbeat",
-                format!("needs 0 < min_bpm <= max_bpm (got {min_bpm}, {max_bpm})"),
-            ));
-        }
-
-        // Actions, triggers, captures, trends.
-        let mut actions = Vec::new();
-        for a in &raw.action {
-            let (span, a) = (a.span(), a.get_ref());
-            actions.push(ActionRule {
-                name: a.name.clone(),
-                pattern: regex(span, &format!("action.{}.pattern", a.name), &a.pattern)?,
-                motion: a.motion.clone(),
-                flow: a.flow,
-                music: a.music.clone(),
-            });
-        }
-        let mut triggers = Vec::new();
-        for t in &raw.trigger {
-            let (span, t) = (t.span(), t.get_ref());
-            let key = |k: &str| format!("trigger.{}.{k}", t.name);
-            if t.emotion.is_none() && t.physical.is_none() {
-                return Err(bad(
-                    span,
-                    &key("emotion"),
-                    "a trigger needs an emotion or a physical state".into(),
-                ));
-            }
-            triggers.push(TriggerRule {
-                name: t.name.clone(),
-                pattern: regex(span.clone(), &key("pattern"), &t.pattern)?,
-                emotion: t
-                    .emotion
-                    .as_deref()
-                    .map(|e| known_emotion(span.clone(), &key("emotion"), e))
-                    .transpose()?,
-                physical: t
-                    .physical
-                    .as_deref()
-                    .map(|p| known_physical(span.clone(), &key("physical"), p))
-                    .transpose()?,
-            });
-        }
-        let mut captures = Vec::new();
-        for c in &raw.capture {
-            let (span, c) = (c.span(), c.get_ref());
-            let key = format!("capture.{}.pattern", c.variable);
-            let pattern = regex(span.clone(), &key, &c.pattern)?;
-            if pattern.captures_len() < 2 {
-                return Err(bad(
-                    span,
-                    &key,
-                    "needs a group ( … ) to capture the value".into(),
-                ));
-            }
-            captures.push(CaptureRule {
-                variable: c.variable.clone(),
-                from: c.from,
-                pattern,
-            });
-        }
-        if raw.trends.window == 0 {
-            return Err(ConfigError::invalid(
-                path,
-                None,
-                "trends.window",
-                "must be at least 1",
-            ));
-        }
-        let mut trends = Vec::new();
-        for t in &raw.trend {
-            let (span, t) = (t.span(), t.get_ref());
-            if !triggers.iter().any(|x| x.name == t.trigger) {
-                return Err(bad(
-                    span,
-                    &format!("trend.{}.trigger", t.name),
-                    format!("no trigger named `{}`", t.trigger),
-                ));
-            }
-            if t.at_least == 0 || t.at_least > raw.trends.window {
-                return Err(bad(
-                    span,
-                    &format!("trend.{}.at_least", t.name),
-                    format!(
-                        "must be within 1..={} (the trend window)",
-                        raw.trends.window
-                    ),
-                ));
-            }
-            trends.push(TrendRule {
-                name: t.name.clone(),
-                trigger: t.trigger.clone(),
-                at_least: t.at_least,
-                emotion: t
-                    .emotion
-                    .as_deref()
-                    .map(|e| known_emotion(span.clone(), &format!("trend.{}.emotion", t.name), e))
-                    .transpose()?,
-            });
-        }
-        let gestures = raw.conversation.gestures.get_ref().clone();
-        if gestures.is_empty() {
-            return Err(bad(
-                raw.conversation.gestures.span(),
-                "conversation.gestures",
-                "needs at least one motion".into(),
-            ));
-        }
-
-        // Reserved commands.
-        let cmd = |name: &str| -> Result<Regex, ConfigError> {
-            let p = raw.commands.get(name).ok_or_else(|| {
-                ConfigError::invalid(path, None, format!("commands.{name}"), "missing")
-            })?;
-            regex(p.span(), &format!("commands.{name}"), p.get_ref())
-        };
-        let commands = Commands {
-            set_mood: cmd("set_mood")?,
-            set_emotion: cmd("set_emotion")?,
-            show_state: cmd("show_state")?,
-            hide_state: cmd("hide_state")?,
-            play: cmd("play")?,
-            quit: cmd("quit")?,
-        };
-        let known_commands = [
-            "set_mood",
-            "set_emotion",
-            "show_state",
-            "hide_state",
-            "play",
-            "quit",
-        ];
-        if let Some((k, v)) = raw
-            .commands
-            .iter()
-            .find(|(k, _)| !known_commands.contains(&k.as_str()))
-        {
-            return Err(bad(
-                v.span(),
-                &format!("commands.{k}"),
-                format!("unknown command (known: {})", known_commands.join(", ")),
-            ));
-        }
-
-        // The chain mapping.
-        let mut chain = Vec::new();
-        for stage in &raw.chain.stage {
-            let stage_line = config::line_of(text, stage.span().start);
-            let stage = stage.get_ref();
-            let mut params = BTreeMap::new();
-            for (key, value) in &stage.params {
-                let key_path = format!("chain.stage.{}.params.{key}", stage.effect);
-                params.insert(
-                    key.clone(),
-                    param_rule(value.get_ref()).map_err(|m| bad(value.span(), &key_path, m))?,
-                );
-            }
-            chain.push(StageRule {
-                effect: stage.effect.clone(),
-                params,
-                line: stage_line,
-            });
-        }
-
+        let step = file.unit(&i.step, "intensity.step", true)?;
+        let decay = file.unit(&i.decay, "intensity.decay", false)?;
+        let opposite_steps = file.opposite_steps(&i.opposite_steps)?;
+        let flip = file.flip(&i.flip)?;
+        let (min_bpm, max_bpm) = file.heartbeat(&raw.heartbeat)?;
+        let actions = file.actions(&raw.action)?;
+        let triggers = known.triggers(&raw.trigger)?;
+        let captures = file.captures(&raw.capture)?;
+        let trends = known.trends(&raw.trend, &triggers, raw.trends.window)?;
+        let gestures = file.gestures(&raw.conversation.gestures)?;
+        let commands = file.commands(&raw.commands)?;
+        let chain = file.chain(&raw.chain)?;
         Ok(Rules {
             path: path.to_path_buf(),
             start_emotion,
@@ -895,6 +574,379 @@ impl Rules {
     /// The declared emotion called `name`.
     pub fn emotion(&self, name: &str) -> Option<&EmotionRule> {
         self.emotions.iter().find(|e| e.name == name)
+    }
+}
+
+/// The rules text being checked, for errors with its path and lines.
+struct File<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+type Span = std::ops::Range<usize>;
+
+impl File<'_> {
+    fn line(&self, span: Span) -> Option<usize> {
+        Some(config::line_of(self.text, span.start))
+    }
+
+    /// An error at `span` about `key`.
+    fn bad(&self, span: Span, key: &str, message: impl Into<String>) -> ConfigError {
+        ConfigError::invalid(self.path, self.line(span), key, message)
+    }
+
+    /// A case-insensitive regex.
+    fn regex(&self, span: Span, key: &str, pattern: &str) -> Result<Regex, ConfigError> {
+        RegexBuilder::new(pattern)
+            .case_insensitive(true)
+            .build()
+            .map_err(|e| self.bad(span, key, format!("not a valid regex: {e}")))
+    }
+
+    /// Emotions: unique names, three regions each, opposites that name each other.
+    fn emotions(&self, raw: &[Spanned<RawEmotion>]) -> Result<Vec<EmotionRule>, ConfigError> {
+        let mut emotions: Vec<EmotionRule> = Vec::new();
+        for e in raw {
+            let (span, e) = (e.span(), e.get_ref());
+            if emotions.iter().any(|x| x.name == e.name) {
+                let message = format!("`{}` is declared twice", e.name);
+                return Err(self.bad(span, "emotion.name", message));
+            }
+            if e.regions.len() != 3 {
+                let key = format!("emotion.{}.regions", e.name);
+                let message = format!(
+                    "needs 3 names (mild, basic, intense), got {}",
+                    e.regions.len()
+                );
+                return Err(self.bad(span, &key, message));
+            }
+            emotions.push(EmotionRule {
+                name: e.name.clone(),
+                opposite: e.opposite.clone(),
+                regions: e.regions.clone(),
+                motion: e.motion.clone(),
+            });
+        }
+        for (e, raw_e) in emotions.iter().zip(raw) {
+            let key = format!("emotion.{}.opposite", e.name);
+            match emotions.iter().find(|x| x.name == e.opposite) {
+                Some(o) if o.opposite == e.name => {}
+                Some(o) => {
+                    let message = format!(
+                        "`{}`'s opposite is `{}`, not `{}`",
+                        o.name, o.opposite, e.name
+                    );
+                    return Err(self.bad(raw_e.span(), &key, message));
+                }
+                None => {
+                    let message = format!("no emotion `{}` is declared", e.opposite);
+                    return Err(self.bad(raw_e.span(), &key, message));
+                }
+            }
+        }
+        Ok(emotions)
+    }
+
+    /// Physical states: weight and shift in range; a posture becomes a posture stage.
+    fn physical(
+        &self,
+        raw: &BTreeMap<String, Spanned<RawPhysical>>,
+    ) -> Result<BTreeMap<String, PhysicalRule>, ConfigError> {
+        let mut physical = BTreeMap::new();
+        for (name, p) in raw {
+            let (span, p) = (p.span(), p.get_ref());
+            if !(0.0..=1.0).contains(&p.weight) {
+                let key = format!("physical.{name}.weight");
+                return Err(self.bad(span, &key, "must be within 0..=1"));
+            }
+            if !(-1.0..=1.0).contains(&p.shift) {
+                let key = format!("physical.{name}.shift");
+                return Err(self.bad(span, &key, "must be within -1..=1"));
+            }
+            let (effect, posture, weight) = POSTURE_EFFECT;
+            let stages = match p.posture.is_empty() {
+                true => Vec::new(),
+                false => vec![StageRule {
+                    effect: effect.into(),
+                    params: BTreeMap::from([
+                        (
+                            posture.into(),
+                            ParamRule::Constant(Value::Text(p.posture.clone())),
+                        ),
+                        (weight.into(), ParamRule::Constant(Value::Float(p.weight))),
+                    ]),
+                    line: config::line_of(self.text, span.start),
+                }],
+            };
+            let rule = PhysicalRule {
+                posture: p.posture.clone(),
+                weight: p.weight,
+                shift: p.shift,
+                stages,
+            };
+            physical.insert(name.clone(), rule);
+        }
+        Ok(physical)
+    }
+
+    /// A value within 0..=1 (or 0 < x <= 1 when `lo_open`).
+    fn unit(&self, v: &Spanned<f64>, key: &str, lo_open: bool) -> Result<f64, ConfigError> {
+        let x = *v.get_ref();
+        let (ok, range) = match lo_open {
+            true => (x > 0.0 && x <= 1.0, "0 < x <= 1"),
+            false => ((0.0..=1.0).contains(&x), "0..=1"),
+        };
+        match ok {
+            true => Ok(x),
+            false => Err(self.bad(v.span(), key, format!("{x} must be within {range}"))),
+        }
+    }
+
+    /// Rule 7's steps for an opposite emotion: positive.
+    fn opposite_steps(&self, v: &Spanned<f64>) -> Result<f64, ConfigError> {
+        let x = *v.get_ref();
+        match x > 0.0 && x.is_finite() {
+            true => Ok(x),
+            false => Err(self.bad(v.span(), "intensity.opposite_steps", "must be positive")),
+        }
+    }
+
+    /// How a flip leaves the intensity: a formula's name or a fixed intensity.
+    fn flip(&self, v: &Spanned<toml::Value>) -> Result<Flip, ConfigError> {
+        Ok(match v.get_ref() {
+            toml::Value::String(s) if s == "one-minus-previous" => Flip::OneMinusPrevious,
+            toml::Value::String(s) if s == "remainder" => Flip::Remainder,
+            toml::Value::Float(x) if (0.0..=1.0).contains(x) => Flip::Fixed(*x),
+            toml::Value::Integer(x) if (0..=1).contains(x) => Flip::Fixed(*x as f64),
+            other => {
+                let message = format!(
+                    "{other} is not \"one-minus-previous\", \"remainder\" or an intensity 0..=1"
+                );
+                return Err(self.bad(v.span(), "intensity.flip", message));
+            }
+        })
+    }
+
+    /// The heartbeat range (rule 8).
+    fn heartbeat(&self, h: &RawHeartbeat) -> Result<(f64, f64), ConfigError> {
+        let (min, max) = (*h.min_bpm.get_ref(), *h.max_bpm.get_ref());
+        match min > 0.0 && max >= min {
+            true => Ok((min, max)),
+            false => {
+                let message = format!("needs 0 < min_bpm <= max_bpm (got {min}, {max})");
+                Err(self.bad(h.max_bpm.span(), "heartbeat", message))
+            }
+        }
+    }
+
+    /// Keyword actions (rule 3).
+    fn actions(&self, raw: &[Spanned<RawAction>]) -> Result<Vec<ActionRule>, ConfigError> {
+        raw.iter()
+            .map(|a| {
+                let (span, a) = (a.span(), a.get_ref());
+                Ok(ActionRule {
+                    name: a.name.clone(),
+                    pattern: self.regex(span, &format!("action.{}.pattern", a.name), &a.pattern)?,
+                    motion: a.motion.clone(),
+                    flow: a.flow,
+                    music: a.music.clone(),
+                })
+            })
+            .collect()
+    }
+
+    /// Context captures: each pattern has a group to capture.
+    fn captures(&self, raw: &[Spanned<RawCapture>]) -> Result<Vec<CaptureRule>, ConfigError> {
+        raw.iter()
+            .map(|c| {
+                let (span, c) = (c.span(), c.get_ref());
+                let key = format!("capture.{}.pattern", c.variable);
+                let pattern = self.regex(span.clone(), &key, &c.pattern)?;
+                if pattern.captures_len() < 2 {
+                    return Err(self.bad(span, &key, "needs a group ( … ) to capture the value"));
+                }
+                Ok(CaptureRule {
+                    variable: c.variable.clone(),
+                    from: c.from,
+                    pattern,
+                })
+            })
+            .collect()
+    }
+
+    /// The conversational gestures (rule 4): at least one.
+    fn gestures(&self, v: &Spanned<Vec<String>>) -> Result<Vec<String>, ConfigError> {
+        match v.get_ref().is_empty() {
+            true => Err(self.bad(
+                v.span(),
+                "conversation.gestures",
+                "needs at least one motion",
+            )),
+            false => Ok(v.get_ref().clone()),
+        }
+    }
+
+    /// The reserved commands: every one given, no other.
+    fn commands(&self, raw: &BTreeMap<String, Spanned<String>>) -> Result<Commands, ConfigError> {
+        if let Some((k, v)) = raw
+            .iter()
+            .find(|(k, _)| !Commands::KEYS.contains(&k.as_str()))
+        {
+            let message = format!("unknown command (known: {})", Commands::KEYS.join(", "));
+            return Err(self.bad(v.span(), &format!("commands.{k}"), message));
+        }
+        let pattern = |name: &str| -> Result<Regex, ConfigError> {
+            let key = format!("commands.{name}");
+            let p = raw
+                .get(name)
+                .ok_or_else(|| ConfigError::invalid(self.path, None, &key, "missing"))?;
+            self.regex(p.span(), &key, p.get_ref())
+        };
+        let [set_mood, set_emotion, show_state, hide_state, play, quit] = Commands::KEYS;
+        Ok(Commands {
+            set_mood: pattern(set_mood)?,
+            set_emotion: pattern(set_emotion)?,
+            show_state: pattern(show_state)?,
+            hide_state: pattern(hide_state)?,
+            play: pattern(play)?,
+            quit: pattern(quit)?,
+        })
+    }
+
+    /// The intensity-to-chain mapping: each parameter a constant or a table.
+    fn chain(&self, raw: &RawChain) -> Result<Vec<StageRule>, ConfigError> {
+        raw.stage
+            .iter()
+            .map(|stage| {
+                let line = config::line_of(self.text, stage.span().start);
+                let stage = stage.get_ref();
+                let mut params = BTreeMap::new();
+                for (key, value) in &stage.params {
+                    let key_path = format!("chain.stage.{}.params.{key}", stage.effect);
+                    let rule = param_rule(value.get_ref())
+                        .map_err(|m| self.bad(value.span(), &key_path, m))?;
+                    params.insert(key.clone(), rule);
+                }
+                Ok(StageRule {
+                    effect: stage.effect.clone(),
+                    params,
+                    line,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The declared emotions and physical states, for the sections that name them.
+struct Known<'a> {
+    file: &'a File<'a>,
+    emotions: &'a [EmotionRule],
+    physical: &'a BTreeMap<String, PhysicalRule>,
+}
+
+impl Known<'_> {
+    fn emotion_at(&self, span: Span, key: &str, name: &str) -> Result<String, ConfigError> {
+        if self.emotions.iter().any(|e| e.name == name) {
+            return Ok(name.to_string());
+        }
+        let declared: Vec<&str> = self.emotions.iter().map(|e| e.name.as_str()).collect();
+        let message = format!(
+            "unknown emotion `{name}` (declared: {})",
+            declared.join(", ")
+        );
+        Err(self.file.bad(span, key, message))
+    }
+
+    fn physical_at(&self, span: Span, key: &str, name: &str) -> Result<String, ConfigError> {
+        if self.physical.contains_key(name) {
+            return Ok(name.to_string());
+        }
+        let declared: Vec<&str> = self.physical.keys().map(String::as_str).collect();
+        let message = format!(
+            "unknown physical state `{name}` (declared: {})",
+            declared.join(", ")
+        );
+        Err(self.file.bad(span, key, message))
+    }
+
+    fn emotion(&self, v: &Spanned<String>, key: &str) -> Result<String, ConfigError> {
+        self.emotion_at(v.span(), key, v.get_ref())
+    }
+
+    fn physical(&self, v: &Spanned<String>, key: &str) -> Result<String, ConfigError> {
+        self.physical_at(v.span(), key, v.get_ref())
+    }
+
+    /// Triggers (rule 5): each stirs a declared emotion and/or sets a declared physical state.
+    fn triggers(&self, raw: &[Spanned<RawTrigger>]) -> Result<Vec<TriggerRule>, ConfigError> {
+        raw.iter()
+            .map(|t| {
+                let (span, t) = (t.span(), t.get_ref());
+                let key = |k: &str| format!("trigger.{}.{k}", t.name);
+                if t.emotion.is_none() && t.physical.is_none() {
+                    let message = "a trigger needs an emotion or a physical state";
+                    return Err(self.file.bad(span, &key("emotion"), message));
+                }
+                Ok(TriggerRule {
+                    name: t.name.clone(),
+                    pattern: self.file.regex(span.clone(), &key("pattern"), &t.pattern)?,
+                    emotion: t
+                        .emotion
+                        .as_deref()
+                        .map(|e| self.emotion_at(span.clone(), &key("emotion"), e))
+                        .transpose()?,
+                    physical: t
+                        .physical
+                        .as_deref()
+                        .map(|p| self.physical_at(span.clone(), &key("physical"), p))
+                        .transpose()?,
+                })
+            })
+            .collect()
+    }
+
+    /// Trends (rule 7): a declared trigger, seen at most `window` times.
+    fn trends(
+        &self,
+        raw: &[Spanned<RawTrend>],
+        triggers: &[TriggerRule],
+        window: usize,
+    ) -> Result<Vec<TrendRule>, ConfigError> {
+        if window == 0 {
+            let path = self.file.path;
+            return Err(ConfigError::invalid(
+                path,
+                None,
+                "trends.window",
+                "must be at least 1",
+            ));
+        }
+        raw.iter()
+            .map(|t| {
+                let (span, t) = (t.span(), t.get_ref());
+                if !triggers.iter().any(|x| x.name == t.trigger) {
+                    let key = format!("trend.{}.trigger", t.name);
+                    let message = format!("no trigger named `{}`", t.trigger);
+                    return Err(self.file.bad(span, &key, message));
+                }
+                if t.at_least == 0 || t.at_least > window {
+                    let key = format!("trend.{}.at_least", t.name);
+                    let message = format!("must be within 1..={window} (the trend window)");
+                    return Err(self.file.bad(span, &key, message));
+                }
+                let emotion_key = format!("trend.{}.emotion", t.name);
+                Ok(TrendRule {
+                    name: t.name.clone(),
+                    trigger: t.trigger.clone(),
+                    at_least: t.at_least,
+                    emotion: t
+                        .emotion
+                        .as_deref()
+                        .map(|e| self.emotion_at(span.clone(), &emotion_key, e))
+                        .transpose()?,
+                })
+            })
+            .collect()
     }
 }
 
