@@ -203,7 +203,7 @@ struct RawSpec {
 struct RawParam {
     id: String,
     #[serde(rename = "type")]
-    kind: String,
+    kind: ParamType,
     default: Option<toml::Value>,
     min: Option<f64>,
     max: Option<f64>,
@@ -218,6 +218,69 @@ struct RawParam {
     #[serde(default)]
     unit: String,
     doc: String,
+}
+
+/// A parameter's `type` as written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum ParamType {
+    Float,
+    Int,
+    Bool,
+    Enum,
+    Text,
+    FloatList,
+    Points,
+}
+
+impl ParamType {
+    fn name(self) -> &'static str {
+        match self {
+            ParamType::Float => "float",
+            ParamType::Int => "int",
+            ParamType::Bool => "bool",
+            ParamType::Enum => "enum",
+            ParamType::Text => "text",
+            ParamType::FloatList => "float-list",
+            ParamType::Points => "points",
+        }
+    }
+
+    /// The optional keys a parameter of this type may have (beside `id`, `type`, `default`,
+    /// `unit` and `doc`): one table instead of a check per key.
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            ParamType::Float | ParamType::Int => &["min", "max"],
+            ParamType::FloatList => &["min", "max", "min_len", "max_len"],
+            ParamType::Points => &["min_len", "max_len", "x_min", "x_max", "y_min", "y_max"],
+            ParamType::Enum => &["values"],
+            ParamType::Text => &["host_fills"],
+            ParamType::Bool => &[],
+        }
+    }
+}
+
+impl RawParam {
+    /// The optional keys this parameter was given.
+    fn given_keys(&self) -> Vec<&'static str> {
+        let given = [
+            ("min", self.min.is_some()),
+            ("max", self.max.is_some()),
+            ("values", self.values.is_some()),
+            ("min_len", self.min_len.is_some()),
+            ("max_len", self.max_len.is_some()),
+            ("x_min", self.x_min.is_some()),
+            ("x_max", self.x_max.is_some()),
+            ("y_min", self.y_min.is_some()),
+            ("y_max", self.y_max.is_some()),
+            ("host_fills", self.host_fills.is_some()),
+        ];
+        given
+            .into_iter()
+            .filter(|(_, g)| *g)
+            .map(|(k, _)| k)
+            .collect()
+    }
 }
 
 impl EffectSpec {
@@ -458,10 +521,21 @@ impl EffectSpec {
 
 fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
     let key = |k: &str| format!("param.{}.{k}", p.id);
-    let refuse = |k: &str, present: bool| match present {
-        true => Err((key(k), format!("not allowed for a {} parameter", p.kind))),
-        false => Ok(()),
-    };
+    if let Some(k) = p
+        .given_keys()
+        .into_iter()
+        .find(|k| !p.kind.keys().contains(k))
+    {
+        let takes = match p.kind.keys() {
+            [] => "no other keys".to_string(),
+            keys => keys.join(", "),
+        };
+        let message = format!(
+            "not allowed for a {} parameter (it takes {takes})",
+            p.kind.name()
+        );
+        return Err((key(k), message));
+    }
     let range = |lo: Option<f64>, hi: Option<f64>, name: &str| {
         let (min, max) = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
         if min > max || min.is_nan() || max.is_nan() {
@@ -482,27 +556,12 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
         }
         Ok((min_len, max_len))
     };
-    let kind_name = p.kind.as_str();
-    let has_bounds = p.min.is_some() || p.max.is_some();
-    let has_lens = p.min_len.is_some() || p.max_len.is_some();
-    let has_xy = p.x_min.is_some() || p.x_max.is_some() || p.y_min.is_some() || p.y_max.is_some();
-    refuse(
-        "min",
-        has_bounds && !matches!(kind_name, "float" | "int" | "float-list"),
-    )?;
-    refuse(
-        "min_len",
-        has_lens && !matches!(kind_name, "float-list" | "points"),
-    )?;
-    refuse("x_min", has_xy && kind_name != "points")?;
-    refuse("values", p.values.is_some() && kind_name != "enum")?;
-    refuse("host_fills", p.host_fills.is_some() && kind_name != "text")?;
-    let kind = match kind_name {
-        "float" => {
+    let kind = match p.kind {
+        ParamType::Float => {
             let (min, max) = range(p.min, p.max, "min")?;
             ParamKind::Float { min, max }
         }
-        "int" => {
+        ParamType::Int => {
             let (min, max) = range(p.min, p.max, "min")?;
             let whole = |x: f64| x.is_infinite() || x.fract() == 0.0;
             if !whole(min) || !whole(max) {
@@ -516,9 +575,9 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
                 max: max.min(i64::MAX as f64) as i64,
             }
         }
-        "bool" => ParamKind::Bool,
-        "text" => ParamKind::Text,
-        "enum" => {
+        ParamType::Bool => ParamKind::Bool,
+        ParamType::Text => ParamKind::Text,
+        ParamType::Enum => {
             let values = p.values.clone().unwrap_or_default();
             if values.is_empty() {
                 return Err((
@@ -528,7 +587,7 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
             }
             ParamKind::Enum { values }
         }
-        "float-list" => {
+        ParamType::FloatList => {
             let (min, max) = range(p.min, p.max, "min")?;
             let (min_len, max_len) = lens()?;
             ParamKind::FloatList {
@@ -538,7 +597,7 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
                 max_len,
             }
         }
-        "points" => {
+        ParamType::Points => {
             let (min_len, max_len) = lens()?;
             let (x, y) = (
                 range(p.x_min, p.x_max, "x_min")?,
@@ -550,14 +609,6 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
                 min_len,
                 max_len,
             }
-        }
-        other => {
-            return Err((
-                key("type"),
-                format!(
-                    "`{other}` is not a type (float, int, bool, enum, text, float-list, points)"
-                ),
-            ));
         }
     };
     let Some(raw_default) = &p.default else {
@@ -870,7 +921,11 @@ mod tests {
         let e = err("[[param]]\nid = \"x\"\ntype = \"float\"\nmin = 0\ndoc = \"\"\n");
         assert!(e.to_string().contains("needs a default"));
         let e = err("[[param]]\nid = \"x\"\ntype = \"complex\"\ndefault = 1\ndoc = \"\"\n");
-        assert!(e.to_string().contains("`complex` is not a type"));
+        assert!(
+            e.to_string()
+                .contains("unknown variant `complex`, expected one of `float`"),
+            "{e}"
+        );
         let e = err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = 1\ndoc = \"\"\n");
         assert!(e.to_string().contains("`1` is not a bool"));
         let e =
