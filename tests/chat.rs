@@ -244,6 +244,23 @@ fn a_trapping_plugin_and_a_vanishing_line_never_end_the_session() {
 }
 
 #[test]
+fn port_sim_is_the_simulator_as_for_play() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().to_str().unwrap();
+    let o = chat(&["--port", "sim", "--data", data], "hello\n");
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert!(
+        format!("{stdout}{stderr}").contains(" simulator on "),
+        "{stdout}{stderr}"
+    );
+    assert!(
+        state_after(&stdout, "hello").contains("greet (free flow)"),
+        "{stdout}"
+    );
+}
+
+#[test]
 fn bad_options_are_errors_before_the_session() {
     let o = chat(&["--rules", "no-such-rules"], "hello\n");
     assert_eq!(o.status.code(), Some(1));

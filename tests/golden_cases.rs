@@ -31,7 +31,7 @@ fn a_wrong_expected_value_fails_with_a_readable_report() {
     )
     .unwrap();
     assert_eq!((summary.passed(), summary.failed()), (0, 1));
-    let report = summary.cases[0].failure.as_ref().unwrap();
+    let report = summary.cases[0].failure.as_ref().unwrap().to_string();
     assert!(report.contains("channel `b`: 1 frames differ"), "{report}");
     assert!(
         report.contains("frame     2: expected    31.000000  actual    30.000000"),
@@ -50,7 +50,7 @@ fn a_case_without_source_fails() {
     )
     .unwrap();
     let effects = effects_with_fixtures();
-    let err = golden::run_case(effects, &case).unwrap_err();
+    let err = golden::run_case(effects, &case).unwrap_err().to_string();
     assert!(err.contains("SOURCE.md is missing"), "{err}");
 }
 
@@ -72,11 +72,12 @@ fn expect_error_cases_pass_only_on_that_error() {
         chain("error", "refuses on purpose"),
     )
     .unwrap();
-    assert_eq!(golden::run_case(effects, &case), Ok(()));
+    assert!(golden::run_case(effects, &case).is_ok());
     std::fs::write(case.join("chain.toml"), chain("ok", "refuses on purpose")).unwrap();
     assert!(
         golden::run_case(effects, &case)
             .unwrap_err()
+            .to_string()
             .contains("every stage succeeded")
     );
 }

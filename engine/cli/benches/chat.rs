@@ -21,7 +21,8 @@ use adverb_core::effects::{Effects, LoadOptions};
 use adverb_core::robot::RobotProfile;
 use adverb_dialogue::bundled_bot;
 use adverb_robot::driver::DriverOptions;
-use adverb_robot::performer::{Event, Performer, RobotPort};
+use adverb_robot::line::RobotPort;
+use adverb_robot::performer::{Event, Performer};
 use adverb_robot::sim::SimConfig;
 
 /// What the scripted user says, in turn (no `dance`: its bound flow would make the next turn

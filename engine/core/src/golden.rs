@@ -18,7 +18,7 @@ use crate::Motion;
 use crate::chain::{Chain, RawStage};
 use crate::config::{self, ConfigError};
 use crate::effects::Effects;
-use crate::formats::csv;
+use crate::formats::{FormatError, csv};
 use crate::robot::RobotProfile;
 
 /// The tolerance of a case that does not set one, in degrees.
@@ -37,17 +37,51 @@ struct RawCase {
     stage: Vec<RawStage>,
 }
 
+/// Why a case failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseFailure {
+    /// The case does not say where its expected numbers came from.
+    #[error("{} is missing: say where the expected numbers came from", .0.display())]
+    NoSource(PathBuf),
+    /// `chain.toml`, or the robot profile it names, is unreadable or invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// `input.csv` or `expected.csv` is unreadable or malformed.
+    #[error(transparent)]
+    Motion(#[from] FormatError),
+    /// `expect_error` was set, but every stage succeeded.
+    #[error("expected an error containing {wanted:?}, but every stage succeeded")]
+    NoError {
+        /// The text the error should have contained.
+        wanted: String,
+    },
+    /// `expect_error` was set, and the stages failed otherwise.
+    #[error("expected an error containing {wanted:?}, got: {got}")]
+    OtherError {
+        /// The text the error should have contained.
+        wanted: String,
+        /// The errors there were.
+        got: String,
+    },
+    /// A stage failed (without `expect_error`).
+    #[error("a stage failed: {0}")]
+    StageFailed(String),
+    /// The output differs from `expected.csv`: the report, a line per difference.
+    #[error("{0}")]
+    Differs(String),
+}
+
 /// The result of one case.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct CaseResult {
     /// The case folder, relative to the folder searched.
     pub name: String,
     /// Why it failed; `None` when it passed.
-    pub failure: Option<String>,
+    pub failure: Option<CaseFailure>,
 }
 
 /// The results of a folder of cases.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct Summary {
     /// One result per case, in path order.
     pub cases: Vec<CaseResult>,
@@ -112,27 +146,22 @@ pub fn run_all(
     Ok(summary)
 }
 
-/// Runs one case folder: `Ok` when it passes, else a readable report of why not.
-pub fn run_case(effects: &Effects, dir: &Path) -> Result<(), String> {
+/// Runs one case folder: `Ok` when it passes, else why not.
+pub fn run_case(effects: &Effects, dir: &Path) -> Result<(), CaseFailure> {
     let source = dir.join("SOURCE.md");
     if !source.is_file() {
-        return Err(format!(
-            "{} is missing: say where the expected numbers came from",
-            source.display()
-        ));
+        return Err(CaseFailure::NoSource(source));
     }
     let chain_path = dir.join("chain.toml");
-    let text = config::read(&chain_path).map_err(|e| e.to_string())?;
-    let raw: RawCase = config::parse(&text, &chain_path).map_err(|e| e.to_string())?;
+    let text = config::read(&chain_path)?;
+    let raw: RawCase = config::parse(&text, &chain_path)?;
     let tolerance = raw.tolerance.unwrap_or(DEFAULT_TOLERANCE);
     let robot = raw
         .robot
         .as_deref()
         .map(RobotProfile::resolve)
-        .transpose()
-        .map_err(|e: ConfigError| e.to_string())?;
-    let chain =
-        Chain::from_raw(raw.stage, &text, &chain_path, effects).map_err(|e| e.to_string())?;
+        .transpose()?;
+    let chain = Chain::from_raw(raw.stage, &text, &chain_path, effects)?;
     let input = read_csv(&dir.join("input.csv"))?;
     let run = chain.run(effects, input, robot.as_ref());
 
@@ -143,20 +172,18 @@ pub fn run_case(effects: &Effects, dir: &Path) -> Result<(), String> {
             .find(|f| f.to_string().contains(&wanted))
         {
             Some(_) => Ok(()),
-            None if run.failures.is_empty() => Err(format!(
-                "expected an error containing {wanted:?}, but every stage succeeded"
-            )),
-            None => Err(format!(
-                "expected an error containing {wanted:?}, got: {}",
-                join(&run.failures)
-            )),
+            None if run.failures.is_empty() => Err(CaseFailure::NoError { wanted }),
+            None => Err(CaseFailure::OtherError {
+                wanted,
+                got: join(&run.failures),
+            }),
         };
     }
     if !run.failures.is_empty() {
-        return Err(format!("a stage failed: {}", join(&run.failures)));
+        return Err(CaseFailure::StageFailed(join(&run.failures)));
     }
     let expected = read_csv(&dir.join("expected.csv"))?;
-    compare(&expected, &run.motion, tolerance)
+    compare(&expected, &run.motion, tolerance).map_err(CaseFailure::Differs)
 }
 
 fn join(errors: &[impl std::fmt::Display]) -> String {
@@ -167,9 +194,9 @@ fn join(errors: &[impl std::fmt::Display]) -> String {
         .join("; ")
 }
 
-fn read_csv(path: &Path) -> Result<Motion, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    csv::parse(&text, path).map_err(|e| e.to_string())
+fn read_csv(path: &Path) -> Result<Motion, FormatError> {
+    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
+    csv::parse(&text, path)
 }
 
 /// Compares two motions: rate, channel names, lengths, speed bytes, and every sample within

@@ -4,6 +4,7 @@
 //! |---|---|
 //! | [`rcb1`] | the RCB-1 protocol: every command and reply, both directions of the wire format |
 //! | [`driver`] | the serial driver: one request, one checked reply, retries, reconnects |
+//! | [`line`] | where the robot is (a device or the in-process simulator) and opening it |
 //! | [`sim`] | the two-board simulator behind a pseudo-terminal, with injectable line faults |
 //! | [`player`] | streaming a motion's frames on a deadline clock, with joint and velocity limits |
 //! | [`performer`] | a background thread that plays cue after cue (for the interactive robot) |
@@ -14,6 +15,7 @@
 
 pub mod clock;
 pub mod driver;
+pub mod line;
 pub mod performer;
 pub mod player;
 pub mod rcb1;

@@ -16,23 +16,15 @@ use std::time::{Duration, Instant};
 
 use crate::clock::sleep_until;
 use crate::driver::{Driver, DriverError, DriverOptions};
+use crate::line::{Line, LineError, RobotPort};
 use crate::player::Frames;
 use crate::rcb1;
-use crate::sim::{SimConfig, Simulator};
+use crate::sim::Simulator;
 use adverb_core::Motion;
 use adverb_core::robot::RobotProfile;
 
 /// The part of a frame wait that is spun rather than slept (as the player's clock does).
 const SPIN: Duration = Duration::from_micros(1500);
-
-/// Where the robot is.
-#[derive(Debug, Clone)]
-pub enum RobotPort {
-    /// A serial device (`/dev/ttyUSB0`, or a pseudo-terminal an `adverb sim` printed).
-    Device(String),
-    /// The KHR-1 simulator, started in this process.
-    Sim(SimConfig),
-}
 
 /// One motion to play.
 #[derive(Debug, Clone)]
@@ -93,10 +85,15 @@ pub struct Performer {
 /// Why the performer could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum PerformerError {
-    #[error("starting the simulator: {0}")]
-    Sim(#[source] std::io::Error),
+    /// The line did not open.
+    #[error(transparent)]
+    Line(#[from] LineError),
+    /// The robot's pose could not be read.
     #[error(transparent)]
     Driver(#[from] DriverError),
+    /// The performer's thread did not start.
+    #[error("starting the performer thread: {0}")]
+    Thread(#[source] std::io::Error),
 }
 
 impl Performer {
@@ -107,26 +104,19 @@ impl Performer {
         robot: &RobotProfile,
         options: DriverOptions,
     ) -> Result<Performer, PerformerError> {
-        let sim = match &port {
-            RobotPort::Sim(config) => {
-                Some(Simulator::start(config.clone()).map_err(PerformerError::Sim)?)
-            }
-            RobotPort::Device(_) => None,
-        };
-        let path = match (&port, &sim) {
-            (_, Some(s)) => s.path().to_string(),
-            (RobotPort::Device(p), None) => p.clone(),
-            (RobotPort::Sim(_), None) => unreachable!("the simulator started above"),
-        };
         let boards = u8::try_from(robot.boards).unwrap_or(u8::MAX);
-        let mut driver = Driver::open(&path, boards, options)?;
+        let Line {
+            mut driver,
+            sim,
+            path,
+        } = port.open(boards, options)?;
         let pose = driver.positions()?;
         let (jobs, job_rx) = mpsc::channel();
         let (event_tx, events) = mpsc::channel();
         let mut worker = Worker {
             robot: robot.clone(),
             port: path.clone(),
-            reopen: matches!(port, RobotPort::Device(_)),
+            reopen: !port.is_sim(),
             options,
             boards,
             driver: Some(driver),
@@ -139,7 +129,7 @@ impl Performer {
         let thread = std::thread::Builder::new()
             .name("performer".into())
             .spawn(move || worker.run())
-            .map_err(PerformerError::Sim)?;
+            .map_err(PerformerError::Thread)?;
         Ok(Performer {
             jobs: Some(jobs),
             events,
@@ -434,6 +424,7 @@ impl Worker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::SimConfig;
     use adverb_core::Channel;
 
     /// A neck sweep of `frames` frames at 20 Hz.

@@ -17,19 +17,20 @@ use adverb_core::effects::Effects;
 use adverb_core::robot::RobotProfile;
 use adverb_dialogue::{Backend, Speaker};
 use adverb_robot::driver::DriverOptions;
-use adverb_robot::performer::{Performer, RobotPort};
+use adverb_robot::line::RobotPort;
+use adverb_robot::performer::Performer;
 
 use super::aiml::BotArgs;
-use super::robot::{STOP, SimArgs, catch_ctrl_c};
+use super::robot::{STOP, SimArgs, catch_ctrl_c, robot_port};
 
 /// The `chat` command's arguments.
 #[derive(Args)]
 pub struct ChatArgs {
-    /// The robot's serial device (reopened when it comes back after a loss) [default: the
-    /// KHR-1 simulator in this process].
+    /// The robot's serial device (reopened when it comes back after a loss), or `sim` for the
+    /// KHR-1 simulator in this process, as `play --port` takes it [default: sim].
     #[arg(long, value_name = "DEV", conflicts_with = "sim")]
     pub port: Option<String>,
-    /// Use the in-process KHR-1 simulator (the default).
+    /// Use the in-process KHR-1 simulator (the default; the same as `--port sim`).
     #[arg(long)]
     pub sim: bool,
     /// How long to wait for a board's reply, milliseconds.
@@ -246,20 +247,19 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     let memory_file = data.join("memory.sqlite");
     let memory = Memory::open(&memory_file)?;
 
-    let port = match &args.port {
-        Some(dev) => RobotPort::Device(dev.clone()),
-        None => {
-            let mut config = args.simulator.config(&robot)?;
-            if config.log.is_none()
-                && let Some(dir) = &args.record
-            {
-                std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
-                config.log = Some(dir.join("sim-log.csv"));
-            }
-            RobotPort::Sim(config)
-        }
-    };
-    let simulated = matches!(port, RobotPort::Sim(_));
+    let mut port = robot_port(
+        args.port.as_deref().unwrap_or("sim"),
+        &args.simulator,
+        &robot,
+    )?;
+    if let RobotPort::Sim(config) = &mut port
+        && config.log.is_none()
+        && let Some(dir) = &args.record
+    {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        config.log = Some(dir.join("sim-log.csv"));
+    }
+    let simulated = port.is_sim();
     let options = DriverOptions {
         timeout: Duration::from_millis(args.timeout_ms),
         ..DriverOptions::default()

@@ -101,7 +101,7 @@ pub fn golden(dir: &Path, effects: &Effects) -> Result<ExitCode> {
         None => println!("PASS {}", case.name),
         Some(report) => {
             println!("FAIL {}", case.name);
-            for line in report.lines() {
+            for line in report.to_string().lines() {
                 println!("     {line}");
             }
         }

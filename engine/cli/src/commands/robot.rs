@@ -9,6 +9,7 @@ use clap::{Args, Subcommand};
 
 use adverb_core::robot::RobotProfile;
 use adverb_robot::driver::{Driver, DriverOptions};
+use adverb_robot::line::RobotPort;
 use adverb_robot::player::{self, Frames};
 use adverb_robot::sim::{Faults, LINE_BYTES_PER_S, SimConfig, Simulator};
 
@@ -117,22 +118,26 @@ pub struct Connection {
     pub sim: Option<Simulator>,
 }
 
+/// `--port`'s value: `sim` is the in-process simulator, anything else a device.
+pub fn robot_port(port: &str, sim: &SimArgs, robot: &RobotProfile) -> Result<RobotPort> {
+    Ok(match port {
+        "sim" => RobotPort::Sim(sim.config(robot)?),
+        device => RobotPort::Device(device.to_string()),
+    })
+}
+
 impl PortArgs {
     pub fn connect(&self, robot: &RobotProfile) -> Result<Connection> {
-        let sim = match self.port.as_str() {
-            "sim" => {
-                Some(Simulator::start(self.sim.config(robot)?).context("starting the simulator")?)
-            }
-            _ => None,
-        };
-        let path = sim.as_ref().map_or(self.port.as_str(), |s| s.path());
         let options = DriverOptions {
             timeout: Duration::from_millis(self.timeout_ms),
             ..DriverOptions::default()
         };
         let boards = u8::try_from(robot.boards).context("too many boards")?;
-        let driver = Driver::open(path, boards, options)?;
-        Ok(Connection { driver, sim })
+        let line = robot_port(&self.port, &self.sim, robot)?.open(boards, options)?;
+        Ok(Connection {
+            driver: line.driver,
+            sim: line.sim,
+        })
     }
 }
 

@@ -160,14 +160,13 @@ pub struct Limb {
 impl Limb {
     /// The body-frame transform of the base frame. Errors if `z` and `x` are not orthogonal
     /// unit-able vectors.
-    pub fn base(&self) -> Result<Matrix4<f64>, String> {
+    pub fn base(&self) -> Result<Matrix4<f64>, BodyError> {
         let z = Vector3::from(self.z);
         let x = Vector3::from(self.x);
         if z.norm() == 0.0 || x.norm() == 0.0 || z.dot(&x).abs() > 1e-9 * z.norm() * x.norm() {
-            return Err(format!(
-                "limb `{}`: `z` and `x` must be non-zero and orthogonal",
-                self.name
-            ));
+            return Err(BodyError::BaseAxes {
+                limb: self.name.clone(),
+            });
         }
         let (z, x) = (z.normalize(), x.normalize());
         let y = z.cross(&x);
@@ -177,12 +176,12 @@ impl Limb {
 
     /// The limb's points in the body frame: the base origin, then every link frame's origin,
     /// then the tip if it has one.
-    pub fn points(&self, thetas_deg: &[f64]) -> Result<Vec<Point3<f64>>, String> {
+    pub fn points(&self, thetas_deg: &[f64]) -> Result<Vec<Point3<f64>>, BodyError> {
         Ok(self.pose(thetas_deg)?.0)
     }
 
     /// The points (as [`Limb::points`]) and the last link frame, in the body frame.
-    fn pose(&self, thetas_deg: &[f64]) -> Result<(Vec<Point3<f64>>, Matrix4<f64>), String> {
+    fn pose(&self, thetas_deg: &[f64]) -> Result<(Vec<Point3<f64>>, Matrix4<f64>), BodyError> {
         let base = self.base()?;
         let links: Vec<DhLink> = self.links.iter().map(|j| j.link).collect();
         let frames = forward(&links, thetas_deg);
@@ -194,6 +193,25 @@ impl Limb {
         }
         Ok((points, end))
     }
+}
+
+/// A body description that cannot be posed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BodyError {
+    /// A limb's base axes are zero or not orthogonal.
+    #[error("limb `{limb}`: `z` and `x` must be non-zero and orthogonal")]
+    BaseAxes {
+        /// The limb.
+        limb: String,
+    },
+    /// A limb's link names a joint the robot does not have.
+    #[error("limb `{limb}`: no joint `{joint}`")]
+    NoJoint {
+        /// The limb.
+        limb: String,
+        /// The joint named.
+        joint: String,
+    },
 }
 
 /// A robot's body for kinematics and the stick figure.
@@ -233,7 +251,7 @@ impl Body {
         slots: &[f32],
         home: &[f32],
         slot_of: impl Fn(&str) -> Option<usize>,
-    ) -> Result<Vec<LimbPose>, String> {
+    ) -> Result<Vec<LimbPose>, BodyError> {
         self.limbs
             .iter()
             .map(|limb| {
@@ -241,12 +259,13 @@ impl Body {
                     .links
                     .iter()
                     .map(|j| {
-                        let s = slot_of(&j.joint).ok_or_else(|| {
-                            format!("limb `{}`: no joint `{}`", limb.name, j.joint)
+                        let s = slot_of(&j.joint).ok_or_else(|| BodyError::NoJoint {
+                            limb: limb.name.clone(),
+                            joint: j.joint.clone(),
                         })?;
                         Ok(j.sign * f64::from(slots[s] - home[s]) + j.offset)
                     })
-                    .collect::<Result<_, String>>()?;
+                    .collect::<Result<_, BodyError>>()?;
                 let (points, end) = limb.pose(&thetas)?;
                 Ok(LimbPose {
                     name: limb.name.clone(),

@@ -168,7 +168,7 @@ impl RobotProfile {
             for limb in &body.limbs {
                 let key = format!("kinematics.limb.{}", limb.name);
                 if let Err(e) = limb.base() {
-                    return bad(&key, e);
+                    return bad(&key, e.to_string());
                 }
                 for j in &limb.links {
                     if self.joint(&j.joint).is_none() {
