@@ -25,6 +25,7 @@ mod cognition;
 mod formats;
 mod generic;
 mod golden_cases;
+mod hardening;
 mod loading;
 mod robot;
 mod sandbox;

@@ -21,9 +21,12 @@ pub struct ConfigError {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ConfigErrorKind {
-    /// The file could not be read.
+    /// The folder or file could not be read.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// The file is not one adverb reads: not a regular file, too large, or not UTF-8.
+    #[error("{0}")]
+    Read(#[from] adverb_limits::ReadError),
     /// Not valid TOML, an unknown key, or a value of the wrong type.
     #[error("{0}")]
     Syntax(String),
@@ -146,7 +149,7 @@ pub enum ParamErrorKind {
 
 /// Reads a file, naming it in the error.
 pub fn read(path: &Path) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path).map_err(|e| ConfigError::new(path, None, e))
+    adverb_limits::read_text(path).map_err(|e| ConfigError::new(path, None, e))
 }
 
 /// Deserializes TOML text, turning the parser's error into one with a line number.

@@ -144,13 +144,15 @@ fn spec_files(dir: &Path, errors: &mut Vec<LoadError>) -> Vec<PathBuf> {
 fn wasm_bytes(spec: &EffectSpec, spec_dir: Option<&Path>) -> Result<Vec<u8>, PluginError> {
     if let Some(dir) = spec_dir {
         let path = dir.join(&spec.wasm);
-        if path.is_file() {
-            return std::fs::read(&path).map_err(|e| PluginError {
-                plugin: spec.id.clone(),
-                kind: PluginErrorKind::Read {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                },
+        if path.exists() {
+            return adverb_limits::read(&path, adverb_limits::MAX_WASM_BYTES).map_err(|e| {
+                PluginError {
+                    plugin: spec.id.clone(),
+                    kind: PluginErrorKind::Read {
+                        path: path.display().to_string(),
+                        message: e.to_string(),
+                    },
+                }
             });
         }
     }

@@ -99,23 +99,14 @@ impl Summary {
     }
 }
 
-/// Every case folder (one holding a `chain.toml`) under `dir`, in path order.
+/// Every case folder (one holding a `chain.toml`) under `dir`, in path order (a symlink loop
+/// is walked once).
 pub fn find_cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let mut found = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        if d.join("chain.toml").is_file() {
-            found.push(d.clone());
-        }
-        for entry in std::fs::read_dir(&d)? {
-            let path = entry?.path();
-            if path.is_dir() {
-                stack.push(path);
-            }
-        }
-    }
-    found.sort();
-    Ok(found)
+    let (dirs, _) = adverb_limits::walk(dir)?;
+    Ok(dirs
+        .into_iter()
+        .filter(|d| d.join("chain.toml").is_file())
+        .collect())
 }
 
 /// Runs every case under `dir`, calling `progress` after each.
@@ -195,7 +186,7 @@ fn join(errors: &[impl std::fmt::Display]) -> String {
 }
 
 fn read_csv(path: &Path) -> Result<Motion, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
+    let text = adverb_limits::read_text(path).map_err(|e| FormatError::io(path, e))?;
     csv::parse(&text, path)
 }
 

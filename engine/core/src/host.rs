@@ -458,6 +458,13 @@ fn componentize(wasm: &[u8]) -> Result<Vec<u8>, PluginErrorKind> {
     if wasm[4..8] != CORE_VERSION {
         return Ok(wasm.to_vec());
     }
+    // wit-component reads the module's sections trusting them: a truncated module made its
+    // metadata reader panic. Validated first, a damaged module is an error, never a crash.
+    if let Err(e) = wasmparser::Validator::new().validate_all(wasm) {
+        return Err(PluginErrorKind::Invalid(format!(
+            "not a valid WebAssembly module: {e}"
+        )));
+    }
     wit_component::ComponentEncoder::default()
         .module(wasm)
         .and_then(|e| e.validate(true).encode())

@@ -85,25 +85,17 @@ pub fn parse_properties(text: &str) -> BTreeMap<String, String> {
         .collect()
 }
 
-/// Every `*.aiml` under `dir`, recursively, in sorted path order.
+/// Every `*.aiml` under `dir`, recursively, in sorted path order (a symlink loop is walked
+/// once; FIFOs and devices are left out).
 pub fn aiml_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d)? {
-            let p = e?.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p
-                .extension()
+    let (_, files) = adverb_limits::walk(dir)?;
+    Ok(files
+        .into_iter()
+        .filter(|p| {
+            p.extension()
                 .is_some_and(|x| x.eq_ignore_ascii_case("aiml"))
-            {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    Ok(out)
+        })
+        .collect())
 }
 
 impl Bot {
@@ -140,9 +132,11 @@ impl Bot {
                         loop {
                             let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                             let Some(file) = files.get(i) else { break };
-                            let result = std::fs::read(file).map(|bytes| {
-                                parse(&String::from_utf8_lossy(&bytes), file, properties)
-                            });
+                            let result = adverb_limits::read(file, adverb_limits::MAX_TEXT_BYTES)
+                                .map_err(std::io::Error::other)
+                                .map(|bytes| {
+                                    parse(&String::from_utf8_lossy(&bytes), file, properties)
+                                });
                             done.push((i, result));
                         }
                         done
@@ -427,7 +421,7 @@ impl Bot {
         };
         let target = root.join(name);
         match target.canonicalize() {
-            Ok(p) if p.starts_with(&root) => match std::fs::read_to_string(&p) {
+            Ok(p) if p.starts_with(&root) => match adverb_limits::read_text(&p) {
                 Ok(text) => {
                     let w = self.add_text(&text, &p);
                     self.warnings.extend(w.iter().map(|w| w.to_string()));

@@ -99,7 +99,7 @@ pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigE
 /// Reads a motion file in the given format. H2H and `.scr` files need the robot profile to name
 /// their channel slots.
 pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded, FormatError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
+    let text = adverb_limits::read_text(path).map_err(|e| FormatError::io(path, e))?;
     let motion_only = |m: Result<Motion, FormatError>| {
         m.map(|motion| Loaded {
             motion,
@@ -136,6 +136,9 @@ pub enum FormatErrorKind {
     /// The file could not be read or written.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// The file is not one adverb reads: not a regular file, too large, or not UTF-8.
+    #[error("{0}")]
+    Read(#[from] adverb_limits::ReadError),
     /// Something other than what the format allows at this place.
     #[error("expected {expected}, found {found}")]
     Expected {
@@ -150,11 +153,11 @@ pub enum FormatErrorKind {
 }
 
 impl FormatError {
-    pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
+    pub(crate) fn io(path: &Path, error: impl Into<FormatErrorKind>) -> Self {
         FormatError {
             path: path.to_path_buf(),
             line: None,
-            kind: FormatErrorKind::Io(error),
+            kind: error.into(),
         }
     }
 
