@@ -7,7 +7,6 @@ use adverb_core::host::{HostOptions, PluginHost};
 use adverb_core::spec::EffectSpec;
 use adverb_core::{bundled, formats};
 
-
 fn passthrough() -> (EffectSpec, &'static [u8]) {
     let text = bundled::SPECS
         .iter()
@@ -124,4 +123,79 @@ fn a_byte_order_mark_is_not_part_of_the_first_name() {
     assert_eq!(m.channels[0].name, "neck");
     let mut clamped = m.clone();
     assert!(robot.clamp(&mut clamped).total() > 0, "the neck is clamped");
+}
+
+fn bot(categories: &str) -> adverb_dialogue::Bot {
+    let mut bot = adverb_dialogue::Bot::new(Default::default(), 1);
+    let text = format!("<aiml>{categories}</aiml>");
+    let warnings = bot.add_text(&text, Path::new("t.aiml"));
+    assert!(warnings.is_empty(), "{warnings:?}");
+    bot
+}
+
+/// Twelve `*` then `ZZZ` against a 60-word input (was minutes of backtracking), in a pattern
+/// and in a `<condition>` value.
+#[test]
+fn wildcard_heavy_patterns_match_in_polynomial_time() {
+    let stars = ["*"; 12].join(" ");
+    let mut b = bot(&format!(
+        "<category><pattern>{stars} ZZZ</pattern><template>found</template></category>\
+         <category><pattern>*</pattern><template><think><set name=\"v\"><star/></set></think>\
+         <condition name=\"v\" value=\"{stars} ZZZ\">found</condition>none</template></category>"
+    ));
+    let mut session = adverb_dialogue::Session::new("t");
+    let input = vec!["word"; 60].join(" ");
+    assert_eq!(b.respond(&mut session, &input), "none");
+    assert_eq!(b.respond(&mut session, &format!("{input} zzz")), "found");
+}
+
+/// A template that calls itself twice (52 s and 6 GB before), and a `<set>` that doubles
+/// itself through srai (1 GB): both end with a bounded reply and a warning.
+#[test]
+fn branching_srai_and_growing_predicates_are_bounded() {
+    let mut b = bot(
+        "<category><pattern>FORK</pattern><template>a<srai>FORK</srai><srai>FORK</srai></template></category>\
+         <category><pattern>GROW</pattern><template><set name=\"v\"><get name=\"v\"/><get name=\"v\"/>ab</set><srai>GROW</srai></template></category>",
+    );
+    let mut session = adverb_dialogue::Session::new("t");
+    let fork = b.respond(&mut session, "fork");
+    assert!(fork.starts_with("aaaa") && fork.len() <= adverb_limits::MAX_REPLY_BYTES);
+    assert!(
+        b.warnings.iter().any(|w| w.contains("<srai> calls")),
+        "{:?}",
+        b.warnings
+    );
+    let grow = b.respond(&mut session, "grow");
+    assert!(
+        grow.len() <= adverb_limits::MAX_REPLY_BYTES,
+        "{}",
+        grow.len()
+    );
+    let v = &session.predicates["v"];
+    assert!(v.len() <= adverb_limits::MAX_REPLY_BYTES, "{}", v.len());
+}
+
+/// An AIML template nested 10,000 elements deep (overflowed the stack at load).
+#[test]
+fn deeply_nested_aiml_is_refused_at_its_line() {
+    let deep = format!(
+        "<aiml>\n<category><pattern>OK</pattern><template>fine</template></category>\n\
+         <category><pattern>DEEP</pattern><template>{}x{}</template></category></aiml>",
+        "<uppercase>".repeat(10_000),
+        "</uppercase>".repeat(10_000)
+    );
+    let mut b = adverb_dialogue::Bot::new(Default::default(), 1);
+    let warnings = b.add_text(&deep, Path::new("deep.aiml"));
+    let text: Vec<String> = warnings.iter().map(ToString::to_string).collect();
+    assert!(
+        text.iter()
+            .any(|w| w.starts_with("deep.aiml:3:") && w.contains("nested deeper than 200")),
+        "{text:?}"
+    );
+    let mut session = adverb_dialogue::Session::new("t");
+    assert_eq!(
+        b.respond(&mut session, "ok"),
+        "fine",
+        "the categories before it are kept"
+    );
 }

@@ -142,6 +142,16 @@ pub fn parse_document(text: &str, file: &Path) -> (Vec<Node>, Option<AimlWarning
     loop {
         let at = reader.buffer_position() as usize;
         match reader.read_event() {
+            Ok(Event::Start(_)) if stack.len() > adverb_limits::MAX_NESTING => {
+                // Templates are evaluated (and dropped) recursively: a deeper tree could
+                // overflow the stack, so it ends the file like malformed XML.
+                let line = lines.at(at);
+                let message = format!(
+                    "elements nested deeper than {}; the rest of the file is skipped",
+                    adverb_limits::MAX_NESTING
+                );
+                return abandon(stack, file, line, message);
+            }
             Ok(Event::Start(s)) => stack.push(element(&s, lines.at(at))),
             Ok(Event::Empty(s)) => {
                 let e = element(&s, lines.at(at));
@@ -176,25 +186,39 @@ pub fn parse_document(text: &str, file: &Path) -> (Vec<Node>, Option<AimlWarning
             Ok(_) => {}
             Err(e) => {
                 let line = lines.at(reader.error_position() as usize);
-                // Drop the category the error is in, then close what is open so the categories
-                // read so far are kept.
-                if let Some(i) = stack.iter().position(|e| e.name == "category") {
-                    stack.truncate(i);
-                }
-                while stack.len() > 1 {
-                    let e = stack.pop().expect("checked");
-                    push(&mut stack, Node::Elem(e));
-                }
-                let warning = AimlWarning {
-                    file: file.to_path_buf(),
-                    line,
-                    message: format!("not well-formed XML ({e}); the rest of the file is skipped"),
-                };
-                return (stack.pop().expect("root").children, Some(warning));
+                let message = format!("not well-formed XML ({e}); the rest of the file is skipped");
+                return abandon(stack, file, line, message);
             }
         }
     }
     (stack.pop().expect("root").children, None)
+}
+
+/// Stops reading a file at `line`: the category open there is dropped, and what is open around
+/// it closed, so the categories read so far are kept.
+fn abandon(
+    mut stack: Vec<Elem>,
+    file: &Path,
+    line: usize,
+    message: String,
+) -> (Vec<Node>, Option<AimlWarning>) {
+    if let Some(i) = stack.iter().position(|e| e.name == "category") {
+        stack.truncate(i.max(1));
+    }
+    while stack.len() > 1 {
+        let e = stack.pop().expect("checked");
+        stack
+            .last_mut()
+            .expect("the document root")
+            .children
+            .push(Node::Elem(e));
+    }
+    let warning = AimlWarning {
+        file: file.to_path_buf(),
+        line,
+        message,
+    };
+    (stack.pop().expect("root").children, Some(warning))
 }
 
 /// The words of a pattern-side element (pattern, that, or a topic name): text upper-cased and

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::aiml::{AimlWarning, Category, Elem, Node, categories};
-use super::graph::{Graph, Stars, THAT, TOPIC};
+use super::graph::{Graph, Stars, THAT, TOPIC, TooManySteps};
 use super::subs;
 
 /// How deep `<srai>` may recurse before the reply is given up (empty, with a warning).
@@ -59,6 +59,8 @@ pub struct Bot {
     rng: fastrand::Rng,
     /// Problems found while running (srai loops, learn refused), drained by the caller.
     pub warnings: Vec<String>,
+    /// `<srai>` calls left for the sentence being answered.
+    srai_left: usize,
 }
 
 /// One file's categories and load warnings.
@@ -108,6 +110,7 @@ impl Bot {
             root: None,
             rng: fastrand::Rng::with_seed(seed),
             warnings: Vec::new(),
+            srai_left: adverb_limits::MAX_SRAI_CALLS,
         }
     }
 
@@ -195,6 +198,7 @@ impl Bot {
         let mut out = String::new();
         for sentence in subs::sentences(input) {
             Session::remember(&mut session.inputs, sentence.clone());
+            self.srai_left = adverb_limits::MAX_SRAI_CALLS;
             let reply = self.reply(session, &sentence, 0);
             out.push_str(&reply);
             out.push_str("  ");
@@ -234,8 +238,16 @@ impl Bot {
         path.push(TOPIC.into());
         path.extend(topic.iter().map(|w| w.to_uppercase()));
         let refs: Vec<&str> = path.iter().map(String::as_str).collect();
-        let Some((id, stars)) = self.graph.find(&refs) else {
-            return String::new();
+        let (id, stars) = match self.graph.find(&refs) {
+            Ok(Some(found)) => found,
+            Ok(None) => return String::new(),
+            Err(TooManySteps) => {
+                self.warnings.push(format!(
+                    "matching {sentence:?} took more than {} steps: empty reply",
+                    adverb_limits::MAX_MATCH_STEPS
+                ));
+                return String::new();
+            }
         };
         let mut words: Vec<String> = input;
         words.push(THAT.into());
@@ -248,6 +260,29 @@ impl Bot {
         subs::squeeze(&out)
     }
 
+    /// One `<srai>` (or `<sr>`): the reply to `q` one level deeper, while the sentence's
+    /// budget of calls lasts (branching srais are exponential without it).
+    fn srai(&mut self, s: &mut Session, q: &str, depth: usize) -> String {
+        match self.srai_left {
+            0 => String::new(),
+            1 => {
+                self.srai_left = 0;
+                self.warnings.push(format!(
+                    "{:?} reached {} <srai> calls: later ones are empty",
+                    s.inputs.back().map_or("", String::as_str),
+                    adverb_limits::MAX_SRAI_CALLS
+                ));
+                self.reply(s, q, depth + 1)
+            }
+            _ => {
+                self.srai_left -= 1;
+                self.reply(s, q, depth + 1)
+            }
+        }
+    }
+
+    /// A template's text, at most [`adverb_limits::MAX_REPLY_BYTES`] (a `<set>` that doubles
+    /// itself through srai grew without bound).
     fn eval(&mut self, nodes: &[Node], s: &mut Session, m: &Match, depth: usize) -> String {
         let mut out = String::new();
         for n in nodes {
@@ -257,6 +292,14 @@ impl Bot {
                     let v = self.element(e, s, m, depth);
                     out.push_str(&v);
                 }
+            }
+            if out.len() > adverb_limits::MAX_REPLY_BYTES {
+                let mut end = adverb_limits::MAX_REPLY_BYTES;
+                while !out.is_char_boundary(end) {
+                    end -= 1;
+                }
+                out.truncate(end);
+                break;
             }
         }
         out
@@ -329,11 +372,11 @@ impl Bot {
             }
             "srai" => {
                 let q = self.eval(&e.children, s, m, depth);
-                self.reply(s, &q, depth + 1)
+                self.srai(s, &q, depth)
             }
             "sr" => {
                 let q = m.star(Part::Pattern, 1);
-                self.reply(s, &q, depth + 1)
+                self.srai(s, &q, depth)
             }
             "random" => {
                 let items: Vec<&Elem> = li(e).collect();

@@ -2,7 +2,7 @@
 //! words) in one tree, matched word by word with `_` before exact words before `*`, each
 //! wildcard taking one word or more, backtracking when a branch fails.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// Separates the pattern from the that part of a path.
 pub const THAT: &str = "<THAT>";
@@ -109,25 +109,52 @@ impl Graph {
         some(old)
     }
 
-    /// The template whose path matches `path` best, with where its wildcards fell.
-    pub fn find(&self, path: &[&str]) -> Option<(usize, Stars)> {
+    /// The template whose path matches `path` best, with where its wildcards fell. `Err` when
+    /// the match would take more than [`adverb_limits::MAX_MATCH_STEPS`].
+    pub fn find(&self, path: &[&str]) -> Result<Option<(usize, Stars)>, TooManySteps> {
         let ids: Vec<u32> = path
             .iter()
             .map(|w| self.words.get(*w).copied().unwrap_or(NONE))
             .collect();
-        let mut stars = Vec::new();
-        let t = self.walk(0, path, &ids, 0, &mut stars)?;
-        Some((t, Stars { ranges: stars }))
+        let mut search = Search {
+            path,
+            ids: &ids,
+            stars: Vec::new(),
+            failed: HashSet::new(),
+            steps: 0,
+        };
+        let found = self.walk(0, 0, &mut search);
+        if search.steps > adverb_limits::MAX_MATCH_STEPS {
+            return Err(TooManySteps);
+        }
+        Ok(found.map(|t| {
+            (
+                t,
+                Stars {
+                    ranges: search.stars,
+                },
+            )
+        }))
     }
 
-    fn walk(
-        &self,
-        node: usize,
-        path: &[&str],
-        ids: &[u32],
-        i: usize,
-        stars: &mut Vec<(usize, usize)>,
-    ) -> Option<usize> {
+    /// The best match from `node` at input word `i`. Whether a (node, word) pair can match
+    /// does not depend on how the wildcards before it fell, so a pair that failed once is not
+    /// tried again: with that, `* * … * ZZZ` against a long input is polynomial, not
+    /// exponential, and the first match found is the same.
+    fn walk(&self, node: usize, i: usize, search: &mut Search<'_>) -> Option<usize> {
+        search.steps += 1;
+        if search.steps > adverb_limits::MAX_MATCH_STEPS || search.failed.contains(&(node, i)) {
+            return None;
+        }
+        let found = self.walk_from(node, i, search);
+        if found.is_none() {
+            search.failed.insert((node, i));
+        }
+        found
+    }
+
+    fn walk_from(&self, node: usize, i: usize, search: &mut Search<'_>) -> Option<usize> {
+        let (path, ids) = (search.path, search.ids);
         let n = self.nodes[node];
         if i == path.len() {
             return some(n.template);
@@ -139,32 +166,46 @@ impl Graph {
             .iter()
             .position(|w| *w == THAT || *w == TOPIC)
             .map_or(path.len(), |p| i + p);
-        let wildcard = |child: u32, stars: &mut Vec<(usize, usize)>| {
+        let wildcard = |child: u32, search: &mut Search<'_>| {
             let child = some(child)?;
             if marker {
                 return None;
             }
             for end in i + 1..=part_end {
-                stars.push((i, end));
-                if let Some(t) = self.walk(child, path, ids, end, stars) {
+                search.stars.push((i, end));
+                if let Some(t) = self.walk(child, end, search) {
                     return Some(t);
                 }
-                stars.pop();
+                search.stars.pop();
             }
             None
         };
-        if let Some(t) = wildcard(n.underscore, stars) {
+        if let Some(t) = wildcard(n.underscore, search) {
             return Some(t);
         }
         if ids[i] != NONE
             && let Some(&child) = self.edges.get(&(node as u32, ids[i]))
-            && let Some(t) = self.walk(child as usize, path, ids, i + 1, stars)
+            && let Some(t) = self.walk(child as usize, i + 1, search)
         {
             return Some(t);
         }
-        wildcard(n.star, stars)
+        wildcard(n.star, search)
     }
 }
+
+/// A match under way.
+struct Search<'a> {
+    path: &'a [&'a str],
+    ids: &'a [u32],
+    stars: Vec<(usize, usize)>,
+    /// (node, input word) pairs known not to match.
+    failed: HashSet<(usize, usize)>,
+    steps: usize,
+}
+
+/// A match gave up after [`adverb_limits::MAX_MATCH_STEPS`] steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TooManySteps;
 
 #[cfg(test)]
 mod tests {
@@ -184,6 +225,7 @@ mod tests {
         g.insert(&path("HELLO * FRIEND <THAT> * <TOPIC> *"), 5);
         let find = |s: &str| {
             g.find(&s.split_whitespace().collect::<Vec<_>>())
+                .unwrap()
                 .map(|(t, _)| t)
         };
         // _ ROBOT beats HELLO ROBOT.
@@ -194,6 +236,19 @@ mod tests {
         assert_eq!(find("GOODBYE <THAT> X <TOPIC> Y"), Some(4));
         // A wildcard takes at least one word.
         assert_eq!(find("HELLO <THAT> X <TOPIC> Y"), Some(4));
+    }
+
+    #[test]
+    fn twelve_stars_and_a_missing_word_end_at_once() {
+        let mut g = Graph::default();
+        let pattern = format!("{} ZZZ <THAT> * <TOPIC> *", ["*"; 12].join(" "));
+        g.insert(&path(&pattern), 1);
+        let input = format!("{} <THAT> X <TOPIC> Y", vec!["W"; 60].join(" "));
+        let words: Vec<&str> = input.split(' ').collect();
+        assert_eq!(g.find(&words), Ok(None));
+        let input = format!("{} ZZZ <THAT> X <TOPIC> Y", vec!["W"; 60].join(" "));
+        let words: Vec<&str> = input.split(' ').collect();
+        assert_eq!(g.find(&words).unwrap().map(|(t, _)| t), Some(1));
     }
 
     #[test]
@@ -210,7 +265,7 @@ mod tests {
         let p: Vec<&str> = "I LIKE RED CARS <THAT> DO YOU LIKE CARS <TOPIC> MOTORS"
             .split(' ')
             .collect();
-        let (t, stars) = g.find(&p).unwrap();
+        let (t, stars) = g.find(&p).unwrap().unwrap();
         assert_eq!(t, 2);
         // I0 LIKE1 RED2 CARS3 <THAT>4 DO5 YOU6 LIKE7 CARS8 <TOPIC>9 MOTORS10
         assert_eq!(stars.ranges, vec![(2, 4), (8, 9), (10, 11)]);

@@ -213,14 +213,29 @@ pub fn squeeze_keep_edges(text: &str) -> String {
 pub fn value_matches(pattern: &str, value: &str) -> bool {
     let p: Vec<String> = words(pattern).iter().map(|w| w.to_uppercase()).collect();
     let v: Vec<String> = words(value).iter().map(|w| w.to_uppercase()).collect();
-    fn go(p: &[String], v: &[String]) -> bool {
-        match p.split_first() {
-            None => v.is_empty(),
-            Some((w, rest)) if w == "*" || w == "_" => (1..=v.len()).any(|k| go(rest, &v[k..])),
-            Some((w, rest)) => v.first() == Some(w) && go(rest, &v[1..]),
+    // matches[j]: does the pattern from word i on match the value from word j on? Filled from
+    // the last pattern word back, in O(pattern × value) (trying every split recursively was
+    // exponential in the wildcards).
+    let m = v.len();
+    let mut matches = vec![false; m + 1];
+    matches[m] = true;
+    for w in p.iter().rev() {
+        let mut before = vec![false; m + 1];
+        if w == "*" || w == "_" {
+            // One word or more: some later position matches the rest.
+            let mut later = false;
+            for j in (0..m).rev() {
+                later |= matches[j + 1];
+                before[j] = later;
+            }
+        } else {
+            for j in 0..m {
+                before[j] = v[j] == *w && matches[j + 1];
+            }
         }
+        matches = before;
     }
-    go(&p, &v)
+    matches[0]
 }
 
 #[cfg(test)]
@@ -245,6 +260,15 @@ mod tests {
         assert!(value_matches("*", "anything at all"));
         assert!(!value_matches("*", ""));
         assert!(value_matches("very *", "very happy indeed"));
+        assert!(value_matches("* b *", "a b c"));
+        assert!(!value_matches("* b *", "a b"));
+        assert!(!value_matches("very", "very happy"));
+        // Twelve wildcards and a word that is not there: was exponential, now immediate.
+        let value = vec!["w"; 60].join(" ");
+        assert!(!value_matches(
+            &format!("{} ZZZ", ["*"; 12].join(" ")),
+            &value
+        ));
         assert_eq!(squeeze("  a \n  b   c "), "a\nb c");
         assert_eq!(squeeze_keep_edges("  x  y "), " x y ");
     }

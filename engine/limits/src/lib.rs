@@ -26,6 +26,16 @@ pub const MAX_WASM_BYTES: u64 = 64 << 20;
 /// How deep XML elements and BVH joints may nest.
 pub const MAX_NESTING: usize = 200;
 
+/// Steps one AIML match may take (each a graph node tried at an input position). With failed
+/// states remembered a match takes far fewer; this only bounds a pathological graph.
+pub const MAX_MATCH_STEPS: usize = 1_000_000;
+
+/// `<srai>` calls one input sentence may make, however they branch.
+pub const MAX_SRAI_CALLS: usize = 1_000;
+
+/// The longest text a template (or any part of it, such as a `<set>` value) may produce, bytes.
+pub const MAX_REPLY_BYTES: usize = 16 << 10;
+
 /// Why a file was not read.
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
