@@ -199,3 +199,163 @@ fn deeply_nested_aiml_is_refused_at_its_line() {
         "the categories before it are kept"
     );
 }
+
+fn hostile_run(mode: &str, motion: adverb_core::Motion) -> adverb_core::chain::ChainRun {
+    use adverb_core::chain::Chain;
+    let effects = crate::support::effects_with_fixtures();
+    let words = vec!["hostile".to_string(), format!("mode={mode}")];
+    let chain = Chain {
+        stages: vec![Chain::stage_from_args(&words, effects).unwrap()],
+    };
+    chain.run(effects, motion, None)
+}
+
+/// A plugin's speed bytes are checked like its samples (200 was accepted, and adverb then
+/// refused to read its own output); a 10 MB ANSI-coloured error is cut and made printable.
+#[test]
+fn plugin_results_and_messages_are_checked() {
+    let run = hostile_run("bad-speed", crate::support::small_motion());
+    let e = run.failures[0].to_string();
+    assert!(
+        e.contains("speed byte 200 at frame 0 (the RCB-1 takes 0..=7)"),
+        "{e}"
+    );
+    let run = hostile_run("shout", crate::support::small_motion());
+    let e = run.failures[0].to_string();
+    assert!(e.len() < 1200, "{} bytes", e.len());
+    assert!(!e.contains('\x1b') && e.contains("bytes in all)"), "{e}");
+}
+
+/// The fuel budget grows with the motion but stops at MAX_FUEL (an endless loop on 1e6 x 4
+/// samples burned 24 s at 8e10).
+#[test]
+fn fuel_is_capped() {
+    use adverb_core::host::{MAX_FUEL, Sandbox};
+    let sandbox = Sandbox::default();
+    assert_eq!(sandbox.fuel_for(4_000_000), MAX_FUEL);
+    assert!(
+        sandbox.fuel_for(24 * 10_000) < MAX_FUEL,
+        "ordinary motions keep their budget"
+    );
+}
+
+/// More distinct plugins than the instance pool has slots, one call each: every call runs (the
+/// 65th failed with "maximum concurrent limit of 64 for component instances reached").
+#[test]
+fn more_plugins_than_pool_slots_all_run() {
+    let (spec, wasm) = passthrough();
+    let host = PluginHost::new(HostOptions::default());
+    let plugins: Vec<_> = (0..70)
+        .map(|_| host.load(spec.clone(), wasm).unwrap())
+        .collect();
+    let params = spec.resolve(Vec::new()).unwrap();
+    for (i, plugin) in plugins.iter().enumerate() {
+        let mut motion = crate::support::small_motion();
+        host.apply(plugin, &params, &mut motion)
+            .unwrap_or_else(|e| panic!("plugin {i}: {e}"));
+    }
+}
+
+/// `--memory-mib` outside 1..=4096 is a usage error (4097 panicked; 0 made every plugin
+/// invalid); the library holds any value to that range.
+#[test]
+fn the_memory_cap_is_validated() {
+    for bad in ["0", "4097", "17592186044416"] {
+        let o = crate::support::adverb(&["--memory-mib", bad, "effects"]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--memory-mib") && err.contains("1..=4096"),
+            "{err}"
+        );
+    }
+    let mut options = HostOptions::default();
+    options.sandbox.memory_bytes = 0;
+    let host = PluginHost::new(options);
+    let (spec, wasm) = passthrough();
+    assert!(host.load(spec, wasm).is_ok());
+}
+
+/// Frame rates outside 0.01..=10000 Hz are refused where they are read (1e-300 and 1e-19
+/// panicked the player; a BVH frame time of 1e300 too), and by `play --rate-hz`.
+#[test]
+fn frame_rates_are_bounded() {
+    for rate in ["1e-300", "1e-19", "5e-324", "1e9"] {
+        let e = adverb_core::formats::csv::parse(
+            &format!("# rate_hz: {rate}\na\n1\n"),
+            Path::new("r.csv"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("r.csv:1: expected a frame rate within 0.01..=10000 Hz"),
+            "{e}"
+        );
+    }
+    let bvh = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 1e300\n0\n";
+    let e = adverb_core::formats::bvh::parse(bvh, Path::new("r.bvh"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("r.bvh:9: expected a frame rate within"),
+        "{e}"
+    );
+    let o = crate::support::adverb(&[
+        "play",
+        "motions/wave-right-arm.csv",
+        "--port",
+        "sim",
+        "--rate-hz",
+        "1e-19",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("frame rate 1e-19 Hz is outside 0.01..=10000 Hz"),
+        "{err}"
+    );
+}
+
+/// A BVH header's frame count is not trusted for allocation (4611686018427387904 was a
+/// "capacity overflow" panic, 1e14 an abort); nesting is bounded and names are unique.
+#[test]
+fn bvh_headers_and_hierarchies_are_bounded() {
+    let head = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\n";
+    for frames in ["4611686018427387904", "100000000000000"] {
+        let text = format!("{head}Frames: {frames}\nFrame Time: 0.04\n");
+        let e = adverb_core::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
+        assert!(e.to_string().contains("samples"), "{e}");
+    }
+    let text = format!("{head}Frames: 3000000\nFrame Time: 0.04\n0\n");
+    let e = adverb_core::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
+    assert!(e.to_string().contains("frame 1 of 3000000"), "{e}");
+    let mut deep = String::from("HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
+    for i in 1..30_000 {
+        deep.push_str(&format!(
+            "JOINT J{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n"
+        ));
+    }
+    let e = adverb_core::formats::bvh::parse(&deep, Path::new("d.bvh")).unwrap_err();
+    assert!(
+        e.to_string().contains("joints nested at most 200 deep"),
+        "{e}"
+    );
+    let twice = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\nJOINT A\n{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.04\n0 0\n";
+    let e = adverb_core::formats::bvh::parse(twice, Path::new("t.bvh")).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("t.bvh:6: expected a joint name not used before"),
+        "{e}"
+    );
+}
+
+/// An H2H file whose every slot is 225 moves nothing: an error naming the file, not an empty
+/// motion every plugin is then blamed for.
+#[test]
+fn an_h2h_file_of_unused_slots_is_refused() {
+    let robot = adverb_core::robot::RobotProfile::khr1();
+    let row = vec!["225"; robot.slots()].join(",");
+    let text = format!("header\n0,0,4,{row}\n");
+    let e = adverb_core::formats::h2h::parse(&text, Path::new("u.csv"), &robot).unwrap_err();
+    assert!(e.to_string().contains("moves no joint"), "{e}");
+}

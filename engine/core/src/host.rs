@@ -10,7 +10,8 @@
 
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use sha2::{Digest, Sha256};
 use wasmtime::component::{Component, Linker};
@@ -36,10 +37,30 @@ const POOL_SLOTS: u32 = 64;
 /// How many idle instances each plugin keeps for its next calls.
 const IDLE_INSTANCES: usize = 2;
 
+/// How many idle instances all plugins keep together: the rest of the pool stays free for
+/// calls, so a chain of more distinct plugins than the pool has slots still runs.
+const IDLE_TOTAL: usize = POOL_SLOTS as usize / 2;
+
+/// The most fuel one call gets, however large its motion: about 3 s of a plugin that never
+/// ends (measured 3.3e9 fuel/s on the 2-core box), instead of a budget that grows without
+/// bound with the motion.
+pub const MAX_FUEL: u64 = 10_000_000_000;
+
+/// The most memory a plugin may be given, MiB: a wasm32 memory holds at most 4 GiB.
+pub const MAX_MEMORY_MIB: usize = 4096;
+
+/// The slowest RCB-1 speed byte (0 is fastest); a result's speed bytes are checked like its
+/// samples.
+const MAX_SPEED_BYTE: u8 = 7;
+
+/// The longest message a plugin's own error may put in front of the user, bytes.
+const MAX_PLUGIN_MESSAGE: usize = 1024;
+
 /// Resource limits for one plugin call.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sandbox {
-    /// The most linear memory a plugin may hold, in bytes (64 MiB by default).
+    /// The most linear memory a plugin may hold, in bytes (64 MiB by default; the host holds
+    /// it to 1 MiB ..= [`MAX_MEMORY_MIB`]).
     pub memory_bytes: usize,
     /// Fuel (roughly, WebAssembly instructions) every call gets regardless of size.
     pub fuel_base: u64,
@@ -58,10 +79,11 @@ impl Default for Sandbox {
 }
 
 impl Sandbox {
-    /// The fuel a call on `samples` input samples gets.
+    /// The fuel a call on `samples` input samples gets, at most [`MAX_FUEL`].
     pub fn fuel_for(&self, samples: usize) -> u64 {
         self.fuel_base
             .saturating_add(self.fuel_per_sample.saturating_mul(samples as u64))
+            .min(MAX_FUEL)
     }
 }
 
@@ -184,6 +206,15 @@ pub struct Plugin {
     /// Instances whose last call succeeded, kept for the next call: no instantiation, and their
     /// memory is already grown and mapped. An instance that failed in any way is dropped.
     idle: Mutex<Vec<Warm>>,
+    /// Idle instances of every plugin of this host, held to [`IDLE_TOTAL`].
+    idle_total: Arc<AtomicUsize>,
+}
+
+impl Drop for Plugin {
+    fn drop(&mut self) {
+        let kept = self.idle.get_mut().map_or(0, |idle| idle.len());
+        self.idle_total.fetch_sub(kept, Ordering::Relaxed);
+    }
 }
 
 /// A live instance and its store.
@@ -235,6 +266,12 @@ impl wasmtime::ResourceLimiter for MemoryCap {
         Ok(true)
     }
 
+    fn memory_grow_failed(&mut self, _error: wasmtime::Error) -> wasmtime::Result<()> {
+        // Allowed by the cap but refused (the pool's maximum, or the system): still the cap.
+        self.hit = true;
+        Err(wasmtime::Error::msg("memory growth failed"))
+    }
+
     fn table_growing(
         &mut self,
         _current: usize,
@@ -250,11 +287,14 @@ pub struct PluginHost {
     engine: Engine,
     linker: Linker<CallState>,
     options: HostOptions,
+    idle_total: Arc<AtomicUsize>,
 }
 
 impl PluginHost {
     /// A host with the given cache and sandbox settings.
-    pub fn new(options: HostOptions) -> PluginHost {
+    pub fn new(mut options: HostOptions) -> PluginHost {
+        let memory = &mut options.sandbox.memory_bytes;
+        *memory = (*memory).clamp(1 << 20, MAX_MEMORY_MIB << 20);
         let mut config = Config::new();
         config.consume_fuel(true);
         config.cranelift_opt_level(wasmtime::OptLevel::Speed);
@@ -277,6 +317,7 @@ impl PluginHost {
             engine,
             linker,
             options,
+            idle_total: Arc::new(AtomicUsize::new(0)),
         }
     }
 
@@ -331,6 +372,7 @@ impl PluginHost {
             version: description.version,
             cached,
             idle: Mutex::new(Vec::new()),
+            idle_total: Arc::clone(&self.idle_total),
         })
     }
 
@@ -356,7 +398,10 @@ impl PluginHost {
         let memory = self.options.sandbox.memory_bytes;
         let warm = plugin.idle.lock().expect("no panics while held").pop();
         let Warm { mut store, effect } = match warm {
-            Some(warm) => warm,
+            Some(warm) => {
+                self.idle_total.fetch_sub(1, Ordering::Relaxed);
+                warm
+            }
             None => {
                 let mut store = self.store(budget);
                 let effect = plugin
@@ -373,11 +418,13 @@ impl PluginHost {
         let result = effect.call_apply(&mut store, &wit_params, &wit_input);
         *motion = from_wit_motion(wit_input);
         let result = result.map_err(|e| fail(classify(e, &store, budget, memory)))?;
-        let out = from_wit_motion(result.map_err(|m| fail(PluginErrorKind::Refused(m)))?);
+        let refused = |m: String| fail(PluginErrorKind::Refused(plugin_text(&m)));
+        let out = from_wit_motion(result.map_err(refused)?);
         check_output(&plugin.spec, motion, &out).map_err(fail)?;
         *motion = out;
         let mut idle = plugin.idle.lock().expect("no panics while held");
-        if idle.len() < IDLE_INSTANCES {
+        if idle.len() < IDLE_INSTANCES && self.idle_total.load(Ordering::Relaxed) < IDLE_TOTAL {
+            self.idle_total.fetch_add(1, Ordering::Relaxed);
             idle.push(Warm { store, effect });
         }
         Ok(())
@@ -489,6 +536,24 @@ fn classify(
     }
 }
 
+/// A plugin's own message as the user sees it: control characters (ANSI colours, bells) shown
+/// as `?`, at most [`MAX_PLUGIN_MESSAGE`] bytes.
+fn plugin_text(message: &str) -> String {
+    let mut out: String = message
+        .chars()
+        .map(|c| if c.is_control() && c != '\n' { '?' } else { c })
+        .collect();
+    if out.len() > MAX_PLUGIN_MESSAGE {
+        let mut end = MAX_PLUGIN_MESSAGE;
+        while !out.is_char_boundary(end) {
+            end -= 1;
+        }
+        out.truncate(end);
+        out.push_str(&format!("… ({} bytes in all)", message.len()));
+    }
+    out
+}
+
 /// The rules every result obeys: the input's channels in order, one length for all channels
 /// (and the speed bytes), the input's rate unless the spec allows a change, finite samples.
 fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), PluginErrorKind> {
@@ -522,10 +587,21 @@ fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), P
             speed.len()
         )));
     }
-    if !(out.rate_hz.is_finite() && out.rate_hz > 0.0) {
+    if let Some(speed) = &out.speed
+        && let Some(frame) = speed.iter().position(|&s| s > MAX_SPEED_BYTE)
+    {
         return Err(PluginErrorKind::BadShape(format!(
-            "frame rate {}",
-            out.rate_hz
+            "speed byte {} at frame {frame} (the RCB-1 takes 0..={MAX_SPEED_BYTE})",
+            speed[frame]
+        )));
+    }
+    if !adverb_limits::RATE_HZ.contains(&out.rate_hz) {
+        let range = adverb_limits::RATE_HZ;
+        return Err(PluginErrorKind::BadShape(format!(
+            "frame rate {} Hz (outside {}..={} Hz)",
+            out.rate_hz,
+            range.start(),
+            range.end()
         )));
     }
     if out.rate_hz != input.rate_hz && !spec.changes_rate {

@@ -65,9 +65,13 @@ impl Frames {
         rate_hz: Option<f64>,
     ) -> Result<Frames, PlayError> {
         let rate_hz = rate_hz.unwrap_or(motion.rate_hz);
-        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        let range = adverb_limits::RATE_HZ;
+        if !range.contains(&rate_hz) {
+            // Outside it a frame period overflows the clock (1e-19 Hz) or rounds to nothing.
             return Err(PlayError::Invalid(format!(
-                "frame rate {rate_hz} Hz must be positive"
+                "frame rate {rate_hz:?} Hz is outside {}..={} Hz",
+                range.start(),
+                range.end()
             )));
         }
         if let Some(s) = speed.filter(|&s| s > rcb1::SLOWEST_SPEED) {

@@ -9,7 +9,7 @@ use clap::Args;
 
 use adverb_core::effects::{Effects, LoadOptions};
 use adverb_core::golden;
-use adverb_core::host::HostOptions;
+use adverb_core::host::{HostOptions, MAX_MEMORY_MIB};
 
 /// Where effects come from and how they run: options of every command.
 #[derive(Args)]
@@ -24,9 +24,10 @@ pub struct EffectOptions {
     /// Compile plugins every time instead of using the cache.
     #[arg(long, global = true)]
     no_cache: bool,
-    /// The memory cap of each plugin call, in MiB.
-    #[arg(long, value_name = "MIB", default_value_t = 64, global = true)]
-    memory_mib: usize,
+    /// The memory cap of each plugin call, in MiB (1..=4096).
+    #[arg(long, value_name = "MIB", default_value_t = 64, global = true,
+          value_parser = clap::value_parser!(u64).range(1..=MAX_MEMORY_MIB as u64))]
+    memory_mib: u64,
 }
 
 impl EffectOptions {
@@ -44,7 +45,7 @@ impl EffectOptions {
             ..LoadOptions::default()
         };
         options.host.cache_dir = cache_dir;
-        options.host.sandbox.memory_bytes = self.memory_mib << 20;
+        options.host.sandbox.memory_bytes = (self.memory_mib as usize) << 20;
         let started = Instant::now();
         let (effects, errors) = Effects::load(&options);
         for e in errors {

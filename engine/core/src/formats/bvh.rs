@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::{FormatError, parse_finite, quote};
+use super::{FormatError, check_rate, parse_finite, quote};
 use crate::{Channel, Motion};
 
 /// One joint of the hierarchy.
@@ -141,6 +141,20 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
                 if name.is_empty() {
                     return Err(FormatError::expected(path, n, "a joint name", "nothing"));
                 }
+                if joints.iter().any(|j| j.name == name) {
+                    // Its channels would have the same names as the first's.
+                    let found = format!("`{name}` a second time");
+                    return Err(FormatError::expected(
+                        path,
+                        n,
+                        "a joint name not used before",
+                        found,
+                    ));
+                }
+                if open.len() >= adverb_limits::MAX_NESTING {
+                    let want = format!("joints nested at most {} deep", adverb_limits::MAX_NESTING);
+                    return Err(FormatError::expected(path, n, want, "a deeper one"));
+                }
                 lines.expect("{")?;
                 let offset = lines.offset()?;
                 let (cn, cline) = lines.next("`CHANNELS n ...`")?;
@@ -221,13 +235,20 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
         .ok_or_else(|| {
             FormatError::expected(path, n, "`Frame Time: seconds` (positive)", quote(line))
         })?;
+    check_rate(1.0 / frame_time_s, path, n, quote(line))?;
 
     let skeleton = Skeleton {
         joints,
         frame_time_s,
     };
     let names = skeleton.channel_names();
-    let mut columns = vec![Vec::with_capacity(frames); names.len()];
+    if frames.saturating_mul(names.len()) > adverb_limits::MAX_SAMPLES {
+        let want = format!("at most {} samples", adverb_limits::MAX_SAMPLES);
+        let found = format!("{frames} frames of {} channels", names.len());
+        return Err(FormatError::expected(path, n - 1, want, found));
+    }
+    // The header's count is checked against the lines below, not trusted for allocation.
+    let mut columns = vec![Vec::new(); names.len()];
     for frame in 0..frames {
         let what = format!("frame {frame} of {frames} ({} values)", names.len());
         let (n, line) = lines.next(&what)?;

@@ -14,7 +14,7 @@ use std::collections::HashSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::{FormatError, parse_finite, quote};
+use super::{FormatError, check_rate, parse_finite, quote};
 use crate::{Channel, Motion};
 
 /// The frame rate of a CSV without a `# rate_hz:` comment.
@@ -36,7 +36,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
         if let Some(comment) = line.strip_prefix('#') {
             if let Some(value) = comment.trim().strip_prefix("rate_hz:") {
                 rate_hz = match value.trim().parse::<f64>() {
-                    Ok(r) if r.is_finite() && r > 0.0 => r,
+                    Ok(r) if r.is_finite() && r > 0.0 => {
+                        check_rate(r, path, line_no, format!("`# rate_hz: {}`", value.trim()))?
+                    }
                     _ => {
                         return Err(FormatError::expected(
                             path,

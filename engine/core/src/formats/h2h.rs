@@ -62,7 +62,7 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
             .collect::<Result<Vec<f32>, _>>()?;
         rows.push(SlotRow { speed, values });
     }
-    Ok(slots::to_motion(&rows, robot, true, DEFAULT_RATE_HZ))
+    slots::to_motion(&rows, robot, true, DEFAULT_RATE_HZ, path)
 }
 
 /// Writes a motion as H2H CSV text (whole degrees relative to home, 225 for undriven slots).

@@ -217,3 +217,22 @@ pub(crate) fn parse_finite(
         )),
     }
 }
+
+/// `rate` if it lies in [`adverb_limits::RATE_HZ`], else an error at `line` saying so.
+pub(crate) fn check_rate(
+    rate: f64,
+    path: &Path,
+    line: usize,
+    written: impl fmt::Display,
+) -> Result<f64, FormatError> {
+    let range = adverb_limits::RATE_HZ;
+    if range.contains(&rate) {
+        return Ok(rate);
+    }
+    Err(FormatError::expected(
+        path,
+        line,
+        format!("a frame rate within {}..={} Hz", range.start(), range.end()),
+        written,
+    ))
+}

@@ -63,7 +63,7 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
             .collect::<Result<Vec<f32>, _>>()?;
         rows.push(SlotRow { speed, values });
     }
-    Ok(slots::to_motion(&rows, robot, false, DEFAULT_RATE_HZ))
+    slots::to_motion(&rows, robot, false, DEFAULT_RATE_HZ, path)
 }
 
 /// Writes a motion as a `.scr` script for board motion number `motion_no`.

@@ -21,8 +21,14 @@ pub struct SlotRow {
 
 /// Builds a motion from slot rows: one channel per profile joint that is used (not 225) in at
 /// least one row; a 225 in such a channel holds the home angle. `relative` values are offsets
-/// from home.
-pub fn to_motion(rows: &[SlotRow], robot: &RobotProfile, relative: bool, rate_hz: f64) -> Motion {
+/// from home. A file whose every slot is unused moves nothing: an error, not an empty motion.
+pub fn to_motion(
+    rows: &[SlotRow],
+    robot: &RobotProfile,
+    relative: bool,
+    rate_hz: f64,
+    path: &Path,
+) -> Result<Motion, FormatError> {
     let mut channels = Vec::new();
     for joint in &robot.joints {
         if rows.iter().all(|r| r.values[joint.slot] == UNUSED) {
@@ -42,11 +48,15 @@ pub fn to_motion(rows: &[SlotRow], robot: &RobotProfile, relative: bool, rate_hz
             samples,
         });
     }
-    Motion {
+    if channels.is_empty() {
+        let why = "every slot is 225 (unused) in every row: the file moves no joint";
+        return Err(FormatError::unrepresentable(path, why));
+    }
+    Ok(Motion {
         rate_hz,
         channels,
         speed: Some(rows.iter().map(|r| r.speed).collect()),
-    }
+    })
 }
 
 /// The inverse of [`to_motion`]: whole degrees per slot, 225 for slots the motion does not drive.
