@@ -359,3 +359,46 @@ fn an_h2h_file_of_unused_slots_is_refused() {
     let e = adverb_core::formats::h2h::parse(&text, Path::new("u.csv"), &robot).unwrap_err();
     assert!(e.to_string().contains("moves no joint"), "{e}");
 }
+
+/// A spec that reuses a loaded id is refused with both paths, unless overriding is asked for:
+/// a valid plugin replaced the bundled effect silently, a broken one removed it, and the later
+/// of two specs with one id won.
+#[test]
+fn a_spec_may_not_shadow_a_loaded_effect_unless_asked() {
+    use adverb_core::effects::{Effects, LoadOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let text = bundled::SPECS
+        .iter()
+        .find(|(f, _)| *f == "passthrough.toml")
+        .unwrap()
+        .1;
+    std::fs::write(dir.path().join("a.toml"), text).unwrap();
+    std::fs::write(dir.path().join("b.toml"), text).unwrap();
+    let mut options = LoadOptions {
+        spec_dirs: vec![dir.path().to_path_buf()],
+        host: HostOptions::default(),
+        ..LoadOptions::default()
+    };
+    let (effects, errors) = Effects::load(&options);
+    let text: Vec<String> = errors.iter().map(ToString::to_string).collect();
+    assert_eq!(text.len(), 2, "{text:?}");
+    assert!(
+        text[0].contains("a.toml: effect `passthrough` is already loaded from effect-specs/passthrough.toml; refused (give --allow-override"),
+        "{text:?}"
+    );
+    assert!(
+        effects
+            .get("passthrough")
+            .unwrap()
+            .spec()
+            .path
+            .starts_with("effect-specs")
+    );
+    options.allow_override = true;
+    let (effects, errors) = Effects::load(&options);
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(
+        effects.get("passthrough").unwrap().spec().path,
+        dir.path().join("b.toml")
+    );
+}

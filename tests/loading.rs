@@ -21,6 +21,7 @@ fn load_dir(dir: &std::path::Path, cache: Option<std::path::PathBuf>) -> (Effect
     let options = LoadOptions {
         bundled: false,
         spec_dirs: vec![dir.to_path_buf()],
+        allow_override: false,
         host: HostOptions {
             cache_dir: cache,
             ..HostOptions::default()

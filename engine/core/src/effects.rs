@@ -13,9 +13,11 @@ use crate::spec::EffectSpec;
 pub struct LoadOptions {
     /// Load the specs and plugins built into adverb.
     pub bundled: bool,
-    /// Extra folders of `*.toml` specs (or single spec files); a spec here replaces a bundled
-    /// one with the same id.
+    /// Extra folders of `*.toml` specs (or single spec files).
     pub spec_dirs: Vec<PathBuf>,
+    /// May a spec reuse an id already loaded (a bundled effect's, or another spec's) and
+    /// replace it? Refused by default, so a stray file cannot silently take over an effect.
+    pub allow_override: bool,
     /// Cache and sandbox settings.
     pub host: HostOptions,
 }
@@ -25,6 +27,7 @@ impl Default for LoadOptions {
         LoadOptions {
             bundled: true,
             spec_dirs: Vec::new(),
+            allow_override: false,
             host: HostOptions {
                 cache_dir: HostOptions::default_cache_dir(),
                 ..HostOptions::default()
@@ -42,6 +45,20 @@ pub enum LoadError {
     /// Its plugin is missing, malformed, or disagrees with the spec.
     #[error(transparent)]
     Plugin(#[from] PluginError),
+    /// Its id is already taken and overriding was not allowed.
+    #[error(
+        "{}: effect `{id}` is already loaded from {}; refused (give --allow-override to replace it)",
+        path.display(),
+        first.display()
+    )]
+    Shadows {
+        /// The effect id.
+        id: String,
+        /// The spec that was refused.
+        path: PathBuf,
+        /// Where the loaded one came from.
+        first: PathBuf,
+    },
 }
 
 /// The loaded effects.
@@ -69,6 +86,16 @@ impl Effects {
             for file in spec_files(dir, &mut errors) {
                 match EffectSpec::load(&file) {
                     Ok(spec) => {
+                        if let Some((taken, _)) = specs.iter().find(|(s, _)| s.id == spec.id)
+                            && !options.allow_override
+                        {
+                            errors.push(LoadError::Shadows {
+                                id: spec.id.clone(),
+                                path: file.clone(),
+                                first: taken.path.clone(),
+                            });
+                            continue;
+                        }
                         specs.retain(|(s, _)| s.id != spec.id);
                         specs.push((spec, file.parent().map(Path::to_path_buf)));
                     }

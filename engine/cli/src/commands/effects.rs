@@ -14,10 +14,14 @@ use adverb_core::host::{HostOptions, MAX_MEMORY_MIB};
 /// Where effects come from and how they run: options of every command.
 #[derive(Args)]
 pub struct EffectOptions {
-    /// Also load the effect specs (*.toml) in DIR, or the one spec file DIR names; a spec here
-    /// replaces a bundled one of the same id. Its `wasm` path is relative to the spec file.
+    /// Also load the effect specs (*.toml) in DIR, or the one spec file DIR names. Its `wasm`
+    /// path is relative to the spec file. An id already loaded is refused (--allow-override).
     #[arg(long, value_name = "DIR", global = true)]
     specs: Vec<PathBuf>,
+    /// Let a --specs spec replace a loaded effect of the same id (a bundled one, or an earlier
+    /// spec's).
+    #[arg(long, global = true)]
+    allow_override: bool,
     /// Where compiled plugins are cached [default: $ADVERB_CACHE_DIR, else ~/.cache/adverb].
     #[arg(long, value_name = "DIR", global = true)]
     cache_dir: Option<PathBuf>,
@@ -42,6 +46,7 @@ impl EffectOptions {
         };
         let mut options = LoadOptions {
             spec_dirs: self.specs.clone(),
+            allow_override: self.allow_override,
             ..LoadOptions::default()
         };
         options.host.cache_dir = cache_dir;
