@@ -402,3 +402,65 @@ fn a_spec_may_not_shadow_a_loaded_effect_unless_asked() {
         dir.path().join("b.toml")
     );
 }
+
+fn cached_passthrough(cache: &Path) -> (adverb_core::host::Plugin, PluginHost) {
+    let (spec, wasm) = passthrough();
+    let host = PluginHost::new(HostOptions {
+        cache_dir: Some(cache.to_path_buf()),
+        ..HostOptions::default()
+    });
+    assert!(host.cache_refused().is_none(), "{:?}", host.cache_refused());
+    (host.load(spec, wasm).unwrap(), host)
+}
+
+/// P6: a compiled plugin in the cache with bytes overwritten in its middle (its code) was
+/// executed and died of SIGTRAP; now its hash does not match and it is compiled again.
+#[test]
+fn a_damaged_cache_file_is_recompiled_not_executed() {
+    let cache = tempfile::tempdir().unwrap();
+    let (cold, _) = cached_passthrough(cache.path());
+    assert!(!cold.was_cached());
+    let file = std::fs::read_dir(cache.path())
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let mut bytes = std::fs::read(&file).unwrap();
+    let middle = bytes.len() / 2;
+    bytes[middle..middle + 64].fill(0xCC); // int3, int3, …
+    std::fs::write(&file, &bytes).unwrap();
+    let (plugin, host) = cached_passthrough(cache.path());
+    assert!(!plugin.was_cached(), "the damaged artifact was not used");
+    let params = plugin.spec().resolve(Vec::new()).unwrap();
+    let mut motion = crate::support::small_motion();
+    host.apply(&plugin, &params, &mut motion).unwrap();
+    assert_ne!(std::fs::read(&file).unwrap(), bytes, "and it was rewritten");
+}
+
+/// The cache folder is made private, and one that others may write is not used (whoever can
+/// write it runs native code as this user).
+#[test]
+fn the_cache_folder_must_be_private() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = tempfile::tempdir().unwrap();
+    let fresh = dir.path().join("new/cache");
+    cached_passthrough(&fresh);
+    let mode = std::fs::metadata(&fresh).unwrap().permissions().mode();
+    assert_eq!(mode & 0o777, 0o700);
+    std::fs::set_permissions(&fresh, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let host = PluginHost::new(HostOptions {
+        cache_dir: Some(fresh.clone()),
+        ..HostOptions::default()
+    });
+    let refused = host.cache_refused().expect("refused").to_string();
+    assert!(
+        refused.contains("others may write it (mode 777)"),
+        "{refused}"
+    );
+    let (spec, wasm) = passthrough();
+    assert!(
+        !host.load(spec, wasm).unwrap().was_cached(),
+        "compiled without the cache"
+    );
+}

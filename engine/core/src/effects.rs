@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::bundled;
 use crate::config::ConfigError;
-use crate::host::{HostOptions, Plugin, PluginError, PluginErrorKind, PluginHost};
+use crate::host::{CacheRefused, HostOptions, Plugin, PluginError, PluginErrorKind, PluginHost};
 use crate::spec::EffectSpec;
 
 /// Where to find effects.
@@ -45,6 +45,9 @@ pub enum LoadError {
     /// Its plugin is missing, malformed, or disagrees with the spec.
     #[error(transparent)]
     Plugin(#[from] PluginError),
+    /// The compile cache folder is not safe to use; everything still loads, compiled.
+    #[error(transparent)]
+    Cache(#[from] CacheRefused),
     /// Its id is already taken and overriding was not allowed.
     #[error(
         "{}: effect `{id}` is already loaded from {}; refused (give --allow-override to replace it)",
@@ -73,7 +76,12 @@ impl Effects {
     pub fn load(options: &LoadOptions) -> (Effects, Vec<LoadError>) {
         let host = PluginHost::new(options.host.clone());
         let mut specs: Vec<(EffectSpec, Option<PathBuf>)> = Vec::new();
-        let mut errors = Vec::new();
+        let mut errors: Vec<LoadError> = host
+            .cache_refused()
+            .cloned()
+            .into_iter()
+            .map(Into::into)
+            .collect();
         if options.bundled {
             for (file, text) in bundled::SPECS {
                 match EffectSpec::parse(text, &Path::new("effect-specs").join(file)) {

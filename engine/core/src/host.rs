@@ -288,6 +288,22 @@ pub struct PluginHost {
     linker: Linker<CallState>,
     options: HostOptions,
     idle_total: Arc<AtomicUsize>,
+    cache_refused: Option<CacheRefused>,
+}
+
+/// The compile cache folder could not be used safely, so plugins are compiled without it.
+///
+/// A compiled plugin is native code that adverb runs: whoever can write the cache folder can
+/// run code as the user. The folder must therefore be the user's own and writable by nobody
+/// else (it is created so); a cached file also carries a SHA-256 of its contents, so a file
+/// damaged by accident is compiled again instead of executed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("compile cache {}: {why}; plugins are compiled without it", dir.display())]
+pub struct CacheRefused {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Why it was not used.
+    pub why: String,
 }
 
 impl PluginHost {
@@ -295,6 +311,15 @@ impl PluginHost {
     pub fn new(mut options: HostOptions) -> PluginHost {
         let memory = &mut options.sandbox.memory_bytes;
         *memory = (*memory).clamp(1 << 20, MAX_MEMORY_MIB << 20);
+        let cache_refused = options.cache_dir.as_deref().and_then(|dir| {
+            private_folder(dir).err().map(|why| CacheRefused {
+                dir: dir.to_path_buf(),
+                why,
+            })
+        });
+        if cache_refused.is_some() {
+            options.cache_dir = None;
+        }
         let mut config = Config::new();
         config.consume_fuel(true);
         config.cranelift_opt_level(wasmtime::OptLevel::Speed);
@@ -318,7 +343,13 @@ impl PluginHost {
             linker,
             options,
             idle_total: Arc::new(AtomicUsize::new(0)),
+            cache_refused,
         }
+    }
+
+    /// Why the compile cache folder given is not used, if it is not.
+    pub fn cache_refused(&self) -> Option<&CacheRefused> {
+        self.cache_refused.as_ref()
     }
 
     /// Loads a plugin from its wasm bytes (a component, or a core module built with
@@ -452,11 +483,15 @@ impl PluginHost {
             .map(|dir| dir.join(self.cache_key(wasm)));
         // Read into memory rather than mapped, so another process replacing or truncating the
         // file cannot pull pages out from under running code.
-        if let Some(bytes) = cache_file.as_ref().and_then(|f| std::fs::read(f).ok()) {
-            // SAFETY: the bytes were written by `Component::serialize` of this very engine build
-            // (the key includes the engine's compatibility hash) into adverb's own cache folder;
-            // wasmtime still checks their header and refuses an incompatible or foreign artifact.
-            if let Ok(component) = unsafe { Component::deserialize(&self.engine, &bytes) } {
+        let cached = cache_file
+            .as_ref()
+            .and_then(|f| adverb_limits::read(f, adverb_limits::MAX_COMPILED_BYTES).ok());
+        if let Some(artifact) = cached.as_deref().and_then(verified) {
+            // SAFETY: the bytes are what `Component::serialize` of this very engine build (the
+            // key includes the engine's compatibility hash) wrote into a folder only this user
+            // can write (checked by `PluginHost::new`), and their SHA-256 matches, so they are
+            // not damaged; wasmtime still refuses an incompatible or foreign artifact.
+            if let Ok(component) = unsafe { Component::deserialize(&self.engine, artifact) } {
                 return Ok((component, true));
             }
         }
@@ -481,8 +516,48 @@ impl PluginHost {
     }
 }
 
+/// The compiled artifact of a cache file (its SHA-256, then the artifact), if the hash matches.
+fn verified(file: &[u8]) -> Option<&[u8]> {
+    let (digest, artifact) = file.split_at_checked(32)?;
+    (Sha256::digest(artifact).as_slice() == digest).then_some(artifact)
+}
+
+/// Makes `dir` (private to this user when it is new) and checks that it is a folder this user
+/// owns and nobody else may write.
+fn private_folder(dir: &Path) -> Result<(), String> {
+    use std::os::unix::fs::{DirBuilderExt as _, MetadataExt as _};
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(dir)
+        .map_err(|e| e.to_string())?;
+    let meta = std::fs::metadata(dir).map_err(|e| e.to_string())?;
+    if !meta.is_dir() {
+        return Err("not a folder".into());
+    }
+    // `/proc/self` belongs to this process's user.
+    if let Ok(me) = std::fs::metadata("/proc/self")
+        && me.uid() != meta.uid()
+    {
+        return Err(format!(
+            "owned by user {}, not by this user ({})",
+            meta.uid(),
+            me.uid()
+        ));
+    }
+    if meta.mode() & 0o022 != 0 {
+        return Err(format!(
+            "others may write it (mode {:o}); make it private with `chmod go-w`",
+            meta.mode() & 0o777
+        ));
+    }
+    Ok(())
+}
+
 fn write_atomically(file: &Path, component: &Component) -> std::io::Result<()> {
-    let bytes = component.serialize().map_err(std::io::Error::other)?;
+    let artifact = component.serialize().map_err(std::io::Error::other)?;
+    let mut bytes = Sha256::digest(&artifact).to_vec();
+    bytes.extend(artifact);
     let dir = file.parent().expect("cache files live in a folder");
     std::fs::create_dir_all(dir)?;
     let tmp = dir.join(format!(

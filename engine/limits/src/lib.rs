@@ -23,6 +23,9 @@ pub const MAX_TEXT_BYTES: u64 = 64 << 20;
 /// The largest plugin (`.wasm`) or compiled plugin (`.cwasm`) read, bytes.
 pub const MAX_WASM_BYTES: u64 = 64 << 20;
 
+/// The largest compiled plugin read from the compile cache, bytes.
+pub const MAX_COMPILED_BYTES: u64 = 256 << 20;
+
 /// How deep XML elements and BVH joints may nest.
 pub const MAX_NESTING: usize = 200;
 

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use adverb_core::effects::{Effects, LoadOptions};
+use adverb_core::effects::{Effects, LoadError, LoadOptions};
 use adverb_core::golden;
 use adverb_core::host::{HostOptions, MAX_MEMORY_MIB};
 
@@ -54,7 +54,10 @@ impl EffectOptions {
         let started = Instant::now();
         let (effects, errors) = Effects::load(&options);
         for e in errors {
-            eprintln!("warning: effect not loaded: {e}");
+            match e {
+                LoadError::Cache(e) => eprintln!("warning: {e}"),
+                e => eprintln!("warning: effect not loaded: {e}"),
+            }
         }
         let compiled = effects.plugins().iter().filter(|p| !p.was_cached()).count();
         if compiled > 0 && options.host.cache_dir.is_some() {
