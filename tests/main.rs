@@ -23,6 +23,7 @@ mod cli;
 mod clip;
 mod cognition;
 mod formats;
+mod fuzz_replay;
 mod generic;
 mod golden_cases;
 mod hardening;

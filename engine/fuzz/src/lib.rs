@@ -1,0 +1,220 @@
+//! The bodies of the fuzz targets, one function per reader or loader: each takes arbitrary
+//! bytes and must return (an `Err` is fine), never panic, hang or allocate without bound.
+//!
+//! `fuzz_targets/<name>.rs` hands libFuzzer's input to `<name>` (`cargo +nightly fuzz run
+//! <name>` from `engine/`); `tests/fuzz_replay.rs` in the main workspace runs every function
+//! over its committed corpus (`engine/fuzz/corpus/<name>/`) and the seed files on stable, so a
+//! regression fails `cargo test`. `TARGETS` names them all, with where their seeds come from.
+
+use std::path::Path;
+use std::sync::{Mutex, OnceLock};
+
+use adverb_core::chain::Chain;
+use adverb_core::effects::{Effects, LoadOptions};
+use adverb_core::formats::{bvh, csv, h2h, scr};
+use adverb_core::host::{HostOptions, PluginHost};
+use adverb_core::robot::RobotProfile;
+use adverb_core::spec::EffectSpec;
+use adverb_dialogue::{Bot, Session};
+
+/// Every target: its name, its function, and where its seeds are: `(folder, extension)`
+/// pairs, the folder walked recursively, from the repository's top folder (`../shared/data` is
+/// the data beside it).
+pub const TARGETS: &[Target] = &[
+    (
+        "csv",
+        csv_motion,
+        &[("motions", "csv"), ("tests/golden", "csv")],
+    ),
+    ("h2h", h2h_motion, &[("motions", "csv")]),
+    ("scr", scr_motion, &[("../shared/data/kondo", "scr")]),
+    ("bvh", bvh_motion, &[("../shared/data/bvh", "bvh")]),
+    ("chain", chain_toml, &[("tests/golden", "toml")]),
+    ("rules", rules_toml, &[("effect-specs/rules", "toml")]),
+    (
+        "spec",
+        spec_toml,
+        &[("effect-specs", "toml"), ("tests/fixtures/specs", "toml")],
+    ),
+    ("robot", robot_toml, &[("motions/robots", "toml")]),
+    (
+        "plugin",
+        plugin_wasm,
+        &[("target/plugin-build/wasm32-unknown-unknown/plugin", "wasm")],
+    ),
+    (
+        "aiml_load",
+        aiml_load,
+        &[("effect-specs/aiml", "aiml"), ("tests/aiml", "aiml")],
+    ),
+    ("aiml_input", aiml_input, &[("tests/aiml", "txt")]),
+    ("rcb1_reply", rcb1_reply, &[]),
+];
+
+/// A target's name, body and seed folders.
+pub type Target = (
+    &'static str,
+    fn(&[u8]),
+    &'static [(&'static str, &'static str)],
+);
+
+fn text(data: &[u8]) -> Option<&str> {
+    std::str::from_utf8(data).ok()
+}
+
+fn khr1() -> &'static RobotProfile {
+    static ROBOT: OnceLock<RobotProfile> = OnceLock::new();
+    ROBOT.get_or_init(RobotProfile::khr1)
+}
+
+/// The bundled effects, loaded once (compiled without a cache).
+fn effects() -> &'static Effects {
+    static EFFECTS: OnceLock<Effects> = OnceLock::new();
+    EFFECTS.get_or_init(|| {
+        let options = LoadOptions {
+            host: HostOptions::default(),
+            ..LoadOptions::default()
+        };
+        Effects::load(&options).0
+    })
+}
+
+/// adverb CSV; what it reads is written and read back unchanged.
+pub fn csv_motion(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    if let Ok(m) = csv::parse(text, Path::new("f.csv")) {
+        let again = csv::parse(&csv::write(&m), Path::new("f.csv")).expect("its own output");
+        assert_eq!(again.channels.len(), m.channels.len());
+    }
+}
+
+/// Heart-to-Heart CSV through the KHR-1 profile; what it reads can be written.
+pub fn h2h_motion(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    if let Ok(m) = h2h::parse(text, Path::new("f.csv"), khr1()) {
+        let _ = h2h::write(&m, khr1(), Path::new("f.csv"));
+    }
+}
+
+/// Fusion `.scr` through the KHR-1 profile; what it reads can be written.
+pub fn scr_motion(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    if let Ok(m) = scr::parse(text, Path::new("f.scr"), khr1()) {
+        let _ = scr::write(&m, khr1(), 0, Path::new("f.scr"));
+    }
+}
+
+/// BVH; what it reads is written back.
+pub fn bvh_motion(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    if let Ok((skeleton, m)) = bvh::parse(text, Path::new("f.bvh")) {
+        let _ = bvh::write(&skeleton, &m, Path::new("f.bvh"));
+    }
+}
+
+/// A chain file against the bundled effects.
+pub fn chain_toml(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    let _ = Chain::parse(text, Path::new("f.toml"), effects());
+}
+
+/// A rules file, checked against the bundled effects when it parses.
+pub fn rules_toml(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    if let Ok(rules) = adverb_cognition::Rules::parse(text, Path::new("f.toml")) {
+        let _ = rules.check_effects(effects());
+    }
+}
+
+/// An effect spec.
+pub fn spec_toml(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    let _ = EffectSpec::parse(text, Path::new("f.toml"));
+}
+
+/// A robot profile.
+pub fn robot_toml(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    let _ = RobotProfile::parse(text, Path::new("f.toml"));
+}
+
+/// Plugin bytes (a core module or a component) loaded against the passthrough spec.
+pub fn plugin_wasm(data: &[u8]) {
+    static HOST: OnceLock<(PluginHost, EffectSpec)> = OnceLock::new();
+    let (host, spec) = HOST.get_or_init(|| {
+        let spec = effects().spec("passthrough").expect("bundled").clone();
+        (PluginHost::new(HostOptions::default()), spec)
+    });
+    let _ = host.load(spec.clone(), data);
+}
+
+/// AIML text loaded; what loaded answers.
+pub fn aiml_load(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    let mut bot = Bot::new(Default::default(), 1);
+    let _ = bot.add_text(text, Path::new("fuzz.aiml"));
+    let mut session = Session::new("fuzz");
+    let _ = bot.respond(&mut session, "hello there. how are you");
+}
+
+const AIML: &str = r#"<aiml version="1.0.1">
+<category><pattern>HELLO</pattern><template>Hi! What is your name?</template></category>
+<category><pattern>*</pattern><that>WHAT IS YOUR NAME</that>
+  <template><think><set name="name"><star/></set></think>Hello <get name="name"/>.</template></category>
+<category><pattern>_ ROBOT *</pattern><template><srai><star index="2"/></srai> <person><star/></person></template></category>
+<category><pattern>I * YOU</pattern><template><person2><star/></person2> <gender><star/></gender></template></category>
+<category><pattern>* AGAIN</pattern><template><srai><star/> AGAIN</srai></template></category>
+<category><pattern>* * * * * * ZZZ</pattern><template>deep</template></category>
+<category><pattern>MOOD *</pattern><template><set name="topic"><star/></set>
+  <condition name="name"><li value="* * *">three</li><li value="*">known</li><li>unknown</li></condition></template></category>
+<topic name="*"><category><pattern>*</pattern><template><topicstar/> <thatstar/> <sentence><input/></sentence></template></category></topic>
+<category><pattern>*</pattern><template><formal><star/></formal> <uppercase><that/></uppercase></template></category>
+</aiml>"#;
+
+/// User input against a bot that uses wildcards, srai, that, topic, conditions and the person
+/// swaps; the session carries over from input to input.
+pub fn aiml_input(data: &[u8]) {
+    static BOT: Mutex<Option<(Bot, Session)>> = Mutex::new(None);
+    let Some(input) = text(data) else { return };
+    let mut guard = BOT.lock().unwrap_or_else(|e| e.into_inner());
+    let (bot, session) = guard.get_or_insert_with(|| {
+        let mut bot = Bot::new(Default::default(), 1);
+        let warnings = bot.add_text(AIML, Path::new("fuzz.aiml"));
+        assert!(warnings.is_empty(), "{warnings:?}");
+        (bot, Session::new("fuzz"))
+    });
+    let _ = bot.respond(session, input);
+    bot.warnings.clear();
+}
+
+/// The bytes as a reply to every kind of request (as the driver reads a line), and as a
+/// command (as the simulator reads one).
+pub fn rcb1_reply(data: &[u8]) {
+    use adverb_robot::rcb1::Request;
+    let board = data.first().copied().unwrap_or(0) % 2;
+    let requests = [
+        Request::GetBoardId,
+        Request::SetPositions {
+            board,
+            speed: 4,
+            positions: [90; 12],
+        },
+        Request::GetPositions { board },
+        Request::GetHome { board },
+        Request::ReadMotionPosition {
+            board,
+            motion: 0,
+            position: 0,
+        },
+        Request::GetMotionCount { board, motion: 0 },
+        Request::GetRemoteKey { board, key: 0 },
+        Request::GetTrims { board },
+    ];
+    for request in requests {
+        let _ = request.decode_reply(data);
+    }
+    if let Ok(request) = Request::decode(data) {
+        let encoded = request.encode().expect("a decoded request is valid");
+        assert_eq!(encoded, data, "decode then encode is the identity");
+    }
+}
