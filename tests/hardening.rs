@@ -464,3 +464,15 @@ fn the_cache_folder_must_be_private() {
         "compiled without the cache"
     );
 }
+
+/// Found by the `csv` fuzzer: a channel named `#…` after the speed column was read, then
+/// written first on the header line, where it reads as a comment: adverb refused its own output.
+#[test]
+fn a_channel_name_may_not_start_a_comment() {
+    let e = formats::csv::parse("speed,#x\n4,1\n", Path::new("c.csv")).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("c.csv:1: expected a channel name in header column 2"),
+        "{e}"
+    );
+}

@@ -127,7 +127,11 @@ fn ensure_wasm_target() {
             .map(|t| format!(" --toolchain {t}"))
             .unwrap_or_default()
     );
-    println!("cargo:warning=the {TARGET} target was missing; running `{shown}`");
+    // Cargo shows this again on later builds that reuse this script's output, so it says what
+    // happened, which stays true.
+    println!(
+        "cargo:warning=the {TARGET} target was missing, so the plugin build added it: `{shown}`"
+    );
     match add.output() {
         Ok(o) if o.status.success() => {}
         Ok(o) => panic!(

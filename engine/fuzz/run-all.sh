@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs every fuzz target for SECONDS (default 600), JOBS at a time (default 2), each seeded with
+# Runs every fuzz target (or those in $TARGETS) for SECONDS (default 600), JOBS at a time
+# (default 2), each seeded with
 # its corpus and the repository's files of its kind (the folders of `adverb_fuzz::TARGETS`),
 # then minimises the corpus. Prints one line a target: executions, coverage, slowest input,
 # peak memory. Crashes are left in engine/fuzz/artifacts/<target>/.
@@ -28,25 +29,33 @@ seeds() {
     esac
 }
 
+# User input is a line: longer inputs only make each run slow.
+max_len() {
+    case "$1" in
+        aiml_input) echo 512 ;;
+        *) echo 65536 ;;
+    esac
+}
+
 run() {
     local target=$1
     mkdir -p "engine/fuzz/corpus/$target"
     # shellcheck disable=SC2046
     cargo +nightly fuzz run -O --fuzz-dir engine/fuzz "$target" "engine/fuzz/corpus/$target" \
         $(for d in $(seeds "$target"); do [ -d "$d" ] && echo "$d"; done) -- \
-        -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
+        -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -max_len="$(max_len "$target")" \
         -print_final_stats=1 > "$logs/$target.log" 2>&1 || echo "$target: FAILED (see $logs/$target.log)"
     cargo +nightly fuzz cmin -O --fuzz-dir engine/fuzz "$target" > "$logs/$target.cmin.log" 2>&1 || true
     local execs cov slow rss
-    execs=$(grep -oP 'stat::number_of_executed_units: \K[0-9]+' "$logs/$target.log" || echo "?")
+    execs=$(grep -oP 'stat::number_of_executed_units:\s+\K[0-9]+' "$logs/$target.log" || echo "?")
     cov=$(grep -oP '#[0-9]+\s+(DONE|pulse|NEW|REDUCE).*?cov: \K[0-9]+' "$logs/$target.log" | tail -1 || echo "?")
-    slow=$(grep -oP 'stat::slowest_unit_time_sec: \K[0-9]+' "$logs/$target.log" || echo "?")
-    rss=$(grep -oP 'stat::peak_rss_mb: \K[0-9]+' "$logs/$target.log" || echo "?")
+    slow=$(grep -oP 'stat::slowest_unit_time_sec:\s+\K[0-9]+' "$logs/$target.log" || echo "?")
+    rss=$(grep -oP 'stat::peak_rss_mb:\s+\K[0-9]+' "$logs/$target.log" || echo "?")
     echo "$target: $execs executions, coverage $cov edges, slowest input ${slow} s, peak ${rss} MB"
 }
 
-targets=$(sed -n 's/^name = "\([a-z0-9_]*\)"$/\1/p' engine/fuzz/Cargo.toml | grep -v '^adverb')
+targets=${TARGETS:-$(sed -n 's/^name = "\([a-z0-9_]*\)"$/\1/p' engine/fuzz/Cargo.toml | grep -v '^adverb')}
 cargo +nightly fuzz build -O --fuzz-dir engine/fuzz
-export -f run seeds
+export -f run seeds max_len
 export seconds logs
 printf '%s\n' $targets | xargs -P "$jobs" -I{} bash -c 'run {}'

@@ -61,6 +61,8 @@ pub struct Bot {
     pub warnings: Vec<String>,
     /// `<srai>` calls left for the sentence being answered.
     srai_left: usize,
+    /// Matching steps left for the sentence being answered (all its srai matches share them).
+    steps_left: usize,
 }
 
 /// One file's categories and load warnings.
@@ -111,6 +113,7 @@ impl Bot {
             rng: fastrand::Rng::with_seed(seed),
             warnings: Vec::new(),
             srai_left: adverb_limits::MAX_SRAI_CALLS,
+            steps_left: adverb_limits::MAX_MATCH_STEPS,
         }
     }
 
@@ -199,6 +202,7 @@ impl Bot {
         for sentence in subs::sentences(input) {
             Session::remember(&mut session.inputs, sentence.clone());
             self.srai_left = adverb_limits::MAX_SRAI_CALLS;
+            self.steps_left = adverb_limits::MAX_MATCH_STEPS;
             let reply = self.reply(session, &sentence, 0);
             out.push_str(&reply);
             out.push_str("  ");
@@ -238,12 +242,12 @@ impl Bot {
         path.push(TOPIC.into());
         path.extend(topic.iter().map(|w| w.to_uppercase()));
         let refs: Vec<&str> = path.iter().map(String::as_str).collect();
-        let (id, stars) = match self.graph.find(&refs) {
+        let (id, stars) = match self.graph.find(&refs, &mut self.steps_left) {
             Ok(Some(found)) => found,
             Ok(None) => return String::new(),
             Err(TooManySteps) => {
                 self.warnings.push(format!(
-                    "matching {sentence:?} took more than {} steps: empty reply",
+                    "answering {sentence:?} took more than {} matching steps: empty reply",
                     adverb_limits::MAX_MATCH_STEPS
                 ));
                 return String::new();

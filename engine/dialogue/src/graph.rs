@@ -109,32 +109,43 @@ impl Graph {
         some(old)
     }
 
-    /// The template whose path matches `path` best, with where its wildcards fell. `Err` when
-    /// the match would take more than [`adverb_limits::MAX_MATCH_STEPS`].
-    pub fn find(&self, path: &[&str]) -> Result<Option<(usize, Stars)>, TooManySteps> {
+    /// The template whose path matches `path` best, with where its wildcards fell, taking at
+    /// most `steps` of the caller's budget (what is used is taken off it). `Err` when the
+    /// budget runs out first.
+    pub fn find(
+        &self,
+        path: &[&str],
+        steps: &mut usize,
+    ) -> Result<Option<(usize, Stars)>, TooManySteps> {
         let ids: Vec<u32> = path
             .iter()
             .map(|w| self.words.get(*w).copied().unwrap_or(NONE))
             .collect();
+        // Where each position's part ends: a wildcard takes words up to (not including) the
+        // next `<THAT>` or `<TOPIC>`. Found once here, not by a scan at every step.
+        let mut part_ends = vec![path.len(); path.len()];
+        for i in (0..path.len()).rev() {
+            if path[i] == THAT || path[i] == TOPIC {
+                part_ends[i] = i;
+            } else if i + 1 < path.len() {
+                part_ends[i] = part_ends[i + 1];
+            }
+        }
         let mut search = Search {
             path,
             ids: &ids,
+            part_ends: &part_ends,
             stars: Vec::new(),
             failed: HashSet::new(),
-            steps: 0,
+            steps_left: *steps,
         };
         let found = self.walk(0, 0, &mut search);
-        if search.steps > adverb_limits::MAX_MATCH_STEPS {
+        *steps = search.steps_left;
+        if search.steps_left == 0 {
             return Err(TooManySteps);
         }
-        Ok(found.map(|t| {
-            (
-                t,
-                Stars {
-                    ranges: search.stars,
-                },
-            )
-        }))
+        let ranges = search.stars;
+        Ok(found.map(|t| (t, Stars { ranges })))
     }
 
     /// The best match from `node` at input word `i`. Whether a (node, word) pair can match
@@ -142,10 +153,10 @@ impl Graph {
     /// tried again: with that, `* * … * ZZZ` against a long input is polynomial, not
     /// exponential, and the first match found is the same.
     fn walk(&self, node: usize, i: usize, search: &mut Search<'_>) -> Option<usize> {
-        search.steps += 1;
-        if search.steps > adverb_limits::MAX_MATCH_STEPS || search.failed.contains(&(node, i)) {
+        if search.steps_left == 0 || search.failed.contains(&(node, i)) {
             return None;
         }
+        search.steps_left -= 1;
         let found = self.walk_from(node, i, search);
         if found.is_none() {
             search.failed.insert((node, i));
@@ -159,13 +170,8 @@ impl Graph {
         if i == path.len() {
             return some(n.template);
         }
-        let word = path[i];
-        let marker = word == THAT || word == TOPIC;
-        // A wildcard takes words up to (not including) the next part's marker.
-        let part_end = path[i..]
-            .iter()
-            .position(|w| *w == THAT || *w == TOPIC)
-            .map_or(path.len(), |p| i + p);
+        let part_end = search.part_ends[i];
+        let marker = part_end == i;
         let wildcard = |child: u32, search: &mut Search<'_>| {
             let child = some(child)?;
             if marker {
@@ -197,13 +203,14 @@ impl Graph {
 struct Search<'a> {
     path: &'a [&'a str],
     ids: &'a [u32],
+    part_ends: &'a [usize],
     stars: Vec<(usize, usize)>,
     /// (node, input word) pairs known not to match.
     failed: HashSet<(usize, usize)>,
-    steps: usize,
+    steps_left: usize,
 }
 
-/// A match gave up after [`adverb_limits::MAX_MATCH_STEPS`] steps.
+/// A match gave up: its budget of steps ran out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TooManySteps;
 
@@ -224,7 +231,7 @@ mod tests {
         g.insert(&path("* <THAT> * <TOPIC> *"), 4);
         g.insert(&path("HELLO * FRIEND <THAT> * <TOPIC> *"), 5);
         let find = |s: &str| {
-            g.find(&s.split_whitespace().collect::<Vec<_>>())
+            g.find(&s.split_whitespace().collect::<Vec<_>>(), &mut 1_000_000)
                 .unwrap()
                 .map(|(t, _)| t)
         };
@@ -245,10 +252,13 @@ mod tests {
         g.insert(&path(&pattern), 1);
         let input = format!("{} <THAT> X <TOPIC> Y", vec!["W"; 60].join(" "));
         let words: Vec<&str> = input.split(' ').collect();
-        assert_eq!(g.find(&words), Ok(None));
+        assert_eq!(g.find(&words, &mut 1_000_000), Ok(None));
         let input = format!("{} ZZZ <THAT> X <TOPIC> Y", vec!["W"; 60].join(" "));
         let words: Vec<&str> = input.split(' ').collect();
-        assert_eq!(g.find(&words).unwrap().map(|(t, _)| t), Some(1));
+        assert_eq!(
+            g.find(&words, &mut 1_000_000).unwrap().map(|(t, _)| t),
+            Some(1)
+        );
     }
 
     #[test]
@@ -265,7 +275,7 @@ mod tests {
         let p: Vec<&str> = "I LIKE RED CARS <THAT> DO YOU LIKE CARS <TOPIC> MOTORS"
             .split(' ')
             .collect();
-        let (t, stars) = g.find(&p).unwrap().unwrap();
+        let (t, stars) = g.find(&p, &mut 1_000_000).unwrap().unwrap();
         assert_eq!(t, 2);
         // I0 LIKE1 RED2 CARS3 <THAT>4 DO5 YOU6 LIKE7 CARS8 <TOPIC>9 MOTORS10
         assert_eq!(stars.ranges, vec![(2, 4), (8, 9), (10, 11)]);

@@ -29,8 +29,9 @@ pub const MAX_COMPILED_BYTES: u64 = 256 << 20;
 /// How deep XML elements and BVH joints may nest.
 pub const MAX_NESTING: usize = 200;
 
-/// Steps one AIML match may take (each a graph node tried at an input position). With failed
-/// states remembered a match takes far fewer; this only bounds a pathological graph.
+/// Matching steps one input sentence may take, its `<srai>` matches included (each step a graph
+/// node tried at an input position). With failed states remembered a match takes far fewer;
+/// this only bounds a pathological graph and input (about 20 ms).
 pub const MAX_MATCH_STEPS: usize = 1_000_000;
 
 /// `<srai>` calls one input sentence may make, however they branch.

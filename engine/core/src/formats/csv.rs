@@ -118,6 +118,18 @@ fn parse_header(
                 "an empty cell",
             ));
         }
+        if cell.starts_with('#') {
+            // Written back first on its line, it would read as a comment.
+            return Err(FormatError::expected(
+                path,
+                line,
+                format!(
+                    "a channel name in header column {} (`#` starts a comment)",
+                    col + 1
+                ),
+                quote(cell),
+            ));
+        }
         if !seen.insert(*cell) {
             return Err(FormatError::expected(
                 path,
