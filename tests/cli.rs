@@ -573,3 +573,57 @@ fn espeak_writes_a_wav_with_a_duration() {
     let wav = speaker.say("Nice to meet you.").unwrap().unwrap();
     assert!(wav_duration(&wav).unwrap() > std::time::Duration::from_millis(300));
 }
+
+#[test]
+fn near_misses_get_a_did_you_mean() {
+    let run = |effect: &[&str]| {
+        let mut args = vec![
+            "apply",
+            "motions/wave-right-arm.csv",
+            "-o",
+            "/dev/null",
+            "--effect",
+        ];
+        args.extend(effect);
+        text(&adverb(&args).stderr)
+    };
+    let e = run(&["kb-intrp"]);
+    assert!(
+        e.contains("unknown effect `kb-intrp` (did you mean `kb-interp`? loaded effects:"),
+        "{e}"
+    );
+    let e = run(&["kb-interp", "tenson=0.3"]);
+    assert!(
+        e.contains("no such parameter (did you mean `tension`? it has"),
+        "{e}"
+    );
+    let e = run(&["multires", "boundary=reflct"]);
+    assert!(
+        e.contains("`reflct` is not one of") && e.contains("(did you mean `reflect`?)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_specs_effect_that_does_not_load_is_an_error() {
+    let o = adverb(&["--specs", "no/such/folder", "effects"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("effects not loaded:") && e.contains("no/such/folder"),
+        "{e}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("broken.toml"),
+        "id = \"broken\"\nname = 3\n",
+    )
+    .unwrap();
+    let o = adverb(&["--specs", dir.path().to_str().unwrap(), "effects"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("broken.toml:2"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -178,30 +178,30 @@ fn run(cli: Cli) -> Result<ExitCode> {
             output,
             to,
             skeleton,
-        } => commands::motion::apply(run, output, *to, skeleton.as_deref(), &effects()),
+        } => commands::motion::apply(run, output, *to, skeleton.as_deref(), &effects()?),
         Command::Plot {
             run,
             channels,
             output,
-        } => commands::motion::plot(run, channels.as_deref(), output, &effects()),
+        } => commands::motion::plot(run, channels.as_deref(), output, &effects()?),
         Command::Figure {
             run,
             frames,
             output,
-        } => commands::motion::figure(run, frames.as_deref(), output, &effects()),
+        } => commands::motion::figure(run, frames.as_deref(), output, &effects()?),
         Command::Play {
             run,
             port,
             speed,
             rate_hz,
-        } => commands::motion::play(run, port, *speed, *rate_hz, &effects()),
+        } => commands::motion::play(run, port, *speed, *rate_hz, &effects()?),
         Command::Effects => {
-            commands::effects::list(&effects());
+            commands::effects::list(&effects()?);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Golden { dir } => commands::effects::golden(dir, &effects()),
-        Command::Chat(args) => commands::chat::chat(args, &effects()),
-        Command::Explain(args) => done(commands::explain::explain(args, &effects())),
+        Command::Golden { dir } => commands::effects::golden(dir, &effects()?),
+        Command::Chat(args) => commands::chat::chat(args, &effects()?),
+        Command::Explain(args) => done(commands::explain::explain(args, &effects()?)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),
         Command::Aiml { command } => done(commands::aiml::aiml(command)),
         #[cfg(feature = "vision")]

@@ -16,7 +16,7 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::config::{self, ConfigError, ConfigErrorKind};
+use crate::config::{self, ConfigError, ConfigErrorKind, DidYouMean};
 use crate::effects::Effects;
 use crate::host::{PluginError, PluginErrorKind};
 use crate::posture::Posture;
@@ -252,15 +252,13 @@ fn build_stage<'a>(
     line: Option<usize>,
 ) -> Result<Stage, ConfigError> {
     let spec = effects.spec(id).ok_or_else(|| {
-        let known = effects.ids();
-        ConfigError::new(
-            path,
-            line,
-            ConfigErrorKind::UnknownEffect {
-                id: id.into(),
-                known,
-            },
-        )
+        let loaded = effects.plugins().iter().map(|p| p.spec().id.as_str());
+        let kind = ConfigErrorKind::UnknownEffect {
+            id: id.into(),
+            suggestion: DidYouMean::among(id, loaded),
+            known: effects.ids(),
+        };
+        ConfigError::new(path, line, kind)
     })?;
     let mut values = Vec::new();
     let mut lines = Vec::new();

@@ -39,10 +39,12 @@ pub enum ConfigErrorKind {
         message: String,
     },
     /// A chain names an effect that is not loaded.
-    #[error("unknown effect `{id}` (loaded effects: {known})")]
+    #[error("unknown effect `{id}` ({suggestion}loaded effects: {known})")]
     UnknownEffect {
         /// The effect id named.
         id: String,
+        /// A loaded id close to it.
+        suggestion: DidYouMean,
         /// The ids that are loaded, comma-separated.
         known: String,
     },
@@ -102,8 +104,10 @@ pub struct ParamError {
 #[non_exhaustive]
 pub enum ParamErrorKind {
     /// The effect has no parameter of that name.
-    #[error("no such parameter ({known})")]
+    #[error("no such parameter ({suggestion}{known})")]
     Unknown {
+        /// A parameter close to the name given.
+        suggestion: DidYouMean,
         /// The parameters it has.
         known: String,
     },
@@ -124,10 +128,12 @@ pub enum ParamErrorKind {
         range: String,
     },
     /// An enum value that is not one of its choices.
-    #[error("`{value}` is not one of {choices}")]
+    #[error("`{value}` is not one of {choices}{}", suggestion.0.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
     NotAChoice {
         /// The value given.
         value: String,
+        /// A choice close to it.
+        suggestion: DidYouMean,
         /// The allowed values.
         choices: String,
     },
@@ -145,6 +151,50 @@ pub enum ParamErrorKind {
         /// The allowed lengths and item range.
         range: String,
     },
+}
+
+/// The known name closest to a mistyped one, if one is close enough to be what was meant;
+/// shown as `did you mean \`x\`? ` (empty when there is none).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct DidYouMean(pub Option<String>);
+
+impl DidYouMean {
+    /// The candidate nearest `word` by edit distance, when that is at most a third of its
+    /// length (at least 1): `kb-intrp` → `kb-interp`, `sadly` → nothing.
+    pub fn among<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> DidYouMean {
+        let limit = (word.chars().count() / 3).max(1);
+        let best = candidates
+            .into_iter()
+            .map(|c| (edit_distance(word, c), c))
+            .filter(|(d, _)| *d <= limit)
+            .min_by_key(|(d, _)| *d);
+        DidYouMean(best.map(|(_, c)| c.to_string()))
+    }
+}
+
+impl std::fmt::Display for DidYouMean {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.0 {
+            Some(s) => write!(f, "did you mean `{s}`? "),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Levenshtein distance, by characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitute = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitute.min(row[j] + 1).min(row[j + 1] + 1);
+        }
+    }
+    row[b.len()]
 }
 
 /// Reads a file, naming it in the error.
@@ -222,6 +272,22 @@ mod tests {
     #[allow(dead_code)]
     struct T {
         a: i32,
+    }
+
+    #[test]
+    fn near_names_are_suggested() {
+        let ids = ["kb-interp", "resample", "multires", "posture"];
+        assert_eq!(
+            DidYouMean::among("kb-intrp", ids).0.as_deref(),
+            Some("kb-interp")
+        );
+        assert_eq!(
+            DidYouMean::among("Posture", ids).0.as_deref(),
+            Some("posture")
+        );
+        assert_eq!(DidYouMean::among("sadly", ids).0, None);
+        assert_eq!(DidYouMean::among("x", ids).0, None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::config::{self, ConfigError, ParamError, ParamErrorKind};
+use crate::config::{self, ConfigError, DidYouMean, ParamError, ParamErrorKind};
 use crate::{Params, Value};
 
 /// The WIT contract versions this engine loads.
@@ -496,6 +496,7 @@ impl EffectSpec {
             self.error(
                 id,
                 ParamErrorKind::Unknown {
+                    suggestion: DidYouMean::among(id, self.params.iter().map(|p| p.id.as_str())),
                     known: self.param_list(),
                 },
             )
@@ -714,6 +715,7 @@ fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
         (ParamKind::Enum { values }, Value::Text(x)) if values.contains(x) => Ok(()),
         (ParamKind::Enum { values }, Value::Text(x)) => Err(ParamErrorKind::NotAChoice {
             value: x.clone(),
+            suggestion: DidYouMean::among(x, values.iter().map(String::as_str)),
             choices: values.join(", "),
         }),
         (

@@ -35,8 +35,10 @@ pub struct EffectOptions {
 }
 
 impl EffectOptions {
-    /// Loads the bundled effects and any `--specs`; a plugin that fails to load is a warning.
-    pub fn load(&self) -> Effects {
+    /// Loads the bundled effects and any `--specs`. An effect that does not load (a missing
+    /// `--specs` path, a broken spec or plugin) is an error before anything runs: it was asked
+    /// for. A compile cache that cannot be used is only a warning.
+    pub fn load(&self) -> Result<Effects> {
         let cache_dir = if self.no_cache {
             None
         } else {
@@ -53,11 +55,15 @@ impl EffectOptions {
         options.host.sandbox.memory_bytes = (self.memory_mib as usize) << 20;
         let started = Instant::now();
         let (effects, errors) = Effects::load(&options);
+        let mut failed = Vec::new();
         for e in errors {
             match e {
                 LoadError::Cache(e) => eprintln!("warning: {e}"),
-                e => eprintln!("warning: effect not loaded: {e}"),
+                e => failed.push(e.to_string()),
             }
+        }
+        if !failed.is_empty() {
+            bail!("effects not loaded:\n  {}", failed.join("\n  "));
         }
         let compiled = effects.plugins().iter().filter(|p| !p.was_cached()).count();
         if compiled > 0 && options.host.cache_dir.is_some() {
@@ -66,7 +72,7 @@ impl EffectOptions {
                 started.elapsed().as_secs_f64()
             );
         }
-        effects
+        Ok(effects)
     }
 }
 
