@@ -6,7 +6,7 @@
 //! motion's sample count) and runs under a memory cap. A plugin's store and instance are kept
 //! for its next call only after a fully successful call; after a trap, fuel or memory
 //! exhaustion, an error or a malformed result they are dropped, so nothing survives a failure.
-//! Whatever a plugin returns is checked (shape, rate, finiteness) before the engine uses it.
+//! Whatever a plugin returns is checked (shape, rate, speed bytes, finiteness) before use.
 
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
