@@ -203,7 +203,7 @@ fn abandon(
     message: String,
 ) -> (Vec<Node>, Option<AimlWarning>) {
     if let Some(i) = stack.iter().position(|e| e.name == "category") {
-        stack.truncate(i.max(1));
+        stack.truncate(i);
     }
     while stack.len() > 1 {
         let e = stack.pop().expect("checked");

@@ -267,22 +267,18 @@ impl Bot {
     /// One `<srai>` (or `<sr>`): the reply to `q` one level deeper, while the sentence's
     /// budget of calls lasts (branching srais are exponential without it).
     fn srai(&mut self, s: &mut Session, q: &str, depth: usize) -> String {
-        match self.srai_left {
-            0 => String::new(),
-            1 => {
-                self.srai_left = 0;
-                self.warnings.push(format!(
-                    "{:?} reached {} <srai> calls: later ones are empty",
-                    s.inputs.back().map_or("", String::as_str),
-                    adverb_limits::MAX_SRAI_CALLS
-                ));
-                self.reply(s, q, depth + 1)
-            }
-            _ => {
-                self.srai_left -= 1;
-                self.reply(s, q, depth + 1)
-            }
+        if self.srai_left == 0 {
+            return String::new();
         }
+        self.srai_left -= 1;
+        if self.srai_left == 0 {
+            self.warnings.push(format!(
+                "{:?} reached {} <srai> calls: later ones are empty",
+                s.inputs.back().map_or("", String::as_str),
+                adverb_limits::MAX_SRAI_CALLS
+            ));
+        }
+        self.reply(s, q, depth + 1)
     }
 
     /// A template's text, at most [`adverb_limits::MAX_REPLY_BYTES`] (a `<set>` that doubles
