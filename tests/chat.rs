@@ -122,10 +122,10 @@ fn a_scripted_session_greets_gets_angry_slouches_and_is_remembered() {
     let robot = RobotProfile::khr1();
     let knee = robot.joint("left_knee").unwrap().slot;
     let home = robot.home_positions();
-    let slouch = rows[rows.len() - 2][2 + knee];
+    let slouch = rows[rows.len() - 2][3 + knee];
     let want = f64::from(home[knee]) + 0.8 * (133.0 - f64::from(home[knee]));
     assert!((slouch - want).abs() <= 1.0, "knee {slouch}, want {want}");
-    let last: Vec<u8> = rows.last().unwrap()[2..].iter().map(|&v| v as u8).collect();
+    let last: Vec<u8> = rows.last().unwrap()[3..].iter().map(|&v| v as u8).collect();
     assert_eq!(last, home, "the robot went home at the end");
     // Each turn's motion and a figure of the last one were recorded.
     assert!(record.join("turn-001-greet.csv").exists());
@@ -229,7 +229,7 @@ fn a_trapping_plugin_and_a_vanishing_line_never_end_the_session() {
     let out = text(&o.stdout);
     assert!(o.status.success(), "{out}\n{}", text(&o.stderr));
     assert!(
-        out.contains("note: plugin `hostile`: trapped"),
+        out.contains("note: plugin `hostile`: panicked: hostile plugin traps on purpose"),
         "the failing stage is named:\n{out}"
     );
     assert!(out.contains("stage skipped"));

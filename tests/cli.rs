@@ -85,7 +85,8 @@ fn a_failing_stage_is_a_warning_with_the_plugin_name_and_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     assert!(
-        text(&o.stderr).contains("warning: plugin `hostile`: trapped"),
+        text(&o.stderr)
+            .contains("warning: plugin `hostile`: panicked: hostile plugin traps on purpose"),
         "{}",
         text(&o.stderr)
     );
@@ -262,19 +263,24 @@ fn play_to_a_separate_sim_process_logs_the_expected_clamped_frames() {
     assert!(sim.wait().unwrap().success());
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
-        text(&o.stdout).starts_with("3 frames, mean period "),
+        text(&o.stdout).starts_with("3 frames in "),
         "{}",
         text(&o.stdout)
     );
 
-    // By hand: out = in + 0.5 * offset → neck 95, 105, 155; knee 25 everywhere. The chain's
-    // clamp (neck 30..150) gives neck 95, 105, 150. At 10 Hz and 360 deg/s a joint may move 36
-    // degrees a frame, from home (neck 90, knee 115): the knee goes 79, 43, 25, and the neck's
-    // last step (105 → 150) is held to 141. Every other slot holds home.
+    // By hand: out = in + 0.5 * offset → neck 95, 105, 155; knee 25 everywhere (inside the
+    // servos' 0..180). Every pose is sent whole; at 360 °/s the knee's first move from home
+    // (115 → 25) needs 0.25 s and the neck's last (105 → 155) 0.139 s, longer than a 10 Hz
+    // frame, so those two frames are stretched. Every other slot holds home.
+    assert!(
+        text(&o.stderr).contains("2 frames slowed to the 360 °/s velocity limit"),
+        "{}",
+        text(&o.stderr)
+    );
     let home = [
         5, 0, 90, 0, 0, 90, 175, 180, 90, 0, 0, 0, 88, 115, 115, 90, 92, 0, 92, 65, 65, 90, 88, 0,
     ];
-    let expected: Vec<String> = [(95, 79), (105, 43), (141, 25)]
+    let expected: Vec<String> = [(95, 25), (105, 25), (155, 25)]
         .iter()
         .map(|&(neck, knee)| {
             let mut s = home;
@@ -285,12 +291,22 @@ fn play_to_a_separate_sim_process_logs_the_expected_clamped_frames() {
         })
         .collect();
     let text_log = std::fs::read_to_string(&log).unwrap();
-    let rows: Vec<&str> = text_log
+    // time_s,speed,reached_s,p0..: the speed and the pose.
+    let rows: Vec<String> = text_log
         .lines()
         .skip(1)
-        .map(|l| l.split_once(',').unwrap().1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            format!("{},{}", f[1], f[3..].join(","))
+        })
         .collect();
     assert_eq!(rows, expected);
+    let times: Vec<f64> = text_log
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(times[1] - times[0] >= 0.25 - 0.005, "{times:?}");
 }
 
 #[test]

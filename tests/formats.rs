@@ -78,25 +78,27 @@ fn h2h_converts_to_csv_and_back() {
         h2h_row(2, &b),
         h2h_row(7, &a)
     );
-    let motion = h2h::parse(&text, Path::new("m.csv"), &robot).unwrap();
+    let (motion, warning) = h2h::parse(&text, Path::new("m.csv"), &robot).unwrap();
     assert_eq!(motion.channels.len(), 17);
+    // Home 175 + 20 is past the servo's 180: clamped as the board clamps it, and said.
     assert_eq!(
         motion.channel("right_shoulder_rotation").unwrap().samples,
-        vec![175.0, 195.0, 175.0]
+        vec![175.0, 180.0, 175.0]
     );
+    assert!(warning.unwrap().contains("line 3 slot 6 (195)"));
     assert_eq!(
         motion.channel("neck").unwrap().samples,
         vec![90.0, 90.0, 90.0]
     );
     let back = via_csv(&motion);
     assert_eq!(back, motion);
-    let again = h2h::parse(
+    let (again, _) = h2h::parse(
         &h2h::write(&back, &robot, Path::new("o.csv")).unwrap(),
         Path::new("o.csv"),
         &robot,
     )
     .unwrap();
-    assert_eq!(again, motion);
+    assert_eq!(again, motion, "speed bytes and keyframe timing come back");
 }
 
 #[test]
@@ -105,16 +107,18 @@ fn scr_converts_to_csv_and_back_to_the_same_script() {
     let home: Vec<String> = robot.home.iter().map(|h| h.to_string()).collect();
     let mut raised = home.clone();
     raised[7] = "90".into();
-    raised[8] = "185".into(); // out of range values are kept as written
+    raised[8] = "185".into(); // the board clamps it to 180, and so does the reader
     let script = format!(
         "# 2 positions, written by adverb\nmotion 0 set pos 0 speed 4 ch {}\nmotion 0 set pos 1 speed 1 ch {}\n",
         home.join(" "),
         raised.join(" ")
     );
-    let motion = scr::parse(&script, Path::new("m.scr"), &robot).unwrap();
+    let (motion, warning) = scr::parse(&script, Path::new("m.scr"), &robot).unwrap();
+    assert!(warning.unwrap().contains("line 3 slot 8 (185)"));
     let back = via_csv(&motion);
     assert_eq!(back, motion);
-    let written = scr::write(&back, &robot, 0, Path::new("o.scr")).unwrap();
+    let upload = scr::ScrForm::Upload { motion_no: 0 };
+    let written = scr::write(&back, &robot, upload, Path::new("o.scr")).unwrap();
     // The same script, except that unused slots are written as 225 (as the toolkit writes them).
     let expected = script
         .lines()
@@ -126,11 +130,14 @@ fn scr_converts_to_csv_and_back_to_the_same_script() {
             for slot in [3, 4, 9, 10, 11, 17, 23] {
                 words[8 + slot] = "225".into();
             }
+            if words[8 + 8] == "185" {
+                words[8 + 8] = "180".into();
+            }
             words.join(" ")
         })
         .collect::<Vec<_>>()
         .join("\n")
-        + "\n";
+        + "\nmotion 0 set count 2\n";
     assert_eq!(written, expected);
 }
 
@@ -193,8 +200,8 @@ fn readers_never_panic_on_corrupt_input() {
             let result = match format {
                 Format::Bvh => bvh::parse(&mutated, path).map(|(_, m)| m),
                 Format::Csv => csv::parse(&mutated, path),
-                Format::Scr => scr::parse(&mutated, path, &robot),
-                Format::H2h => h2h::parse(&mutated, path, &robot),
+                Format::Scr => scr::parse(&mutated, path, &robot).map(|(m, _)| m),
+                Format::H2h => h2h::parse(&mutated, path, &robot).map(|(m, _)| m),
             };
             match result {
                 Ok(_) => ok += 1,

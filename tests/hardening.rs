@@ -220,6 +220,12 @@ fn plugin_results_and_messages_are_checked() {
         e.contains("speed byte 200 at frame 0 (the RCB-1 takes 0..=7)"),
         "{e}"
     );
+    let run = hostile_run("bad-durations", crate::support::small_motion());
+    let e = run.failures[0].to_string();
+    assert!(
+        e.contains("frame 0 lasts -1 s (outside 0.0001..=100 s)"),
+        "{e}"
+    );
     let run = hostile_run("shout", crate::support::small_motion());
     let e = run.failures[0].to_string();
     assert!(e.len() < 1200, "{} bytes", e.len());

@@ -126,3 +126,39 @@ fn the_compile_cache_serves_a_warm_start_and_survives_corruption() {
     );
     assert!(fs::read(&files[0]).unwrap().len() > 1000, "and rewritten");
 }
+
+/// A plugin built against contract 0.1.0 (motions without durations, no imports: the kb-interp
+/// of commit f7142ad, kept as `tests/fixtures/v0.1-plugin/`) still loads and runs. Its output
+/// is the 0.2 kb-interp's, and the host gives each output frame the duration of the input
+/// frame at the same relative place, so a slow keyframe stays slow.
+#[test]
+fn a_v0_1_plugin_still_loads_and_keeps_the_timing() {
+    use adverb_core::{Channel, Motion, Value};
+    let host = PluginHost::new(HostOptions::default());
+    let dir = repo().join("tests/fixtures/v0.1-plugin");
+    let spec = EffectSpec::load(&dir.join("kb-interp.toml")).unwrap();
+    assert_eq!(spec.api, "0.1.0");
+    let wasm = fs::read(dir.join("kb_interp.wasm")).unwrap();
+    let old = host.load(spec.clone(), &wasm).unwrap();
+    let params = spec.resolve([("steps", Value::Int(1))]).unwrap();
+    let mut motion = Motion::new(4.0, vec![Channel::new("neck", vec![90.0, 120.0, 60.0])]);
+    motion.speed = Some(vec![4, 6, 3]);
+    motion.durations = Some(vec![0.2, 0.6, 0.3]);
+    let mut out = motion.clone();
+    host.apply(&old, &params, &mut out).unwrap();
+    assert_eq!(out.frames(), 5);
+    // Output frame j of 5 takes input frame round(j / 4 * 2): 0, 1 (0.5 rounds up), 1, 2, 2.
+    assert_eq!(out.durations, Some(vec![0.2, 0.6, 0.6, 0.3, 0.3]));
+
+    let effects = crate::support::effects_with_fixtures();
+    let new = effects.get("kb-interp").unwrap();
+    let mut current = motion.clone();
+    effects.host().apply(new, &params, &mut current).unwrap();
+    assert_eq!(
+        current.channels, out.channels,
+        "the same effect in both contracts"
+    );
+    // The 0.2 plugin knows where its keyframes are: the in-between on the way to the slow
+    // keyframe lasts as long as it does.
+    assert_eq!(current.durations, Some(vec![0.2, 0.6, 0.6, 0.3, 0.3]));
+}

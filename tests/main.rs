@@ -7,6 +7,7 @@
 //! | `formats` | H2H, .scr and BVH (the real files in ../shared/data/bvh) convert without loss |
 //! | `generic` | every effect: defaults in range, deterministic, the promised shape |
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
+//! | `kondo` | Kondo's real walks: imported, written back, every row reached on the simulator in its time |
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
@@ -27,6 +28,7 @@ mod fuzz_replay;
 mod generic;
 mod golden_cases;
 mod hardening;
+mod kondo;
 mod loading;
 mod robot;
 mod sandbox;

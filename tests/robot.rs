@@ -30,19 +30,39 @@ fn driver(sim: &Simulator) -> Driver {
 
 /// The simulator's frame log: (speed, 24 slots) per row.
 fn read_log(path: &std::path::Path) -> Vec<(u8, Vec<u8>)> {
+    read_timed_log(path)
+        .into_iter()
+        .map(|r| (r.speed, r.slots))
+        .collect()
+}
+
+/// One row of the simulator's frame log.
+pub struct LogRow {
+    /// When the frame arrived, and when the timing model has the servos reach it, seconds.
+    pub time_s: f64,
+    pub reached_s: f64,
+    pub speed: u8,
+    pub slots: Vec<u8>,
+}
+
+pub fn read_timed_log(path: &std::path::Path) -> Vec<LogRow> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap();
-    assert!(header.starts_with("time_s,speed,p0,p1"), "{header}");
+    assert!(
+        header.starts_with("time_s,speed,reached_s,p0,p1"),
+        "{header}"
+    );
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 26, "{l}");
-            let _: f64 = f[0].parse().unwrap();
-            (
-                f[1].parse().unwrap(),
-                f[2..].iter().map(|v| v.parse().unwrap()).collect(),
-            )
+            assert_eq!(f.len(), 27, "{l}");
+            LogRow {
+                time_s: f[0].parse().unwrap(),
+                speed: f[1].parse().unwrap(),
+                reached_s: f[2].parse().unwrap(),
+                slots: f[3..].iter().map(|v| v.parse().unwrap()).collect(),
+            }
         })
         .collect()
 }
@@ -59,6 +79,11 @@ fn driver_reads_and_writes_every_kind_of_board_state() {
     pose[5] = 60;
     pose[20] = 100;
     d.set_positions(&pose, 2).unwrap();
+    // The servos travel at the speed byte's pace: 35° (slot 20) at 0.0032 s/° is 112 ms by the
+    // timing model. Read at once, the pose is on the way; read after it, it is there.
+    let on_the_way = d.positions().unwrap();
+    assert!(on_the_way[20] < 100 && on_the_way[5] > 60, "{on_the_way:?}");
+    std::thread::sleep(Duration::from_millis(150));
     assert_eq!(d.positions().unwrap(), pose);
 
     let trims: Vec<i8> = (0..24).map(|i| i as i8 - 12).collect();
@@ -73,6 +98,8 @@ fn driver_reads_and_writes_every_kind_of_board_state() {
     assert_eq!(d.home().unwrap(), pose);
     d.set_positions(&khr1_home(), 0).unwrap();
     d.go_home(0).unwrap();
+    // 35° at speed 0 (2.8 ms/°) by the timing model: there within 98 ms.
+    std::thread::sleep(Duration::from_millis(150));
     assert_eq!(d.positions().unwrap(), pose);
     // trims (2 boards) + home (2 boards) were EEPROM writes; positions and switches are not.
     assert_eq!(
@@ -183,7 +210,7 @@ fn test_motion() -> Motion {
     Motion::new(
         50.0,
         vec![
-            // neck: limits 30..150 (khr1.toml).
+            // neck: limits 0..180 (khr1.toml).
             Channel::new("neck", vec![90.0, 95.0, 200.0, 150.0, 140.0, 20.0]),
             // left knee: 0..180; home 115.
             Channel::new("left_knee", vec![115.0, 116.4, 118.6, 120.0, 125.0, -4.0]),
@@ -191,11 +218,12 @@ fn test_motion() -> Motion {
     )
 }
 
-/// The frames `test_motion` must arrive as, derived by hand: at 50 Hz and 360 deg/s a joint
-/// may move 7 degrees a frame; values round to whole degrees; all other slots hold home.
+/// The frames `test_motion` must arrive as, derived by hand: clamped to 0..180, rounded to whole
+/// degrees, every pose sent whole (the velocity limit stretches time instead); all other slots
+/// hold home.
 fn expected_frames() -> Vec<Vec<u8>> {
-    let neck = [90, 95, 102, 109, 116, 109];
-    let knee = [115, 116, 119, 120, 125, 118];
+    let neck = [90, 95, 180, 150, 140, 20];
+    let knee = [115, 116, 119, 120, 125, 0];
     (0..6)
         .map(|i| {
             let mut s = khr1_home();
@@ -225,12 +253,34 @@ fn played_frames_arrive_clamped_and_velocity_limited() {
     assert_eq!(report.frames, 6);
     assert!(!report.interrupted);
     sim.stop().unwrap();
-    let logged = read_log(&log);
+    let logged = read_timed_log(&log);
     assert_eq!(
-        logged.iter().map(|(_, s)| s.clone()).collect::<Vec<_>>(),
+        logged.iter().map(|r| r.slots.clone()).collect::<Vec<_>>(),
         expected_frames()
     );
-    assert!(logged.iter().all(|(speed, _)| *speed == 1));
+    assert!(logged.iter().all(|r| r.speed == 1));
+    // By hand at 360 °/s, over the 20 ms of a 50 Hz frame: neck 95 -> 180 needs 85/360 s,
+    // 180 -> 150 30/360 s, 150 -> 140 10/360 s, knee 125 -> 0 125/360 s; the frame after each
+    // is sent no earlier.
+    for (frame, seconds) in [
+        (2, 85.0 / 360.0),
+        (3, 30.0 / 360.0),
+        (4, 10.0 / 360.0),
+        (5, 125.0 / 360.0),
+    ] {
+        assert!(
+            (frames.durations[frame] - seconds).abs() < 1e-9,
+            "{:?}",
+            frames.durations
+        );
+    }
+    let gap = logged[3].time_s - logged[2].time_s;
+    assert!(
+        gap >= 85.0 / 360.0 - 0.002,
+        "frame 3 came {gap} s after frame 2"
+    );
+    assert_eq!(frames.stretched, 4);
+    assert_eq!(frames.clamped.total(), 2);
 }
 
 /// What a faulty run gave: the player's result, the frames the simulator logged (consecutive

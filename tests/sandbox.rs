@@ -39,11 +39,24 @@ fn failure_of(mode: &str) -> PluginErrorKind {
 }
 
 #[test]
-fn a_trap_is_reported() {
-    let kind = failure_of("trap");
-    assert!(
-        matches!(kind, PluginErrorKind::Trap(ref m) if m.contains("unreachable")),
-        "{kind:?}"
+fn a_panic_is_reported_with_its_message() {
+    assert_eq!(
+        failure_of("trap"),
+        PluginErrorKind::Panicked(
+            "panicked: hostile plugin traps on purpose \
+             (at tests/fixtures/plugins/hostile/src/lib.rs:10:19)"
+                .into()
+        )
+    );
+}
+
+/// A wasm32 plugin cannot ask for 3 GiB at all (Rust refuses with "capacity overflow" before
+/// any memory grows): it is the memory cap all the same, not a bare trap.
+#[test]
+fn a_3_gib_allocation_is_the_memory_cap() {
+    assert_eq!(
+        failure_of("alloc-3gib"),
+        PluginErrorKind::MemoryCap { limit_mib: 64 }
     );
 }
 
@@ -124,11 +137,13 @@ fn limits_are_enforced_after_the_chain() {
     let effects = effects_with_fixtures();
     let robot = adverb_core::robot::RobotProfile::khr1();
     let mut input = small_motion();
-    input.channels[1].samples[2] = 200.0; // the neck's limit is 150
+    input.channels[1].samples[2] = 200.0; // the neck's servo stops at 180
     let run = Chain {
         stages: vec![hostile("ok")],
     }
     .run(effects, input, Some(&robot));
-    assert_eq!(run.motion.channels[1].samples[2], 150.0);
-    assert_eq!(run.clamped.clamped, vec![("neck".to_string(), 1)]);
+    assert_eq!(run.motion.channels[1].samples[2], 180.0);
+    let clamped = &run.clamped.clamped[0];
+    assert_eq!((clamped.channel.as_str(), clamped.samples), ("neck", 1));
+    assert_eq!(clamped.worst_deg, 20.0);
 }

@@ -55,6 +55,7 @@ pub fn small_motion() -> Motion {
             Channel::new("neck", vec![90.0, 85.0, 80.0, 85.0, 90.0]),
         ],
         speed: Some(vec![4, 3, 2, 3, 4]),
+        durations: None,
     }
 }
 

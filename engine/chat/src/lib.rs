@@ -119,6 +119,10 @@ pub fn describe(event: &Event) -> Option<String> {
             "serial line lost ({why}); continuing without motion until the port is back"
         )),
         Event::Reconnected(port) => Some(format!("the robot is back on {port}")),
+        Event::Started {
+            adjustments: Some(what),
+            ..
+        } => Some(format!("motion played with limits: {what}")),
         Event::Started { .. } | Event::Finished { .. } => None,
     }
 }
@@ -358,6 +362,9 @@ impl<'e> Chat<'e> {
             turn.notes.push(format!("{f}; stage skipped"));
         }
         if let Some(dir) = &self.record {
+            if run.clamped.total() > 0 {
+                turn.notes.push(format!("{name}: {}", run.clamped));
+            }
             let path = dir.join(format!("turn-{:03}-{name}.csv", self.turns));
             if let Err(e) = std::fs::write(&path, adverb_core::formats::csv::write(&run.motion)) {
                 turn.notes.push(format!("{}: {e}", path.display()));

@@ -56,6 +56,10 @@ enum Command {
         /// The BVH file whose hierarchy a .bvh output gets, when the input is not BVH.
         #[arg(long, value_name = "BVH")]
         skeleton: Option<PathBuf>,
+        /// Write a .scr output in the upload form for board motion N (0..39) instead of the
+        /// streaming form (`pos set …` + `wait`).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(0..40))]
+        scr_upload: Option<u8>,
     },
     /// List the loaded effects with their parameters.
     Effects,
@@ -178,7 +182,15 @@ fn run(cli: Cli) -> Result<ExitCode> {
             output,
             to,
             skeleton,
-        } => commands::motion::apply(run, output, *to, skeleton.as_deref(), &effects()?),
+            scr_upload,
+        } => commands::motion::apply(
+            run,
+            output,
+            *to,
+            skeleton.as_deref(),
+            *scr_upload,
+            &effects()?,
+        ),
         Command::Plot {
             run,
             channels,

@@ -1,8 +1,9 @@
 //! The WebAssembly plugin host: compiles effect components once (with an on-disk cache of
 //! precompiled artifacts), checks each plugin against its spec, and runs it in a sandbox.
 //!
-//! Sandbox: the linker defines no imports at all, so a plugin that wants files, a clock, the
-//! network or the environment fails to load; every call gets a fuel budget (scaled with the
+//! Sandbox: the linker defines one import, `host.panicked` (a plugin's panic message, kept for
+//! the error), so a plugin that wants files, a clock, the network or the environment fails to
+//! load; every call gets a fuel budget (scaled with the
 //! motion's sample count) and runs under a memory cap. A plugin's store and instance are kept
 //! for its next call only after a fully successful call; after a trap, fuel or memory
 //! exhaustion, an error or a malformed result they are dropped, so nothing survives a failure.
@@ -20,10 +21,20 @@ use wasmtime::{Config, Engine, InstanceAllocationStrategy, PoolingAllocationConf
 use crate::spec::{EffectSpec, SUPPORTED_APIS};
 use crate::{Channel, Motion, Params, Value};
 
-/// The bindings of contract v0.1.0, the one version this host loads. A new contract version gets
-/// a module of its own beside this one (the WIT files are frozen), and the host converts its
-/// types to these.
+/// The bindings of contract v0.2.0, the SDK's. The WIT files are frozen: a new contract version
+/// gets a module of its own, and the host converts its types to the engine's.
 mod wit {
+    wasmtime::component::bindgen!({
+        path: "../../plugins/wit/v0.2.0",
+        world: "effect",
+    });
+    pub use self::adverb::effect::types::*;
+}
+
+/// The bindings of contract v0.1.0: motions without durations, no imports. A v0.1 plugin that
+/// keeps the frame count keeps the durations; one that changes it gives each output frame the
+/// duration of the input frame at the same relative place ([`v0_1_durations`]).
+mod wit_v0_1 {
     wasmtime::component::bindgen!({
         path: "../../plugins/wit/v0.1.0",
         world: "effect",
@@ -110,11 +121,11 @@ pub enum PluginErrorKind {
         message: String,
     },
     /// Not a valid component (or SDK-built core module), or it does not implement the world.
-    #[error("not a valid adverb:effect@0.1.0 plugin: {0}")]
+    #[error("not a valid adverb:effect plugin (0.2.0 or 0.1.0): {0}")]
     Invalid(String),
-    /// The plugin imports something; plugins may import nothing.
+    /// The plugin imports something the host does not offer.
     #[error(
-        "it imports something, and plugins may import nothing (build it for wasm32-unknown-unknown with adverb-plugin): {0}"
+        "it imports something the host does not offer (plugins get no files, clock or network; build it for wasm32-unknown-unknown with adverb-plugin): {0}"
     )]
     Imports(String),
     /// Built against a WIT version this engine does not load.
@@ -135,9 +146,12 @@ pub enum PluginErrorKind {
         /// What differs.
         differences: Vec<String>,
     },
-    /// The plugin trapped (a panic, an out-of-bounds access, `unreachable`...).
+    /// The plugin trapped (an out-of-bounds access, `unreachable`...).
     #[error("trapped: {0}")]
     Trap(String),
+    /// The plugin panicked; the message is its own, shortened and without control characters.
+    #[error("{0}")]
+    Panicked(String),
     /// The call used up its fuel budget (an endless or far too slow loop).
     #[error("ran out of its fuel budget of {budget} (an endless or far too slow loop?)")]
     OutOfFuel {
@@ -197,10 +211,87 @@ impl HostOptions {
     }
 }
 
+/// A checked component, ready to instantiate, in the contract version it implements.
+enum Pre {
+    V0_2(wit::EffectPre<CallState>),
+    V0_1(wit_v0_1::EffectPre<CallState>),
+}
+
+/// A live instance of a [`Pre`].
+enum Instance {
+    V0_2(wit::Effect),
+    V0_1(wit_v0_1::Effect),
+}
+
+impl Pre {
+    /// The contract a component implements: the exports' types tell (0.2's motion has
+    /// `durations`), newest first.
+    fn new(pre: wasmtime::component::InstancePre<CallState>) -> wasmtime::Result<Pre> {
+        match wit::EffectPre::new(pre.clone()) {
+            Ok(v0_2) => Ok(Pre::V0_2(v0_2)),
+            Err(newest) => wit_v0_1::EffectPre::new(pre)
+                .map(Pre::V0_1)
+                .map_err(|_| newest),
+        }
+    }
+
+    fn instantiate(&self, store: &mut Store<CallState>) -> wasmtime::Result<Instance> {
+        Ok(match self {
+            Pre::V0_2(pre) => Instance::V0_2(pre.instantiate(store)?),
+            Pre::V0_1(pre) => Instance::V0_1(pre.instantiate(store)?),
+        })
+    }
+}
+
+impl Instance {
+    /// `(version, api_version, spec)`.
+    fn describe(&self, store: &mut Store<CallState>) -> wasmtime::Result<(String, String, String)> {
+        Ok(match self {
+            Instance::V0_2(e) => {
+                let d = e.call_describe(store)?;
+                (d.version, d.api_version, d.spec)
+            }
+            Instance::V0_1(e) => {
+                let d = e.call_describe(store)?;
+                (d.version, d.api_version, d.spec)
+            }
+        })
+    }
+
+    /// Calls `apply`. `motion` is moved across and given back unchanged; the outer error is a
+    /// trap, the inner one the plugin's own message.
+    fn apply(
+        &self,
+        store: &mut Store<CallState>,
+        params: &Params,
+        motion: &mut Motion,
+    ) -> wasmtime::Result<Result<Motion, String>> {
+        let input = std::mem::replace(motion, Motion::new(0.0, Vec::new()));
+        match self {
+            Instance::V0_2(e) => {
+                let input = into_wit_motion(input);
+                let result = e.call_apply(store, &to_wit_params(params), &input);
+                *motion = from_wit_motion(input);
+                Ok(result?.map(from_wit_motion))
+            }
+            Instance::V0_1(e) => {
+                let (input, durations) = into_v0_1_motion(input);
+                let result = e.call_apply(store, &to_v0_1_params(params), &input);
+                *motion = from_v0_1_motion(input, durations.clone());
+                Ok(result?.map(|out| {
+                    let frames = out.channels.first().map_or(0, |c| c.samples.len());
+                    let durations = durations.map(|d| v0_1_durations(&d, frames));
+                    from_v0_1_motion(out, durations)
+                }))
+            }
+        }
+    }
+}
+
 /// A loaded, checked plugin, ready to instantiate.
 pub struct Plugin {
     spec: EffectSpec,
-    pre: wit::EffectPre<CallState>,
+    pre: Pre,
     version: String,
     cached: bool,
     /// Instances whose last call succeeded, kept for the next call: no instantiation, and their
@@ -220,7 +311,7 @@ impl Drop for Plugin {
 /// A live instance and its store.
 struct Warm {
     store: Store<CallState>,
-    effect: wit::Effect,
+    effect: Instance,
 }
 
 impl Plugin {
@@ -240,9 +331,26 @@ impl Plugin {
     }
 }
 
-/// Per-call state: the memory cap and whether it was hit.
+/// Per-call state: the memory cap and whether it was hit, and the plugin's panic message.
 struct CallState {
     cap: MemoryCap,
+    panic: Option<String>,
+}
+
+impl wit::adverb::effect::types::Host for CallState {}
+
+impl wit::adverb::effect::host::Host for CallState {
+    fn panicked(&mut self, message: String) {
+        // Rust's hook writes "panicked at FILE:LINE:COL:\nMESSAGE"; one line reads better.
+        let message = match message
+            .strip_prefix("panicked at ")
+            .and_then(|m| m.split_once(":\n"))
+        {
+            Some((place, text)) => format!("panicked: {text} (at {place})"),
+            None => format!("panicked: {message}"),
+        };
+        self.panic = Some(plugin_text(&message));
+    }
 }
 
 struct MemoryCap {
@@ -336,8 +444,13 @@ impl PluginHost {
             .table_keep_resident(64 << 10);
         config.allocation_strategy(InstanceAllocationStrategy::Pooling(pool));
         let engine = Engine::new(&config).expect("the engine configuration is valid");
-        // No host functions at all: the sandbox is the empty linker.
-        let linker = Linker::new(&engine);
+        // One host function: the sandbox is a linker that offers nothing else.
+        let mut linker = Linker::new(&engine);
+        wit::Effect::add_to_linker::<_, wasmtime::component::HasSelf<CallState>>(
+            &mut linker,
+            |state| state,
+        )
+        .expect("one definition of the host interface");
         PluginHost {
             engine,
             linker,
@@ -365,13 +478,12 @@ impl PluginHost {
             .linker
             .instantiate_pre(&component)
             .map_err(|e| fail(PluginErrorKind::Imports(format!("{e:#}"))))?;
-        let pre = wit::EffectPre::new(pre)
-            .map_err(|e| fail(PluginErrorKind::Invalid(format!("{e:#}"))))?;
+        let pre = Pre::new(pre).map_err(|e| fail(PluginErrorKind::Invalid(format!("{e:#}"))))?;
 
         let mut store = self.store(self.options.sandbox.fuel_base);
-        let description = pre
+        let (version, api_version, built_spec) = pre
             .instantiate(&mut store)
-            .and_then(|effect| effect.call_describe(&mut store))
+            .and_then(|effect| effect.describe(&mut store))
             .map_err(|e| {
                 fail(classify(
                     e,
@@ -380,14 +492,14 @@ impl PluginHost {
                     self.options.sandbox.memory_bytes,
                 ))
             })?;
-        if !SUPPORTED_APIS.contains(&description.api_version.as_str()) {
+        if !SUPPORTED_APIS.contains(&api_version.as_str()) {
             return Err(fail(PluginErrorKind::ApiVersion {
-                found: description.api_version,
+                found: api_version,
                 supported: SUPPORTED_APIS.join(", "),
             }));
         }
         let built_path = PathBuf::from(format!("<spec built into {}>", spec.wasm));
-        let differences = match EffectSpec::parse(&description.spec, &built_path) {
+        let differences = match EffectSpec::parse(&built_spec, &built_path) {
             Ok(built) => spec.contract_differences(&built),
             Err(e) => vec![format!("its built-in spec does not parse: {e}")],
         };
@@ -400,7 +512,7 @@ impl PluginHost {
         Ok(Plugin {
             spec,
             pre,
-            version: description.version,
+            version,
             cached,
             idle: Mutex::new(Vec::new()),
             idle_total: Arc::clone(&self.idle_total),
@@ -444,13 +556,10 @@ impl PluginHost {
         };
         store.set_fuel(budget).expect("fuel is enabled");
         store.data_mut().cap.hit = false;
-        let wit_params = to_wit_params(params);
-        let wit_input = into_wit_motion(std::mem::replace(motion, Motion::new(0.0, Vec::new())));
-        let result = effect.call_apply(&mut store, &wit_params, &wit_input);
-        *motion = from_wit_motion(wit_input);
+        let result = effect.apply(&mut store, params, motion);
         let result = result.map_err(|e| fail(classify(e, &store, budget, memory)))?;
         let refused = |m: String| fail(PluginErrorKind::Refused(plugin_text(&m)));
-        let out = from_wit_motion(result.map_err(refused)?);
+        let out = result.map_err(refused)?;
         check_output(&plugin.spec, motion, &out).map_err(fail)?;
         *motion = out;
         let mut idle = plugin.idle.lock().expect("no panics while held");
@@ -467,6 +576,7 @@ impl PluginHost {
                 limit: self.options.sandbox.memory_bytes,
                 hit: false,
             },
+            panic: None,
         };
         let mut store = Store::new(&self.engine, state);
         store.limiter(|s| &mut s.cap);
@@ -599,10 +709,16 @@ fn classify(
     budget: u64,
     memory: usize,
 ) -> PluginErrorKind {
-    if store.data().cap.hit {
+    let panic = store.data().panic.as_deref();
+    // A wasm32 plugin cannot even ask for more than 2 GiB at once: Rust refuses the allocation
+    // with a "capacity overflow" panic before any memory grows. That is the cap all the same.
+    if store.data().cap.hit || panic.is_some_and(|m| m.contains("capacity overflow")) {
         return PluginErrorKind::MemoryCap {
             limit_mib: memory >> 20,
         };
+    }
+    if let Some(message) = panic {
+        return PluginErrorKind::Panicked(message.to_string());
     }
     match error.downcast_ref::<Trap>() {
         Some(Trap::OutOfFuel) => PluginErrorKind::OutOfFuel { budget },
@@ -670,6 +786,26 @@ fn check_output(spec: &EffectSpec, input: &Motion, out: &Motion) -> Result<(), P
             speed[frame]
         )));
     }
+    if let Some(durations) = &out.durations {
+        if durations.len() != frames {
+            return Err(PluginErrorKind::BadShape(format!(
+                "{} durations for {frames} frames",
+                durations.len()
+            )));
+        }
+        let range = adverb_limits::FRAME_S;
+        if let Some(frame) = durations
+            .iter()
+            .position(|&d| !range.contains(&f64::from(d)))
+        {
+            return Err(PluginErrorKind::BadShape(format!(
+                "frame {frame} lasts {} s (outside {}..={} s)",
+                durations[frame],
+                range.start(),
+                range.end()
+            )));
+        }
+    }
     if !adverb_limits::RATE_HZ.contains(&out.rate_hz) {
         let range = adverb_limits::RATE_HZ;
         return Err(PluginErrorKind::BadShape(format!(
@@ -725,6 +861,22 @@ fn to_wit_params(params: &Params) -> Vec<wit::Param> {
         .collect()
 }
 
+fn to_v0_1_params(params: &Params) -> Vec<wit_v0_1::Param> {
+    to_wit_params(params)
+        .into_iter()
+        .map(|p| wit_v0_1::Param {
+            name: p.name,
+            value: match p.value {
+                wit::Value::Float(x) => wit_v0_1::Value::Float(x),
+                wit::Value::Int(x) => wit_v0_1::Value::Int(x),
+                wit::Value::Boolean(x) => wit_v0_1::Value::Boolean(x),
+                wit::Value::Text(x) => wit_v0_1::Value::Text(x),
+                wit::Value::FloatList(x) => wit_v0_1::Value::FloatList(x),
+            },
+        })
+        .collect()
+}
+
 fn into_wit_motion(m: Motion) -> wit::Motion {
     wit::Motion {
         rate_hz: m.rate_hz,
@@ -737,6 +889,7 @@ fn into_wit_motion(m: Motion) -> wit::Motion {
             })
             .collect(),
         speed: m.speed,
+        durations: m.durations,
     }
 }
 
@@ -752,5 +905,53 @@ fn from_wit_motion(m: wit::Motion) -> Motion {
             })
             .collect(),
         speed: m.speed,
+        durations: m.durations,
     }
+}
+
+/// A motion as v0.1 has it, and the durations it cannot carry.
+fn into_v0_1_motion(m: Motion) -> (wit_v0_1::Motion, Option<Vec<f32>>) {
+    let motion = wit_v0_1::Motion {
+        rate_hz: m.rate_hz,
+        channels: m
+            .channels
+            .into_iter()
+            .map(|c| wit_v0_1::Channel {
+                name: c.name,
+                samples: c.samples,
+            })
+            .collect(),
+        speed: m.speed,
+    };
+    (motion, m.durations)
+}
+
+fn from_v0_1_motion(m: wit_v0_1::Motion, durations: Option<Vec<f32>>) -> Motion {
+    Motion {
+        rate_hz: m.rate_hz,
+        channels: m
+            .channels
+            .into_iter()
+            .map(|c| Channel {
+                name: c.name,
+                samples: c.samples,
+            })
+            .collect(),
+        speed: m.speed,
+        durations,
+    }
+}
+
+/// The durations of a v0.1 plugin's `frames` output frames, which it could not see: each is that
+/// of the input frame at the same relative place (`j / (frames - 1)` of the way), so a plugin that
+/// adds frames evenly (an interpolator) keeps a slow keyframe slow.
+fn v0_1_durations(input: &[f32], frames: usize) -> Vec<f32> {
+    if input.len() == frames || input.is_empty() {
+        return input.to_vec();
+    }
+    let last = (input.len() - 1) as f64;
+    let span = frames.saturating_sub(1).max(1) as f64;
+    (0..frames)
+        .map(|j| input[((j as f64 / span) * last).round() as usize])
+        .collect()
 }

@@ -14,8 +14,9 @@ use toml::Spanned;
 use crate::config::{self, ConfigError, DidYouMean, ParamError, ParamErrorKind};
 use crate::{Params, Value};
 
-/// The WIT contract versions this engine loads.
-pub const SUPPORTED_APIS: &[&str] = &[adverb_plugin::API_VERSION];
+/// The WIT contract versions this engine loads: the SDK's, and 0.1.0 (whose motions carry no
+/// durations; see `crate::host`).
+pub const SUPPORTED_APIS: &[&str] = &[adverb_plugin::API_VERSION, "0.1.0"];
 
 /// A parameter's type, with the rules its values obey.
 #[derive(Debug, Clone, PartialEq)]
@@ -957,13 +958,13 @@ mod tests {
         assert_eq!(e.line, Some(7));
         assert!(matches!(e.kind, ConfigErrorKind::Syntax(_)));
         let e = EffectSpec::parse(
-            &HEAD.replace("api = \"0.1.0\"", "api = \"0.2.0\""),
+            &HEAD.replace("api = \"0.1.0\"", "api = \"0.9.0\""),
             Path::new("d.toml"),
         )
         .unwrap_err();
         assert!(
             e.to_string()
-                .contains("version 0.2.0 is not one this engine loads")
+                .contains("version 0.9.0 is not one this engine loads")
         );
         let e = EffectSpec::parse(
             &HEAD.replace("id = \"demo\"", "id = \"Demo Effect\""),

@@ -91,7 +91,7 @@ pub fn csv_motion(data: &[u8]) {
 /// Heart-to-Heart CSV through the KHR-1 profile; what it reads can be written.
 pub fn h2h_motion(data: &[u8]) {
     let Some(text) = text(data) else { return };
-    if let Ok(m) = h2h::parse(text, Path::new("f.csv"), khr1()) {
+    if let Ok((m, _)) = h2h::parse(text, Path::new("f.csv"), khr1()) {
         let _ = h2h::write(&m, khr1(), Path::new("f.csv"));
     }
 }
@@ -99,8 +99,12 @@ pub fn h2h_motion(data: &[u8]) {
 /// Fusion `.scr` through the KHR-1 profile; what it reads can be written.
 pub fn scr_motion(data: &[u8]) {
     let Some(text) = text(data) else { return };
-    if let Ok(m) = scr::parse(text, Path::new("f.scr"), khr1()) {
-        let _ = scr::write(&m, khr1(), 0, Path::new("f.scr"));
+    if let Ok((m, _)) = scr::parse(text, Path::new("f.scr"), khr1()) {
+        for form in [scr::ScrForm::Stream, scr::ScrForm::Upload { motion_no: 0 }] {
+            let again = scr::write(&m, khr1(), form, Path::new("f.scr")).expect("its own motion");
+            let (back, _) = scr::parse(&again, Path::new("f.scr"), khr1()).expect("its own output");
+            assert_eq!(back.frames(), m.frames());
+        }
     }
 }
 

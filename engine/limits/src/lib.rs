@@ -14,6 +14,10 @@ use std::path::{Path, PathBuf};
 /// to nothing; real motions are 1 to 1000 Hz.
 pub const RATE_HZ: RangeInclusive<f64> = 0.01..=10_000.0;
 
+/// How long one frame of a motion may last, seconds: the periods of [`RATE_HZ`]. An RCB-1
+/// keyframe takes at most about 3 s (180° at the slowest speed).
+pub const FRAME_S: RangeInclusive<f64> = 1e-4..=100.0;
+
 /// Samples (channels × frames) one motion may hold: 256 MiB of `f32`.
 pub const MAX_SAMPLES: usize = 64 << 20;
 

@@ -47,9 +47,8 @@ pub enum Event {
         id: u64,
         at: Instant,
         frames: usize,
-        /// Samples the joint limits changed, and samples the velocity limit held back.
-        clamped: usize,
-        slowed: usize,
+        /// What the joint and velocity limits changed ([`Frames::adjustments`]), if anything.
+        adjustments: Option<String>,
     },
     /// A cue ended: all its frames sent, or cut short by a later cue or [`Performer::stop`].
     Finished {
@@ -238,6 +237,8 @@ impl Drop for Performer {
 struct Playing {
     id: u64,
     frames: Frames,
+    /// When each frame is due, seconds after `t0`.
+    starts: Vec<f64>,
     interruptible: bool,
     next: usize,
     t0: Instant,
@@ -245,7 +246,7 @@ struct Playing {
 
 impl Playing {
     fn deadline(&self) -> Instant {
-        self.t0 + Duration::from_secs_f64(self.next as f64 / self.frames.rate_hz)
+        self.t0 + Duration::from_secs_f64(self.starts[self.next])
     }
 }
 
@@ -361,6 +362,7 @@ impl Worker {
             Ok(frames) => {
                 self.current = Some(Playing {
                     id: cue.id,
+                    starts: frames.starts(),
                     frames,
                     interruptible: cue.interruptible,
                     next: 0,
@@ -401,8 +403,7 @@ impl Worker {
                 id: p.id,
                 at: Instant::now(),
                 frames: p.frames.len(),
-                clamped: p.frames.clamped,
-                slowed: p.frames.slowed,
+                adjustments: p.frames.adjustments(&self.robot),
             };
             let _ = self.events.send(started);
         }

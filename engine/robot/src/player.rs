@@ -1,9 +1,12 @@
 //! The player: turns a motion into safe servo frames and streams them on a steady clock.
 //!
 //! [`Frames::new`] maps named channels to the robot's slots (unused slots hold home), clamps to
-//! the joint limits and limits each frame's change to the profile's max velocity, starting from
-//! the pose the robot reports. [`play`] sends frame *i* at `start + i / rate` (deadlines, so
-//! lateness never accumulates into drift) and measures how late each send started.
+//! the joint limits, and keeps every frame's change within the profile's max velocity by
+//! stretching the frame's time, never by sending less than the pose (a keyframe that is not
+//! reached is a walk that falls over). Each frame lasts its motion's duration (`1 / rate` for an
+//! evenly timed motion). [`play`] sends frame *i* at the sum of the durations before it
+//! (deadlines, so lateness never accumulates into drift), measures how late each send started,
+//! and returns when the last frame's time is over.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -12,21 +15,23 @@ use crate::clock::sleep_until;
 use crate::driver::{Driver, DriverError};
 use crate::rcb1;
 use adverb_core::Motion;
-use adverb_core::robot::RobotProfile;
+use adverb_core::robot::{ClampReport, RobotProfile};
 
 /// Servo frames ready to send: whole degrees for every slot, inside every limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frames {
-    /// Frames per second.
-    pub rate_hz: f64,
     /// Every slot of every board, per frame.
     pub slots: Vec<Vec<u8>>,
     /// The RCB-1 speed byte per frame.
     pub speed: Vec<u8>,
-    /// Samples the joint limits changed.
-    pub clamped: usize,
-    /// Samples the velocity limit held back.
-    pub slowed: usize,
+    /// How long each frame lasts, seconds (stretched where the velocity limit needs it).
+    pub durations: Vec<f64>,
+    /// What the joint limits changed: which joint, how many samples, how far.
+    pub clamped: ClampReport,
+    /// Frames the velocity limit made longer.
+    pub stretched: usize,
+    /// The time those frames gained, seconds in all.
+    pub stretched_s: f64,
 }
 
 /// Why a motion cannot be played.
@@ -56,7 +61,7 @@ impl Frames {
     /// Safe frames for `motion` on `robot`, starting from `start` (the pose the robot is in, one
     /// value per slot), or with no velocity limit when `start` is `None` (keyframes stored in
     /// board memory, which the board paces by their speed byte). `speed` overrides the motion's
-    /// speed bytes (default: the RCB-1's 4); `rate_hz` overrides its frame rate.
+    /// speed bytes (default: the RCB-1's 4); `rate_hz` overrides its timing with an even rate.
     pub fn new(
         motion: &Motion,
         robot: &RobotProfile,
@@ -64,9 +69,8 @@ impl Frames {
         speed: Option<u8>,
         rate_hz: Option<f64>,
     ) -> Result<Frames, PlayError> {
-        let rate_hz = rate_hz.unwrap_or(motion.rate_hz);
         let range = adverb_limits::RATE_HZ;
-        if !range.contains(&rate_hz) {
+        if let Some(rate_hz) = rate_hz.filter(|r| !range.contains(r)) {
             // Outside it a frame period overflows the clock (1e-19 Hz) or rounds to nothing.
             return Err(PlayError::Invalid(format!(
                 "frame rate {rate_hz:?} Hz is outside {}..={} Hz",
@@ -104,46 +108,87 @@ impl Frames {
             };
             columns.push((joint, &channel.samples));
         }
-        // Unused slots and joints the motion does not drive hold home.
-        let step = (robot.max_velocity_dps as f64 / rate_hz).floor().max(1.0) as i32;
+        let mut clamped = motion.clone();
+        let clamp_report = robot.clamp(&mut clamped);
         let mut prev: Vec<u8> = start.to_vec();
         // A slot outside its joint's limits at the start is first brought inside them.
         for joint in &robot.joints {
             prev[joint.slot] = clamp_to(prev[joint.slot] as f32, joint.min, joint.max);
         }
         let mut frames = Frames {
-            rate_hz,
             slots: Vec::with_capacity(motion.frames()),
             speed: Vec::with_capacity(motion.frames()),
-            clamped: 0,
-            slowed: 0,
+            durations: Vec::with_capacity(motion.frames()),
+            clamped: clamp_report,
+            stretched: 0,
+            stretched_s: 0.0,
         };
+        let velocity = f64::from(robot.max_velocity_dps);
         for i in 0..motion.frames() {
+            // Unused slots and joints the motion does not drive hold home.
             let mut target = home.clone();
             for (joint, samples) in &columns {
-                let v = samples[i];
-                let c = clamp_to(v, joint.min, joint.max);
-                if !(joint.min..=joint.max).contains(&v) {
-                    frames.clamped += 1;
-                }
-                target[joint.slot] = c;
+                target[joint.slot] = clamp_to(samples[i], joint.min, joint.max);
             }
-            for joint in &robot.joints {
-                let s = joint.slot;
-                let delta = i32::from(target[s]) - i32::from(prev[s]);
-                if limited && delta.abs() > step {
-                    target[s] = (i32::from(prev[s]) + delta.signum() * step) as u8;
-                    frames.slowed += 1;
+            let planned = rate_hz.map_or_else(|| motion.frame_s(i), |r| 1.0 / r);
+            let mut duration = planned;
+            if limited {
+                let largest = robot
+                    .joints
+                    .iter()
+                    .map(|j| target[j.slot].abs_diff(prev[j.slot]))
+                    .max()
+                    .unwrap_or(0);
+                let needed = f64::from(largest) / velocity;
+                if needed > planned {
+                    duration = needed;
+                    frames.stretched += 1;
+                    frames.stretched_s += needed - planned;
                 }
             }
             let byte = speed
                 .or_else(|| motion.speed.as_ref().map(|s| s[i].min(rcb1::SLOWEST_SPEED)))
                 .unwrap_or(adverb_core::formats::DEFAULT_SPEED);
             frames.speed.push(byte);
+            frames.durations.push(duration);
             frames.slots.push(target.clone());
             prev = target;
         }
         Ok(frames)
+    }
+
+    /// When each frame is sent, seconds from the first.
+    pub fn starts(&self) -> Vec<f64> {
+        let mut t = 0.0;
+        self.durations
+            .iter()
+            .map(|d| {
+                let start = t;
+                t += d;
+                start
+            })
+            .collect()
+    }
+
+    /// How long the whole motion takes, the last frame's time included, seconds.
+    pub fn total_s(&self) -> f64 {
+        self.durations.iter().sum()
+    }
+
+    /// What the limits did, for the user: `None` when nothing was clamped or stretched.
+    pub fn adjustments(&self, robot: &RobotProfile) -> Option<String> {
+        let mut parts = Vec::new();
+        if self.clamped.total() > 0 {
+            parts.push(self.clamped.to_string());
+        }
+        if self.stretched > 0 {
+            parts.push(format!(
+                "{} frames slowed to the {} °/s velocity limit (+{:.3} s in all; every pose is \
+                 still reached)",
+                self.stretched, robot.max_velocity_dps, self.stretched_s
+            ));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
     }
 
     /// How many frames.
@@ -173,6 +218,8 @@ pub struct PlayReport {
     pub interrupted: bool,
     /// Mean time between the starts of consecutive frames.
     pub mean_period: Duration,
+    /// From the first send to the end of the last frame's time.
+    pub played: Duration,
     /// Median lateness of a frame's start against its deadline.
     pub p50_late: Duration,
     /// 99th-percentile lateness.
@@ -188,9 +235,10 @@ impl std::fmt::Display for PlayReport {
         let ms = |d: Duration| d.as_secs_f64() * 1000.0;
         write!(
             f,
-            "{} frames{}, mean period {:.3} ms, lateness p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, \
-             {} retries",
+            "{} frames in {:.3} s{}, mean period {:.3} ms, lateness p50 {:.3} ms, p99 {:.3} ms, \
+             max {:.3} ms, {} retries",
             self.frames,
+            self.played.as_secs_f64(),
             if self.interrupted {
                 " (interrupted)"
             } else {
@@ -214,7 +262,7 @@ pub fn play(
     stop: &AtomicBool,
     unpaced: bool,
 ) -> Result<PlayReport, PlayError> {
-    let period = Duration::from_secs_f64(1.0 / frames.rate_hz);
+    let starts_s = frames.starts();
     let retries_before = driver.stats().retries;
     let mut late = Vec::with_capacity(frames.len());
     let mut starts = Vec::with_capacity(frames.len());
@@ -225,7 +273,7 @@ pub fn play(
             interrupted = true;
             break;
         }
-        let deadline = t0 + period * i as u32;
+        let deadline = t0 + Duration::from_secs_f64(starts_s[i]);
         if !unpaced {
             sleep_until(deadline);
         }
@@ -240,6 +288,11 @@ pub fn play(
                 source,
             })?;
     }
+    if !unpaced && !interrupted {
+        // The last pose is reached when its time is over.
+        sleep_until(t0 + Duration::from_secs_f64(frames.total_s()));
+    }
+    let played = t0.elapsed();
     late.sort();
     let pick = |q: f64| {
         late.get(((late.len() as f64 - 1.0) * q).round() as usize)
@@ -254,6 +307,7 @@ pub fn play(
         frames: starts.len(),
         interrupted,
         mean_period,
+        played,
         p50_late: pick(0.5),
         p99_late: pick(0.99),
         max_late: late.last().copied().unwrap_or_default(),
@@ -267,28 +321,55 @@ mod tests {
     use adverb_core::Channel;
 
     #[test]
-    fn frames_clamp_hold_home_and_limit_velocity() {
-        let robot = RobotProfile::khr1();
+    fn frames_clamp_hold_home_and_stretch_time_for_velocity() {
+        let mut robot = RobotProfile::khr1();
+        robot
+            .joints
+            .iter_mut()
+            .find(|j| j.name == "neck")
+            .unwrap()
+            .min = 30.0;
         let start = robot.home_positions();
-        // neck: limits 30..150, home 90; 360 deg/s at 10 Hz allows 36 degrees a frame.
+        // neck: limits 30..180 here, home 90; 360 °/s, frames of 0.1 s allow 36° each.
         let m = Motion::new(
             10.0,
-            vec![Channel::new("neck", vec![100.0, 200.0, 10.0, 10.0, 10.0])],
+            vec![Channel::new("neck", vec![100.0, 200.0, 10.0, 10.0])],
         );
         let f = Frames::new(&m, &robot, Some(&start), None, None).unwrap();
         let neck: Vec<u8> = f.slots.iter().map(|s| s[5]).collect();
-        // By hand: 100 (step 10 <= 36); 150 (clamped from 200, step 50 -> 136); then towards 30:
-        // 136-36=100, 100-36=64, 64-34=30.
-        assert_eq!(neck, [100, 136, 100, 64, 30]);
-        assert_eq!(f.clamped, 4);
-        assert_eq!(f.slowed, 3);
+        // Every pose is sent as it is (after the limits): 100, 180 (from 200), 30 (from 10), 30.
+        assert_eq!(neck, [100, 180, 30, 30]);
+        assert_eq!(f.clamped.total(), 3);
+        assert_eq!(f.clamped.clamped[0].worst_deg, 20.0);
+        // By hand: 10° in 0.1 s is fine; 80° needs 80/360 s; 150° needs 150/360 s.
+        let expected = [0.1, 80.0 / 360.0, 150.0 / 360.0, 0.1];
+        for (d, e) in f.durations.iter().zip(expected) {
+            assert!((d - e).abs() < 1e-12, "{:?}", f.durations);
+        }
+        assert_eq!(f.stretched, 2);
+        assert!((f.stretched_s - (230.0 / 360.0 - 0.2)).abs() < 1e-12);
+        assert!(f.adjustments(&robot).unwrap().contains("2 frames slowed"));
         for s in &f.slots {
             // Every other slot holds home.
             for (i, v) in s.iter().enumerate().filter(|(i, _)| *i != 5) {
                 assert_eq!(*v as f32, robot.home[i]);
             }
         }
-        assert_eq!(f.speed, [4; 5]);
+        assert_eq!(f.speed, [4; 4]);
+    }
+
+    #[test]
+    fn keyframes_keep_their_durations() {
+        let robot = RobotProfile::khr1();
+        let mut m = Motion::new(20.0, vec![Channel::new("neck", vec![120.0, 60.0])]);
+        m.durations = Some(vec![0.5, 0.25]);
+        let f = Frames::new(&m, &robot, Some(&robot.home_positions()), None, None).unwrap();
+        assert_eq!(f.durations, [0.5, 0.25]);
+        assert_eq!(f.starts(), [0.0, 0.5]);
+        assert_eq!(f.total_s(), 0.75);
+        assert!(f.adjustments(&robot).is_none());
+        let even = Frames::new(&m, &robot, None, None, Some(4.0)).unwrap();
+        assert_eq!(even.durations, [0.25, 0.25], "--rate overrides the timing");
     }
 
     #[test]

@@ -21,6 +21,7 @@ use serialport::{SerialPort, TTYPort};
 use crate::clock::sleep_until;
 use crate::rcb1::{self, CHANNELS, Positions, Reply, Request};
 use adverb_core::config::{self, ConfigError};
+use adverb_core::robot::Timing;
 
 /// Bytes per second at 115200 baud, 8N1 (ten bits a byte).
 pub const LINE_BYTES_PER_S: f64 = 11_520.0;
@@ -104,6 +105,8 @@ pub struct SimConfig {
     pub seed: u64,
     /// Where to log accepted frames (CSV), if anywhere.
     pub log: Option<PathBuf>,
+    /// How long the servos take to reach a position (the robot profile's model).
+    pub timing: Timing,
 }
 
 impl SimConfig {
@@ -116,6 +119,7 @@ impl SimConfig {
             faults: Faults::default(),
             seed: 1,
             log: None,
+            timing: robot.timing.clone(),
         }
     }
 }
@@ -176,30 +180,27 @@ struct Board {
     remote_keys: Vec<[u8; 3]>,
     /// Keyframes being played from memory: (speed, target), oldest first.
     playing: Vec<(u8, Positions)>,
-    /// When the current stored keyframe started, and the pose it started from.
+    /// When the current keyframe (stored, or streamed with `FD`) started, and the pose it
+    /// started from.
     keyframe_start: Option<(Instant, Positions)>,
+    timing: Timing,
 }
 
-/// Seconds per degree of travel for servo speeds 0..=7 (a public host library's model).
-const SECONDS_PER_DEGREE: [f64; 8] = [
-    0.0028, 0.0030, 0.0032, 0.0034, 0.0036, 0.0038, 0.0086, 0.0178,
-];
-
-/// How long a servo at `speed` takes to travel from `from` to `to`.
-pub fn travel_time(from: &Positions, to: &Positions, speed: u8) -> Duration {
+/// How long a servo at `speed` takes to travel from `from` to `to` by `timing` (only real
+/// angles count; special values such as 0xE1 do not move a servo).
+pub fn travel_time(timing: &Timing, from: &Positions, to: &Positions, speed: u8) -> Duration {
     let degrees = from
         .iter()
         .zip(to)
         .filter(|(a, b)| **a <= rcb1::MAX_ANGLE && **b <= rcb1::MAX_ANGLE)
         .map(|(&a, &b)| a.abs_diff(b))
         .max()
-        .unwrap_or(0)
-        .max(10);
-    Duration::from_secs_f64(f64::from(degrees) * SECONDS_PER_DEGREE[usize::from(speed.min(7))])
+        .unwrap_or(0);
+    Duration::from_secs_f64(timing.move_s(f64::from(degrees), speed))
 }
 
 impl Board {
-    fn new(id: u8, home: Positions) -> Board {
+    fn new(id: u8, home: Positions, timing: Timing) -> Board {
         Board {
             id,
             current: home,
@@ -213,7 +214,19 @@ impl Board {
             remote_keys: vec![[0; 3]; 256],
             playing: Vec::new(),
             keyframe_start: None,
+            timing,
         }
+    }
+
+    /// Where the servos are heading: the last keyframe queued, or where they are.
+    fn target(&self) -> Positions {
+        self.playing.last().map_or(self.current, |&(_, t)| t)
+    }
+
+    /// When the keyframe in progress is reached by the timing model, if one is.
+    fn reached_at(&self) -> Option<Instant> {
+        let (&(speed, target), (start, from)) = (self.playing.first()?, self.keyframe_start?);
+        Some(start + travel_time(&self.timing, &from, &target, speed))
     }
 
     /// Advances playback of stored motions to `now`: each keyframe starts when the one before
@@ -221,7 +234,7 @@ impl Board {
     fn advance(&mut self, now: Instant) {
         while let Some(&(speed, target)) = self.playing.first() {
             let (start, from) = *self.keyframe_start.get_or_insert((now, self.current));
-            let total = travel_time(&from, &target, speed);
+            let total = travel_time(&self.timing, &from, &target, speed);
             let t = now.saturating_duration_since(start);
             if t >= total {
                 self.current = target;
@@ -260,10 +273,14 @@ impl Board {
                 (Reply::Ack, true)
             }
             GetBoardId => (Reply::BoardId(self.id), false),
-            SetPositions { positions, .. } => {
+            SetPositions {
+                speed, positions, ..
+            } => {
+                // The servos travel from wherever they are, at the speed byte's pace (the timing
+                // model): reading the positions mid-move gives the pose on the way.
                 self.playing.clear();
-                self.keyframe_start = None;
-                self.current = positions;
+                self.playing.push((speed, positions));
+                self.keyframe_start = Some((now, self.current));
                 (Reply::Ack, false)
             }
             GetPositions { .. } => (Reply::Positions(self.current), false),
@@ -409,7 +426,13 @@ impl Simulator {
             .home
             .chunks(CHANNELS)
             .enumerate()
-            .map(|(i, h)| Board::new(i as u8, h.try_into().expect("12 per board")))
+            .map(|(i, h)| {
+                Board::new(
+                    i as u8,
+                    h.try_into().expect("12 per board"),
+                    config.timing.clone(),
+                )
+            })
             .collect();
         let boards = Arc::new(Mutex::new(boards));
         let stop = Arc::new(AtomicBool::new(false));
@@ -503,7 +526,8 @@ impl Drop for Simulator {
     }
 }
 
-/// The CSV log of accepted frames: `time_s,speed,p0..pN`.
+/// The CSV log of accepted frames: `time_s,speed,reached_s,p0..pN`: when the frame's last `FD`
+/// arrived, its speed byte, when the timing model has the servos reach it, and the pose sent.
 struct FrameLog {
     out: io::BufWriter<std::fs::File>,
 }
@@ -511,7 +535,7 @@ struct FrameLog {
 impl FrameLog {
     fn create(path: &Path, slots: usize) -> io::Result<FrameLog> {
         let mut out = io::BufWriter::new(std::fs::File::create(path)?);
-        write!(out, "time_s,speed")?;
+        write!(out, "time_s,speed,reached_s")?;
         for i in 0..slots {
             write!(out, ",p{i}")?;
         }
@@ -519,9 +543,21 @@ impl FrameLog {
         Ok(FrameLog { out })
     }
 
-    fn frame(&mut self, t: Duration, speed: u8, boards: &[Board]) -> io::Result<()> {
-        write!(self.out, "{:.6},{speed}", t.as_secs_f64())?;
-        for p in boards.iter().flat_map(|b| b.current) {
+    fn frame(
+        &mut self,
+        started: Instant,
+        now: Instant,
+        speed: u8,
+        boards: &[Board],
+    ) -> io::Result<()> {
+        let reached = boards
+            .iter()
+            .filter_map(Board::reached_at)
+            .max()
+            .unwrap_or(now);
+        let s = |t: Instant| t.duration_since(started).as_secs_f64();
+        write!(self.out, "{:.6},{speed},{:.6}", s(now), s(reached))?;
+        for p in boards.iter().flat_map(Board::target) {
             write!(self.out, ",{p}")?;
         }
         writeln!(self.out)
@@ -656,7 +692,7 @@ impl Line {
             {
                 SimStats::bump(&self.stats.frames);
                 if let Some(log) = &mut self.log {
-                    log.frame(wire.duration_since(self.started), speed, &boards)?;
+                    log.frame(self.started, wire, speed, &boards)?;
                 }
             }
             reply
@@ -717,7 +753,8 @@ mod tests {
         let mut b = a;
         b[3] = 120;
         // 30 degrees at speed 0 (2.8 ms/degree) = 84 ms; small moves count as 10 degrees.
-        assert_eq!(travel_time(&a, &b, 0), Duration::from_secs_f64(0.084));
-        assert_eq!(travel_time(&a, &a, 7), Duration::from_secs_f64(0.178));
+        let t = Timing::default();
+        assert_eq!(travel_time(&t, &a, &b, 0), Duration::from_secs_f64(0.084));
+        assert_eq!(travel_time(&t, &a, &a, 7), Duration::from_secs_f64(0.178));
     }
 }

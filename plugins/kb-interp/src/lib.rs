@@ -120,10 +120,29 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
         expanded.push(last);
         *speed = expanded;
     }
-    if params.bool("keep_duration")? {
-        motion.rate_hz *= (steps + 1) as f64;
+    let per = steps + 1;
+    let keep_duration = params.bool("keep_duration")?;
+    if let Some(durations) = &mut motion.durations {
+        *durations = spread(durations, per, keep_duration);
+    }
+    if keep_duration {
+        motion.rate_hz *= per as f64;
     }
     Ok(motion)
+}
+
+/// The durations of the interpolated frames: the move into keyframe `i + 1` took `d[i + 1]`, and
+/// each of the `per` frames that now make that move (the in-betweens and the keyframe) lasts as
+/// long, so the motion slows down `per` times as at an even rate; with `keep_duration` they share
+/// it. The move into the first keyframe (from wherever the robot is) is not interpolated.
+fn spread(d: &[f32], per: usize, keep_duration: bool) -> Vec<f32> {
+    let scale = if keep_duration { 1.0 / per as f32 } else { 1.0 };
+    let mut out = Vec::with_capacity((d.len() - 1) * per + 1);
+    out.push(d[0]);
+    for &next in &d[1..] {
+        out.extend(std::iter::repeat_n(next * scale, per));
+    }
+    out
 }
 
 adverb_plugin::export_effect! {
@@ -152,6 +171,17 @@ mod tests {
         for (i, key) in [(0, 10.0), (4, 20.0), (8, 15.0), (12, 25.0)] {
             assert!((out[i] - key).abs() < 1e-5, "{i}: {}", out[i]);
         }
+    }
+
+    #[test]
+    fn a_slow_keyframe_stays_slow() {
+        // Keyframes lasting 0.1, 0.5 and 0.2 s, steps 1: the in-between on the way to the slow
+        // keyframe lasts as long as it does.
+        assert_eq!(
+            spread(&[0.1, 0.5, 0.2], 2, false),
+            [0.1, 0.5, 0.5, 0.2, 0.2]
+        );
+        assert_eq!(spread(&[0.2, 0.6], 2, true), [0.2, 0.3, 0.3]);
     }
 
     #[test]

@@ -81,19 +81,26 @@ impl FrameReader {
         out
     }
 
-    /// Every channel read at the positions; each speed byte is that of the frame at (or just
-    /// before) its position.
+    /// Every channel read at the positions; each speed byte and duration is that of the frame
+    /// at (or just before) its position.
     pub fn apply(&self, motion: &mut Motion) {
         for channel in &mut motion.channels {
             channel.samples = self.read(&channel.samples);
         }
         if let Some(speed) = &mut motion.speed {
-            *speed = self
-                .taps
-                .iter()
-                .map(|&(i0, _, _)| speed[i0 as usize])
-                .collect();
+            *speed = self.at_or_before(speed);
         }
+        if let Some(durations) = &mut motion.durations {
+            *durations = self.at_or_before(durations);
+        }
+    }
+
+    /// The value of the frame at or just before each position.
+    fn at_or_before<T: Copy>(&self, values: &[T]) -> Vec<T> {
+        self.taps
+            .iter()
+            .map(|&(i0, _, _)| values[i0 as usize])
+            .collect()
     }
 }
 
@@ -121,10 +128,12 @@ mod tests {
     }
 
     #[test]
-    fn speed_bytes_follow_the_frame_at_or_before() {
+    fn speed_bytes_and_durations_follow_the_frame_at_or_before() {
         let mut m = Motion::new(20.0, vec![crate::Channel::new("a", vec![0.0, 1.0, 2.0])]);
         m.speed = Some(vec![1, 2, 3]);
+        m.durations = Some(vec![0.1, 0.2, 0.3]);
         FrameReader::new(&[0.0, 0.5, 1.9999999999, 2.0], 3).apply(&mut m);
         assert_eq!(m.speed, Some(vec![1, 1, 3, 3]));
+        assert_eq!(m.durations, Some(vec![0.1, 0.1, 0.3, 0.3]));
     }
 }

@@ -17,7 +17,7 @@
 //! # assert_eq!(apply(&p, m).unwrap().channels[0].samples, vec![2.0]);
 //! ```
 //!
-//! [`export_effect!`] turns such a function into the exports of the `adverb:effect@0.1.0` WIT world
+//! [`export_effect!`] turns such a function into the exports of the `adverb:effect@0.2.0` WIT world
 //! when the crate is built for `wasm32`; on every other target the crate stays a normal library,
 //! so the very same code can be unit-tested and benchmarked natively.
 //!
@@ -37,8 +37,8 @@ pub use motion::{Channel, Motion};
 pub use params::{Params, Value};
 pub use table::PiecewiseLinear;
 
-/// The version of the WIT contract (`plugins/wit/v0.1.0/effect.wit`) this SDK implements.
-pub const API_VERSION: &str = "0.1.0";
+/// The version of the WIT contract (`plugins/wit/v0.2.0/effect.wit`) this SDK implements.
+pub const API_VERSION: &str = "0.2.0";
 
 #[cfg(target_arch = "wasm32")]
 #[doc(hidden)]
@@ -47,7 +47,7 @@ pub mod __bindings {
     pub use wit_bindgen;
 
     wit_bindgen::generate!({
-        path: "../wit/v0.1.0",
+        path: "../wit/v0.2.0",
         world: "effect",
         pub_export_macro: true,
         default_bindings_module: "adverb_plugin::__bindings",
@@ -70,6 +70,7 @@ pub mod __bindings {
                 rate_hz: m.rate_hz,
                 channels,
                 speed: m.speed,
+                durations: m.durations,
             }
         }
     }
@@ -88,8 +89,20 @@ pub mod __bindings {
                 rate_hz: m.rate_hz,
                 channels,
                 speed: m.speed,
+                durations: m.durations,
             }
         }
+    }
+
+    /// Sends the panic message to the host before the plugin traps, so the user reads why
+    /// (without it a panic is only "wasm `unreachable` instruction executed"). Installed once.
+    pub fn report_panics() {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            std::panic::set_hook(Box::new(|info| {
+                adverb::effect::host::panicked(&info.to_string());
+            }));
+        });
     }
 
     /// Converts the host's parameter list into [`Params`](crate::Params).
@@ -130,6 +143,7 @@ macro_rules! export_effect {
             struct __Effect;
             impl __b::Guest for __Effect {
                 fn describe() -> __b::wit::Description {
+                    __b::report_panics();
                     __b::wit::Description {
                         version: ::core::env!("CARGO_PKG_VERSION").into(),
                         api_version: $crate::API_VERSION.into(),
@@ -140,6 +154,7 @@ macro_rules! export_effect {
                     params: ::std::vec::Vec<__b::wit::Param>,
                     motion: __b::wit::Motion,
                 ) -> ::core::result::Result<__b::wit::Motion, ::std::string::String> {
+                    __b::report_panics();
                     $apply(&__b::params(params), motion.into()).map(::core::convert::Into::into)
                 }
             }

@@ -19,10 +19,13 @@ impl Channel {
     }
 }
 
-/// A motion: named channels of joint angles in degrees, all sampled at `rate_hz`.
+/// A motion: named channels of joint angles in degrees, one sample per frame.
 ///
 /// Every channel holds the same number of frames; `speed`, when present, holds one RCB-1 speed
-/// byte (0 fastest .. 7 slowest) per frame.
+/// byte (0 fastest .. 7 slowest) per frame. Frames are evenly spaced at `rate_hz` unless the
+/// motion carries `durations`: keyframe motions (Kondo files) do, because on the RCB-1 each
+/// keyframe takes as long as its servos need, and an effect must see where the keyframes are in
+/// time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Motion {
     /// Frames per second.
@@ -31,15 +34,21 @@ pub struct Motion {
     pub channels: Vec<Channel>,
     /// The optional per-frame RCB-1 speed byte.
     pub speed: Option<Vec<u8>>,
+    /// How long each frame lasts, in seconds: from when it is sent to when the next one is (the
+    /// servos reach it within that time). `None`: every frame lasts `1 / rate_hz`. An effect
+    /// that makes or drops frames gives each new frame the duration of the frame it comes from
+    /// ([`FrameReader`](crate::FrameReader) does this), so a slow keyframe stays slow.
+    pub durations: Option<Vec<f32>>,
 }
 
 impl Motion {
-    /// A motion without speed bytes.
+    /// An evenly timed motion without speed bytes.
     pub fn new(rate_hz: f64, channels: Vec<Channel>) -> Self {
         Motion {
             rate_hz,
             channels,
             speed: None,
+            durations: None,
         }
     }
 
@@ -53,8 +62,35 @@ impl Motion {
         self.channels.iter().find(|c| c.name == name)
     }
 
-    /// The duration in seconds from the first frame to the last.
+    /// How long frame `frame` lasts, in seconds (its duration, or `1 / rate_hz`).
+    pub fn frame_s(&self, frame: usize) -> f64 {
+        match &self.durations {
+            Some(d) => f64::from(d[frame]),
+            None => 1.0 / self.rate_hz,
+        }
+    }
+
+    /// When each frame starts, in seconds from the first.
+    pub fn start_times(&self) -> Vec<f64> {
+        let mut t = 0.0;
+        (0..self.frames())
+            .map(|i| {
+                let start = t;
+                t += self.frame_s(i);
+                start
+            })
+            .collect()
+    }
+
+    /// The time in seconds from the first frame's start to the last frame's start.
     pub fn duration_s(&self) -> f64 {
-        self.frames().saturating_sub(1) as f64 / self.rate_hz
+        let frames = self.frames();
+        match &self.durations {
+            Some(d) => d[..frames.saturating_sub(1)]
+                .iter()
+                .map(|&x| f64::from(x))
+                .sum(),
+            None => frames.saturating_sub(1) as f64 / self.rate_hz,
+        }
     }
 }

@@ -30,6 +30,11 @@ pub struct RunArgs {
     /// A chain file of [[stage]] tables; its stages run before any --effect.
     #[arg(long, value_name = "FILE")]
     chain: Option<PathBuf>,
+    /// Time each frame as a keyframe by the robot profile's model (largest joint change at its
+    /// speed byte), as the RCB-1 plays it: for an adverb CSV of keyframes with a `speed` column
+    /// and no `duration_s`. H2H and .scr files are always read so.
+    #[arg(long)]
+    keyframe_timing: bool,
     #[command(flatten)]
     effects: EffectStages,
 }
@@ -89,7 +94,13 @@ impl RunArgs {
                 )
             })?,
         };
-        let loaded = formats::read(&self.input, format, &robot)?;
+        let mut loaded = formats::read(&self.input, format, &robot)?;
+        for warning in &loaded.warnings {
+            eprintln!("warning: {warning}");
+        }
+        if self.keyframe_timing {
+            loaded.motion.durations = Some(robot.keyframe_durations(&loaded.motion));
+        }
         let mut chain = match &self.chain {
             Some(path) => Chain::load(path, effects)?,
             None => Chain::default(),
@@ -123,6 +134,7 @@ pub fn apply(
     output: &Path,
     to: Option<Format>,
     skeleton: Option<&Path>,
+    scr_upload: Option<u8>,
     effects: &Effects,
 ) -> Result<ExitCode> {
     let (loaded, result, robot) = run.run(effects)?;
@@ -146,7 +158,12 @@ pub fn apply(
     let text = match format {
         Format::Csv => formats::csv::write(&result.motion),
         Format::H2h => formats::h2h::write(&result.motion, &robot, output)?,
-        Format::Scr => formats::scr::write(&result.motion, &robot, 0, output)?,
+        Format::Scr => {
+            let form = scr_upload.map_or(formats::scr::ScrForm::Stream, |motion_no| {
+                formats::scr::ScrForm::Upload { motion_no }
+            });
+            formats::scr::write(&result.motion, &robot, form, output)?
+        }
         Format::Bvh => {
             let Some(skeleton) = skeleton else {
                 bail!(
@@ -158,12 +175,19 @@ pub fn apply(
         }
     };
     std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
+    let m = &result.motion;
+    let timing = match &m.durations {
+        Some(d) => format!(
+            "keyframes, {:.2} s",
+            d.iter().map(|&x| f64::from(x)).sum::<f64>()
+        ),
+        None => format!("@ {} Hz", m.rate_hz),
+    };
     eprintln!(
-        "wrote {} ({} channels, {} frames @ {} Hz)",
+        "wrote {} ({} channels, {} frames, {timing})",
         output.display(),
-        result.motion.channels.len(),
-        result.motion.frames(),
-        result.motion.rate_hz
+        m.channels.len(),
+        m.frames(),
     );
     Ok(status(&result))
 }

@@ -52,7 +52,8 @@ pub struct SimArgs {
     /// Close the port after N frames, as if the cable were pulled.
     #[arg(long, value_name = "N")]
     pub vanish_after: Option<u64>,
-    /// Log every accepted frame (time, speed, 24 positions) to this CSV.
+    /// Log every accepted frame (arrival time, speed, when the servos reach it by the timing
+    /// model, 24 positions) to this CSV.
     #[arg(long = "sim-log", value_name = "FILE")]
     pub log: Option<PathBuf>,
     /// Seed of the fault generator.
@@ -192,18 +193,18 @@ pub fn play(
         .positions()
         .context("reading the robot's pose before playing")?;
     let frames = Frames::new(motion, robot, Some(&start), speed, rate_hz)?;
-    if frames.clamped > 0 || frames.slowed > 0 {
-        eprintln!(
-            "note: {} samples clamped to joint limits, {} held to the max velocity ({} deg/s)",
-            frames.clamped, frames.slowed, robot.max_velocity_dps
-        );
+    if let Some(what) = frames.adjustments(robot) {
+        eprintln!("note: {what}");
     }
     catch_ctrl_c();
+    let timing = match (&motion.durations, rate_hz) {
+        (Some(_), None) => "keyframe timing".to_string(),
+        _ => format!("{} Hz", rate_hz.unwrap_or(motion.rate_hz)),
+    };
     eprintln!(
-        "playing {} frames at {} Hz ({:.2} s) on {}",
+        "playing {} frames ({timing}, {:.2} s) on {}",
         frames.len(),
-        frames.rate_hz,
-        frames.len() as f64 / frames.rate_hz,
+        frames.total_s(),
         conn.sim.as_ref().map_or(port.port.as_str(), |s| s.path())
     );
     let result = player::play(&mut conn.driver, &frames, &STOP, false);
@@ -316,9 +317,12 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
             let format = adverb_core::formats::Format::from_path(motion)
                 .with_context(|| format!("{}: unknown motion format", motion.display()))?;
             let loaded = adverb_core::formats::read(motion, format, &robot)?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {w}");
+            }
             let frames = Frames::new(&loaded.motion, &robot, None, *speed, None)?;
-            if frames.clamped > 0 {
-                eprintln!("note: {} samples clamped to joint limits", frames.clamped);
+            if let Some(what) = frames.adjustments(&robot) {
+                eprintln!("note: {what}");
             }
             let keyframes: Vec<(u8, Vec<u8>)> = frames
                 .speed

@@ -281,11 +281,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
         .zip(columns)
         .map(|(name, samples)| Channel { name, samples })
         .collect();
-    let motion = Motion {
-        rate_hz: 1.0 / frame_time_s,
-        channels,
-        speed: None,
-    };
+    let motion = Motion::new(1.0 / frame_time_s, channels);
     Ok((skeleton, motion))
 }
 

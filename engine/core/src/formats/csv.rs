@@ -5,7 +5,10 @@
 //! - the first other line is the header: one channel name per column;
 //! - every following line is one frame, one number per column (blank lines are skipped);
 //! - an optional column named `speed` holds the RCB-1 speed byte (whole number 0..7) and is not a
-//!   channel.
+//!   channel;
+//! - an optional column named `duration_s` holds how long each frame lasts in seconds (a keyframe
+//!   motion's timing, see [`Motion::durations`]) and is not a channel; without it every frame
+//!   lasts `1 / rate_hz`.
 //!
 //! [`write`] then [`parse`] gives back the same motion, bit for bit (samples are written in
 //! Rust's shortest round-trip form).
@@ -23,12 +26,24 @@ pub const DEFAULT_RATE_HZ: f64 = 20.0;
 /// The name of the speed-byte column.
 pub const SPEED_COLUMN: &str = "speed";
 
+/// The name of the per-frame duration column.
+pub const DURATION_COLUMN: &str = "duration_s";
+
+/// What a header column holds.
+#[derive(Clone, Copy)]
+enum Column {
+    Channel(usize),
+    Speed,
+    Duration,
+}
+
 /// Parses adverb CSV text; `path` is only used in errors.
 pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
     let mut rate_hz = DEFAULT_RATE_HZ;
-    let mut header: Option<(Vec<String>, Option<usize>)> = None;
-    let mut columns: Vec<Vec<f32>> = Vec::new();
+    let mut header: Option<(Vec<String>, Vec<Column>)> = None;
+    let mut channels: Vec<Vec<f32>> = Vec::new();
     let mut speed: Vec<u8> = Vec::new();
+    let mut durations: Vec<f32> = Vec::new();
 
     for (index, raw) in text.lines().enumerate() {
         let line_no = index + 1;
@@ -55,34 +70,36 @@ pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
             continue;
         }
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let Some((names, speed_col)) = &header else {
-            header = Some(parse_header(&cells, path, line_no)?);
-            let width = header.as_ref().unwrap().0.len();
-            columns = vec![Vec::new(); width];
+        let Some((names, columns)) = &header else {
+            let parsed = parse_header(&cells, path, line_no)?;
+            channels = vec![Vec::new(); parsed.0.len()];
+            header = Some(parsed);
             continue;
         };
-        let expected_cells = names.len() + usize::from(speed_col.is_some());
-        if cells.len() != expected_cells {
+        if cells.len() != columns.len() {
             return Err(FormatError::expected(
                 path,
                 line_no,
-                format!("{expected_cells} comma-separated values (one per header column)"),
+                format!(
+                    "{} comma-separated values (one per header column)",
+                    columns.len()
+                ),
                 format!("{} values", cells.len()),
             ));
         }
-        let mut channel = 0;
-        for (col, cell) in cells.iter().enumerate() {
-            if Some(col) == *speed_col {
-                speed.push(parse_speed(cell, path, line_no)?);
-            } else {
-                let what = format!("channel `{}`", names[channel]);
-                columns[channel].push(parse_finite(cell, path, line_no, what)?);
-                channel += 1;
+        for (column, cell) in columns.iter().zip(&cells) {
+            match *column {
+                Column::Speed => speed.push(parse_speed(cell, path, line_no)?),
+                Column::Duration => durations.push(parse_duration(cell, path, line_no)?),
+                Column::Channel(c) => {
+                    let what = format!("channel `{}`", names[c]);
+                    channels[c].push(parse_finite(cell, path, line_no, what)?);
+                }
             }
         }
     }
 
-    let Some((names, speed_col)) = header else {
+    let Some((names, columns)) = header else {
         return Err(FormatError::expected(
             path,
             text.lines().count().max(1),
@@ -90,14 +107,16 @@ pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
             "none",
         ));
     };
-    let channels = names
-        .into_iter()
-        .zip(columns)
-        .map(|(name, samples)| Channel { name, samples });
+    let has = |kind: fn(&Column) -> bool| columns.iter().any(kind);
     Ok(Motion {
         rate_hz,
-        channels: channels.collect(),
-        speed: speed_col.map(|_| speed),
+        channels: names
+            .into_iter()
+            .zip(channels)
+            .map(|(name, samples)| Channel { name, samples })
+            .collect(),
+        speed: has(|c| matches!(c, Column::Speed)).then_some(speed),
+        durations: has(|c| matches!(c, Column::Duration)).then_some(durations),
     })
 }
 
@@ -105,10 +124,10 @@ fn parse_header(
     cells: &[&str],
     path: &Path,
     line: usize,
-) -> Result<(Vec<String>, Option<usize>), FormatError> {
+) -> Result<(Vec<String>, Vec<Column>), FormatError> {
     let mut seen = HashSet::new();
     let mut names = Vec::new();
-    let mut speed_col = None;
+    let mut columns = Vec::new();
     for (col, cell) in cells.iter().enumerate() {
         if cell.is_empty() {
             return Err(FormatError::expected(
@@ -138,13 +157,33 @@ fn parse_header(
                 format!("`{cell}` twice"),
             ));
         }
-        if *cell == SPEED_COLUMN {
-            speed_col = Some(col);
-        } else {
-            names.push(cell.to_string());
-        }
+        columns.push(match *cell {
+            SPEED_COLUMN => Column::Speed,
+            DURATION_COLUMN => Column::Duration,
+            _ => {
+                names.push(cell.to_string());
+                Column::Channel(names.len() - 1)
+            }
+        });
     }
-    Ok((names, speed_col))
+    Ok((names, columns))
+}
+
+fn parse_duration(cell: &str, path: &Path, line: usize) -> Result<f32, FormatError> {
+    let range = adverb_limits::FRAME_S;
+    match cell.parse::<f32>() {
+        Ok(d) if range.contains(&f64::from(d)) => Ok(d),
+        _ => Err(FormatError::expected(
+            path,
+            line,
+            format!(
+                "seconds within {}..={} in column `{DURATION_COLUMN}`",
+                range.start(),
+                range.end()
+            ),
+            quote(cell),
+        )),
+    }
 }
 
 fn parse_speed(cell: &str, path: &Path, line: usize) -> Result<u8, FormatError> {
@@ -167,23 +206,21 @@ pub fn write(motion: &Motion) -> String {
     if motion.speed.is_some() {
         header.push(SPEED_COLUMN);
     }
+    if motion.durations.is_some() {
+        header.push(DURATION_COLUMN);
+    }
     writeln!(out, "{}", header.join(",")).unwrap();
     for frame in 0..motion.frames() {
-        let mut first = true;
-        for channel in &motion.channels {
-            if !first {
-                out.push(',');
-            }
-            first = false;
-            write!(out, "{}", channel.samples[frame]).unwrap();
-        }
-        if let Some(speed) = &motion.speed {
-            if !first {
-                out.push(',');
-            }
-            write!(out, "{}", speed[frame]).unwrap();
-        }
-        out.push('\n');
+        let speed = motion.speed.as_ref().map(|s| s[frame].to_string());
+        let duration = motion.durations.as_ref().map(|d| d[frame].to_string());
+        let cells: Vec<String> = motion
+            .channels
+            .iter()
+            .map(|c| c.samples[frame].to_string())
+            .chain(speed)
+            .chain(duration)
+            .collect();
+        writeln!(out, "{}", cells.join(",")).unwrap();
     }
     out
 }
@@ -225,6 +262,7 @@ mod tests {
                 Channel::new("y", vec![1.0 / 3.0, 2.0, 3.0, 4.0]),
             ],
             speed: Some(vec![0, 1, 2, 7]),
+            durations: Some(vec![0.32, 0.1, 1.0 / 3.0, 2.5]),
         };
         assert_eq!(p(&write(&m)).unwrap(), m);
     }
@@ -281,5 +319,11 @@ mod tests {
                 .contains("speed byte 0..7")
         );
         assert!(error("a,speed\n1,2.5\n").to_string().contains("speed byte"));
+        for bad in ["0", "-1", "1e9", "NaN"] {
+            let e = error(&format!("a,duration_s\n1,{bad}\n"));
+            assert!(e.to_string().contains("column `duration_s`"), "{e}");
+        }
+        let m = p("a,duration_s\n1,0.5\n").unwrap();
+        assert_eq!((m.durations, m.channels.len()), (Some(vec![0.5]), 1));
     }
 }

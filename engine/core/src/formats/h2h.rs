@@ -3,22 +3,28 @@
 //! One header line, then one row per position (keyframe): columns 0 and 1 are the editor's
 //! bookkeeping, column 2 the speed byte (0..7), columns 3.. one value per servo slot in degrees
 //! **relative to the home position**; 225 means "unused, hold home". H2H has no time column (it
-//! paces positions by the speed byte), so a read motion gets the default rate of 20 Hz: one
-//! keyframe per frame. Writing rounds to whole degrees, as the servos take them.
+//! paces positions by the speed byte), so each row of a read motion lasts as long as the robot
+//! profile's timing model says. Writing rounds to whole degrees, as the servos take them, and
+//! keeps the speed bytes (the durations follow from them again).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use super::slots::{self, SlotRow};
-use super::{FormatError, csv::DEFAULT_RATE_HZ, parse_finite};
+use super::{FormatError, parse_finite};
 use crate::Motion;
 use crate::robot::RobotProfile;
 
 /// The columns before the first slot value.
 const LEAD: usize = 3;
 
-/// Parses H2H CSV text; `path` is only used in errors.
-pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, FormatError> {
+/// Parses H2H CSV text; `path` is only used in errors. The second value is a warning about
+/// angles clamped to the RCB-1's range, if there were any.
+pub fn parse(
+    text: &str,
+    path: &Path,
+    robot: &RobotProfile,
+) -> Result<(Motion, Option<String>), FormatError> {
     let mut rows = Vec::new();
     let mut lines = text
         .lines()
@@ -60,9 +66,14 @@ pub fn parse(text: &str, path: &Path, robot: &RobotProfile) -> Result<Motion, Fo
                 )
             })
             .collect::<Result<Vec<f32>, _>>()?;
-        rows.push(SlotRow { speed, values });
+        rows.push(SlotRow {
+            line: line_no,
+            speed,
+            values,
+            wait: None,
+        });
     }
-    slots::to_motion(&rows, robot, true, DEFAULT_RATE_HZ, path)
+    slots::to_motion(&rows, robot, true, path)
 }
 
 /// Writes a motion as H2H CSV text (whole degrees relative to home, 225 for undriven slots).
@@ -104,7 +115,7 @@ mod tests {
             row(3, &[(2, 10), (5, -20)]),
             row(7, &[(2, -5)])
         );
-        let m = parse(&text, Path::new("w.csv"), &robot).unwrap();
+        let (m, _) = parse(&text, Path::new("w.csv"), &robot).unwrap();
         assert_eq!(
             m.channels.len(),
             2,
@@ -113,6 +124,8 @@ mod tests {
         assert_eq!(m.channel("left_elbow").unwrap().samples, vec![100.0, 85.0]);
         assert_eq!(m.channel("neck").unwrap().samples, vec![70.0, 90.0]);
         assert_eq!(m.speed, Some(vec![3, 7]));
+        // By the RCB-1 model from home: 20° at speed 3, then 20° at speed 7.
+        assert_eq!(m.durations, Some(vec![20.0 * 0.0034, 20.0 * 0.0178]));
     }
 
     #[test]
@@ -120,17 +133,18 @@ mod tests {
         let robot = RobotProfile::khr1();
         let text = format!(
             "h\n{}{}",
-            row(1, &[(0, 3), (20, -40), (22, 95)]),
+            row(1, &[(0, 3), (20, -40), (22, 90)]),
             row(0, &[(0, 4), (20, 1), (22, -4)])
         );
-        let m = parse(&text, Path::new("a"), &robot).unwrap();
-        let again = parse(
+        let (m, warning) = parse(&text, Path::new("a"), &robot).unwrap();
+        assert!(warning.is_none());
+        let (again, _) = parse(
             &write(&m, &robot, Path::new("b")).unwrap(),
             Path::new("b"),
             &robot,
         )
         .unwrap();
-        assert_eq!(again, m);
+        assert_eq!(again, m, "speed bytes and timing come back");
     }
 
     #[test]

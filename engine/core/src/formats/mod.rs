@@ -3,8 +3,8 @@
 //! | format | module | angles | notes |
 //! |---|---|---|---|
 //! | adverb CSV | [`csv`] | as stored | the canonical, lossless format |
-//! | Heart-to-Heart CSV | [`h2h`] | relative to the robot's home | 225 = unused channel |
-//! | Fusion `.scr` | [`scr`] | absolute | 225 = unused channel |
+//! | Heart-to-Heart CSV | [`h2h`] | relative to the robot's home | 225 = unused channel; keyframes timed by the profile |
+//! | Fusion `.scr` | [`scr`] | absolute | 225 = unused channel; streaming (`wait`) and upload forms |
 //! | BVH | [`bvh`] | motion capture rotations and positions | keeps its hierarchy for export |
 //!
 //! Every reader reports malformed input as a [`FormatError`] naming the file, the line, what was
@@ -79,6 +79,8 @@ pub struct Loaded {
     pub motion: Motion,
     /// The BVH hierarchy, when the file was BVH (needed to write BVH again).
     pub skeleton: Option<bvh::Skeleton>,
+    /// What the reader changed and the user should hear of (angles clamped to the servo range).
+    pub warnings: Vec<String>,
 }
 
 /// A bundled basic motion by name (`greet`, `dance`: `motions/<name>.csv`, compiled in), or an
@@ -100,19 +102,25 @@ pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigE
 /// their channel slots.
 pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded, FormatError> {
     let text = adverb_limits::read_text(path).map_err(|e| FormatError::io(path, e))?;
-    let motion_only = |m: Result<Motion, FormatError>| {
-        m.map(|motion| Loaded {
+    let keyframes = |m: Result<(Motion, Option<String>), FormatError>| {
+        m.map(|(motion, warning)| Loaded {
             motion,
             skeleton: None,
+            warnings: warning.into_iter().collect(),
         })
     };
     match format {
-        Format::Csv => motion_only(csv::parse(&text, path)),
-        Format::H2h => motion_only(h2h::parse(&text, path, robot)),
-        Format::Scr => motion_only(scr::parse(&text, path, robot)),
+        Format::Csv => csv::parse(&text, path).map(|motion| Loaded {
+            motion,
+            skeleton: None,
+            warnings: Vec::new(),
+        }),
+        Format::H2h => keyframes(h2h::parse(&text, path, robot)),
+        Format::Scr => keyframes(scr::parse(&text, path, robot)),
         Format::Bvh => bvh::parse(&text, path).map(|(skeleton, motion)| Loaded {
             motion,
             skeleton: Some(skeleton),
+            warnings: Vec::new(),
         }),
     }
 }

@@ -1,10 +1,14 @@
 //! What Heart-to-Heart CSV and Fusion `.scr` share: rows of one speed byte and one value per
 //! servo slot, where 225 marks an unused slot, mapped to named joints through a robot profile.
+//!
+//! Both are keyframe formats: each row takes as long as the boards need to reach it, so a read
+//! motion carries per-frame durations (a script's `wait`, else the profile's timing model).
 
 use std::path::Path;
 
 use super::FormatError;
-use crate::robot::RobotProfile;
+use super::csv::DEFAULT_RATE_HZ;
+use crate::robot::{RobotProfile, SERVO_RANGE_DEG};
 use crate::{Channel, Motion};
 
 /// The value that marks a slot as unused ("hold home"); never an angle.
@@ -15,20 +19,29 @@ pub const DEFAULT_SPEED: u8 = 4;
 
 /// One keyframe as the files hold it.
 pub struct SlotRow {
+    /// The 1-based line it is on, for warnings.
+    pub line: usize,
     pub speed: u8,
     pub values: Vec<f32>,
+    /// Seconds the file says the row takes (a `.scr` `wait`), if it says.
+    pub wait: Option<f32>,
 }
+
+/// How many out-of-range values a warning lists by place.
+const LISTED: usize = 5;
 
 /// Builds a motion from slot rows: one channel per profile joint that is used (not 225) in at
 /// least one row; a 225 in such a channel holds the home angle. `relative` values are offsets
-/// from home. A file whose every slot is unused moves nothing: an error, not an empty motion.
+/// from home. Angles outside the RCB-1's 0..180 are clamped as the board clamps them, and the
+/// warning says how many and where. A file whose every slot is unused moves nothing: an error.
 pub fn to_motion(
     rows: &[SlotRow],
     robot: &RobotProfile,
     relative: bool,
-    rate_hz: f64,
     path: &Path,
-) -> Result<Motion, FormatError> {
+) -> Result<(Motion, Option<String>), FormatError> {
+    let (lo, hi) = SERVO_RANGE_DEG;
+    let mut outside = Vec::new();
     let mut channels = Vec::new();
     for joint in &robot.joints {
         if rows.iter().all(|r| r.values[joint.slot] == UNUSED) {
@@ -37,10 +50,16 @@ pub fn to_motion(
         let home = robot.home[joint.slot];
         let samples = rows
             .iter()
-            .map(|r| match r.values[joint.slot] {
-                UNUSED => home,
-                v if relative => v + home,
-                v => v,
+            .map(|r| {
+                let v = match r.values[joint.slot] {
+                    UNUSED => home,
+                    v if relative => v + home,
+                    v => v,
+                };
+                if !(lo..=hi).contains(&v) {
+                    outside.push(format!("line {} slot {} ({v})", r.line, joint.slot));
+                }
+                v.clamp(lo, hi)
             })
             .collect();
         channels.push(Channel {
@@ -52,11 +71,36 @@ pub fn to_motion(
         let why = "every slot is 225 (unused) in every row: the file moves no joint";
         return Err(FormatError::unrepresentable(path, why));
     }
-    Ok(Motion {
-        rate_hz,
-        channels,
-        speed: Some(rows.iter().map(|r| r.speed).collect()),
-    })
+    let mut motion = Motion::new(DEFAULT_RATE_HZ, channels);
+    motion.speed = Some(rows.iter().map(|r| r.speed).collect());
+    let model = robot.keyframe_durations(&motion);
+    let durations: Vec<f32> = rows
+        .iter()
+        .zip(model)
+        .map(|(r, m)| r.wait.unwrap_or(m))
+        .collect();
+    let total: f64 = durations.iter().map(|&d| f64::from(d)).sum();
+    // The mean rate, for tools that read only the rate; the durations are the timing.
+    motion.rate_hz = (rows.len() as f64 / total).clamp(
+        *adverb_limits::RATE_HZ.start(),
+        *adverb_limits::RATE_HZ.end(),
+    );
+    motion.durations = Some(durations);
+    let warning = (!outside.is_empty()).then(|| {
+        let more = outside.len().saturating_sub(LISTED);
+        format!(
+            "{}: {} angles outside the RCB-1's {lo}..{hi} clamped as the board clamps them: {}{}",
+            path.display(),
+            outside.len(),
+            outside[..outside.len().min(LISTED)].join(", "),
+            if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            }
+        )
+    });
+    Ok((motion, warning))
 }
 
 /// The inverse of [`to_motion`]: whole degrees per slot, 225 for slots the motion does not drive.

@@ -5,4 +5,4 @@
 pub mod kinematics;
 mod profile;
 
-pub use profile::{ClampReport, Joint, RobotProfile};
+pub use profile::{ClampReport, Clamped, Joint, RobotProfile, SERVO_RANGE_DEG, Timing};

@@ -28,6 +28,37 @@ pub struct Joint {
     pub max: f32,
 }
 
+/// How long the servo boards take to reach a keyframe: the largest change of any joint (at least
+/// `min_degrees`) times the seconds per degree of the keyframe's speed byte. The default is the
+/// RCB-1 model of `../shared/RCB1.md` (a public host library's), which Kondo's own walk-backward
+/// script follows to the hundredth of a second.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Seconds per degree for speed bytes 0 (fastest) ..= 7 (slowest).
+    pub seconds_per_degree: [f64; 8],
+    /// Small moves take as long as one of this many degrees.
+    pub min_degrees: f64,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Timing {
+            seconds_per_degree: [
+                0.0028, 0.0030, 0.0032, 0.0034, 0.0036, 0.0038, 0.0086, 0.0178,
+            ],
+            min_degrees: 10.0,
+        }
+    }
+}
+
+impl Timing {
+    /// Seconds to move the largest joint change `degrees` at `speed` (bytes past 7 count as 7).
+    pub fn move_s(&self, degrees: f64, speed: u8) -> f64 {
+        degrees.max(self.min_degrees) * self.seconds_per_degree[usize::from(speed.min(7))]
+    }
+}
+
 /// A robot: its boards, joints, home pose and limits.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -44,22 +75,36 @@ pub struct RobotProfile {
     pub max_velocity_dps: f32,
     /// The servos.
     pub joints: Vec<Joint>,
+    /// How long a keyframe takes on the boards (the RCB-1 model when the profile has none).
+    #[serde(default)]
+    pub timing: Timing,
     /// Link geometry for kinematics and the stick figure, if the profile has it.
     #[serde(default)]
     pub kinematics: Option<Body>,
 }
 
-/// How many samples the limits changed, per channel.
+/// What the joint limits changed in one channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clamped {
+    /// The joint.
+    pub channel: String,
+    /// How many samples were outside its limits.
+    pub samples: usize,
+    /// The farthest one was outside them, degrees.
+    pub worst_deg: f32,
+}
+
+/// What the joint limits changed, per channel.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ClampReport {
-    /// `(channel, samples clamped)` for every channel that had any.
-    pub clamped: Vec<(String, usize)>,
+    /// Every channel that had samples outside its limits.
+    pub clamped: Vec<Clamped>,
 }
 
 impl ClampReport {
     /// Total samples clamped over all channels.
     pub fn total(&self) -> usize {
-        self.clamped.iter().map(|(_, n)| n).sum()
+        self.clamped.iter().map(|c| c.samples).sum()
     }
 }
 
@@ -68,7 +113,7 @@ impl std::fmt::Display for ClampReport {
         let parts: Vec<String> = self
             .clamped
             .iter()
-            .map(|(c, n)| format!("{c}: {n}"))
+            .map(|c| format!("{}: {} by up to {}°", c.channel, c.samples, c.worst_deg))
             .collect();
         write!(
             f,
@@ -126,6 +171,19 @@ impl RobotProfile {
         }
         if !(self.max_velocity_dps.is_finite() && self.max_velocity_dps > 0.0) {
             return bad("max_velocity_dps", "must be a positive number".into());
+        }
+        let t = &self.timing;
+        if !(t
+            .seconds_per_degree
+            .iter()
+            .all(|s| s.is_finite() && *s > 0.0)
+            && t.min_degrees.is_finite()
+            && t.min_degrees > 0.0)
+        {
+            return bad(
+                "timing",
+                "seconds_per_degree (8 values) and min_degrees must be positive numbers".into(),
+            );
         }
         let (lo, hi) = SERVO_RANGE_DEG;
         let mut slots_seen = HashSet::new();
@@ -217,19 +275,51 @@ impl RobotProfile {
             let Some(joint) = self.joint(&channel.name) else {
                 continue;
             };
-            let mut count = 0;
+            let (mut samples, mut worst_deg) = (0, 0.0f32);
             for s in &mut channel.samples {
                 let c = s.clamp(joint.min, joint.max);
                 if c != *s {
+                    worst_deg = worst_deg.max((c - *s).abs());
                     *s = c;
-                    count += 1;
+                    samples += 1;
                 }
             }
-            if count > 0 {
-                report.clamped.push((channel.name.clone(), count));
+            if samples > 0 {
+                report.clamped.push(Clamped {
+                    channel: channel.name.clone(),
+                    samples,
+                    worst_deg,
+                });
             }
         }
         report
+    }
+
+    /// How long each keyframe of `motion` takes on the boards by [`Timing`], starting from the
+    /// home pose: the largest change of any of this robot's joints from the frame before, at the
+    /// frame's speed byte (the RCB-1 default 4 without one). Other channels do not count.
+    pub fn keyframe_durations(&self, motion: &Motion) -> Vec<f32> {
+        let joints: Vec<(&[f32], f32)> = motion
+            .channels
+            .iter()
+            .filter_map(|c| Some((c.samples.as_slice(), self.home[self.joint(&c.name)?.slot])))
+            .collect();
+        (0..motion.frames())
+            .map(|i| {
+                let degrees = joints
+                    .iter()
+                    .map(|&(s, home)| {
+                        let before = if i == 0 { home } else { s[i - 1] };
+                        (s[i] - before).abs()
+                    })
+                    .fold(0.0f32, f32::max);
+                let speed = motion
+                    .speed
+                    .as_ref()
+                    .map_or(crate::formats::DEFAULT_SPEED, |s| s[i]);
+                self.timing.move_s(f64::from(degrees), speed) as f32
+            })
+            .collect()
     }
 }
 
@@ -264,7 +354,30 @@ mod tests {
         let r = p.clamp(&mut m);
         assert_eq!(m.channels[0].samples, vec![0.0, 90.0, 180.0]);
         assert_eq!(m.channels[1].samples, vec![-400.0]);
-        assert_eq!(r.clamped, vec![("left_elbow".to_string(), 2)]);
+        assert_eq!(
+            r.clamped,
+            vec![Clamped {
+                channel: "left_elbow".to_string(),
+                samples: 2,
+                worst_deg: 5.0
+            }]
+        );
+        assert!(r.to_string().contains("left_elbow: 2 by up to 5°"), "{r}");
+    }
+
+    /// RCB1.md's model by hand, against Kondo's walk-backward script's own waits: speed 3, 48°
+    /// -> 0.16 s; speed 6, 60° -> 0.52 s; small moves count as 10°.
+    #[test]
+    fn keyframes_take_the_rcb1_time() {
+        let t = Timing::default();
+        assert!((t.move_s(48.0, 3) - 0.1632).abs() < 1e-12);
+        assert!((t.move_s(60.0, 6) - 0.516).abs() < 1e-12);
+        assert!((t.move_s(2.0, 0) - 0.028).abs() < 1e-12);
+        let p = RobotProfile::khr1();
+        // neck home 90: 90 -> 150 at speed 6 (60°), then 150 -> 148 at speed 0 (10° minimum).
+        let mut m = Motion::new(4.0, vec![Channel::new("neck", vec![150.0, 148.0])]);
+        m.speed = Some(vec![6, 0]);
+        assert_eq!(p.keyframe_durations(&m), [0.516, 0.028]);
     }
 
     /// The bundled geometry, checked by hand: at home every limb hangs straight down; raising
