@@ -16,13 +16,13 @@ seeds() {
     case "$1" in
         csv) echo motions tests/golden ;;
         h2h) echo motions ;;
-        scr) echo ../shared/data/kondo ;;
+        scr) echo tests/fixtures/kondo ;;
         bvh) echo ../shared/data/bvh ;;
         chain) echo tests/golden ;;
         rules) echo effect-specs/rules ;;
         spec) echo effect-specs tests/fixtures/specs ;;
         robot) echo motions/robots ;;
-        plugin) echo target/plugin-build/wasm32-unknown-unknown/plugin ;;
+        plugin) echo target/plugin-build/wasm32-unknown-unknown/plugin tests/fixtures/v0.1-plugin ;;
         aiml_load) echo effect-specs/aiml tests/aiml ;;
         aiml_input) echo tests/aiml ;;
         rcb1_reply) ;;
