@@ -230,3 +230,38 @@ fn kb_interp_resample_and_multires_keep_the_timing_shape() {
     let filtered = run(&[&["kb-interp", "steps=3"], &["multires"]]);
     assert_eq!(filtered.durations, interpolated.durations);
 }
+
+/// Every clamp is reported with where and how far: the reader's (a Kondo value past the servo's
+/// range, as the board clamps it) and the joint limits' after the chain.
+#[test]
+fn apply_reports_every_clamp() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(script("walkforwards"))
+        .unwrap()
+        .replacen("channels 9 11 90", "channels 9 185 90", 1);
+    let hot = dir.path().join("hot.scr");
+    std::fs::write(&hot, text).unwrap();
+    let out = dir.path().join("out.csv");
+    let o = adverb(&[
+        "apply",
+        hot.to_str().unwrap(),
+        "--effect",
+        "posture",
+        "offsets=0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,180",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("1 angles outside the RCB-1's 0..180 clamped as the board clamps them: line 10 slot 1 (185)"),
+        "{err}"
+    );
+    // The 17th channel (right_ankle_roll, rows 88..102) plus 180 is past 180 in every row.
+    assert!(
+        err.contains(
+            "note: 29 samples clamped to joint limits (right_ankle_roll: 29 by up to 102°)"
+        ),
+        "{err}"
+    );
+}

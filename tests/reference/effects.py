@@ -4,7 +4,7 @@ these are also the baseline the chain benchmark compares against.
 
 Every function maps one channel (a 1-D array) or a motion (dict) to a new one.
 A motion here is {"rate_hz": float, "names": [str], "data": 2-D array (channels x frames),
-"speed": list[int] | None}.
+"speed": list[int] | None, "durations": list[float] | None (seconds per frame; None: 1 / rate)}.
 """
 
 import numpy as np
@@ -38,7 +38,13 @@ def kb_interp_motion(m, steps=7, tension=0.0, continuity=0.0, bias=0.0, keep_dur
     if speed is not None:
         speed = [s for s in speed[:-1] for _ in range(steps + 1)] + [speed[-1]]
     rate = m["rate_hz"] * (steps + 1) if keep_duration else m["rate_hz"]
-    return {**m, "data": data, "speed": speed, "rate_hz": rate}
+    durations = m.get("durations")
+    if durations is not None:
+        # The move into keyframe i+1 took d[i+1]: each of the steps+1 frames that now make it
+        # lasts as long (or shares it with keep_duration); the first keyframe keeps its own.
+        scale = 1 / (steps + 1) if keep_duration else 1
+        durations = [durations[0]] + [d * scale for d in durations[1:] for _ in range(steps + 1)]
+    return {**m, "data": data, "speed": speed, "rate_hz": rate, "durations": durations}
 
 
 # ---------------------------------------------------------------------------- resample
@@ -57,10 +63,14 @@ def resample_motion(m, rate=1.0, keep_last=False):
     n = m["data"].shape[1]
     xs = resample_positions(n, rate, keep_last)
     data = np.array([np.interp(xs, np.arange(n), ch) for ch in m["data"]]).reshape(len(m["names"]), len(xs))
+    at = [int(np.floor(x + SNAP)) for x in xs]  # the frame at or just before each position
     speed = m["speed"]
     if speed is not None:
-        speed = [speed[int(np.floor(x + SNAP))] for x in xs]
-    return {**m, "data": data, "speed": speed}
+        speed = [speed[i] for i in at]
+    durations = m.get("durations")
+    if durations is not None:
+        durations = [durations[i] for i in at]
+    return {**m, "data": data, "speed": speed, "durations": durations}
 
 
 # ---------------------------------------------------------------------------- multires
@@ -210,7 +220,10 @@ def timewarp_motion(m, table=((0, 0), (1, 1))):
     speed = m["speed"]
     if speed is not None:
         speed = [speed[int(np.floor(x))] for x in xs]
-    return {**m, "data": data, "speed": speed}
+    durations = m.get("durations")
+    if durations is not None:
+        durations = [durations[int(np.floor(x))] for x in xs]
+    return {**m, "data": data, "speed": speed, "durations": durations}
 
 
 EFFECTS = {
@@ -242,10 +255,13 @@ def read_csv(path):
         else:
             rows.append(cells)
     speed_col = names.index("speed") if "speed" in names else None
-    channel_cols = [i for i in range(len(names)) if i != speed_col]
+    duration_col = names.index("duration_s") if "duration_s" in names else None
+    channel_cols = [i for i in range(len(names)) if i not in (speed_col, duration_col)]
     data = np.array([[float(r[i]) for r in rows] for i in channel_cols]).reshape(len(channel_cols), len(rows))
     speed = [int(r[speed_col]) for r in rows] if speed_col is not None else None
-    return {"rate_hz": rate, "names": [names[i] for i in channel_cols], "data": data, "speed": speed}
+    durations = [float(r[duration_col]) for r in rows] if duration_col is not None else None
+    return {"rate_hz": rate, "names": [names[i] for i in channel_cols], "data": data, "speed": speed,
+            "durations": durations}
 
 
 def write_csv(m, path, comment=""):
@@ -253,10 +269,14 @@ def write_csv(m, path, comment=""):
         for line in comment.splitlines():
             f.write(f"# {line}\n")
         f.write(f"# rate_hz: {m['rate_hz']!r}\n")
+        durations = m.get("durations")
         header = list(m["names"]) + (["speed"] if m["speed"] is not None else [])
+        header += ["duration_s"] if durations is not None else []
         f.write(",".join(header) + "\n")
         for k in range(m["data"].shape[1]):
             cells = [repr(float(v)) for v in m["data"][:, k]]
             if m["speed"] is not None:
                 cells.append(str(m["speed"][k]))
+            if durations is not None:
+                cells.append(repr(float(durations[k])))
             f.write(",".join(cells) + "\n")

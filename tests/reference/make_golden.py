@@ -127,6 +127,14 @@ case("kb-interp", "hand-two-keys", "hand",
      "P = [0, 10], steps 1. Ends duplicated: T1 = 0.5*(0-0) + 0.5*(10-0) = 5, T2 = 0.5*10 + 0.5*(10-10) = 5.\n"
      "s = 1/2: h1 = h2 = 1/2, h3 = 1/8, h4 = -1/8, so out = 0 + 5 + 5/8 - 5/8 = 5. Output [0, 5, 10].",
      motion(20, a=[0, 10]), [("kb-interp", {"steps": 1})], expected=motion(20, a=[0, 5, 10]))
+case("kb-interp", "hand-keyframe-durations", "hand",
+     "Keyframes P = [0, 10, 20] lasting 0.2, 0.6, 0.3 s (as a Kondo file's rows do), steps 1. Ends duplicated:\n"
+     "segment 0: T1 = 0.5*0 + 0.5*10 = 5, T2 = 0.5*10 + 0.5*10 = 10; s = 1/2: 0/2 + 10/2 + 5/8 - 10/8 = 4.375.\n"
+     "segment 1: T1 = 0.5*10 + 0.5*10 = 10, T2 = 0.5*10 + 0.5*0 = 5; s = 1/2: 10/2 + 20/2 + 10/8 - 5/8 = 15.625.\n"
+     "Durations: the first keyframe keeps 0.2; the in-between towards keyframe 1 and keyframe 1 last 0.6 each,\n"
+     "towards keyframe 2 and keyframe 2 0.3 each: [0.2, 0.6, 0.6, 0.3, 0.3] (the slow row stays slow, twice as long).",
+     {**motion(20, a=[0, 10, 20]), "durations": [0.2, 0.6, 0.3]}, [("kb-interp", {"steps": 1})],
+     expected={**motion(20, a=[0, 4.375, 10, 15.625, 20]), "durations": [0.2, 0.6, 0.6, 0.3, 0.3]})
 sig = motion(20, a=[0, 40, 10, 60, 30])
 out = ref.kb_interp(sig["data"][0], 7)
 assert len(out) == 33  # thesis figure 9.5: 5 keyframes, steps 7 -> 33 frames
@@ -155,6 +163,16 @@ case("kb-interp", "edge-smallest-params", "reference", "The smallest legal param
 
 # ------------------------------------------------------------------------------ resample
 RAMP33 = motion(20, a=list(range(33)), b=[2 * i for i in range(33)])
+case("resample", "hand-keyframe-durations", "hand",
+     "Keyframes [0, 10, 20, 30, 40] lasting 0.1, 0.5, 0.2, 0.4, 0.3 s, rate 2: frames 0, 2, 4 are read, each with\n"
+     "its duration: [0, 20, 40] lasting [0.1, 0.2, 0.3].",
+     {**motion(20, a=[0, 10, 20, 30, 40]), "durations": [0.1, 0.5, 0.2, 0.4, 0.3]}, [("resample", {"rate": 2.0})],
+     expected={**motion(20, a=[0, 20, 40]), "durations": [0.1, 0.2, 0.3]})
+case("resample", "hand-keyframe-durations-slower", "hand",
+     "Keyframes [0, 10, 20] lasting 0.1, 0.5, 0.2 s, rate 0.5: positions 0, 0.5, 1, 1.5, 2 read [0, 5, 10, 15, 20];\n"
+     "each takes the duration of the frame at or before it: [0.1, 0.1, 0.5, 0.5, 0.2].",
+     {**motion(20, a=[0, 10, 20]), "durations": [0.1, 0.5, 0.2]}, [("resample", {"rate": 0.5})],
+     expected={**motion(20, a=[0, 5, 10, 15, 20]), "durations": [0.1, 0.1, 0.5, 0.5, 0.2]})
 case("resample", "identity-rate-1", "identity", "rate 1 reads every frame.", bundled("wave-right-arm"), [("resample", {"rate": 1.0})])
 case("resample", "thesis-fig-9-6", "hand", "Thesis figure 9.6: 33 frames at rate 3 give 11 frames, the input's indices 0, 3, ..., 30 (on a ramp a[i] = i, b[i] = 2i the values are the indices).",
      RAMP33, [("resample", {"rate": 3.0})], expected=motion(20, a=list(range(0, 31, 3)), b=list(range(0, 61, 6))))

@@ -24,6 +24,10 @@ use crate::robot::RobotProfile;
 /// The tolerance of a case that does not set one, in degrees.
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 
+/// How far a frame's duration may be from the expected one, seconds (f32 resolution of the CSV's
+/// shortest round-trip numbers).
+const DURATION_TOLERANCE_S: f64 = 1e-6;
+
 /// How many differing frames a failure report shows per channel.
 const SHOWN_FRAMES: usize = 3;
 
@@ -190,8 +194,8 @@ fn read_csv(path: &Path) -> Result<Motion, FormatError> {
     csv::parse(&text, path)
 }
 
-/// Compares two motions: rate, channel names, lengths, speed bytes, and every sample within
-/// `tolerance`. The report shows the first differing frames of each channel.
+/// Compares two motions: rate, channel names, lengths, speed bytes, durations (within 1e-6 s),
+/// and every sample within `tolerance`. The report shows the first differing frames of each channel.
 pub fn compare(expected: &Motion, actual: &Motion, tolerance: f64) -> Result<(), String> {
     let mut report = String::new();
     let rel = (expected.rate_hz - actual.rate_hz).abs() / expected.rate_hz.abs().max(1e-12);
@@ -234,6 +238,24 @@ pub fn compare(expected: &Motion, actual: &Motion, tolerance: f64) -> Result<(),
             report,
             "speed bytes: expected {:?}, actual {:?}",
             expected.speed, actual.speed
+        )
+        .unwrap();
+    }
+    let durations_agree = match (&expected.durations, &actual.durations) {
+        (None, None) => true,
+        (Some(e), Some(a)) => {
+            e.len() == a.len()
+                && e.iter()
+                    .zip(a)
+                    .all(|(x, y)| (f64::from(*x) - f64::from(*y)).abs() <= DURATION_TOLERANCE_S)
+        }
+        _ => false,
+    };
+    if !durations_agree {
+        writeln!(
+            report,
+            "durations (s): expected {:?}, actual {:?}",
+            expected.durations, actual.durations
         )
         .unwrap();
     }
