@@ -147,3 +147,34 @@ fn limits_are_enforced_after_the_chain() {
     assert_eq!((clamped.channel.as_str(), clamped.samples), ("neck", 1));
     assert_eq!(clamped.worst_deg, 20.0);
 }
+
+/// The sandbox offers one import, `adverb:effect/host.panicked`: a plugin that imports anything
+/// else (here WASI's environment and clock, and a function of the host interface that does not
+/// exist) is refused when it loads, naming the import.
+#[test]
+fn no_other_import_is_accepted() {
+    use adverb_core::host::{HostOptions, PluginHost};
+    let host = PluginHost::new(HostOptions::default());
+    let spec = effects_with_fixtures().spec("hostile").unwrap().clone();
+    for (import, needle) in [
+        (
+            r#"(import "wasi:cli/environment@0.2.0" (instance (export "get-environment" (func (result (list (tuple string string)))))))"#,
+            "wasi:cli/environment@0.2.0",
+        ),
+        (
+            r#"(import "wasi:clocks/monotonic-clock@0.2.0" (instance (export "now" (func (result u64)))))"#,
+            "wasi:clocks/monotonic-clock@0.2.0",
+        ),
+        (
+            r#"(import "adverb:effect/host@0.2.0" (instance (export "read-file" (func (param "path" string) (result string)))))"#,
+            "read-file",
+        ),
+    ] {
+        let wasm = wat::parse_str(format!("(component {import})")).unwrap();
+        let e = host.load(spec.clone(), &wasm).err().expect("refused");
+        assert!(
+            matches!(e.kind, PluginErrorKind::Imports(ref m) if m.contains(needle)),
+            "{import}: {e}"
+        );
+    }
+}
