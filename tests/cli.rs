@@ -171,14 +171,29 @@ fn golden_prints_a_line_per_case_and_a_summary() {
         "{stdout}"
     );
 
-    let o = adverb(&["golden", "tests/fixtures/golden-failing"]);
+    let out = tempfile::tempdir().unwrap();
+    let o = adverb(&[
+        "golden",
+        "tests/fixtures/golden-failing",
+        "--write-actual",
+        out.path().to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     let stdout = text(&o.stdout);
     assert!(
-        stdout.contains("FAIL off-by-one\n     channel `b`"),
+        stdout.contains("FAIL off-by-one\n     channel `b`: 1 frames differ by more than 0.0001; the worst:\n       frame     2: expected    31.000000  actual    30.000000"),
         "{stdout}"
     );
     assert!(stdout.ends_with("0 passed, 1 failed\n"), "{stdout}");
+    // What the chain gave, to look at: the CSV, and expected against actual for channel `b`.
+    let case = out.path().join("off-by-one");
+    let actual = std::fs::read_to_string(case.join("actual.csv")).unwrap();
+    assert!(actual.lines().nth(4).unwrap().ends_with(",30"), "{actual}");
+    let svg = std::fs::read_to_string(case.join("expected-vs-actual.svg")).unwrap();
+    assert!(
+        svg.contains("grey: expected (5 frames @ 20 Hz)") && svg.contains("\nb\n"),
+        "{svg:.300}"
+    );
 }
 
 #[test]

@@ -79,6 +79,10 @@ enum Command {
         /// A folder of cases (searched recursively for folders with a chain.toml).
         #[arg(default_value = "tests/golden")]
         dir: PathBuf,
+        /// For each failing case, write what the chain gave (`actual.csv`) and expected against
+        /// actual per differing channel (`expected-vs-actual.svg`) into DIR/<case>/.
+        #[arg(long, value_name = "DIR")]
+        write_actual: Option<PathBuf>,
     },
     /// Draw the robot's pose at some frames as a stick figure (front and side views), SVG.
     Figure {
@@ -211,7 +215,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::effects::list(&effects()?);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Golden { dir } => commands::effects::golden(dir, &effects()?),
+        Command::Golden { dir, write_actual } => {
+            commands::effects::golden(dir, write_actual.as_deref(), &effects()?)
+        }
         Command::Chat(args) => commands::chat::chat(args, &effects()?),
         Command::Explain(args) => done(commands::explain::explain(args, &effects()?)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),

@@ -28,8 +28,8 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 /// shortest round-trip numbers).
 const DURATION_TOLERANCE_S: f64 = 1e-6;
 
-/// How many differing frames a failure report shows per channel.
-const SHOWN_FRAMES: usize = 3;
+/// How many differing frames a failure report shows per channel: the worst ones.
+const SHOWN_FRAMES: usize = 5;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,9 +70,48 @@ pub enum CaseFailure {
     /// A stage failed (without `expect_error`).
     #[error("a stage failed: {0}")]
     StageFailed(String),
-    /// The output differs from `expected.csv`: the report, a line per difference.
-    #[error("{0}")]
-    Differs(String),
+    /// The output differs from `expected.csv`.
+    #[error("{}", .0.report)]
+    Differs(Box<Mismatch>),
+}
+
+/// How a case's output differs from its `expected.csv`, with both motions, so a failure can be
+/// written out and drawn ([`Mismatch::write`]).
+#[derive(Debug)]
+pub struct Mismatch {
+    /// A line per difference; per channel, how many frames differ and the worst of them.
+    pub report: String,
+    /// The channels whose samples differ.
+    pub channels: Vec<String>,
+    /// What the case expects.
+    pub expected: Motion,
+    /// What the chain gave.
+    pub actual: Motion,
+}
+
+impl Mismatch {
+    /// Writes `actual.csv` and, when samples differ, `expected-vs-actual.svg` (expected as the
+    /// grey "before" line, actual in blue, one panel per differing channel) into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, std::io::Error> {
+        std::fs::create_dir_all(dir)?;
+        let csv_path = dir.join("actual.csv");
+        std::fs::write(&csv_path, csv::write(&self.actual))?;
+        let mut written = vec![csv_path];
+        if !self.channels.is_empty() {
+            let svg = dir.join("expected-vs-actual.svg");
+            let labels = ["expected", "actual"];
+            crate::plot::plot_labelled(
+                &self.expected,
+                &self.actual,
+                labels,
+                Some(&self.channels),
+                &svg,
+            )
+            .map_err(std::io::Error::other)?;
+            written.push(svg);
+        }
+        Ok(written)
+    }
 }
 
 /// The result of one case.
@@ -178,7 +217,15 @@ pub fn run_case(effects: &Effects, dir: &Path) -> Result<(), CaseFailure> {
         return Err(CaseFailure::StageFailed(join(&run.failures)));
     }
     let expected = read_csv(&dir.join("expected.csv"))?;
-    compare(&expected, &run.motion, tolerance).map_err(CaseFailure::Differs)
+    match compare(&expected, &run.motion, tolerance) {
+        Ok(()) => Ok(()),
+        Err((report, channels)) => Err(CaseFailure::Differs(Box::new(Mismatch {
+            report,
+            channels,
+            expected,
+            actual: run.motion,
+        }))),
+    }
 }
 
 fn join(errors: &[impl std::fmt::Display]) -> String {
@@ -195,8 +242,14 @@ fn read_csv(path: &Path) -> Result<Motion, FormatError> {
 }
 
 /// Compares two motions: rate, channel names, lengths, speed bytes, durations (within 1e-6 s),
-/// and every sample within `tolerance`. The report shows the first differing frames of each channel.
-pub fn compare(expected: &Motion, actual: &Motion, tolerance: f64) -> Result<(), String> {
+/// and every sample within `tolerance`. A mismatch is the report (per channel: how many frames
+/// differ, and the worst of them) and the channels whose samples differ.
+pub fn compare(
+    expected: &Motion,
+    actual: &Motion,
+    tolerance: f64,
+) -> Result<(), (String, Vec<String>)> {
+    let mut channels = Vec::new();
     let mut report = String::new();
     let rel = (expected.rate_hz - actual.rate_hz).abs() / expected.rate_hz.abs().max(1e-12);
     if rel > 1e-9 {
@@ -222,7 +275,7 @@ pub fn compare(expected: &Motion, actual: &Motion, tolerance: f64) -> Result<(),
             names(actual)
         )
         .unwrap();
-        return Err(report);
+        return Err((report, channels));
     }
     if expected.frames() != actual.frames() {
         writeln!(
@@ -260,33 +313,40 @@ pub fn compare(expected: &Motion, actual: &Motion, tolerance: f64) -> Result<(),
         .unwrap();
     }
     for (e, a) in expected.channels.iter().zip(&actual.channels) {
-        let differing: Vec<usize> = (0..e.samples.len().min(a.samples.len()))
-            .filter(|&i| (f64::from(e.samples[i]) - f64::from(a.samples[i])).abs() > tolerance)
+        let diff = |i: usize| f64::from(a.samples[i]) - f64::from(e.samples[i]);
+        let mut differing: Vec<usize> = (0..e.samples.len().min(a.samples.len()))
+            .filter(|&i| diff(i).abs() > tolerance)
             .collect();
         if differing.is_empty() {
             continue;
         }
+        channels.push(e.name.clone());
         writeln!(
             report,
-            "channel `{}`: {} frames differ by more than {tolerance}:",
+            "channel `{}`: {} frames differ by more than {tolerance}; the worst:",
             e.name,
             differing.len()
         )
         .unwrap();
+        let count = differing.len();
+        differing.sort_by(|&i, &j| diff(j).abs().total_cmp(&diff(i).abs()).then(i.cmp(&j)));
         for &i in differing.iter().take(SHOWN_FRAMES) {
             let (x, y) = (e.samples[i], a.samples[i]);
             writeln!(
                 report,
                 "  frame {i:>5}: expected {x:>12.6}  actual {y:>12.6}  diff {:>+12.6}",
-                y - x
+                diff(i)
             )
             .unwrap();
+        }
+        if count > SHOWN_FRAMES {
+            writeln!(report, "  … and {} more", count - SHOWN_FRAMES).unwrap();
         }
     }
     if report.is_empty() {
         Ok(())
     } else {
-        Err(report)
+        Err((report, channels))
     }
 }
 
@@ -306,25 +366,25 @@ mod tests {
         );
         let mut a = e.clone();
         assert!(compare(&e, &a, 1e-4).is_ok());
-        for i in 2..8 {
-            a.channels[0].samples[i] = 0.5;
+        for i in 2..9 {
+            a.channels[0].samples[i] = 0.1 * i as f32;
         }
-        let report = compare(&e, &a, 1e-4).unwrap_err();
-        assert!(report.contains("channel `a`: 6 frames differ"), "{report}");
+        let (report, channels) = compare(&e, &a, 1e-4).unwrap_err();
+        assert_eq!(channels, ["a"]);
+        assert!(report.contains("channel `a`: 7 frames differ"), "{report}");
+        let worst = report.find("frame     8: expected     0.000000  actual     0.800000");
+        let next = report.find("frame     7:");
+        assert!(worst.is_some() && worst < next, "the worst first: {report}");
         assert!(
-            report.contains("frame     2: expected     0.000000  actual     0.500000"),
-            "{report}"
-        );
-        assert!(
-            !report.contains("frame     5"),
-            "only the first three are shown: {report}"
+            !report.contains("frame     3") && report.contains("… and 2 more"),
+            "the worst five are shown: {report}"
         );
         assert!(!report.contains("channel `b`"));
         a.rate_hz = 40.0;
         a.channels.iter_mut().for_each(|c| {
             c.samples.pop();
         });
-        let report = compare(&e, &a, 1e-4).unwrap_err();
+        let (report, _) = compare(&e, &a, 1e-4).unwrap_err();
         assert!(
             report.contains("rate: expected 20 Hz, actual 40 Hz")
                 && report.contains("frames: expected 10, actual 9"),

@@ -39,6 +39,18 @@ pub fn plot(
     channels: Option<&[String]>,
     path: &Path,
 ) -> Result<(), PlotError> {
+    plot_labelled(before, after, ["before", "after"], channels, path)
+}
+
+/// [`plot`] with the caption's names for the two motions (`expected`, `actual` for a golden
+/// case).
+pub fn plot_labelled(
+    before: &Motion,
+    after: &Motion,
+    [before_label, after_label]: [&str; 2],
+    channels: Option<&[String]>,
+    path: &Path,
+) -> Result<(), PlotError> {
     let names: Vec<String> = match channels {
         Some(names) => {
             for n in names {
@@ -62,25 +74,28 @@ pub fn plot(
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
     let (title, body) = root.split_vertically(40);
+    let timing = |m: &Motion| match m.durations {
+        Some(_) => format!("{} keyframes, {:.2} s", m.frames(), m.duration_s()),
+        None => format!("{} frames @ {} Hz", m.frames(), m.rate_hz),
+    };
     let caption = format!(
-        "grey: before ({} frames @ {} Hz)   blue: after ({} frames @ {} Hz)",
-        before.frames(),
-        before.rate_hz,
-        after.frames(),
-        after.rate_hz
+        "grey: {before_label} ({})   blue: {after_label} ({})",
+        timing(before),
+        timing(after)
     );
     title
         .titled(&caption, ("sans-serif", 16))
         .map_err(|e| draw_err(&e))?;
     let duration = before.duration_s().max(after.duration_s()).max(1e-3);
     for (panel, name) in body.split_evenly((names.len(), 1)).iter().zip(&names) {
+        // A keyframe motion is drawn at its frames' start times, not at an even rate.
         let series = |m: &Motion| -> Vec<(f64, f64)> {
             m.channel(name)
                 .map(|c| {
-                    c.samples
-                        .iter()
-                        .enumerate()
-                        .map(|(i, &s)| (i as f64 / m.rate_hz, f64::from(s)))
+                    m.start_times()
+                        .into_iter()
+                        .zip(&c.samples)
+                        .map(|(t, &s)| (t, f64::from(s)))
                         .collect()
                 })
                 .unwrap_or_default()

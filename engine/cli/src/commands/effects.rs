@@ -108,19 +108,38 @@ pub fn list(effects: &Effects) {
 }
 
 /// `adverb golden`: every case under `dir`, a PASS/FAIL line each; fails when any case fails.
-pub fn golden(dir: &Path, effects: &Effects) -> Result<ExitCode> {
+/// With `write_actual`, a failing case's output (and a plot of it against the expected one) is
+/// written to `write_actual/<case>/`.
+pub fn golden(dir: &Path, write_actual: Option<&Path>, effects: &Effects) -> Result<ExitCode> {
     if !dir.is_dir() {
         bail!("{}: no such folder of golden cases", dir.display());
     }
+    let mut write_errors = Vec::new();
     let summary = golden::run_all(effects, dir, |case| match &case.failure {
         None => println!("PASS {}", case.name),
-        Some(report) => {
+        Some(failure) => {
             println!("FAIL {}", case.name);
-            for line in report.to_string().lines() {
+            for line in failure.to_string().lines() {
                 println!("     {line}");
+            }
+            if let (Some(out), golden::CaseFailure::Differs(mismatch)) = (write_actual, failure) {
+                match mismatch.write(&out.join(&case.name)) {
+                    Ok(paths) => {
+                        for p in paths {
+                            println!("     wrote {}", p.display());
+                        }
+                    }
+                    Err(e) => write_errors.push(format!("{}: {e}", out.join(&case.name).display())),
+                }
             }
         }
     })?;
+    if !write_errors.is_empty() {
+        bail!(
+            "could not write the actual output:\n  {}",
+            write_errors.join("\n  ")
+        );
+    }
     if summary.cases.is_empty() {
         bail!(
             "{}: no golden cases (folders with a chain.toml) found",
