@@ -658,3 +658,35 @@ fn a_specs_effect_that_does_not_load_is_an_error() {
         text(&o.stderr)
     );
 }
+
+/// `adverb check PATH`: the generic checks and golden cases of the effect a spec names; exit 1
+/// when any fails, with what failed.
+#[test]
+fn check_runs_the_generic_checks_and_the_golden_cases() {
+    let o = adverb(&["check", "effect-specs/resample.toml"]);
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}{}", text(&o.stderr));
+    assert!(
+        out.starts_with("check resample (effect-specs/resample.toml)\n"),
+        "{out}"
+    );
+    assert!(
+        out.contains("  ok   deterministic, channels and rate kept"),
+        "{out}"
+    );
+    assert!(out.contains("headroom: at most "), "{out}");
+    assert!(out.contains("golden tests/golden/resample: "), "{out}");
+    assert!(out.ends_with("PASS resample\n"), "{out}");
+
+    let o = adverb(&["check", "tests/fixtures/specs"]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("FAIL every parameter's range corners are accepted"),
+        "{out}"
+    );
+    assert!(out.contains("FAIL no golden cases"), "{out}");
+    assert!(text(&o.stderr).contains("error: checks failed: hostile"));
+    let o = adverb(&["check", "no/such/dir"]);
+    assert!(text(&o.stderr).contains("no/such/dir: no such spec file or folder"));
+}

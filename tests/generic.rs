@@ -1,92 +1,51 @@
-//! The checks every effect gets besides its golden cases (after fundsp's habit): defaults lie
-//! in their ranges, the same input gives the same output twice, the output has the shape the
-//! spec promises, and every effect has golden cases.
+//! The checks every effect gets besides its golden cases (`adverb_core::check`, which `adverb
+//! check` runs on any plugin), and that every bundled effect has golden cases.
 
-use adverb_core::chain::{Chain, Stage};
-use adverb_core::formats::{self, Format};
+use adverb_core::check::{self, standard_motions};
 use adverb_core::robot::RobotProfile;
 
 use crate::support::{effects_with_fixtures, repo};
 
-fn bundled_motions() -> Vec<(String, adverb_core::Motion)> {
-    let robot = RobotProfile::khr1();
-    let mut out = Vec::new();
-    for entry in std::fs::read_dir(repo().join("motions")).unwrap().flatten() {
-        let path = entry.path();
-        if path.extension().is_some_and(|e| e == "csv") {
-            let m = formats::read(&path, Format::Csv, &robot).unwrap().motion;
-            out.push((path.file_name().unwrap().to_string_lossy().into_owned(), m));
-        }
-    }
-    out.sort_by(|a, b| a.0.cmp(&b.0));
-    assert!(
-        out.len() >= 7,
-        "the thesis's motions plus two: {}",
-        out.len()
-    );
-    out
-}
-
+/// `adverb check`'s checks, on every bundled effect: defaults in range, range corners accepted,
+/// deterministic, the promised shape, on the bundled motions and the edge cases.
 #[test]
-fn defaults_are_inside_their_ranges() {
-    for plugin in effects_with_fixtures().plugins() {
-        let spec = plugin.spec();
-        for p in &spec.params {
-            assert_eq!(
-                spec.check(&p.id, &p.default),
-                Ok(()),
-                "{} {}",
-                spec.id,
-                p.id
-            );
-        }
-    }
-}
-
-#[test]
-fn same_input_same_output_and_the_promised_shape() {
+fn every_bundled_effect_passes_the_generic_checks() {
     let effects = effects_with_fixtures();
     let robot = RobotProfile::khr1();
+    let motions = standard_motions();
+    assert!(
+        motions.len() >= 7 + 3,
+        "the thesis's motions plus two, and the edge cases"
+    );
     for plugin in effects.plugins() {
-        let spec = plugin.spec();
-        let stage = Stage::new(spec, spec.resolve([]).unwrap()).unwrap();
-        let chain = Chain {
-            stages: vec![stage],
-        };
-        for (name, motion) in bundled_motions() {
-            let first = chain.run(effects, motion.clone(), Some(&robot));
-            let second = chain.run(effects, motion.clone(), Some(&robot));
-            assert!(
-                first.failures.is_empty(),
-                "{} on {name}: {:?}",
-                spec.id,
-                first.failures
-            );
-            assert_eq!(
-                first.motion, second.motion,
-                "{} on {name} is not deterministic",
-                spec.id
-            );
-            let names = |m: &adverb_core::Motion| {
-                m.channels
-                    .iter()
-                    .map(|c| c.name.clone())
-                    .collect::<Vec<_>>()
-            };
-            assert_eq!(
-                names(&first.motion),
-                names(&motion),
-                "{} on {name}",
-                spec.id
-            );
-            if !spec.changes_rate {
-                assert_eq!(
-                    first.motion.rate_hz, motion.rate_hz,
-                    "{} on {name}",
-                    spec.id
-                );
-            }
+        if plugin.spec().id == "hostile" {
+            continue;
         }
+        let report = check::check(effects, plugin, &motions, &robot);
+        assert!(report.passed(), "{}:\n{report}", plugin.spec().id);
+        let headroom = report.headroom.unwrap();
+        assert!(headroom.fuel > 0 && headroom.fuel < headroom.fuel_budget);
+    }
+}
+
+/// The checks catch what they are for: the hostile fixture fails its corners (every mode is an
+/// enum value) with each failure named.
+#[test]
+fn the_generic_checks_catch_a_misbehaving_plugin() {
+    let effects = effects_with_fixtures();
+    let plugin = effects.get("hostile").unwrap();
+    let report = check::check(effects, plugin, &standard_motions(), &RobotProfile::khr1());
+    assert!(!report.passed());
+    let text = report.to_string();
+    for needle in [
+        "FAIL every parameter's range corners are accepted",
+        "mode = trap on ",
+        "panicked: hostile plugin traps on purpose",
+        "mode = spin on ",
+        "mode = nan on ",
+        "ok   deterministic",
+    ] {
+        assert!(text.contains(needle), "{needle}:\n{text}");
     }
 }
 

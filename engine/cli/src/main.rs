@@ -63,6 +63,18 @@ enum Command {
     },
     /// List the loaded effects with their parameters.
     Effects,
+    /// Check effect plugins as the bundled ones are checked: defaults in range, every
+    /// parameter's range corners accepted, deterministic, channels and rate kept and no NaN on
+    /// the bundled motions and the edge cases, the sandbox headroom, and their golden cases.
+    Check {
+        /// Spec files or folders of them (a plugin's own folder); their specs replace loaded
+        /// effects of the same id [default: every loaded effect].
+        paths: Vec<PathBuf>,
+        /// Where the golden cases are (a folder of cases, or of `<id>/` folders) [default:
+        /// `golden/` beside each spec, else tests/golden/<id>/].
+        #[arg(long, value_name = "DIR")]
+        golden: Option<PathBuf>,
+    },
     /// Plot a motion before and after effects, one panel per channel, as SVG.
     Plot {
         #[command(flatten)]
@@ -214,6 +226,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Effects => {
             commands::effects::list(&effects()?);
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { paths, golden } => {
+            commands::effects::check(paths, golden.as_deref(), &cli.global.effects)
         }
         Command::Golden { dir, write_actual } => {
             commands::effects::golden(dir, write_actual.as_deref(), &effects()?)

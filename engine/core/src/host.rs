@@ -188,6 +188,19 @@ pub enum PluginErrorKind {
     },
 }
 
+/// What one successful call used of its sandbox: how close a plugin runs to its limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CallUse {
+    /// Fuel the call burned, of `fuel_budget`.
+    pub fuel: u64,
+    /// The call's fuel budget.
+    pub fuel_budget: u64,
+    /// The largest linear memory the instance has had, bytes, of `memory_cap`.
+    pub memory_bytes: usize,
+    /// The memory cap.
+    pub memory_cap: usize,
+}
+
 /// Where compiled plugins are cached, and how.
 #[derive(Debug, Clone, Default)]
 pub struct HostOptions {
@@ -356,6 +369,8 @@ impl wit::adverb::effect::host::Host for CallState {
 struct MemoryCap {
     limit: usize,
     hit: bool,
+    /// The largest linear memory the instance has grown to, bytes.
+    peak: usize,
 }
 
 impl wasmtime::ResourceLimiter for MemoryCap {
@@ -365,6 +380,7 @@ impl wasmtime::ResourceLimiter for MemoryCap {
         desired: usize,
         _max: Option<usize>,
     ) -> wasmtime::Result<bool> {
+        self.peak = self.peak.max(desired);
         if desired > self.limit {
             self.hit = true;
             // An error (not `Ok(false)`) ends the call at once instead of letting the guest's
@@ -532,6 +548,16 @@ impl PluginHost {
         params: &Params,
         motion: &mut Motion,
     ) -> Result<(), PluginError> {
+        self.apply_measured(plugin, params, motion).map(|_| ())
+    }
+
+    /// [`PluginHost::apply`], saying what the call used of its sandbox.
+    pub fn apply_measured(
+        &self,
+        plugin: &Plugin,
+        params: &Params,
+        motion: &mut Motion,
+    ) -> Result<CallUse, PluginError> {
         let fail = |kind| PluginError {
             plugin: plugin.spec.id.clone(),
             kind,
@@ -562,12 +588,18 @@ impl PluginHost {
         let out = result.map_err(refused)?;
         check_output(&plugin.spec, motion, &out).map_err(fail)?;
         *motion = out;
+        let used = CallUse {
+            fuel: budget - store.get_fuel().expect("fuel is enabled"),
+            fuel_budget: budget,
+            memory_bytes: store.data().cap.peak,
+            memory_cap: memory,
+        };
         let mut idle = plugin.idle.lock().expect("no panics while held");
         if idle.len() < IDLE_INSTANCES && self.idle_total.load(Ordering::Relaxed) < IDLE_TOTAL {
             self.idle_total.fetch_add(1, Ordering::Relaxed);
             idle.push(Warm { store, effect });
         }
-        Ok(())
+        Ok(used)
     }
 
     fn store(&self, fuel: u64) -> Store<CallState> {
@@ -575,6 +607,7 @@ impl PluginHost {
             cap: MemoryCap {
                 limit: self.options.sandbox.memory_bytes,
                 hit: false,
+                peak: 0,
             },
             panic: None,
         };

@@ -16,12 +16,14 @@
 //! | [`host`] | the wasmtime plugin host: compile cache, sandbox, result checks |
 //! | [`effects`] | the registry of loaded effects |
 //! | [`chain`] | chains from TOML files, the command line or typed values, and running them |
+//! | [`check`] | the generic checks every effect gets (`adverb check`) |
 //! | [`golden`] | golden-signal test cases |
 //! | [`plot`] | before/after SVG plots |
 //! | [`figure`] | stick figures of robot poses (forward kinematics) as SVG |
 //! | [`bundled`] | what the build compiled in: plugins, specs, robot profiles, motions, postures |
 
 pub mod chain;
+pub mod check;
 pub mod config;
 pub mod effects;
 pub mod figure;

@@ -101,9 +101,13 @@ pub fn scr_motion(data: &[u8]) {
     let Some(text) = text(data) else { return };
     if let Ok((m, _)) = scr::parse(text, Path::new("f.scr"), khr1()) {
         for form in [scr::ScrForm::Stream, scr::ScrForm::Upload { motion_no: 0 }] {
-            let again = scr::write(&m, khr1(), form, Path::new("f.scr")).expect("its own motion");
-            let (back, _) = scr::parse(&again, Path::new("f.scr"), khr1()).expect("its own output");
-            assert_eq!(back.frames(), m.frames());
+            // The upload form refuses more positions than board memory holds; what it writes,
+            // and the streaming form always, reads back.
+            if let Ok(again) = scr::write(&m, khr1(), form, Path::new("f.scr")) {
+                let (back, _) =
+                    scr::parse(&again, Path::new("f.scr"), khr1()).expect("its own output");
+                assert_eq!(back.frames(), m.frames());
+            }
         }
     }
 }

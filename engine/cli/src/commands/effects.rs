@@ -8,8 +8,9 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use adverb_core::effects::{Effects, LoadError, LoadOptions};
-use adverb_core::golden;
 use adverb_core::host::{HostOptions, MAX_MEMORY_MIB};
+use adverb_core::robot::RobotProfile;
+use adverb_core::{check, golden};
 
 /// Where effects come from and how they run: options of every command.
 #[derive(Args)]
@@ -39,6 +40,13 @@ impl EffectOptions {
     /// `--specs` path, a broken spec or plugin) is an error before anything runs: it was asked
     /// for. A compile cache that cannot be used is only a warning.
     pub fn load(&self) -> Result<Effects> {
+        self.load_with(&[], self.allow_override)
+    }
+
+    /// [`EffectOptions::load`] with `extra` spec files or folders, which may replace a loaded
+    /// effect when `allow_override` (how `check` puts a plugin under test in place of its bundled
+    /// build).
+    fn load_with(&self, extra: &[PathBuf], allow_override: bool) -> Result<Effects> {
         let cache_dir = if self.no_cache {
             None
         } else {
@@ -47,8 +55,8 @@ impl EffectOptions {
                 .or_else(HostOptions::default_cache_dir)
         };
         let mut options = LoadOptions {
-            spec_dirs: self.specs.clone(),
-            allow_override: self.allow_override,
+            spec_dirs: self.specs.iter().chain(extra).cloned().collect(),
+            allow_override,
             ..LoadOptions::default()
         };
         options.host.cache_dir = cache_dir;
@@ -152,4 +160,113 @@ pub fn golden(dir: &Path, write_actual: Option<&Path>, effects: &Effects) -> Res
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// `adverb check [PATH]…`: the generic checks ([`check`]) and the golden cases of every effect
+/// whose spec is in PATH (a spec file, or a folder of them), or of every loaded effect. A PATH's
+/// spec replaces a loaded effect of the same id. An effect's golden cases are `golden_dir`
+/// (or its `<id>/` folder), else `golden/` beside its spec, else `tests/golden/<id>/`.
+pub fn check(
+    paths: &[PathBuf],
+    golden_dir: Option<&Path>,
+    options: &EffectOptions,
+) -> Result<ExitCode> {
+    for p in paths {
+        if !p.exists() {
+            bail!("{}: no such spec file or folder", p.display());
+        }
+    }
+    let effects = options.load_with(paths, true)?;
+    let chosen: Vec<&adverb_core::host::Plugin> = effects
+        .plugins()
+        .iter()
+        .filter(|plugin| paths.is_empty() || paths.iter().any(|p| holds(p, &plugin.spec().path)))
+        .collect();
+    if chosen.is_empty() {
+        bail!("no effect specs found in {}", shown(paths));
+    }
+    let robot = RobotProfile::khr1();
+    let motions = check::standard_motions();
+    let mut failed = Vec::new();
+    for plugin in chosen {
+        let spec = plugin.spec();
+        println!("check {} ({})", spec.id, spec.path.display());
+        let report = check::check(&effects, plugin, &motions, &robot);
+        for line in report.to_string().lines() {
+            println!("  {line}");
+        }
+        let mut ok = report.passed();
+        match golden_cases(spec, golden_dir) {
+            None => {
+                ok = false;
+                println!(
+                    "  FAIL no golden cases (looked in golden/ beside the spec and tests/golden/{}/): \
+                     add one (docs/plugins.md, step 4)",
+                    spec.id
+                );
+            }
+            Some(dir) => {
+                let summary = golden::run_all(&effects, &dir, |case| {
+                    if let Some(failure) = &case.failure {
+                        println!("  FAIL golden {}", case.name);
+                        for line in failure.to_string().lines() {
+                            println!("         {line}");
+                        }
+                    }
+                })?;
+                ok &= summary.failed() == 0 && !summary.cases.is_empty();
+                println!(
+                    "  {} golden {}: {} passed, {} failed",
+                    if summary.failed() == 0 && !summary.cases.is_empty() {
+                        "ok  "
+                    } else {
+                        "FAIL"
+                    },
+                    dir.display(),
+                    summary.passed(),
+                    summary.failed()
+                );
+            }
+        }
+        println!("{} {}", if ok { "PASS" } else { "FAIL" }, spec.id);
+        if !ok {
+            failed.push(spec.id.clone());
+        }
+    }
+    if failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("error: checks failed: {}", failed.join(", "));
+        Ok(ExitCode::FAILURE)
+    }
+}
+
+/// Whether `spec` is `path` or lies in the folder `path`.
+fn holds(path: &Path, spec: &Path) -> bool {
+    let (Ok(path), Ok(spec)) = (path.canonicalize(), spec.canonicalize()) else {
+        return false;
+    };
+    spec == path || spec.parent() == Some(path.as_path())
+}
+
+/// Where an effect's golden cases are, if anywhere.
+fn golden_cases(spec: &adverb_core::spec::EffectSpec, given: Option<&Path>) -> Option<PathBuf> {
+    let candidates = match given {
+        Some(dir) => vec![dir.join(&spec.id), dir.to_path_buf()],
+        None => vec![
+            spec.path.parent().unwrap_or(Path::new(".")).join("golden"),
+            Path::new("tests/golden").join(&spec.id),
+        ],
+    };
+    candidates
+        .into_iter()
+        .find(|d| golden::find_cases(d).is_ok_and(|c| !c.is_empty()))
+}
+
+fn shown(paths: &[PathBuf]) -> String {
+    paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
 }

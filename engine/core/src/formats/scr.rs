@@ -226,7 +226,7 @@ impl Script {
         let position = words[4]
             .parse::<usize>()
             .ok()
-            .filter(|&p| p < 100)
+            .filter(|&p| p < MAX_UPLOAD_POSITIONS)
             .ok_or_else(|| {
                 FormatError::expected(path, line_no, "a position 0..99", quote(words[4]))
             })?;
@@ -332,14 +332,28 @@ fn row(
     })
 }
 
+/// The most positions one board motion holds (the RCB-1's memory): the upload form's limit.
+pub const MAX_UPLOAD_POSITIONS: usize = 100;
+
 /// Writes a motion as a `.scr` script of the given form. A streaming script's waits are the
-/// motion's durations (its frames' `1 / rate_hz` when it has none).
+/// motion's durations (its frames' `1 / rate_hz` when it has none). The upload form holds at
+/// most [`MAX_UPLOAD_POSITIONS`] positions.
 pub fn write(
     motion: &Motion,
     robot: &RobotProfile,
     form: ScrForm,
     path: &Path,
 ) -> Result<String, FormatError> {
+    if matches!(form, ScrForm::Upload { .. }) && motion.frames() > MAX_UPLOAD_POSITIONS {
+        return Err(FormatError::unrepresentable(
+            path,
+            format!(
+                "the upload form holds at most {MAX_UPLOAD_POSITIONS} positions (a board motion's \
+                 memory) and this motion has {}: write the streaming form",
+                motion.frames()
+            ),
+        ));
+    }
     let rows = slots::from_motion(motion, robot, false, path)?;
     let mut out = format!("# {} positions, written by adverb\n", rows.len());
     for (pos, (speed, values)) in rows.iter().enumerate() {
@@ -465,5 +479,25 @@ mod tests {
             .replace("count 2", "count 3");
         assert!(e(&gap).contains("position 1 of the motion is never set"));
         assert!(e(&TWO.replace("count 2", "count 5")).contains("`set count 5`"));
+    }
+
+    /// Found by the `scr` fuzz target: a streaming script of more than 100 rows was written in
+    /// the upload form with positions past 99, which board memory (and the reader) refuse.
+    #[test]
+    fn the_upload_form_holds_100_positions() {
+        let robot = RobotProfile::khr1();
+        let mut long = String::new();
+        for _ in 0..101 {
+            long.push_str(STREAM.lines().nth(2).unwrap());
+            long.push('\n');
+        }
+        let (m, _) = p(&long).unwrap();
+        assert_eq!(m.frames(), 101);
+        let upload = ScrForm::Upload { motion_no: 0 };
+        let e = write(&m, &robot, upload, Path::new("o.scr"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at most 100 positions"), "{e}");
+        assert!(write(&m, &robot, ScrForm::Stream, Path::new("o.scr")).is_ok());
     }
 }

@@ -1,0 +1,295 @@
+//! The checks every effect gets besides its golden cases (after fundsp's habit of testing every
+//! unit the same way): its defaults lie in their ranges, every parameter's range corners are
+//! accepted, the same input gives the same output twice, and the output keeps the channels and
+//! the rate (unless the spec says `changes_rate`) on a set of standard motions: the bundled
+//! verbs, an empty motion, a one-frame motion and a keyframe motion with per-frame durations.
+//! The host's own result checks (lengths, NaN, speed bytes, durations) apply to every call.
+//!
+//! `adverb check` runs them on any plugin, and this repository's `cargo test` runs them on the
+//! bundled ones: one piece of code for both.
+
+use std::fmt;
+
+use crate::chain::Stage;
+use crate::effects::Effects;
+use crate::host::{CallUse, Plugin};
+use crate::robot::RobotProfile;
+use crate::spec::{EffectSpec, ParamKind};
+use crate::{Channel, Motion, Value, bundled, formats};
+
+/// One check's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    /// What was checked, e.g. `deterministic`.
+    pub check: &'static str,
+    /// How many runs it took.
+    pub runs: usize,
+    /// Why it failed, one line each; empty when it passed.
+    pub failures: Vec<String>,
+}
+
+/// Every check of one effect, and how close its calls came to the sandbox's limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The effect id.
+    pub effect: String,
+    /// One per check, in the order run.
+    pub findings: Vec<Finding>,
+    /// The most any call used: fuel and memory, with their limits.
+    pub headroom: Option<CallUse>,
+}
+
+impl Report {
+    /// True when every check passed.
+    pub fn passed(&self) -> bool {
+        self.findings.iter().all(|f| f.failures.is_empty())
+    }
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for finding in &self.findings {
+            let verdict = if finding.failures.is_empty() {
+                "ok  "
+            } else {
+                "FAIL"
+            };
+            writeln!(f, "{verdict} {} ({} runs)", finding.check, finding.runs)?;
+            for failure in &finding.failures {
+                writeln!(f, "       {failure}")?;
+            }
+        }
+        if let Some(u) = &self.headroom {
+            let pct = |a: f64, b: f64| 100.0 * a / b.max(1.0);
+            writeln!(
+                f,
+                "     headroom: at most {} fuel of {} ({:.2} %), {:.1} MiB of memory of {} MiB ({:.0} %)",
+                u.fuel,
+                u.fuel_budget,
+                pct(u.fuel as f64, u.fuel_budget as f64),
+                u.memory_bytes as f64 / f64::from(1 << 20),
+                u.memory_cap >> 20,
+                pct(u.memory_bytes as f64, u.memory_cap as f64)
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// The motions every effect is run on: the bundled verbs, then the edge cases (no frames, one
+/// frame, and three keyframes with durations, as a Kondo file has them).
+pub fn standard_motions() -> Vec<(String, Motion)> {
+    let mut motions: Vec<(String, Motion)> = bundled::MOTIONS
+        .iter()
+        .filter_map(|(file, _)| {
+            let name = file.strip_suffix(".csv")?;
+            Some((name.to_string(), formats::basic_motion(name).ok()?))
+        })
+        .collect();
+    let joints = ["neck", "left_elbow", "right_knee"];
+    let empty = Motion::new(
+        20.0,
+        joints
+            .iter()
+            .map(|j| Channel::new(*j, Vec::new()))
+            .collect(),
+    );
+    let one = Motion::new(
+        20.0,
+        joints
+            .iter()
+            .map(|j| Channel::new(*j, vec![90.0]))
+            .collect(),
+    );
+    let mut keyframes = Motion::new(
+        2.0,
+        joints
+            .iter()
+            .map(|j| Channel::new(*j, vec![90.0, 150.0, 60.0]))
+            .collect(),
+    );
+    keyframes.speed = Some(vec![4, 6, 2]);
+    keyframes.durations = Some(vec![0.2, 0.52, 0.29]);
+    motions.push(("no frames".into(), empty));
+    motions.push(("one frame".into(), one));
+    motions.push(("three keyframes with durations".into(), keyframes));
+    motions
+}
+
+/// Runs every check of `plugin` on `motions` (see [`standard_motions`]), with `robot` for the
+/// parameters the host fills (postures).
+pub fn check(
+    effects: &Effects,
+    plugin: &Plugin,
+    motions: &[(String, Motion)],
+    robot: &RobotProfile,
+) -> Report {
+    let spec = plugin.spec();
+    let mut headroom: Option<CallUse> = None;
+    let mut run = |stage: &Stage, motion: &Motion| -> Result<Motion, String> {
+        let params = stage
+            .params_for(motion, Some(robot))
+            .map_err(|k| k.to_string())?;
+        let mut out = motion.clone();
+        let used = effects
+            .host()
+            .apply_measured(plugin, &params, &mut out)
+            .map_err(|e| e.kind.to_string())?;
+        headroom = Some(match headroom {
+            None => used,
+            Some(h) => CallUse {
+                fuel: h.fuel.max(used.fuel),
+                fuel_budget: h.fuel_budget.max(used.fuel_budget),
+                memory_bytes: h.memory_bytes.max(used.memory_bytes),
+                memory_cap: used.memory_cap,
+            },
+        });
+        Ok(out)
+    };
+    let mut findings = vec![defaults_in_range(spec)];
+
+    // Every parameter at each end of its range (each enum value, both bools), the others at
+    // their defaults, on the first standard motion.
+    let mut corners = Finding {
+        check: "every parameter's range corners are accepted",
+        runs: 0,
+        failures: Vec::new(),
+    };
+    if let Some((name, motion)) = motions.first() {
+        for (param, value) in corner_values(spec) {
+            corners.runs += 1;
+            let shown = spec
+                .param(&param)
+                .map_or(String::new(), |p| p.kind.show(&value));
+            let outcome = spec
+                .resolve([(param.as_str(), value)])
+                .map_err(|e| e.to_string())
+                .and_then(|params| Stage::new(spec, params).map_err(|e| e.to_string()))
+                .and_then(|stage| run(&stage, motion));
+            if let Err(e) = outcome {
+                corners
+                    .failures
+                    .push(format!("{param} = {shown} on {name}: {e}"));
+            }
+        }
+    }
+    findings.push(corners);
+
+    // Defaults on every motion, twice: no failure, the same result, the promised shape.
+    let mut shape = Finding {
+        check: "deterministic, channels and rate kept, no NaN, on every standard motion",
+        runs: 0,
+        failures: Vec::new(),
+    };
+    match spec
+        .resolve([])
+        .map_err(|e| e.to_string())
+        .and_then(|p| Stage::new(spec, p).map_err(|e| e.to_string()))
+    {
+        Err(e) => shape.failures.push(format!("the defaults: {e}")),
+        Ok(stage) => {
+            for (name, motion) in motions {
+                shape.runs += 2;
+                let (first, second) = (run(&stage, motion), run(&stage, motion));
+                match (first, second) {
+                    (Err(e), _) | (_, Err(e)) => shape.failures.push(format!("{name}: {e}")),
+                    (Ok(a), Ok(b)) => {
+                        if a != b {
+                            shape
+                                .failures
+                                .push(format!("{name}: two runs gave different motions"));
+                        }
+                        if !spec.changes_rate && a.rate_hz != motion.rate_hz {
+                            shape.failures.push(format!(
+                                "{name}: rate {} Hz, the input's is {} Hz",
+                                a.rate_hz, motion.rate_hz
+                            ));
+                        }
+                        if a.durations.is_some() != motion.durations.is_some() {
+                            shape.failures.push(format!(
+                                "{name}: the input {} durations, the output {}",
+                                if motion.durations.is_some() {
+                                    "has"
+                                } else {
+                                    "has no"
+                                },
+                                if a.durations.is_some() {
+                                    "has"
+                                } else {
+                                    "has none"
+                                },
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    findings.push(shape);
+    Report {
+        effect: spec.id.clone(),
+        findings,
+        headroom,
+    }
+}
+
+fn defaults_in_range(spec: &EffectSpec) -> Finding {
+    Finding {
+        check: "defaults lie in their ranges",
+        runs: spec.params.len(),
+        failures: spec
+            .params
+            .iter()
+            .filter_map(|p| {
+                spec.check(&p.id, &p.default)
+                    .err()
+                    .map(|e| format!("{}: {e}", p.id))
+            })
+            .collect(),
+    }
+}
+
+/// `(param, value)` for each end of each parameter's range: min and max of numbers (every item
+/// of a list at once, as many items as the default has), each enum value, both bools. Text and
+/// points keep their defaults (their ends are not a value).
+fn corner_values(spec: &EffectSpec) -> Vec<(String, Value)> {
+    let mut out = Vec::new();
+    for p in &spec.params {
+        let id = p.id.clone();
+        match &p.kind {
+            ParamKind::Float { min, max } => {
+                out.push((id.clone(), Value::Float(*min)));
+                out.push((id, Value::Float(*max)));
+            }
+            ParamKind::Int { min, max } => {
+                out.push((id.clone(), Value::Int(*min)));
+                out.push((id, Value::Int(*max)));
+            }
+            ParamKind::Bool => {
+                out.push((id.clone(), Value::Bool(false)));
+                out.push((id, Value::Bool(true)));
+            }
+            ParamKind::Enum { values } => {
+                out.extend(values.iter().map(|v| (id.clone(), Value::Text(v.clone()))));
+            }
+            ParamKind::FloatList {
+                min,
+                max,
+                min_len,
+                max_len,
+            } => {
+                let len = match &p.default {
+                    Value::FloatList(d) => d.len(),
+                    _ => 0,
+                }
+                .clamp(*min_len, *max_len);
+                if len > 0 {
+                    out.push((id.clone(), Value::FloatList(vec![*min; len])));
+                    out.push((id, Value::FloatList(vec![*max; len])));
+                }
+            }
+            ParamKind::Text | ParamKind::Points { .. } => {}
+        }
+    }
+    out
+}
