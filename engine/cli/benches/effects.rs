@@ -33,38 +33,34 @@ fn cases() -> Vec<Case> {
     vec![
         (
             "kb-interp",
-            kb_interp::apply,
+            kb_interp::run,
             vec![("steps", "7"), ("tension", "0.3")],
         ),
-        ("resample", resample::apply, vec![("rate", "0.7")]),
-        (
-            "multires",
-            multires::apply,
-            vec![("gains", "1,1.4,1.4,1.2")],
-        ),
+        ("resample", resample::run, vec![("rate", "0.7")]),
+        ("multires", multires::run, vec![("gains", "1,1.4,1.4,1.2")]),
         // Six bands shaped (damp the finest, raise the middle): more filtering per sample.
         (
             "multires",
-            multires::apply,
+            multires::run,
             vec![("gains", "0.8,1.2,1.4,1.4,1.3,1.2")],
         ),
         (
             "waveshape",
-            waveshape::apply,
+            waveshape::run,
             vec![("table", "-1:-1,-0.3:-0.6,0.3:0.6,1:1")],
         ),
-        ("posture", posture::apply, vec![("weight", "0.8")]),
+        ("posture", posture::run, vec![("weight", "0.8")]),
         (
             "displace",
-            displace::apply,
+            displace::run,
             vec![("points", "10:5,40:-5,80:8")],
         ),
         (
             "timewarp",
-            timewarp::apply,
+            timewarp::run,
             vec![("table", "0:0,0.6:0.33,1:1")],
         ),
-        ("passthrough", passthrough::apply, vec![]),
+        ("passthrough", passthrough::run, vec![]),
     ]
 }
 

@@ -67,6 +67,13 @@ fn khr1() -> &'static RobotProfile {
     ROBOT.get_or_init(RobotProfile::khr1)
 }
 
+/// Loads what the targets share (the bundled effects, compiled: seconds in an instrumented
+/// build) before fuzzing starts, so libFuzzer's per-input timeout does not count it.
+pub fn warm_up() {
+    effects();
+    khr1();
+}
+
 /// The bundled effects, loaded once (compiled without a cache).
 fn effects() -> &'static Effects {
     static EFFECTS: OnceLock<Effects> = OnceLock::new();

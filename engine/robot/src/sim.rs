@@ -670,7 +670,9 @@ impl Line {
         };
         let reply = {
             let mut boards = self.boards.lock().expect("simulator lock");
-            let now = Instant::now();
+            // The board acts when the command's last byte arrived (wire time), not when this
+            // thread got to it: a busy host must not shift the servos' moves against the log.
+            let now = wire;
             boards.iter_mut().for_each(|b| b.advance(now));
             let last_id = boards.last().map(|b| b.id);
             let target = match request {

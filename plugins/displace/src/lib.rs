@@ -4,7 +4,7 @@
 //! (n−1, 0) is added to the named channels: the motion is reshaped around those frames, stays
 //! continuous, and keeps its first and last pose.
 
-use adverb_plugin::{Motion, Params, PiecewiseLinear};
+use adverb_plugin::Motion;
 
 /// The natural cubic spline through `(xs, ys)` (x strictly ascending), sampled at 0..n.
 pub fn natural_spline(xs: &[f64], ys: &[f64], n: usize) -> Vec<f64> {
@@ -52,12 +52,10 @@ pub fn natural_spline(xs: &[f64], ys: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// The effect.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let points = params.float_list("points")?;
-    if points.is_empty() {
+pub fn apply(params: &DisplaceParams, mut motion: Motion) -> Result<Motion, String> {
+    let Some(table) = &params.points else {
         return Ok(motion);
-    }
-    let table = PiecewiseLinear::from_flat(&points)?;
+    };
     let n = motion.frames();
     let last = n.saturating_sub(1) as f64;
     if let Some(&x) = table.xs().iter().find(|&&x| x <= 0.0 || x >= last) {
@@ -75,7 +73,7 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
         .into_iter()
         .map(|d| d as f32)
         .collect();
-    let wanted = params.text("channels")?;
+    let wanted = &params.channels;
     let names: Vec<&str> = wanted
         .split(',')
         .map(str::trim)
@@ -94,9 +92,10 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
     Ok(motion)
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`DisplaceParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/displace.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/displace.toml"),
 }
 
 #[cfg(test)]

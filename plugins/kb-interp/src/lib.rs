@@ -5,7 +5,7 @@
 //! EFFECTS.md). The frame rate is kept, so the motion lasts `steps + 1` times longer, unless
 //! `keep_duration` raises the rate instead.
 
-use adverb_plugin::{Motion, Params};
+use adverb_plugin::Motion;
 
 /// The TCB shape parameters.
 #[derive(Debug, Clone, Copy)]
@@ -97,12 +97,12 @@ fn fill<const N: usize>(
 
 /// The effect: every channel interpolated; each in-between frame takes the speed byte of the
 /// keyframe it leaves.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let steps = usize::try_from(params.int("steps")?).map_err(|_| "steps must be >= 0")?;
+pub fn apply(params: &KbInterpParams, mut motion: Motion) -> Result<Motion, String> {
+    let steps = usize::try_from(params.steps).map_err(|_| "steps must be >= 0")?;
     let tcb = Tcb {
-        tension: params.float("tension")? as f32,
-        continuity: params.float("continuity")? as f32,
-        bias: params.float("bias")? as f32,
+        tension: params.tension as f32,
+        continuity: params.continuity as f32,
+        bias: params.bias as f32,
     };
     let frames = motion.frames();
     if frames < 2 {
@@ -121,7 +121,7 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
         *speed = expanded;
     }
     let per = steps + 1;
-    let keep_duration = params.bool("keep_duration")?;
+    let keep_duration = params.keep_duration;
     if let Some(durations) = &mut motion.durations {
         *durations = spread(durations, per, keep_duration);
     }
@@ -145,9 +145,10 @@ fn spread(d: &[f32], per: usize, keep_duration: bool) -> Vec<f32> {
     out
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`KbInterpParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/kb-interp.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/kb-interp.toml"),
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! each band's gain then exaggerates or damps the motion at that level of detail. Band 0 is
 //! the highest frequency. All gains 1 give back the input. Contract: EFFECTS.md.
 
-use adverb_plugin::{Motion, Params};
+use adverb_plugin::Motion;
 
 /// The kernel [1/16, 1/4, 3/8, 1/4, 1/16] on its five taps, term by term in the order EFFECTS.md
 /// and the NumPy reference write it. (Adding the symmetric taps first would save two multiplies:
@@ -15,14 +15,9 @@ fn kernel(t0: f32, t1: f32, t2: f32, t3: f32, t4: f32) -> f32 {
     (1.0 / 16.0) * t0 + (1.0 / 4.0) * t1 + (3.0 / 8.0) * t2 + (1.0 / 4.0) * t3 + (1.0 / 16.0) * t4
 }
 
-/// What lies beyond the ends of a channel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Boundary {
-    /// The end samples held.
-    Clamp,
-    /// Mirrored about the end samples without repeating them (…, p2, p1, p0, p1, p2, …).
-    Reflect,
-}
+// `Boundary` (what lies beyond the ends of a channel: `Clamp` holds the end samples, `Reflect`
+// mirrors about them without repeating them: …, p2, p1, p0, p1, p2, …) is generated from the
+// spec's `boundary` values by `effect!` below.
 
 impl Boundary {
     fn index(self, q: isize, m: usize) -> usize {
@@ -186,17 +181,9 @@ fn level_with(padded: &[f32], spacing: usize, acc: &mut [f32], lower: &mut [f32]
 }
 
 /// The effect.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let gains: Vec<f32> = params
-        .float_list("gains")?
-        .into_iter()
-        .map(|g| g as f32)
-        .collect();
-    let boundary = match params.text("boundary")?.as_str() {
-        "clamp" => Boundary::Clamp,
-        "reflect" => Boundary::Reflect,
-        other => return Err(format!("boundary `{other}` is not clamp or reflect")),
-    };
+pub fn apply(params: &MultiresParams, mut motion: Motion) -> Result<Motion, String> {
+    let gains: Vec<f32> = params.gains.iter().map(|&g| g as f32).collect();
+    let boundary = params.boundary;
     let m = motion.frames();
     let fb = band_count(m);
     if gains.len() > fb {
@@ -211,9 +198,10 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
     Ok(motion)
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`MultiresParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/multires.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/multires.toml"),
 }
 
 #[cfg(test)]

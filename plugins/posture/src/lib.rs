@@ -4,12 +4,11 @@
 //! a posture name (`posture = "tired"`) into `offsets` (posture angle − home angle per joint);
 //! the plugin adds `weight · offset` to each channel.
 
-use adverb_plugin::{Motion, Params};
+use adverb_plugin::Motion;
 
 /// The effect.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let offsets = params.float_list("offsets")?;
-    let weight = params.float("weight")?;
+pub fn apply(params: &PostureParams, mut motion: Motion) -> Result<Motion, String> {
+    let (offsets, weight) = (&params.offsets, params.weight);
     if offsets.is_empty() {
         return Ok(motion);
     }
@@ -27,7 +26,8 @@ pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
     Ok(motion)
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`PostureParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/posture.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/posture.toml"),
 }

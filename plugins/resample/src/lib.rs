@@ -5,7 +5,7 @@
 //! appends the final pose when the spacing skips it.
 
 use adverb_plugin::frames::SNAP;
-use adverb_plugin::{FrameReader, Motion, Params};
+use adverb_plugin::{FrameReader, Motion};
 
 /// The input positions read: `k·rate` for every k with `k·rate <= n-1`, plus `n-1` when
 /// `keep_last` and it was skipped.
@@ -27,16 +27,17 @@ pub fn positions(n: usize, rate: f64, keep_last: bool) -> Vec<f64> {
 }
 
 /// The effect.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
+pub fn apply(params: &ResampleParams, mut motion: Motion) -> Result<Motion, String> {
     let n = motion.frames();
-    let xs = positions(n, params.float("rate")?, params.bool("keep_last")?);
+    let xs = positions(n, params.rate, params.keep_last);
     FrameReader::new(&xs, n).apply(&mut motion);
     Ok(motion)
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`ResampleParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/resample.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/resample.toml"),
 }
 
 #[cfg(test)]

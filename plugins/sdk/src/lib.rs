@@ -32,6 +32,31 @@ mod motion;
 mod params;
 pub mod table;
 
+/// Declares an effect from its spec: one declaration of every parameter, in the spec the host
+/// loads.
+///
+/// ```ignore
+/// adverb_plugin::effect! {
+///     spec: "../../effect-specs/gain.toml", // from the crate's Cargo.toml
+///     apply: apply,                          // fn(&GainParams, Motion) -> Result<Motion, String>
+/// }
+/// ```
+///
+/// When the plugin compiles, the macro reads the spec and generates:
+///
+/// - `struct <Id>Params` (`GainParams` for id `gain`) with one typed field per `[[param]]`, named
+///   after its id (`keep-last` → `keep_last`) and documented with its `doc`: `float` → `f64`,
+///   `int` → `i64`, `bool`, `text` → `String`, `float-list` → `Vec<f64>`, `points` →
+///   [`PiecewiseLinear`] (an `Option` of one when the spec allows an empty table), `enum` → a
+///   Rust enum named after the parameter (`boundary` → `Boundary`, values in CamelCase, with
+///   `name()` and `FromStr`); a misspelt field is a compile error;
+/// - `pub fn run(&Params, Motion)`: the effect on the host's untyped parameters, for native
+///   tests and benchmarks;
+/// - the plugin's exports ([`export_effect!`] with the spec's text stamped in), on wasm32.
+///
+/// A changed spec recompiles the plugin (the spec is `include_str!`-ed), so the struct and the
+/// spec cannot drift apart.
+pub use adverb_plugin_macros::effect;
 pub use frames::FrameReader;
 pub use motion::{Channel, Motion};
 pub use params::{Params, Value};

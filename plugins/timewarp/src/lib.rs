@@ -4,7 +4,7 @@
 //! frame i reads the input at W(i/(n−1))·(n−1), linearly interpolated. The identity table
 //! changes nothing; W must not run backwards.
 
-use adverb_plugin::{FrameReader, Motion, Params, PiecewiseLinear};
+use adverb_plugin::{FrameReader, Motion, PiecewiseLinear};
 
 /// The input position (in frames) each output frame reads.
 pub fn positions(n: usize, warp: &PiecewiseLinear) -> Vec<f64> {
@@ -21,19 +21,20 @@ pub fn positions(n: usize, warp: &PiecewiseLinear) -> Vec<f64> {
 }
 
 /// The effect.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let warp = PiecewiseLinear::from_flat(&params.float_list("table")?)?;
+pub fn apply(params: &TimewarpParams, mut motion: Motion) -> Result<Motion, String> {
+    let warp = &params.table;
     if warp.ys().windows(2).any(|w| w[1] < w[0]) {
         return Err("the warp table runs backwards: its input times must not decrease".into());
     }
     let n = motion.frames();
-    FrameReader::new(&positions(n, &warp), n).apply(&mut motion);
+    FrameReader::new(&positions(n, warp), n).apply(&mut motion);
     Ok(motion)
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`TimewarpParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/timewarp.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/timewarp.toml"),
 }
 
 #[cfg(test)]

@@ -9,21 +9,14 @@
 //! `mix` blends the shaped signal with the original. Presets (`sine`, `bell`) expand to
 //! tables. Contract: EFFECTS.md.
 
-use adverb_plugin::{Motion, Params, PiecewiseLinear};
+use adverb_plugin::{Motion, PiecewiseLinear};
 
 /// How many points a preset's table has.
 const PRESET_POINTS: usize = 65;
 
-/// How the table is applied.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// Table over the normalised value.
-    Transfer,
-    /// Table over normalised time, added.
-    Add,
-    /// Table over normalised time, scaling the excursion from the mean.
-    Gain,
-}
+// `Mode` (how the table is applied: `Transfer` over the normalised value, `Add` over normalised
+// time, added, `Gain` over normalised time, scaling the excursion from the mean) and `Preset`
+// are generated from the spec by `effect!` below.
 
 /// Shapes one channel; `mix` 1 gives the shaped signal, 0 the input.
 pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
@@ -71,19 +64,18 @@ pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
 }
 
 /// A preset's table over normalised time [0, 1].
-pub fn preset(name: &str, params: &Params) -> Result<Option<PiecewiseLinear>, String> {
-    let amplitude = params.float("amplitude")?;
-    let curve: Box<dyn Fn(f64) -> f64> = match name {
-        "none" => return Ok(None),
-        "sine" => {
-            let cycles = params.float("cycles")?;
+pub fn preset(params: &WaveshapeParams) -> Result<Option<PiecewiseLinear>, String> {
+    let amplitude = params.amplitude;
+    let curve: Box<dyn Fn(f64) -> f64> = match params.preset {
+        Preset::None => return Ok(None),
+        Preset::Sine => {
+            let cycles = params.cycles;
             Box::new(move |x| amplitude * (std::f64::consts::TAU * cycles * x).sin())
         }
-        "bell" => {
-            let (center, width) = (params.float("center")?, params.float("width")?);
+        Preset::Bell => {
+            let (center, width) = (params.center, params.width);
             Box::new(move |x| amplitude * (-0.5 * ((x - center) / width).powi(2)).exp())
         }
-        other => return Err(format!("unknown preset `{other}`")),
     };
     let flat: Vec<f64> = (0..PRESET_POINTS)
         .flat_map(|i| {
@@ -95,27 +87,23 @@ pub fn preset(name: &str, params: &Params) -> Result<Option<PiecewiseLinear>, St
 }
 
 /// The effect.
-pub fn apply(params: &Params, mut motion: Motion) -> Result<Motion, String> {
-    let mode = match params.text("mode")?.as_str() {
-        "transfer" => Mode::Transfer,
-        "add" => Mode::Add,
-        "gain" => Mode::Gain,
-        other => return Err(format!("mode `{other}` is not transfer, add or gain")),
-    };
-    let table = match preset(&params.text("preset")?, params)? {
+pub fn apply(params: &WaveshapeParams, mut motion: Motion) -> Result<Motion, String> {
+    let mode = params.mode;
+    let table = match preset(params)? {
         Some(table) => table,
-        None => PiecewiseLinear::from_flat(&params.float_list("table")?)?,
+        None => params.table.clone(),
     };
-    let mix = params.float("mix")?;
+    let mix = params.mix;
     for channel in &mut motion.channels {
         channel.samples = shape(&channel.samples, mode, &table, mix);
     }
     Ok(motion)
 }
 
-adverb_plugin::export_effect! {
+// The typed parameters (`WaveshapeParams`), `run` and the plugin's exports, from the spec.
+adverb_plugin::effect! {
+    spec: "../../effect-specs/waveshape.toml",
     apply: apply,
-    spec: include_str!("../../../effect-specs/waveshape.toml"),
 }
 
 #[cfg(test)]
