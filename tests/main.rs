@@ -2,6 +2,7 @@
 //!
 //! | module | proves |
 //! |---|---|
+//! | `author` | `adverb new` outside the repository: a passing check, then a wrong value, a panic and a stale build, each named |
 //! | `sandbox` | every hostile plugin is caught, named and survived |
 //! | `loading` | spec/plugin agreement, the compile cache, bad wasm |
 //! | `formats` | H2H, .scr and BVH (the real files in ../shared/data/bvh) convert without loss |
@@ -18,6 +19,7 @@
 mod support;
 
 mod aiml;
+mod author;
 mod chat;
 mod cli;
 #[cfg(feature = "vision")]

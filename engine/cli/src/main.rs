@@ -74,6 +74,29 @@ enum Command {
         /// `golden/` beside each spec, else tests/golden/<id>/].
         #[arg(long, value_name = "DIR")]
         golden: Option<PathBuf>,
+        /// Build and check again after every save in the plugin folder, printing what changed.
+        #[arg(long)]
+        watch: bool,
+    },
+    /// Make a new effect plugin: a crate with its spec, a commented `apply`, an identity and a
+    /// hand-worked golden case, ready for `adverb check`.
+    ///
+    /// Inside the adverb repository it becomes `plugins/ID` (built into adverb), its spec
+    /// `effect-specs/ID.toml` and its cases `tests/golden/ID/`; elsewhere (or with --dir) one
+    /// folder holds it all, with its own toolchain file and build profile.
+    New {
+        /// The effect id: lowercase letters, digits and `-`.
+        id: String,
+        /// The folder to make [default: ./ID, or plugins/ID inside the adverb repository].
+        #[arg(long, value_name = "DIR")]
+        dir: Option<PathBuf>,
+    },
+    /// Build a plugin crate (one `adverb new` made) to WebAssembly, as adverb's own plugins are
+    /// built, so `check`, `golden` and `--specs` load the new build.
+    Build {
+        /// The plugin's folder.
+        #[arg(default_value = ".")]
+        dir: PathBuf,
     },
     /// Plot a motion before and after effects, one panel per channel, as SVG.
     Plot {
@@ -227,9 +250,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::effects::list(&effects()?);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Check { paths, golden } => {
-            commands::effects::check(paths, golden.as_deref(), &cli.global.effects)
-        }
+        Command::Check {
+            paths,
+            golden,
+            watch,
+        } => commands::effects::check(paths, golden.as_deref(), *watch, &cli.global.effects),
+        Command::New { id, dir } => commands::author::new(id, dir.as_deref()),
+        Command::Build { dir } => commands::author::build(dir),
         Command::Golden { dir, write_actual } => {
             commands::effects::golden(dir, write_actual.as_deref(), &effects()?)
         }

@@ -165,10 +165,16 @@ fn spec_files(dir: &Path, errors: &mut Vec<LoadError>) -> Vec<PathBuf> {
             return Vec::new();
         }
     };
+    // A plugin crate's folder holds its spec beside cargo's own files, which are not specs.
+    const NOT_SPECS: [&str; 2] = ["Cargo.toml", "rust-toolchain.toml"];
     let mut files: Vec<PathBuf> = entries
         .flatten()
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .filter(|p| {
+            !p.file_name()
+                .is_some_and(|n| NOT_SPECS.iter().any(|x| n == *x))
+        })
         .collect();
     files.sort();
     files

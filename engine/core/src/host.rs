@@ -139,7 +139,7 @@ pub enum PluginErrorKind {
         supported: String,
     },
     /// The spec stamped into the plugin disagrees with the spec file it is loaded with.
-    #[error("it was built against a different spec than {spec}: {}. Rebuild the plugin (`cargo build`), or fix the spec", differences.join("; "))]
+    #[error("it was built against a different spec than {spec}: {}. Rebuild the plugin (`adverb build` in its folder; inside the adverb repository, `cargo build`), or fix the spec", differences.join("; "))]
     SpecMismatch {
         /// The spec file.
         spec: String,

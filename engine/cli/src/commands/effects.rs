@@ -162,18 +162,52 @@ pub fn golden(dir: &Path, write_actual: Option<&Path>, effects: &Effects) -> Res
     })
 }
 
-/// `adverb check [PATH]…`: the generic checks ([`check`]) and the golden cases of every effect
-/// whose spec is in PATH (a spec file, or a folder of them), or of every loaded effect. A PATH's
-/// spec replaces a loaded effect of the same id. An effect's golden cases are `golden_dir`
-/// (or its `<id>/` folder), else `golden/` beside its spec, else `tests/golden/<id>/`.
+/// `adverb check [PATH]… [--watch]`: the generic checks ([`check`]) and the golden cases of every
+/// effect whose spec is in PATH (a spec file, a folder of them, or a plugin crate's folder, which
+/// is built first), or of every loaded effect. A PATH's spec replaces a loaded effect of the
+/// same id. An effect's golden cases are `golden_dir` (or its `<id>/` folder), else `golden/`
+/// beside its spec, else `tests/golden/<id>/`. `watch` does it again after every save.
 pub fn check(
     paths: &[PathBuf],
     golden_dir: Option<&Path>,
+    watch: bool,
     options: &EffectOptions,
 ) -> Result<ExitCode> {
+    if watch {
+        let [dir] = paths else {
+            bail!("--watch takes one plugin folder (the one `adverb new` made)");
+        };
+        return super::author::watch(dir, || match check_once(paths, golden_dir, options) {
+            Ok((lines, _)) => lines,
+            Err(e) => vec![format!("error: {e:#}")],
+        });
+    }
+    let (lines, failed) = check_once(paths, golden_dir, options)?;
+    lines.iter().for_each(|l| println!("{l}"));
+    if failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("error: checks failed: {}", failed.join(", "));
+        Ok(ExitCode::FAILURE)
+    }
+}
+
+/// One run of `check`: the report's lines, and the effects that failed.
+fn check_once(
+    paths: &[PathBuf],
+    golden_dir: Option<&Path>,
+    options: &EffectOptions,
+) -> Result<(Vec<String>, Vec<String>)> {
     for p in paths {
         if !p.exists() {
             bail!("{}: no such spec file or folder", p.display());
+        }
+        if super::author::is_plugin_crate(p) {
+            eprintln!(
+                "building {} for wasm32 (cargo, quietly unless it fails)…",
+                p.display()
+            );
+            super::author::build_quietly(p, true)?;
         }
     }
     let effects = options.load_with(paths, true)?;
@@ -188,57 +222,46 @@ pub fn check(
     let robot = RobotProfile::khr1();
     let motions = check::standard_motions();
     let mut failed = Vec::new();
+    let mut out = Vec::new();
     for plugin in chosen {
         let spec = plugin.spec();
-        println!("check {} ({})", spec.id, spec.path.display());
+        out.push(format!("check {} ({})", spec.id, spec.path.display()));
         let report = check::check(&effects, plugin, &motions, &robot);
-        for line in report.to_string().lines() {
-            println!("  {line}");
-        }
+        out.extend(report.to_string().lines().map(|l| format!("  {l}")));
         let mut ok = report.passed();
         match golden_cases(spec, golden_dir) {
             None => {
                 ok = false;
-                println!(
+                out.push(format!(
                     "  FAIL no golden cases (looked in golden/ beside the spec and tests/golden/{}/): \
                      add one (docs/plugins.md, step 4)",
                     spec.id
-                );
+                ));
             }
             Some(dir) => {
                 let summary = golden::run_all(&effects, &dir, |case| {
                     if let Some(failure) = &case.failure {
-                        println!("  FAIL golden {}", case.name);
-                        for line in failure.to_string().lines() {
-                            println!("         {line}");
-                        }
+                        out.push(format!("  FAIL golden {}", case.name));
+                        out.extend(failure.to_string().lines().map(|l| format!("         {l}")));
                     }
                 })?;
-                ok &= summary.failed() == 0 && !summary.cases.is_empty();
-                println!(
+                let passed = summary.failed() == 0 && !summary.cases.is_empty();
+                ok &= passed;
+                out.push(format!(
                     "  {} golden {}: {} passed, {} failed",
-                    if summary.failed() == 0 && !summary.cases.is_empty() {
-                        "ok  "
-                    } else {
-                        "FAIL"
-                    },
+                    if passed { "ok  " } else { "FAIL" },
                     dir.display(),
                     summary.passed(),
                     summary.failed()
-                );
+                ));
             }
         }
-        println!("{} {}", if ok { "PASS" } else { "FAIL" }, spec.id);
+        out.push(format!("{} {}", if ok { "PASS" } else { "FAIL" }, spec.id));
         if !ok {
             failed.push(spec.id.clone());
         }
     }
-    if failed.is_empty() {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        eprintln!("error: checks failed: {}", failed.join(", "));
-        Ok(ExitCode::FAILURE)
-    }
+    Ok((out, failed))
 }
 
 /// Whether `spec` is `path` or lies in the folder `path`.

@@ -1,6 +1,7 @@
 //! The `adverb` binary's subcommands, one module per family; `main.rs` only dispatches.
 
 pub mod aiml;
+pub mod author;
 pub mod chat;
 pub mod effects;
 pub mod explain;
