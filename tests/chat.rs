@@ -348,3 +348,47 @@ fn a_lost_port_is_reported_and_reconnected() {
     let after = &out[back..];
     assert!(!after.contains("motion not played"), "{out}");
 }
+
+/// The words agree with the mood: before each reply the session sets the AIML predicates
+/// `emotion`, `intensity`, `region` and `physical`, and the bundled personality answers "how are
+/// you" and "are you tired" by them. They describe the robot, so the person memory keeps none.
+#[test]
+fn the_robot_says_how_it_feels() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = chat(
+        &["--data", dir.path().to_str().unwrap(), "--user", "Ada"],
+        "how are you\nyou are stupid\nyou are stupid\nhow are you\nSET MOOD TIRED\nare you tired\nI am hungry\n",
+    );
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}\n{}", text(&o.stderr));
+    let reply_after = |input: &str| {
+        let mut lines = out.lines().skip_while(|l| *l != format!("> {input}"));
+        lines.next();
+        lines.next().unwrap_or_default().to_string()
+    };
+    // The session starts in low joy (rule 2); two insults make it anger 0.5.
+    assert_eq!(
+        reply_after("how are you"),
+        "Kay: I feel happy today. And you?",
+        "{out}"
+    );
+    let later = out.split("> you are stupid").nth(2).unwrap();
+    assert!(later.contains("Kay: Not good. You made me angry."), "{out}");
+    assert!(state_after(&out, "SET MOOD TIRED").contains("tired"));
+    assert_eq!(
+        reply_after("are you tired"),
+        "Kay: Yes, very. My knees are bending."
+    );
+    let memory = Memory::open(&dir.path().join("memory.sqlite")).unwrap();
+    let kept = memory.predicates("Ada").unwrap();
+    assert!(
+        kept.iter().any(|(k, _)| k == "usermood"),
+        "the person's own: {kept:?}"
+    );
+    for robot_state in adverb_chat::MOOD_PREDICATES {
+        assert!(
+            kept.iter().all(|(k, _)| k != robot_state),
+            "{robot_state} kept: {kept:?}"
+        );
+    }
+}

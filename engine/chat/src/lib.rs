@@ -110,6 +110,11 @@ pub struct Chat<'e> {
     next_cue: u64,
 }
 
+/// The AIML predicates the session sets to the robot's state before every reply: the emotion,
+/// its intensity (0..=1), the region's name (`annoyance`, `rage`, `calm`…) and the physical
+/// state. They describe the robot, not the person, so they are not kept in the person memory.
+pub const MOOD_PREDICATES: [&str; 4] = ["emotion", "intensity", "region", "physical"];
+
 /// The lines a performer event is worth telling the user; the routine ones (started, finished)
 /// are silent.
 pub fn describe(event: &Event) -> Option<String> {
@@ -248,6 +253,7 @@ impl<'e> Chat<'e> {
         let reply = if command {
             None
         } else {
+            self.tell_the_dialogue_the_mood();
             let reply = self.bot.respond(&mut self.dialogue, text);
             turn.notes.extend(
                 self.bot
@@ -266,6 +272,21 @@ impl<'e> Chat<'e> {
         let r = self.mind.turn(&input);
         self.respond(&mut turn, Some(text), command, r);
         turn
+    }
+
+    /// Sets the [`MOOD_PREDICATES`] to the robot's state before it replies, so the AIML can
+    /// answer "how are you" as the robot moves.
+    fn tell_the_dialogue_the_mood(&mut self) {
+        let state = self.mind.state();
+        let mood = [
+            ("emotion", state.mood.emotion.clone()),
+            ("intensity", format!("{}", state.mood.intensity)),
+            ("region", self.mind.region(&state.mood)),
+            ("physical", state.physical.clone()),
+        ];
+        for (name, value) in mood {
+            self.dialogue.predicates.insert(name.into(), value);
+        }
     }
 
     /// Acts on the rules' response: session commands, memory, the motion, the state line.
@@ -331,7 +352,12 @@ impl<'e> Chat<'e> {
             return Ok(());
         };
         memory.end(id, self.mind.state())?;
-        for (k, v) in &self.dialogue.predicates {
+        let about_the_person = self
+            .dialogue
+            .predicates
+            .iter()
+            .filter(|(k, _)| !MOOD_PREDICATES.contains(&k.as_str()));
+        for (k, v) in about_the_person {
             memory.set_predicate(&self.person.name, k, v)?;
         }
         Ok(())
