@@ -173,12 +173,30 @@ fn experiment_mode_hides_the_state_logs_trials_and_reports() {
     ];
     // Three motions: greet (joy), push-ups (anger), bow (sadness, via "sad"); two right guesses
     // (one as a region name), one wrong, and a word that is no emotion.
-    let script = "hello\nGUESS joy\nyou are stupid\nGUESS annoyance\nSHOW STATE\ni am sad\nGUESS happy\nGUESS fear\n";
+    // A bare GUESS is neither a trial nor a question to the chatbot.
+    let script = "hello\nGUESS joy\nyou are stupid\nGUESS annoyance\nSHOW STATE\ni am sad\nGUESS happy\nGUESS\nGUESS fear\n";
     let o = chat(&args, script);
     let out = text(&o.stdout);
     assert!(o.status.success(), "{out}");
     assert!(!out.contains("[joy"), "the state is hidden:\n{out}");
-    assert!(out.contains("the state stays hidden in experiment mode"));
+    assert!(
+        text(&o.stderr).contains("GUESS <emotion> after each motion"),
+        "the banner says how to guess"
+    );
+    // SHOW STATE says once why it is refused (it also said "command: show state" before).
+    let show = out.split("> SHOW STATE\n").nth(1).unwrap();
+    let notes: Vec<&str> = show.lines().take_while(|l| !l.starts_with("> ")).collect();
+    assert_eq!(
+        notes,
+        ["  note: the state stays hidden in experiment mode"],
+        "{out}"
+    );
+    let bare = out.split("> GUESS\n").nth(1).unwrap();
+    assert!(
+        bare.starts_with("  note: GUESS needs the emotion you saw: GUESS <emotion> (one of: joy,"),
+        "{out}"
+    );
+    assert!(!bare.lines().next().unwrap().starts_with("Kay:"));
     assert!(out.contains("`happy` is no emotion of the rules"), "{out}");
     assert!(out.contains("guess recorded: anger"), "{out}");
 

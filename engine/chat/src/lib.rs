@@ -110,6 +110,15 @@ pub struct Chat<'e> {
     next_cue: u64,
 }
 
+/// The file `--record` keeps a turn's motion in: `turn-007-greet.csv`, named by the motion's
+/// file stem when the rules give it by path.
+fn record_file(turn: usize, motion: &str) -> String {
+    let stem = std::path::Path::new(motion)
+        .file_stem()
+        .map_or_else(|| motion.to_string(), |s| s.to_string_lossy().into_owned());
+    format!("turn-{turn:03}-{stem}.csv")
+}
+
 /// The AIML predicates the session sets to the robot's state before every reply: the emotion,
 /// its intensity (0..=1), the region's name (`annoyance`, `rage`, `calm`…) and the physical
 /// state. They describe the robot, not the person, so they are not kept in the person memory.
@@ -160,7 +169,7 @@ impl<'e> Chat<'e> {
             show_state: options.experiment.is_none() && !options.hide_state,
             log: options.experiment.as_deref().map(TrialLog::new),
             trial: None,
-            guess: Regex::new(r"(?i)^\s*guess\s+(\w+)\s*$").expect("a valid pattern"),
+            guess: Regex::new(r"(?i)^\s*guess(?:\s+(\w+))?\s*$").expect("a valid pattern"),
             record: options.record,
             last_motion: None,
             turns: 0,
@@ -245,7 +254,13 @@ impl<'e> Chat<'e> {
         if self.log.is_some()
             && let Some(g) = self.guess.captures(text)
         {
-            self.take_guess(&g[1], &mut turn);
+            match g.get(1) {
+                Some(word) => self.take_guess(word.as_str(), &mut turn),
+                None => turn.notes.push(format!(
+                    "GUESS needs the emotion you saw: GUESS <emotion> (one of: {})",
+                    self.emotion_names().join(", ")
+                )),
+            }
             return turn;
         }
         // A reserved command is for the robot, not the chatbot.
@@ -306,8 +321,11 @@ impl<'e> Chat<'e> {
             self.perform(turn, name, &r);
         }
         if command {
-            // What the command did, or why it could not.
-            turn.notes.extend(r.fired.iter().cloned());
+            // What the command did, or why it could not; a refused SHOW STATE said why above.
+            let refused = matches!(r.command, Some(Command::ShowState)) && self.log.is_some();
+            if !refused {
+                turn.notes.extend(r.fired.iter().cloned());
+            }
         } else {
             self.remember(text, &r, &mut turn.notes);
         }
@@ -391,7 +409,7 @@ impl<'e> Chat<'e> {
             if run.clamped.total() > 0 {
                 turn.notes.push(format!("{name}: {}", run.clamped));
             }
-            let path = dir.join(format!("turn-{:03}-{name}.csv", self.turns));
+            let path = dir.join(record_file(self.turns, name));
             if let Err(e) = std::fs::write(&path, adverb_core::formats::csv::write(&run.motion)) {
                 turn.notes.push(format!("{}: {e}", path.display()));
             }
@@ -429,6 +447,16 @@ impl<'e> Chat<'e> {
         }
     }
 
+    /// The rules' emotions, for messages.
+    fn emotion_names(&self) -> Vec<String> {
+        self.mind
+            .rules()
+            .emotions
+            .iter()
+            .map(|e| e.name.clone())
+            .collect()
+    }
+
     /// Records the observer's guess for the last motion shown.
     fn take_guess(&mut self, word: &str, turn: &mut Turn) {
         let word = word.to_lowercase();
@@ -440,10 +468,9 @@ impl<'e> Chat<'e> {
             .map(|e| e.name.clone())
             .or_else(|| (word == rules.calm_name).then(|| word.clone()));
         let Some(emotion) = emotion else {
-            let known: Vec<&str> = rules.emotions.iter().map(|e| e.name.as_str()).collect();
             turn.notes.push(format!(
                 "`{word}` is no emotion of the rules (guess one of: {}, or a region name)",
-                known.join(", ")
+                self.emotion_names().join(", ")
             ));
             return;
         };
@@ -507,4 +534,15 @@ pub fn chain_text(chain: &[StagePlan], sep: &str) -> String {
         .map(ToString::to_string)
         .collect::<Vec<_>>()
         .join(sep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_recorded_motion_is_named_by_its_file_stem() {
+        assert_eq!(record_file(5, "greet"), "turn-005-greet.csv");
+        assert_eq!(record_file(12, "my/motions/walk.csv"), "turn-012-walk.csv");
+    }
 }

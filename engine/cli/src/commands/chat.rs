@@ -278,7 +278,12 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         memory_file.display()
     );
     eprintln!(
-        "type QUIT (or end the input) to finish; SHOW STATE, HIDE STATE, SET MOOD TIRED, PLAY <motion> work at any time"
+        "type QUIT (or end the input) to finish; SHOW STATE, HIDE STATE, SET MOOD TIRED, PLAY <motion> work at any time{}",
+        if args.experiment {
+            "; GUESS <emotion> after each motion records what you saw"
+        } else {
+            ""
+        }
     );
 
     let options = ChatOptions {
