@@ -476,6 +476,16 @@ fn explain_shows_the_rules_fired_and_a_chain_edited_in_toml() {
         "{out}"
     );
     assert!(out.contains("motion: push-ups (free flow)"), "{out}");
+    // A region name stands for its emotion, as GUESS takes it; an unknown one lists them.
+    let rage = adverb(&["explain", "you are stupid", "--state", "rage:0.5"]);
+    assert_eq!(text(&rage.stdout), out);
+    let e = adverb(&["explain", "hi", "--state", "fury:0.5"]);
+    assert!(
+        text(&e.stderr).contains("no emotion or region `fury`")
+            && text(&e.stderr).contains("(emotions: joy, "),
+        "{}",
+        text(&e.stderr)
+    );
     // rate at 0.75: halfway between 1.2 (0.5) and 2.5 (1.0).
     assert!(
         out.contains("--effect resample keep_last=false rate=1.85")

@@ -18,7 +18,8 @@ pub struct ExplainArgs {
     /// The rules: a bundled name (`default`) or a path to a rules .toml file.
     #[arg(long, default_value = "default")]
     pub rules: String,
-    /// Start from this state: EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired.
+    /// Start from this state: EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired (a region name
+    /// such as rage stands for its emotion).
     #[arg(long, value_name = "STATE")]
     pub state: Option<String>,
     /// Treat the first sentence as the start of an interaction (rule 2 fires).
@@ -42,12 +43,20 @@ fn parse_state(text: &str, rules: &Rules) -> Result<State> {
         [e, i, p] => (*e, *i, *p),
         _ => bail!("--state {text}: write EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired"),
     };
-    if rules.emotion(emotion).is_none() {
+    // An emotion, or one of its regions (`rage` is anger), as GUESS takes them.
+    let Some(emotion) = rules
+        .emotions
+        .iter()
+        .find(|e| e.name == emotion || e.regions.iter().any(|r| r == emotion))
+        .map(|e| e.name.as_str())
+    else {
+        let known: Vec<&str> = rules.emotions.iter().map(|e| e.name.as_str()).collect();
         bail!(
-            "--state: no emotion `{emotion}` in {}",
-            rules.path.display()
+            "--state: no emotion or region `{emotion}` in {} (emotions: {})",
+            rules.path.display(),
+            known.join(", ")
         );
-    }
+    };
     if !rules.physical.contains_key(physical) {
         bail!(
             "--state: no physical state `{physical}` in {}",
