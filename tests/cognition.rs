@@ -3,7 +3,9 @@
 //! expected numbers are worked by hand from the default rules file (step 0.25, decay 0.25,
 //! opposite 2 steps, flip 1 − previous, 70..130 bpm, the chain tables).
 
-use adverb_cognition::{Command, Input, Memory, Mind, Mood, Person, Rules, State, TurnRecord};
+use adverb_cognition::{
+    Command, Flow, Input, Memory, Mind, Mood, Person, Rules, State, TurnRecord,
+};
 use adverb_core::Value;
 
 fn mind() -> Mind {
@@ -104,6 +106,9 @@ fn rule_3_keywords_trigger_actions_and_commands_work() {
     let r = m.turn(&say("PLAY push-ups"));
     assert_eq!(r.motion.as_deref(), Some("push-ups"));
     assert!(!r.chain.is_empty());
+    assert_eq!(r.flow, Flow::Free);
+    // PLAY of the dance action's motion is bound, as the action is (it said "free flow").
+    assert_eq!(m.turn(&say("PLAY dance")).flow, Flow::Bound);
     // Commands change nothing else: the state is as SET EMOTION left it.
     assert_eq!(r.state.mood.intensity, 0.75);
     let r = m.turn(&say("SET EMOTION glee 0.5"));

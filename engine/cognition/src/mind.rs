@@ -318,6 +318,11 @@ impl Mind {
         out.reply = None;
         out.command = command;
         if let Some(m) = motion {
+            // PLAY of a motion an action plays moves as that action does (dance is bound).
+            if let Some(a) = self.rules.actions.iter().find(|a| a.motion == m) {
+                out.flow = a.flow;
+                out.music = a.music.clone();
+            }
             out.chain = self.chain();
             out.motion = Some(m);
         }
