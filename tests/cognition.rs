@@ -375,6 +375,40 @@ fn a_returning_person_starts_where_they_left_off() {
     assert!(r.fired[0].contains("Ada is back"), "{:?}", r.fired);
     // A stranger gets the ordinary greeting.
     assert!(mem.last_interaction("Bob").unwrap().is_none());
+
+    // A state remembered under other rules: an undeclared physical state becomes the rules'
+    // start, said; an undeclared emotion means a fresh start, said.
+    let back = |emotion: &str, physical: &str| {
+        mind().turn(&Input {
+            faces: Some(1),
+            person: Some(Person {
+                name: "Ada".into(),
+                last: Some(State {
+                    mood: Mood {
+                        emotion: emotion.into(),
+                        intensity: 0.5,
+                    },
+                    physical: physical.into(),
+                }),
+            }),
+            ..Input::default()
+        })
+    };
+    let r = back("sadness", "sleepy");
+    assert_eq!(
+        (r.state.mood.emotion.as_str(), r.state.physical.as_str()),
+        ("sadness", "neutral")
+    );
+    assert!(
+        r.fired[0].contains(
+            "their last physical state `sleepy` is not in these rules: `neutral` instead"
+        ),
+        "{:?}",
+        r.fired
+    );
+    let r = back("ennui", "tired");
+    assert_eq!(r.state.mood.emotion, "joy");
+    assert!(r.fired[0].contains("last emotion `ennui` is not in these rules: a fresh start"));
 }
 
 #[test]

@@ -359,16 +359,35 @@ impl Mind {
             return;
         }
         self.interacting = true;
-        match input
+        let remembered = input
             .person
             .as_ref()
-            .and_then(|p| p.last.as_ref().map(|l| (p, l)))
-        {
+            .and_then(|p| p.last.as_ref().map(|l| (p, l)));
+        // A state remembered under other rules may name an emotion these rules do not have: the
+        // interaction then starts afresh; an unknown physical state becomes the rules' start.
+        let remembered = match remembered {
+            Some((p, last)) if self.rules.emotion(&last.mood.emotion).is_none() => {
+                turn.fired.push(format!(
+                    "{} is back, but their last emotion `{}` is not in these rules: a fresh start",
+                    p.name, last.mood.emotion
+                ));
+                None
+            }
+            other => other,
+        };
+        match remembered {
             Some((p, last)) => {
                 self.state = last.clone();
+                if !self.rules.physical.contains_key(&last.physical) {
+                    self.state.physical = self.rules.start_physical.clone();
+                    turn.fired.push(format!(
+                        "their last physical state `{}` is not in these rules: `{}` instead",
+                        last.physical, self.state.physical
+                    ));
+                }
                 turn.fired.push(format!(
                     "{} is back: the robot starts where their last interaction ended ({} {}, {})",
-                    p.name, last.mood.emotion, last.mood.intensity, last.physical
+                    p.name, last.mood.emotion, last.mood.intensity, self.state.physical
                 ));
             }
             None => {
