@@ -154,10 +154,23 @@ def preset_table(name, amplitude=0.5, cycles=2.0, center=0.5, width=0.15, points
     return list(zip(x, y))
 
 
-def waveshape_motion(m, mode="transfer", table=((-1, -1), (1, 1)), mix=1.0, preset="none", **preset_args):
+def duration_s(m):
+    """Seconds from the first frame to the last: the durations before the last, or (n-1)/rate."""
+    n = m["data"].shape[1]
+    if m.get("durations") is not None:
+        return float(sum(m["durations"][: max(n - 1, 0)]))
+    return max(n - 1, 0) / m["rate_hz"]
+
+
+def waveshape_motion(m, mode="transfer", table=((-1, -1), (1, 1)), mix=1.0, preset="none",
+                     cycles_per_second=0.0, channels="", **preset_args):
     if preset != "none":
+        if preset == "sine" and cycles_per_second > 0:
+            preset_args["cycles"] = cycles_per_second * duration_s(m)
         table = preset_table(preset, **preset_args)
-    data = np.array([waveshape(ch, mode, table, mix) for ch in m["data"]]).reshape(m["data"].shape)
+    wanted = [c.strip() for c in channels.split(",") if c.strip()]
+    data = np.array([waveshape(ch, mode, table, mix) if not wanted or name in wanted else ch
+                     for name, ch in zip(m["names"], m["data"])]).reshape(m["data"].shape)
     return {**m, "data": data}
 
 

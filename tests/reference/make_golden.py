@@ -239,6 +239,11 @@ case("waveshape", "preset-bell-gain", "reference", "The bell preset (centre 0.7,
      bundled("dance"), [("kb-interp", {"steps": 3}), ("waveshape", {"mode": "gain", "preset": "bell", "center": 0.7, "width": 0.1, "amplitude": 1.0})])
 case("waveshape", "edge-extreme-presets", "reference", "The preset extremes: a sine of 50 cycles at amplitude -2 added, on a real motion.",
      bundled("shake-head"), [("kb-interp", {"steps": 9}), ("waveshape", {"mode": "add", "preset": "sine", "cycles": 50.0, "amplitude": -2.0})])
+case("waveshape", "preset-sine-per-second-one-joint", "reference",
+     "The sine preset at 2 cycles per second (the same tremor whatever the motion's length) added to the right arm's joints only:\n"
+     "wave-right-arm lasts (n-1)/rate seconds, so cycles = 2 x that; the other channels are unchanged.",
+     bundled("wave-right-arm"), [("waveshape", {"mode": "add", "preset": "sine", "amplitude": 0.2, "cycles_per_second": 2.0,
+                                                "channels": "right_shoulder_flexion,right_elbow"})])
 case("waveshape", "edge-zero-frames", "identity", "No frames.", motion(20, a=[]), [("waveshape", {"mode": "add"})])
 case("waveshape", "edge-one-frame-add", "hand", "One frame: lo = hi, half = 0, so add contributes 0: unchanged.", motion(20, a=[9]),
      [("waveshape", {"mode": "add", "table": [[0, 3], [1, 3]]})], expected=motion(20, a=[9]))

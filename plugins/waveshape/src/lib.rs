@@ -64,12 +64,20 @@ pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
 }
 
 /// A preset's table over normalised time [0, 1].
-pub fn preset(params: &WaveshapeParams) -> Result<Option<PiecewiseLinear>, String> {
+pub fn preset(
+    params: &WaveshapeParams,
+    duration_s: f64,
+) -> Result<Option<PiecewiseLinear>, String> {
     let amplitude = params.amplitude;
     let curve: Box<dyn Fn(f64) -> f64> = match params.preset {
         Preset::None => return Ok(None),
         Preset::Sine => {
-            let cycles = params.cycles;
+            // Per second of the motion, first frame to last, when asked; else over the motion.
+            let cycles = if params.cycles_per_second > 0.0 {
+                params.cycles_per_second * duration_s
+            } else {
+                params.cycles
+            };
             Box::new(move |x| amplitude * (std::f64::consts::TAU * cycles * x).sin())
         }
         Preset::Bell => {
@@ -89,13 +97,24 @@ pub fn preset(params: &WaveshapeParams) -> Result<Option<PiecewiseLinear>, Strin
 /// The effect.
 pub fn apply(params: &WaveshapeParams, mut motion: Motion) -> Result<Motion, String> {
     let mode = params.mode;
-    let table = match preset(params)? {
+    let table = match preset(params, motion.duration_s())? {
         Some(table) => table,
         None => params.table.clone(),
     };
     let mix = params.mix;
+    let names: Vec<&str> = params
+        .channels
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if let Some(missing) = names.iter().find(|n| motion.channel(n).is_none()) {
+        return Err(format!("no channel `{missing}` in the motion"));
+    }
     for channel in &mut motion.channels {
-        channel.samples = shape(&channel.samples, mode, &table, mix);
+        if names.is_empty() || names.contains(&channel.name.as_str()) {
+            channel.samples = shape(&channel.samples, mode, &table, mix);
+        }
     }
     Ok(motion)
 }
@@ -145,5 +164,41 @@ mod tests {
         // mean 10/3; gain 1 + tau.
         let g = shape(&[0.0, 10.0, 0.0], Mode::Gain, &ramp, 1.0);
         assert!((g[1] - (10.0 / 3.0 + (20.0 / 3.0) * 1.5) as f32).abs() < 1e-5);
+    }
+
+    #[test]
+    fn channels_limit_the_shaping_and_an_unknown_one_is_named() {
+        use adverb_plugin::Channel;
+        let params = WaveshapeParams {
+            mode: Mode::Add,
+            table: PiecewiseLinear::from_flat(&[0.0, 1.0, 1.0, 1.0]).unwrap(),
+            mix: 1.0,
+            preset: Preset::None,
+            amplitude: 0.5,
+            cycles: 2.0,
+            cycles_per_second: 0.0,
+            channels: "b".into(),
+            center: 0.5,
+            width: 0.15,
+        };
+        let m = Motion::new(
+            20.0,
+            vec![
+                Channel::new("a", vec![0.0, 10.0]),
+                Channel::new("b", vec![0.0, 10.0]),
+            ],
+        );
+        let out = apply(&params, m.clone()).unwrap();
+        // half = 5: the table adds 1 x 5 to b only.
+        assert_eq!(out.channels[0].samples, [0.0, 10.0]);
+        assert_eq!(out.channels[1].samples, [5.0, 15.0]);
+        let tail = WaveshapeParams {
+            channels: "b, tail".into(),
+            ..params
+        };
+        assert_eq!(
+            apply(&tail, m),
+            Err("no channel `tail` in the motion".into())
+        );
     }
 }
