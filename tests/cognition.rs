@@ -605,3 +605,54 @@ fn memory_migrates_and_refuses_a_newer_schema() {
         "{e}"
     );
 }
+
+/// Every parameter type varies with intensity: an int table rounds, words go by threshold, a
+/// points table moves point by point; the effects accept every corner at load.
+#[test]
+fn every_parameter_type_varies_with_intensity() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../effect-specs/rules/default.toml"
+    ))
+    .unwrap()
+    .replace(
+        "params = { steps = 3, keep_duration = true,",
+        "params = { steps = { intensity = [[0, 2], [1, 6]] }, keep_duration = true,",
+    )
+    .replace(
+        "params = { gains = { intensity =",
+        "params = { boundary = { intensity = [[0.0, \"clamp\"], [0.6, \"reflect\"]] }, gains = { intensity =",
+    );
+    let rules = Rules::parse(&text, std::path::Path::new("r.toml")).unwrap();
+    let effects = crate::support::effects_with_fixtures();
+    rules.check_effects(effects).unwrap();
+    let mut m = Mind::new(rules);
+    let at = |m: &mut Mind, intensity: f64| {
+        m.set_state(State {
+            mood: Mood {
+                emotion: "anger".into(),
+                intensity,
+            },
+            physical: "neutral".into(),
+        });
+        let chain = m.chain();
+        (
+            chain[0].params["steps"].clone(),
+            chain[2].params["boundary"].clone(),
+        )
+    };
+    // 2 + 0.5 x 4 = 4; 2 + 0.75 x 4 = 5.
+    assert_eq!(
+        at(&mut m, 0.5),
+        (Value::Int(4), Value::Text("clamp".into()))
+    );
+    assert_eq!(
+        at(&mut m, 0.75),
+        (Value::Int(5), Value::Text("reflect".into()))
+    );
+    // A word the effect does not take is caught at load, with the corner that has it.
+    let bad = text.replace("\"reflect\"]] }", "\"mirror\"]] }");
+    let rules = Rules::parse(&bad, std::path::Path::new("r.toml")).unwrap();
+    let e = rules.check_effects(effects).unwrap_err().to_string();
+    assert!(e.contains("mirror"), "{e}");
+}

@@ -17,9 +17,21 @@ pub enum ParamRule {
     /// The same value at every intensity (typed by how it is written: `3` an int, `3.0` a float,
     /// `[[x, y], …]` points; the effect's spec converts ints and floats where it must).
     Constant(Value),
-    /// `(intensity, value)` breakpoints, intensity ascending; values are numbers or lists of
-    /// numbers of one length, interpolated element-wise and held flat outside the table.
-    Table(Vec<(f64, Vec<f64>, bool)>),
+    /// `(intensity, values)` breakpoints, intensity ascending: numbers, lists of numbers, or
+    /// points tables (flattened `x0, y0, x1, y1, …`), all of one shape, interpolated element-wise
+    /// (a points table point by point) and held flat outside the table.
+    Table {
+        points: Vec<(f64, Vec<f64>)>,
+        /// The values are lists (or points tables), not single numbers.
+        list: bool,
+        /// Every value is written as an integer: the result is rounded to the nearest one (an
+        /// `int` parameter such as kb-interp's `steps`).
+        whole: bool,
+    },
+    /// `(intensity, value)` breakpoints of words or booleans (an `enum`, `text` or `bool`
+    /// parameter), intensity ascending: the value of the last breakpoint at or below the
+    /// intensity (the first one below them all).
+    Steps(Vec<(f64, Value)>),
 }
 
 impl ParamRule {
@@ -27,7 +39,18 @@ impl ParamRule {
     pub fn at(&self, x: f64) -> Value {
         match self {
             ParamRule::Constant(v) => v.clone(),
-            ParamRule::Table(points) => {
+            ParamRule::Steps(steps) => steps
+                .iter()
+                .rev()
+                .find(|(at, _)| *at <= x)
+                .unwrap_or(&steps[0])
+                .1
+                .clone(),
+            ParamRule::Table {
+                points,
+                list,
+                whole,
+            } => {
                 let (first, last) = (&points[0], &points[points.len() - 1]);
                 let values: Vec<f64> = if x <= first.0 {
                     first.1.clone()
@@ -42,11 +65,10 @@ impl ParamRule {
                     let t = (x - a.0) / (b.0 - a.0);
                     a.1.iter().zip(&b.1).map(|(p, q)| p + t * (q - p)).collect()
                 };
-                let is_list = first.2;
-                if is_list {
-                    Value::FloatList(values)
-                } else {
-                    Value::Float(values[0])
+                match (list, whole) {
+                    (true, _) => Value::FloatList(values),
+                    (false, true) => Value::Int(values[0].round() as i64),
+                    (false, false) => Value::Float(values[0]),
                 }
             }
         }
@@ -56,7 +78,8 @@ impl ParamRule {
     pub fn breakpoints(&self) -> Vec<f64> {
         match self {
             ParamRule::Constant(_) => vec![0.0],
-            ParamRule::Table(points) => points.iter().map(|p| p.0).collect(),
+            ParamRule::Table { points, .. } => points.iter().map(|p| p.0).collect(),
+            ParamRule::Steps(steps) => steps.iter().map(|p| p.0).collect(),
         }
     }
 }
@@ -970,7 +993,8 @@ fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
     let Some(rows) = table.as_array().filter(|r| !r.is_empty()) else {
         return Err("`intensity` needs a non-empty list of [intensity, value] pairs".into());
     };
-    let mut points: Vec<(f64, Vec<f64>, bool)> = Vec::new();
+    // (intensity, the value as written); the shape of the first decides the kind of table.
+    let mut pairs: Vec<(f64, &toml::Value)> = Vec::new();
     for row in rows {
         let pair = row.as_array().filter(|p| p.len() == 2);
         let Some(pair) = pair else {
@@ -979,33 +1003,72 @@ fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
         let Some(x) = number(&pair[0]).filter(|x| (0.0..=1.0).contains(x)) else {
             return Err(format!("{} is not an intensity within 0..=1", pair[0]));
         };
-        let (values, is_list) = match &pair[1] {
-            toml::Value::Array(items) => {
-                let v: Option<Vec<f64>> = items.iter().map(number).collect();
-                (
-                    v.ok_or_else(|| format!("{} is not a list of numbers", pair[1]))?,
-                    true,
-                )
-            }
-            v => (
-                vec![number(v).ok_or_else(|| format!("{v} is not a number"))?],
-                false,
-            ),
-        };
-        if let Some(prev) = points.last() {
-            if x <= prev.0 {
-                return Err(format!("intensities must ascend: {x} after {}", prev.0));
-            }
-            if values.len() != prev.1.len() || is_list != prev.2 {
+        if let Some(prev) = pairs.last()
+            && x <= prev.0
+        {
+            return Err(format!("intensities must ascend: {x} after {}", prev.0));
+        }
+        pairs.push((x, &pair[1]));
+    }
+    if matches!(pairs[0].1, toml::Value::String(_) | toml::Value::Boolean(_)) {
+        let mut steps = Vec::new();
+        for (x, v) in &pairs {
+            let value = match v {
+                toml::Value::String(s) => Value::Text(s.clone()),
+                toml::Value::Boolean(b) => Value::Bool(*b),
+                other => {
+                    return Err(format!(
+                        "{other}: a table of words or booleans holds only those"
+                    ));
+                }
+            };
+            if std::mem::discriminant(&value) != std::mem::discriminant(&steps_kind(&pairs[0].1)) {
                 return Err(format!(
-                    "every value must have the same shape as the first ({})",
-                    pair[1]
+                    "every value must have the same type as the first ({})",
+                    pairs[0].1
                 ));
             }
+            steps.push((*x, value));
         }
-        points.push((x, values, is_list));
+        return Ok(ParamRule::Steps(steps));
     }
-    Ok(ParamRule::Table(points))
+    let list = matches!(pairs[0].1, toml::Value::Array(_));
+    let whole = pairs.iter().all(|(_, v)| v.is_integer());
+    let mut points: Vec<(f64, Vec<f64>)> = Vec::new();
+    for (x, v) in &pairs {
+        let values = match v {
+            // A list of numbers, or a points table [[x, y], …] flattened as the host sends it.
+            toml::Value::Array(_) if list => match constant(v) {
+                Ok(Value::FloatList(flat)) => flat,
+                _ => return Err(format!("{v} is not a list of numbers or [x, y] points")),
+            },
+            v if !list => vec![number(v).ok_or_else(|| format!("{v} is not a number"))?],
+            v => return Err(format!("{v}: every value must be a list, as the first is")),
+        };
+        if let Some(prev) = points.last()
+            && values.len() != prev.1.len()
+        {
+            return Err(format!(
+                "every value must have the same shape as the first ({}), a points table the \
+                 same number of points",
+                pairs[0].1
+            ));
+        }
+        points.push((*x, values));
+    }
+    Ok(ParamRule::Table {
+        points,
+        list,
+        whole,
+    })
+}
+
+/// The kind of value a words-or-booleans table holds, from its first value.
+fn steps_kind(v: &toml::Value) -> Value {
+    match v {
+        toml::Value::Boolean(b) => Value::Bool(*b),
+        _ => Value::Text(String::new()),
+    }
 }
 
 /// A constant parameter value, typed by how it is written.
@@ -1062,12 +1125,34 @@ mod tests {
                 .clone();
         let rule = param_rule(&v).unwrap();
         assert_eq!(rule.at(0.25), Value::FloatList(vec![1.0, 1.0]));
+        let at = |text: &str, x: f64| {
+            let v = toml::from_str::<toml::Table>(text).unwrap()["x"].clone();
+            param_rule(&v).unwrap().at(x)
+        };
+        // Integers stay integers, rounded to the nearest: 2 + 0.3 x (7 - 2) = 3.5 -> 4.
+        let steps = "x = { intensity = [[0, 2], [1, 7]] }";
+        assert_eq!(at(steps, 0.3), Value::Int(4));
+        assert_eq!(at(steps, 0.0), Value::Int(2));
+        // Words and booleans by threshold: the last breakpoint at or below.
+        let boundary = r#"x = { intensity = [[0.0, "clamp"], [0.6, "reflect"]] }"#;
+        assert_eq!(at(boundary, 0.59), Value::Text("clamp".into()));
+        assert_eq!(at(boundary, 0.6), Value::Text("reflect".into()));
+        assert_eq!(
+            at("x = { intensity = [[0.5, true]] }", 0.1),
+            Value::Bool(true)
+        );
+        // A points table point by point: [[0, 0], [1, 1]] to [[0, 0], [1, 3]] at 0.5.
+        let table = "x = { intensity = [[0.0, [[0, 0], [1, 1]]], [1.0, [[0, 0], [1, 3]]]] }";
+        assert_eq!(at(table, 0.5), Value::FloatList(vec![0.0, 0.0, 1.0, 2.0]));
         for bad in [
             "x = { intensity = [] }",
             "x = { intensity = [[0.5, 1], [0.2, 2]] }",
             "x = { intensity = [[0.0, 1], [1.0, [2]]] }",
             "x = { intensity = [[2.0, 1]] }",
             "x = { slope = 2 }",
+            r#"x = { intensity = [[0.0, "clamp"], [1.0, 2]] }"#,
+            r#"x = { intensity = [[0.0, "clamp"], [1.0, true]] }"#,
+            "x = { intensity = [[0.0, [[0, 0]]], [1.0, [[0, 0], [1, 1]]]] }",
         ] {
             let v = toml::from_str::<toml::Table>(bad).unwrap()["x"].clone();
             assert!(param_rule(&v).is_err(), "{bad}");
