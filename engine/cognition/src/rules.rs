@@ -1022,7 +1022,7 @@ fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
                     ));
                 }
             };
-            if std::mem::discriminant(&value) != std::mem::discriminant(&steps_kind(&pairs[0].1)) {
+            if std::mem::discriminant(&value) != std::mem::discriminant(&steps_kind(pairs[0].1)) {
                 return Err(format!(
                     "every value must have the same type as the first ({})",
                     pairs[0].1
