@@ -206,11 +206,70 @@ pub fn read(path: &Path) -> Result<String, ConfigError> {
 pub fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigError> {
     toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| line_of(text, s.start));
-        ConfigError::new(
-            path,
-            line,
-            ConfigErrorKind::Syntax(e.message().trim().to_string()),
-        )
+        let mut message = human(e.message().trim());
+        if message.starts_with("expected ")
+            && let Some(key) = e.span().and_then(|s| key_at(text, s.start))
+        {
+            message = format!("`{key}`: {message}");
+        }
+        // The line and a caret under where the problem is.
+        if let Some(span) = e.span() {
+            let start = text[..span.start.min(text.len())]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+            let source = text[start..].lines().next().unwrap_or("");
+            let column = text[start..span.start.min(text.len())].chars().count();
+            message.push_str(&format!("\n  | {source}\n  | {}^", " ".repeat(column)));
+        }
+        ConfigError::new(path, line, ConfigErrorKind::Syntax(message))
+    })
+}
+
+/// serde's wording of a wrong type (`invalid type: string "60", expected f64`) in a TOML
+/// writer's terms (`expected a number, found the text "60"`); other messages as they are.
+fn human(message: &str) -> String {
+    let Some(rest) = message.strip_prefix("invalid type: ") else {
+        return message.to_string();
+    };
+    let Some((found, expected)) = rest.split_once(", expected ") else {
+        return message.to_string();
+    };
+    let expected = match expected {
+        "f64" | "f32" => "a number",
+        "i64" | "i32" | "u64" | "u32" | "usize" | "u8" | "u16" | "i8" | "i16" => "a whole number",
+        "a boolean" => "true or false",
+        "a string" => "text in quotes",
+        other => other,
+    };
+    let found = match found.split_once(' ') {
+        Some(("string", value)) => format!("the text {value}"),
+        Some(("integer", value)) | Some(("floating", value)) => {
+            format!("the number {}", value.trim_start_matches("point "))
+        }
+        Some(("boolean", value)) => format!("`{value}`"),
+        _ => found.to_string(),
+    };
+    format!("expected {expected}, found {found}")
+}
+
+/// The dotted key whose value starts at `offset`: the key before `=` on its line, under the
+/// nearest `[table]` header above it.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_start_matches('{').trim();
+    let key = key.rsplit([',', '{']).next()?.trim();
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && !l.starts_with("[["))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').to_string());
+    Some(match table {
+        Some(t) if !key.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
     })
 }
 
@@ -300,5 +359,13 @@ mod tests {
         );
         let e = parse::<T>("\n\na = \"no\"\n", Path::new("x.toml")).unwrap_err();
         assert_eq!(e.line, Some(3));
+        // A wrong type in a TOML writer's words, with the key, the line and a caret.
+        assert_eq!(
+            e.to_string(),
+            "x.toml:3: `a`: expected a whole number, found the text \"no\"\n  | a = \"no\"\n  |     ^"
+        );
+        // A syntax error shows where.
+        let e = parse::<T>("a = 1 2\n", Path::new("x.toml")).unwrap_err();
+        assert!(e.to_string().ends_with("\n  | a = 1 2\n  |       ^"), "{e}");
     }
 }
