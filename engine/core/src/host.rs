@@ -293,7 +293,7 @@ impl Instance {
                 *motion = from_v0_1_motion(input, durations.clone());
                 Ok(result?.map(|out| {
                     let frames = out.channels.first().map_or(0, |c| c.samples.len());
-                    let durations = durations.map(|d| v0_1_durations(&d, frames));
+                    let durations = durations.and_then(|d| v0_1_durations(&d, frames));
                     from_v0_1_motion(out, durations)
                 }))
             }
@@ -978,13 +978,38 @@ fn from_v0_1_motion(m: wit_v0_1::Motion, durations: Option<Vec<f32>>) -> Motion 
 /// The durations of a v0.1 plugin's `frames` output frames, which it could not see: each is that
 /// of the input frame at the same relative place (`j / (frames - 1)` of the way), so a plugin that
 /// adds frames evenly (an interpolator) keeps a slow keyframe slow.
-fn v0_1_durations(input: &[f32], frames: usize) -> Vec<f32> {
-    if input.len() == frames || input.is_empty() {
-        return input.to_vec();
+fn v0_1_durations(input: &[f32], frames: usize) -> Option<Vec<f32>> {
+    if input.len() == frames {
+        return Some(input.to_vec());
+    }
+    if input.is_empty() {
+        // Frames made from none have no duration to take: the even rate.
+        return None;
     }
     let last = (input.len() - 1) as f64;
     let span = frames.saturating_sub(1).max(1) as f64;
-    (0..frames)
-        .map(|j| input[((j as f64 / span) * last).round() as usize])
-        .collect()
+    Some(
+        (0..frames)
+            .map(|j| input[((j as f64 / span) * last).round() as usize])
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A v0.1 plugin's output frames take the durations of the input frames at the same
+    /// relative place; frames made from none get none (the even rate).
+    #[test]
+    fn v0_1_durations_map_by_relative_place() {
+        assert_eq!(v0_1_durations(&[0.2, 0.6], 2), Some(vec![0.2, 0.6]));
+        // 3 -> 5 frames: j / 4 * 2 = 0, 0.5, 1, 1.5, 2, rounded half away from zero.
+        assert_eq!(
+            v0_1_durations(&[0.2, 0.6, 0.3], 5),
+            Some(vec![0.2, 0.6, 0.6, 0.3, 0.3])
+        );
+        assert_eq!(v0_1_durations(&[0.2, 0.6, 0.3], 1), Some(vec![0.2]));
+        assert_eq!(v0_1_durations(&[], 4), None);
+    }
 }
