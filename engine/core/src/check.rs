@@ -54,7 +54,12 @@ impl fmt::Display for Report {
             } else {
                 "FAIL"
             };
-            writeln!(f, "{verdict} {} ({} runs)", finding.check, finding.runs)?;
+            let plural = if finding.runs == 1 { "" } else { "s" };
+            writeln!(
+                f,
+                "{verdict} {} ({} run{plural})",
+                finding.check, finding.runs
+            )?;
             for failure in &finding.failures {
                 writeln!(f, "       {failure}")?;
             }
