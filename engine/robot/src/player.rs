@@ -108,8 +108,7 @@ impl Frames {
             };
             columns.push((joint, &channel.samples));
         }
-        let mut clamped = motion.clone();
-        let clamp_report = robot.clamp(&mut clamped);
+        let clamp_report = robot.clamp_report(motion);
         let mut prev: Vec<u8> = start.to_vec();
         // A slot outside its joint's limits at the start is first brought inside them.
         for joint in &robot.joints {

@@ -267,29 +267,44 @@ impl RobotProfile {
         self.joints.iter().find(|j| j.slot == slot)
     }
 
-    /// Clamps every sample of every channel that names one of this robot's joints to that joint's
-    /// limits. Channels that are not joints of this robot (e.g. BVH rotations) are left alone.
-    pub fn clamp(&self, motion: &mut Motion) -> ClampReport {
-        let mut report = ClampReport::default();
-        for channel in &mut motion.channels {
-            let Some(joint) = self.joint(&channel.name) else {
-                continue;
-            };
-            let (mut samples, mut worst_deg) = (0, 0.0f32);
-            for s in &mut channel.samples {
-                let c = s.clamp(joint.min, joint.max);
-                if c != *s {
-                    worst_deg = worst_deg.max((c - *s).abs());
-                    *s = c;
-                    samples += 1;
-                }
-            }
-            if samples > 0 {
-                report.clamped.push(Clamped {
+    /// What [`RobotProfile::clamp`] would change, without changing it: per channel that names one
+    /// of this robot's joints, how many samples lie outside its limits and how far the farthest.
+    pub fn clamp_report(&self, motion: &Motion) -> ClampReport {
+        let clamped = motion
+            .channels
+            .iter()
+            .filter_map(|channel| {
+                let joint = self.joint(&channel.name)?;
+                let outside = channel
+                    .samples
+                    .iter()
+                    .map(|&s| (s.clamp(joint.min, joint.max) - s).abs())
+                    .filter(|&d| d > 0.0);
+                let (samples, worst_deg) =
+                    outside.fold((0, 0.0f32), |(n, worst), d| (n + 1, worst.max(d)));
+                (samples > 0).then(|| Clamped {
                     channel: channel.name.clone(),
                     samples,
                     worst_deg,
-                });
+                })
+            })
+            .collect();
+        ClampReport { clamped }
+    }
+
+    /// Clamps every sample of every channel that names one of this robot's joints to that joint's
+    /// limits. Channels that are not joints of this robot (e.g. BVH rotations) are left alone.
+    pub fn clamp(&self, motion: &mut Motion) -> ClampReport {
+        let report = self.clamp_report(motion);
+        for changed in &report.clamped {
+            let joint = self.joint(&changed.channel).expect("reported channels are joints");
+            let channel = motion
+                .channels
+                .iter_mut()
+                .find(|c| c.name == changed.channel)
+                .expect("reported channels are the motion's");
+            for s in &mut channel.samples {
+                *s = s.clamp(joint.min, joint.max);
             }
         }
         report
