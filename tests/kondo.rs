@@ -27,6 +27,18 @@ fn motion_lines(text: &str) -> Vec<&str> {
         .collect()
 }
 
+/// `adverb apply INPUT -o OUTPUT`, which must succeed.
+fn apply(input: &Path, output: &Path) -> std::process::Output {
+    let o = adverb(&[
+        "apply",
+        input.to_str().unwrap(),
+        "-o",
+        output.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    o
+}
+
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -74,13 +86,7 @@ fn scripts_round_trip_through_adverb_byte_equal_in_the_positions() {
         let original = std::fs::read_to_string(script(name)).unwrap();
         let csv = dir.path().join(format!("{name}.csv"));
         let back = dir.path().join(format!("{name}.scr"));
-        let o = adverb(&[
-            "apply",
-            script(name).to_str().unwrap(),
-            "-o",
-            csv.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        let o = apply(&script(name), &csv);
         assert!(
             !stderr(&o).contains("clamped"),
             "nothing is clamped: {}",
@@ -91,8 +97,7 @@ fn scripts_round_trip_through_adverb_byte_equal_in_the_positions() {
             "{}",
             stderr(&o)
         );
-        let o = adverb(&["apply", csv.to_str().unwrap(), "-o", back.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        apply(&csv, &back);
         let written = std::fs::read_to_string(&back).unwrap();
         assert_eq!(motion_lines(&written), motion_lines(&original), "{name}");
     }
@@ -111,13 +116,7 @@ fn every_row_is_reached_on_the_simulator_in_the_time_it_takes() {
         .map(|name| {
             let csv = dir.path().join(format!("{name}.csv"));
             let log = dir.path().join(format!("{name}-sim.csv"));
-            let o = adverb(&[
-                "apply",
-                script(name).to_str().unwrap(),
-                "-o",
-                csv.to_str().unwrap(),
-            ]);
-            assert!(o.status.success(), "{}", stderr(&o));
+            apply(&script(name), &csv);
             let play = crate::support::spawn_adverb(&[
                 "play",
                 csv.to_str().unwrap(),

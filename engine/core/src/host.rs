@@ -910,69 +910,46 @@ fn to_v0_1_params(params: &Params) -> Vec<wit_v0_1::Param> {
         .collect()
 }
 
+/// A motion moved from one binding's record to another's: every contract version generates
+/// its own `motion` and `channel` types of the same fields. `$field: $value` are the fields
+/// the target has beyond rate, channels and speed.
+macro_rules! convert_motion {
+    ($m:ident => $($motion:ident)::+, $($channel:ident)::+ $(, $field:ident: $value:expr)*) => {
+        $($motion)::+ {
+            rate_hz: $m.rate_hz,
+            channels: $m
+                .channels
+                .into_iter()
+                .map(|c| $($channel)::+ {
+                    name: c.name,
+                    samples: c.samples,
+                })
+                .collect(),
+            speed: $m.speed,
+            $($field: $value,)*
+        }
+    };
+}
+
 fn into_wit_motion(m: Motion) -> wit::Motion {
-    wit::Motion {
-        rate_hz: m.rate_hz,
-        channels: m
-            .channels
-            .into_iter()
-            .map(|c| wit::Channel {
-                name: c.name,
-                samples: c.samples,
-            })
-            .collect(),
-        speed: m.speed,
-        durations: m.durations,
-    }
+    convert_motion!(m => wit::Motion, wit::Channel, durations: m.durations)
 }
 
 fn from_wit_motion(m: wit::Motion) -> Motion {
-    Motion {
-        rate_hz: m.rate_hz,
-        channels: m
-            .channels
-            .into_iter()
-            .map(|c| Channel {
-                name: c.name,
-                samples: c.samples,
-            })
-            .collect(),
-        speed: m.speed,
-        durations: m.durations,
-    }
+    convert_motion!(m => Motion, Channel, durations: m.durations)
 }
 
 /// A motion as v0.1 has it, and the durations it cannot carry.
 fn into_v0_1_motion(m: Motion) -> (wit_v0_1::Motion, Option<Vec<f32>>) {
-    let motion = wit_v0_1::Motion {
-        rate_hz: m.rate_hz,
-        channels: m
-            .channels
-            .into_iter()
-            .map(|c| wit_v0_1::Channel {
-                name: c.name,
-                samples: c.samples,
-            })
-            .collect(),
-        speed: m.speed,
-    };
-    (motion, m.durations)
+    let durations = m.durations;
+    (
+        convert_motion!(m => wit_v0_1::Motion, wit_v0_1::Channel),
+        durations,
+    )
 }
 
 fn from_v0_1_motion(m: wit_v0_1::Motion, durations: Option<Vec<f32>>) -> Motion {
-    Motion {
-        rate_hz: m.rate_hz,
-        channels: m
-            .channels
-            .into_iter()
-            .map(|c| Channel {
-                name: c.name,
-                samples: c.samples,
-            })
-            .collect(),
-        speed: m.speed,
-        durations,
-    }
+    convert_motion!(m => Motion, Channel, durations: durations)
 }
 
 /// The durations of a v0.1 plugin's `frames` output frames, which it could not see: each is that

@@ -73,20 +73,10 @@ pub fn apply(params: &DisplaceParams, mut motion: Motion) -> Result<Motion, Stri
         .into_iter()
         .map(|d| d as f32)
         .collect();
-    let wanted = &params.channels;
-    let names: Vec<&str> = wanted
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .collect();
-    if let Some(missing) = names.iter().find(|n| motion.channel(n).is_none()) {
-        return Err(format!("no channel `{missing}` in the motion"));
-    }
-    for channel in &mut motion.channels {
-        if names.is_empty() || names.contains(&channel.name.as_str()) {
-            for (s, d) in channel.samples.iter_mut().zip(&offset) {
-                *s += d;
-            }
+    let picked = motion.pick(&params.channels)?;
+    for (channel, _) in motion.channels.iter_mut().zip(picked).filter(|(_, p)| *p) {
+        for (s, d) in channel.samples.iter_mut().zip(&offset) {
+            *s += d;
         }
     }
     Ok(motion)

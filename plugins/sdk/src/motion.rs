@@ -57,6 +57,25 @@ impl Motion {
         self.channels.first().map_or(0, |c| c.samples.len())
     }
 
+    /// Which channels a comma-separated list of names picks (a `text` parameter such as
+    /// `channels = "right_elbow, neck"`), one flag per channel; an empty list picks all. A name
+    /// the motion does not have is an error saying so.
+    pub fn pick(&self, names: &str) -> Result<Vec<bool>, String> {
+        let names: Vec<&str> = names
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        if let Some(missing) = names.iter().find(|n| self.channel(n).is_none()) {
+            return Err(format!("no channel `{missing}` in the motion"));
+        }
+        Ok(self
+            .channels
+            .iter()
+            .map(|c| names.is_empty() || names.contains(&c.name.as_str()))
+            .collect())
+    }
+
     /// The channel called `name`, if there is one.
     pub fn channel(&self, name: &str) -> Option<&Channel> {
         self.channels.iter().find(|c| c.name == name)

@@ -102,19 +102,9 @@ pub fn apply(params: &WaveshapeParams, mut motion: Motion) -> Result<Motion, Str
         None => params.table.clone(),
     };
     let mix = params.mix;
-    let names: Vec<&str> = params
-        .channels
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .collect();
-    if let Some(missing) = names.iter().find(|n| motion.channel(n).is_none()) {
-        return Err(format!("no channel `{missing}` in the motion"));
-    }
-    for channel in &mut motion.channels {
-        if names.is_empty() || names.contains(&channel.name.as_str()) {
-            channel.samples = shape(&channel.samples, mode, &table, mix);
-        }
+    let picked = motion.pick(&params.channels)?;
+    for (channel, _) in motion.channels.iter_mut().zip(picked).filter(|(_, p)| *p) {
+        channel.samples = shape(&channel.samples, mode, &table, mix);
     }
     Ok(motion)
 }

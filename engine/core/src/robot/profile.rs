@@ -297,7 +297,9 @@ impl RobotProfile {
     pub fn clamp(&self, motion: &mut Motion) -> ClampReport {
         let report = self.clamp_report(motion);
         for changed in &report.clamped {
-            let joint = self.joint(&changed.channel).expect("reported channels are joints");
+            let joint = self
+                .joint(&changed.channel)
+                .expect("reported channels are joints");
             let channel = motion
                 .channels
                 .iter_mut()
