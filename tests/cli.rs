@@ -189,6 +189,11 @@ fn golden_prints_a_line_per_case_and_a_summary() {
     let case = out.path().join("off-by-one");
     let actual = std::fs::read_to_string(case.join("actual.csv")).unwrap();
     assert!(actual.lines().nth(4).unwrap().ends_with(",30"), "{actual}");
+    let difference = std::fs::read_to_string(case.join("difference.svg")).unwrap();
+    assert!(
+        difference.contains("actual − expected"),
+        "{difference:.300}"
+    );
     let svg = std::fs::read_to_string(case.join("expected-vs-actual.svg")).unwrap();
     assert!(
         svg.contains("grey: expected (5 frames @ 20 Hz)") && svg.contains("\nb\n"),

@@ -91,7 +91,9 @@ pub struct Mismatch {
 
 impl Mismatch {
     /// Writes `actual.csv` and, when samples differ, `expected-vs-actual.svg` (expected as the
-    /// grey "before" line, actual in blue, one panel per differing channel) into `dir`.
+    /// grey "before" line, actual in blue, one panel per differing channel) and, when the frame
+    /// counts agree, `difference.svg` (actual − expected: a small difference is lost at the
+    /// signal's scale) into `dir`.
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, std::io::Error> {
         std::fs::create_dir_all(dir)?;
         let csv_path = dir.join("actual.csv");
@@ -109,6 +111,31 @@ impl Mismatch {
             )
             .map_err(std::io::Error::other)?;
             written.push(svg);
+            if self.expected.frames() == self.actual.frames() {
+                let zero = |m: &Motion| {
+                    let mut z = m.clone();
+                    z.channels.iter_mut().for_each(|c| c.samples.fill(0.0));
+                    z
+                };
+                let mut difference = self.actual.clone();
+                for (d, e) in difference.channels.iter_mut().zip(&self.expected.channels) {
+                    d.samples
+                        .iter_mut()
+                        .zip(&e.samples)
+                        .for_each(|(a, e)| *a -= e);
+                }
+                let svg = dir.join("difference.svg");
+                let labels = ["zero", "actual − expected"];
+                crate::plot::plot_labelled(
+                    &zero(&difference),
+                    &difference,
+                    labels,
+                    Some(&self.channels),
+                    &svg,
+                )
+                .map_err(std::io::Error::other)?;
+                written.push(svg);
+            }
         }
         Ok(written)
     }

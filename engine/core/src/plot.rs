@@ -75,7 +75,11 @@ pub fn plot_labelled(
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
     let (title, body) = root.split_vertically(40);
     let timing = |m: &Motion| match m.durations {
-        Some(_) => format!("{} keyframes, {:.2} s", m.frames(), m.duration_s()),
+        Some(_) => format!(
+            "{} frames, {:.2} s, timed per frame",
+            m.frames(),
+            m.duration_s()
+        ),
         None => format!("{} frames @ {} Hz", m.frames(), m.rate_hz),
     };
     let caption = format!(
