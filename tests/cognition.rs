@@ -241,7 +241,8 @@ fn rule_9_intensity_sets_the_chain_and_the_emotion_the_motion() {
         param(&r, "multires", "gains"),
         Value::FloatList(vec![1.0, 1.5, 1.5])
     );
-    // Joy at the same intensity: the same chain, another motion.
+    // Joy at the same intensity: the same size and speed (the shared chain), another motion;
+    // only rage adds its shake (the stage limited to it, issue 19), the last stage.
     m.set_state(State {
         mood: Mood {
             emotion: "joy".into(),
@@ -251,7 +252,8 @@ fn rule_9_intensity_sets_the_chain_and_the_emotion_the_motion() {
     });
     let r2 = m.turn(&say("you are great"));
     assert_eq!(r2.motion.as_deref(), Some("flap-arms"));
-    assert_eq!(r2.chain, r.chain);
+    assert_eq!(r2.chain[..], r.chain[..r.chain.len() - 1]);
+    assert_eq!(r.chain.last().unwrap().effect, "waveshape");
     // Low intensity: smaller and slower. joy 0.25 (after a joy trigger from 0): rate between
     // 0.7 (at 0) and 1.2 (at 0.5) → 0.95; gains 0.7 + 0.5 × 0.4 = 0.9.
     m.set_state(State {
@@ -655,4 +657,269 @@ fn every_parameter_type_varies_with_intensity() {
     let rules = Rules::parse(&bad, std::path::Path::new("r.toml")).unwrap();
     let e = rules.check_effects(effects).unwrap_err().to_string();
     assert!(e.contains("mirror"), "{e}");
+}
+
+/// The default rules' text, for tests that edit a copy.
+fn default_text() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../effect-specs/rules/default.toml"
+    ))
+    .unwrap()
+}
+
+fn at(m: &mut Mind, emotion: &str, intensity: f64, physical: &str) -> (Vec<String>, Vec<String>) {
+    m.set_state(State {
+        mood: Mood {
+            emotion: emotion.into(),
+            intensity,
+        },
+        physical: physical.into(),
+    });
+    let (chain, why) = m.chain_with_reasons();
+    (chain.iter().map(|s| s.to_string()).collect(), why)
+}
+
+#[test]
+fn chains_by_emotion_region_and_physical_state() {
+    let mut m = mind();
+    // Calm is neutral: whatever the emotion, the motion as authored, only smoothed.
+    for e in ["joy", "sadness", "anger"] {
+        let (chain, why) = at(&mut m, e, 0.0, "neutral");
+        assert_eq!(chain, ["kb-interp keep_duration=true steps=3"], "{e}");
+        assert!(why[0].starts_with("the chain of region calm"), "{why:?}");
+    }
+    // Sadness has its own chain: slower (rate 1 - 0.75 x 0.5) and sinking (posture 0.75 x 0.6).
+    let (chain, why) = at(&mut m, "sadness", 0.75, "neutral");
+    assert!(
+        why[0].starts_with("the chain of emotion sadness, at intensity 0.75"),
+        "{why:?}"
+    );
+    assert!(
+        chain.contains(&"resample rate=0.625".to_string()),
+        "{chain:?}"
+    );
+    assert!(
+        chain.contains(&"posture posture=tired weight=0.45".to_string()),
+        "{chain:?}"
+    );
+    // Anger moves by the shared chain; the rage shake applies only in rage, and says so.
+    let (chain, why) = at(&mut m, "anger", 0.5, "neutral");
+    assert_eq!(chain.len(), 3, "{chain:?}");
+    assert!(why[0].starts_with("the shared chain"), "{why:?}");
+    assert!(
+        why[1].contains("left out waveshape")
+            && why[1].contains("only for region rage (now anger)"),
+        "{why:?}"
+    );
+    let (chain, why) = at(&mut m, "anger", 1.0, "neutral");
+    // amplitude at 1.0: the table's last point, 0.1.
+    assert!(
+        chain[3].starts_with("waveshape amplitude=0.1 "),
+        "{chain:?}"
+    );
+    assert!(
+        why[1].contains("applies: for emotion anger, region rage"),
+        "{why:?}"
+    );
+    // Each of the eight emotions moves differently at the same intensity.
+    let mut chains: Vec<Vec<String>> = Vec::new();
+    for e in [
+        "joy",
+        "sadness",
+        "acceptance",
+        "disgust",
+        "fear",
+        "anger",
+        "surprise",
+        "curiosity",
+    ] {
+        let (chain, _) = at(&mut m, e, 0.75, "neutral");
+        assert!(
+            !chains.contains(&chain),
+            "{e} moves like another: {chain:?}"
+        );
+        chains.push(chain);
+    }
+
+    // A stage limited by physical state, and by a list of emotions, in a designer's copy.
+    let text = default_text().replace(
+        "# Rage shakes:",
+        "[[chain.stage]]\neffect = \"resample\"\nphysical = \"tired\"\nemotion = [\"joy\", \"anger\"]\nparams = { rate = 0.8 }\n\n# Rage shakes:",
+    );
+    let mut m = Mind::new(Rules::parse(&text, std::path::Path::new("r.toml")).unwrap());
+    let (chain, _) = at(&mut m, "joy", 0.5, "tired");
+    assert!(
+        chain.contains(&"resample rate=0.8".to_string()),
+        "{chain:?}"
+    );
+    let (chain, why) = at(&mut m, "joy", 0.5, "neutral");
+    assert!(
+        !chain.contains(&"resample rate=0.8".to_string()),
+        "{chain:?}"
+    );
+    assert!(
+        why.iter()
+            .any(|w| w.contains("only for physical tired (now neutral)")),
+        "{why:?}"
+    );
+    let (chain, _) = at(&mut m, "curiosity", 0.5, "tired");
+    assert!(
+        !chain.contains(&"resample rate=0.8".to_string()),
+        "{chain:?}"
+    );
+}
+
+#[test]
+fn the_whole_file_is_checked_at_load() {
+    let good = default_text();
+    let path = std::path::Path::new("rules.toml");
+    let line_of =
+        |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let err = |from: &str, to: &str| {
+        assert!(good.contains(from), "{from}");
+        let text = good.replacen(from, to, 1);
+        let e = Rules::parse(&text, path).unwrap_err().to_string();
+        (e, text)
+    };
+    // Motion names: in actions, emotions, gestures and greet_motion, with the nearest.
+    let (e, text) = err("motion = \"dance\"", "motion = \"dnace\"");
+    assert!(
+        e.starts_with(&format!(
+            "rules.toml:{}: `action.dance.motion`",
+            line_of(&text, "name = \"dance\"") - 1
+        )),
+        "{e}"
+    );
+    assert!(
+        e.contains("no bundled `dnace` (did you mean `dance`? bundled: bow, dance,"),
+        "{e}"
+    );
+    let (e, _) = err(
+        "gestures = [\"wave-right-arm\",",
+        "gestures = [\"wave-left-arm\",",
+    );
+    assert!(
+        e.contains(
+            "`conversation.gestures`: no bundled `wave-left-arm` (did you mean `wave-right-arm`?"
+        ),
+        "{e}"
+    );
+    let (e, _) = err("greet_motion = \"greet\"", "greet_motion = \"greeet\"");
+    assert!(
+        e.contains("`start.greet_motion`") && e.contains("did you mean `greet`?"),
+        "{e}"
+    );
+    let (e, _) = err("motion = \"push-ups\"", "motion = \"pushups\"");
+    assert!(
+        e.contains("`emotion.anger.motion`") && e.contains("did you mean `push-ups`?"),
+        "{e}"
+    );
+    let (e, _) = err("motion = \"dance\"", "motion = \"/no/such/move.csv\"");
+    assert!(
+        e.contains("`action.dance.motion`: /no/such/move.csv"),
+        "{e}"
+    );
+    // Duplicate names, naming the first.
+    let (e, text) = err("name = \"praise\"", "name = \"insult\"");
+    assert!(
+        e.contains(&format!(
+            "`trigger.insult.name`: `insult` is declared twice (first at line {})",
+            line_of(&text, "name = \"insult\"") - 1
+        )),
+        "{e}"
+    );
+    let (e, _) = err("name = \"greet\"", "name = \"dance\"");
+    assert!(
+        e.contains("`action.dance.name`: `dance` is declared twice"),
+        "{e}"
+    );
+    // A command whose pattern captures less than it needs.
+    let (e, _) = err(
+        "set_mood = '^\\s*set mood (\\w+)\\s*$'",
+        "set_mood = '^\\s*set mood \\w+\\s*$'",
+    );
+    assert!(
+        e.contains("`commands.set_mood`: needs 1 group ( … ) to capture the physical state, has 0"),
+        "{e}"
+    );
+    let (e, _) = err(
+        "set_emotion = '^\\s*set emotion (\\w+) ([0-9.]+)\\s*$'",
+        "set_emotion = '^\\s*set emotion (\\w+) [0-9.]+\\s*$'",
+    );
+    assert!(
+        e.contains("needs 2 groups ( … ) to capture the emotion and the intensity, has 1"),
+        "{e}"
+    );
+    // Opposites: the emotion that is wrong is blamed; an unknown one lists the declared.
+    let (e, text) = err("opposite = \"anger\"", "opposite = \"fear\"");
+    assert!(
+        e.starts_with(&format!(
+            "rules.toml:{}: `emotion.fear.opposite`: `fear` cannot be its own opposite",
+            line_of(&text, "name = \"fear\"") - 1
+        )),
+        "{e}"
+    );
+    let (e, _) = err("opposite = \"anger\"", "opposite = \"angr\"");
+    assert!(
+        e.contains("no emotion `angr` is declared (did you mean `anger`? declared: joy, sadness,"),
+        "{e}"
+    );
+    // An unknown posture: its line, one prefix, the bundled ones.
+    let (e, text) = err(
+        "posture = \"tired\"\nweight",
+        "posture = \"downcast\"\nweight",
+    );
+    assert_eq!(
+        e,
+        format!(
+            "rules.toml:{}: `physical.tired.posture`: no bundled `downcast` (bundled: energetic, neutral, tired; or give a path to a .csv file)",
+            line_of(&text, "[physical.tired]")
+        )
+    );
+    // Stage limits name declared things.
+    let (e, _) = err("region = \"rage\"", "region = \"rgae\"");
+    assert!(
+        e.contains("`chain.stage.waveshape.region`: unknown region `rgae` (did you mean `rage`?"),
+        "{e}"
+    );
+    let (e, _) = err(
+        "[[chain.emotion.fear.stage]]",
+        "[[chain.emotion.faer.stage]]",
+    );
+    assert!(
+        e.contains("`chain.emotion.faer`: unknown emotion `faer` (did you mean `fear`?"),
+        "{e}"
+    );
+    let (e, _) = err("emotion = \"anger\"\nregion", "emotion = \"angry\"\nregion");
+    assert!(
+        e.contains("unknown emotion `angry` (did you mean `anger`?"),
+        "{e}"
+    );
+    // A trigger that overlaps another: a warning with the phrase that fires both.
+    assert!(
+        Rules::default_rules().warnings.is_empty(),
+        "{:?}",
+        Rules::default_rules().warnings
+    );
+    let text = good.replace(
+        "# Context variables",
+        "[[trigger]]\nname = \"scary\"\npattern = '\\b(scary|spooky)\\b'\nemotion = \"fear\"\n\n# Context variables",
+    );
+    let rules = Rules::parse(&text, path).unwrap();
+    assert_eq!(
+        rules.warnings,
+        [format!(
+            "rules.toml:{}: warning: trigger `scary` and trigger `threat` (line {}) both fire on \"scary\": fear moves two steps",
+            line_of(&text, "name = \"scary\"") - 1,
+            line_of(&text, "name = \"threat\"") - 1
+        )]
+    );
+    // Known lists are plain words, not Rust's debug format.
+    let mut m = Mind::new(Rules::default_rules());
+    let r = m.turn(&say("set mood sleepy"));
+    assert_eq!(
+        r.fired,
+        ["no physical state `sleepy` (known: energetic, neutral, tired)"]
+    );
 }

@@ -19,5 +19,5 @@ pub mod bundled {
 pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord, default_data_dir};
 pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME};
 pub use rules::{
-    Commands, Flip, Flow, POSTURE_EFFECT, ParamRule, Rules, StagePlan, StageRule, build_chain,
+    Commands, Flip, Flow, POSTURE_EFFECT, ParamRule, Rules, StagePlan, StageRule, When, build_chain,
 };

@@ -65,6 +65,9 @@ pub struct Response {
     pub flow: Flow,
     /// The adverb chain for the motion.
     pub chain: Vec<StagePlan>,
+    /// Why the chain is what it is: which chain (an emotion's own or the shared one), at which
+    /// intensity, and each limited stage that applied or was left out, as sentences.
+    pub chain_why: Vec<String>,
     /// The state after the turn.
     pub state: State,
     /// Its region name, e.g. `annoyance`.
@@ -280,7 +283,7 @@ impl Mind {
             out.motion = Some(m);
             out.flow = flow;
             out.music = music;
-            out.chain = self.chain();
+            (out.chain, out.chain_why) = self.chain_with_reasons();
         }
         out
     }
@@ -293,6 +296,7 @@ impl Mind {
             music: None,
             flow: Flow::Free,
             chain: Vec::new(),
+            chain_why: Vec::new(),
             state: self.state.clone(),
             region: self.region(&self.state.mood),
             bpm: self.bpm(self.state.mood.intensity),
@@ -323,7 +327,7 @@ impl Mind {
                 out.flow = a.flow;
                 out.music = a.music.clone();
             }
-            out.chain = self.chain();
+            (out.chain, out.chain_why) = self.chain_with_reasons();
             out.motion = Some(m);
         }
         out
@@ -566,8 +570,12 @@ impl Mind {
         if let Some(m) = c.set_mood.captures(s) {
             let p = m.get(1).map_or("", |g| g.as_str()).to_lowercase();
             if !self.rules.physical.contains_key(&p) {
-                let known: Vec<&String> = self.rules.physical.keys().collect();
-                return Some(Err(format!("no physical state `{p}` (known: {known:?})")));
+                let known: Vec<&str> = self.rules.physical.keys().map(String::as_str).collect();
+                return Some(Err(format!(
+                    "no physical state `{p}` ({}known: {})",
+                    adverb_core::config::DidYouMean::among(&p, known.iter().copied()),
+                    known.join(", ")
+                )));
             }
             self.state.physical = p.clone();
             return Some(Ok((None, None, format!("command: physical state {p}"))));
@@ -599,18 +607,59 @@ impl Mind {
         None
     }
 
-    /// The chain for the current state: the rules' stages at the effective intensity (the
-    /// intensity plus the physical state's shift), then the physical state's stages.
+    /// The chain for the current state: the emotion's own chain, or the shared one, at the
+    /// effective intensity (the intensity plus the physical state's shift), without the stages
+    /// limited to other states; then the physical state's stages.
     pub fn chain(&self) -> Vec<StagePlan> {
-        let physical = self.rules.physical.get(&self.state.physical);
-        let shift = physical.map_or(0.0, |p| p.shift);
-        let x = (self.state.mood.intensity + shift).clamp(0.0, 1.0);
-        let rules = self.rules.chain.iter().map(|s| s.plan(x));
-        let extra = physical
-            .into_iter()
-            .flat_map(|p| &p.stages)
-            .map(|s| s.plan(x));
-        rules.chain(extra).collect()
+        self.chain_with_reasons().0
+    }
+
+    /// [`Mind::chain`], and why (see [`Response::chain_why`]).
+    pub fn chain_with_reasons(&self) -> (Vec<StagePlan>, Vec<String>) {
+        let State { mood, physical } = &self.state;
+        let physical_rule = self.rules.physical.get(physical);
+        let shift = physical_rule.map_or(0.0, |p| p.shift);
+        let x = round((mood.intensity + shift).clamp(0.0, 1.0));
+        let region = self.region(mood);
+        let (stages, own) = self.rules.chain_for(&mood.emotion, &region);
+        let at = match shift {
+            0.0 => format!("at intensity {x}"),
+            _ => format!(
+                "at intensity {x} ({} {shift:+} for {physical})",
+                mood.intensity
+            ),
+        };
+        let mut why = vec![match own {
+            Some(own) => format!("the chain of {own}, {at}"),
+            None => format!(
+                "the shared chain (no chain of its own for emotion {} or region {region}), {at}",
+                mood.emotion
+            ),
+        }];
+        let mut plan = Vec::new();
+        for s in stages {
+            match s.when.excludes(&mood.emotion, &region, physical) {
+                Some(reason) => {
+                    why.push(format!("left out {} (line {}): {reason}", s.effect, s.line))
+                }
+                None => {
+                    if s.when != super::rules::When::default() {
+                        why.push(format!(
+                            "{} (line {}) applies: for {}",
+                            s.effect,
+                            s.line,
+                            s.when.describe()
+                        ));
+                    }
+                    plan.push(s.plan(x));
+                }
+            }
+        }
+        if let Some(p) = physical_rule.filter(|p| !p.stages.is_empty()) {
+            why.push(format!("then the {physical} state's posture {}", p.posture));
+            plan.extend(p.stages.iter().map(|s| s.plan(x)));
+        }
+        (plan, why)
     }
 
     /// The state as one line of text, its parts joined by `sep`: `anger 0.5 (anger), tired,

@@ -9,7 +9,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use adverb_core::Value;
-use adverb_core::config::{self, ConfigError};
+use adverb_core::bundled::{MOTIONS, POSTURES};
+use adverb_core::config::{self, ConfigError, DidYouMean};
 
 /// A piecewise-linear function of intensity, or a constant: one chain parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,6 +94,51 @@ pub struct StageRule {
     pub params: BTreeMap<String, ParamRule>,
     /// The line of the stage in the rules file.
     pub line: usize,
+    /// The states it applies in (every state when empty).
+    pub when: When,
+}
+
+/// The states a chain stage is limited to: a state must match every list that is given, and a
+/// list matches when it holds the state's emotion, region or physical state. Empty lists
+/// limit nothing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct When {
+    pub emotions: Vec<String>,
+    /// Region names (`rage`), or the calm name for intensity 0.
+    pub regions: Vec<String>,
+    pub physical: Vec<String>,
+}
+
+impl When {
+    /// Why a stage does not apply in this state (`None`: it does).
+    pub fn excludes(&self, emotion: &str, region: &str, physical: &str) -> Option<String> {
+        let lists = [
+            ("emotion", &self.emotions, emotion),
+            ("region", &self.regions, region),
+            ("physical", &self.physical, physical),
+        ];
+        lists
+            .into_iter()
+            .find(|(_, list, value)| !list.is_empty() && !list.iter().any(|x| x == value))
+            .map(|(what, list, value)| {
+                format!("only for {what} {} (now {value})", list.join(" or "))
+            })
+    }
+
+    /// `emotion anger, region rage`, or empty for a stage with no limits.
+    pub fn describe(&self) -> String {
+        let lists = [
+            ("emotion", &self.emotions),
+            ("region", &self.regions),
+            ("physical", &self.physical),
+        ];
+        let parts: Vec<String> = lists
+            .into_iter()
+            .filter(|(_, list)| !list.is_empty())
+            .map(|(what, list)| format!("{what} {}", list.join(" or ")))
+            .collect();
+        parts.join(", ")
+    }
 }
 
 impl StageRule {
@@ -334,7 +380,15 @@ pub struct Rules {
     pub trends: Vec<TrendRule>,
     pub gestures: Vec<String>,
     pub commands: Commands,
+    /// The shared chain: for every emotion without a chain of its own.
     pub chain: Vec<StageRule>,
+    /// Chains of their own, by emotion (`[[chain.emotion.sadness.stage]]`).
+    pub emotion_chains: BTreeMap<String, Vec<StageRule>>,
+    /// Chains of their own, by region (`[[chain.region.calm.stage]]`): before the emotion's.
+    pub region_chains: BTreeMap<String, Vec<StageRule>>,
+    /// What the file allows but probably does not mean (triggers that overlap), as sentences
+    /// with their lines; the commands print them at load.
+    pub warnings: Vec<String>,
 }
 
 // ---- the file as written ----
@@ -369,7 +423,7 @@ struct RawStart {
     intensity: Spanned<f64>,
     physical: Spanned<String>,
     greet_emotion: Spanned<String>,
-    greet_motion: String,
+    greet_motion: Spanned<String>,
 }
 
 #[derive(Deserialize)]
@@ -484,7 +538,27 @@ fn calm() -> String {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawChain {
+    #[serde(default)]
     stage: Vec<Spanned<RawStage>>,
+    // Not `Spanned`: `[[chain.emotion.x.stage]]` makes `chain.emotion.x` an implicit table,
+    // which has no span; errors take the line of its first stage.
+    #[serde(default)]
+    emotion: BTreeMap<String, RawStages>,
+    #[serde(default)]
+    region: BTreeMap<String, RawStages>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStages {
+    stage: Vec<Spanned<RawStage>>,
+}
+
+impl RawStages {
+    /// Where the first stage is (the chain's own table has no span of its own).
+    fn span(&self) -> Span {
+        self.stage.first().map_or(0..0, |s| s.span())
+    }
 }
 
 #[derive(Deserialize)]
@@ -493,6 +567,42 @@ struct RawStage {
     effect: String,
     #[serde(default)]
     params: BTreeMap<String, Spanned<toml::Value>>,
+    #[serde(default)]
+    emotion: Names,
+    #[serde(default)]
+    region: Names,
+    #[serde(default)]
+    physical: Names,
+}
+
+/// One name or a list of names (`emotion = "anger"`, `region = ["rage", "terror"]`).
+#[derive(Default)]
+struct Names(Vec<String>);
+
+impl<'de> Deserialize<'de> for Names {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Names, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Names;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a name or a list of names")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Names, E> {
+                Ok(Names(vec![v.to_string()]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Names, A::Error> {
+                let mut names = Vec::new();
+                while let Some(n) = seq.next_element::<String>()? {
+                    names.push(n);
+                }
+                Ok(Names(names))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 impl Rules {
@@ -524,6 +634,7 @@ impl Rules {
             file: &file,
             emotions: &emotions,
             physical: &physical,
+            calm_name: &raw.conversation.calm_name,
         };
         let s = &raw.start;
         let start_emotion = known.emotion(&s.emotion, "start.emotion")?;
@@ -538,18 +649,20 @@ impl Rules {
         let (min_bpm, max_bpm) = file.heartbeat(&raw.heartbeat)?;
         let actions = file.actions(&raw.action)?;
         let triggers = known.triggers(&raw.trigger)?;
+        let warnings = file.overlapping(&raw.trigger, &triggers);
         let captures = file.captures(&raw.capture)?;
         let trends = known.trends(&raw.trend, &triggers, raw.trends.window)?;
         let gestures = file.gestures(&raw.conversation.gestures)?;
         let commands = file.commands(&raw.commands)?;
-        let chain = file.chain(&raw.chain)?;
+        let chain = known.stages(&raw.chain.stage, None)?;
+        let (emotion_chains, region_chains) = known.own_chains(&raw.chain)?;
         Ok(Rules {
             path: path.to_path_buf(),
             start_emotion,
             start_intensity,
             start_physical,
             greet_emotion,
-            greet_motion: s.greet_motion.clone(),
+            greet_motion: file.motion(&s.greet_motion, "start.greet_motion")?,
             step,
             decay,
             opposite_steps,
@@ -567,6 +680,9 @@ impl Rules {
             gestures,
             commands,
             chain,
+            emotion_chains,
+            region_chains,
+            warnings,
         })
     }
 
@@ -577,21 +693,40 @@ impl Rules {
         &self,
         effects: &adverb_core::effects::Effects,
     ) -> Result<(), ConfigError> {
-        let mut xs: Vec<f64> = vec![0.0, 1.0];
-        for stage in &self.chain {
-            for p in stage.params.values() {
-                xs.extend(p.breakpoints());
+        // Every stage of each chain, whatever it is limited to: all may apply together.
+        let own = self
+            .emotion_chains
+            .values()
+            .chain(self.region_chains.values());
+        for chain in std::iter::once(&self.chain).chain(own) {
+            let mut xs: Vec<f64> = vec![0.0, 1.0];
+            for stage in chain {
+                for p in stage.params.values() {
+                    xs.extend(p.breakpoints());
+                }
             }
-        }
-        for &x in &xs {
-            let plan: Vec<StagePlan> = self.chain.iter().map(|s| s.plan(x)).collect();
-            build_chain(&plan, &self.path, effects)?;
+            for &x in &xs {
+                let plan: Vec<StagePlan> = chain.iter().map(|s| s.plan(x)).collect();
+                build_chain(&plan, &self.path, effects)?;
+            }
         }
         for p in self.physical.values() {
             let plan: Vec<StagePlan> = p.stages.iter().map(|s| s.plan(0.0)).collect();
             build_chain(&plan, &self.path, effects)?;
         }
         Ok(())
+    }
+
+    /// The chain a state moves by, and which it is: the region's own (`region calm`), else the
+    /// emotion's own (`emotion sadness`), else the shared one (`None`).
+    pub fn chain_for(&self, emotion: &str, region: &str) -> (&[StageRule], Option<String>) {
+        if let Some(chain) = self.region_chains.get(region) {
+            return (chain, Some(format!("region {region}")));
+        }
+        match self.emotion_chains.get(emotion) {
+            Some(chain) => (chain, Some(format!("emotion {emotion}"))),
+            None => (&self.chain, None),
+        }
     }
 
     /// The declared emotion called `name`.
@@ -650,21 +785,38 @@ impl File<'_> {
                 motion: e.motion.clone(),
             });
         }
+        let declared: Vec<&str> = emotions.iter().map(|e| e.name.as_str()).collect();
+        // An emotion that is its own opposite first, so the mistake is blamed where it is.
+        for (e, raw_e) in emotions.iter().zip(raw) {
+            let key = format!("emotion.{}.opposite", e.name);
+            if e.opposite == e.name {
+                let message = format!("`{}` cannot be its own opposite", e.name);
+                return Err(self.bad(raw_e.span(), &key, message));
+            }
+            if !declared.contains(&e.opposite.as_str()) {
+                let message = format!(
+                    "no emotion `{}` is declared ({}declared: {})",
+                    e.opposite,
+                    DidYouMean::among(&e.opposite, declared.iter().copied()),
+                    declared.join(", ")
+                );
+                return Err(self.bad(raw_e.span(), &key, message));
+            }
+            let motion = Spanned::new(raw_e.span(), e.motion.clone());
+            self.motion(&motion, &format!("emotion.{}.motion", e.name))?;
+        }
         for (e, raw_e) in emotions.iter().zip(raw) {
             let key = format!("emotion.{}.opposite", e.name);
             match emotions.iter().find(|x| x.name == e.opposite) {
                 Some(o) if o.opposite == e.name => {}
                 Some(o) => {
                     let message = format!(
-                        "`{}`'s opposite is `{}`, not `{}`",
-                        o.name, o.opposite, e.name
+                        "is `{}`, but `{}`'s opposite is `{}`: opposites name each other",
+                        e.opposite, o.name, o.opposite
                     );
                     return Err(self.bad(raw_e.span(), &key, message));
                 }
-                None => {
-                    let message = format!("no emotion `{}` is declared", e.opposite);
-                    return Err(self.bad(raw_e.span(), &key, message));
-                }
+                None => unreachable!("checked above"),
             }
         }
         Ok(emotions)
@@ -686,6 +838,12 @@ impl File<'_> {
                 let key = format!("physical.{name}.shift");
                 return Err(self.bad(span, &key, "must be within -1..=1"));
             }
+            if !p.posture.is_empty()
+                && let Err(e) = adverb_core::posture::Posture::resolve(&p.posture)
+            {
+                let key = format!("physical.{name}.posture");
+                return Err(self.bad(span, &key, problem(&e, &p.posture, POSTURES)));
+            }
             let (effect, posture, weight) = POSTURE_EFFECT;
             let stages = match p.posture.is_empty() {
                 true => Vec::new(),
@@ -699,6 +857,7 @@ impl File<'_> {
                         (weight.into(), ParamRule::Constant(Value::Float(p.weight))),
                     ]),
                     line: config::line_of(self.text, span.start),
+                    when: When::default(),
                 }],
             };
             let rule = PhysicalRule {
@@ -764,13 +923,19 @@ impl File<'_> {
 
     /// Keyword actions (rule 3).
     fn actions(&self, raw: &[Spanned<RawAction>]) -> Result<Vec<ActionRule>, ConfigError> {
+        let names: Vec<(&str, Span)> = raw
+            .iter()
+            .map(|a| (a.get_ref().name.as_str(), a.span()))
+            .collect();
+        self.unique("action", &names)?;
         raw.iter()
             .map(|a| {
                 let (span, a) = (a.span(), a.get_ref());
+                let motion = Spanned::new(span.clone(), a.motion.clone());
                 Ok(ActionRule {
                     name: a.name.clone(),
                     pattern: self.regex(span, &format!("action.{}.pattern", a.name), &a.pattern)?,
-                    motion: a.motion.clone(),
+                    motion: self.motion(&motion, &format!("action.{}.motion", a.name))?,
                     flow: a.flow,
                     music: a.music.clone(),
                 })
@@ -805,8 +970,85 @@ impl File<'_> {
                 "conversation.gestures",
                 "needs at least one motion",
             )),
-            false => Ok(v.get_ref().clone()),
+            false => {
+                for g in v.get_ref() {
+                    let g = Spanned::new(v.span(), g.clone());
+                    self.motion(&g, "conversation.gestures")?;
+                }
+                Ok(v.get_ref().clone())
+            }
         }
+    }
+
+    /// Triggers that fire on the same phrase and both stir an emotion (two steps when it is the
+    /// same one) or both set the physical state, as warnings naming both lines and the phrase.
+    /// (One emotion and one physical state compose: "good night" pleases and tires.) The
+    /// phrases tried are the words each pattern spells out (its literal alternatives).
+    fn overlapping(&self, raw: &[Spanned<RawTrigger>], triggers: &[TriggerRule]) -> Vec<String> {
+        let mut warnings = Vec::new();
+        for (i, (a, raw_a)) in triggers.iter().zip(raw).enumerate() {
+            for phrase in literal_phrases(&raw_a.get_ref().pattern) {
+                let Some((b, raw_b)) = triggers
+                    .iter()
+                    .zip(raw)
+                    .enumerate()
+                    .find(|(j, (b, _))| *j != i && b.pattern.is_match(&phrase))
+                    .map(|(_, pair)| pair)
+                else {
+                    continue;
+                };
+                // Each pair once: from the one declared later, which is usually the new one.
+                let (la, lb) = (
+                    config::line_of(self.text, raw_a.span().start),
+                    config::line_of(self.text, raw_b.span().start),
+                );
+                if la < lb
+                    && literal_phrases(&raw_b.get_ref().pattern)
+                        .iter()
+                        .any(|p| a.pattern.is_match(p))
+                {
+                    continue;
+                }
+                let effect = match (&a.emotion, &b.emotion, &a.physical, &b.physical) {
+                    (Some(x), Some(y), ..) if x == y => format!("{x} moves two steps"),
+                    (Some(x), Some(y), ..) => format!("{x} and {y} are both stirred"),
+                    (.., Some(x), Some(y)) => format!("physical states {x} and {y} both set"),
+                    // One stirs an emotion, the other sets the physical state: they compose.
+                    _ => continue,
+                };
+                warnings.push(format!(
+                    "{}:{la}: warning: trigger `{}` and trigger `{}` (line {lb}) both fire on \"{phrase}\": {effect}",
+                    self.path.display(),
+                    a.name,
+                    b.name
+                ));
+                break;
+            }
+        }
+        warnings
+    }
+
+    /// A motion the robot can play: a bundled name or a readable adverb CSV.
+    fn motion(&self, v: &Spanned<String>, key: &str) -> Result<String, ConfigError> {
+        let name = v.get_ref();
+        match adverb_core::formats::basic_motion(name) {
+            Ok(_) => Ok(name.clone()),
+            Err(e) => Err(self.bad(v.span(), key, problem(&e, name, MOTIONS))),
+        }
+    }
+
+    /// Names that must be unique within a section (`what`): the second of two is an error.
+    fn unique(&self, what: &str, names: &[(&str, Span)]) -> Result<(), ConfigError> {
+        for (i, (name, span)) in names.iter().enumerate() {
+            if let Some((_, first)) = names[..i].iter().find(|(n, _)| n == name) {
+                let message = format!(
+                    "`{name}` is declared twice (first at line {}); each {what} needs its own name",
+                    config::line_of(self.text, first.start)
+                );
+                return Err(self.bad(span.clone(), &format!("{what}.{name}.name"), message));
+            }
+        }
+        Ok(())
     }
 
     /// The reserved commands: every one given, no other.
@@ -823,7 +1065,22 @@ impl File<'_> {
             let p = raw
                 .get(name)
                 .ok_or_else(|| ConfigError::invalid(self.path, None, &key, "missing"))?;
-            self.regex(p.span(), &key, p.get_ref())
+            let regex = self.regex(p.span(), &key, p.get_ref())?;
+            let (groups, what) = match name {
+                "set_mood" => (1, "the physical state"),
+                "set_emotion" => (2, "the emotion and the intensity"),
+                "play" => (1, "the motion"),
+                _ => (0, ""),
+            };
+            if regex.captures_len() - 1 < groups {
+                let message = format!(
+                    "needs {groups} group{} ( … ) to capture {what}, has {}",
+                    if groups == 1 { "" } else { "s" },
+                    regex.captures_len() - 1
+                );
+                return Err(self.bad(p.span(), &key, message));
+            }
+            Ok(regex)
         };
         let [set_mood, set_emotion, show_state, hide_state, play, quit] = Commands::KEYS;
         Ok(Commands {
@@ -835,29 +1092,6 @@ impl File<'_> {
             quit: pattern(quit)?,
         })
     }
-
-    /// The intensity-to-chain mapping: each parameter a constant or a table.
-    fn chain(&self, raw: &RawChain) -> Result<Vec<StageRule>, ConfigError> {
-        raw.stage
-            .iter()
-            .map(|stage| {
-                let line = config::line_of(self.text, stage.span().start);
-                let stage = stage.get_ref();
-                let mut params = BTreeMap::new();
-                for (key, value) in &stage.params {
-                    let key_path = format!("chain.stage.{}.params.{key}", stage.effect);
-                    let rule = param_rule(value.get_ref())
-                        .map_err(|m| self.bad(value.span(), &key_path, m))?;
-                    params.insert(key.clone(), rule);
-                }
-                Ok(StageRule {
-                    effect: stage.effect.clone(),
-                    params,
-                    line,
-                })
-            })
-            .collect()
-    }
 }
 
 /// The declared emotions and physical states, for the sections that name them.
@@ -865,6 +1099,8 @@ struct Known<'a> {
     file: &'a File<'a>,
     emotions: &'a [EmotionRule],
     physical: &'a BTreeMap<String, PhysicalRule>,
+    /// The name of intensity 0 (a region a stage may be limited to).
+    calm_name: &'a str,
 }
 
 impl Known<'_> {
@@ -874,7 +1110,8 @@ impl Known<'_> {
         }
         let declared: Vec<&str> = self.emotions.iter().map(|e| e.name.as_str()).collect();
         let message = format!(
-            "unknown emotion `{name}` (declared: {})",
+            "unknown emotion `{name}` ({}declared: {})",
+            DidYouMean::among(name, declared.iter().copied()),
             declared.join(", ")
         );
         Err(self.file.bad(span, key, message))
@@ -886,7 +1123,8 @@ impl Known<'_> {
         }
         let declared: Vec<&str> = self.physical.keys().map(String::as_str).collect();
         let message = format!(
-            "unknown physical state `{name}` (declared: {})",
+            "unknown physical state `{name}` ({}declared: {})",
+            DidYouMean::among(name, declared.iter().copied()),
             declared.join(", ")
         );
         Err(self.file.bad(span, key, message))
@@ -902,6 +1140,11 @@ impl Known<'_> {
 
     /// Triggers (rule 5): each stirs a declared emotion and/or sets a declared physical state.
     fn triggers(&self, raw: &[Spanned<RawTrigger>]) -> Result<Vec<TriggerRule>, ConfigError> {
+        let names: Vec<(&str, Span)> = raw
+            .iter()
+            .map(|t| (t.get_ref().name.as_str(), t.span()))
+            .collect();
+        self.file.unique("trigger", &names)?;
         raw.iter()
             .map(|t| {
                 let (span, t) = (t.span(), t.get_ref());
@@ -928,6 +1171,124 @@ impl Known<'_> {
             .collect()
     }
 
+    /// A chain's stages (the shared chain, or `of` an emotion's own): each parameter a constant
+    /// or a table of intensity, each limit a declared emotion, region or physical state.
+    fn stages(
+        &self,
+        raw: &[Spanned<RawStage>],
+        of: Option<&str>,
+    ) -> Result<Vec<StageRule>, ConfigError> {
+        raw.iter()
+            .map(|stage| {
+                let (span, stage) = (stage.span(), stage.get_ref());
+                let line = config::line_of(self.file.text, span.start);
+                let prefix = match of {
+                    Some(own) => format!("chain.{own}.stage.{}", stage.effect),
+                    None => format!("chain.stage.{}", stage.effect),
+                };
+                let mut params = BTreeMap::new();
+                for (key, value) in &stage.params {
+                    let key_path = format!("{prefix}.params.{key}");
+                    let rule = param_rule(value.get_ref())
+                        .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
+                    params.insert(key.clone(), rule);
+                }
+                let when = When {
+                    emotions: stage.emotion.0.clone(),
+                    regions: stage.region.0.clone(),
+                    physical: stage.physical.0.clone(),
+                };
+                for e in &when.emotions {
+                    self.emotion_at(span.clone(), &format!("{prefix}.emotion"), e)?;
+                    if let Some(own) = of.and_then(|o| o.strip_prefix("emotion."))
+                        && own != e
+                    {
+                        let message =
+                            format!("a stage of {own}'s own chain limited to {e} never applies");
+                        return Err(self.file.bad(span, &format!("{prefix}.emotion"), message));
+                    }
+                }
+                for r in &when.regions {
+                    self.region_at(span.clone(), &format!("{prefix}.region"), r)?;
+                }
+                for p in &when.physical {
+                    self.physical_at(span.clone(), &format!("{prefix}.physical"), p)?;
+                }
+                Ok(StageRule {
+                    effect: stage.effect.clone(),
+                    params,
+                    line,
+                    when,
+                })
+            })
+            .collect()
+    }
+
+    /// The chains of their own: by emotion (each a declared one) and by region (each a
+    /// declared region or the calm name).
+    #[allow(clippy::type_complexity)]
+    fn own_chains(
+        &self,
+        raw: &RawChain,
+    ) -> Result<
+        (
+            BTreeMap<String, Vec<StageRule>>,
+            BTreeMap<String, Vec<StageRule>>,
+        ),
+        ConfigError,
+    > {
+        let mut by_emotion = BTreeMap::new();
+        for (name, stages) in &raw.emotion {
+            self.emotion_at(stages.span(), &format!("chain.emotion.{name}"), name)?;
+            let chain = self.stages(&stages.stage, Some(&format!("emotion.{name}")))?;
+            by_emotion.insert(name.clone(), chain);
+        }
+        let mut by_region = BTreeMap::new();
+        for (name, stages) in &raw.region {
+            self.region_at(stages.span(), &format!("chain.region.{name}"), name)?;
+            let chain = self.stages(&stages.stage, Some(&format!("region.{name}")))?;
+            by_region.insert(name.clone(), chain);
+        }
+        if raw.stage.is_empty() {
+            let missing: Vec<&str> = self
+                .emotions
+                .iter()
+                .map(|e| e.name.as_str())
+                .filter(|e| !by_emotion.contains_key(*e))
+                .collect();
+            if !missing.is_empty() {
+                let message = format!(
+                    "no shared chain ([[chain.stage]]), and no chain of their own for: {}",
+                    missing.join(", ")
+                );
+                return Err(ConfigError::invalid(self.file.path, None, "chain", message));
+            }
+        }
+        Ok((by_emotion, by_region))
+    }
+
+    /// Every region name a chain may be limited to: the emotions' and the calm name.
+    fn regions(&self) -> Vec<&str> {
+        self.emotions
+            .iter()
+            .flat_map(|e| e.regions.iter().map(String::as_str))
+            .chain([self.calm_name])
+            .collect()
+    }
+
+    fn region_at(&self, span: Span, key: &str, name: &str) -> Result<(), ConfigError> {
+        let regions = self.regions();
+        if regions.contains(&name) {
+            return Ok(());
+        }
+        let message = format!(
+            "unknown region `{name}` ({}declared: {})",
+            DidYouMean::among(name, regions.iter().copied()),
+            regions.join(", ")
+        );
+        Err(self.file.bad(span, key, message))
+    }
+
     /// Trends (rule 7): a declared trigger, seen at most `window` times.
     fn trends(
         &self,
@@ -944,6 +1305,11 @@ impl Known<'_> {
                 "must be at least 1",
             ));
         }
+        let names: Vec<(&str, Span)> = raw
+            .iter()
+            .map(|t| (t.get_ref().name.as_str(), t.span()))
+            .collect();
+        self.file.unique("trend", &names)?;
         raw.iter()
             .map(|t| {
                 let (span, t) = (t.span(), t.get_ref());
@@ -971,6 +1337,39 @@ impl Known<'_> {
             })
             .collect()
     }
+}
+
+/// The phrases a pattern spells out, as examples of what it fires on: `\b(kill|scary)\b` gives
+/// `kill` and `scary`; a pattern with classes or repetition (`\w+`) gives those it can.
+fn literal_phrases(pattern: &str) -> Vec<String> {
+    use regex_syntax::hir::literal::Extractor;
+    let Ok(hir) = regex_syntax::Parser::new().parse(pattern) else {
+        return Vec::new();
+    };
+    let seq = Extractor::new().extract(&hir);
+    seq.literals()
+        .unwrap_or_default()
+        .iter()
+        .filter_map(|l| String::from_utf8(l.as_bytes().to_vec()).ok())
+        .filter(|p| !p.trim().is_empty())
+        .collect()
+}
+
+/// What is wrong with a motion or posture the rules name, in the rules' words: for a name that
+/// is not bundled, the bundled ones and the nearest; for a file, its own error.
+fn problem(e: &ConfigError, name: &str, bundled: &[(&str, &str)]) -> String {
+    if name.ends_with(".csv") {
+        return e.to_string();
+    }
+    let known: Vec<&str> = bundled
+        .iter()
+        .map(|(f, _)| f.trim_end_matches(".csv"))
+        .collect();
+    format!(
+        "no bundled `{name}` ({}bundled: {}; or give a path to a .csv file)",
+        DidYouMean::among(name, known.iter().copied()),
+        known.join(", ")
+    )
 }
 
 /// A chain parameter as written: a constant, or `{ intensity = [[x, value], …] }`.

@@ -160,9 +160,9 @@ pub struct DidYouMean(pub Option<String>);
 
 impl DidYouMean {
     /// The candidate nearest `word` by edit distance, when that is at most a third of its
-    /// length (at least 1): `kb-intrp` → `kb-interp`, `sadly` → nothing.
+    /// length, rounded up: `kb-intrp` → `kb-interp`, `angry` → `anger`, `sadly` → nothing.
     pub fn among<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> DidYouMean {
-        let limit = (word.chars().count() / 3).max(1);
+        let limit = word.chars().count().div_ceil(3).max(1);
         let best = candidates
             .into_iter()
             .map(|c| (edit_distance(word, c), c))
@@ -181,20 +181,25 @@ impl std::fmt::Display for DidYouMean {
     }
 }
 
-/// Levenshtein distance, by characters.
+/// Edit distance by characters, a swap of two neighbours counting as one edit (optimal string
+/// alignment): `dnace` is one edit from `dance`, as a typist would count it.
 fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substitute = diagonal + usize::from(ca != cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substitute.min(row[j] + 1).min(row[j + 1] + 1);
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    // Three rows: two back (for swaps), one back, and this one.
+    let mut before: Vec<usize> = vec![0; b.len() + 1];
+    let mut last: Vec<usize> = (0..=b.len()).collect();
+    for i in 1..=a.len() {
+        let mut row = vec![i; b.len() + 1];
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            row[j] = (last[j - 1] + cost).min(last[j] + 1).min(row[j - 1] + 1);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                row[j] = row[j].min(before[j - 2] + 1);
+            }
         }
+        before = std::mem::replace(&mut last, row);
     }
-    row[b.len()]
+    last[b.len()]
 }
 
 /// Reads a file, naming it in the error.
@@ -347,6 +352,8 @@ mod tests {
         assert_eq!(DidYouMean::among("sadly", ids).0, None);
         assert_eq!(DidYouMean::among("x", ids).0, None);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("dnace", "dance"), 1);
+        assert_eq!(edit_distance("", "abc"), 3);
     }
 
     #[test]

@@ -235,6 +235,9 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     let robot = RobotProfile::resolve(&args.robot)?;
     let rules = Rules::resolve(&args.rules)?;
     rules.check_effects(effects)?;
+    for w in &rules.warnings {
+        eprintln!("{w}");
+    }
     let rules_path = rules.path.clone();
     let bot = args.bot.load()?;
     let name = match bot.property("name") {

@@ -98,9 +98,12 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     if !r.chain.is_empty() {
         // Built against the loaded effects, so a bad value is reported here, not at play time.
         build_chain(&r.chain, &mind.rules().path, effects)?;
-        println!("chain:");
+        println!("chain: {}", r.chain_why[0]);
         for s in &r.chain {
             println!("  --effect {s}");
+        }
+        for why in &r.chain_why[1..] {
+            println!("  ({why})");
         }
     }
     Ok(())
@@ -110,6 +113,9 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
 pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
     let rules = Rules::resolve(&args.rules)?;
     rules.check_effects(effects)?;
+    for w in &rules.warnings {
+        eprintln!("{w}");
+    }
     println!("rules: {}", rules.path.display());
     let mut mind = Mind::new(rules);
     if let Some(s) = &args.state {
