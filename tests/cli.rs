@@ -705,3 +705,57 @@ fn check_runs_the_generic_checks_and_the_golden_cases() {
     let o = adverb(&["check", "no/such/dir"]);
     assert!(text(&o.stderr).contains("no/such/dir: no such spec file or folder"));
 }
+
+#[test]
+fn explain_at_shows_the_mood_decaying_in_silence() {
+    let dir = tempfile::tempdir().unwrap();
+    let rules = dir.path().join("slow-fade.toml");
+    let fading = std::fs::read_to_string(repo().join("effect-specs/rules/default.toml"))
+        .unwrap()
+        .replace("decay_per_second = 0.0", "decay_per_second = 0.01");
+    std::fs::write(&rules, fading).unwrap();
+    let rules = rules.to_str().unwrap();
+    let args = [
+        "explain",
+        "--rules",
+        rules,
+        "--state",
+        "anger:0.75",
+        "--at",
+        "0,30,90",
+        "you are stupid",
+        "you are stupid",
+        "hello",
+    ];
+    let o = adverb(&args);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    // By hand: 0.75 + 0.25 = 1; 30 s x 0.01 = 0.3 → 0.7, + 0.25 = 0.95; 60 s → 0.35, and
+    // "hello" stirs nothing (rule 6): 0.35 − 0.25 = 0.1.
+    for want in [
+        "after: anger 1 (rage)",
+        "silence: 30.0 s of silence (0.01 per second): intensity decays from 1 to 0.7",
+        "after: anger 0.95 (rage)",
+        "silence: 60.0 s of silence (0.01 per second): intensity decays from 0.95 to 0.35",
+        "after: anger 0.1 (annoyance)",
+    ] {
+        assert!(out.contains(want), "{want}\n{out}");
+    }
+    // Off by default: the same times change nothing under the bundled rules.
+    let o = adverb(&[
+        "explain",
+        "--state",
+        "anger:0.75",
+        "--at",
+        "0,30",
+        "you are stupid",
+        "you are stupid",
+    ]);
+    assert!(!text(&o.stdout).contains("silence"), "{}", text(&o.stdout));
+    let o = adverb(&["explain", "--at", "0", "a", "b"]);
+    assert!(
+        text(&o.stderr).contains("--at gives 1 time for 2 sentences"),
+        "{}",
+        text(&o.stderr)
+    );
+}

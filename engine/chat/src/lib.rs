@@ -108,6 +108,8 @@ pub struct Chat<'e> {
     last_motion: Option<Motion>,
     turns: usize,
     next_cue: u64,
+    /// When the last turn was taken (for the rules' decay per second of silence).
+    last_turn: Option<Instant>,
 }
 
 /// The file `--record` keeps a turn's motion in: `turn-007-greet.csv`, named by the motion's
@@ -174,6 +176,7 @@ impl<'e> Chat<'e> {
             last_motion: None,
             turns: 0,
             next_cue: 0,
+            last_turn: None,
         };
         let mut notes = Vec::new();
         chat.meet(&options.user, &mut notes);
@@ -229,6 +232,7 @@ impl<'e> Chat<'e> {
     /// robot greets), none left ends it.
     pub fn faces(&mut self, count: usize) -> Turn {
         let mut turn = Turn::new(Instant::now());
+        self.pass_time(&mut turn);
         let input = Input {
             faces: Some(count),
             person: Some(self.person.clone()),
@@ -247,9 +251,22 @@ impl<'e> Chat<'e> {
         turn
     }
 
+    /// The silence since the last turn passes over the robot's mood (the rules'
+    /// `decay_per_second`); a note says what it did.
+    fn pass_time(&mut self, turn: &mut Turn) {
+        if let Some(last) = self.last_turn.replace(turn.received)
+            && let Some(what) = self
+                .mind
+                .pass_time(turn.received.duration_since(last).as_secs_f64())
+        {
+            turn.notes.push(what);
+        }
+    }
+
     /// What the user said.
     pub fn say(&mut self, text: &str) -> Turn {
         let mut turn = Turn::new(Instant::now());
+        self.pass_time(&mut turn);
         let text = text.trim();
         if self.log.is_some()
             && let Some(g) = self.guess.captures(text)

@@ -288,6 +288,25 @@ impl Mind {
         out
     }
 
+    /// `seconds` of silence pass: the intensity falls by the rules' `decay_per_second` (down to
+    /// 0). Call it before a turn (and before the chatbot answers, so the words know the mood
+    /// too); returns what it did, as a sentence, if anything.
+    pub fn pass_time(&mut self, seconds: f64) -> Option<String> {
+        let rate = self.rules.decay_per_second;
+        if !(seconds > 0.0 && rate > 0.0) {
+            return None;
+        }
+        let before = self.state.mood.intensity;
+        let after = round3((before - rate * seconds).max(0.0));
+        if after == before {
+            return None;
+        }
+        self.state.mood.intensity = after;
+        Some(format!(
+            "{seconds:.1} s of silence ({rate} per second): intensity decays from {before} to {after}"
+        ))
+    }
+
     /// A response that only reports the state, with `fired` as its reasons.
     fn response(&self, input: &Input, fired: Vec<String>) -> Response {
         Response {
@@ -674,6 +693,11 @@ impl Mind {
             self.bpm(state.mood.intensity)
         )
     }
+}
+
+/// An intensity that time has moved, to 3 decimals (as the state line shows it).
+fn round3(x: f64) -> f64 {
+    (x * 1e3).round() / 1e3
 }
 
 /// Rounds away float noise from repeated steps (0.1 + 0.2 style), to 1e-9.

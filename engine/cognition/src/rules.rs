@@ -364,6 +364,9 @@ pub struct Rules {
     pub greet_motion: String,
     pub step: f64,
     pub decay: f64,
+    /// How much the intensity falls per second of silence before a turn (0: not at all, the
+    /// thesis's behaviour; the robot's mood then changes only with what is said).
+    pub decay_per_second: f64,
     /// An opposite emotion lowers the intensity by this many steps (rule 7).
     pub opposite_steps: f64,
     pub flip: Flip,
@@ -431,6 +434,8 @@ struct RawStart {
 struct RawIntensity {
     step: Spanned<f64>,
     decay: Spanned<f64>,
+    #[serde(default)]
+    decay_per_second: Option<Spanned<f64>>,
     opposite_steps: Spanned<f64>,
     flip: Spanned<toml::Value>,
 }
@@ -644,6 +649,10 @@ impl Rules {
         let i = &raw.intensity;
         let step = file.unit(&i.step, "intensity.step", true)?;
         let decay = file.unit(&i.decay, "intensity.decay", false)?;
+        let decay_per_second = match &i.decay_per_second {
+            Some(v) => file.unit(v, "intensity.decay_per_second", false)?,
+            None => 0.0,
+        };
         let opposite_steps = file.opposite_steps(&i.opposite_steps)?;
         let flip = file.flip(&i.flip)?;
         let (min_bpm, max_bpm) = file.heartbeat(&raw.heartbeat)?;
@@ -665,6 +674,7 @@ impl Rules {
             greet_motion: file.motion(&s.greet_motion, "start.greet_motion")?,
             step,
             decay,
+            decay_per_second,
             opposite_steps,
             flip,
             min_bpm,

@@ -34,6 +34,11 @@ pub struct ExplainArgs {
     /// The person memory folder (its `memory.sqlite`), read only by explain.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
+    /// When each sentence is said, in seconds from the first (comma-separated, one per
+    /// sentence, ascending): the silence between them decays the mood by the rules'
+    /// `intensity.decay_per_second`. Default: no time passes.
+    #[arg(long, value_name = "SECONDS", value_delimiter = ',')]
+    pub at: Vec<f64>,
 }
 
 fn parse_state(text: &str, rules: &Rules) -> Result<State> {
@@ -111,6 +116,24 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
 
 /// Runs `adverb explain`.
 pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
+    if !args.at.is_empty() {
+        if args.at.len() != args.sentences.len() {
+            let times = match args.at.len() {
+                1 => "1 time".to_string(),
+                n => format!("{n} times"),
+            };
+            bail!(
+                "--at gives {times} for {} sentences: give one time per sentence",
+                args.sentences.len()
+            );
+        }
+        if let Some(t) = args.at.iter().find(|t| !t.is_finite() || **t < 0.0) {
+            bail!("--at: {t} is not a time in seconds");
+        }
+        if let Some(w) = args.at.windows(2).find(|w| w[1] < w[0]) {
+            bail!("--at: the times must ascend ({} after {})", w[1], w[0]);
+        }
+    }
     let rules = Rules::resolve(&args.rules)?;
     rules.check_effects(effects)?;
     for w in &rules.warnings {
@@ -136,7 +159,17 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
     });
     for (i, sentence) in args.sentences.iter().enumerate() {
         println!();
-        println!("turn {}: {sentence:?}", i + 1);
+        match args.at.get(i) {
+            Some(t) => println!("turn {} at {t} s: {sentence:?}", i + 1),
+            None => println!("turn {}: {sentence:?}", i + 1),
+        }
+        let silence = match (i, args.at.get(i)) {
+            (1.., Some(t)) => mind.pass_time(t - args.at[i - 1]),
+            _ => None,
+        };
+        if let Some(what) = silence {
+            println!("silence: {what}");
+        }
         println!("before: {}", mind.state_text(mind.state(), ", "));
         let input = Input {
             sentence: Some(sentence.clone()),
