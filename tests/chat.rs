@@ -127,9 +127,19 @@ fn a_scripted_session_greets_gets_angry_slouches_and_is_remembered() {
     assert!((slouch - want).abs() <= 1.0, "knee {slouch}, want {want}");
     let last: Vec<u8> = rows.last().unwrap()[3..].iter().map(|&v| v as u8).collect();
     assert_eq!(last, home, "the robot went home at the end");
-    // Each turn's motion and a figure of the last one were recorded.
-    assert!(record.join("turn-001-greet.csv").exists());
-    assert!(record.join("last-motion.svg").exists());
+    // Each turn's motion and a figure of the last one were recorded, labelled with the turn,
+    // the emotion and the chain.
+    let greet = std::fs::read_to_string(record.join("turn-001-joy-greet.csv")).unwrap();
+    assert!(
+        greet.starts_with("# turn 1: joy 0.5 (joy) · neutral · 100 bpm · greet · kb-interp "),
+        "{greet}"
+    );
+    let figure = std::fs::read_to_string(record.join("last-motion.svg")).unwrap();
+    // Turn 5 ("tell me about dancing") stirs nothing: anger 0.5 decays to 0.25.
+    assert!(
+        figure.contains("turn 5: anger 0.25 (annoyance) · tired · 85 bpm · wave-right-arm"),
+        "the figure's title"
+    );
 
     // The person memory: one ended interaction with the turns (not the command), keywords
     // and the state it ended in.
@@ -409,4 +419,70 @@ fn the_robot_says_how_it_feels() {
             "{robot_state} kept: {kept:?}"
         );
     }
+}
+
+/// The person memory made by the schema before the turns kept their state (version 2, by the
+/// adverb of commit f82a721: `chat --user ada` of "hello", "you are stupid", "how are you").
+const MEMORY_V2: &str = "tests/fixtures/memory-v2.sqlite";
+
+#[test]
+fn history_shows_each_turns_state_and_old_memories_upgrade() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::copy(repo().join(MEMORY_V2), data.join("memory.sqlite")).unwrap();
+    let data_arg = data.to_str().unwrap();
+    let o = chat(
+        &["--sim", "--data", data_arg, "--user", "ada"],
+        "you are stupid\nyou are stupid\nyou are stupid\nI am sad\n",
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let svg = dir.path().join("history.svg");
+    let o = adverb(&[
+        "history",
+        "--data",
+        data_arg,
+        "--person",
+        "ada",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    // The old turns are there, without a state; the new ones with theirs. The second session
+    // starts where the first ended (anger 0, calm: "how are you" decayed it), so the insults
+    // raise it to 0.25, 0.5, then 0.75 and, three insults in the trend window, 1 (rage: its
+    // shake applies); "I am sad" replaces it at 0.25.
+    assert!(
+        out.contains("ada · interaction 1 · started 2026-12-18"),
+        "{out}"
+    );
+    assert!(out.contains("> how are you"), "{out}");
+    assert_eq!(out.matches("[state not recorded").count(), 3, "{out}");
+    assert!(out.contains("ada · interaction 2"), "{out}");
+    for want in [
+        "[anger 0.25 (annoyance) · neutral · 85 bpm · push-ups · kb-interp ",
+        "[anger 0.5 (anger) · neutral · 100 bpm · push-ups · kb-interp ",
+        "[anger 1 (rage) · neutral · 130 bpm · push-ups · kb-interp ",
+        "| waveshape amplitude=0.1 ",
+        "[sadness 0.25 (pensiveness) · neutral · 85 bpm · bow · kb-interp bias=0.125 ",
+    ] {
+        assert!(out.contains(want), "{want}\n{out}");
+    }
+    // The chart: intensity per emotion (a legend entry each) and the heartbeat.
+    let chart = std::fs::read_to_string(&svg).unwrap();
+    for want in [
+        "intensity by emotion over 7 turns",
+        "\nanger\n",
+        "\nsadness\n",
+        "heartbeat",
+    ] {
+        assert!(chart.contains(want), "{want} in the chart");
+    }
+    let o = adverb(&["history", "--data", data_arg, "--person", "bob"]);
+    assert!(
+        text(&o.stderr).contains("no turns with `bob`"),
+        "{}",
+        text(&o.stderr)
+    );
 }

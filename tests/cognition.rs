@@ -347,6 +347,7 @@ fn a_returning_person_starts_where_they_left_off() {
                 input: Some("bye"),
                 reply: Some("bye"),
                 keywords: vec!["greet".into()],
+                ..TurnRecord::default()
             },
             &sour,
         )
@@ -513,6 +514,7 @@ fn memory_child_writer() {
                 input: Some(&input),
                 reply: Some("ok"),
                 keywords: vec![],
+                ..TurnRecord::default()
             },
             &state,
         )
@@ -578,7 +580,7 @@ fn memory_migrates_and_refuses_a_newer_schema() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("memory.sqlite");
     let mut mem = Memory::open(&path).unwrap();
-    assert_eq!(mem.version().unwrap(), 2);
+    assert_eq!(mem.version().unwrap(), 3);
     let state = State {
         mood: Mood {
             emotion: "joy".into(),
@@ -603,7 +605,7 @@ fn memory_migrates_and_refuses_a_newer_schema() {
     drop(db);
     let e = Memory::open(&path).err().unwrap().to_string();
     assert!(
-        e.contains("schema version 99 is newer than this adverb's 2"),
+        e.contains("schema version 99 is newer than this adverb's 3"),
         "{e}"
     );
 }

@@ -157,6 +157,24 @@ impl Tally {
 pub struct Report {
     pub overall: Tally,
     pub per_emotion: BTreeMap<String, Tally>,
+    /// By emotion and region, the regions from calm to intense: is rage read better than
+    /// annoyance?
+    pub per_region: BTreeMap<RegionKey, Tally>,
+}
+
+/// An emotion, its region's place (0 calm, 1 mild, 2 basic, 3 intense, by the intensity's
+/// thirds as the rules name regions) and the region's name.
+pub type RegionKey = (String, u8, String);
+
+/// The place of an intensity's region: 0 calm, 1 mild (up to 1/3), 2 basic (up to 2/3),
+/// 3 intense.
+fn band(intensity: f64) -> u8 {
+    match intensity {
+        i if i <= 0.0 => 0,
+        i if i <= 1.0 / 3.0 + 1e-9 => 1,
+        i if i <= 2.0 / 3.0 + 1e-9 => 2,
+        _ => 3,
+    }
 }
 
 impl Report {
@@ -171,10 +189,13 @@ pub fn report(trials: &[Trial]) -> Report {
     let mut r = Report {
         overall: Tally::default(),
         per_emotion: BTreeMap::new(),
+        per_region: BTreeMap::new(),
     };
     for t in trials {
         r.overall.add(t);
         r.per_emotion.entry(t.emotion.clone()).or_default().add(t);
+        let key = (t.emotion.clone(), band(t.intensity), t.region.clone());
+        r.per_region.entry(key).or_default().add(t);
     }
     r
 }
@@ -206,6 +227,22 @@ impl fmt::Display for Report {
             o.correct,
             rate(o)
         )?;
+        writeln!(f)?;
+        writeln!(
+            f,
+            "| emotion | region | motions | guessed | right | success |"
+        )?;
+        writeln!(f, "|---|---|---:|---:|---:|---:|")?;
+        for ((e, _, region), t) in &self.per_region {
+            writeln!(
+                f,
+                "| {e} | {region} | {} | {} | {} | {} |",
+                t.trials,
+                t.guessed,
+                t.correct,
+                rate(t)
+            )?;
+        }
         writeln!(f)?;
         match o.rate() {
             None => write!(
@@ -284,6 +321,13 @@ mod tests {
         assert!(r.meets_criterion(), "3 of 4 is exactly 75 %");
         let shown = r.to_string();
         assert!(shown.contains("| anger | 2 | 2 | 1 | 50.0 % |"), "{shown}");
+        // By region, mild to intense within each emotion: annoyance before anger before rage.
+        assert_eq!(
+            r.per_region[&("anger".into(), 3, "rage".into())].rate(),
+            Some(0.0)
+        );
+        let regions = "| anger | anger | 1 | 1 | 1 | 100.0 % |\n| anger | rage | 1 | 1 | 0 | 0.0 % |\n| joy | serenity | 2 | 1 | 1 | 100.0 % |\n| sadness | calm | 1 | 1 | 1 | 100.0 % |";
+        assert!(shown.contains(regions), "{shown}");
         assert!(shown.contains("success rate 75.0 % meets"), "{shown}");
         assert!(!report(&trials[..2]).meets_criterion());
     }

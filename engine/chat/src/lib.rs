@@ -105,20 +105,21 @@ pub struct Chat<'e> {
     trial: Option<Trial>,
     guess: Regex,
     record: Option<PathBuf>,
-    last_motion: Option<Motion>,
+    /// The last motion played, with its label (turn, state, motion, chain) for the figure.
+    last_motion: Option<(Motion, String)>,
     turns: usize,
     next_cue: u64,
     /// When the last turn was taken (for the rules' decay per second of silence).
     last_turn: Option<Instant>,
 }
 
-/// The file `--record` keeps a turn's motion in: `turn-007-greet.csv`, named by the motion's
-/// file stem when the rules give it by path.
-fn record_file(turn: usize, motion: &str) -> String {
+/// The file `--record` keeps a turn's motion in: `turn-007-anger-greet.csv`, by the turn, the
+/// emotion and the motion's file stem (when the rules give it by path).
+fn record_file(turn: usize, emotion: &str, motion: &str) -> String {
     let stem = std::path::Path::new(motion)
         .file_stem()
         .map_or_else(|| motion.to_string(), |s| s.to_string_lossy().into_owned());
-    format!("turn-{turn:03}-{stem}.csv")
+    format!("turn-{turn:03}-{emotion}-{stem}.csv")
 }
 
 /// The AIML predicates the session sets to the robot's state before every reply: the emotion,
@@ -366,10 +367,15 @@ impl<'e> Chat<'e> {
             }
         }
         if let Some(id) = self.interaction {
+            let chain = r.motion.as_ref().map(|_| chain_text(&r.chain, " | "));
             let record = TurnRecord {
                 input: text,
                 reply: r.reply.as_deref(),
                 keywords: r.keywords.clone(),
+                region: &r.region,
+                bpm: r.bpm,
+                motion: r.motion.as_deref(),
+                chain: chain.as_deref(),
             };
             if let Err(e) = memory.record_turn(id, &record, &r.state) {
                 errors.push(e);
@@ -422,18 +428,29 @@ impl<'e> Chat<'e> {
         for f in &run.failures {
             turn.notes.push(format!("{f}; stage skipped"));
         }
+        // What this motion is, for the recorded file and the figure.
+        let label = format!(
+            "turn {}: {} · {name} · {}",
+            self.turns,
+            self.mind.state_text(&r.state, " · "),
+            chain_text(&r.chain, " | ")
+        );
         if let Some(dir) = &self.record {
             if run.clamped.total() > 0 {
                 turn.notes.push(format!("{name}: {}", run.clamped));
             }
-            let path = dir.join(record_file(self.turns, name));
-            if let Err(e) = std::fs::write(&path, adverb_core::formats::csv::write(&run.motion)) {
+            let path = dir.join(record_file(self.turns, &r.state.mood.emotion, name));
+            let text = format!(
+                "# {label}\n{}",
+                adverb_core::formats::csv::write(&run.motion)
+            );
+            if let Err(e) = std::fs::write(&path, text) {
                 turn.notes.push(format!("{}: {e}", path.display()));
             }
         }
         self.next_cue += 1;
         let id = self.next_cue;
-        self.last_motion = Some(run.motion.clone());
+        self.last_motion = Some((run.motion.clone(), label));
         self.performer.cue(Cue {
             id,
             motion: run.motion,
@@ -530,10 +547,10 @@ impl<'e> Chat<'e> {
         if let Err(e) = self.close_interaction() {
             notes.push(format!("person memory: {e}"));
         }
-        if let (Some(dir), Some(m)) = (&self.record, &self.last_motion) {
+        if let (Some(dir), Some((m, label))) = (&self.record, &self.last_motion) {
             let path = dir.join("last-motion.svg");
             let frames = adverb_core::figure::spread(m.frames(), 6);
-            match adverb_core::figure::figure(m, &self.robot, &frames, &path) {
+            match adverb_core::figure::figure(m, &self.robot, &frames, label, &path) {
                 Ok(()) => notes.push(format!("wrote {}", path.display())),
                 Err(e) => notes.push(e.to_string()),
             }
@@ -559,7 +576,10 @@ mod tests {
 
     #[test]
     fn a_recorded_motion_is_named_by_its_file_stem() {
-        assert_eq!(record_file(5, "greet"), "turn-005-greet.csv");
-        assert_eq!(record_file(12, "my/motions/walk.csv"), "turn-012-walk.csv");
+        assert_eq!(record_file(5, "joy", "greet"), "turn-005-joy-greet.csv");
+        assert_eq!(
+            record_file(12, "anger", "my/motions/walk.csv"),
+            "turn-012-anger-walk.csv"
+        );
     }
 }

@@ -171,6 +171,9 @@ enum Command {
     /// Run sentences through the interaction rules: which rules fire, the new state, the motion
     /// and its chain.
     Explain(commands::explain::ExplainArgs),
+    /// The remembered conversations: each turn's words, the robot's state, motion and chain;
+    /// with -o, a chart of intensity per emotion and the heartbeat over the turns.
+    History(commands::history::HistoryArgs),
     /// Detect, enrol and recognise faces (OpenCV).
     #[cfg(feature = "vision")]
     Faces {
@@ -262,6 +265,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Chat(args) => commands::chat::chat(args, &effects()?),
         Command::Explain(args) => done(commands::explain::explain(args, &effects()?)),
+        Command::History(args) => done(commands::history::history(args)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),
         Command::Aiml { command } => done(commands::aiml::aiml(command)),
         #[cfg(feature = "vision")]

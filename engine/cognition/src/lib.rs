@@ -16,7 +16,9 @@ pub mod bundled {
     include!(concat!(env!("OUT_DIR"), "/bundled.rs"));
 }
 
-pub use memory::{Exchange, Interaction, Memory, MemoryError, TurnRecord, default_data_dir};
+pub use memory::{
+    Exchange, Interaction, Memory, MemoryError, PastTurn, TurnRecord, default_data_dir,
+};
 pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME};
 pub use rules::{
     Commands, Flip, Flow, POSTURE_EFFECT, ParamRule, Rules, StagePlan, StageRule, When, build_chain,

@@ -62,15 +62,50 @@ const MIGRATIONS: &[&str] = &[
         value TEXT NOT NULL,
         PRIMARY KEY (person_id, name)
     );",
+    // 3: each turn's state and what the robot did (NULL in turns recorded before it).
+    "ALTER TABLE turn ADD COLUMN emotion TEXT;
+    ALTER TABLE turn ADD COLUMN intensity REAL;
+    ALTER TABLE turn ADD COLUMN region TEXT;
+    ALTER TABLE turn ADD COLUMN physical TEXT;
+    ALTER TABLE turn ADD COLUMN bpm REAL;
+    ALTER TABLE turn ADD COLUMN motion TEXT;
+    ALTER TABLE turn ADD COLUMN chain TEXT;",
 ];
 
-/// One turn to remember.
+/// One turn to remember (its state after the turn is given beside it).
 #[derive(Debug, Clone, Default)]
 pub struct TurnRecord<'a> {
     pub input: Option<&'a str>,
     pub reply: Option<&'a str>,
     /// Triggers and actions that fired.
     pub keywords: Vec<String>,
+    /// The state's region name (`annoyance`).
+    pub region: &'a str,
+    /// The heartbeat.
+    pub bpm: f64,
+    /// The motion played, if any.
+    pub motion: Option<&'a str>,
+    /// Its chain, as `--effect` stages joined by ` | `.
+    pub chain: Option<&'a str>,
+}
+
+/// A remembered turn, with the state it left (the state is `None` for turns recorded before
+/// the memory kept it, schema version 3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PastTurn {
+    pub person: String,
+    /// The interaction's id, and the turn's number within it (from 1).
+    pub interaction: i64,
+    pub n: i64,
+    /// Seconds since the epoch.
+    pub at: f64,
+    pub input: Option<String>,
+    pub reply: Option<String>,
+    pub state: Option<State>,
+    pub region: Option<String>,
+    pub bpm: Option<f64>,
+    pub motion: Option<String>,
+    pub chain: Option<String>,
 }
 
 /// One remembered exchange: the user's sentence and the chatbot's reply.
@@ -273,8 +308,23 @@ impl Memory {
             }
         }
         tx.execute(
-            "INSERT INTO turn (interaction_id, n, at, input, reply) VALUES (?1, ?2, ?3, ?4, ?5)",
-            params![id, turns + 1, now(), turn.input, turn.reply],
+            "INSERT INTO turn (interaction_id, n, at, input, reply, emotion, intensity, region,
+             physical, bpm, motion, chain)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+            params![
+                id,
+                turns + 1,
+                now(),
+                turn.input,
+                turn.reply,
+                state.mood.emotion,
+                state.mood.intensity,
+                turn.region,
+                state.physical,
+                turn.bpm,
+                turn.motion,
+                turn.chain
+            ],
         )
         .map_err(err)?;
         tx.execute(
@@ -360,6 +410,50 @@ impl Memory {
             .map_err(self.err())?;
         let rows = q
             .query_map([id], |r| Ok((r.get(0)?, r.get(1)?)))
+            .map_err(self.err())?;
+        rows.collect::<Result<_, _>>().map_err(self.err())
+    }
+
+    /// Every remembered turn, oldest first: of everyone, or of `person` only.
+    pub fn history(&self, person: Option<&str>) -> Result<Vec<PastTurn>, MemoryError> {
+        let mut q = self
+            .db
+            .prepare(
+                "SELECT p.name, t.interaction_id, t.n, t.at, t.input, t.reply, t.emotion,
+                        t.intensity, t.region, t.physical, t.bpm, t.motion, t.chain
+                 FROM turn t JOIN interaction i ON i.id = t.interaction_id
+                             JOIN person p ON p.id = i.person_id
+                 WHERE ?1 IS NULL OR p.name = ?1
+                 ORDER BY t.interaction_id, t.n",
+            )
+            .map_err(self.err())?;
+        let rows = q
+            .query_map([person], |r| {
+                let at: String = r.get(3)?;
+                let emotion: Option<String> = r.get(6)?;
+                let intensity: Option<f64> = r.get(7)?;
+                let physical: Option<String> = r.get(9)?;
+                let state = match (emotion, intensity, physical) {
+                    (Some(emotion), Some(intensity), Some(physical)) => Some(State {
+                        mood: Mood { emotion, intensity },
+                        physical,
+                    }),
+                    _ => None,
+                };
+                Ok(PastTurn {
+                    person: r.get(0)?,
+                    interaction: r.get(1)?,
+                    n: r.get(2)?,
+                    at: at.parse().unwrap_or(0.0),
+                    input: r.get(4)?,
+                    reply: r.get(5)?,
+                    state,
+                    region: r.get(8)?,
+                    bpm: r.get(10)?,
+                    motion: r.get(11)?,
+                    chain: r.get(12)?,
+                })
+            })
             .map_err(self.err())?;
         rows.collect::<Result<_, _>>().map_err(self.err())
     }

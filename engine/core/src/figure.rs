@@ -38,11 +38,13 @@ pub fn spread(frames: usize, n: usize) -> Vec<usize> {
     }
 }
 
-/// Draws `robot` in the poses of `frames` of `motion` to an SVG file.
+/// Draws `robot` in the poses of `frames` of `motion` to an SVG file, under `title` (what the
+/// motion is: its file, chain or turn; none when empty).
 pub fn figure(
     motion: &Motion,
     robot: &RobotProfile,
     frames: &[usize],
+    title: &str,
     path: &Path,
 ) -> Result<(), PlotError> {
     let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
@@ -76,12 +78,20 @@ pub fn figure(
             .map_err(|e| draw_err(&e))?;
         poses.push((f, body.planted(&pose, &home_pose)));
     }
-    let size = (PANEL.0 * frames.len() as u32, PANEL.1 * 2);
+    let heading = if title.is_empty() { 0 } else { 30 };
+    let size = (PANEL.0 * frames.len() as u32, PANEL.1 * 2 + heading);
     let root = SVGBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_err(&e))?;
-    let columns = root.split_evenly((2, frames.len()));
+    let (top, panels) = root.split_vertically(heading);
+    if !title.is_empty() {
+        top.titled(title, ("sans-serif", 14))
+            .map_err(|e| draw_err(&e))?;
+    }
+    let columns = panels.split_evenly((2, frames.len()));
+    // A keyframe motion's frames start at their own times, not at an even rate.
+    let starts = motion.start_times();
     for (i, (f, pose)) in poses.iter().enumerate() {
-        let t = *f as f64 / motion.rate_hz;
+        let t = starts[*f];
         for (row, view) in [(0, View::Front), (1, View::Side)] {
             let area = &columns[row * frames.len() + i];
             let caption = format!("frame {f} ({t:.2} s), {}", view.name());

@@ -7,6 +7,7 @@ pub mod effects;
 pub mod explain;
 #[cfg(feature = "vision")]
 pub mod faces;
+pub mod history;
 pub mod motion;
 pub mod robot;
 

@@ -217,7 +217,12 @@ pub fn figure(
         Some(frames) => frames.to_vec(),
         None => figure::spread(result.motion.frames(), 6),
     };
-    figure::figure(&result.motion, &robot, &frames, output)?;
+    let title = std::iter::once(run.input.display().to_string())
+        .chain(run.chain.iter().map(|c| c.display().to_string()))
+        .chain(run.effects.0.iter().map(|words| words.join(" ")))
+        .collect::<Vec<_>>()
+        .join(" · ");
+    figure::figure(&result.motion, &robot, &frames, &title, output)?;
     println!("wrote {} ({} frames)", output.display(), frames.len());
     Ok(status(&result))
 }

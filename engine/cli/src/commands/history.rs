@@ -1,0 +1,287 @@
+//! `adverb history`: the remembered conversations, turn by turn with the robot's state, and a
+//! chart of intensity (coloured by emotion) and heartbeat over the turns.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use plotters::prelude::*;
+
+use adverb_cognition::{Memory, PastTurn, default_data_dir};
+
+/// The `history` command's arguments.
+#[derive(Args)]
+pub struct HistoryArgs {
+    /// Only this person's conversations [default: everyone's].
+    #[arg(long, value_name = "NAME")]
+    pub person: Option<String>,
+    /// The person memory folder (its `memory.sqlite`) [default: as `chat` uses it].
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// Also draw intensity per emotion and the heartbeat over the turns, to this SVG file.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs `adverb history`.
+pub fn history(args: &HistoryArgs) -> Result<()> {
+    let data = args.data.clone().unwrap_or_else(default_data_dir);
+    let file = data.join("memory.sqlite");
+    if !file.exists() {
+        bail!(
+            "no person memory at {} (chat writes it; --data DIR for another)",
+            file.display()
+        );
+    }
+    let memory = Memory::open(&file)?;
+    let turns = memory.history(args.person.as_deref())?;
+    if turns.is_empty() {
+        match &args.person {
+            Some(p) => bail!("{}: no turns with `{p}`", file.display()),
+            None => bail!("{}: no turns remembered yet", file.display()),
+        }
+    }
+    print!("{}", text(&turns));
+    if let Some(out) = &args.output {
+        chart(&turns, out).with_context(|| out.display().to_string())?;
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// The conversations as text: a heading per interaction, then each turn's words and state.
+fn text(turns: &[PastTurn]) -> String {
+    let mut out = String::new();
+    let mut current = None;
+    let mut start = 0.0;
+    for t in turns {
+        if current != Some(t.interaction) {
+            current = Some(t.interaction);
+            start = t.at;
+            out.push_str(&format!(
+                "{} · interaction {} · started {}\n",
+                t.person,
+                t.interaction,
+                utc(t.at)
+            ));
+        }
+        let input = t.input.as_deref().unwrap_or("(a face appeared)");
+        out.push_str(&format!(
+            "  {:>3}  +{:>6.1} s  > {input}\n",
+            t.n,
+            t.at - start
+        ));
+        if let Some(reply) = &t.reply {
+            out.push_str(&format!("                   {reply}\n"));
+        }
+        out.push_str(&format!("                   [{}]\n", state(t)));
+    }
+    out
+}
+
+/// A turn's state as the chat's state line shows it.
+fn state(t: &PastTurn) -> String {
+    let Some(s) = &t.state else {
+        return "state not recorded (a turn from before adverb kept it)".into();
+    };
+    let mut line = format!(
+        "{} {} ({}) · {} · {:.0} bpm",
+        s.mood.emotion,
+        s.mood.intensity,
+        t.region.as_deref().unwrap_or("?"),
+        s.physical,
+        t.bpm.unwrap_or(f64::NAN)
+    );
+    match (&t.motion, &t.chain) {
+        (Some(m), Some(c)) if !c.is_empty() => line.push_str(&format!(" · {m} · {c}")),
+        (Some(m), _) => line.push_str(&format!(" · {m}")),
+        _ => line.push_str(" · no motion"),
+    }
+    line
+}
+
+/// Seconds since the epoch as `2026-12-17 23:55:01 UTC` (the civil-from-days algorithm).
+fn utc(at: f64) -> String {
+    let secs = at.floor() as i64;
+    let (days, rest) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02} {:02}:{:02}:{:02} UTC",
+        rest / 3600,
+        rest / 60 % 60,
+        rest % 60
+    )
+}
+
+/// Plutchik's wheel colours for the eight bundled emotions; others grey.
+fn colour(emotion: &str) -> RGBColor {
+    match emotion {
+        "joy" => RGBColor(230, 180, 0),
+        "acceptance" | "trust" => RGBColor(120, 190, 40),
+        "fear" => RGBColor(0, 130, 70),
+        "surprise" => RGBColor(0, 150, 200),
+        "sadness" => RGBColor(40, 80, 200),
+        "disgust" => RGBColor(140, 60, 170),
+        "anger" => RGBColor(210, 30, 30),
+        "curiosity" | "anticipation" => RGBColor(240, 120, 20),
+        _ => RGBColor(120, 120, 120),
+    }
+}
+
+/// Two panels over the turns (numbered across all interactions): the intensity, each segment
+/// in its emotion's colour with a legend, and the heartbeat.
+fn chart(turns: &[PastTurn], path: &Path) -> Result<()> {
+    let known: Vec<(usize, &PastTurn)> = turns
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.state.is_some())
+        .map(|(i, t)| (i + 1, t))
+        .collect();
+    if known.is_empty() {
+        bail!("none of these turns has its state recorded: nothing to draw");
+    }
+    let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("could not draw: {e}");
+    let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (top, bottom) = root.split_vertically(300);
+    let last = turns.len().max(2) as f64;
+    let who = match turns.iter().all(|t| t.person == turns[0].person) {
+        true => turns[0].person.clone(),
+        false => "everyone".into(),
+    };
+    let mut intensity = ChartBuilder::on(&top)
+        .caption(
+            format!("{who}: intensity by emotion over {} turns", turns.len()),
+            ("sans-serif", 16),
+        )
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.5..last + 0.5, 0.0..1.05)
+        .map_err(|e| err(&e))?;
+    let turn_label = |x: &f64| format!("{x:.0}");
+    let ticks = turns.len().min(20);
+    intensity
+        .configure_mesh()
+        .x_desc("turn")
+        .y_desc("intensity")
+        .x_labels(ticks)
+        .x_label_formatter(&turn_label)
+        .disable_x_mesh()
+        .draw()
+        .map_err(|e| err(&e))?;
+    // Where each interaction starts: a grey line and its number.
+    for (i, t) in turns.iter().enumerate() {
+        if i == 0 || turns[i - 1].interaction != t.interaction {
+            let x = i as f64 + 0.5;
+            intensity
+                .draw_series(LineSeries::new(
+                    [(x, 0.0), (x, 1.05)],
+                    RGBColor(170, 170, 170),
+                ))
+                .map_err(|e| err(&e))?;
+            intensity
+                .draw_series([Text::new(
+                    format!(" interaction {}", t.interaction),
+                    (x, 1.03),
+                    ("sans-serif", 12),
+                )])
+                .map_err(|e| err(&e))?;
+        }
+    }
+    let mut seen: Vec<&str> = Vec::new();
+    for (i, t) in &known {
+        let s = t.state.as_ref().expect("filtered");
+        let c = colour(&s.mood.emotion);
+        let x = *i as f64;
+        let y = s.mood.intensity;
+        // A step from the turn before (its height) to this one, in this turn's colour.
+        let prev = known
+            .iter()
+            .rev()
+            .find(|(j, _)| j < i)
+            .and_then(|(_, p)| p.state.as_ref())
+            .map(|p| p.mood.intensity);
+        let mut points = vec![(x - 0.5, prev.unwrap_or(y)), (x - 0.5, y), (x + 0.5, y)];
+        if prev.is_none() {
+            points.remove(0);
+        }
+        let series = intensity
+            .draw_series(LineSeries::new(points, c.stroke_width(3)))
+            .map_err(|e| err(&e))?;
+        if !seen.contains(&s.mood.emotion.as_str()) {
+            seen.push(&s.mood.emotion);
+            series
+                .label(s.mood.emotion.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(3)));
+        }
+        intensity
+            .draw_series([Circle::new((x, y), 3, c.filled())])
+            .map_err(|e| err(&e))?;
+    }
+    intensity
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(|e| err(&e))?;
+    let bpm: Vec<(f64, f64)> = known
+        .iter()
+        .filter_map(|(i, t)| t.bpm.map(|b| (*i as f64, b)))
+        .collect();
+    let (lo, hi) = bpm
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(_, b)| {
+            (lo.min(b), hi.max(b))
+        });
+    let (lo, hi) = if lo.is_finite() {
+        (lo - 5.0, hi + 5.0)
+    } else {
+        (60.0, 140.0)
+    };
+    let mut heart = ChartBuilder::on(&bottom)
+        .caption("heartbeat", ("sans-serif", 14))
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(45)
+        .build_cartesian_2d(0.5..last + 0.5, lo..hi)
+        .map_err(|e| err(&e))?;
+    heart
+        .configure_mesh()
+        .x_desc("turn")
+        .y_desc("bpm")
+        .x_labels(ticks)
+        .x_label_formatter(&turn_label)
+        .disable_x_mesh()
+        .draw()
+        .map_err(|e| err(&e))?;
+    heart
+        .draw_series(LineSeries::new(bpm.clone(), RED.stroke_width(2)))
+        .map_err(|e| err(&e))?;
+    heart
+        .draw_series(bpm.iter().map(|&p| Circle::new(p, 3, RED.filled())))
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_dates() {
+        // Checked against `date -u -d @…`.
+        assert_eq!(utc(0.0), "1970-01-01 00:00:00 UTC");
+        assert_eq!(utc(951_782_400.0), "2000-02-29 00:00:00 UTC");
+        assert_eq!(utc(1_797_551_701.5), "2026-12-17 23:55:01 UTC");
+    }
+}
