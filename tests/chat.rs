@@ -486,3 +486,94 @@ fn history_shows_each_turns_state_and_old_memories_upgrade() {
         text(&o.stderr)
     );
 }
+
+/// Reads the terminal's output until `needle` appears (true) or `within` passes (false).
+fn read_until(
+    master: &mut serialport::TTYPort,
+    seen: &mut String,
+    needle: &str,
+    within: std::time::Duration,
+) -> bool {
+    use std::io::Read;
+    let deadline = std::time::Instant::now() + within;
+    let mut buf = [0u8; 4096];
+    while !seen.contains(needle) {
+        if std::time::Instant::now() > deadline {
+            return false;
+        }
+        match master.read(&mut buf) {
+            Ok(n) => seen.push_str(&String::from_utf8_lossy(&buf[..n])),
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) => panic!("reading the terminal: {e}"),
+        }
+    }
+    true
+}
+
+/// On a terminal (a real pseudo-terminal pair, the line editor on), a line that arrives whole,
+/// as a paste or `tmux send-keys "…" Enter` sends it, while a motion plays, is read whole and
+/// answered (rustyline 17 showed its first character and waited for another key: its issue
+/// #976, fixed in 19).
+#[test]
+fn a_pasted_line_on_a_terminal_is_read_whole_while_a_motion_plays() {
+    use serialport::SerialPort;
+    use std::io::Write;
+    use std::time::Duration;
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(100)).unwrap();
+    let tty = slave.name().unwrap();
+    let open = || {
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&tty)
+            .unwrap()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "chat",
+            "--sim",
+            "--data",
+            dir.path().to_str().unwrap(),
+            "--speak",
+            "none",
+        ])
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .env("TERM", "xterm")
+        .stdin(open())
+        .stdout(open())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut seen = String::new();
+    let long = Duration::from_secs(60);
+    assert!(
+        read_until(&mut master, &mut seen, "you> ", long),
+        "no prompt:\n{seen}"
+    );
+    // The dance is bound and lasts seconds: the next line arrives while it plays.
+    master.write_all(b"dance\r").unwrap();
+    assert!(
+        read_until(&mut master, &mut seen, "dance (bound flow)", long),
+        "{seen}"
+    );
+    seen.clear();
+    assert!(
+        read_until(&mut master, &mut seen, "you> ", long),
+        "no prompt after dance:\n{seen}"
+    );
+    // One write: the whole line and Enter at once.
+    master.write_all(b"what is your name\r").unwrap();
+    let answered = read_until(
+        &mut master,
+        &mut seen,
+        "My name is Kay",
+        Duration::from_secs(20),
+    );
+    let _ = child.kill();
+    let _ = child.wait();
+    drop(slave);
+    assert!(answered, "the pasted line was not answered:\n{seen}");
+}

@@ -64,7 +64,7 @@ pub struct Turn {
     /// The motion handed to the performer: its cue id and name.
     pub cue: Option<(u64, String)>,
     /// The state line (emotion, intensity, bpm, physical state, motion, chain), unless hidden.
-    pub state_line: Option<String>,
+    pub state_line: Option<StateLine>,
     /// Problems and notices, one line each.
     pub notes: Vec<String>,
     /// The user asked to end the session.
@@ -84,6 +84,57 @@ impl Turn {
             quit: false,
             received,
         }
+    }
+}
+
+/// What the robot feels and does after a turn: `[anger 0.5 (anger) · neutral · 100 bpm ·
+/// push-ups (free flow) · kb-interp … → resample rate=1.2 → …]` as one line ([`Display`]), or
+/// laid out for a terminal's width ([`StateLine::fit`]).
+///
+/// [`Display`]: std::fmt::Display
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateLine {
+    /// The state, the heartbeat and the motion.
+    pub state: String,
+    /// The chain's stages as `--effect` takes them (empty when no motion plays).
+    pub chain: Vec<String>,
+}
+
+impl std::fmt::Display for StateLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.chain.is_empty() {
+            true => write!(f, "[{}]", self.state),
+            false => write!(f, "[{} · {}]", self.state, self.chain.join(" → ")),
+        }
+    }
+}
+
+impl StateLine {
+    /// The line in `width` columns without the terminal breaking words: whole when it fits;
+    /// else the state on one line and the chain below it, broken between stages (a stage
+    /// longer than a line keeps its own). Every line starts with `indent`.
+    pub fn fit(&self, indent: &str, width: usize) -> Vec<String> {
+        let whole = format!("{indent}{self}");
+        if whole.chars().count() <= width || self.chain.is_empty() {
+            return vec![whole];
+        }
+        let mut lines = vec![format!("{indent}[{}]", self.state)];
+        let lead = format!("{indent}  chain: ");
+        let mut line = lead.clone();
+        for (i, stage) in self.chain.iter().enumerate() {
+            let piece = match i {
+                0 => stage.clone(),
+                _ => format!(" → {stage}"),
+            };
+            if i > 0 && line.chars().count() + piece.chars().count() > width {
+                lines.push(line);
+                line = format!("{}→ {stage}", " ".repeat(lead.chars().count()));
+            } else {
+                line.push_str(&piece);
+            }
+        }
+        lines.push(line);
+        lines
     }
 }
 
@@ -520,18 +571,18 @@ impl<'e> Chat<'e> {
         }
     }
 
-    fn state_line(&self, r: &Response) -> String {
+    fn state_line(&self, r: &Response) -> StateLine {
         let motion = match &r.motion {
             Some(name) => format!("{name} ({} flow)", r.flow),
             None => "no motion".into(),
         };
-        let mut line = format!("[{} · {motion}", self.mind.state_text(&r.state, " · "));
-        if r.motion.is_some() && !r.chain.is_empty() {
-            line.push_str(" · ");
-            line.push_str(&chain_text(&r.chain, " → "));
+        StateLine {
+            state: format!("{} · {motion}", self.mind.state_text(&r.state, " · ")),
+            chain: match r.motion {
+                Some(_) => r.chain.iter().map(ToString::to_string).collect(),
+                None => Vec::new(),
+            },
         }
-        line.push(']');
-        line
     }
 
     /// Ends the session: the last trial is logged, the interaction closed in the memory (with the
@@ -573,6 +624,32 @@ pub fn chain_text(chain: &[StagePlan], sep: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_state_line_fits_the_terminal_between_stages() {
+        let line = StateLine {
+            state: "anger 0.5 (anger) · neutral · 100 bpm · push-ups (free flow)".into(),
+            chain: vec![
+                "kb-interp keep_duration=true steps=3 tension=0".into(),
+                "resample rate=1.2".into(),
+                "multires gains=1,1.1,1.1".into(),
+            ],
+        };
+        let one = "  [anger 0.5 (anger) · neutral · 100 bpm · push-ups (free flow) · kb-interp \
+                   keep_duration=true steps=3 tension=0 → resample rate=1.2 → multires gains=1,1.1,1.1]";
+        assert_eq!(line.fit("  ", 200), [one]);
+        assert_eq!(
+            line.fit("  ", 80),
+            [
+                "  [anger 0.5 (anger) · neutral · 100 bpm · push-ups (free flow)]",
+                "    chain: kb-interp keep_duration=true steps=3 tension=0 → resample rate=1.2",
+                "           → multires gains=1,1.1,1.1",
+            ]
+        );
+        for l in line.fit("  ", 80) {
+            assert!(l.chars().count() <= 80, "{l}");
+        }
+    }
 
     #[test]
     fn a_recorded_motion_is_named_by_its_file_stem() {

@@ -197,6 +197,9 @@ fn speaker(backend: Backend) -> Option<Sender<String>> {
 #[derive(Default)]
 struct Screen {
     printer: Option<Box<dyn rustyline::ExternalPrinter + Send>>,
+    /// The terminal's width, when stdout is one: the state line is laid out to fit it rather
+    /// than wrapped mid-word (a pipe gets it whole, on one line).
+    width: Option<usize>,
 }
 
 impl Screen {
@@ -219,7 +222,10 @@ impl Screen {
             lines.push(format!("{name}: {reply}"));
         }
         if let Some(line) = &turn.state_line {
-            lines.push(format!("  {line}"));
+            match self.width {
+                Some(width) => lines.extend(line.fit("  ", width)),
+                None => lines.push(format!("  {line}")),
+            }
         }
         lines.extend(turn.notes.iter().map(|n| format!("  note: {n}")));
         self.show(lines);
@@ -296,7 +302,12 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         hide_state: args.hide_state,
     };
     let (mut chat, notes) = Chat::new(effects, robot, bot, rules, performer, Some(memory), options);
-    let mut screen = Screen::default();
+    let mut screen = Screen {
+        width: terminal_size::terminal_size()
+            .map(|(w, _)| usize::from(w.0))
+            .filter(|&w| w > 20),
+        ..Screen::default()
+    };
     screen.notes(notes);
 
     catch_ctrl_c();
