@@ -1201,6 +1201,18 @@ impl Known<'_> {
                     let key_path = format!("{prefix}.params.{key}");
                     let rule = param_rule(value.get_ref())
                         .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
+                    // A posture by name is checked here, where its line is known.
+                    if (stage.effect.as_str(), key.as_str()) == (POSTURE_EFFECT.0, POSTURE_EFFECT.1) {
+                        for x in rule.breakpoints() {
+                            if let Value::Text(name) = rule.at(x)
+                                && !name.is_empty()
+                                && let Err(e) = adverb_core::posture::Posture::resolve(&name)
+                            {
+                                let message = problem(&e, &name, POSTURES);
+                                return Err(self.file.bad(value.span(), &key_path, message));
+                            }
+                        }
+                    }
                     params.insert(key.clone(), rule);
                 }
                 let when = When {
@@ -1387,9 +1399,10 @@ fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
     let table = match value {
         toml::Value::Table(t) if t.len() == 1 && t.contains_key("intensity") => &t["intensity"],
         toml::Value::Table(t) => {
-            let keys: Vec<&String> = t.keys().collect();
+            let keys: Vec<&str> = t.keys().map(String::as_str).collect();
             return Err(format!(
-                "a function of intensity is written {{ intensity = [[0.0, a], [1.0, b]] }} (got keys {keys:?})"
+                "a function of intensity is written {{ intensity = [[0.0, a], [1.0, b]] }} (got the keys {})",
+                keys.join(", ")
             ));
         }
         other => return constant(other).map(ParamRule::Constant),
