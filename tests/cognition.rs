@@ -880,7 +880,10 @@ fn the_whole_file_is_checked_at_load() {
         )
     );
     // ...and one a chain stage names, with the stage's key.
-    let (e, _) = err("posture = \"tired\", weight = { intensity", "posture = \"tird\", weight = { intensity");
+    let (e, _) = err(
+        "posture = \"tired\", weight = { intensity",
+        "posture = \"tird\", weight = { intensity",
+    );
     assert!(e.contains("`chain.emotion.sadness.stage.posture.params.posture`: no bundled `tird` (did you mean `tired`?"), "{e}");
     // Stage limits name declared things.
     let (e, _) = err("region = \"rage\"", "region = \"rgae\"");

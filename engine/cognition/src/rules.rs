@@ -1104,6 +1104,9 @@ impl File<'_> {
     }
 }
 
+/// Chains of their own, by the emotion's or region's name.
+type Chains = BTreeMap<String, Vec<StageRule>>;
+
 /// The declared emotions and physical states, for the sections that name them.
 struct Known<'a> {
     file: &'a File<'a>,
@@ -1202,7 +1205,8 @@ impl Known<'_> {
                     let rule = param_rule(value.get_ref())
                         .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
                     // A posture by name is checked here, where its line is known.
-                    if (stage.effect.as_str(), key.as_str()) == (POSTURE_EFFECT.0, POSTURE_EFFECT.1) {
+                    if (stage.effect.as_str(), key.as_str()) == (POSTURE_EFFECT.0, POSTURE_EFFECT.1)
+                    {
                         for x in rule.breakpoints() {
                             if let Value::Text(name) = rule.at(x)
                                 && !name.is_empty()

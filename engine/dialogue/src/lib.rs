@@ -20,7 +20,7 @@ pub mod bundled {
 }
 
 pub use aiml::{AimlWarning, Category, Elem, Node};
-pub use bot::{Bot, HISTORY, MAX_DEPTH, Session, aiml_files, parse_properties};
+pub use bot::{Bot, HISTORY, MAX_DEPTH, Session, UtcTime, aiml_files, parse_properties};
 pub use speech::{Backend, Speaker, SpeechError, wav_duration};
 pub use transcript::{Comparison, Disagreement, TranscriptError, compare, transcript};
 

@@ -100,25 +100,9 @@ fn state(t: &PastTurn) -> String {
     line
 }
 
-/// Seconds since the epoch as `2026-12-17 23:55:01 UTC` (the civil-from-days algorithm).
+/// Seconds since the epoch as `2026-12-17 23:55:01 UTC`.
 fn utc(at: f64) -> String {
-    let secs = at.floor() as i64;
-    let (days, rest) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02} {:02}:{:02}:{:02} UTC",
-        rest / 3600,
-        rest / 60 % 60,
-        rest % 60
-    )
+    adverb_dialogue::UtcTime::at(at.floor() as i64).to_string()
 }
 
 /// Plutchik's wheel colours for the eight bundled emotions; others grey.
@@ -283,5 +267,7 @@ mod tests {
         assert_eq!(utc(0.0), "1970-01-01 00:00:00 UTC");
         assert_eq!(utc(951_782_400.0), "2000-02-29 00:00:00 UTC");
         assert_eq!(utc(1_797_551_701.5), "2026-12-17 23:55:01 UTC");
+        // A Thursday (`date -u -d @1797551701 +%u` says 4, Monday 1).
+        assert_eq!(adverb_dialogue::UtcTime::at(1_797_551_701).weekday, 3);
     }
 }
