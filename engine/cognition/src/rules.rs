@@ -1252,17 +1252,7 @@ impl Known<'_> {
 
     /// The chains of their own: by emotion (each a declared one) and by region (each a
     /// declared region or the calm name).
-    #[allow(clippy::type_complexity)]
-    fn own_chains(
-        &self,
-        raw: &RawChain,
-    ) -> Result<
-        (
-            BTreeMap<String, Vec<StageRule>>,
-            BTreeMap<String, Vec<StageRule>>,
-        ),
-        ConfigError,
-    > {
+    fn own_chains(&self, raw: &RawChain) -> Result<(Chains, Chains), ConfigError> {
         let mut by_emotion = BTreeMap::new();
         for (name, stages) in &raw.emotion {
             self.emotion_at(stages.span(), &format!("chain.emotion.{name}"), name)?;
