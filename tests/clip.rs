@@ -45,3 +45,63 @@ pub fn make_clip(faces: &Path, dir: &Path) -> PathBuf {
     assert!(status.success());
     clip
 }
+
+/// A 640 × 480 PNG sequence (`named/%03d.png`) of 10 frames of camera.png (no face), then 20 of
+/// `photo` letterboxed into the frame: someone arriving, for the recognition tests. Returns its
+/// pattern.
+pub fn make_arrival(faces: &Path, photo: &Path, dir: &Path) -> PathBuf {
+    use adverb_vision::opencv::core::{self, Mat, Size};
+    use adverb_vision::opencv::imgproc;
+    use adverb_vision::opencv::prelude::*;
+    let seq = dir.join("named");
+    std::fs::create_dir_all(&seq).unwrap();
+    let fit = |path: &Path| -> Mat {
+        let image = Frames::open(&Source::Path(path.to_path_buf()))
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .1;
+        let scale = (640.0 / image.cols() as f64).min(480.0 / image.rows() as f64);
+        let (w, h) = (
+            (image.cols() as f64 * scale) as i32,
+            (image.rows() as f64 * scale) as i32,
+        );
+        let mut small = Mat::default();
+        imgproc::resize(
+            &image,
+            &mut small,
+            Size::new(w, h),
+            0.0,
+            0.0,
+            imgproc::INTER_AREA,
+        )
+        .unwrap();
+        let mut framed = Mat::default();
+        let (left, top) = ((640 - w) / 2, (480 - h) / 2);
+        core::copy_make_border(
+            &small,
+            &mut framed,
+            top,
+            480 - h - top,
+            left,
+            640 - w - left,
+            core::BORDER_CONSTANT,
+            core::Scalar::default(),
+        )
+        .unwrap();
+        framed
+    };
+    let (empty, face) = (fit(&faces.join("camera.png")), fit(photo));
+    for i in 0..30 {
+        let frame = if i >= 10 { &face } else { &empty };
+        let file = seq.join(format!("{i:03}.png"));
+        let written = adverb_vision::opencv::imgcodecs::imwrite(
+            file.to_str().unwrap(),
+            frame,
+            &adverb_vision::opencv::core::Vector::new(),
+        );
+        assert!(written.unwrap());
+    }
+    seq.join("%03d.png")
+}

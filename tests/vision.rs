@@ -5,14 +5,43 @@
 use std::path::{Path, PathBuf};
 
 use adverb_vision::{
-    DetectParams, Detector, FaceEvent, FaceSpace, Frames, Gallery, Lbph, Outcome, Preparer, Source,
-    Thresholds, Tracker,
+    DetectParams, Detector, Embedder, Embeddings, FaceEvent, FaceSpace, Frames, Gallery, Lbph,
+    Outcome, Preparer, Source, Thresholds, Tracker,
 };
 
-use crate::support::shared_data;
+use crate::support::{repo, shared_data};
 
+/// A photo from `../shared/data/faces`, or (obama3.jpg) from `tests/fixtures/faces`.
 fn photo(name: &str) -> PathBuf {
-    shared_data().join("faces").join(name)
+    let fixture = repo().join("tests/fixtures/faces").join(name);
+    match fixture.is_file() {
+        true => fixture,
+        false => shared_data().join("faces").join(name),
+    }
+}
+
+/// The face-embedding models: `$ADVERB_FACE_MODELS` (`.ci/run` installs them and sets it), else
+/// an error naming the command that installs them.
+fn embedder() -> Embedder {
+    let nowhere = tempfile::tempdir().unwrap();
+    Embedder::open(nowhere.path()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The distances Python dlib gives (tests/reference/face_embeddings.py): photo → (obama, biden).
+fn reference_distances() -> Vec<(String, f64, f64)> {
+    let text = std::fs::read_to_string(repo().join("tests/fixtures/faces/embedding-distances.csv"))
+        .unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            (
+                v[0].to_string(),
+                v[1].parse().unwrap(),
+                v[2].parse().unwrap(),
+            )
+        })
+        .collect()
 }
 
 fn first_frame(path: &Path) -> adverb_vision::opencv::core::Mat {
@@ -106,6 +135,80 @@ fn a_person_enrolled_from_one_photo_is_recognised_in_another_and_a_stranger_is_u
     // An enrolled photo is at distance 0 from itself.
     let d = space.distances(&faces[1].1).unwrap();
     assert!(d.to_nearest < 1e-6 && d.nearest == "obama", "{d:?}");
+}
+
+/// dlib's descriptors, as adverb computes them, agree with Python dlib's to 0.005 on every photo;
+/// with obama and biden enrolled from one photo each, the unseen obama2 and obama3 are obama,
+/// the astronaut nobody — and obama3 is the photo both of the thesis's methods give to biden.
+#[test]
+fn embeddings_recognise_a_returning_person_where_eigenfaces_fail() {
+    let embedder = embedder();
+    let mut detector = Detector::new(None, DetectParams::default()).unwrap();
+    let describe = |file: &str, d: &mut Detector| {
+        let image = first_frame(&photo(file));
+        let face = d.detect(&image).unwrap()[0];
+        embedder.describe(&image, face).unwrap()
+    };
+    let obama = describe("obama.jpg", &mut detector);
+    let biden = describe("biden.jpg", &mut detector);
+    let people = Embeddings::new(vec![
+        ("obama".into(), obama.clone()),
+        ("biden".into(), biden.clone()),
+    ]);
+    for (file, to_obama, to_biden) in reference_distances() {
+        let d = describe(&file, &mut detector);
+        let (a, b) = (d.distance(&obama), d.distance(&biden));
+        assert!(
+            (a - to_obama).abs() < 0.005 && (b - to_biden).abs() < 0.005,
+            "{file}: {a:.4} {b:.4}, Python dlib {to_obama} {to_biden}"
+        );
+        let (nearest, distance) = people.nearest(&d);
+        let outcome = match distance <= Embedder::THRESHOLD {
+            true => nearest,
+            false => "unknown".into(),
+        };
+        let want = match file.as_str() {
+            "obama.jpg" | "obama2.jpg" | "obama3.jpg" => "obama",
+            "biden.jpg" => "biden",
+            _ => "unknown",
+        };
+        assert_eq!(outcome, want, "{file}: {a:.3} to obama, {b:.3} to biden");
+    }
+    // Eigenfaces and LBPH, from the same one photo each, take obama3 for biden.
+    let (_dir, faces, mut preparer, mut detector) =
+        enrolled(&[("obama", "obama.jpg"), ("biden", "biden.jpg")]);
+    let image = first_frame(&photo("obama3.jpg"));
+    let crop = preparer
+        .prepare(&image, detector.detect(&image).unwrap()[0])
+        .unwrap();
+    let space = FaceSpace::train(&faces, 20).unwrap();
+    assert_eq!(space.distances(&crop).unwrap().nearest, "biden");
+    assert_eq!(
+        Lbph::train(&faces).unwrap().predict(&crop).unwrap().0,
+        "biden"
+    );
+}
+
+/// A gallery of crops only (as enrolled before descriptors were kept) gets its descriptors on
+/// first use, keeps them, and still tells obama from biden.
+#[test]
+fn an_old_gallery_gets_descriptors_on_first_use() {
+    let embedder = embedder();
+    let (dir, _, _, mut detector) = enrolled(&[("obama", "obama.jpg"), ("biden", "biden.jpg")]);
+    let gallery = Gallery::new(&dir.path().join("faces"));
+    let kept = dir.path().join("faces/obama/0.descriptor");
+    assert!(!kept.exists());
+    let people = Embeddings::new(gallery.descriptors(&embedder).unwrap());
+    assert!(kept.is_file(), "the descriptor is kept beside the photo");
+    let image = first_frame(&photo("obama2.jpg"));
+    let d = embedder
+        .describe(&image, detector.detect(&image).unwrap()[0])
+        .unwrap();
+    let (name, distance) = people.nearest(&d);
+    assert_eq!(name, "obama", "{distance}");
+    // Read back, not recomputed: the same numbers.
+    let again = Embeddings::new(gallery.descriptors(&embedder).unwrap());
+    assert_eq!(again.nearest(&d), (name, distance));
 }
 
 #[test]
@@ -238,6 +341,44 @@ fn faces_commands_end_to_end() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).trim().to_string()
     };
+    // The default method is the embedding; obama3 is where the thesis's methods fail.
+    assert_eq!(who("obama3.jpg", "embedding"), "obama");
+    assert_eq!(who("obama3.jpg", "pca"), "biden");
+    assert_eq!(who("astronaut.png", "embedding"), "unknown");
+    let o = adverb(&[
+        "faces",
+        "who",
+        photo("obama2.jpg").to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+    ]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "obama");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("embedding distance to biden 0.81, obama 0.35")
+    );
+    assert!(
+        data.join("faces/obama/0.descriptor").is_file(),
+        "enrolment keeps the descriptor"
+    );
+    // Without the models: the error says how to install them.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "faces",
+            "who",
+            photo("obama2.jpg").to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+        ])
+        .env_remove("ADVERB_FACE_MODELS")
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && e.contains("install them with `python3 -m pip install --target ")
+            && e.contains("face-recognition-models==0.3.0"),
+        "{e}"
+    );
     assert_eq!(who("obama2.jpg", "pca"), "obama");
     assert_eq!(who("obama2.jpg", "lbph"), "obama");
     assert_eq!(who("astronaut.png", "lbph"), "unknown");
@@ -309,4 +450,57 @@ fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
     let memory = adverb_cognition::Memory::open(&dir.path().join("memory.sqlite")).unwrap();
     let i = memory.last_interaction("guest").unwrap().unwrap();
     assert!(i.ended.is_some(), "the face going ended the interaction");
+}
+
+/// `adverb chat --video` with obama enrolled from one photo: a clip of obama3 (a photo the
+/// thesis's eigenfaces take for biden) arriving is greeted as obama, and the interaction is
+/// remembered under his name.
+#[test]
+fn chat_greets_a_returning_person_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    for (name, file) in [("obama", "obama.jpg"), ("biden", "biden.jpg")] {
+        let o = crate::support::adverb(&[
+            "faces",
+            "enroll",
+            name,
+            photo(file).to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let seq = crate::clip::make_arrival(
+        &shared_data().join("faces"),
+        &photo("obama3.jpg"),
+        dir.path(),
+    );
+    let mut child = crate::support::spawn_adverb(&[
+        "chat",
+        "--data",
+        data.to_str().unwrap(),
+        "--video",
+        seq.to_str().unwrap(),
+        "--fps",
+        "20",
+    ]);
+    let stdin = child.stdin.take().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(5));
+    drop(stdin);
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let recognised = out.find("note: recognised obama").expect(&out);
+    let appeared = out.find("(camera: appeared 1)").expect(&out);
+    assert!(recognised < appeared, "named before the greeting:\n{out}");
+    assert!(out[appeared..].contains("· greet (free flow)"), "{out}");
+    let memory = adverb_cognition::Memory::open(&data.join("memory.sqlite")).unwrap();
+    assert!(
+        memory.last_interaction("obama").unwrap().is_some(),
+        "remembered as obama"
+    );
 }

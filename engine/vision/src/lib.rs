@@ -1,5 +1,5 @@
-//! Perception: face detection (Viola-Jones Haar cascades) and recognition (PCA eigenfaces, as
-//! the thesis did, or LBPH) with OpenCV, from a camera, a video, an image sequence or images.
+//! Perception: face detection (Viola-Jones Haar cascades) and recognition (dlib's ResNet face
+//! descriptors by default; PCA eigenfaces, as the thesis did, or LBPH with OpenCV), from a camera, a video, an image sequence or images.
 //! The whole crate needs its `opencv` feature (turned on by `adverb`'s `vision` feature);
 //! without it the crate is empty, so the workspace builds on a machine without OpenCV.
 //!
@@ -9,15 +9,21 @@
 //! | [`Frames`] | frames from a camera index, a video file, an image sequence or a folder |
 //! | [`Tracker`] | face events for the cognition layer: appeared, gone, count changed, recognised |
 //! | [`Gallery`] | enrolled face crops on disk, beside the person memory |
-//! | [`FaceSpace`], [`Lbph`] | recognisers; [`Outcome`] is the thesis's four outcomes |
+//! | [`Embedder`], [`Embeddings`] | dlib's ResNet face descriptors (the default recogniser) |
+//! | [`FaceSpace`], [`Lbph`] | the thesis's eigenfaces and OpenCV's LBPH; [`Outcome`] is the thesis's four outcomes |
 
 #![cfg(feature = "opencv")]
 
 mod detect;
+mod embed;
 mod recognize;
 mod source;
 
 pub use detect::{DetectParams, Detector, Face, annotate, find_cascade};
+pub use embed::{
+    Descriptor, Embedder, Embeddings, LANDMARKS_MODEL, MODELS_PACKAGE, NETWORK_MODEL, find_models,
+    install_command,
+};
 /// The OpenCV bindings this crate is built with, so callers name the same `Mat`.
 pub use opencv;
 pub use recognize::{CROP, Distances, FaceSpace, Gallery, Lbph, Outcome, Preparer, Thresholds};
@@ -47,6 +53,21 @@ pub enum VisionError {
     /// No face to enrol or recognise.
     #[error("{0}: no face found")]
     NoFace(String),
+    /// The face-embedding models are not where adverb looks.
+    #[error(
+        "the face-embedding models ({}, {}) are not in {looked}: install them with `{install}`, or set ADVERB_FACE_MODELS to their folder (docs/vision.md)",
+        embed::LANDMARKS_MODEL,
+        embed::NETWORK_MODEL
+    )]
+    NoModels {
+        /// The folders searched.
+        looked: String,
+        /// The command that installs them there.
+        install: String,
+    },
+    /// A model file dlib could not read.
+    #[error("{0}: not a dlib model ({1}); reinstall the models (docs/vision.md)")]
+    BadModel(String, String),
     /// Nobody is enrolled.
     #[error("nobody is enrolled in {0} (use `adverb faces enroll NAME IMAGES…`)")]
     Empty(String),

@@ -11,6 +11,7 @@ use opencv::prelude::*;
 use opencv::{core, imgcodecs, imgproc};
 
 use super::detect::{Face, crop, gray};
+use super::embed::{Descriptor, Embedder};
 use super::{VisionError, cv};
 
 /// The side of a prepared face crop, pixels.
@@ -194,8 +195,55 @@ impl Gallery {
         Ok(files)
     }
 
+    /// Keeps `descriptor` beside the enrolled crop `file` (`N.png` → `N.descriptor`).
+    pub fn save_descriptor(&self, file: &Path, descriptor: &Descriptor) -> Result<(), VisionError> {
+        let path = file.with_extension("descriptor");
+        std::fs::write(&path, descriptor.to_text()).map_err(|source| VisionError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+
+    /// Every enrolled person's descriptors, one per crop, in name then file order. A crop
+    /// without one (a gallery enrolled before adverb kept them, or without the models) gets it
+    /// now, from the crop itself, and keeps it: the crop is grey and tight, so such a
+    /// descriptor is a little less sharp than one from the photo (enrol again for that).
+    pub fn descriptors(
+        &self,
+        embedder: &Embedder,
+    ) -> Result<Vec<(String, Descriptor)>, VisionError> {
+        let mut out = Vec::new();
+        for (name, file, crop) in self.crops()? {
+            let path = file.with_extension("descriptor");
+            let kept = std::fs::read_to_string(&path)
+                .ok()
+                .and_then(|t| Descriptor::from_text(&t));
+            let d = match kept {
+                Some(d) => d,
+                None => {
+                    let whole = Face {
+                        x: 0,
+                        y: 0,
+                        w: crop.cols(),
+                        h: crop.rows(),
+                    };
+                    let d = embedder.describe(&crop, whole)?;
+                    self.save_descriptor(&file, &d)?;
+                    d
+                }
+            };
+            out.push((name, d));
+        }
+        Ok(out)
+    }
+
     /// Every enrolled crop with its person's name, in name then file order.
     pub fn load(&self) -> Result<Vec<(String, Mat)>, VisionError> {
+        Ok(self.crops()?.into_iter().map(|(n, _, m)| (n, m)).collect())
+    }
+
+    /// Every enrolled crop with its person's name and file, in name then file order.
+    fn crops(&self) -> Result<Vec<(String, PathBuf, Mat)>, VisionError> {
         let mut people: Vec<PathBuf> = match std::fs::read_dir(&self.dir) {
             Ok(entries) => entries
                 .flatten()
@@ -233,7 +281,7 @@ impl Gallery {
                         "{shown} (not a {CROP}x{CROP} crop)"
                     )));
                 }
-                out.push((name.clone(), m));
+                out.push((name.clone(), f, m));
             }
         }
         if out.is_empty() {

@@ -408,7 +408,9 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
 #[cfg(feature = "vision")]
 fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
     use super::faces::{DetectArgs, Method, RecogniseArgs};
-    use adverb_vision::{FaceEvent, Frames, Lbph, Outcome, Preparer, Source, Thresholds, Tracker};
+    use adverb_vision::{
+        Embedder, FaceEvent, Frames, Lbph, Outcome, Preparer, Source, Thresholds, Tracker,
+    };
 
     let (source, paced) = match (&camera.camera, &camera.video, &camera.faces) {
         (Some(i), _, _) => (Source::Camera(*i), false),
@@ -425,7 +427,8 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
     };
     let recognise = RecogniseArgs {
         data: data.to_path_buf(),
-        method: Method::Pca,
+        method: Method::Embedding,
+        embedding_threshold: Embedder::THRESHOLD,
         components: 20,
         face_threshold: Thresholds::default().face,
         person_threshold: Thresholds::default().person,
@@ -440,8 +443,22 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
             Ok(d) => d,
             Err(e) => return fail(e),
         };
-        // Nobody enrolled is fine: faces are still seen, just not named.
-        let recogniser = recognise.recogniser().ok();
+        // Nobody enrolled is fine: faces are still seen, just not named. Any other reason
+        // (no models) is said once.
+        let recogniser = match recognise.recogniser() {
+            Ok(r) => Some(r),
+            Err(e) => {
+                if !matches!(
+                    e.downcast_ref::<adverb_vision::VisionError>(),
+                    Some(adverb_vision::VisionError::Empty(_))
+                ) {
+                    let _ = tx.send(Input::Camera(format!(
+                        "{e:#}; faces are seen but not named"
+                    )));
+                }
+                None
+            }
+        };
         let mut preparer = Preparer::new(detect.cascade.as_deref());
         let frames = match Frames::open(&source) {
             Ok(f) => f,
@@ -459,15 +476,14 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
                 Err(e) => return fail(e.into()),
             };
             let person = match (&recogniser, found.first()) {
-                (Some(r), Some(&face)) => preparer
-                    .prepare(&image, face)
-                    .map_err(anyhow::Error::from)
-                    .and_then(|crop| r.who(&crop))
-                    .ok()
-                    .and_then(|(o, _)| match o {
-                        Outcome::Known(name) => Some(name),
-                        _ => None,
-                    }),
+                (Some(r), Some(&face)) => {
+                    r.who(&image, face, &mut preparer)
+                        .ok()
+                        .and_then(|(o, _)| match o {
+                            Outcome::Known(name) => Some(name),
+                            _ => None,
+                        })
+                }
                 _ => None,
             };
             let mut events = tracker.update(found.len(), person.as_deref());

@@ -7,9 +7,10 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 
 use adverb_cognition::Memory;
+use adverb_vision::opencv::core::Mat;
 use adverb_vision::{
-    DetectParams, Detector, FaceSpace, Frames, Gallery, Lbph, Outcome, Preparer, Source,
-    Thresholds, Tracker, annotate,
+    DetectParams, Detector, Embedder, Embeddings, Face, FaceSpace, Frames, Gallery, Lbph, Outcome,
+    Preparer, Source, Thresholds, Tracker, annotate,
 };
 
 /// Detection options shared by every `faces` command.
@@ -52,6 +53,9 @@ impl DetectArgs {
 /// The recogniser.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Method {
+    /// dlib's ResNet face descriptors (the `face_recognition` model): known or unknown by the
+    /// distance to the nearest enrolled photo. Needs the models (docs/vision.md).
+    Embedding,
     /// PCA eigenfaces with the thesis's four outcomes.
     Pca,
     /// OpenCV's local binary pattern histograms: known or unknown.
@@ -66,8 +70,11 @@ pub struct RecogniseArgs {
     #[arg(long, value_name = "DIR", default_value_os_t = adverb_cognition::default_data_dir(), hide_default_value = true)]
     pub data: PathBuf,
     /// The recogniser.
-    #[arg(long, value_enum, default_value = "pca")]
+    #[arg(long, value_enum, default_value = "embedding")]
     pub method: Method,
+    /// Embedding: at or under this distance to the nearest enrolled photo, that person.
+    #[arg(long, default_value_t = Embedder::THRESHOLD)]
+    pub embedding_threshold: f64,
     /// PCA: eigenfaces to keep.
     #[arg(long, default_value_t = 20)]
     pub components: usize,
@@ -84,14 +91,21 @@ pub struct RecogniseArgs {
 
 /// A trained recogniser.
 pub enum Recogniser {
+    Embedding(Box<Embedder>, Embeddings, f64),
     Pca(FaceSpace, Thresholds),
     Lbph(Lbph, f64),
 }
 
 impl RecogniseArgs {
     pub fn recogniser(&self) -> Result<Recogniser> {
-        let faces = Gallery::new(&self.data.join("faces")).load()?;
+        let gallery = Gallery::new(&self.data.join("faces"));
+        let faces = gallery.load()?;
         Ok(match self.method {
+            Method::Embedding => {
+                let embedder = Embedder::open(&self.data)?;
+                let people = Embeddings::new(gallery.descriptors(&embedder)?);
+                Recogniser::Embedding(Box::new(embedder), people, self.embedding_threshold)
+            }
             Method::Pca => Recogniser::Pca(
                 FaceSpace::train(&faces, self.components)?,
                 Thresholds {
@@ -105,11 +119,30 @@ impl RecogniseArgs {
 }
 
 impl Recogniser {
-    /// The outcome and a note of the distances.
-    pub fn who(&self, crop: &adverb_vision::opencv::core::Mat) -> Result<(Outcome, String)> {
+    /// The outcome for `face` in `image`, and a note of the distances.
+    pub fn who(
+        &self,
+        image: &Mat,
+        face: Face,
+        preparer: &mut Preparer,
+    ) -> Result<(Outcome, String)> {
         Ok(match self {
+            Recogniser::Embedding(embedder, people, threshold) => {
+                let d = embedder.describe(image, face)?;
+                let (name, distance) = people.nearest(&d);
+                let outcome = match distance <= *threshold {
+                    true => Outcome::Known(name.clone()),
+                    false => Outcome::Unknown,
+                };
+                let all: Vec<String> = people
+                    .distances(&d)
+                    .iter()
+                    .map(|(n, x)| format!("{n} {x:.2}"))
+                    .collect();
+                (outcome, format!("embedding distance to {}", all.join(", ")))
+            }
             Recogniser::Pca(space, t) => {
-                let d = space.distances(crop)?;
+                let d = space.distances(&preparer.prepare(image, face)?)?;
                 let note = format!(
                     "distance from face space {:.1}, to nearest ({}) {:.1}",
                     d.from_face_space, d.nearest, d.to_nearest
@@ -117,7 +150,7 @@ impl Recogniser {
                 (Outcome::from_distances(&d, *t), note)
             }
             Recogniser::Lbph(model, threshold) => {
-                let (name, distance) = model.predict(crop)?;
+                let (name, distance) = model.predict(&preparer.prepare(image, face)?)?;
                 let outcome = if distance <= *threshold {
                     Outcome::Known(name.clone())
                 } else {
@@ -181,8 +214,6 @@ pub enum FacesCommand {
 pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
     let mut detector = detect.detector(matches!(command, FacesCommand::Watch { .. }))?;
     let mut preparer = Preparer::new(detect.cascade.as_deref());
-    let mut prepare =
-        |image: &adverb_vision::opencv::core::Mat, face| preparer.prepare(image, face);
     match command {
         FacesCommand::Detect { input, output } => {
             let frames: Vec<_> =
@@ -206,7 +237,16 @@ pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
         }
         FacesCommand::Enroll { name, images, data } => {
             let gallery = Gallery::new(&data.join("faces"));
-            let mut crops = Vec::new();
+            // The descriptor from the photo itself, when the models are installed (else each
+            // is made from its crop when the embedding method first needs it).
+            let embedder = match Embedder::open(data) {
+                Ok(e) => Some(e),
+                Err(e) => {
+                    eprintln!("note: {e}; enrolling the photos only");
+                    None
+                }
+            };
+            let (mut crops, mut descriptors) = (Vec::new(), Vec::new());
             for path in images {
                 let (_, image) = Frames::open(&Source::Path(path.clone()))?
                     .next()
@@ -214,9 +254,15 @@ pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
                 let Some(&face) = detector.detect(&image)?.first() else {
                     bail!("{}: no face found", path.display());
                 };
-                crops.push(prepare(&image, face)?);
+                crops.push(preparer.prepare(&image, face)?);
+                if let Some(e) = &embedder {
+                    descriptors.push(e.describe(&image, face)?);
+                }
             }
             let files = gallery.enrol(name, &crops)?;
+            for (file, d) in files.iter().zip(&descriptors) {
+                gallery.save_descriptor(file, d)?;
+            }
             std::fs::create_dir_all(data).with_context(|| data.display().to_string())?;
             let mut memory = Memory::open(&data.join("memory.sqlite"))?;
             memory.enrol(name, &gallery.dir().join(name).display().to_string())?;
@@ -235,7 +281,7 @@ pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
                 println!("no face");
                 return Ok(());
             };
-            let (outcome, note) = recogniser.who(&prepare(&frame, face)?)?;
+            let (outcome, note) = recogniser.who(&frame, face, &mut preparer)?;
             println!("{outcome}");
             eprintln!("face {face}; {note}");
         }
@@ -262,7 +308,7 @@ pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
                 let (label, image) = frame?;
                 let found = detector.detect(&image)?;
                 let person = match (&recogniser, found.first()) {
-                    (Some(r), Some(&face)) => match r.who(&prepare(&image, face)?)?.0 {
+                    (Some(r), Some(&face)) => match r.who(&image, face, &mut preparer)?.0 {
                         Outcome::Known(name) => Some(name),
                         _ => None,
                     },
