@@ -103,11 +103,12 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     if !r.chain.is_empty() {
         // Built against the loaded effects, so a bad value is reported here, not at play time.
         build_chain(&r.chain, &mind.rules().path, effects)?;
-        println!("chain: {}", r.chain_why[0]);
+        let (which, reasons) = r.chain_why.split_first().unzip();
+        println!("chain: {}", which.map_or("", String::as_str));
         for s in &r.chain {
             println!("  --effect {s}");
         }
-        for why in &r.chain_why[1..] {
+        for why in reasons.unwrap_or_default() {
             println!("  ({why})");
         }
     }
