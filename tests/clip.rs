@@ -17,16 +17,7 @@ pub fn make_clip(faces: &Path, dir: &Path) -> PathBuf {
     };
     // Every frame as 3-channel BGR: a sequence reader keeps the first frame's pixel format.
     let (empty, face) = (load("camera.png"), load("astronaut.png"));
-    for i in 0..30 {
-        let frame = if (10..20).contains(&i) { &face } else { &empty };
-        let file = seq.join(format!("{i:03}.png"));
-        let written = adverb_vision::opencv::imgcodecs::imwrite(
-            file.to_str().unwrap(),
-            frame,
-            &adverb_vision::opencv::core::Vector::new(),
-        );
-        assert!(written.unwrap());
-    }
+    write_frames(&seq, |i| if (10..20).contains(&i) { &face } else { &empty });
     let clip = dir.join("clip.avi");
     let status = Command::new("ffmpeg")
         .args(["-loglevel", "error", "-y", "-framerate", "10", "-i"])
@@ -93,15 +84,19 @@ pub fn make_arrival(faces: &Path, photo: &Path, dir: &Path) -> PathBuf {
         framed
     };
     let (empty, face) = (fit(&faces.join("camera.png")), fit(photo));
+    write_frames(&seq, |i| if i >= 10 { &face } else { &empty });
+    seq.join("%03d.png")
+}
+
+/// Writes 30 frames, `frame(i)` for each, as `dir/000.png` … `dir/029.png`.
+fn write_frames<'a>(dir: &Path, frame: impl Fn(usize) -> &'a adverb_vision::opencv::core::Mat) {
     for i in 0..30 {
-        let frame = if i >= 10 { &face } else { &empty };
-        let file = seq.join(format!("{i:03}.png"));
+        let file = dir.join(format!("{i:03}.png"));
         let written = adverb_vision::opencv::imgcodecs::imwrite(
             file.to_str().unwrap(),
-            frame,
+            frame(i),
             &adverb_vision::opencv::core::Vector::new(),
         );
         assert!(written.unwrap());
     }
-    seq.join("%03d.png")
 }

@@ -412,6 +412,31 @@ fn faces_commands_end_to_end() {
     );
 }
 
+/// `adverb chat --data DATA --video SEQ --fps 20` with nobody typing for `seconds`, then the
+/// input ends; its stdout (the session must succeed).
+fn chat_watching(data: &Path, seq: &Path, seconds: u64) -> String {
+    let mut child = crate::support::spawn_adverb(&[
+        "chat",
+        "--data",
+        data.to_str().unwrap(),
+        "--video",
+        seq.to_str().unwrap(),
+        "--fps",
+        "20",
+    ]);
+    let stdin = child.stdin.take().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(seconds));
+    drop(stdin);
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
 /// `adverb chat --video`: a face appearing with no input starts the interaction with a greeting;
 /// the face going ends it in the person memory.
 #[test]
@@ -419,27 +444,8 @@ fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
     let dir = tempfile::tempdir().unwrap();
     make_clip(dir.path());
     let seq = dir.path().join("seq/%03d.png");
-    let mut child = crate::support::spawn_adverb(&[
-        "chat",
-        "--data",
-        dir.path().to_str().unwrap(),
-        "--video",
-        seq.to_str().unwrap(),
-        "--fps",
-        "20",
-    ]);
-    // Nobody types: the face (frames 10..20, 0.5 s to 1 s at 20 fps) does it all. Then the
-    // input ends.
-    let stdin = child.stdin.take().unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(4));
-    drop(stdin);
-    let o = child.wait_with_output().unwrap();
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{out}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    // Nobody types: the face (frames 10..20, 0.5 s to 1 s at 20 fps) does it all.
+    let out = chat_watching(dir.path(), &seq, 4);
     let appeared = out.find("(camera: appeared 1)").expect(&out);
     let gone = out.find("(camera: gone)").expect(&out);
     assert!(appeared < gone);
@@ -475,25 +481,7 @@ fn chat_greets_a_returning_person_by_name() {
         &photo("obama3.jpg"),
         dir.path(),
     );
-    let mut child = crate::support::spawn_adverb(&[
-        "chat",
-        "--data",
-        data.to_str().unwrap(),
-        "--video",
-        seq.to_str().unwrap(),
-        "--fps",
-        "20",
-    ]);
-    let stdin = child.stdin.take().unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(5));
-    drop(stdin);
-    let o = child.wait_with_output().unwrap();
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{out}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let out = chat_watching(&data, &seq, 5);
     let recognised = out.find("note: recognised obama").expect(&out);
     let appeared = out.find("(camera: appeared 1)").expect(&out);
     assert!(recognised < appeared, "named before the greeting:\n{out}");
