@@ -299,6 +299,21 @@ fn a_missing_camera_is_a_clear_error() {
     assert!(e.to_string().contains("no/such/file.png"), "{e}");
 }
 
+/// `adverb faces enroll` of obama.jpg and biden.jpg into `data`.
+fn enrol_obama_and_biden(data: &Path) {
+    for (name, file) in [("obama", "obama.jpg"), ("biden", "biden.jpg")] {
+        let o = crate::support::adverb(&[
+            "faces",
+            "enroll",
+            name,
+            photo(file).to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
 #[test]
 fn faces_commands_end_to_end() {
     let dir = tempfile::tempdir().unwrap();
@@ -317,17 +332,7 @@ fn faces_commands_end_to_end() {
         Some("342 95 300 300")
     );
     assert!(dir.path().join("a.png").is_file());
-    for (name, file) in [("obama", "obama.jpg"), ("biden", "biden.jpg")] {
-        let o = adverb(&[
-            "faces",
-            "enroll",
-            name,
-            photo(file).to_str().unwrap(),
-            "--data",
-            data.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
+    enrol_obama_and_biden(&data);
     let who = |file: &str, method: &str| {
         let o = adverb(&[
             "faces",
@@ -465,17 +470,7 @@ fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
 fn chat_greets_a_returning_person_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
-    for (name, file) in [("obama", "obama.jpg"), ("biden", "biden.jpg")] {
-        let o = crate::support::adverb(&[
-            "faces",
-            "enroll",
-            name,
-            photo(file).to_str().unwrap(),
-            "--data",
-            data.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
+    enrol_obama_and_biden(&data);
     let seq = crate::clip::make_arrival(
         &shared_data().join("faces"),
         &photo("obama3.jpg"),
