@@ -274,9 +274,12 @@ fn played_frames_arrive_clamped_and_velocity_limited() {
             frames.durations
         );
     }
+    // The simulator stamps a frame when its last byte arrives; on a loaded box (the tests run
+    // in parallel) its thread can stamp frame 2 a few ms late, which shortens the gap. 20 ms of
+    // slack still tells the stretched frame (0.236 s) from an unstretched one (0.02 s).
     let gap = logged[3].time_s - logged[2].time_s;
     assert!(
-        gap >= 85.0 / 360.0 - 0.002,
+        gap >= 85.0 / 360.0 - 0.02,
         "frame 3 came {gap} s after frame 2"
     );
     assert_eq!(frames.stretched, 4);
