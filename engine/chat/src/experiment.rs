@@ -166,17 +166,6 @@ pub struct Report {
 /// thirds as the rules name regions) and the region's name.
 pub type RegionKey = (String, u8, String);
 
-/// The place of an intensity's region: 0 calm, 1 mild (up to 1/3), 2 basic (up to 2/3),
-/// 3 intense.
-fn band(intensity: f64) -> u8 {
-    match intensity {
-        i if i <= 0.0 => 0,
-        i if i <= 1.0 / 3.0 + 1e-9 => 1,
-        i if i <= 2.0 / 3.0 + 1e-9 => 2,
-        _ => 3,
-    }
-}
-
 impl Report {
     /// Does the overall rate reach [`CRITERION`]?
     pub fn meets_criterion(&self) -> bool {
@@ -194,7 +183,11 @@ pub fn report(trials: &[Trial]) -> Report {
     for t in trials {
         r.overall.add(t);
         r.per_emotion.entry(t.emotion.clone()).or_default().add(t);
-        let key = (t.emotion.clone(), band(t.intensity), t.region.clone());
+        let key = (
+            t.emotion.clone(),
+            adverb_cognition::region_band(t.intensity),
+            t.region.clone(),
+        );
         r.per_region.entry(key).or_default().add(t);
     }
     r

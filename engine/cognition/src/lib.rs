@@ -19,7 +19,7 @@ pub mod bundled {
 pub use memory::{
     Exchange, Interaction, Memory, MemoryError, PastTurn, TurnRecord, default_data_dir,
 };
-pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME};
+pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME, region_band};
 pub use rules::{
     Commands, Flip, Flow, POSTURE_EFFECT, ParamRule, Rules, StagePlan, StageRule, When, build_chain,
 };

@@ -189,11 +189,9 @@ impl Mind {
         let Some(e) = self.rules.emotion(&mood.emotion) else {
             return mood.emotion.clone();
         };
-        match mood.intensity {
-            i if i <= 0.0 => self.rules.calm_name.clone(),
-            i if i <= 1.0 / 3.0 + 1e-9 => e.regions[0].clone(),
-            i if i <= 2.0 / 3.0 + 1e-9 => e.regions[1].clone(),
-            _ => e.regions[2].clone(),
+        match region_band(mood.intensity) {
+            0 => self.rules.calm_name.clone(),
+            band => e.regions[usize::from(band) - 1].clone(),
         }
     }
 
@@ -692,6 +690,17 @@ impl Mind {
             state.physical,
             self.bpm(state.mood.intensity)
         )
+    }
+}
+
+/// Which region an intensity is in: 0 calm (intensity 0), 1 mild (up to 1/3), 2 basic (up to
+/// 2/3), 3 intense.
+pub fn region_band(intensity: f64) -> u8 {
+    match intensity {
+        i if i <= 0.0 => 0,
+        i if i <= 1.0 / 3.0 + 1e-9 => 1,
+        i if i <= 2.0 / 3.0 + 1e-9 => 2,
+        _ => 3,
     }
 }
 

@@ -996,14 +996,17 @@ impl File<'_> {
     /// phrases tried are the words each pattern spells out (its literal alternatives).
     fn overlapping(&self, raw: &[Spanned<RawTrigger>], triggers: &[TriggerRule]) -> Vec<String> {
         let mut warnings = Vec::new();
+        let phrases: Vec<Vec<String>> = raw
+            .iter()
+            .map(|t| literal_phrases(&t.get_ref().pattern))
+            .collect();
         for (i, (a, raw_a)) in triggers.iter().zip(raw).enumerate() {
-            for phrase in literal_phrases(&raw_a.get_ref().pattern) {
-                let Some((b, raw_b)) = triggers
+            for phrase in &phrases[i] {
+                let Some((j, (b, raw_b))) = triggers
                     .iter()
                     .zip(raw)
                     .enumerate()
-                    .find(|(j, (b, _))| *j != i && b.pattern.is_match(&phrase))
-                    .map(|(_, pair)| pair)
+                    .find(|(j, (b, _))| *j != i && b.pattern.is_match(phrase))
                 else {
                     continue;
                 };
@@ -1012,11 +1015,7 @@ impl File<'_> {
                     config::line_of(self.text, raw_a.span().start),
                     config::line_of(self.text, raw_b.span().start),
                 );
-                if la < lb
-                    && literal_phrases(&raw_b.get_ref().pattern)
-                        .iter()
-                        .any(|p| a.pattern.is_match(p))
-                {
+                if la < lb && phrases[j].iter().any(|p| a.pattern.is_match(p)) {
                     continue;
                 }
                 let effect = match (&a.emotion, &b.emotion, &a.physical, &b.physical) {
