@@ -191,7 +191,7 @@ pub fn describe(event: &Event) -> Option<String> {
             adjustments: Some(what),
             ..
         } => Some(format!("motion played with limits: {what}")),
-        Event::Started { .. } | Event::Finished { .. } => None,
+        Event::Started { .. } | Event::Sent { .. } | Event::Finished { .. } => None,
     }
 }
 
@@ -244,6 +244,31 @@ impl<'e> Chat<'e> {
     /// The performer (for its events and the simulator).
     pub fn performer(&mut self) -> &mut Performer {
         &mut self.performer
+    }
+
+    /// The interaction rules in use.
+    pub fn rules(&self) -> &Rules {
+        self.mind.rules()
+    }
+
+    /// Takes new rules (an edited rules file) without ending the session: the robot keeps its
+    /// state, the next turn follows the new rules.
+    pub fn set_rules(&mut self, rules: Rules) {
+        let state = self.mind.state().clone();
+        let interacting = self.mind.interacting();
+        self.mind = Mind::new(rules);
+        self.mind.set_state(state);
+        self.mind.set_interacting(interacting);
+    }
+
+    /// The robot's state now, with its region's name and heartbeat.
+    pub fn state(&self) -> (&adverb_cognition::State, String, f64) {
+        let state = self.mind.state();
+        (
+            state,
+            self.mind.region(&state.mood),
+            self.mind.bpm(state.mood.intensity),
+        )
     }
 
     /// Who the robot is talking to.

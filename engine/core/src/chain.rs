@@ -201,33 +201,37 @@ impl Chain {
     /// to its limits.
     pub fn run(&self, effects: &Effects, motion: Motion, robot: Option<&RobotProfile>) -> ChainRun {
         let mut motion = motion;
-        let mut failures = Vec::new();
-        for stage in &self.stages {
-            let fail = |kind| PluginError {
-                plugin: stage.effect.clone(),
-                kind,
-            };
-            let Some(plugin) = effects.get(&stage.effect) else {
-                failures.push(fail(PluginErrorKind::NotLoaded));
-                continue;
-            };
-            let params = match stage.params_for(&motion, robot) {
-                Ok(params) => params,
-                Err(kind) => {
-                    failures.push(fail(kind));
-                    continue;
-                }
-            };
-            if let Err(e) = effects.host().apply(plugin, &params, &mut motion) {
-                failures.push(e);
-            }
-        }
+        let failures = (0..self.stages.len())
+            .filter_map(|i| self.run_stage(i, effects, &mut motion, robot).err())
+            .collect();
         let clamped = robot.map(|r| r.clamp(&mut motion)).unwrap_or_default();
         ChainRun {
             motion,
             failures,
             clamped,
         }
+    }
+
+    /// Runs stage `i` alone over `motion` (no joint limits): what [`Chain::run`] does for each
+    /// stage, for callers that look between stages (the studio's per-stage errors and bands).
+    /// On an error `motion` is unchanged.
+    pub fn run_stage(
+        &self,
+        i: usize,
+        effects: &Effects,
+        motion: &mut Motion,
+        robot: Option<&RobotProfile>,
+    ) -> Result<(), PluginError> {
+        let stage = &self.stages[i];
+        let fail = |kind| PluginError {
+            plugin: stage.effect.clone(),
+            kind,
+        };
+        let plugin = effects
+            .get(&stage.effect)
+            .ok_or_else(|| fail(PluginErrorKind::NotLoaded))?;
+        let params = stage.params_for(motion, robot).map_err(fail)?;
+        effects.host().apply(plugin, &params, motion)
     }
 }
 

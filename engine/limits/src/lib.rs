@@ -24,6 +24,9 @@ pub const MAX_SAMPLES: usize = 64 << 20;
 /// The largest motion, spec, rules, chain, profile or AIML file read, bytes.
 pub const MAX_TEXT_BYTES: u64 = 64 << 20;
 
+/// The largest file the studio page may upload (a motion, a chain, a rules file), bytes.
+pub const MAX_UPLOAD_BYTES: usize = 16 << 20;
+
 /// The largest plugin (`.wasm`) or compiled plugin (`.cwasm`) read, bytes.
 pub const MAX_WASM_BYTES: u64 = 64 << 20;
 

@@ -56,6 +56,14 @@ pub enum Event {
         sent: usize,
         interrupted: bool,
     },
+    /// A cue's frame was sent and acknowledged: `sent` frames of `frames` so far, this one
+    /// `late` past its deadline. One per frame, for live progress displays.
+    Sent {
+        id: u64,
+        sent: usize,
+        frames: usize,
+        late: Duration,
+    },
     /// A cue was not played (no robot on the line, or a motion the robot cannot play).
     Skipped { id: u64, why: String },
     /// The line failed; motion stops until the port comes back.
@@ -154,6 +162,13 @@ impl Performer {
     /// Stops the current motion (the robot holds its pose) and forgets queued ones.
     pub fn stop(&mut self) {
         self.send(Job::Stop);
+    }
+
+    /// Stops the current motion and sends the robot to its home pose at `speed` (0 fastest ..=
+    /// 7).
+    pub fn home(&mut self, speed: u8) {
+        self.send(Job::Stop);
+        self.send(Job::Home(speed));
     }
 
     fn send(&mut self, job: Job) {
@@ -378,7 +393,9 @@ impl Worker {
         let (Some(p), Some(driver)) = (&mut self.current, &mut self.driver) else {
             return;
         };
-        sleep_until(p.deadline());
+        let deadline = p.deadline();
+        sleep_until(deadline);
+        let late = Instant::now().saturating_duration_since(deadline);
         let i = p.next;
         let slots = &p.frames.slots[i];
         if let Err(e) = driver.set_positions(slots, p.frames.speed[i]) {
@@ -398,6 +415,12 @@ impl Worker {
         }
         self.pose.clone_from(slots);
         p.next += 1;
+        let _ = self.events.send(Event::Sent {
+            id: p.id,
+            sent: p.next,
+            frames: p.frames.len(),
+            late,
+        });
         if i == 0 {
             let started = Event::Started {
                 id: p.id,

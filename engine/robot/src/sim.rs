@@ -695,6 +695,9 @@ impl Line {
                 SimStats::bump(&self.stats.frames);
                 if let Some(log) = &mut self.log {
                     log.frame(self.started, wire, speed, &boards)?;
+                    // A frame a line (at most the line's ~70 frames a second): the log can be
+                    // watched while the robot plays.
+                    log.out.flush()?;
                 }
             }
             reply

@@ -102,6 +102,16 @@ pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigE
 /// their channel slots.
 pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded, FormatError> {
     let text = adverb_limits::read_text(path).map_err(|e| FormatError::io(path, e))?;
+    parse(&text, path, format, robot)
+}
+
+/// Parses motion text in the given format (a file's or an upload's); `path` names it in errors.
+pub fn parse(
+    text: &str,
+    path: &Path,
+    format: Format,
+    robot: &RobotProfile,
+) -> Result<Loaded, FormatError> {
     let keyframes = |m: Result<(Motion, Option<String>), FormatError>| {
         m.map(|(motion, warning)| Loaded {
             motion,
@@ -110,14 +120,14 @@ pub fn read(path: &Path, format: Format, robot: &RobotProfile) -> Result<Loaded,
         })
     };
     match format {
-        Format::Csv => csv::parse(&text, path).map(|motion| Loaded {
+        Format::Csv => csv::parse(text, path).map(|motion| Loaded {
             motion,
             skeleton: None,
             warnings: Vec::new(),
         }),
-        Format::H2h => keyframes(h2h::parse(&text, path, robot)),
-        Format::Scr => keyframes(scr::parse(&text, path, robot)),
-        Format::Bvh => bvh::parse(&text, path).map(|(skeleton, motion)| Loaded {
+        Format::H2h => keyframes(h2h::parse(text, path, robot)),
+        Format::Scr => keyframes(scr::parse(text, path, robot)),
+        Format::Bvh => bvh::parse(text, path).map(|(skeleton, motion)| Loaded {
             motion,
             skeleton: Some(skeleton),
             warnings: Vec::new(),
