@@ -176,7 +176,7 @@ fn read_lines(tx: Sender<Input>, ack: Receiver<()>, terminal: bool) {
 }
 
 /// Speaks replies one after another on a thread, so the next input is read meanwhile.
-fn speaker(backend: Backend) -> Option<Sender<String>> {
+pub fn speaker(backend: Backend) -> Option<Sender<String>> {
     if matches!(backend, Backend::None) {
         return None;
     }
@@ -236,56 +236,125 @@ impl Screen {
     }
 }
 
+/// What a conversation needs, built the same way for `chat` and `studio`.
+pub struct Parts {
+    pub robot: RobotProfile,
+    pub rules: Rules,
+    pub bot: adverb_dialogue::Bot,
+    /// The bot's name, for its lines.
+    pub name: String,
+    pub memory: Memory,
+    pub memory_file: PathBuf,
+    /// The data folder (the memory, enrolled faces, face models).
+    pub data: PathBuf,
+    pub performer: Performer,
+}
+
+/// Where the robot is for a conversation: `--port DEV`, or the simulator (the default).
+pub struct RobotArgs<'a> {
+    pub robot: &'a str,
+    pub port: Option<&'a str>,
+    pub simulator: &'a SimArgs,
+    pub timeout_ms: u64,
+    /// Log the simulator's frames into this folder (chat's `--record`) unless --sim-log says.
+    pub record: Option<&'a std::path::Path>,
+}
+
+impl Parts {
+    /// Loads the robot profile, the rules (checked against the effects, their warnings printed),
+    /// the bot and the person memory, connects to the robot and prints what was loaded.
+    pub fn load(
+        robot: &RobotArgs<'_>,
+        rules: &str,
+        bot: &BotArgs,
+        data: Option<&std::path::Path>,
+        effects: &Effects,
+        command: &str,
+    ) -> Result<Parts> {
+        let profile = RobotProfile::resolve(robot.robot)?;
+        let rules = Rules::resolve(rules)?;
+        rules.check_effects(effects)?;
+        for w in &rules.warnings {
+            eprintln!("{w}");
+        }
+        let bot = bot.load()?;
+        let name = match bot.property("name") {
+            "" => "robot".to_string(),
+            n => n.to_string(),
+        };
+        let data = data.map_or_else(default_data_dir, std::path::Path::to_path_buf);
+        std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
+        let memory_file = data.join("memory.sqlite");
+        let memory = Memory::open(&memory_file)?;
+        let mut port = robot_port(robot.port.unwrap_or("sim"), robot.simulator, &profile)?;
+        if let RobotPort::Sim(config) = &mut port
+            && config.log.is_none()
+            && let Some(dir) = robot.record
+        {
+            std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+            config.log = Some(dir.join("sim-log.csv"));
+        }
+        let simulated = port.is_sim();
+        let options = DriverOptions {
+            timeout: Duration::from_millis(robot.timeout_ms),
+            ..DriverOptions::default()
+        };
+        let performer =
+            Performer::start(port, &profile, options).context("connecting to the robot")?;
+        eprintln!(
+            "adverb {command}: {name} ({} categories), rules {}, {} on {}, memory {}",
+            bot.size(),
+            rules.path.display(),
+            if simulated {
+                format!("{} simulator", profile.name)
+            } else {
+                profile.name.clone()
+            },
+            performer.port(),
+            memory_file.display()
+        );
+        Ok(Parts {
+            robot: profile,
+            rules,
+            bot,
+            name,
+            memory,
+            memory_file,
+            data,
+            performer,
+        })
+    }
+}
+
 /// Runs `adverb chat`.
 pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
-    let robot = RobotProfile::resolve(&args.robot)?;
-    let rules = Rules::resolve(&args.rules)?;
-    rules.check_effects(effects)?;
-    for w in &rules.warnings {
-        eprintln!("{w}");
-    }
-    let rules_path = rules.path.clone();
-    let bot = args.bot.load()?;
-    let name = match bot.property("name") {
-        "" => "robot".to_string(),
-        n => n.to_string(),
+    let robot = RobotArgs {
+        robot: &args.robot,
+        port: args.port.as_deref(),
+        simulator: &args.simulator,
+        timeout_ms: args.timeout_ms,
+        record: args.record.as_deref(),
     };
-
-    let data = args.data.clone().unwrap_or_else(default_data_dir);
-    std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
-    let memory_file = data.join("memory.sqlite");
-    let memory = Memory::open(&memory_file)?;
-
-    let mut port = robot_port(
-        args.port.as_deref().unwrap_or("sim"),
-        &args.simulator,
+    let Parts {
+        robot,
+        rules,
+        bot,
+        name,
+        memory,
+        memory_file,
+        data,
+        performer,
+    } = Parts::load(
         &robot,
+        &args.rules,
+        &args.bot,
+        args.data.as_deref(),
+        effects,
+        "chat",
     )?;
-    if let RobotPort::Sim(config) = &mut port
-        && config.log.is_none()
-        && let Some(dir) = &args.record
-    {
-        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
-        config.log = Some(dir.join("sim-log.csv"));
-    }
-    let simulated = port.is_sim();
-    let options = DriverOptions {
-        timeout: Duration::from_millis(args.timeout_ms),
-        ..DriverOptions::default()
-    };
-    let performer = Performer::start(port, &robot, options).context("connecting to the robot")?;
-    eprintln!(
-        "adverb chat: {name} ({} categories), rules {}, {} on {}, memory {}",
-        bot.size(),
-        rules_path.display(),
-        if simulated {
-            format!("{} simulator", robot.name)
-        } else {
-            robot.name.clone()
-        },
-        performer.port(),
-        memory_file.display()
-    );
+    // Only the camera reads the data folder beyond the memory.
+    #[cfg(not(feature = "vision"))]
+    let _ = data;
     eprintln!(
         "type QUIT (or end the input) to finish; SHOW STATE, HIDE STATE, SET MOOD TIRED, PLAY <motion> work at any time{}",
         if args.experiment {
