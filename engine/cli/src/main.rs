@@ -182,6 +182,12 @@ enum Command {
         #[command(subcommand)]
         command: commands::faces::FacesCommand,
     },
+    /// Serve the studio: a local web page to pick a motion, build its chain from its effects'
+    /// controls, watch the signals and the robot change, talk to the robot and play the result.
+    ///
+    /// Prints the page's address (first line of stdout) and serves until Ctrl-C. It listens on
+    /// loopback by default; any other --listen needs the token printed in the address.
+    Studio(Box<commands::studio::StudioArgs>),
     /// Emulate the KHR-1's two RCB-1 boards on a pseudo-terminal until Ctrl-C.
     ///
     /// Prints the device path (first line of stdout) for `--port`.
@@ -264,6 +270,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::effects::golden(dir, write_actual.as_deref(), &effects()?)
         }
         Command::Chat(args) => commands::chat::chat(args, &effects()?),
+        Command::Studio(args) => done(commands::studio::studio(args, &effects()?)),
         Command::Explain(args) => done(commands::explain::explain(args, &effects()?)),
         Command::History(args) => done(commands::history::history(args)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),

@@ -1,0 +1,150 @@
+//! `adverb studio`: the web page over the whole system (the `adverb-studio` crate); this module
+//! only loads what it serves, as `chat` loads it.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use adverb_chat::{Chat, ChatOptions};
+use adverb_core::effects::Effects;
+use adverb_dialogue::Backend;
+use adverb_studio::{Folders, Session};
+
+use super::aiml::BotArgs;
+use super::chat::{Parts, RobotArgs, speaker};
+use super::robot::{STOP, SimArgs, catch_ctrl_c};
+
+/// The `studio` command's arguments.
+#[derive(Args)]
+pub struct StudioArgs {
+    /// The address to serve on. Anything but loopback needs the token (printed in the URL).
+    #[arg(long, value_name = "ADDR:PORT", default_value = "127.0.0.1:8737")]
+    pub listen: SocketAddr,
+    /// The token for a --listen beyond loopback [default: a random one].
+    #[arg(long, value_name = "TEXT")]
+    pub token: Option<String>,
+    /// The robot's serial device; without it the page plays on the KHR-1 simulator in this
+    /// process (a port is opened only when given here).
+    #[arg(long, value_name = "DEV", conflicts_with = "sim")]
+    pub port: Option<String>,
+    /// Use the in-process KHR-1 simulator (the default).
+    #[arg(long)]
+    pub sim: bool,
+    /// How long to wait for a board's reply, milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 30)]
+    pub timeout_ms: u64,
+    #[command(flatten)]
+    pub simulator: SimArgs,
+    #[command(flatten)]
+    pub bot: BotArgs,
+    /// The interaction rules file the page edits (saved there) [default: the bundled rules,
+    /// edited in memory only].
+    #[arg(long, value_name = "FILE")]
+    pub rules: Option<PathBuf>,
+    /// The robot profile.
+    #[arg(long, default_value = "khr1")]
+    pub robot: String,
+    /// The person memory folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// Who is talking in the page's conversation.
+    #[arg(long, value_name = "NAME", default_value = "guest")]
+    pub user: String,
+    /// Speak the robot's replies.
+    #[arg(long, default_value = "none", value_parser = super::choice(&Backend::ALL, Backend::name, Backend::summary))]
+    pub speak: Backend,
+    /// Motion files to offer beside the bundled ones (.csv, .scr, .bvh, searched recursively)
+    /// [default: ./motions when there is one].
+    #[arg(long, value_name = "DIR")]
+    pub motions: Option<PathBuf>,
+    /// The golden cases the page lists and runs [default: ./tests/golden when there is one].
+    #[arg(long, value_name = "DIR")]
+    pub golden: Option<PathBuf>,
+}
+
+/// A folder given, or the default one when it exists here.
+fn folder(given: &Option<PathBuf>, default: &str) -> Result<Option<PathBuf>> {
+    match given {
+        Some(dir) if !dir.is_dir() => bail!("{}: no such folder", dir.display()),
+        Some(dir) => Ok(Some(dir.clone())),
+        None => Ok(Some(PathBuf::from(default)).filter(|d| d.is_dir())),
+    }
+}
+
+/// Runs `adverb studio` until Ctrl-C.
+pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
+    let robot = RobotArgs {
+        robot: &args.robot,
+        port: args.port.as_deref(),
+        simulator: &args.simulator,
+        timeout_ms: args.timeout_ms,
+        record: None,
+    };
+    let rules_name = args
+        .rules
+        .as_ref()
+        .map_or_else(|| "default".to_string(), |p| p.display().to_string());
+    let parts = Parts::load(
+        &robot,
+        &rules_name,
+        &args.bot,
+        args.data.as_deref(),
+        effects,
+        "studio",
+    )?;
+    let rules_text = match &args.rules {
+        Some(path) => adverb_limits::read_text(path).with_context(|| path.display().to_string())?,
+        None => adverb_cognition::bundled::RULES
+            .iter()
+            .find(|(f, _)| *f == "default.toml")
+            .map(|(_, t)| t.to_string())
+            .unwrap_or_default(),
+    };
+    let folders = Folders {
+        motions: folder(&args.motions, "motions")?,
+        rules: args.rules.clone(),
+        golden: folder(&args.golden, "tests/golden")?,
+    };
+    let options = ChatOptions {
+        user: args.user.clone(),
+        ..ChatOptions::default()
+    };
+    let (chat, notes) = Chat::new(
+        effects,
+        parts.robot.clone(),
+        parts.bot,
+        parts.rules,
+        parts.performer,
+        Some(parts.memory),
+        options,
+    );
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+    let voice = speaker(args.speak);
+    let speak = voice.map(|tx| {
+        Box::new(move |text: &str| {
+            let _ = tx.send(text.to_string());
+        }) as adverb_studio::session::Speak<'_>
+    });
+    let session = Session::new(effects, parts.robot, chat, folders, rules_text, speak);
+    let token = (!args.listen.ip().is_loopback())
+        .then(|| args.token.clone().unwrap_or_else(adverb_studio::new_token));
+    catch_ctrl_c();
+    let session = adverb_studio::serve(session, args.listen, token.clone(), &STOP, |bound| {
+        // The first line of stdout is the address, for scripts and tests.
+        println!("{}", adverb_studio::url(bound, token.as_deref()));
+        eprintln!("adverb studio: open the address above in a browser; Ctrl-C ends the session");
+    })?;
+    let (notes, summary) = session.close();
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+    eprintln!("session saved in {}", parts.memory_file.display());
+    if let Some(s) = summary {
+        eprintln!("simulator: {s}");
+    }
+    Ok(())
+}

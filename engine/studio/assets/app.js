@@ -1,0 +1,879 @@
+// adverb studio's page. The server owns the session (motion, chain, conversation, robot); this
+// page shows it and sends what the user does as `{op: …}` messages over one WebSocket. Bulk
+// numbers arrive as binary frames: a u32 header length, the JSON header, padding, then f32s.
+
+const $ = (id) => document.getElementById(id);
+const el = (tag, props = {}, ...children) => {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(props)) {
+    if (k === 'class') e.className = v;
+    else if (k === 'text') e.textContent = v;
+    else if (k.startsWith('on')) e.addEventListener(k.slice(2), v);
+    else e.setAttribute(k, v);
+  }
+  for (const c of children) if (c != null) e.append(c);
+  return e;
+};
+
+// Everything the page knows, exposed for the browser tests and the latency benchmark.
+const S = (window.studio = {
+  ws: null, me: null, effects: [], joints: [], body: null, postures: [],
+  motion: null, result: null, chain: { stages: [], selected: null }, picked: null,
+  mood: null, t: 0, playing: false, inputSeq: 0, pending: new Map(), latencies: [], results: 0,
+  errors: [], lastPlay: null, golden: new Map(), rules: null, uploadError: null, downloads: [],
+});
+
+// ----- the connection -----
+
+function connect() {
+  const ws = new WebSocket(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
+  ws.binaryType = 'arraybuffer';
+  S.ws = ws;
+  ws.onopen = () => { $('connection').textContent = 'connected'; $('connection').className = 'good'; };
+  ws.onclose = () => {
+    $('connection').textContent = 'offline (reconnecting)'; $('connection').className = 'bad';
+    setTimeout(connect, 1000);
+  };
+  ws.onmessage = (ev) => {
+    S.arrived = performance.now();
+    if (typeof ev.data === 'string') handle(JSON.parse(ev.data), null);
+    else {
+      const buf = ev.data;
+      const len = new DataView(buf).getUint32(0, true);
+      const head = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, len)));
+      const start = Math.ceil((4 + len) / 4) * 4;
+      handle(head, new Float32Array(buf, start));
+    }
+  };
+}
+
+function send(message) {
+  if (S.ws && S.ws.readyState === 1) S.ws.send(JSON.stringify(message));
+}
+
+function handle(m, numbers) {
+  switch (m.type) {
+    case 'hello': return hello(m);
+    case 'catalog': return catalog(m);
+    case 'motion': return motion(m, numbers);
+    case 'chain': return chain(m);
+    case 'result': return result(m, numbers);
+    case 'bands': return bands(m, numbers);
+    case 'pose': return posed(m, numbers);
+    case 'play': return play(m);
+    case 'mood': return mood(m);
+    case 'rules': return rules(m);
+    case 'golden-list': return goldenList(m);
+    case 'golden-result': return goldenResult(m, numbers);
+    case 'download': return download(m);
+    case 'upload-error': return uploadError(m);
+    case 'error': S.errors.push(m.message); return note(m.message, true);
+  }
+}
+
+function note(text, bad = false) {
+  const n = $('chain-note');
+  n.textContent = text;
+  n.className = bad ? 'error' : 'small';
+}
+
+// A motion's signals from a frame: per channel a view of its samples, then the times.
+function unpack(layout, numbers) {
+  const n = layout.frames;
+  const channels = new Map();
+  layout.channels.forEach((name, i) => channels.set(name, numbers.subarray(i * n, (i + 1) * n)));
+  const times = numbers.subarray(layout.channels.length * n, (layout.channels.length + 1) * n);
+  return { names: layout.channels, channels, times, frames: n, duration: layout.duration_s,
+    rest: numbers.subarray((layout.channels.length + 1) * n) };
+}
+
+// ----- hello, motions -----
+
+function hello(m) {
+  S.me = m.you;
+  S.effects = m.effects; S.joints = m.joints; S.body = m.body; S.postures = m.postures;
+  $('robot-status').textContent = `${m.robot} on ${m.port}`;
+  S.port = m.port;
+  const add = $('add-effect');
+  add.replaceChildren(...m.effects.map((e) => el('option', { value: e.id, text: `${e.id} — ${e.name}`, title: e.description })));
+  const fmt = $('upload-format');
+  fmt.replaceChildren(el('option', { value: 'auto', text: 'format: auto' }),
+    ...m.formats.map((f) => el('option', { value: f.name, text: f.name, title: f.summary })));
+  $('export').replaceChildren('Export result:',
+    ...m.formats.map((f) => el('button', { text: f.name, title: f.summary, 'data-format': f.name,
+      onclick: () => send({ op: 'export', format: f.name }) })));
+  const dl = el('datalist', { id: 'posture-names' }, ...m.postures.map((p) => el('option', { value: p })));
+  document.body.append(dl);
+  setupView();
+}
+
+function catalog(m) {
+  const list = $('motions');
+  list.replaceChildren(...m.motions.map((x) => el('option', { value: x.name, text: x.name, title: x.origin })));
+  if (m.current) list.value = m.current;
+}
+
+function motion(m, numbers) {
+  S.motion = { ...m, ...unpack(m.layout, numbers) };
+  view3d.floor = null;
+  $('upload-error').hidden = true;
+  const warn = m.warnings.length ? ` · ${m.warnings.join('; ')}` : '';
+  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.frames} ${m.keyframes ? 'keyframes' : `frames @ ${m.rate_hz} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
+  if (!S.picked || !S.picked.every((c) => S.motion.channels.has(c))) {
+    S.picked = moving(S.motion).slice(0, 4);
+  }
+  pickers();
+  sendPicked();
+  S.t = 0;
+}
+
+// The channels that move, most first.
+function moving(mo) {
+  const range = (a) => { let lo = Infinity, hi = -Infinity; for (const x of a) { if (x < lo) lo = x; if (x > hi) hi = x; } return hi - lo; };
+  return [...mo.names].sort((a, b) => range(mo.channels.get(b)) - range(mo.channels.get(a)));
+}
+
+function pickers() {
+  const box = $('channels');
+  box.replaceChildren(...S.motion.names.map((name) => el('label', {},
+    el('input', { type: 'checkbox', value: name, ...(S.picked.includes(name) ? { checked: '' } : {}),
+      onchange: (ev) => {
+        S.picked = ev.target.checked ? [...S.picked, name] : S.picked.filter((c) => c !== name);
+        S.picked.sort((a, b) => S.motion.names.indexOf(a) - S.motion.names.indexOf(b));
+        sendPicked(); requestBands();
+      } }), ' ', name, el('br'))));
+}
+
+// The server sends this tab's results with only the channels it plots.
+function sendPicked() { send({ op: 'channels', names: S.picked }); }
+S.pick = (names) => { S.picked = names; pickers(); sendPicked(); };
+
+$('motions').addEventListener('change', (ev) => send({ op: 'open', name: ev.target.value }));
+
+async function uploadFile(file) {
+  if (file.size > 16 * 1024 * 1024) return uploadError({ message: `${file.name}: ${file.size} bytes is over the 16 MiB upload limit` });
+  send({ op: 'upload', name: file.name, text: await file.text(), format: $('upload-format').value });
+}
+$('upload').addEventListener('change', (ev) => { if (ev.target.files[0]) uploadFile(ev.target.files[0]); ev.target.value = ''; });
+document.addEventListener('dragover', (ev) => ev.preventDefault());
+document.addEventListener('drop', (ev) => {
+  ev.preventDefault();
+  const f = ev.dataTransfer.files[0];
+  if (f) (f.name.endsWith('.toml') ? loadChainFile(f) : uploadFile(f));
+});
+
+function uploadError(m) {
+  S.uploadError = m;
+  const e = $('upload-error');
+  e.hidden = false;
+  e.textContent = m.line ? `line ${m.line}: ${m.message}` : m.message;
+}
+
+function download(m) {
+  S.downloads.push(m);
+  const a = el('a', { href: URL.createObjectURL(new Blob([m.text], { type: 'text/plain' })), download: m.name });
+  document.body.append(a); a.click(); a.remove();
+}
+
+// ----- the chain editor -----
+
+const specOf = (id) => S.effects.find((e) => e.id === id);
+
+$('add-stage').addEventListener('click', () => send({ op: 'add', effect: $('add-effect').value }));
+$('save-chain').addEventListener('click', () => send({ op: 'save-chain' }));
+async function loadChainFile(f) { send({ op: 'load-chain', text: await f.text() }); }
+$('load-chain').addEventListener('change', (ev) => { if (ev.target.files[0]) loadChainFile(ev.target.files[0]); ev.target.value = ''; });
+
+function chain(m) {
+  const mine = m.by != null && m.by === S.me;
+  S.chain = m;
+  // The tab that moved a control keeps its controls (rebuilding them would end the drag).
+  if (!mine || document.querySelectorAll('#stages .stage').length !== m.stages.length) renderChain();
+  else markSelected();
+  requestBands();
+}
+
+function markSelected() {
+  document.querySelectorAll('#stages .stage').forEach((card, i) => card.classList.toggle('selected', i === S.chain.selected));
+}
+
+function setParam(stage, param, value) {
+  const seq = ++S.inputSeq;
+  S.pending.set(seq, performance.now());
+  performance.mark(`input-${seq}`);
+  S.chain.stages[stage].params[param] = value;
+  send({ op: 'set', stage, param, value, seq });
+}
+
+function renderChain() {
+  const box = $('stages');
+  box.replaceChildren(...S.chain.stages.map((st, i) => stageCard(st, i)));
+  markSelected();
+  showStageErrors();
+}
+
+function stageCard(st, i) {
+  const spec = specOf(st.effect);
+  const n = S.chain.stages.length;
+  const head = el('div', { class: 'stage-head' },
+    el('span', { class: 'name', text: `${i + 1}. ${st.effect}`, title: spec ? spec.description : '',
+      onclick: () => send({ op: 'select', stage: S.chain.selected === i ? null : i }) }),
+    el('label', { title: 'Bypass: leave this stage out of the run' },
+      el('input', { type: 'checkbox', class: 'bypass', ...(st.bypass ? { checked: '' } : {}),
+        onchange: (ev) => send({ op: 'bypass', stage: i, bypass: ev.target.checked }) }), 'bypass'),
+    el('button', { text: '↑', title: 'Move up', ...(i === 0 ? { disabled: '' } : {}), onclick: () => send({ op: 'move', stage: i, to: i - 1 }) }),
+    el('button', { text: '↓', title: 'Move down', ...(i === n - 1 ? { disabled: '' } : {}), onclick: () => send({ op: 'move', stage: i, to: i + 1 }) }),
+    el('button', { text: '↺', title: 'Every parameter back to its default', onclick: () => send({ op: 'reset', stage: i }) }),
+    el('button', { text: '✕', title: 'Remove the stage', class: 'remove', onclick: () => send({ op: 'remove', stage: i }) }));
+  const card = el('div', { class: `stage${st.bypass ? ' bypassed' : ''}`, 'data-stage': i, 'data-effect': st.effect }, head,
+    el('div', { class: 'error stage-error', hidden: '' }));
+  if (!spec) return card;
+  for (const p of spec.params) card.append(paramControl(i, p, st.params[p.id]));
+  return card;
+}
+
+const finite = (x) => typeof x === 'number' && Number.isFinite(x);
+
+function paramControl(stage, p, value) {
+  const k = p.kind;
+  const wrap = el('div', { class: 'param', 'data-param': p.id });
+  const label = el('label', { class: 'pname' }, el('span', { text: `${p.id}${p.unit ? ` (${p.unit})` : ''}`, title: p.range }),
+    el('button', { text: 'default', class: 'small', title: `Back to ${JSON.stringify(p.default)}`,
+      onclick: () => { setParam(stage, p.id, p.default); renderChain(); } }));
+  wrap.append(label);
+  const control = el('div', { class: 'control' });
+  if (k.type === 'float' || k.type === 'int') {
+    const step = k.type === 'int' ? 1 : stepFor(k.min, k.max, value);
+    const num = el('input', { type: 'number', value, step, ...(finite(k.min) ? { min: k.min } : {}), ...(finite(k.max) ? { max: k.max } : {}) });
+    const parse = (v) => (k.type === 'int' ? Math.round(Number(v)) : Number(v));
+    if (finite(k.min) && finite(k.max) && k.max - k.min < 1e7) {
+      const range = el('input', { type: 'range', min: k.min, max: k.max, step, value });
+      range.addEventListener('input', () => { num.value = range.value; setParam(stage, p.id, parse(range.value)); });
+      num.addEventListener('input', () => { if (num.value !== '') { range.value = num.value; setParam(stage, p.id, parse(num.value)); } });
+      control.append(range);
+    } else {
+      num.addEventListener('input', () => { if (num.value !== '') setParam(stage, p.id, parse(num.value)); });
+    }
+    control.append(num);
+  } else if (k.type === 'bool') {
+    control.append(el('input', { type: 'checkbox', ...(value ? { checked: '' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.checked) }));
+  } else if (k.type === 'enum') {
+    const sel = el('select', { onchange: (ev) => setParam(stage, p.id, ev.target.value) }, ...k.values.map((v) => el('option', { value: v, text: v })));
+    sel.value = value;
+    control.append(sel);
+  } else if (k.type === 'text') {
+    control.append(el('input', { type: 'text', value: value ?? '', ...(p.fills ? { list: 'posture-names' } : {}),
+      onchange: (ev) => setParam(stage, p.id, ev.target.value) }));
+  } else if (k.type === 'float-list') {
+    control.append(listEditor(stage, p, value || []));
+  } else if (k.type === 'points') {
+    control.append(curveEditor(stage, p, value || []));
+  }
+  wrap.append(control, el('div', { class: 'doc', text: p.doc }));
+  return wrap;
+}
+
+// A round step: about a thousandth of the range (0.001 for 0..1, 0.01 for 0..10).
+function stepFor(min, max, value) {
+  if (finite(min) && finite(max)) return 10 ** Math.floor(Math.log10((max - min) / 500));
+  return Math.abs(value) > 10 ? 1 : 0.01;
+}
+
+// A float list as one row per item (multires gains: one per band, band 0 the finest).
+function listEditor(stage, p, items) {
+  const k = p.kind;
+  const box = el('div', { class: 'list' });
+  const values = [...items];
+  const bandLike = p.id === 'gains';
+  const commit = () => setParam(stage, p.id, [...values]);
+  const draw = () => {
+    box.replaceChildren();
+    values.forEach((v, j) => {
+      const num = el('input', { type: 'number', value: v, step: 0.01, min: k.min, max: k.max });
+      const range = el('input', { type: 'range', min: k.min, max: k.max, step: (k.max - k.min) / 400, value: v });
+      range.addEventListener('input', () => { values[j] = Number(range.value); num.value = range.value; commit(); });
+      num.addEventListener('input', () => { if (num.value !== '') { values[j] = Number(num.value); range.value = num.value; commit(); } });
+      box.append(el('div', { class: 'item' }, el('span', { text: bandLike ? `band ${j}` : `#${j}` }), range, num));
+    });
+    box.append(el('div', { class: 'row' },
+      el('button', { text: '+', title: 'Add an item', ...(values.length >= k.max_len ? { disabled: '' } : {}),
+        onclick: () => { values.push(bandLike ? 1 : (finite(k.min) ? Math.max(k.min, 0) : 0)); commit(); draw(); } }),
+      el('button', { text: '−', title: 'Remove the last item', ...(values.length <= k.min_len ? { disabled: '' } : {}),
+        onclick: () => { values.pop(); commit(); draw(); } })));
+  };
+  draw();
+  return box;
+}
+
+// A points table (x ascending) as a small curve: drag a point, double-click to add one,
+// shift-click to remove one.
+function curveEditor(stage, p, points) {
+  const k = p.kind;
+  const [x0, x1] = k.x.map((v, i) => (finite(v) ? v : (i ? 1 : -1)));
+  const [y0, y1] = k.y.map((v, i) => (finite(v) ? v : (i ? 1 : -1)));
+  const xs = [Math.max(x0, Math.min(...points.map((q) => q[0]), -1)), Math.min(x1, Math.max(...points.map((q) => q[0]), 1))];
+  const ys = [Math.max(y0, Math.min(...points.map((q) => q[1]), -1)), Math.min(y1, Math.max(...points.map((q) => q[1]), 1))];
+  const W = 260, H = 140;
+  const c = el('canvas', { class: 'curve', width: W, height: H });
+  const pts = points.map((q) => [...q]);
+  const px = (x) => ((x - xs[0]) / (xs[1] - xs[0] || 1)) * (W - 12) + 6;
+  const py = (y) => H - 6 - ((y - ys[0]) / (ys[1] - ys[0] || 1)) * (H - 12);
+  const ux = (X) => xs[0] + ((X - 6) / (W - 12)) * (xs[1] - xs[0]);
+  const uy = (Y) => ys[0] + ((H - 6 - Y) / (H - 12)) * (ys[1] - ys[0]);
+  const draw = () => {
+    const g = c.getContext('2d');
+    g.clearRect(0, 0, W, H);
+    g.strokeStyle = '#eee'; g.beginPath(); g.moveTo(px(0), 0); g.lineTo(px(0), H); g.moveTo(0, py(0)); g.lineTo(W, py(0)); g.stroke();
+    g.strokeStyle = '#1f5fbf'; g.lineWidth = 1.5; g.beginPath();
+    pts.forEach((q, i) => (i ? g.lineTo(px(q[0]), py(q[1])) : g.moveTo(px(q[0]), py(q[1])))); g.stroke();
+    g.fillStyle = '#1f5fbf'; for (const q of pts) { g.beginPath(); g.arc(px(q[0]), py(q[1]), 4, 0, 7); g.fill(); }
+  };
+  const round = (v) => Math.round(v * 1000) / 1000;
+  const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
+  let drag = -1;
+  const at = (ev) => { const r = c.getBoundingClientRect(); return [(ev.clientX - r.left) * (W / r.width), (ev.clientY - r.top) * (H / r.height)]; };
+  c.addEventListener('pointerdown', (ev) => {
+    const [X, Y] = at(ev);
+    const i = pts.findIndex((q) => Math.hypot(px(q[0]) - X, py(q[1]) - Y) < 7);
+    if (i >= 0 && ev.shiftKey && pts.length > k.min_len) { pts.splice(i, 1); draw(); setParam(stage, p.id, pts.map((q) => [...q])); return; }
+    drag = i; if (i >= 0) c.setPointerCapture(ev.pointerId);
+  });
+  c.addEventListener('pointermove', (ev) => {
+    if (drag < 0) return;
+    const [X, Y] = at(ev);
+    const lo = drag > 0 ? pts[drag - 1][0] + 1e-3 : x0, hi = drag < pts.length - 1 ? pts[drag + 1][0] - 1e-3 : x1;
+    pts[drag] = [round(clamp(ux(X), lo, hi)), round(clamp(uy(Y), y0, y1))];
+    draw(); setParam(stage, p.id, pts.map((q) => [...q]));
+  });
+  c.addEventListener('pointerup', () => { drag = -1; });
+  c.addEventListener('dblclick', (ev) => {
+    if (pts.length >= k.max_len) return;
+    const [X, Y] = at(ev);
+    const x = round(clamp(ux(X), x0, x1));
+    if (pts.some((q) => q[0] === x)) return;
+    pts.push([x, round(clamp(uy(Y), y0, y1))]); pts.sort((a, b) => a[0] - b[0]);
+    draw(); setParam(stage, p.id, pts.map((q) => [...q]));
+  });
+  draw();
+  return c;
+}
+
+function showStageErrors() {
+  const errors = S.result ? S.result.errors : [];
+  document.querySelectorAll('#stages .stage').forEach((card, i) => {
+    const e = errors.filter((x) => x.stage === i).map((x) => x.message).join('\n');
+    const box = card.querySelector('.stage-error');
+    box.hidden = !e; box.textContent = e;
+    card.classList.toggle('failed', !!e);
+  });
+}
+
+// ----- results and plots -----
+
+function result(m, numbers) {
+  const arrived = S.arrived;
+  const t0 = performance.now();
+  S.result = { ...m, ...unpack(m.layout, numbers) };
+  S.results += 1;
+  S.pose = { after: S.result.rest.subarray(0, m.after), before: S.result.rest.subarray(m.after) };
+  const clamped = m.clamped ? ` · ${m.clamped}` : '';
+  $('timing').textContent = `chain ${m.chain_ms.toFixed(2)} ms · ${m.layout.frames} frames${clamped}`;
+  showStageErrors();
+  drawPlots();
+  const t1 = performance.now();
+  updateFigure();
+  const draw_ms = performance.now() - t0, figure_ms = performance.now() - t1;
+  const answered = [...S.pending.entries()].filter(([seq]) => m.by === S.me && seq <= m.input_seq);
+  for (const [seq] of answered) S.pending.delete(seq);
+  afterPaint(() => {
+    const now = performance.now();
+    for (const [seq, start] of answered) {
+      performance.mark(`painted-${seq}`);
+      performance.measure(`input-to-paint-${seq}`, `input-${seq}`, `painted-${seq}`);
+      S.latencies.push({ seq, result: m.seq, ms: now - start, chain_ms: m.chain_ms, server_ms: m.server_ms,
+        to_page_ms: arrived - start, parse_ms: t0 - arrived, draw_ms, figure_ms, to_paint_ms: now - t0 - draw_ms });
+    }
+    // On screen: the server may send the next result. It sends none meanwhile, so a drag
+    // faster than the page paints costs one result per painted frame, not a queue.
+    send({ op: 'ack', seq: m.seq });
+  });
+  requestBands();
+}
+
+const dpr = () => window.devicePixelRatio || 1;
+
+// Calls `f` once the next frame is painted: a message posted from the frame callback is
+// delivered after that frame.
+function afterPaint(f) {
+  requestAnimationFrame(() => {
+    const ch = new MessageChannel();
+    ch.port1.onmessage = f;
+    ch.port2.postMessage(0);
+  });
+}
+
+function canvasFor(box, i, height) {
+  let c = box.children[i];
+  if (!c || c.tagName !== 'CANVAS') { c = el('canvas'); box.insertBefore(c, box.children[i] || null); }
+  const w = Math.max(200, box.clientWidth);
+  if (c.width !== Math.round(w * dpr())) { c.width = Math.round(w * dpr()); c.height = Math.round(height * dpr()); }
+  return c;
+}
+
+// Draws `series` ({t, y, color, width}) over [0, duration] with min/max per pixel column, so a
+// long signal costs its width, not its length.
+function drawSeries(g, W, H, duration, lo, hi, s) {
+  const n = s.y.length;
+  if (!n) return;
+  const X = (t) => 40 + (t / (duration || 1)) * (W - 46);
+  const Y = (v) => H - 14 - ((v - lo) / (hi - lo || 1)) * (H - 24);
+  g.strokeStyle = s.color; g.lineWidth = s.width; g.beginPath();
+  let col = -1, mn = 0, mx = 0, first = true;
+  for (let i = 0; i < n; i++) {
+    const x = Math.round(X(s.t[i]));
+    const v = s.y[i];
+    if (x !== col) {
+      if (col >= 0) { g.lineTo(col, Y(mn)); g.lineTo(col, Y(mx)); }
+      if (first) { g.moveTo(x, Y(v)); first = false; }
+      col = x; mn = v; mx = v;
+    } else { if (v < mn) mn = v; if (v > mx) mx = v; }
+    if (i === n - 1) { g.lineTo(col, Y(mn)); g.lineTo(col, Y(mx)); g.lineTo(x, Y(v)); }
+  }
+  g.stroke();
+  return { X, Y };
+}
+
+function drawPlots() {
+  const box = $('plots');
+  if (!S.motion) return;
+  const before = S.motion, after = S.result;
+  const duration = Math.max(before.duration, after ? after.duration : 0);
+  const H = 96;
+  const names = S.picked || [];
+  [...box.querySelectorAll('canvas')].slice(names.length).forEach((c) => c.remove());
+  const joints = new Map(S.joints.map((j) => [j.name, j]));
+  names.forEach((name, i) => {
+    const c = canvasFor(box, i, H);
+    const g = c.getContext('2d');
+    g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+    const W = c.width / dpr();
+    g.clearRect(0, 0, W, H);
+    const b = before.channels.get(name), a = after && after.channels.get(name);
+    let lo = Infinity, hi = -Infinity;
+    for (const arr of [b, a]) if (arr) for (const v of arr) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    const j = joints.get(name);
+    if (!Number.isFinite(lo)) { lo = 0; hi = 1; }
+    const pad = (hi - lo) * 0.08 + 0.5; lo -= pad; hi += pad;
+    g.fillStyle = '#444'; g.font = '11px sans-serif';
+    g.fillText(name, 44, 11);
+    g.fillStyle = '#999'; g.fillText(hi.toFixed(0), 2, 14); g.fillText(lo.toFixed(0), 2, H - 14);
+    g.fillText(`${duration.toFixed(1)} s`, W - 40, H - 2); g.fillText('0', 40, H - 2);
+    const sb = b ? drawSeries(g, W, H, duration, lo, hi, { t: before.times, y: b, color: '#aaa', width: 1 }) : null;
+    if (b && sb) {
+      g.fillStyle = '#888';
+      if (before.frames <= 400) for (let k = 0; k < before.frames; k++) { g.beginPath(); g.arc(sb.X(before.times[k]), sb.Y(b[k]), 2, 0, 7); g.fill(); }
+    }
+    if (a) {
+      const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf', width: 1.4 });
+      // Limits: the joint's range, and where the chain's result was cut to it.
+      if (j && sa) {
+        g.strokeStyle = 'rgba(192,57,43,.35)'; g.setLineDash([4, 3]);
+        for (const lim of [j.min, j.max]) if (lim > lo && lim < hi) { g.beginPath(); g.moveTo(40, sa.Y(lim)); g.lineTo(W, sa.Y(lim)); g.stroke(); }
+        g.setLineDash([]);
+      }
+      const cut = after.clamps[name] || [];
+      g.fillStyle = '#c0392b';
+      for (const k of cut) g.fillRect(sa.X(after.times[k]) - 1, sa.Y(a[k]) - 3, 3, 6);
+      g.fillStyle = '#e08e0b';
+      for (const k of after.slowed) { const x = sa.X(after.times[k]); g.beginPath(); g.moveTo(x, H - 12); g.lineTo(x - 3, H - 6); g.lineTo(x + 3, H - 6); g.fill(); }
+    }
+  });
+  S.plotted = { names, duration };
+  placeCursor();
+}
+
+// What the plot of `channel` shows of the result (for the tests).
+S.plotData = (channel) => {
+  const a = S.result && S.result.channels.get(channel);
+  return a ? { t: Array.from(S.result.times), y: Array.from(a) } : null;
+};
+
+function requestBands() {
+  const i = S.chain.selected;
+  const st = i != null ? S.chain.stages[i] : null;
+  const spec = st && specOf(st.effect);
+  const has = spec && spec.params.some((p) => p.id === 'gains' && p.kind.type === 'float-list');
+  $('bands-box').hidden = !has;
+  if (has && S.picked && S.picked.length) send({ op: 'bands', stage: i, channel: S.picked[0] });
+}
+
+function bands(m, numbers) {
+  const n = m.frames;
+  const times = numbers.subarray((m.bands + 1) * n, (m.bands + 2) * n);
+  $('bands-title').textContent = `Bands of stage ${m.stage + 1}'s input, ${m.channel}: band 0 the finest, then the coarse rest`;
+  const box = $('bands');
+  const rows = [];
+  for (let k = 0; k < m.bands; k++) rows.push({ label: `band ${k}`, y: numbers.subarray((k + 1) * n, (k + 2) * n) });
+  rows.push({ label: 'coarse (G_fb)', y: numbers.subarray(0, n) });
+  [...box.querySelectorAll('canvas')].slice(rows.length).forEach((c) => c.remove());
+  const duration = n ? times[n - 1] : 1;
+  rows.forEach((r, i) => {
+    const c = canvasFor(box, i, 56);
+    const g = c.getContext('2d'); g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+    const W = c.width / dpr(); g.clearRect(0, 0, W, 56);
+    let lo = Infinity, hi = -Infinity; for (const v of r.y) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    if (hi - lo < 1e-6) { lo -= 1; hi += 1; }
+    drawSeries(g, W, 56, duration, lo, hi, { t: times, y: r.y, color: '#6a1b9a', width: 1 });
+    g.fillStyle = '#444'; g.font = '11px sans-serif'; g.fillText(`${r.label} (${(hi - lo).toFixed(2)}°)`, 44, 11);
+  });
+  S.bands = m;
+}
+
+// ----- the robot view -----
+
+// The figure in 3D on a 2D canvas: the server sends each limb's points (the profile's
+// kinematics, planted on the stance foot, as `adverb figure`); the page projects them through
+// an orbit camera (drag to turn, wheel to zoom) and paints far parts first. A WebGL scene was
+// tried first: without a GPU (headless Chromium, software-only browsers) each of its renders
+// cost 14 ms of a drag's 16 ms budget; this costs well under one.
+const view3d = { yaw: -0.6, pitch: 0.25, dist: 900, target: [0, 0, -40], floor: null, drawn: null };
+
+function setupView() {
+  const view = $('view');
+  if ($('figure')) return;
+  const c = el('canvas', { id: 'figure' });
+  view.append(c);
+  const fit = () => {
+    c.width = view.clientWidth * dpr(); c.height = view.clientHeight * dpr();
+    c.style.width = `${view.clientWidth}px`; c.style.height = `${view.clientHeight}px`;
+    view3d.drawn = null; updateFigure();
+  };
+  let drag = null;
+  c.addEventListener('pointerdown', (ev) => { drag = [ev.clientX, ev.clientY]; c.setPointerCapture(ev.pointerId); });
+  c.addEventListener('pointermove', (ev) => {
+    if (!drag) return;
+    view3d.yaw -= (ev.clientX - drag[0]) * 0.01;
+    view3d.pitch = Math.max(-1.4, Math.min(1.4, view3d.pitch + (ev.clientY - drag[1]) * 0.01));
+    drag = [ev.clientX, ev.clientY];
+    view3d.drawn = null; updateFigure();
+  });
+  c.addEventListener('pointerup', () => { drag = null; });
+  c.addEventListener('wheel', (ev) => {
+    ev.preventDefault();
+    view3d.dist = Math.max(300, Math.min(3000, view3d.dist * (ev.deltaY > 0 ? 1.1 : 1 / 1.1)));
+    view3d.drawn = null; updateFigure();
+  }, { passive: false });
+  new ResizeObserver(fit).observe(view);
+  fit();
+}
+
+// Body frame (x forward, y left, z up, mm) to the canvas: [x, y, distance from the eye].
+function project(p, W, H) {
+  const { yaw, pitch, dist, target } = view3d;
+  const x = p[0] - target[0], y = p[1] - target[1], z = p[2] - target[2];
+  const cy = Math.cos(yaw), sy = Math.sin(yaw), cp = Math.cos(pitch), sp = Math.sin(pitch);
+  const toward = x * cy - y * sy, right = x * sy + y * cy; // yaw 0: the robot faces the eye
+  const depth = toward * cp + z * sp, up = z * cp - toward * sp;
+  const d = dist - depth, f = (H * 1.6) / Math.max(d, 1);
+  return [W / 2 + right * f, H * 0.55 - up * f, d, f];
+}
+
+// One pose's parts to paint: limb segments, joints, head, torso.
+function parts(points, colour, alpha, W, H, out) {
+  const limbs = S.body.limbs;
+  let k = 0;
+  const origins = new Map();
+  for (const l of limbs) {
+    const pts = [];
+    for (let i = 0; i < l.points; i++, k++) pts.push([points[k * 3], points[k * 3 + 1], points[k * 3 + 2]]);
+    origins.set(l.name, pts[0]);
+    const pr = pts.map((q) => project(q, W, H));
+    for (let i = 0; i + 1 < pr.length; i++) out.push({ kind: 'bone', a: pr[i], b: pr[i + 1], d: (pr[i][2] + pr[i + 1][2]) / 2, colour, alpha });
+    for (const q of pr) out.push({ kind: 'joint', a: q, d: q[2] - 1, colour, alpha });
+  }
+  const ring = S.body.torso.map((n) => origins.get(n)).filter(Boolean).map((q) => project(q, W, H));
+  if (ring.length >= 3) out.push({ kind: 'torso', ring, d: ring.reduce((a, q) => a + q[2], 0) / ring.length + 15, colour, alpha });
+  const head = origins.get('head');
+  if (head) {
+    const q = project([head[0], head[1], head[2] + S.body.head_radius * 0.9], W, H);
+    out.push({ kind: 'head', a: q, r: S.body.head_radius, d: q[2], colour, alpha });
+  }
+}
+
+function drawRobot() {
+  const c = $('figure');
+  if (!c || !S.body) return;
+  const W = c.width / dpr(), H = c.height / dpr();
+  const g = c.getContext('2d');
+  g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+  g.fillStyle = '#eef1f5'; g.fillRect(0, 0, W, H);
+  const before = S.pose && S.pose.before, after = S.pose && S.pose.after;
+  if (view3d.floor == null && before && before.length) {
+    let lo = Infinity; for (let i = 2; i < before.length; i += 3) lo = Math.min(lo, before[i]);
+    view3d.floor = lo;
+  }
+  const floor = view3d.floor ?? -160;
+  // The floor: a grid under the stance foot.
+  g.strokeStyle = '#d3d8de'; g.lineWidth = 1;
+  for (let v = -300; v <= 300; v += 50) {
+    for (const [a, b] of [[[v, -300, floor], [v, 300, floor]], [[-300, v, floor], [300, v, floor]]]) {
+      const p = project(a, W, H), q = project(b, W, H);
+      if (p[2] > 1 && q[2] > 1) { g.beginPath(); g.moveTo(p[0], p[1]); g.lineTo(q[0], q[1]); g.stroke(); }
+    }
+  }
+  const items = [];
+  if (before && $('ghost').checked) parts(before, '136,136,136', 0.35, W, H, items);
+  if (after) parts(after, '31,95,191', 1, W, H, items);
+  items.sort((a, b) => b.d - a.d);
+  g.lineCap = 'round';
+  for (const it of items) {
+    const shade = Math.max(0.55, Math.min(1, 1.25 - it.d / (view3d.dist * 1.6)));
+    g.globalAlpha = it.alpha;
+    const [r0, g0, b0] = it.colour.split(',').map(Number);
+    const col = `rgb(${r0 * shade | 0},${g0 * shade | 0},${b0 * shade | 0})`;
+    if (it.kind === 'bone') {
+      g.strokeStyle = col; g.lineWidth = 14 * it.a[3];
+      g.beginPath(); g.moveTo(it.a[0], it.a[1]); g.lineTo(it.b[0], it.b[1]); g.stroke();
+    } else if (it.kind === 'joint') {
+      g.fillStyle = '#fff'; g.beginPath(); g.arc(it.a[0], it.a[1], 4.5 * it.a[3], 0, 7); g.fill();
+    } else if (it.kind === 'torso') {
+      g.fillStyle = col; g.beginPath(); it.ring.forEach((q, i) => (i ? g.lineTo(q[0], q[1]) : g.moveTo(q[0], q[1]))); g.closePath(); g.fill();
+    } else if (it.kind === 'head') {
+      g.fillStyle = col; g.beginPath(); g.arc(it.a[0], it.a[1], it.r * it.a[3], 0, 7); g.fill();
+    }
+  }
+  g.globalAlpha = 1;
+}
+
+function updateFigure() {
+  const dur = Math.max(S.motion ? S.motion.duration : 0, S.result ? S.result.duration : 0);
+  $('scrub').max = dur || 1;
+  $('scrub').value = S.t;
+  $('time').textContent = `${S.t.toFixed(2)} s / ${dur.toFixed(2)} s`;
+  placeCursor();
+  // Only when the pose, the camera or the ghost changed.
+  const key = S.pose ? `${S.pose.after.join()}|${S.pose.before.join()}|${$('ghost').checked}` : 'none';
+  if (key === view3d.drawn) return;
+  view3d.drawn = key;
+  drawRobot();
+}
+
+// The figure at a new cursor time comes from the server (the same kinematics as `adverb
+// figure`); one request at a time, the latest time next.
+let poseInFlight = false, poseWanted = null;
+function requestPose(t) {
+  if (poseInFlight) { poseWanted = t; return; }
+  poseInFlight = true;
+  send({ op: 'pose', t });
+}
+function posed(m, numbers) {
+  S.pose = { after: numbers.subarray(0, m.after), before: numbers.subarray(m.after) };
+  poseInFlight = false;
+  if (poseWanted != null) { const t = poseWanted; poseWanted = null; requestPose(t); }
+  updateFigure();
+}
+
+function placeCursor() {
+  const box = $('plots');
+  const dur = S.plotted ? S.plotted.duration : 1;
+  const W = Math.max(200, box.clientWidth);
+  $('cursor').style.left = `${40 + (S.t / (dur || 1)) * (W - 46)}px`;
+}
+
+$('scrub').addEventListener('input', (ev) => { S.t = Number(ev.target.value); updateFigure(); requestPose(S.t); });
+$('ghost').addEventListener('change', updateFigure);
+let last = null;
+function tick(now) {
+  if (!S.playing) return;
+  const dur = Math.max(S.motion ? S.motion.duration : 0, S.result ? S.result.duration : 0);
+  if (last != null) S.t += (now - last) / 1000;
+  last = now;
+  if (S.t > dur) { if ($('loop').checked) S.t = 0; else { S.t = dur; S.playing = false; $('play-pause').textContent = '▶'; } }
+  updateFigure();
+  requestPose(S.t);
+  requestAnimationFrame(tick);
+}
+$('play-pause').addEventListener('click', () => {
+  S.playing = !S.playing; last = null;
+  $('play-pause').textContent = S.playing ? '❚❚' : '▶';
+  if (S.playing) requestAnimationFrame(tick);
+});
+
+// ----- play on the robot -----
+
+$('play-robot').addEventListener('click', () => send({ op: 'play' }));
+$('stop-robot').addEventListener('click', () => send({ op: 'stop' }));
+$('home-robot').addEventListener('click', () => send({ op: 'home' }));
+
+function play(m) {
+  S.lastPlay = m;
+  if (!m.id) return;
+  const what = m.studio ? 'result' : 'conversation motion';
+  const state = m.done ? 'done' : 'playing';
+  $('play-status').textContent = `${what} on ${S.port}: ${state}, ${m.sent} / ${m.frames} frames · lateness ${m.late_ms.toFixed(2)} ms (worst ${m.worst_late_ms.toFixed(2)} ms)${m.note ? ` · ${m.note}` : ''}`;
+}
+
+// ----- conversation and mood -----
+
+// Plutchik's wheel: the eight primary emotions in his order, with the rules' names for them.
+const WHEEL = [
+  ['joy', '#f9d423'], ['trust', '#8bc34a', 'acceptance'], ['fear', '#2e7d32'], ['surprise', '#26a69a'],
+  ['sadness', '#1e88e5'], ['disgust', '#8e44ad', 'loathing'], ['anger', '#e53935'], ['anticipation', '#fb8c00', 'curiosity'],
+];
+const colour = (name) => (WHEEL.find((w) => w[0] === name || w[2] === name) || [0, '#777'])[1];
+
+$('chat-form').addEventListener('submit', (ev) => {
+  ev.preventDefault();
+  const text = $('chat-input').value.trim();
+  if (text) send({ op: 'say', text });
+  $('chat-input').value = '';
+});
+
+function chatLine(line) {
+  const log = $('chat-log');
+  log.append(el('div', { class: 'you', text: `you: ${line.you}` }));
+  if (line.reply) log.append(el('div', { class: 'bot', text: `robot: ${line.reply}` }));
+  if (line.motion) log.append(el('div', { class: 'meta', text: `${line.motion} · ${line.chain}` }));
+  for (const n of line.notes || []) log.append(el('div', { class: 'meta', text: `note: ${n}` }));
+  log.scrollTop = log.scrollHeight;
+}
+
+function mood(m) {
+  S.mood = m;
+  if (m.log) { $('chat-log').replaceChildren(); m.log.forEach(chatLine); }
+  if (m.line) chatLine(m.line);
+  $('region').textContent = `${m.region} (${m.emotion} ${m.intensity.toFixed(2)})`;
+  $('region').style.color = colour(m.emotion);
+  $('physical').textContent = `physical: ${m.physical}`;
+  $('bpm').textContent = `${m.bpm.toFixed(0)} bpm`;
+  $('heart').style.animationDuration = `${60 / Math.max(m.bpm, 1)}s`;
+  if (m.line) $('fired').textContent = (m.line.fired || []).length ? `rules fired: ${m.line.fired.join(' · ')}` : 'no rule fired';
+  wheel(m);
+  moodChart(m);
+}
+
+function wheel(m) {
+  const svg = $('wheel');
+  const ns = 'http://www.w3.org/2000/svg';
+  svg.replaceChildren();
+  WHEEL.forEach(([name, col, alias], i) => {
+    const a0 = ((i - 0.5) / 8) * 2 * Math.PI - Math.PI / 2, a1 = ((i + 0.5) / 8) * 2 * Math.PI - Math.PI / 2;
+    const current = m.emotion === name || m.emotion === alias;
+    const r = current ? 30 + 70 * m.intensity : 100;
+    const path = document.createElementNS(ns, 'path');
+    const p = (a, rr) => `${(Math.cos(a) * rr).toFixed(1)},${(Math.sin(a) * rr).toFixed(1)}`;
+    path.setAttribute('d', `M0,0 L${p(a0, r)} A${r},${r} 0 0 1 ${p(a1, r)} Z`);
+    path.setAttribute('fill', col);
+    path.setAttribute('fill-opacity', current ? 0.95 : 0.18);
+    path.setAttribute('stroke', '#fff');
+    if (current) path.setAttribute('data-current', name);
+    svg.append(path);
+    const t = document.createElementNS(ns, 'text');
+    const am = (a0 + a1) / 2;
+    t.setAttribute('x', (Math.cos(am) * 78).toFixed(1)); t.setAttribute('y', (Math.sin(am) * 78 + 3).toFixed(1));
+    t.setAttribute('text-anchor', 'middle'); t.setAttribute('font-size', '9');
+    t.textContent = alias && m.emotions.some((e) => e.name === alias) ? alias : name;
+    svg.append(t);
+  });
+}
+
+function moodChart(m) {
+  const c = $('mood-chart');
+  const W = Math.max(300, c.clientWidth), H = 160;
+  if (c.width !== Math.round(W * dpr())) { c.width = Math.round(W * dpr()); c.height = Math.round(H * dpr()); }
+  const g = c.getContext('2d');
+  g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+  g.clearRect(0, 0, W, H);
+  g.fillStyle = '#999'; g.font = '11px sans-serif';
+  g.fillText('intensity per emotion over the conversation', 6, 12);
+  const n = m.turns.length;
+  if (!n) return;
+  const X = (i) => 30 + (n > 1 ? (i / (n - 1)) * (W - 40) : 0);
+  const Y = (v) => H - 16 - v * (H - 36);
+  g.strokeStyle = '#eee'; for (const v of [0, 0.5, 1]) { g.beginPath(); g.moveTo(30, Y(v)); g.lineTo(W, Y(v)); g.stroke(); g.fillText(v.toFixed(1), 4, Y(v) + 3); }
+  const names = [...new Set(m.turns.map((t) => t.emotion))];
+  for (const name of names) {
+    g.strokeStyle = colour(name); g.lineWidth = 2; g.beginPath();
+    m.turns.forEach((t, i) => { const v = t.emotion === name ? t.intensity : 0; i ? g.lineTo(X(i), Y(v)) : g.moveTo(X(i), Y(v)); });
+    g.stroke();
+    g.fillStyle = colour(name);
+    m.turns.forEach((t, i) => { if (t.emotion === name) { g.beginPath(); g.arc(X(i), Y(t.intensity), 3, 0, 7); g.fill(); } });
+  }
+  g.fillStyle = '#999';
+  g.fillText(`turn 1`, 30, H - 3); if (n > 1) g.fillText(`turn ${n}`, W - 44, H - 3);
+  names.forEach((name, k) => { g.fillStyle = colour(name); g.fillText(name, 90 + k * 70, H - 3); });
+}
+
+// ----- rules -----
+
+function rules(m) {
+  S.rules = m;
+  const text = $('rules-text');
+  if (text.value !== m.text) text.value = m.text;
+  $('rules-path').textContent = m.path ? `rules file: ${m.path}` : 'bundled rules (edits stay in memory: start with --rules FILE to save)';
+  $('rules-reload').disabled = !m.path;
+  const err = $('rules-error');
+  err.hidden = !m.error;
+  err.textContent = m.error ? m.error.message : '';
+  $('rules-status').textContent = m.saved || (m.error ? 'not applied: the rules in use stay' : '');
+  gutter();
+}
+
+function gutter() {
+  const lines = $('rules-text').value.split('\n').length;
+  const bad = S.rules && S.rules.error ? S.rules.error.line : null;
+  const g = $('rules-gutter');
+  g.replaceChildren(...Array.from({ length: lines }, (_, i) => (i + 1 === bad ? el('span', { class: 'bad', text: `${i + 1}` }) : `${i + 1}`)).flatMap((x) => [x, '\n']));
+  g.scrollTop = $('rules-text').scrollTop;
+}
+$('rules-text').addEventListener('input', gutter);
+$('rules-text').addEventListener('scroll', () => { $('rules-gutter').scrollTop = $('rules-text').scrollTop; });
+$('rules-apply').addEventListener('click', () => send({ op: 'rules-apply', text: $('rules-text').value }));
+$('rules-reload').addEventListener('click', () => send({ op: 'rules-reload' }));
+
+// ----- golden cases -----
+
+function goldenList(m) {
+  $('golden-dir').textContent = m.dir ? `cases in ${m.dir}` : 'no golden folder (start with --golden DIR)';
+  $('golden-cases').replaceChildren(...m.cases.map((c) => el('tr', { 'data-case': c, onclick: () => send({ op: 'golden', case: c }) },
+    el('td', { text: c }), el('td', { class: 'status', text: '' }))));
+}
+
+$('golden-run-all').addEventListener('click', () => { S.golden.clear(); send({ op: 'golden' }); });
+
+function goldenResult(m, numbers) {
+  S.golden.set(m.case, m);
+  const row = document.querySelector(`#golden-cases tr[data-case="${CSS.escape(m.case)}"] .status`);
+  if (row) { row.textContent = m.passed ? 'pass' : 'FAIL'; row.className = `status ${m.passed ? 'pass' : 'fail'}`; }
+  const all = [...S.golden.values()];
+  $('golden-summary').textContent = `${all.filter((x) => x.passed).length} passed, ${all.filter((x) => !x.passed).length} failed`;
+  if (m.passed) return;
+  const d = $('golden-detail');
+  d.replaceChildren(el('h3', { text: m.case }), el('div', { class: 'error', text: m.message }));
+  let off = 0;
+  for (const ch of m.channels || []) {
+    const e = numbers.subarray(off, off + ch.expected); off += ch.expected;
+    const a = numbers.subarray(off, off + ch.actual); off += ch.actual;
+    const c = el('canvas'); d.append(el('div', { class: 'small', text: `${ch.name}: expected (grey) vs actual (blue)` }), c);
+    c.width = Math.max(300, d.clientWidth) * dpr(); c.height = 120 * dpr();
+    const g = c.getContext('2d'); g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+    const W = c.width / dpr();
+    let lo = Infinity, hi = -Infinity; for (const arr of [e, a]) for (const v of arr) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    if (hi - lo < 1e-6) { lo -= 1; hi += 1; }
+    const n = Math.max(e.length, a.length, 2);
+    const idx = (arr) => Float32Array.from(arr, (_, i) => i);
+    drawSeries(g, W, 120, n - 1, lo, hi, { t: idx(e), y: e, color: '#aaa', width: 3 });
+    drawSeries(g, W, 120, n - 1, lo, hi, { t: idx(a), y: a, color: '#1f5fbf', width: 1.2 });
+  }
+}
+
+// ----- tabs -----
+
+document.querySelectorAll('nav#tabs button').forEach((b) => b.addEventListener('click', () => {
+  document.querySelectorAll('nav#tabs button').forEach((x) => x.classList.toggle('active', x === b));
+  document.querySelectorAll('section.tab').forEach((s) => { s.hidden = s.id !== `tab-${b.dataset.tab}`; });
+  if (b.dataset.tab === 'rules') gutter();
+}));
+
+window.addEventListener('resize', () => { drawPlots(); });
+connect();

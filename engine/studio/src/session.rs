@@ -1,0 +1,1474 @@
+//! The studio's one session: the motion on the bench, its chain, the conversation, the rules,
+//! the golden cases and the robot. It lives on one thread and every browser tab talks to it
+//! through [`Request`]s, so all tabs see one consistent state: each change is applied here and
+//! its result sent to every tab.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value as Json, json};
+use tokio::sync::mpsc::UnboundedSender;
+
+use adverb_chat::{Chat, chain_text, describe};
+use adverb_cognition::Rules;
+use adverb_core::chain::Chain;
+use adverb_core::config::pseudo_path;
+use adverb_core::effects::Effects;
+use adverb_core::figure::slots_at;
+use adverb_core::formats::{self, Format, Loaded};
+use adverb_core::robot::RobotProfile;
+use adverb_core::{Motion, Value, bundled, golden};
+use adverb_robot::performer::{Cue, Event};
+use adverb_robot::player::Frames;
+
+use crate::wire;
+
+/// A message for one tab: JSON text, or a binary frame of [`wire::frame`].
+#[derive(Debug, Clone)]
+pub enum Out {
+    Text(String),
+    Binary(Vec<u8>),
+}
+
+/// What the web side hands the session.
+pub enum Request {
+    /// A tab connected; this is where its messages go.
+    Open(u64, UnboundedSender<Out>),
+    /// A tab's message (the page's `{op: …}` JSON).
+    Message(u64, Json),
+    /// A tab's WebSocket closed.
+    Close(u64),
+}
+
+/// The folders and files the session may read and write; nothing the page sends names a path.
+#[derive(Debug, Clone, Default)]
+pub struct Folders {
+    /// Motion files offered beside the bundled ones (searched recursively).
+    pub motions: Option<PathBuf>,
+    /// The rules file edits are saved to (none: the bundled rules, edited in memory only).
+    pub rules: Option<PathBuf>,
+    /// Golden cases (folders with a `chain.toml`).
+    pub golden: Option<PathBuf>,
+}
+
+/// Where a motion of the list comes from.
+#[derive(Debug, Clone)]
+enum Source {
+    Bundled(&'static str),
+    File(PathBuf, Format),
+    Upload(Loaded),
+}
+
+#[derive(Debug, Clone)]
+struct Entry {
+    name: String,
+    /// Where it is from, for the list: `bundled`, the file's path under the folder, `upload`.
+    origin: String,
+    source: Source,
+}
+
+/// A stage as the editor holds it: every parameter's value (defaults filled in), bypassed or not.
+#[derive(Debug, Clone)]
+struct EditStage {
+    effect: String,
+    params: serde_json::Map<String, Json>,
+    bypass: bool,
+}
+
+/// One open tab: where its messages go, where its timeline cursor is, and whether it has
+/// drawn the last result.
+struct Tab {
+    tx: UnboundedSender<Out>,
+    /// The cursor's time, seconds: its figure is posed there.
+    t: f64,
+    /// The last result sent to it that it has not said it drew (seq, when sent).
+    unacked: Option<(u64, Instant)>,
+    /// The channels it plots: its results carry only these (all until it says).
+    channels: Option<Vec<String>>,
+    /// The last input number it sent (its latency marks pair up by it).
+    input_seq: u64,
+}
+
+/// How long a result waits for the tab that asked for it to draw the one before: a tab that
+/// stopped answering must not stall the others.
+const ACK_WAIT: Duration = Duration::from_millis(500);
+
+/// The play on the robot under way (or last), for the page's counters.
+#[derive(Debug, Default, Clone)]
+struct Playing {
+    id: u64,
+    sent: usize,
+    frames: usize,
+    late_ms: f64,
+    worst_late_ms: f64,
+    done: bool,
+    note: String,
+}
+
+/// One turn of the conversation, for the mood chart.
+#[derive(Debug, Clone, serde::Serialize)]
+struct TurnPoint {
+    emotion: String,
+    intensity: f64,
+}
+
+/// Says the robot's replies aloud (the `--speak` backend), if the studio was asked to.
+pub type Speak<'e> = Box<dyn FnMut(&str) + 'e>;
+
+/// The session.
+pub struct Session<'e> {
+    effects: &'e Effects,
+    robot: RobotProfile,
+    chat: Chat<'e>,
+    folders: Folders,
+    /// The rules text shown in the editor, and the last load error (line, message).
+    rules_text: String,
+    rules_error: Option<(Option<usize>, String)>,
+    speak: Option<Speak<'e>>,
+    tabs: BTreeMap<u64, Tab>,
+    entries: Vec<Entry>,
+    /// The motion on the bench: its list name and what was read.
+    current: Option<(String, Loaded)>,
+    chain: Vec<EditStage>,
+    selected: Option<usize>,
+    /// The last result, for export and play.
+    result: Option<Motion>,
+    run_seq: u64,
+    /// The tab whose edit caused the next run (it keeps its controls as they are).
+    edited_by: Option<u64>,
+    dirty: bool,
+    playing: Playing,
+    next_cue: u64,
+    turns: Vec<TurnPoint>,
+    chat_log: Vec<Json>,
+}
+
+/// Cue ids of the studio's own plays start here, apart from the conversation's.
+const STUDIO_CUES: u64 = 1 << 32;
+
+impl<'e> Session<'e> {
+    /// A session over `chat` (which owns the performer) with `rules_text` in the rules editor.
+    pub fn new(
+        effects: &'e Effects,
+        robot: RobotProfile,
+        chat: Chat<'e>,
+        folders: Folders,
+        rules_text: String,
+        speak: Option<Speak<'e>>,
+    ) -> Session<'e> {
+        let mut session = Session {
+            effects,
+            robot,
+            chat,
+            folders,
+            rules_text,
+            rules_error: None,
+            speak,
+            tabs: BTreeMap::new(),
+            entries: Vec::new(),
+            current: None,
+            chain: Vec::new(),
+            selected: None,
+            result: None,
+            run_seq: 0,
+            edited_by: None,
+            dirty: false,
+            playing: Playing::default(),
+            next_cue: STUDIO_CUES,
+            turns: Vec::new(),
+            chat_log: Vec::new(),
+        };
+        session.scan_motions();
+        if let Some(first) = session.entries.first().map(|e| e.name.clone()) {
+            // Nothing is open yet, so there is no one to tell of an error.
+            let _ = session.open_motion(&first);
+        }
+        session
+    }
+
+    /// Serves requests until `stop` is set or the web side ends.
+    pub fn run(&mut self, requests: &Receiver<Request>, stop: &AtomicBool) {
+        while !stop.load(Ordering::Relaxed) {
+            match requests.recv_timeout(Duration::from_millis(15)) {
+                Ok(r) => {
+                    self.handle(r);
+                    // Everything already waiting is applied before the chain runs once: a
+                    // slider dragged faster than the chain runs costs one run, not a queue.
+                    while let Ok(r) = requests.try_recv() {
+                        self.handle(r);
+                    }
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            // A new result waits until the tab that edited has drawn the last one: a slider
+            // dragged faster than results travel and draw is answered with its latest value,
+            // not with a queue of stale ones.
+            if self.dirty && !self.waiting_for_draw() {
+                self.dirty = false;
+                self.rerun();
+            }
+            self.poll_robot();
+        }
+    }
+
+    /// Ends the session: the robot goes home, the conversation is saved.
+    pub fn close(self) -> (Vec<String>, Option<String>) {
+        self.chat.close()
+    }
+
+    fn handle(&mut self, request: Request) {
+        match request {
+            Request::Open(tab, tx) => {
+                self.tabs.insert(
+                    tab,
+                    Tab {
+                        tx,
+                        t: 0.0,
+                        unacked: None,
+                        channels: None,
+                        input_seq: 0,
+                    },
+                );
+                self.welcome(tab);
+            }
+            Request::Close(tab) => {
+                self.tabs.remove(&tab);
+                if self.tabs.is_empty() && self.chat.performer().busy() {
+                    // No one is watching: the robot stops where it is and holds that pose.
+                    self.chat.performer().stop();
+                    self.playing.note = "stopped: the last page closed (pose held)".into();
+                }
+            }
+            Request::Message(tab, message) => {
+                if let Err(e) = self.message(tab, &message) {
+                    self.send_to(tab, json!({"type": "error", "message": e}));
+                }
+            }
+        }
+    }
+
+    fn message(&mut self, tab: u64, m: &Json) -> Result<(), String> {
+        let op = m["op"].as_str().ok_or("a message needs an `op`")?;
+        let text = |key: &str| -> Result<String, String> {
+            m[key]
+                .as_str()
+                .map(str::to_string)
+                .ok_or_else(|| format!("`{op}` needs `{key}`"))
+        };
+        let index = |key: &str| -> Result<usize, String> {
+            m[key]
+                .as_u64()
+                .map(|i| i as usize)
+                .ok_or_else(|| format!("`{op}` needs `{key}`"))
+        };
+        match op {
+            "open" => self.open_motion(&text("name")?)?,
+            "upload" => self.upload(&text("name")?, &text("text")?, m["format"].as_str())?,
+            "add" => {
+                let effect = text("effect")?;
+                let stage = self.fresh_stage(&effect)?;
+                let at = m["at"].as_u64().map_or(self.chain.len(), |i| i as usize);
+                self.chain.insert(at.min(self.chain.len()), stage);
+                self.selected = Some(at.min(self.chain.len() - 1));
+                self.chain_changed(None);
+            }
+            "remove" => {
+                let i = self.stage_index(index("stage")?)?;
+                self.chain.remove(i);
+                self.selected = None;
+                self.chain_changed(None);
+            }
+            "move" => {
+                let from = self.stage_index(index("stage")?)?;
+                let to = index("to")?.min(self.chain.len() - 1);
+                let stage = self.chain.remove(from);
+                self.chain.insert(to, stage);
+                self.selected = Some(to);
+                self.chain_changed(None);
+            }
+            "bypass" => {
+                let i = self.stage_index(index("stage")?)?;
+                self.chain[i].bypass = m["bypass"].as_bool().unwrap_or(!self.chain[i].bypass);
+                self.chain_changed(None);
+            }
+            "set" => {
+                let i = self.stage_index(index("stage")?)?;
+                let param = text("param")?;
+                let spec = self
+                    .effects
+                    .spec(&self.chain[i].effect)
+                    .ok_or("no such effect")?;
+                let p = spec
+                    .param(&param)
+                    .ok_or_else(|| format!("`{}` has no parameter `{param}`", spec.id))?;
+                let value = match &m["value"] {
+                    Json::Null => wire::to_json(&p.kind, &p.default),
+                    v => v.clone(),
+                };
+                self.chain[i].params.insert(param, value);
+                // The page numbers its inputs; the result says up to which one it answers.
+                if let (Some(seq), Some(t)) = (m["seq"].as_u64(), self.tabs.get_mut(&tab)) {
+                    t.input_seq = t.input_seq.max(seq);
+                }
+                // The tab that moved the control keeps it as it is; the others follow.
+                self.chain_changed(Some(tab));
+            }
+            "reset" => {
+                let i = self.stage_index(index("stage")?)?;
+                let fresh = self.fresh_stage(&self.chain[i].effect.clone())?;
+                self.chain[i].params = fresh.params;
+                self.chain_changed(None);
+            }
+            "select" => {
+                self.selected = m["stage"].as_u64().map(|i| i as usize);
+                self.chain_changed(Some(tab));
+            }
+            "load-chain" => {
+                let chain = Chain::parse(&text("text")?, &pseudo_path("chain file"), self.effects)
+                    .map_err(|e| e.to_string())?;
+                self.chain = chain
+                    .stages
+                    .iter()
+                    .map(|s| self.edit_stage(&s.effect, s.params.iter()))
+                    .collect();
+                self.selected = None;
+                self.chain_changed(None);
+            }
+            "save-chain" => {
+                let text = self.chain_toml()?;
+                self.send_to(
+                    tab,
+                    json!({"type": "download", "name": "chain.toml", "text": text}),
+                );
+            }
+            "export" => {
+                let format = text("format")?;
+                let (name, text) = self.export(&format)?;
+                self.send_to(tab, json!({"type": "download", "name": name, "text": text}));
+            }
+            "bands" => {
+                let frame = self.bands(index("stage")?, &text("channel")?)?;
+                self.send_binary(Some(tab), frame);
+            }
+            "pose" => {
+                let t = m["t"].as_f64().ok_or("`pose` needs `t`")?;
+                if let Some(tab) = self.tabs.get_mut(&tab) {
+                    tab.t = t.max(0.0);
+                }
+                self.send_pose(tab);
+            }
+            "channels" => {
+                let names: Vec<String> = serde_json::from_value(m["names"].clone())
+                    .map_err(|e| format!("`channels` needs `names`: {e}"))?;
+                if let Some(tab) = self.tabs.get_mut(&tab) {
+                    tab.channels = Some(names);
+                }
+                self.dirty = true;
+            }
+            "ack" => {
+                if let Some(tab) = self.tabs.get_mut(&tab)
+                    && tab
+                        .unacked
+                        .is_some_and(|(seq, _)| Some(seq) == m["seq"].as_u64())
+                {
+                    tab.unacked = None;
+                }
+            }
+            "play" => self.play()?,
+            "stop" => {
+                self.chat.performer().stop();
+                self.playing.note = "stopped (pose held)".into();
+                self.send_playing();
+            }
+            "home" => {
+                self.chat.performer().home(4);
+                self.playing.note = "going home".into();
+                self.send_playing();
+            }
+            "say" => self.say(&text("text")?),
+            "rules-apply" => self.apply_rules(text("text")?, true),
+            "rules-reload" => {
+                let Some(path) = self.folders.rules.clone() else {
+                    return Err("the bundled rules have no file to reload: start the studio with --rules FILE".into());
+                };
+                let text = adverb_limits::read_text(&path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                self.apply_rules(text, false);
+            }
+            "golden" => self.golden(m["case"].as_str())?,
+            other => return Err(format!("unknown op `{other}`")),
+        }
+        Ok(())
+    }
+
+    fn stage_index(&self, i: usize) -> Result<usize, String> {
+        if i < self.chain.len() {
+            Ok(i)
+        } else {
+            Err(format!("no stage {i} (the chain has {})", self.chain.len()))
+        }
+    }
+
+    // ----- sending -----
+
+    fn send_to(&self, tab: u64, message: Json) {
+        if let Some(t) = self.tabs.get(&tab) {
+            let _ = t.tx.send(Out::Text(message.to_string()));
+        }
+    }
+
+    fn send_all(&self, message: Json) {
+        let text = message.to_string();
+        for t in self.tabs.values() {
+            let _ = t.tx.send(Out::Text(text.clone()));
+        }
+    }
+
+    fn send_binary(&self, tab: Option<u64>, frame: Vec<u8>) {
+        match tab {
+            Some(tab) => {
+                if let Some(t) = self.tabs.get(&tab) {
+                    let _ = t.tx.send(Out::Binary(frame));
+                }
+            }
+            None => {
+                for t in self.tabs.values() {
+                    let _ = t.tx.send(Out::Binary(frame.clone()));
+                }
+            }
+        }
+    }
+
+    /// Is the tab whose edit waits still painting the last result (and not for too long)?
+    /// Only that tab is waited for: a tab in the background paints nothing and must not slow
+    /// the one being used.
+    fn waiting_for_draw(&self) -> bool {
+        self.edited_by
+            .and_then(|id| self.tabs.get(&id))
+            .is_some_and(|t| t.unacked.is_some_and(|(_, sent)| sent.elapsed() < ACK_WAIT))
+    }
+
+    /// Everything a new tab needs, then the bench's motion and result.
+    fn welcome(&mut self, tab: u64) {
+        let effects: Vec<Json> = self
+            .effects
+            .plugins()
+            .iter()
+            .map(|p| wire::spec_json(p.spec()))
+            .collect();
+        let joints: Vec<Json> = self
+            .robot
+            .joints
+            .iter()
+            .map(|j| json!({"name": j.name, "min": j.min, "max": j.max, "home": self.robot.home[j.slot]}))
+            .collect();
+        let body = self.robot.kinematics.as_ref().map(|b| {
+            json!({
+                "head_radius": b.head_radius,
+                "torso": b.torso,
+                "limbs": b.limbs.iter().map(|l| json!({"name": l.name, "points": 1 + l.links.len() + usize::from(l.tip.is_some())})).collect::<Vec<_>>(),
+            })
+        });
+        let postures: Vec<&str> = bundled::POSTURES
+            .iter()
+            .map(|(f, _)| f.trim_end_matches(".csv"))
+            .collect();
+        let port = self.chat.performer().port().to_string();
+        self.send_to(
+            tab,
+            json!({
+                "type": "hello",
+                "you": tab,
+                "robot": self.robot.name,
+                "port": port,
+                "effects": effects,
+                "joints": joints,
+                "body": body,
+                "postures": postures,
+                "formats": Format::ALL.iter().map(|f| json!({"name": f.name(), "summary": f.summary()})).collect::<Vec<_>>(),
+            }),
+        );
+        self.send_to(tab, self.catalog_json());
+        self.send_to(tab, self.rules_json(None));
+        self.send_to(tab, self.mood_json(None));
+        self.send_to(tab, self.golden_list());
+        if let Some(frame) = self.motion_frame() {
+            self.send_binary(Some(tab), frame);
+        }
+        self.send_to(tab, self.chain_json(None));
+        self.dirty = true;
+    }
+
+    // ----- motions -----
+
+    fn scan_motions(&mut self) {
+        let mut entries: Vec<Entry> = bundled::MOTIONS
+            .iter()
+            .map(|(file, _)| Entry {
+                name: file.trim_end_matches(".csv").to_string(),
+                origin: "bundled".into(),
+                source: Source::Bundled(file),
+            })
+            .collect();
+        if let Some(dir) = &self.folders.motions
+            && let Ok((_, files)) = adverb_limits::walk(dir)
+        {
+            for file in files {
+                let Some(format) = Format::from_path(&file) else {
+                    continue;
+                };
+                let rel = file
+                    .strip_prefix(dir)
+                    .unwrap_or(&file)
+                    .display()
+                    .to_string();
+                // The bundled motions are the folder's own top-level CSVs: listed once.
+                if bundled::MOTIONS.iter().any(|(f, _)| *f == rel) {
+                    continue;
+                }
+                // A profile or posture folder holds no motions to edit.
+                if rel.starts_with("robots/") || rel.starts_with("postures/") {
+                    continue;
+                }
+                entries.push(Entry {
+                    name: rel.clone(),
+                    origin: dir.join(&rel).display().to_string(),
+                    source: Source::File(file, format),
+                });
+            }
+        }
+        let uploads = self
+            .entries
+            .iter()
+            .filter(|e| matches!(e.source, Source::Upload(_)))
+            .cloned();
+        entries.extend(uploads);
+        self.entries = entries;
+    }
+
+    fn catalog_json(&self) -> Json {
+        json!({
+            "type": "catalog",
+            "motions": self.entries.iter().map(|e| json!({"name": e.name, "origin": e.origin})).collect::<Vec<_>>(),
+            "current": self.current.as_ref().map(|(n, _)| n),
+        })
+    }
+
+    fn open_motion(&mut self, name: &str) -> Result<(), String> {
+        let entry = self
+            .entries
+            .iter()
+            .find(|e| e.name == name)
+            .ok_or_else(|| format!("no motion `{name}` in the list"))?;
+        let loaded = match &entry.source {
+            Source::Bundled(file) => {
+                let text = bundled::MOTIONS
+                    .iter()
+                    .find(|(f, _)| f == file)
+                    .map(|(_, t)| *t)
+                    .unwrap_or_default();
+                formats::parse(
+                    text,
+                    &Path::new("motions").join(file),
+                    Format::Csv,
+                    &self.robot,
+                )
+            }
+            Source::File(path, format) => formats::read(path, *format, &self.robot),
+            Source::Upload(loaded) => Ok(loaded.clone()),
+        }
+        .map_err(|e| e.to_string())?;
+        self.current = Some((name.to_string(), loaded));
+        self.motion_changed();
+        Ok(())
+    }
+
+    /// An uploaded file, read by the same readers as `adverb apply`'s input. `format` is the
+    /// page's choice; by default the extension says, and a `.csv` that is not adverb CSV is
+    /// tried as Heart-to-Heart.
+    fn upload(&mut self, name: &str, text: &str, format: Option<&str>) -> Result<(), String> {
+        let path = PathBuf::from(
+            Path::new(name)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "upload".into()),
+        );
+        let chosen = format
+            .filter(|f| *f != "auto")
+            .map(|f| {
+                Format::ALL
+                    .iter()
+                    .copied()
+                    .find(|x| x.name() == f)
+                    .ok_or_else(|| format!("unknown format `{f}`"))
+            })
+            .transpose()?;
+        let loaded = match chosen.or_else(|| Format::from_path(&path)) {
+            Some(Format::Csv) if chosen.is_none() => {
+                formats::parse(text, &path, Format::Csv, &self.robot).or_else(|csv_error| {
+                    formats::parse(text, &path, Format::H2h, &self.robot).map_err(|_| csv_error)
+                })
+            }
+            Some(f) => formats::parse(text, &path, f, &self.robot),
+            None => {
+                return Err(format!(
+                    "{}: say its format (csv, h2h, scr, bvh): the extension does not",
+                    path.display()
+                ));
+            }
+        };
+        let loaded = match loaded {
+            Ok(l) => l,
+            Err(e) => {
+                self.send_all(json!({
+                    "type": "upload-error",
+                    "file": path.display().to_string(),
+                    "line": e.line,
+                    "message": e.to_string(),
+                }));
+                return Ok(());
+            }
+        };
+        let name = path.display().to_string();
+        self.entries.retain(|e| e.name != name);
+        self.entries.push(Entry {
+            name: name.clone(),
+            origin: "upload".into(),
+            source: Source::Upload(loaded.clone()),
+        });
+        self.current = Some((name, loaded));
+        self.send_all(self.catalog_json());
+        self.motion_changed();
+        Ok(())
+    }
+
+    fn motion_changed(&mut self) {
+        // Every tab's timeline starts again at 0 with the new motion.
+        for tab in self.tabs.values_mut() {
+            tab.t = 0.0;
+        }
+        if let Some(frame) = self.motion_frame() {
+            self.send_binary(None, frame);
+        }
+        self.send_all(self.catalog_json());
+        self.dirty = true;
+    }
+
+    /// The bench motion's header (name, channels, times, warnings) and its samples.
+    fn motion_frame(&self) -> Option<Vec<u8>> {
+        let (name, loaded) = self.current.as_ref()?;
+        let m = &loaded.motion;
+        let (numbers, layout) = signals(m, None);
+        let header = json!({
+            "type": "motion",
+            "name": name,
+            "rate_hz": m.rate_hz,
+            "keyframes": m.durations.is_some(),
+            "bvh": loaded.skeleton.is_some(),
+            "warnings": loaded.warnings,
+            "layout": layout,
+        });
+        Some(wire::frame(&header, &numbers))
+    }
+
+    /// The figure at time `t` of `motion`: each limb's points in the body frame, millimetres,
+    /// planted on the stance foot as `adverb figure` draws it. Empty without kinematics.
+    fn pose_points(&self, motion: &Motion, t: f64) -> Vec<f32> {
+        let Some(body) = &self.robot.kinematics else {
+            return Vec::new();
+        };
+        if motion.frames() == 0 {
+            return Vec::new();
+        }
+        let starts = motion.start_times();
+        let frame = starts.partition_point(|&s| s <= t).saturating_sub(1);
+        let slot_of = |n: &str| self.robot.joint(n).map(|j| j.slot);
+        let slots = slots_at(motion, &self.robot, frame);
+        let (Ok(home), Ok(pose)) = (
+            body.pose(&self.robot.home, &self.robot.home, slot_of),
+            body.pose(&slots, &self.robot.home, slot_of),
+        ) else {
+            return Vec::new();
+        };
+        body.planted(&pose, &home)
+            .iter()
+            .flat_map(|limb| &limb.points)
+            .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
+            .collect()
+    }
+
+    /// The result's and the original's figures at the tab's cursor.
+    fn poses(&self, tab: u64) -> (Vec<f32>, usize) {
+        let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
+        let mut points = self
+            .result
+            .as_ref()
+            .map(|m| self.pose_points(m, t))
+            .unwrap_or_default();
+        let after = points.len();
+        if let Some((_, loaded)) = &self.current {
+            points.extend(self.pose_points(&loaded.motion, t));
+        }
+        (points, after)
+    }
+
+    fn send_pose(&self, tab: u64) {
+        let (points, after) = self.poses(tab);
+        let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
+        self.send_binary(
+            Some(tab),
+            wire::frame(&json!({"type": "pose", "t": t, "after": after}), &points),
+        );
+    }
+
+    // ----- the chain -----
+
+    /// A stage of `effect` with every parameter at its default.
+    fn fresh_stage(&self, effect: &str) -> Result<EditStage, String> {
+        let spec = self
+            .effects
+            .spec(effect)
+            .ok_or_else(|| format!("no effect `{effect}` (loaded: {})", self.effects.ids()))?;
+        let defaults: BTreeMap<String, Value> = spec
+            .params
+            .iter()
+            .map(|p| (p.id.clone(), p.default.clone()))
+            .collect();
+        Ok(self.edit_stage(effect, defaults.iter().map(|(k, v)| (k.as_str(), v))))
+    }
+
+    fn edit_stage<'a>(
+        &self,
+        effect: &str,
+        params: impl IntoIterator<Item = (&'a str, &'a Value)>,
+    ) -> EditStage {
+        let spec = self.effects.spec(effect);
+        let params = params
+            .into_iter()
+            .filter_map(|(id, v)| {
+                let p = spec?.param(id)?;
+                Some((id.to_string(), wire::to_json(&p.kind, v)))
+            })
+            .collect();
+        EditStage {
+            effect: effect.into(),
+            params,
+            bypass: false,
+        }
+    }
+
+    fn chain_changed(&mut self, by: Option<u64>) {
+        self.edited_by = by;
+        self.send_all(self.chain_json(by));
+        self.dirty = true;
+    }
+
+    fn chain_json(&self, by: Option<u64>) -> Json {
+        json!({
+            "type": "chain",
+            "by": by,
+            "selected": self.selected,
+            "stages": self.chain.iter().map(|s| json!({
+                "effect": s.effect, "params": s.params, "bypass": s.bypass,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    /// The editor's stage as a chain stage, checked against its spec.
+    fn build(&self, stage: &EditStage) -> Result<adverb_core::chain::Stage, String> {
+        let spec = self
+            .effects
+            .spec(&stage.effect)
+            .ok_or_else(|| format!("effect `{}` is not loaded", stage.effect))?;
+        let values = wire::values(spec, &stage.params)?;
+        let chain = Chain::from_plan(
+            [(stage.effect.as_str(), &values, None)],
+            &pseudo_path("studio"),
+            self.effects,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(chain.stages.into_iter().next().expect("one stage"))
+    }
+
+    /// The chain as the stages that run (bypassed ones left out), each with its editor index;
+    /// stages that cannot be built are errors at their index.
+    fn runnable(&self, until: usize) -> (Chain, Vec<usize>, Vec<(usize, String)>) {
+        let mut chain = Chain::default();
+        let (mut index, mut errors) = (Vec::new(), Vec::new());
+        for (i, s) in self.chain.iter().enumerate().take(until) {
+            if s.bypass {
+                continue;
+            }
+            match self.build(s) {
+                Ok(stage) => {
+                    chain.stages.push(stage);
+                    index.push(i);
+                }
+                Err(e) => errors.push((i, e)),
+            }
+        }
+        (chain, index, errors)
+    }
+
+    /// Runs the chain over the bench motion and sends the result to every tab: the signals,
+    /// each stage's error, where the joint limits cut and where the velocity limit slows, the
+    /// figure, and the chain's own time.
+    fn rerun(&mut self) {
+        let Some((_, loaded)) = &self.current else {
+            return;
+        };
+        let started = Instant::now();
+        let (chain, index, mut errors) = self.runnable(self.chain.len());
+        let mut motion = loaded.motion.clone();
+        for (k, &i) in index.iter().enumerate() {
+            if let Err(e) = chain.run_stage(k, self.effects, &mut motion, Some(&self.robot)) {
+                errors.push((i, e.to_string()));
+            }
+        }
+        let unclamped = motion.clone();
+        let report = self.robot.clamp(&mut motion);
+        let chain_ms = started.elapsed().as_secs_f64() * 1e3;
+        let mut clamps = BTreeMap::new();
+        for (before, after) in unclamped.channels.iter().zip(&motion.channels) {
+            let cut: Vec<usize> = (0..after.samples.len())
+                .filter(|&i| before.samples[i] != after.samples[i])
+                .collect();
+            if !cut.is_empty() {
+                clamps.insert(after.name.clone(), cut);
+            }
+        }
+        // Where the player will slow the motion to the velocity limit, starting from home.
+        let (slowed, play_error) = match Frames::new(
+            &motion,
+            &self.robot,
+            Some(&self.robot.home_positions()),
+            None,
+            None,
+        ) {
+            Ok(frames) => (
+                (0..motion.frames())
+                    .filter(|&i| frames.durations[i] > motion.frame_s(i) + 1e-9)
+                    .collect::<Vec<_>>(),
+                None,
+            ),
+            Err(e) => (Vec::new(), Some(e.to_string())),
+        };
+        let server_ms = started.elapsed().as_secs_f64() * 1e3;
+        errors.sort();
+        self.run_seq += 1;
+        let header = json!({
+            "type": "result",
+            "seq": self.run_seq,
+            "by": self.edited_by.take(),
+            "rate_hz": motion.rate_hz,
+            "frames": motion.frames(),
+            "errors": errors.iter().map(|(i, e)| json!({"stage": i, "message": e})).collect::<Vec<_>>(),
+            "clamps": clamps,
+            "clamped": (report.total() > 0).then(|| report.to_string()),
+            "slowed": slowed,
+            "play_error": play_error,
+            "chain_ms": chain_ms,
+            "server_ms": server_ms,
+        });
+        self.result = Some(motion);
+        // Each tab gets the channels it plots and its own figure: the poses at its cursor.
+        let ids: Vec<u64> = self.tabs.keys().copied().collect();
+        for id in ids {
+            let picked = self.tabs.get(&id).and_then(|t| t.channels.clone());
+            let Some(motion) = &self.result else { return };
+            let (mut numbers, layout) = signals(motion, picked.as_deref());
+            let (points, after) = self.poses(id);
+            let mut header = header.clone();
+            header["after"] = json!(after);
+            header["input_seq"] = json!(self.tabs.get(&id).map_or(0, |t| t.input_seq));
+            header["layout"] = layout;
+            numbers.extend(points);
+            self.send_binary(Some(id), wire::frame(&header, &numbers));
+            if let Some(tab) = self.tabs.get_mut(&id) {
+                tab.unacked = Some((self.run_seq, Instant::now()));
+            }
+        }
+    }
+
+    /// The multires bands of stage `stage`'s input for one channel, from the plugin itself:
+    /// with every gain 0 the stage gives the coarsest level G_fb, and with gain k alone 1 it
+    /// gives G_fb + L_k, so L_k is the difference.
+    fn bands(&self, stage: usize, channel: &str) -> Result<Vec<u8>, String> {
+        let edit = self.chain.get(stage).ok_or("no such stage")?;
+        let spec = self.effects.spec(&edit.effect).ok_or("effect not loaded")?;
+        if !spec
+            .param("gains")
+            .is_some_and(|p| matches!(p.kind, adverb_core::spec::ParamKind::FloatList { .. }))
+        {
+            return Err(format!("`{}` has no bands", edit.effect));
+        }
+        let (_, loaded) = self.current.as_ref().ok_or("no motion")?;
+        let (chain, _, _) = self.runnable(stage);
+        let mut input = loaded.motion.clone();
+        for k in 0..chain.stages.len() {
+            let _ = chain.run_stage(k, self.effects, &mut input, Some(&self.robot));
+        }
+        let one = input
+            .channels
+            .iter()
+            .find(|c| c.name == channel)
+            .ok_or_else(|| format!("no channel `{channel}` at stage {stage}"))?;
+        let single = Motion {
+            channels: vec![one.clone()],
+            ..input.clone()
+        };
+        let bands = (single.frames().max(1) as f64).log2().floor() as usize;
+        let run = |gains: Vec<f64>| -> Result<Vec<f32>, String> {
+            let mut stage = self.build(edit)?;
+            stage.params.set("gains", Value::FloatList(gains));
+            let mut m = single.clone();
+            Chain {
+                stages: vec![stage],
+            }
+            .run_stage(0, self.effects, &mut m, Some(&self.robot))
+            .map_err(|e| e.to_string())?;
+            Ok(m.channels[0].samples.clone())
+        };
+        let coarse = run(vec![0.0; bands])?;
+        let mut numbers = coarse.clone();
+        for k in 0..bands {
+            let mut gains = vec![0.0; bands];
+            gains[k] = 1.0;
+            let with = run(gains)?;
+            numbers.extend(with.iter().zip(&coarse).map(|(a, b)| a - b));
+        }
+        let times: Vec<f32> = single.start_times().iter().map(|&t| t as f32).collect();
+        let frames = times.len();
+        numbers.extend(times);
+        let header = json!({
+            "type": "bands", "stage": stage, "channel": channel, "bands": bands, "frames": frames,
+        });
+        Ok(wire::frame(&header, &numbers))
+    }
+
+    /// The chain as a chain file (bypassed stages left out), as `adverb apply --chain` reads it.
+    fn chain_toml(&self) -> Result<String, String> {
+        #[derive(serde::Serialize)]
+        struct File<'a> {
+            stage: Vec<FileStage<'a>>,
+        }
+        #[derive(serde::Serialize)]
+        struct FileStage<'a> {
+            effect: &'a str,
+            params: &'a serde_json::Map<String, Json>,
+        }
+        let file = File {
+            stage: self
+                .chain
+                .iter()
+                .filter(|s| !s.bypass)
+                .map(|s| FileStage {
+                    effect: &s.effect,
+                    params: &s.params,
+                })
+                .collect(),
+        };
+        let text = toml::to_string(&file).map_err(|e| e.to_string())?;
+        Ok(format!(
+            "# Saved by adverb studio: `adverb apply --chain FILE` reads it.\n\n{text}"
+        ))
+    }
+
+    fn export(&self, format: &str) -> Result<(String, String), String> {
+        let motion = self.result.as_ref().ok_or("no result to export")?;
+        let (name, loaded) = self.current.as_ref().ok_or("no motion")?;
+        let format = Format::ALL
+            .iter()
+            .copied()
+            .find(|f| f.name() == format)
+            .ok_or_else(|| format!("unknown format `{format}`"))?;
+        let stem = Path::new(name)
+            .file_stem()
+            .map_or_else(|| "motion".into(), |s| s.to_string_lossy().into_owned());
+        let ext = match format {
+            Format::H2h => "h2h.csv",
+            f => f.name(),
+        };
+        let file = format!("{stem}-studio.{ext}");
+        let path = Path::new(&file);
+        let text = match format {
+            Format::Csv => formats::csv::write(motion),
+            Format::H2h => {
+                formats::h2h::write(motion, &self.robot, path).map_err(|e| e.to_string())?
+            }
+            Format::Scr => {
+                formats::scr::write(motion, &self.robot, formats::scr::ScrForm::Stream, path)
+                    .map_err(|e| e.to_string())?
+            }
+            Format::Bvh => {
+                let skeleton = loaded
+                    .skeleton
+                    .as_ref()
+                    .ok_or("BVH export needs a BVH motion on the bench (its hierarchy)")?;
+                formats::bvh::write(skeleton, motion, path).map_err(|e| e.to_string())?
+            }
+        };
+        Ok((file, text))
+    }
+
+    // ----- the robot -----
+
+    fn play(&mut self) -> Result<(), String> {
+        let motion = self.result.clone().ok_or("nothing to play yet")?;
+        self.next_cue += 1;
+        self.playing = Playing {
+            id: self.next_cue,
+            frames: motion.frames(),
+            ..Playing::default()
+        };
+        self.chat.performer().cue(Cue {
+            id: self.next_cue,
+            motion,
+            interruptible: true,
+            speed: None,
+        });
+        self.send_playing();
+        Ok(())
+    }
+
+    fn poll_robot(&mut self) {
+        let events = self.chat.performer().events();
+        if events.is_empty() {
+            return;
+        }
+        for e in &events {
+            match e {
+                Event::Started { id, frames, .. } => {
+                    self.playing = Playing {
+                        id: *id,
+                        frames: *frames,
+                        ..Playing::default()
+                    };
+                }
+                Event::Sent {
+                    id,
+                    sent,
+                    frames,
+                    late,
+                } => {
+                    let late_ms = late.as_secs_f64() * 1e3;
+                    let p = &mut self.playing;
+                    if p.id != *id {
+                        *p = Playing {
+                            id: *id,
+                            ..Playing::default()
+                        };
+                    }
+                    p.sent = *sent;
+                    p.frames = *frames;
+                    p.late_ms = late_ms;
+                    p.worst_late_ms = p.worst_late_ms.max(late_ms);
+                }
+                Event::Finished {
+                    id,
+                    sent,
+                    interrupted,
+                } if *id == self.playing.id => {
+                    self.playing.sent = *sent;
+                    self.playing.done = true;
+                    if *interrupted && self.playing.note.is_empty() {
+                        self.playing.note = "interrupted (pose held)".into();
+                    }
+                }
+                _ => {}
+            }
+            if let Some(line) = describe(e) {
+                self.playing.note = line;
+            }
+        }
+        self.send_playing();
+    }
+
+    fn send_playing(&self) {
+        let p = &self.playing;
+        self.send_all(json!({
+            "type": "play",
+            "id": p.id,
+            "sent": p.sent,
+            "frames": p.frames,
+            "late_ms": p.late_ms,
+            "worst_late_ms": p.worst_late_ms,
+            "done": p.done,
+            "note": p.note,
+            "studio": p.id > STUDIO_CUES,
+        }));
+    }
+
+    // ----- the conversation -----
+
+    fn say(&mut self, text: &str) {
+        let turn = self.chat.say(text);
+        let mut line = json!({"you": text, "reply": turn.reply, "notes": turn.notes});
+        if let Some(reply) = &turn.reply
+            && let Some(speak) = &mut self.speak
+        {
+            speak(reply);
+        }
+        let mut opened = None;
+        if let Some(r) = &turn.response {
+            self.turns.push(TurnPoint {
+                emotion: r.state.mood.emotion.clone(),
+                intensity: r.state.mood.intensity,
+            });
+            line["fired"] = json!(r.fired);
+            line["chain_why"] = json!(r.chain_why);
+            if let Some(motion) = &r.motion {
+                line["motion"] = json!(motion);
+                line["chain"] = json!(chain_text(&r.chain, " → "));
+                opened = Some((motion.clone(), r.chain.clone()));
+            }
+        }
+        self.chat_log.push(line.clone());
+        self.send_all(self.mood_json(Some(line)));
+        // The chosen motion and chain open on the bench, as the robot plays them.
+        if let Some((motion, chain)) = opened {
+            match formats::basic_motion(&motion) {
+                Ok(m) => {
+                    let name = format!("chat: {motion}");
+                    self.entries.retain(|e| e.name != name);
+                    self.entries.push(Entry {
+                        name: name.clone(),
+                        origin: "conversation".into(),
+                        source: Source::Upload(Loaded {
+                            motion: m.clone(),
+                            skeleton: None,
+                            warnings: Vec::new(),
+                        }),
+                    });
+                    self.current = Some((
+                        name,
+                        Loaded {
+                            motion: m,
+                            skeleton: None,
+                            warnings: Vec::new(),
+                        },
+                    ));
+                    self.chain = chain
+                        .iter()
+                        .filter_map(|s| {
+                            let mut stage = self.fresh_stage(&s.effect).ok()?;
+                            let spec = self.effects.spec(&s.effect)?;
+                            for (k, v) in &s.params {
+                                let p = spec.param(k)?;
+                                let v = spec.coerce(k, v).unwrap_or_else(|_| v.clone());
+                                stage.params.insert(k.clone(), wire::to_json(&p.kind, &v));
+                            }
+                            Some(stage)
+                        })
+                        .collect();
+                    self.selected = None;
+                    self.motion_changed();
+                    self.chain_changed(None);
+                }
+                Err(e) => self.send_all(json!({"type": "error", "message": e.to_string()})),
+            }
+        }
+    }
+
+    fn mood_json(&self, line: Option<Json>) -> Json {
+        let (state, region, bpm) = self.chat.state();
+        let rules = self.chat.rules();
+        // A new tab gets the whole conversation; a turn, only its own line.
+        let log = if line.is_none() {
+            json!(self.chat_log)
+        } else {
+            Json::Null
+        };
+        json!({
+            "type": "mood",
+            "emotion": state.mood.emotion,
+            "intensity": state.mood.intensity,
+            "region": region,
+            "physical": state.physical,
+            "bpm": bpm,
+            "emotions": rules.emotions.iter().map(|e| json!({"name": e.name, "regions": e.regions})).collect::<Vec<_>>(),
+            "turns": self.turns,
+            "line": line,
+            "log": log,
+        })
+    }
+
+    // ----- rules -----
+
+    fn rules_json(&self, saved: Option<String>) -> Json {
+        json!({
+            "type": "rules",
+            "text": self.rules_text,
+            "path": self.folders.rules.as_ref().map(|p| p.display().to_string()),
+            "error": self.rules_error.as_ref().map(|(line, message)| json!({"line": line, "message": message})),
+            "saved": saved,
+        })
+    }
+
+    /// Checks `text` as the rules file; when it loads, the conversation takes it at once and,
+    /// with `save`, it is written to the `--rules` file. When it does not, its error (with the
+    /// line) is shown and the rules in use stay.
+    fn apply_rules(&mut self, text: String, save: bool) {
+        let path = self
+            .folders
+            .rules
+            .clone()
+            .unwrap_or_else(|| self.chat.rules().path.clone());
+        let checked = Rules::parse(&text, &path).and_then(|rules| {
+            rules.check_effects(self.effects)?;
+            Ok(rules)
+        });
+        let saved = match checked {
+            Err(e) => {
+                self.rules_error = Some((e.line, e.to_string()));
+                None
+            }
+            Ok(rules) => {
+                self.rules_error = None;
+                let warnings = rules.warnings.join("; ");
+                self.chat.set_rules(rules);
+                let mut said = match (&self.folders.rules, save) {
+                    (Some(file), true) => match std::fs::write(file, &text) {
+                        Ok(()) => format!("loaded and saved to {}", file.display()),
+                        Err(e) => format!("loaded; saving {} failed: {e}", file.display()),
+                    },
+                    (Some(file), false) => format!("reloaded from {}", file.display()),
+                    (None, _) => {
+                        "loaded (bundled rules: in memory only; give --rules FILE to save)".into()
+                    }
+                };
+                if !warnings.is_empty() {
+                    said.push_str(&format!("; {warnings}"));
+                }
+                Some(said)
+            }
+        };
+        self.rules_text = text;
+        self.send_all(self.rules_json(saved));
+        self.send_all(self.mood_json(None));
+    }
+
+    // ----- golden cases -----
+
+    fn golden_list(&self) -> Json {
+        let cases = self
+            .folders
+            .golden
+            .as_ref()
+            .and_then(|dir| golden::find_cases(dir).ok().map(|c| (dir, c)))
+            .map(|(dir, cases)| {
+                cases
+                    .iter()
+                    .map(|c| c.strip_prefix(dir).unwrap_or(c).display().to_string())
+                    .collect::<Vec<_>>()
+            })
+            .unwrap_or_default();
+        json!({
+            "type": "golden-list",
+            "dir": self.folders.golden.as_ref().map(|d| d.display().to_string()),
+            "cases": cases,
+        })
+    }
+
+    /// Runs one case (or all of them) and sends each result; a mismatch carries expected and
+    /// actual for the page to draw.
+    fn golden(&self, case: Option<&str>) -> Result<(), String> {
+        let dir = self
+            .folders
+            .golden
+            .as_ref()
+            .ok_or("no golden folder (start the studio with --golden DIR)")?;
+        let cases = golden::find_cases(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        for path in cases {
+            let name = path
+                .strip_prefix(dir)
+                .unwrap_or(&path)
+                .display()
+                .to_string();
+            if case.is_some_and(|c| c != name) {
+                continue;
+            }
+            let result = golden::run_case(self.effects, &path);
+            let mut header = json!({
+                "type": "golden-result",
+                "case": name,
+                "passed": result.is_ok(),
+                "message": result.as_ref().err().map(ToString::to_string),
+            });
+            let mut numbers = Vec::new();
+            if let Err(golden::CaseFailure::Differs(m)) = &result {
+                let mut channels = Vec::new();
+                for c in &m.channels {
+                    let e = m
+                        .expected
+                        .channel(c)
+                        .map(|x| x.samples.clone())
+                        .unwrap_or_default();
+                    let a = m
+                        .actual
+                        .channel(c)
+                        .map(|x| x.samples.clone())
+                        .unwrap_or_default();
+                    channels.push(json!({"name": c, "expected": e.len(), "actual": a.len()}));
+                    numbers.extend(e);
+                    numbers.extend(a);
+                }
+                header["channels"] = json!(channels);
+            }
+            self.send_binary(None, wire::frame(&header, &numbers));
+        }
+        Ok(())
+    }
+}
+
+/// A motion's samples, channel after channel (only `only`'s, when given), then its frame
+/// start times; and the layout the page reads them by.
+fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Json) {
+    let channels: Vec<&adverb_core::Channel> = m
+        .channels
+        .iter()
+        .filter(|c| only.is_none_or(|names| names.contains(&c.name)))
+        .collect();
+    let mut numbers = Vec::with_capacity((channels.len() + 1) * m.frames());
+    for c in &channels {
+        numbers.extend_from_slice(&c.samples);
+    }
+    numbers.extend(m.start_times().iter().map(|&t| t as f32));
+    let duration = m.start_times().last().copied().unwrap_or(0.0)
+        + m.frames().checked_sub(1).map_or(0.0, |i| m.frame_s(i));
+    let layout = json!({
+        "channels": channels.iter().map(|c| &c.name).collect::<Vec<_>>(),
+        "frames": m.frames(),
+        "duration_s": duration,
+    });
+    (numbers, layout)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use adverb_core::effects::LoadOptions;
+    use adverb_robot::driver::DriverOptions;
+    use adverb_robot::line::RobotPort;
+    use adverb_robot::performer::Performer;
+    use adverb_robot::sim::SimConfig;
+    use tokio::sync::mpsc::UnboundedReceiver;
+
+    fn session(effects: &Effects) -> Session<'_> {
+        let robot = RobotProfile::khr1();
+        let mut sim = SimConfig::khr1(&robot);
+        sim.bytes_per_s = None;
+        let performer =
+            Performer::start(RobotPort::Sim(sim), &robot, DriverOptions::default()).unwrap();
+        let (bot, _) = adverb_dialogue::bundled_bot(1, Default::default());
+        let (chat, _) = Chat::new(
+            effects,
+            robot.clone(),
+            bot,
+            Rules::default_rules(),
+            performer,
+            None,
+            adverb_chat::ChatOptions::default(),
+        );
+        Session::new(effects, robot, chat, Folders::default(), String::new(), None)
+    }
+
+    /// The headers of the messages waiting for a tab (binary frames decoded).
+    fn drain(rx: &mut UnboundedReceiver<Out>) -> Vec<Json> {
+        let mut out = Vec::new();
+        while let Ok(m) = rx.try_recv() {
+            out.push(match m {
+                Out::Text(t) => serde_json::from_str(&t).unwrap(),
+                Out::Binary(b) => {
+                    let len = u32::from_le_bytes(b[..4].try_into().unwrap()) as usize;
+                    serde_json::from_slice(&b[4..4 + len]).unwrap()
+                }
+            });
+        }
+        out
+    }
+
+    fn say(s: &mut Session<'_>, m: Json) {
+        s.handle(Request::Message(1, m));
+        s.rerun();
+    }
+
+    #[test]
+    fn a_refused_value_fails_its_stage_and_the_rest_of_the_chain_runs() {
+        let (effects, errors) = Effects::load(&LoadOptions::default());
+        assert!(errors.is_empty(), "{errors:?}");
+        let mut s = session(&effects);
+        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "open", "name": "wave-right-arm"}));
+        say(&mut s, json!({"op": "add", "effect": "kb-interp"}));
+        say(&mut s, json!({"op": "add", "effect": "resample"}));
+        say(&mut s, json!({"op": "set", "stage": 1, "param": "rate", "value": 2.0}));
+        let frames = |msgs: &[Json]| {
+            msgs.iter()
+                .rev()
+                .find(|m| m["type"] == "result")
+                .map(|m| (m["frames"].as_u64().unwrap(), m["errors"].clone()))
+                .unwrap()
+        };
+        let (both, errors) = frames(&drain(&mut rx));
+        assert_eq!(errors, json!([]));
+        // kb-interp's steps are 0..=100: 1000 is refused by the spec, on stage 0 only.
+        say(&mut s, json!({"op": "set", "stage": 0, "param": "steps", "value": 1000}));
+        let (resampled, errors) = frames(&drain(&mut rx));
+        assert_eq!(errors[0]["stage"], 0, "{errors}");
+        assert!(errors[0]["message"].as_str().unwrap().contains("steps"), "{errors}");
+        // resample still ran: 11 keyframes at rate 2 are 6 frames.
+        assert_eq!(resampled, 6);
+        assert!(both > resampled);
+        // Bypassed, it is left out without an error.
+        say(&mut s, json!({"op": "bypass", "stage": 0, "bypass": true}));
+        assert_eq!(frames(&drain(&mut rx)), (6, json!([])));
+    }
+
+    #[test]
+    fn a_saved_chain_is_the_chain_file_apply_reads() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        s.handle(Request::Open(1, tx));
+        for m in [
+            json!({"op": "add", "effect": "waveshape"}),
+            json!({"op": "set", "stage": 0, "param": "table", "value": [[-1, -0.5], [0, 0], [1, 0.8]]}),
+            json!({"op": "add", "effect": "multires"}),
+            json!({"op": "set", "stage": 1, "param": "gains", "value": [1, 1.5, 0.5]}),
+            json!({"op": "add", "effect": "posture"}),
+            json!({"op": "set", "stage": 2, "param": "posture", "value": "tired"}),
+            json!({"op": "add", "effect": "resample"}),
+            json!({"op": "bypass", "stage": 3, "bypass": true}),
+            json!({"op": "save-chain"}),
+        ] {
+            s.handle(Request::Message(1, m));
+        }
+        let saved = drain(&mut rx)
+            .into_iter()
+            .find(|m| m["type"] == "download")
+            .unwrap();
+        let text = saved["text"].as_str().unwrap();
+        let chain = Chain::parse(text, Path::new("saved.toml"), &effects).unwrap();
+        let ids: Vec<&str> = chain.stages.iter().map(|s| s.effect.as_str()).collect();
+        assert_eq!(ids, ["waveshape", "multires", "posture"], "{text}");
+        assert_eq!(
+            chain.stages[0].params.get("table"),
+            Some(&Value::FloatList(vec![-1.0, -0.5, 0.0, 0.0, 1.0, 0.8]))
+        );
+        assert_eq!(
+            chain.stages[1].params.get("gains"),
+            Some(&Value::FloatList(vec![1.0, 1.5, 0.5]))
+        );
+        assert_eq!(chain.stages[2].postures.len(), 1);
+        // And back: loading it gives the same stages.
+        s.handle(Request::Message(1, json!({"op": "load-chain", "text": text})));
+        assert_eq!(s.chain.len(), 3);
+        assert_eq!(s.chain[1].params["gains"], json!([1.0, 1.5, 0.5]));
+    }
+}

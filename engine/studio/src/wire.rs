@@ -1,0 +1,197 @@
+//! What crosses the WebSocket: parameter values as JSON (typed by the effect's spec), and the
+//! bulk signals as one binary frame — a JSON header and the `f32` samples after it, so a message
+//! and its numbers always arrive together and the page reads them without parsing text.
+
+use std::collections::BTreeMap;
+
+use serde_json::{Value as Json, json};
+
+use adverb_core::Value;
+use adverb_core::spec::{EffectSpec, ParamKind, ParamSpec};
+
+/// A parameter value as the page shows it: points as `[[x, y], …]`, the rest as JSON has them.
+pub fn to_json(kind: &ParamKind, value: &Value) -> Json {
+    match (kind, value) {
+        (ParamKind::Points { .. }, Value::FloatList(flat)) => {
+            Json::Array(flat.chunks(2).map(|p| json!(p)).collect())
+        }
+        (_, Value::Float(x)) => json!(x),
+        (_, Value::Int(x)) => json!(x),
+        (_, Value::Bool(x)) => json!(x),
+        (_, Value::Text(x)) => json!(x),
+        (_, Value::FloatList(x)) => json!(x),
+    }
+}
+
+/// The page's value for `param`, typed by its spec; the spec's own checks (range, length)
+/// come after, when the stage is built.
+pub fn from_json(param: &ParamSpec, value: &Json) -> Result<Value, String> {
+    let wrong = || format!("{}: expected {}, got {value}", param.id, param.kind.name());
+    let number = |v: &Json| v.as_f64().ok_or_else(wrong);
+    Ok(match &param.kind {
+        ParamKind::Float { .. } => Value::Float(number(value)?),
+        ParamKind::Int { .. } => {
+            let x = number(value)?;
+            if x.fract() != 0.0 {
+                return Err(wrong());
+            }
+            Value::Int(x as i64)
+        }
+        ParamKind::Bool => Value::Bool(value.as_bool().ok_or_else(wrong)?),
+        ParamKind::Enum { .. } | ParamKind::Text => {
+            Value::Text(value.as_str().ok_or_else(wrong)?.to_string())
+        }
+        ParamKind::FloatList { .. } => Value::FloatList(
+            value
+                .as_array()
+                .ok_or_else(wrong)?
+                .iter()
+                .map(number)
+                .collect::<Result<_, _>>()?,
+        ),
+        ParamKind::Points { .. } => {
+            let mut flat = Vec::new();
+            for point in value.as_array().ok_or_else(wrong)? {
+                match point.as_array().map(Vec::as_slice) {
+                    Some([x, y]) => {
+                        flat.push(number(x)?);
+                        flat.push(number(y)?);
+                    }
+                    _ => return Err(wrong()),
+                }
+            }
+            Value::FloatList(flat)
+        }
+    })
+}
+
+/// A stage's values from the page, by the spec: unknown names are refused here, so the page
+/// never sends a parameter the effect does not have unnoticed.
+pub fn values(
+    spec: &EffectSpec,
+    params: &serde_json::Map<String, Json>,
+) -> Result<BTreeMap<String, Value>, String> {
+    params
+        .iter()
+        .map(|(id, v)| {
+            let param = spec
+                .param(id)
+                .ok_or_else(|| format!("`{}` has no parameter `{id}`", spec.id))?;
+            Ok((id.clone(), from_json(param, v)?))
+        })
+        .collect()
+}
+
+/// A spec as the page builds its controls from it.
+pub fn spec_json(spec: &EffectSpec) -> Json {
+    let params: Vec<Json> = spec
+        .params
+        .iter()
+        .map(|p| {
+            let mut kind = json!({ "type": p.kind.name() });
+            match &p.kind {
+                ParamKind::Float { min, max } => {
+                    kind = json!({"type": "float", "min": min, "max": max})
+                }
+                ParamKind::Int { min, max } => {
+                    kind = json!({"type": "int", "min": min, "max": max})
+                }
+                ParamKind::Enum { values } => kind = json!({"type": "enum", "values": values}),
+                ParamKind::FloatList {
+                    min,
+                    max,
+                    min_len,
+                    max_len,
+                } => {
+                    kind = json!({"type": "float-list", "min": min, "max": max,
+                        "min_len": min_len, "max_len": max_len})
+                }
+                ParamKind::Points {
+                    x,
+                    y,
+                    min_len,
+                    max_len,
+                } => {
+                    kind = json!({"type": "points", "x": [x.0, x.1], "y": [y.0, y.1],
+                        "min_len": min_len, "max_len": max_len})
+                }
+                ParamKind::Bool | ParamKind::Text => {}
+            }
+            json!({
+                "id": p.id,
+                "kind": kind,
+                "default": to_json(&p.kind, &p.default),
+                "unit": p.unit,
+                "doc": p.doc,
+                "range": p.kind.range(),
+                "fills": p.host_fills,
+            })
+        })
+        .collect();
+    json!({
+        "id": spec.id,
+        "name": spec.name,
+        "description": spec.description,
+        "qualities": spec.qualities,
+        "params": params,
+    })
+}
+
+/// One WebSocket binary frame: the header's length (u32, little-endian), the header (JSON),
+/// padding to a multiple of 4, then the numbers as little-endian `f32`.
+pub fn frame(header: &Json, numbers: &[f32]) -> Vec<u8> {
+    let head = header.to_string();
+    let pad = (4 - (4 + head.len()) % 4) % 4;
+    let mut out = Vec::with_capacity(4 + head.len() + pad + numbers.len() * 4);
+    out.extend_from_slice(&(head.len() as u32).to_le_bytes());
+    out.extend_from_slice(head.as_bytes());
+    out.resize(out.len() + pad, b' ');
+    for x in numbers {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use adverb_core::effects::{Effects, LoadOptions};
+
+    #[test]
+    fn values_round_trip_through_json_by_their_spec() {
+        let (effects, errors) = Effects::load(&LoadOptions::default());
+        assert!(errors.is_empty(), "{errors:?}");
+        for plugin in effects.plugins() {
+            for p in &plugin.spec().params {
+                let back = from_json(p, &to_json(&p.kind, &p.default)).unwrap();
+                assert_eq!(back, p.default, "{} {}", plugin.spec().id, p.id);
+            }
+        }
+        let waveshape = effects.spec("waveshape").unwrap();
+        let table = waveshape.param("table").unwrap();
+        assert_eq!(
+            from_json(table, &json!([[-1, 0], [1, 0.5]])).unwrap(),
+            Value::FloatList(vec![-1.0, 0.0, 1.0, 0.5])
+        );
+        assert!(from_json(table, &json!([[1, 2, 3]])).is_err());
+        let steps = effects.spec("kb-interp").unwrap().param("steps").unwrap();
+        assert!(
+            from_json(steps, &json!(2.5))
+                .unwrap_err()
+                .contains("expected int")
+        );
+    }
+
+    #[test]
+    fn a_frame_is_its_header_then_aligned_numbers() {
+        let f = frame(&json!({"a": 1}), &[1.5, -2.0]);
+        let len = u32::from_le_bytes(f[..4].try_into().unwrap()) as usize;
+        assert_eq!(&f[4..4 + len], br#"{"a":1}"#);
+        let start = f.len() - 8;
+        assert_eq!(start % 4, 0);
+        assert_eq!(
+            f32::from_le_bytes(f[start..start + 4].try_into().unwrap()),
+            1.5
+        );
+    }
+}
