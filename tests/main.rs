@@ -14,8 +14,10 @@
 //! | `cli` | the `adverb` command's stable forms |
 //! | `aiml` | the AIML interpreter agrees with python-aiml on the conformance suite |
 //! | `chat` | `adverb chat` end to end: transcript, simulator log, person memory, experiments, faults |
+//! | `studio` | `adverb studio` in headless Chromium: chain editing against `adverb apply`, traps, play on the simulator, chat, uploads, rules, golden cases, tabs; its Host/token/Origin guard |
 //! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
+mod browser;
 mod support;
 
 mod aiml;
@@ -34,5 +36,6 @@ mod kondo;
 mod loading;
 mod robot;
 mod sandbox;
+mod studio;
 #[cfg(feature = "vision")]
 mod vision;

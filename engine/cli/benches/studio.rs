@@ -1,0 +1,215 @@
+//! The studio's latency, measured in the real browser: a slider of the thesis chain dragged over
+//! a 17 × 1000 motion, one input event every 16 ms (a 60 Hz pointer), each timed by Performance
+//! API marks from the input event to the frame painted with its result. Printed next to the
+//! chain's own time in the same run, and split into where the time goes.
+//!
+//! `cargo bench --bench studio` (needs Debian's `chromium` and `chromium-driver`);
+//! `-- --quick` drags for fewer events.
+
+#[path = "../../../tests/browser.rs"]
+mod browser;
+
+use adverb_core::robot::RobotProfile;
+use adverb_core::{Channel, Motion};
+use serde_json::json;
+
+use browser::{Browser, Studio};
+
+/// The thesis chain of the effects benchmark (kb-interp → resample → multires → posture).
+const THESIS_CHAIN: &str = r#"
+[[stage]]
+effect = "kb-interp"
+params = { steps = 7, tension = 0.3 }
+
+[[stage]]
+effect = "resample"
+params = { rate = 2.0 }
+
+[[stage]]
+effect = "multires"
+params = { gains = [1.0, 1.4, 1.4, 1.2] }
+
+[[stage]]
+effect = "posture"
+params = { posture = "tired", weight = 0.8 }
+"#;
+
+/// The drag, in the page: `n` input events 16 ms apart on the kb-interp tension slider, then
+/// waits for every one to be painted; returns the page's latency records.
+const DRAG: &str = r##"
+const [n, done] = [arguments[0], arguments[arguments.length - 1]];
+const slider = document.querySelector("#stages .stage[data-stage='0'] .param[data-param='tension'] input[type=range]");
+studio.latencies.length = 0;
+let i = 0;
+const step = () => {
+  if (i < n) {
+    slider.value = (Math.sin(i / 9) * 0.5).toFixed(3);
+    slider.dispatchEvent(new Event('input'));
+    i += 1;
+    setTimeout(step, 16);
+  } else {
+    const wait = () => (studio.pending.size === 0 ? done(studio.latencies) : setTimeout(wait, 20));
+    wait();
+  }
+};
+step();
+"##;
+
+/// The browser's own floor: from a moment with nothing to do to the next painted frame, `n`
+/// times at random moments (the wait for the next frame and its compositing, no work of ours).
+const IDLE: &str = r##"
+const [n, done] = [arguments[0], arguments[arguments.length - 1]];
+const out = [];
+const once = () => {
+  const start = performance.now();
+  requestAnimationFrame(() => {
+    const ch = new MessageChannel();
+    ch.port1.onmessage = () => {
+      out.push(performance.now() - start);
+      if (out.length < n) setTimeout(once, Math.random() * 16); else done(out);
+    };
+    ch.port2.postMessage(0);
+  });
+};
+once();
+"##;
+
+fn quantile(xs: &mut [f64], q: f64) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let i = ((xs.len() as f64 - 1.0) * q).round() as usize;
+    xs[i]
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let events = if quick { 80 } else { 400 };
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .unwrap()
+        .to_path_buf();
+    let tmp = tempfile::tempdir().unwrap();
+
+    // The motion of the effects benchmark's thesis chain: every joint of the KHR-1, 1000 frames.
+    let robot = RobotProfile::khr1();
+    let channels = robot
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(c, j)| {
+            let home = robot.home[j.slot];
+            let samples = (0..1000)
+                .map(|i| home + 20.0 * ((i as f32) * 0.37 + c as f32).sin())
+                .collect();
+            Channel::new(j.name.clone(), samples)
+        })
+        .collect();
+    let input = tmp.path().join("bench-17x1000.csv");
+    std::fs::write(
+        &input,
+        adverb_core::formats::csv::write(&Motion::new(20.0, channels)),
+    )
+    .unwrap();
+
+    let studio = Studio::start(
+        &repo,
+        tmp.path(),
+        &[],
+        &["--data", tmp.path().join("data").to_str().unwrap()],
+    );
+    let b = Browser::start();
+    b.goto(&studio.url);
+    b.wait_for("studio.results > 0", 60);
+    b.type_into("#upload", input.to_str().unwrap());
+    b.wait_for(
+        "studio.motion && studio.motion.name === 'bench-17x1000.csv'",
+        60,
+    );
+    b.js(
+        "studio.ws.send(JSON.stringify({op: 'load-chain', text: arguments[0]}))",
+        json!([THESIS_CHAIN]),
+    );
+    b.wait_for(
+        "studio.chain.stages.length === 4 && studio.result && studio.result.frames > 3000",
+        60,
+    );
+    let frames = b.js("return studio.result.frames", json!([]));
+    let picked = b.js("return studio.picked.length", json!([]));
+
+    // Warm up (plugin instances, the browser's JIT), then the measured drag.
+    b.js_async(DRAG, json!([30]));
+    let records = b.js_async(DRAG, json!([events]));
+    let mut idle: Vec<f64> = serde_json::from_value(b.js_async(IDLE, json!([100]))).unwrap();
+    let records = records.as_array().unwrap();
+    let get = |key: &str| -> Vec<f64> {
+        records
+            .iter()
+            .map(|r| r[key].as_f64().unwrap_or_else(|| panic!("no {key} in {r}")))
+            .collect()
+    };
+    let (mut paint, mut chain, mut server) = (get("ms"), get("chain_ms"), get("server_ms"));
+    let (mut to_page, mut parse, mut draw, mut figure, mut to_paint) = (
+        get("to_page_ms"),
+        get("parse_ms"),
+        get("draw_ms"),
+        get("figure_ms"),
+        get("to_paint_ms"),
+    );
+    let answered = paint.len();
+    let results = {
+        let mut seen: Vec<i64> = records
+            .iter()
+            .map(|r| r["result"].as_i64().unwrap())
+            .collect();
+        seen.dedup();
+        seen.len()
+    };
+
+    println!(
+        "## Studio latency: a thesis-chain slider dragged at 60 Hz over 17 x 1000 keyframes ({frames} frames out, {picked} channels plotted, the 3D figure), headless Chromium\n"
+    );
+    println!(
+        "{events} input events, {answered} painted, in {results} results (inputs that arrive while the chain runs are answered together)\n"
+    );
+    println!("| measure | median ms | p95 ms | max ms |");
+    println!("|---|---:|---:|---:|");
+    let row = |name: &str, xs: &mut Vec<f64>| {
+        let (m, p) = (quantile(xs, 0.5), quantile(xs, 0.95));
+        let max = xs.iter().copied().fold(0.0, f64::max);
+        println!("| {name} | {m:.2} | {p:.2} | {max:.2} |");
+        (m, p)
+    };
+    let (pm, pp) = row(
+        "input event → painted frame (Performance API, in the page)",
+        &mut paint,
+    );
+    let (im, _) = row(
+        "baseline: an idle moment → the next painted frame (the browser's floor)",
+        &mut idle,
+    );
+    let (cm, _) = row("the chain alone (server, WebAssembly host)", &mut chain);
+    row(
+        "server: chain, joint limits, clamp and velocity marks",
+        &mut server,
+    );
+    println!("| *where the time goes:* | | | |");
+    row(
+        "input event → result frame arrives in the page",
+        &mut to_page,
+    );
+    row("page: the frame's header parsed", &mut parse);
+    row(
+        "page: signals unpacked, plots and 3D figure drawn",
+        &mut draw,
+    );
+    row("… of which the 3D figure", &mut figure);
+    row("page: drawn → painted (compositing, WebGL)", &mut to_paint);
+    println!();
+    println!(
+        "input → paint / chain alone (median): {:.1}x; input → paint / the browser's floor (median): {:.1}x; targets: median ≤ 16 ms ({}), p95 ≤ 33 ms ({})",
+        pm / cm.max(1e-9),
+        pm / im.max(1e-9),
+        if pm <= 16.0 { "met" } else { "NOT met" },
+        if pp <= 33.0 { "met" } else { "NOT met" },
+    );
+}

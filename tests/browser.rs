@@ -1,0 +1,291 @@
+//! A real browser for the studio's tests and its latency benchmark: Debian's headless
+//! `chromium`, driven over WebDriver by `chromedriver` (both from apt: `chromium
+//! chromium-driver`), and `adverb studio` started on a free loopback port.
+//!
+//! Shared by `tests/studio.rs` and `engine/cli/benches/studio.rs` (included by path), so it
+//! uses nothing of the test support module.
+
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpListener;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value as Json, json};
+
+/// The key WebDriver names elements by in its JSON.
+const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
+
+/// A headless Chromium under chromedriver, one WebDriver session.
+pub struct Browser {
+    driver: Child,
+    base: String,
+    session: String,
+    _profile: tempfile::TempDir,
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn http(method: &str, url: &str, body: Option<Json>) -> Json {
+    let request = ureq::request(method, url).timeout(Duration::from_secs(120));
+    let response = match body {
+        Some(b) => request.send_json(b),
+        None => request.call(),
+    };
+    match response {
+        Ok(r) => r.into_json().unwrap(),
+        Err(ureq::Error::Status(_, r)) => {
+            let j: Json = r.into_json().unwrap();
+            panic!("WebDriver {method} {url}: {}", j["value"]);
+        }
+        Err(e) => panic!("WebDriver {method} {url}: {e}"),
+    }
+}
+
+impl Browser {
+    /// Starts chromedriver and a headless Chromium (1500 × 1250), as root without a sandbox,
+    /// with WebGL on SwiftShader and none of Chromium's own network traffic.
+    pub fn start() -> Browser {
+        let port = free_port();
+        let driver = Command::new("chromedriver")
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver (apt install chromium chromium-driver; .ci/run installs them)");
+        let base = format!("http://127.0.0.1:{port}");
+        let started = Instant::now();
+        while ureq::get(&format!("{base}/status")).call().is_err() {
+            assert!(
+                started.elapsed() < Duration::from_secs(20),
+                "chromedriver did not start"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let profile = tempfile::tempdir().unwrap();
+        let args = [
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-unsafe-swiftshader",
+            "--use-angle=swiftshader",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--disable-quic",
+            "--no-first-run",
+            "--window-size=1500,1250",
+            &format!("--user-data-dir={}", profile.path().display()),
+        ];
+        let caps = json!({"capabilities": {"alwaysMatch": {
+            "browserName": "chrome",
+            "goog:chromeOptions": {"binary": "/usr/bin/chromium", "args": args},
+        }}});
+        let session = http("POST", &format!("{base}/session"), Some(caps))["value"]["sessionId"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        Browser {
+            driver,
+            base,
+            session,
+            _profile: profile,
+        }
+    }
+
+    fn call(&self, method: &str, path: &str, body: Option<Json>) -> Json {
+        http(
+            method,
+            &format!("{}/session/{}{path}", self.base, self.session),
+            body,
+        )["value"]
+            .clone()
+    }
+
+    /// Opens `url` in the current tab.
+    pub fn goto(&self, url: &str) {
+        self.call("POST", "/url", Some(json!({ "url": url })));
+    }
+
+    /// Runs `script` (a function body; `arguments` are `args`) and returns what it returns.
+    pub fn js(&self, script: &str, args: Json) -> Json {
+        self.call(
+            "POST",
+            "/execute/sync",
+            Some(json!({"script": script, "args": args})),
+        )
+    }
+
+    /// Runs `script`, which calls `arguments[arguments.length - 1]` with its result.
+    pub fn js_async(&self, script: &str, args: Json) -> Json {
+        self.call("POST", "/timeouts", Some(json!({"script": 300_000})));
+        self.call(
+            "POST",
+            "/execute/async",
+            Some(json!({"script": script, "args": args})),
+        )
+    }
+
+    /// Polls `expression` until it is truthy (returning it), at most `seconds`.
+    pub fn wait_for(&self, expression: &str, seconds: u64) -> Json {
+        let started = Instant::now();
+        loop {
+            let v = self.js(
+                &format!("try {{ return ({expression}); }} catch (e) {{ return null; }}"),
+                json!([]),
+            );
+            let truthy = match &v {
+                Json::Null | Json::Bool(false) => false,
+                Json::Number(n) => n.as_f64() != Some(0.0),
+                Json::String(s) => !s.is_empty(),
+                _ => true,
+            };
+            if truthy {
+                return v;
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(seconds),
+                "waited {seconds} s for `{expression}`; page errors: {}",
+                self.js(
+                    "return window.studio ? studio.errors : 'no studio'",
+                    json!([])
+                )
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// The element `css` selects.
+    pub fn find(&self, css: &str) -> String {
+        let v = self.call(
+            "POST",
+            "/element",
+            Some(json!({"using": "css selector", "value": css})),
+        );
+        v[ELEMENT].as_str().unwrap().to_string()
+    }
+
+    /// Clicks the element `css` selects, as a user would.
+    pub fn click(&self, css: &str) {
+        let id = self.find(css);
+        self.call("POST", &format!("/element/{id}/click"), Some(json!({})));
+    }
+
+    /// Types `text` into the element `css` selects (for a file input: the file's path).
+    pub fn type_into(&self, css: &str, text: &str) {
+        let id = self.find(css);
+        self.call(
+            "POST",
+            &format!("/element/{id}/value"),
+            Some(json!({ "text": text })),
+        );
+    }
+
+    /// Opens a new tab and switches to it; returns the old tab's handle.
+    pub fn new_tab(&self) -> String {
+        let old = self
+            .call("GET", "/window", None)
+            .as_str()
+            .unwrap()
+            .to_string();
+        let tab = self.call("POST", "/window/new", Some(json!({"type": "tab"})));
+        self.switch_to(tab["handle"].as_str().unwrap());
+        old
+    }
+
+    /// Switches to the tab `handle`.
+    pub fn switch_to(&self, handle: &str) {
+        self.call("POST", "/window", Some(json!({ "handle": handle })));
+    }
+
+    /// Closes the current tab.
+    pub fn close_tab(&self) {
+        self.call("DELETE", "/window", None);
+    }
+
+    /// Writes a PNG of the page.
+    pub fn screenshot(&self, path: &Path) {
+        use base64::Engine as _;
+        let png = self.call("GET", "/screenshot", None);
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(png.as_str().unwrap())
+            .unwrap();
+        std::fs::write(path, bytes).unwrap();
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = ureq::delete(&format!("{}/session/{}", self.base, self.session)).call();
+        let _ = self.driver.kill();
+        let _ = self.driver.wait();
+    }
+}
+
+/// `adverb studio` on a free loopback port, ended with SIGINT when dropped.
+pub struct Studio {
+    pub child: Child,
+    /// The address it printed.
+    pub url: String,
+}
+
+impl Studio {
+    /// Starts `adverb [GLOBAL…] studio --listen 127.0.0.1:0 ARGS…` in `dir`, with the compile
+    /// cache `cache`, and reads its address.
+    pub fn start(dir: &Path, cache: &Path, global: &[&str], args: &[&str]) -> Studio {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
+            .args(global)
+            .args(["studio", "--listen", "127.0.0.1:0"])
+            .args(args)
+            .current_dir(dir)
+            .env("ADVERB_CACHE_DIR", cache)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut url = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut url)
+            .unwrap();
+        let url = url.trim().to_string();
+        assert!(
+            url.starts_with("http://127.0.0.1:"),
+            "studio printed {url:?}"
+        );
+        Studio { child, url }
+    }
+
+    /// `host:port` of the address.
+    pub fn host(&self) -> &str {
+        self.url
+            .trim_start_matches("http://")
+            .split('/')
+            .next()
+            .unwrap()
+    }
+}
+
+impl Drop for Studio {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-INT", &self.child.id().to_string()])
+            .status();
+        let started = Instant::now();
+        while started.elapsed() < Duration::from_secs(10) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

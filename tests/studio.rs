@@ -1,0 +1,541 @@
+//! `adverb studio` in a real browser (headless Chromium over WebDriver, `tests/browser.rs`):
+//! everything a user does on the page, checked against the CLI and the simulator's log; and
+//! its guard (Host, token, Origin) over plain HTTP.
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::path::Path;
+
+use serde_json::json;
+
+use crate::browser::{Browser, Studio};
+use crate::support::{adverb, repo, shared_cache, shared_data};
+use adverb_core::formats::csv;
+use adverb_core::robot::RobotProfile;
+
+/// Sets a control's value and fires `input`, as a slider being dragged does.
+const DRAG: &str = "const [css, v] = arguments; const e = document.querySelector(css); \
+    e.value = v; e.dispatchEvent(new Event('input')); return e.value;";
+/// Picks a select's option and fires `change`.
+const PICK: &str = "const [css, v] = arguments; const e = document.querySelector(css); \
+    e.value = v; e.dispatchEvent(new Event('change')); return e.value;";
+
+fn stages(b: &Browser) -> usize {
+    b.js("return studio.chain.stages.length", json!([]))
+        .as_u64()
+        .unwrap() as usize
+}
+
+fn add_stage(b: &Browser, effect: &str) {
+    let n = stages(b);
+    b.js(PICK, json!(["#add-effect", effect]));
+    b.click("#add-stage");
+    b.wait_for(&format!("studio.chain.stages.length === {}", n + 1), 20);
+}
+
+/// Waits for a result newer than the one on the page now.
+fn next_result(b: &Browser, after: u64) {
+    b.wait_for(&format!("studio.result && studio.result.seq > {after}"), 30);
+}
+
+fn result_seq(b: &Browser) -> u64 {
+    b.js("return studio.result ? studio.result.seq : 0", json!([]))
+        .as_u64()
+        .unwrap()
+}
+
+fn sim_log_rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn the_studio_in_a_real_browser() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rules = tmp.path().join("rules.toml");
+    let default_rules = adverb_cognition::bundled::RULES
+        .iter()
+        .find(|(f, _)| *f == "default.toml")
+        .unwrap()
+        .1;
+    std::fs::write(&rules, default_rules).unwrap();
+    // Golden cases: one that passes, and a copy of it whose expected numbers are wrong.
+    let golden = tmp.path().join("golden");
+    for (name, break_it) in [("good", false), ("broken", true)] {
+        let dir = golden.join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let from = repo().join("tests/golden/resample/hand-slow-down");
+        for f in std::fs::read_dir(&from).unwrap().flatten() {
+            std::fs::copy(f.path(), dir.join(f.file_name())).unwrap();
+        }
+        if break_it {
+            let expected = std::fs::read_to_string(dir.join("expected.csv")).unwrap();
+            let mut lines: Vec<String> = expected.lines().map(String::from).collect();
+            let last = lines.len() - 1;
+            let mut cells: Vec<String> = lines[last].split(',').map(String::from).collect();
+            cells[0] = format!("{}", cells[0].parse::<f64>().unwrap() + 5.0);
+            lines[last] = cells.join(",");
+            std::fs::write(dir.join("expected.csv"), lines.join("\n") + "\n").unwrap();
+        }
+    }
+    let sim_log = tmp.path().join("sim-log.csv");
+    let data = tmp.path().join("data");
+    let studio = Studio::start(
+        &repo(),
+        shared_cache(),
+        &["--specs", "tests/fixtures/specs"],
+        &[
+            "--data",
+            data.to_str().unwrap(),
+            "--rules",
+            rules.to_str().unwrap(),
+            "--golden",
+            golden.to_str().unwrap(),
+            "--sim-log",
+            sim_log.to_str().unwrap(),
+        ],
+    );
+    let b = Browser::start();
+    b.goto(&studio.url);
+    b.wait_for("studio.results > 0 && studio.me != null", 60);
+
+    // Pick a motion.
+    b.click("#motions option[value='wave-right-arm']");
+    b.wait_for(
+        "studio.motion && studio.motion.name === 'wave-right-arm'",
+        20,
+    );
+
+    // Build a chain; move a slider; the plot redraws with what `adverb apply` gives.
+    add_stage(&b, "kb-interp");
+    add_stage(&b, "resample");
+    let before = b.wait_for(
+        "studio.chain.stages.length === 2 && studio.plotData('right_elbow')",
+        20,
+    );
+    let seq = result_seq(&b);
+    let set = b.js(
+        DRAG,
+        json!([
+            "#stages .stage[data-stage='1'] .param[data-param='rate'] input[type=range]",
+            "1.7"
+        ]),
+    );
+    assert_eq!(set, json!("1.7"));
+    next_result(&b, seq);
+    b.wait_for(
+        "studio.latencies.length > 0 && studio.chain.stages[1].params.rate === 1.7",
+        20,
+    );
+    let after = b.js("return studio.plotData('right_elbow')", json!([]));
+    assert_ne!(before["y"], after["y"], "the plot did not change");
+
+    b.click("#save-chain");
+    let chain = b.wait_for(
+        "studio.downloads.length > 0 && studio.downloads.at(-1).text",
+        20,
+    );
+    let chain_file = tmp.path().join("chain.toml");
+    std::fs::write(&chain_file, chain.as_str().unwrap()).unwrap();
+    let out = tmp.path().join("applied.csv");
+    let applied = adverb(&[
+        "apply",
+        "motions/wave-right-arm.csv",
+        "--chain",
+        chain_file.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        applied.status.success(),
+        "{}",
+        String::from_utf8_lossy(&applied.stderr)
+    );
+    let cli = csv::parse(&std::fs::read_to_string(&out).unwrap(), &out).unwrap();
+    // Every channel on the plots (a tab is sent only the channels it plots).
+    let seq = result_seq(&b);
+    b.js("studio.pick(studio.motion.names.slice())", json!([]));
+    next_result(&b, seq);
+    for channel in &cli.channels {
+        let page = b.js(
+            "return studio.plotData(arguments[0])",
+            json!([channel.name]),
+        );
+        let y: Vec<f64> = serde_json::from_value(page["y"].clone()).unwrap();
+        assert_eq!(y.len(), channel.samples.len(), "{}", channel.name);
+        for (p, c) in y.iter().zip(&channel.samples) {
+            assert!(
+                (p - f64::from(*c)).abs() < 1e-4,
+                "{}: page {p}, apply {c}",
+                channel.name
+            );
+        }
+    }
+    let t: Vec<f64> = serde_json::from_value(after["t"].clone()).unwrap();
+    let starts = cli.start_times();
+    assert!((t[t.len() - 1] - starts[starts.len() - 1]).abs() < 1e-4);
+
+    // The multires stage shows its input's bands.
+    add_stage(&b, "multires");
+    let bands = b.wait_for(
+        "studio.bands && studio.bands.stage === 2 && studio.bands.bands",
+        20,
+    );
+    let frames = b
+        .js("return studio.result.frames", json!([]))
+        .as_u64()
+        .unwrap();
+    assert_eq!(
+        bands.as_u64().unwrap(),
+        (frames as f64).log2().floor() as u64
+    );
+    std::fs::create_dir_all(repo().join("docs")).unwrap();
+    b.screenshot(&repo().join("docs/studio.png"));
+
+    // A stage that traps shows its error; the rest of the chain still runs.
+    let clean = b.js("return studio.result.frames", json!([]));
+    add_stage(&b, "hostile");
+    let seq = result_seq(&b);
+    b.js(
+        PICK,
+        json!([
+            "#stages .stage[data-stage='3'] .param[data-param='mode'] select",
+            "trap"
+        ]),
+    );
+    next_result(&b, seq);
+    let error = b.wait_for(
+        "document.querySelector(\"#stages .stage[data-stage='3'] .stage-error\").textContent",
+        20,
+    );
+    assert!(
+        error.as_str().unwrap().contains("traps on purpose"),
+        "{error}"
+    );
+    assert_eq!(b.js("return studio.result.frames", json!([])), clean);
+    b.click("#stages .stage[data-stage='3'] button.remove");
+    b.wait_for(
+        "studio.chain.stages.length === 3 && studio.result.errors.length === 0",
+        20,
+    );
+
+    // Export in adverb CSV: the same numbers as the page shows.
+    b.click("#export button[data-format='csv']");
+    let export = b.wait_for("studio.downloads.length > 1 && studio.downloads.at(-1)", 20);
+    assert!(export["name"].as_str().unwrap().ends_with(".csv"));
+    let exported = csv::parse(export["text"].as_str().unwrap(), Path::new("export.csv")).unwrap();
+    let plotted = b.js("return studio.plotData('neck').y.length", json!([]));
+    assert_eq!(json!(exported.frames()), plotted);
+
+    // Play on the simulator: every frame arrives in its log.
+    b.click("#play-robot");
+    let played = b.wait_for(
+        "studio.lastPlay && studio.lastPlay.studio && studio.lastPlay.done && studio.lastPlay",
+        120,
+    );
+    assert_eq!(played["sent"], played["frames"], "{played}");
+    assert_eq!(json!(exported.frames()), played["frames"]);
+    let rows = sim_log_rows(&sim_log);
+    assert!(rows.len() >= exported.frames(), "{} rows", rows.len());
+    let robot = RobotProfile::khr1();
+    let elbow = robot.joint("right_elbow").unwrap();
+    let last = exported
+        .channel("right_elbow")
+        .unwrap()
+        .samples
+        .last()
+        .copied()
+        .unwrap();
+    let logged = rows.last().unwrap()[3 + elbow.slot];
+    let want = last.clamp(elbow.min, elbow.max).round();
+    assert_eq!(logged, f64::from(want), "the last frame the simulator took");
+
+    // Several tabs see one session.
+    let first_tab = b.new_tab();
+    b.goto(&studio.url);
+    b.wait_for("studio.results > 0 && studio.chain.stages.length === 3", 30);
+    assert_eq!(
+        b.js("return studio.motion.name", json!([])),
+        json!("wave-right-arm")
+    );
+    add_stage(&b, "displace");
+    b.close_tab();
+    b.switch_to(&first_tab);
+    b.wait_for(
+        "studio.chain.stages.length === 4 && studio.chain.stages[3].effect === 'displace'",
+        20,
+    );
+
+    // Talk: the state updates, the wheel shows the emotion, the chain opens in the editor.
+    b.type_into("#chat-input", "you are stupid");
+    b.click("#chat-form button");
+    b.wait_for("studio.mood && studio.mood.emotion === 'anger'", 30);
+    b.wait_for(
+        "document.querySelector(\"#wheel path[data-current='anger']\")",
+        10,
+    );
+    b.wait_for("studio.motion.name.startsWith('chat: ')", 20);
+    assert!(stages(&b) >= 2, "the conversation's chain is in the editor");
+    let reply = b.wait_for("document.querySelector('#chat-log .bot') && document.querySelector('#chat-log .bot').textContent", 10);
+    assert!(reply.as_str().unwrap().starts_with("robot: "), "{reply}");
+    b.js("window.scrollTo(0, document.body.scrollHeight)", json!([]));
+    b.screenshot(&repo().join("docs/studio-chat.png"));
+
+    // Uploads: a real Kondo script; a malformed CSV shows its line and changes nothing.
+    let kondo = shared_data().join("kondo/walkforwards.scr");
+    b.type_into("#upload", kondo.to_str().unwrap());
+    b.wait_for(
+        "studio.motion.name === 'walkforwards.scr' && studio.motion.keyframes",
+        30,
+    );
+    let bad = tmp.path().join("bad.csv");
+    std::fs::write(&bad, "# rate_hz: 20\nneck,right_elbow\n90,90\n91,oops\n").unwrap();
+    b.type_into("#upload", bad.to_str().unwrap());
+    let shown = b.wait_for("!document.getElementById('upload-error').hidden && document.getElementById('upload-error').textContent", 20);
+    assert!(shown.as_str().unwrap().starts_with("line 4: "), "{shown}");
+    assert_eq!(
+        b.js("return studio.motion.name", json!([])),
+        json!("walkforwards.scr")
+    );
+    let bvh = shared_data().join("bvh/bvhtools_test3_first120.bvh");
+    b.type_into("#upload", bvh.to_str().unwrap());
+    b.wait_for(
+        "studio.motion.name === 'bvhtools_test3_first120.bvh' && studio.motion.bvh",
+        30,
+    );
+    b.click("#export button[data-format='bvh']");
+    let export = b.wait_for(
+        "studio.downloads.at(-1).name.endsWith('.bvh') && studio.downloads.at(-1).text",
+        20,
+    );
+    assert!(export.as_str().unwrap().starts_with("HIERARCHY"));
+
+    // The rules: an error at its line, the rules in use kept; a good edit is saved.
+    b.click("nav#tabs button[data-tab='rules']");
+    let text = b.wait_for("studio.rules && studio.rules.text", 10);
+    let broken = text
+        .as_str()
+        .unwrap()
+        .replacen("step = 0.25", "step = \"big\"", 1);
+    assert_ne!(
+        broken,
+        text.as_str().unwrap(),
+        "the default rules have `step = 0.25`"
+    );
+    let line = broken
+        .lines()
+        .position(|l| l.contains("step = \"big\""))
+        .unwrap()
+        + 1;
+    b.js(
+        "document.getElementById('rules-text').value = arguments[0]",
+        json!([broken]),
+    );
+    b.click("#rules-apply");
+    b.wait_for("studio.rules.error", 20);
+    let marked = b.js(
+        "return document.querySelector('#rules-gutter .bad').textContent",
+        json!([]),
+    );
+    assert_eq!(marked, json!(line.to_string()));
+    assert_eq!(
+        std::fs::read_to_string(&rules).unwrap(),
+        default_rules,
+        "a bad edit is not saved"
+    );
+    let fixed = text
+        .as_str()
+        .unwrap()
+        .replacen("step = 0.25", "step = 0.2", 1);
+    b.js(
+        "document.getElementById('rules-text').value = arguments[0]",
+        json!([fixed]),
+    );
+    b.click("#rules-apply");
+    b.wait_for(
+        "studio.rules.saved && studio.rules.saved.includes('saved to')",
+        20,
+    );
+    assert_eq!(std::fs::read_to_string(&rules).unwrap(), fixed);
+
+    // Golden cases: both run, the broken one shows expected against actual.
+    b.click("nav#tabs button[data-tab='golden']");
+    b.click("#golden-run-all");
+    b.wait_for("studio.golden.size === 2", 30);
+    let broken = b.js("return studio.golden.get('broken')", json!([]));
+    assert_eq!(broken["passed"], json!(false));
+    assert!(
+        broken["channels"].as_array().is_some_and(|c| !c.is_empty()),
+        "{broken}"
+    );
+    assert_eq!(
+        b.js("return studio.golden.get('good').passed", json!([])),
+        json!(true)
+    );
+    b.wait_for(
+        "document.querySelectorAll('#golden-detail canvas').length > 0",
+        10,
+    );
+
+    // A long motion, then the last tab goes: the robot stops where it is and holds its pose.
+    b.click("nav#tabs button[data-tab='chat']");
+    b.click("#motions option[value='dance']");
+    b.wait_for("studio.motion.name === 'dance'", 20);
+    let seq = result_seq(&b);
+    b.js(
+        DRAG,
+        json!([
+            "#stages .stage[data-stage='0'] .param[data-param='steps'] input[type=range]",
+            "12"
+        ]),
+    );
+    next_result(&b, seq);
+    let rows_before = sim_log_rows(&sim_log).len();
+    b.click("#play-robot");
+    b.wait_for("studio.lastPlay && studio.lastPlay.studio && !studio.lastPlay.done && studio.lastPlay.sent > 5", 30);
+    let frames = b
+        .js("return studio.lastPlay.frames", json!([]))
+        .as_u64()
+        .unwrap() as usize;
+    b.goto("about:blank");
+    std::thread::sleep(std::time::Duration::from_millis(600));
+    let stopped = sim_log_rows(&sim_log).len();
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    assert_eq!(
+        sim_log_rows(&sim_log).len(),
+        stopped,
+        "the robot kept moving with no page open"
+    );
+    assert!(
+        stopped - rows_before < frames,
+        "it stopped before the end ({frames} frames)"
+    );
+    drop(b);
+    drop(studio);
+}
+
+/// One HTTP request to the studio, raw; returns the status line.
+fn request(host: &str, lines: &[&str]) -> String {
+    let mut s = TcpStream::connect(host).unwrap();
+    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+        .unwrap();
+    let text = lines.join("\r\n") + "\r\n\r\n";
+    s.write_all(text.as_bytes()).unwrap();
+    // Only the status line: an upgraded connection stays open.
+    let mut out = Vec::new();
+    let mut byte = [0u8; 1];
+    while !out.ends_with(b"\r\n") && s.read(&mut byte).is_ok_and(|n| n == 1) {
+        out.push(byte[0]);
+    }
+    String::from_utf8_lossy(&out).trim().to_string()
+}
+
+fn upgrade(host: &str, origin: &str, query: &str) -> String {
+    request(
+        host,
+        &[
+            &format!("GET /ws{query} HTTP/1.1"),
+            &format!("Host: {host}"),
+            "Connection: Upgrade",
+            "Upgrade: websocket",
+            "Sec-WebSocket-Version: 13",
+            "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==",
+            &format!("Origin: {origin}"),
+        ],
+    )
+}
+
+#[test]
+fn the_studio_refuses_other_hosts_origins_and_missing_tokens() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let studio = Studio::start(
+        &repo(),
+        shared_cache(),
+        &[],
+        &["--data", data.to_str().unwrap()],
+    );
+    let host = studio.host().to_string();
+    let get = |h: &str| {
+        request(
+            &host,
+            &["GET / HTTP/1.1", &format!("Host: {h}"), "Connection: close"],
+        )
+    };
+    assert!(get(&host).contains("200"), "{}", get(&host));
+    // A page on another name that resolves to loopback (DNS rebinding) is refused.
+    assert!(get("evil.example:8737").contains("403"));
+    let own = format!("http://{host}");
+    assert!(
+        upgrade(&host, &own, "").contains("101"),
+        "{}",
+        upgrade(&host, &own, "")
+    );
+    assert!(upgrade(&host, "http://evil.example", "").contains("403"));
+    drop(studio);
+
+    // Beyond loopback: the token, in the address or the cookie, on every request.
+    let wide = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "studio",
+            "--listen",
+            "0.0.0.0:0",
+            "--data",
+            data.to_str().unwrap(),
+        ])
+        .current_dir(repo())
+        .env("ADVERB_CACHE_DIR", shared_cache())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut studio = Studio {
+        url: String::new(),
+        child: wide,
+    };
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(studio.child.stdout.take().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    studio.url = line.trim().to_string();
+    let token = studio
+        .url
+        .split("token=")
+        .nth(1)
+        .expect("a token in the address")
+        .to_string();
+    assert_eq!(token.len(), 32, "{}", studio.url);
+    let host = studio.host().to_string();
+    let plain = |path: &str, extra: &str| {
+        let mut lines = vec![
+            format!("GET {path} HTTP/1.1"),
+            format!("Host: {host}"),
+            "Connection: close".into(),
+        ];
+        if !extra.is_empty() {
+            lines.push(extra.into());
+        }
+        let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
+        request(&host, &lines)
+    };
+    assert!(plain("/", "").contains("403"));
+    assert!(plain("/assets/app.js", "").contains("403"));
+    assert!(plain(&format!("/?token={token}"), "").contains("200"));
+    assert!(
+        plain(
+            "/assets/app.js",
+            &format!("Cookie: adverb_studio_token={token}")
+        )
+        .contains("200")
+    );
+    assert!(plain("/?token=0123", "").contains("403"));
+    let own = format!("http://{host}");
+    assert!(upgrade(&host, &own, "").contains("403"), "no token");
+    assert!(upgrade(&host, &own, &format!("?token={token}")).contains("101"));
+}
