@@ -54,6 +54,11 @@ impl Browser {
     /// Starts chromedriver and a headless Chromium (1500 × 1250), as root without a sandbox,
     /// with WebGL on SwiftShader and none of Chromium's own network traffic.
     pub fn start() -> Browser {
+        Browser::start_with(&[])
+    }
+
+    /// [`Browser::start`] with more Chromium flags.
+    pub fn start_with(extra: &[&str]) -> Browser {
         let port = free_port();
         let driver = Command::new("chromedriver")
             .arg(format!("--port={port}"))
@@ -71,7 +76,8 @@ impl Browser {
             std::thread::sleep(Duration::from_millis(50));
         }
         let profile = tempfile::tempdir().unwrap();
-        let args = [
+        let profile_arg = format!("--user-data-dir={}", profile.path().display());
+        let mut args = vec![
             "--headless=new",
             "--no-sandbox",
             "--disable-gpu",
@@ -83,8 +89,9 @@ impl Browser {
             "--disable-quic",
             "--no-first-run",
             "--window-size=1500,1250",
-            &format!("--user-data-dir={}", profile.path().display()),
+            &profile_arg,
         ];
+        args.extend_from_slice(extra);
         let caps = json!({"capabilities": {"alwaysMatch": {
             "browserName": "chrome",
             "goog:chromeOptions": {"binary": "/usr/bin/chromium", "args": args},

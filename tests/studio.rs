@@ -193,6 +193,16 @@ fn the_studio_in_a_real_browser() {
         bands.as_u64().unwrap(),
         (frames as f64).log2().floor() as u64
     );
+    // Scrub to where the arm is up: the figure is posed there (the server's kinematics).
+    let poses = b
+        .js("return studio.poses || 0", json!([]))
+        .as_u64()
+        .unwrap();
+    b.js(DRAG, json!(["#scrub", "2.2"]));
+    b.wait_for(
+        &format!("(studio.poses || 0) > {poses} && studio.t === 2.2"),
+        20,
+    );
     std::fs::create_dir_all(repo().join("docs")).unwrap();
     b.screenshot(&repo().join("docs/studio.png"));
 

@@ -117,7 +117,11 @@ fn main() {
         &[],
         &["--data", tmp.path().join("data").to_str().unwrap()],
     );
-    let b = Browser::start();
+    let extra: Vec<String> = std::env::var("STUDIO_BENCH_CHROMIUM_FLAGS")
+        .map(|f| f.split_whitespace().map(String::from).collect())
+        .unwrap_or_default();
+    let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+    let b = Browser::start_with(&extra);
     b.goto(&studio.url);
     b.wait_for("studio.results > 0", 60);
     b.type_into("#upload", input.to_str().unwrap());
@@ -203,7 +207,10 @@ fn main() {
         &mut draw,
     );
     row("… of which the 3D figure", &mut figure);
-    row("page: drawn → painted (compositing, WebGL)", &mut to_paint);
+    row(
+        "page: drawn → painted (the wait for the frame, software compositing)",
+        &mut to_paint,
+    );
     println!();
     println!(
         "input → paint / chain alone (median): {:.1}x; input → paint / the browser's floor (median): {:.1}x; targets: median ≤ 16 ms ({}), p95 ≤ 33 ms ({})",

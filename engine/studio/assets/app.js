@@ -668,6 +668,7 @@ function requestPose(t) {
 }
 function posed(m, numbers) {
   S.pose = { after: numbers.subarray(0, m.after), before: numbers.subarray(m.after) };
+  S.poses = (S.poses || 0) + 1;
   poseInFlight = false;
   if (poseWanted != null) { const t = poseWanted; poseWanted = null; requestPose(t); }
   updateFigure();

@@ -1374,7 +1374,14 @@ mod tests {
             None,
             adverb_chat::ChatOptions::default(),
         );
-        Session::new(effects, robot, chat, Folders::default(), String::new(), None)
+        Session::new(
+            effects,
+            robot,
+            chat,
+            Folders::default(),
+            String::new(),
+            None,
+        )
     }
 
     /// The headers of the messages waiting for a tab (binary frames decoded).
@@ -1407,7 +1414,10 @@ mod tests {
         say(&mut s, json!({"op": "open", "name": "wave-right-arm"}));
         say(&mut s, json!({"op": "add", "effect": "kb-interp"}));
         say(&mut s, json!({"op": "add", "effect": "resample"}));
-        say(&mut s, json!({"op": "set", "stage": 1, "param": "rate", "value": 2.0}));
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 1, "param": "rate", "value": 2.0}),
+        );
         let frames = |msgs: &[Json]| {
             msgs.iter()
                 .rev()
@@ -1418,10 +1428,16 @@ mod tests {
         let (both, errors) = frames(&drain(&mut rx));
         assert_eq!(errors, json!([]));
         // kb-interp's steps are 0..=100: 1000 is refused by the spec, on stage 0 only.
-        say(&mut s, json!({"op": "set", "stage": 0, "param": "steps", "value": 1000}));
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 0, "param": "steps", "value": 1000}),
+        );
         let (resampled, errors) = frames(&drain(&mut rx));
         assert_eq!(errors[0]["stage"], 0, "{errors}");
-        assert!(errors[0]["message"].as_str().unwrap().contains("steps"), "{errors}");
+        assert!(
+            errors[0]["message"].as_str().unwrap().contains("steps"),
+            "{errors}"
+        );
         // resample still ran: 11 keyframes at rate 2 are 6 frames.
         assert_eq!(resampled, 6);
         assert!(both > resampled);
@@ -1467,7 +1483,10 @@ mod tests {
         );
         assert_eq!(chain.stages[2].postures.len(), 1);
         // And back: loading it gives the same stages.
-        s.handle(Request::Message(1, json!({"op": "load-chain", "text": text})));
+        s.handle(Request::Message(
+            1,
+            json!({"op": "load-chain", "text": text}),
+        ));
         assert_eq!(s.chain.len(), 3);
         assert_eq!(s.chain[1].params["gains"], json!([1.0, 1.5, 0.5]));
     }
