@@ -23,11 +23,12 @@ use adverb_robot::performer::Performer;
 use super::aiml::BotArgs;
 use super::robot::{STOP, SimArgs, catch_ctrl_c, robot_port};
 
-/// The `chat` command's arguments.
+/// Where a conversation's robot is (`chat` and `studio`).
 #[derive(Args)]
-pub struct ChatArgs {
+pub struct LineArgs {
     /// The robot's serial device (reopened when it comes back after a loss), or `sim` for the
-    /// KHR-1 simulator in this process, as `play --port` takes it [default: sim].
+    /// KHR-1 simulator in this process, as `play --port` takes it [default: sim]. A serial port
+    /// is opened only when given here.
     #[arg(long, value_name = "DEV", conflicts_with = "sim")]
     pub port: Option<String>,
     /// Use the in-process KHR-1 simulator (the default; the same as `--port sim`).
@@ -38,6 +39,13 @@ pub struct ChatArgs {
     pub timeout_ms: u64,
     #[command(flatten)]
     pub simulator: SimArgs,
+}
+
+/// The `chat` command's arguments.
+#[derive(Args)]
+pub struct ChatArgs {
+    #[command(flatten)]
+    pub line: LineArgs,
     #[command(flatten)]
     pub bot: BotArgs,
     /// The interaction rules: a bundled name (`default`) or a rules .toml file.
@@ -252,10 +260,9 @@ pub struct Parts {
 
 /// Where the robot is for a conversation: `--port DEV`, or the simulator (the default).
 pub struct RobotArgs<'a> {
+    /// The robot profile.
     pub robot: &'a str,
-    pub port: Option<&'a str>,
-    pub simulator: &'a SimArgs,
-    pub timeout_ms: u64,
+    pub line: &'a LineArgs,
     /// Log the simulator's frames into this folder (chat's `--record`) unless --sim-log says.
     pub record: Option<&'a std::path::Path>,
 }
@@ -286,7 +293,12 @@ impl Parts {
         std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
         let memory_file = data.join("memory.sqlite");
         let memory = Memory::open(&memory_file)?;
-        let mut port = robot_port(robot.port.unwrap_or("sim"), robot.simulator, &profile)?;
+        let line = robot.line;
+        let mut port = robot_port(
+            line.port.as_deref().unwrap_or("sim"),
+            &line.simulator,
+            &profile,
+        )?;
         if let RobotPort::Sim(config) = &mut port
             && config.log.is_none()
             && let Some(dir) = robot.record
@@ -296,7 +308,7 @@ impl Parts {
         }
         let simulated = port.is_sim();
         let options = DriverOptions {
-            timeout: Duration::from_millis(robot.timeout_ms),
+            timeout: Duration::from_millis(line.timeout_ms),
             ..DriverOptions::default()
         };
         let performer =
@@ -330,9 +342,7 @@ impl Parts {
 pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     let robot = RobotArgs {
         robot: &args.robot,
-        port: args.port.as_deref(),
-        simulator: &args.simulator,
-        timeout_ms: args.timeout_ms,
+        line: &args.line,
         record: args.record.as_deref(),
     };
     let Parts {

@@ -13,8 +13,8 @@ use adverb_dialogue::Backend;
 use adverb_studio::{Folders, Session};
 
 use super::aiml::BotArgs;
-use super::chat::{Parts, RobotArgs, speaker};
-use super::robot::{STOP, SimArgs, catch_ctrl_c};
+use super::chat::{LineArgs, Parts, RobotArgs, speaker};
+use super::robot::{STOP, catch_ctrl_c};
 
 /// The `studio` command's arguments.
 #[derive(Args)]
@@ -25,18 +25,8 @@ pub struct StudioArgs {
     /// The token for a --listen beyond loopback [default: a random one].
     #[arg(long, value_name = "TEXT")]
     pub token: Option<String>,
-    /// The robot's serial device; without it the page plays on the KHR-1 simulator in this
-    /// process (a port is opened only when given here).
-    #[arg(long, value_name = "DEV", conflicts_with = "sim")]
-    pub port: Option<String>,
-    /// Use the in-process KHR-1 simulator (the default).
-    #[arg(long)]
-    pub sim: bool,
-    /// How long to wait for a board's reply, milliseconds.
-    #[arg(long, value_name = "MS", default_value_t = 30)]
-    pub timeout_ms: u64,
     #[command(flatten)]
-    pub simulator: SimArgs,
+    pub line: LineArgs,
     #[command(flatten)]
     pub bot: BotArgs,
     /// The interaction rules file the page edits (saved there) [default: the bundled rules,
@@ -77,9 +67,7 @@ fn folder(given: &Option<PathBuf>, default: &str) -> Result<Option<PathBuf>> {
 pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
     let robot = RobotArgs {
         robot: &args.robot,
-        port: args.port.as_deref(),
-        simulator: &args.simulator,
-        timeout_ms: args.timeout_ms,
+        line: &args.line,
         record: None,
     };
     let rules_name = args
