@@ -292,7 +292,16 @@ fn the_studio_in_a_real_browser() {
     assert!(stages(&b) >= 2, "the conversation's chain is in the editor");
     let reply = b.wait_for("document.querySelector('#chat-log .bot') && document.querySelector('#chat-log .bot').textContent", 10);
     assert!(reply.as_str().unwrap().starts_with("robot: "), "{reply}");
-    b.js("window.scrollTo(0, document.body.scrollHeight)", json!([]));
+    // Twice more: the mood chart has the turns, one point each.
+    for turn in 2..=3 {
+        b.type_into("#chat-input", "you are stupid");
+        b.click("#chat-form button");
+        b.wait_for(&format!("studio.mood.turns.length === {turn}"), 30);
+    }
+    b.js(
+        "document.getElementById('tab-chat').scrollIntoView({block: 'end'})",
+        json!([]),
+    );
     b.screenshot(&repo().join("docs/studio-chat.png"));
 
     // Uploads: a real Kondo script; a malformed CSV shows its line and changes nothing.

@@ -84,7 +84,7 @@ struct Tab {
     tx: UnboundedSender<Out>,
     /// The cursor's time, seconds: its figure is posed there.
     t: f64,
-    /// The last result sent to it that it has not said it drew (seq, when sent).
+    /// The last result sent to it that it has not said it painted (seq, when sent).
     unacked: Option<(u64, Instant)>,
     /// The channels it plots: its results carry only these (all until it says).
     channels: Option<Vec<String>>,
