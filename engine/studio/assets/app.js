@@ -3,6 +3,10 @@
 // numbers arrive as binary frames: a u32 header length, the JSON header, padding, then f32s.
 
 const $ = (id) => document.getElementById(id);
+// Writes only what changed: an unchanged element is not laid out or painted again (without a
+// GPU every repainted pixel is paid for on each drag step).
+const setText = (e, text) => { if (e.textContent !== text) e.textContent = text; };
+const setHidden = (e, hidden) => { if (e.hidden !== hidden) e.hidden = hidden; };
 const el = (tag, props = {}, ...children) => {
   const e = document.createElement(tag);
   for (const [k, v] of Object.entries(props)) {
@@ -90,7 +94,10 @@ function unpack(layout, numbers) {
 // ----- hello, motions -----
 
 function hello(m) {
+  // A new connection (or the studio restarted): nothing in flight survives it.
   S.me = m.you;
+  S.pending.clear();
+  poseInFlight = false;
   S.effects = m.effects; S.joints = m.joints; S.body = m.body; S.postures = m.postures;
   $('robot-status').textContent = `${m.robot} on ${m.port}`;
   S.port = m.port;
@@ -102,6 +109,7 @@ function hello(m) {
   $('export').replaceChildren('Export result:',
     ...m.formats.map((f) => el('button', { text: f.name, title: f.summary, 'data-format': f.name,
       onclick: () => send({ op: 'export', format: f.name }) })));
+  $('posture-names')?.remove();
   const dl = el('datalist', { id: 'posture-names' }, ...m.postures.map((p) => el('option', { value: p })));
   document.body.append(dl);
   setupView();
@@ -363,8 +371,8 @@ function showStageErrors() {
   document.querySelectorAll('#stages .stage').forEach((card, i) => {
     const e = errors.filter((x) => x.stage === i).map((x) => x.message).join('\n');
     const box = card.querySelector('.stage-error');
-    box.hidden = !e; box.textContent = e;
-    card.classList.toggle('failed', !!e);
+    setHidden(box, !e); setText(box, e);
+    if (card.classList.contains('failed') !== !!e) card.classList.toggle('failed', !!e);
   });
 }
 
@@ -377,7 +385,7 @@ function result(m, numbers) {
   S.results += 1;
   S.pose = { after: S.result.rest.subarray(0, m.after), before: S.result.rest.subarray(m.after) };
   const clamped = m.clamped ? ` · ${m.clamped}` : '';
-  $('timing').textContent = `chain ${m.chain_ms.toFixed(2)} ms · ${m.layout.frames} frames${clamped}`;
+  setText($('timing'), `chain ${m.chain_ms.toFixed(1)} ms · ${m.layout.frames} frames${clamped}`);
   showStageErrors();
   drawPlots();
   const t1 = performance.now();
@@ -647,9 +655,10 @@ function drawRobot() {
 
 function updateFigure() {
   const dur = Math.max(S.motion ? S.motion.duration : 0, S.result ? S.result.duration : 0);
-  $('scrub').max = dur || 1;
-  $('scrub').value = S.t;
-  $('time').textContent = `${S.t.toFixed(2)} s / ${dur.toFixed(2)} s`;
+  const scrub = $('scrub');
+  if (Number(scrub.max) !== (dur || 1)) scrub.max = dur || 1;
+  if (Number(scrub.value) !== S.t) scrub.value = S.t;
+  setText($('time'), `${S.t.toFixed(2)} s / ${dur.toFixed(2)} s`);
   placeCursor();
   // Only when the pose, the camera or the ghost changed.
   const key = S.pose ? `${S.pose.after.join()}|${S.pose.before.join()}|${$('ghost').checked}` : 'none';
@@ -678,7 +687,9 @@ function placeCursor() {
   const box = $('plots');
   const dur = S.plotted ? S.plotted.duration : 1;
   const W = Math.max(200, box.clientWidth);
-  $('cursor').style.left = `${40 + (S.t / (dur || 1)) * (W - 46)}px`;
+  // A transform moves the cursor's layer without repainting the plots under it.
+  const x = `translateX(${(40 + (S.t / (dur || 1)) * (W - 46)).toFixed(1)}px)`;
+  if ($('cursor').style.transform !== x) $('cursor').style.transform = x;
 }
 
 $('scrub').addEventListener('input', (ev) => { S.t = Number(ev.target.value); updateFigure(); requestPose(S.t); });
