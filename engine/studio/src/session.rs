@@ -1134,24 +1134,18 @@ impl<'e> Session<'e> {
             match formats::basic_motion(&motion) {
                 Ok(m) => {
                     let name = format!("chat: {motion}");
+                    let loaded = Loaded {
+                        motion: m,
+                        skeleton: None,
+                        warnings: Vec::new(),
+                    };
                     self.entries.retain(|e| e.name != name);
                     self.entries.push(Entry {
                         name: name.clone(),
                         origin: "conversation".into(),
-                        source: Source::Upload(Loaded {
-                            motion: m.clone(),
-                            skeleton: None,
-                            warnings: Vec::new(),
-                        }),
+                        source: Source::Upload(loaded.clone()),
                     });
-                    self.current = Some((
-                        name,
-                        Loaded {
-                            motion: m,
-                            skeleton: None,
-                            warnings: Vec::new(),
-                        },
-                    ));
+                    self.current = Some((name, loaded));
                     self.chain = chain
                         .iter()
                         .filter_map(|s| {
