@@ -633,17 +633,21 @@ impl<'e> Session<'e> {
                 return Ok(());
             }
         };
-        let name = path.display().to_string();
+        self.put_on_bench(path.display().to_string(), "upload", loaded);
+        Ok(())
+    }
+
+    /// A motion read here (an upload, the conversation's) joins the list, replacing one of
+    /// its name, and goes on the bench.
+    fn put_on_bench(&mut self, name: String, origin: &str, loaded: Loaded) {
         self.entries.retain(|e| e.name != name);
         self.entries.push(Entry {
             name: name.clone(),
-            origin: "upload".into(),
+            origin: origin.into(),
             source: Source::Upload(loaded.clone()),
         });
         self.current = Some((name, loaded));
-        self.send_all(self.catalog_json());
         self.motion_changed();
-        Ok(())
     }
 
     fn motion_changed(&mut self) {
@@ -1139,13 +1143,7 @@ impl<'e> Session<'e> {
                         skeleton: None,
                         warnings: Vec::new(),
                     };
-                    self.entries.retain(|e| e.name != name);
-                    self.entries.push(Entry {
-                        name: name.clone(),
-                        origin: "conversation".into(),
-                        source: Source::Upload(loaded.clone()),
-                    });
-                    self.current = Some((name, loaded));
+                    self.put_on_bench(name, "conversation", loaded);
                     self.chain = chain
                         .iter()
                         .filter_map(|s| {
@@ -1160,7 +1158,6 @@ impl<'e> Session<'e> {
                         })
                         .collect();
                     self.selected = None;
-                    self.motion_changed();
                     self.chain_changed(None);
                 }
                 Err(e) => self.send_all(json!({"type": "error", "message": e.to_string()})),
@@ -1331,8 +1328,9 @@ fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Json) {
     for c in &channels {
         numbers.extend_from_slice(&c.samples);
     }
-    numbers.extend(m.start_times().iter().map(|&t| t as f32));
-    let duration = m.start_times().last().copied().unwrap_or(0.0)
+    let starts = m.start_times();
+    numbers.extend(starts.iter().map(|&t| t as f32));
+    let duration = starts.last().copied().unwrap_or(0.0)
         + m.frames().checked_sub(1).map_or(0.0, |i| m.frame_s(i));
     let layout = json!({
         "channels": channels.iter().map(|c| &c.name).collect::<Vec<_>>(),
