@@ -121,8 +121,11 @@ function catalog(m) {
   if (m.current) list.value = m.current;
 }
 
+let motionsOpened = 0;
+
 function motion(m, numbers) {
-  S.motion = { ...m, ...unpack(m.layout, numbers) };
+  // `opened` tells the plots' back layers that the original changed.
+  S.motion = { ...m, ...unpack(m.layout, numbers), opened: ++motionsOpened };
   view3d.floor = null;
   $('upload-error').hidden = true;
   const warn = m.warnings.length ? ` · ${m.warnings.join('; ')}` : '';
@@ -381,15 +384,22 @@ function showStageErrors() {
 function result(m, numbers) {
   const arrived = S.arrived;
   const t0 = performance.now();
+  // Taken off the socket: the server may compute the next result while this one is drawn and
+  // painted. This task runs only when the main thread is free, so a page slower than the drag
+  // still gets one result per draw, never a queue (measured against acknowledging after the
+  // paint: see docs/studio.md).
+  send({ op: 'ack', seq: m.seq });
   S.result = { ...m, ...unpack(m.layout, numbers) };
   S.results += 1;
   S.pose = { after: S.result.rest.subarray(0, m.after), before: S.result.rest.subarray(m.after) };
-  const clamped = m.clamped ? ` · ${m.clamped}` : '';
-  setText($('timing'), `chain ${m.chain_ms.toFixed(1)} ms · ${m.layout.frames} frames${clamped}`);
-  showStageErrors();
   drawPlots();
   const t1 = performance.now();
   updateFigure();
+  // Text last: the canvases read their boxes' widths, and a change written before would make
+  // that read lay the page out again.
+  const clamped = m.clamped ? ` · ${m.clamped}` : '';
+  setText($('timing'), `chain ${m.chain_ms.toFixed(1)} ms · ${m.layout.frames} frames${clamped}`);
+  showStageErrors();
   const draw_ms = performance.now() - t0, figure_ms = performance.now() - t1;
   const answered = [...S.pending.entries()].filter(([seq]) => m.by === S.me && seq <= m.input_seq);
   for (const [seq] of answered) S.pending.delete(seq);
@@ -401,9 +411,6 @@ function result(m, numbers) {
       S.latencies.push({ seq, result: m.seq, ms: now - start, chain_ms: m.chain_ms, server_ms: m.server_ms,
         to_page_ms: arrived - start, parse_ms: t0 - arrived, draw_ms, figure_ms, to_paint_ms: now - t0 - draw_ms });
     }
-    // On screen: the server may send the next result. It sends none meanwhile, so a drag
-    // faster than the page paints costs one result per painted frame, not a queue.
-    send({ op: 'ack', seq: m.seq });
   });
   requestBands();
 }
@@ -451,44 +458,78 @@ function drawSeries(g, W, H, duration, lo, hi, s) {
   return { X, Y };
 }
 
+// The value range a plot shows: both signals, padded, snapped outward to a round step so that
+// a drag that moves the result a little keeps the scale (and the back layer) as it was.
+function plotRange(b, a) {
+  let lo = Infinity, hi = -Infinity;
+  for (const arr of [b, a]) if (arr) for (const v of arr) { if (v < lo) lo = v; if (v > hi) hi = v; }
+  if (!Number.isFinite(lo)) { lo = 0; hi = 1; }
+  const pad = (hi - lo) * 0.08 + 0.5; lo -= pad; hi += pad;
+  const step = 10 ** Math.floor(Math.log10(hi - lo)) / 2;
+  return { lo: Math.floor(lo / step) * step, hi: Math.ceil(hi / step) * step, digits: step < 1 ? 1 : 0 };
+}
+
+const PLOT_H = 96;
+
+// Plot `i` of `box`: two stacked canvases. The back one (labels, the original with its
+// keyframes, the joint's limits) is redrawn only when the scale changes; a drag step redraws
+// the front one alone (the result, its cuts and slowed frames). Without a GPU every redrawn
+// canvas is rastered again on each step (docs/studio.md).
+function plotFor(box, i) {
+  let p = box.children[i];
+  if (!p || !p.classList.contains('plot')) {
+    p = el('div', { class: 'plot' }, el('canvas', { class: 'back' }), el('canvas', { class: 'front' }));
+    box.insertBefore(p, box.children[i] || null);
+  }
+  const w = Math.round(Math.max(200, box.clientWidth) * dpr());
+  for (const c of p.children) if (c.width !== w) { c.width = w; c.height = Math.round(PLOT_H * dpr()); p.key = null; }
+  return p;
+}
+
 function drawPlots() {
   const box = $('plots');
   if (!S.motion) return;
   const before = S.motion, after = S.result;
   const duration = Math.max(before.duration, after ? after.duration : 0);
-  const H = 96;
+  const H = PLOT_H;
   const names = S.picked || [];
-  [...box.querySelectorAll('canvas')].slice(names.length).forEach((c) => c.remove());
+  [...box.querySelectorAll('.plot')].slice(names.length).forEach((p) => p.remove());
   const joints = new Map(S.joints.map((j) => [j.name, j]));
   names.forEach((name, i) => {
-    const c = canvasFor(box, i, H);
-    const g = c.getContext('2d');
-    g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
-    const W = c.width / dpr();
-    g.clearRect(0, 0, W, H);
+    const p = plotFor(box, i);
+    const [back, front] = p.children;
     const b = before.channels.get(name), a = after && after.channels.get(name);
-    let lo = Infinity, hi = -Infinity;
-    for (const arr of [b, a]) if (arr) for (const v of arr) { if (v < lo) lo = v; if (v > hi) hi = v; }
-    const j = joints.get(name);
-    if (!Number.isFinite(lo)) { lo = 0; hi = 1; }
-    const pad = (hi - lo) * 0.08 + 0.5; lo -= pad; hi += pad;
-    g.fillStyle = '#444'; g.font = '11px sans-serif';
-    g.fillText(name, 44, 11);
-    g.fillStyle = '#999'; g.fillText(hi.toFixed(0), 2, 14); g.fillText(lo.toFixed(0), 2, H - 14);
-    g.fillText(`${duration.toFixed(1)} s`, W - 40, H - 2); g.fillText('0', 40, H - 2);
-    const sb = b ? drawSeries(g, W, H, duration, lo, hi, { t: before.times, y: b, color: '#aaa', width: 1 }) : null;
-    if (b && sb) {
-      g.fillStyle = '#888';
-      if (before.frames <= 400) for (let k = 0; k < before.frames; k++) { g.beginPath(); g.arc(sb.X(before.times[k]), sb.Y(b[k]), 2, 0, 7); g.fill(); }
-    }
-    if (a) {
-      const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf', width: 1.4 });
-      // Limits: the joint's range, and where the chain's result was cut to it.
-      if (j && sa) {
+    const { lo, hi, digits } = plotRange(b, a);
+    const W = back.width / dpr();
+    const key = [name, W, lo, hi, duration, before.opened].join();
+    if (p.key !== key) {
+      p.key = key;
+      const g = back.getContext('2d');
+      g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+      g.clearRect(0, 0, W, H);
+      g.fillStyle = '#444'; g.font = '11px sans-serif';
+      g.fillText(name, 44, 11);
+      g.fillStyle = '#999'; g.fillText(hi.toFixed(digits), 2, 14); g.fillText(lo.toFixed(digits), 2, H - 14);
+      g.fillText(`${duration.toFixed(1)} s`, W - 40, H - 2); g.fillText('0', 40, H - 2);
+      const sb = b ? drawSeries(g, W, H, duration, lo, hi, { t: before.times, y: b, color: '#aaa', width: 1 }) : null;
+      if (sb) {
+        g.fillStyle = '#888';
+        if (before.frames <= 400) for (let k = 0; k < before.frames; k++) { g.beginPath(); g.arc(sb.X(before.times[k]), sb.Y(b[k]), 2, 0, 7); g.fill(); }
+        // The joint's range, where the chain's result is cut.
+        const j = joints.get(name);
         g.strokeStyle = 'rgba(192,57,43,.35)'; g.setLineDash([4, 3]);
-        for (const lim of [j.min, j.max]) if (lim > lo && lim < hi) { g.beginPath(); g.moveTo(40, sa.Y(lim)); g.lineTo(W, sa.Y(lim)); g.stroke(); }
+        if (j) for (const lim of [j.min, j.max]) if (lim > lo && lim < hi) { g.beginPath(); g.moveTo(40, sb.Y(lim)); g.lineTo(W, sb.Y(lim)); g.stroke(); }
         g.setLineDash([]);
       }
+    }
+    const g = front.getContext('2d');
+    g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+    g.clearRect(0, 0, W, H);
+    if (a) {
+      // One pixel wide, like the original: a hairline is Skia's fast path, and a wider stroke
+      // cost 2.5 ms a plot to raster without a GPU, on every drag step (docs/studio.md).
+      const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf', width: 1 });
+      if (!sa) return;
       const cut = after.clamps[name] || [];
       g.fillStyle = '#c0392b';
       for (const k of cut) g.fillRect(sa.X(after.times[k]) - 1, sa.Y(a[k]) - 3, 3, 6);

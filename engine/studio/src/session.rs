@@ -79,12 +79,12 @@ struct EditStage {
 }
 
 /// One open tab: where its messages go, where its timeline cursor is, and whether it has
-/// drawn the last result.
+/// taken the last result.
 struct Tab {
     tx: UnboundedSender<Out>,
     /// The cursor's time, seconds: its figure is posed there.
     t: f64,
-    /// The last result sent to it that it has not said it painted (seq, when sent).
+    /// The last result sent to it that it has not said it took (seq, when sent).
     unacked: Option<(u64, Instant)>,
     /// The channels it plots: its results carry only these (all until it says).
     channels: Option<Vec<String>>,
@@ -92,7 +92,7 @@ struct Tab {
     input_seq: u64,
 }
 
-/// How long a result waits for the tab that asked for it to draw the one before: a tab that
+/// How long a result waits for the tab that asked for it to take the one before: a tab that
 /// stopped answering must not stall the others.
 const ACK_WAIT: Duration = Duration::from_millis(500);
 
@@ -204,10 +204,10 @@ impl<'e> Session<'e> {
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,
             }
-            // A new result waits until the tab that edited has drawn the last one: a slider
+            // A new result waits until the tab that edited has taken the last one: a slider
             // dragged faster than results travel and draw is answered with its latest value,
             // not with a queue of stale ones.
-            if self.dirty && !self.waiting_for_draw() {
+            if self.dirty && !self.waiting_for_tab() {
                 self.dirty = false;
                 self.rerun();
             }
@@ -443,10 +443,11 @@ impl<'e> Session<'e> {
         }
     }
 
-    /// Is the tab whose edit waits still painting the last result (and not for too long)?
-    /// Only that tab is waited for: a tab in the background paints nothing and must not slow
-    /// the one being used.
-    fn waiting_for_draw(&self) -> bool {
+    /// Has the tab whose edit waits not yet taken the last result off its socket (and not for
+    /// too long)? One result in flight keeps a fast drag from queueing results behind a busy
+    /// page. Only that tab is waited for: a tab in the background draws nothing and must not
+    /// slow the one being used.
+    fn waiting_for_tab(&self) -> bool {
         self.edited_by
             .and_then(|id| self.tabs.get(&id))
             .is_some_and(|t| t.unacked.is_some_and(|(_, sent)| sent.elapsed() < ACK_WAIT))
