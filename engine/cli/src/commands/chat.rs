@@ -41,16 +41,13 @@ pub struct LineArgs {
     pub simulator: SimArgs,
 }
 
-/// The `chat` command's arguments.
+/// Who the robot talks with, where it is and how it answers (`chat` and `studio`).
 #[derive(Args)]
-pub struct ChatArgs {
+pub struct ConversationArgs {
     #[command(flatten)]
     pub line: LineArgs,
     #[command(flatten)]
     pub bot: BotArgs,
-    /// The interaction rules: a bundled name (`default`) or a rules .toml file.
-    #[arg(long, default_value = "default")]
-    pub rules: String,
     /// The robot profile.
     #[arg(long, default_value = "khr1")]
     pub robot: String,
@@ -58,12 +55,22 @@ pub struct ChatArgs {
     /// [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
-    /// Who is typing, when no camera says.
+    /// Who is talking, when no camera says.
     #[arg(long, value_name = "NAME", default_value = "guest")]
     pub user: String,
-    /// Speak the replies.
+    /// Speak the robot's replies.
     #[arg(long, default_value = "none", value_parser = super::choice(&Backend::ALL, Backend::name, Backend::summary))]
     pub speak: Backend,
+}
+
+/// The `chat` command's arguments.
+#[derive(Args)]
+pub struct ChatArgs {
+    #[command(flatten)]
+    pub conversation: ConversationArgs,
+    /// The interaction rules: a bundled name (`default`) or a rules .toml file.
+    #[arg(long, default_value = "default")]
+    pub rules: String,
     /// Start with the state line hidden (SHOW STATE shows it).
     #[arg(long)]
     pub hide_state: bool,
@@ -258,42 +265,33 @@ pub struct Parts {
     pub performer: Performer,
 }
 
-/// Where the robot is for a conversation: `--port DEV`, or the simulator (the default).
-pub struct RobotArgs<'a> {
-    /// The robot profile.
-    pub robot: &'a str,
-    pub line: &'a LineArgs,
-    /// Log the simulator's frames into this folder (chat's `--record`) unless --sim-log says.
-    pub record: Option<&'a std::path::Path>,
-}
-
 impl Parts {
     /// Loads the robot profile, the rules (checked against the effects, their warnings printed),
-    /// the bot and the person memory, connects to the robot and prints what was loaded.
+    /// the bot and the person memory, connects to the robot and prints what was loaded. The
+    /// simulator logs its frames into `record` (chat's `--record`) unless `--sim-log` says.
     pub fn load(
-        robot: &RobotArgs<'_>,
+        args: &ConversationArgs,
         rules: &str,
-        bot: &BotArgs,
-        data: Option<&std::path::Path>,
+        record: Option<&std::path::Path>,
         effects: &Effects,
         command: &str,
     ) -> Result<Parts> {
-        let profile = RobotProfile::resolve(robot.robot)?;
+        let profile = RobotProfile::resolve(&args.robot)?;
         let rules = Rules::resolve(rules)?;
         rules.check_effects(effects)?;
         for w in &rules.warnings {
             eprintln!("{w}");
         }
-        let bot = bot.load()?;
+        let bot = args.bot.load()?;
         let name = match bot.property("name") {
             "" => "robot".to_string(),
             n => n.to_string(),
         };
-        let data = data.map_or_else(default_data_dir, std::path::Path::to_path_buf);
+        let data = args.data.clone().unwrap_or_else(default_data_dir);
         std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
         let memory_file = data.join("memory.sqlite");
         let memory = Memory::open(&memory_file)?;
-        let line = robot.line;
+        let line = &args.line;
         let mut port = robot_port(
             line.port.as_deref().unwrap_or("sim"),
             &line.simulator,
@@ -301,7 +299,7 @@ impl Parts {
         )?;
         if let RobotPort::Sim(config) = &mut port
             && config.log.is_none()
-            && let Some(dir) = robot.record
+            && let Some(dir) = record
         {
             std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
             config.log = Some(dir.join("sim-log.csv"));
@@ -340,11 +338,6 @@ impl Parts {
 
 /// Runs `adverb chat`.
 pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
-    let robot = RobotArgs {
-        robot: &args.robot,
-        line: &args.line,
-        record: args.record.as_deref(),
-    };
     let Parts {
         robot,
         rules,
@@ -355,10 +348,9 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         data,
         performer,
     } = Parts::load(
-        &robot,
+        &args.conversation,
         &args.rules,
-        &args.bot,
-        args.data.as_deref(),
+        args.record.as_deref(),
         effects,
         "chat",
     )?;
@@ -375,7 +367,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     );
 
     let options = ChatOptions {
-        user: args.user.clone(),
+        user: args.conversation.user.clone(),
         experiment: args.trial_log.clone().filter(|_| args.experiment),
         record: args.record.clone(),
         hide_state: args.hide_state,
@@ -397,7 +389,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     #[cfg(feature = "vision")]
     watch(&args.camera, &data, tx.clone());
     std::thread::spawn(move || read_lines(tx, ack_rx, terminal));
-    let voice = speaker(args.speak);
+    let voice = speaker(args.conversation.speak);
 
     let mut interrupted = false;
     loop {

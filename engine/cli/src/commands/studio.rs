@@ -9,11 +9,9 @@ use clap::Args;
 
 use adverb_chat::{Chat, ChatOptions};
 use adverb_core::effects::Effects;
-use adverb_dialogue::Backend;
 use adverb_studio::{Folders, Session};
 
-use super::aiml::BotArgs;
-use super::chat::{LineArgs, Parts, RobotArgs, speaker};
+use super::chat::{ConversationArgs, Parts, speaker};
 use super::robot::{STOP, catch_ctrl_c};
 
 /// The `studio` command's arguments.
@@ -26,25 +24,11 @@ pub struct StudioArgs {
     #[arg(long, value_name = "TEXT")]
     pub token: Option<String>,
     #[command(flatten)]
-    pub line: LineArgs,
-    #[command(flatten)]
-    pub bot: BotArgs,
+    pub conversation: ConversationArgs,
     /// The interaction rules file the page edits (saved there) [default: the bundled rules,
     /// edited in memory only].
     #[arg(long, value_name = "FILE")]
     pub rules: Option<PathBuf>,
-    /// The robot profile.
-    #[arg(long, default_value = "khr1")]
-    pub robot: String,
-    /// The person memory folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
-    #[arg(long, value_name = "DIR")]
-    pub data: Option<PathBuf>,
-    /// Who is talking in the page's conversation.
-    #[arg(long, value_name = "NAME", default_value = "guest")]
-    pub user: String,
-    /// Speak the robot's replies.
-    #[arg(long, default_value = "none", value_parser = super::choice(&Backend::ALL, Backend::name, Backend::summary))]
-    pub speak: Backend,
     /// Motion files to offer beside the bundled ones (.csv, .scr, .bvh, searched recursively)
     /// [default: ./motions when there is one].
     #[arg(long, value_name = "DIR")]
@@ -65,23 +49,11 @@ fn folder(given: &Option<PathBuf>, default: &str) -> Result<Option<PathBuf>> {
 
 /// Runs `adverb studio` until Ctrl-C.
 pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
-    let robot = RobotArgs {
-        robot: &args.robot,
-        line: &args.line,
-        record: None,
-    };
     let rules_name = args
         .rules
         .as_ref()
         .map_or_else(|| "default".to_string(), |p| p.display().to_string());
-    let parts = Parts::load(
-        &robot,
-        &rules_name,
-        &args.bot,
-        args.data.as_deref(),
-        effects,
-        "studio",
-    )?;
+    let parts = Parts::load(&args.conversation, &rules_name, None, effects, "studio")?;
     let rules_text = match &args.rules {
         Some(path) => adverb_limits::read_text(path).with_context(|| path.display().to_string())?,
         None => adverb_cognition::bundled::RULES
@@ -96,7 +68,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
         golden: folder(&args.golden, "tests/golden")?,
     };
     let options = ChatOptions {
-        user: args.user.clone(),
+        user: args.conversation.user.clone(),
         ..ChatOptions::default()
     };
     let (chat, notes) = Chat::new(
@@ -111,7 +83,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
     for n in notes {
         eprintln!("note: {n}");
     }
-    let voice = speaker(args.speak);
+    let voice = speaker(args.conversation.speak);
     let speak = voice.map(|tx| {
         Box::new(move |text: &str| {
             let _ = tx.send(text.to_string());
