@@ -259,10 +259,14 @@ pub struct Parts {
     /// The bot's name, for its lines.
     pub name: String,
     pub memory: Memory,
-    pub memory_file: PathBuf,
     /// The data folder (the memory, enrolled faces, face models).
     pub data: PathBuf,
     pub performer: Performer,
+}
+
+/// The person memory's file in the data folder `data`.
+pub fn memory_file(data: &std::path::Path) -> PathBuf {
+    data.join("memory.sqlite")
 }
 
 impl Parts {
@@ -289,7 +293,7 @@ impl Parts {
         };
         let data = args.data.clone().unwrap_or_else(default_data_dir);
         std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
-        let memory_file = data.join("memory.sqlite");
+        let memory_file = memory_file(&data);
         let memory = Memory::open(&memory_file)?;
         let line = &args.line;
         let mut port = robot_port(
@@ -329,7 +333,6 @@ impl Parts {
             bot,
             name,
             memory,
-            memory_file,
             data,
             performer,
         })
@@ -338,25 +341,13 @@ impl Parts {
 
 /// Runs `adverb chat`.
 pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
-    let Parts {
-        robot,
-        rules,
-        bot,
-        name,
-        memory,
-        memory_file,
-        data,
-        performer,
-    } = Parts::load(
+    let parts = Parts::load(
         &args.conversation,
         &args.rules,
         args.record.as_deref(),
         effects,
         "chat",
     )?;
-    // Only the camera reads the data folder beyond the memory.
-    #[cfg(not(feature = "vision"))]
-    let _ = data;
     eprintln!(
         "type QUIT (or end the input) to finish; SHOW STATE, HIDE STATE, SET MOOD TIRED, PLAY <motion> work at any time{}",
         if args.experiment {
@@ -372,7 +363,15 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         record: args.record.clone(),
         hide_state: args.hide_state,
     };
-    let (mut chat, notes) = Chat::new(effects, robot, bot, rules, performer, Some(memory), options);
+    let (mut chat, notes) = Chat::new(
+        effects,
+        parts.robot,
+        parts.bot,
+        parts.rules,
+        parts.performer,
+        Some(parts.memory),
+        options,
+    );
     let mut screen = Screen {
         width: terminal_size::terminal_size()
             .map(|(w, _)| usize::from(w.0))
@@ -387,7 +386,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     let (tx, rx) = mpsc::channel();
     let (ack_tx, ack_rx) = mpsc::channel();
     #[cfg(feature = "vision")]
-    watch(&args.camera, &data, tx.clone());
+    watch(&args.camera, &parts.data, tx.clone());
     std::thread::spawn(move || read_lines(tx, ack_rx, terminal));
     let voice = speaker(args.conversation.speak);
 
@@ -437,11 +436,11 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
                 };
                 screen.show(vec![format!("(camera: {event})")]);
                 let turn = chat.faces(count);
-                screen.turn(&turn, &name);
+                screen.turn(&turn, &parts.name);
                 continue;
             }
         };
-        screen.turn(&turn, &name);
+        screen.turn(&turn, &parts.name);
         if let (Some(voice), Some(reply)) = (&voice, &turn.reply) {
             let _ = voice.send(reply.clone());
         }
@@ -463,7 +462,10 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     let person = chat.person().to_string();
     let (notes, summary) = chat.close();
     screen.notes(notes);
-    eprintln!("session with {person} saved in {}", memory_file.display());
+    eprintln!(
+        "session with {person} saved in {}",
+        memory_file(&parts.data).display()
+    );
     if let Some(s) = summary {
         eprintln!("simulator: {s}");
     }

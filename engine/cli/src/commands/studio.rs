@@ -11,7 +11,7 @@ use adverb_chat::{Chat, ChatOptions};
 use adverb_core::effects::Effects;
 use adverb_studio::{Folders, Session};
 
-use super::chat::{ConversationArgs, Parts, speaker};
+use super::chat::{ConversationArgs, Parts, memory_file, speaker};
 use super::robot::{STOP, catch_ctrl_c};
 
 /// The `studio` command's arguments.
@@ -102,7 +102,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
     for n in notes {
         eprintln!("note: {n}");
     }
-    eprintln!("session saved in {}", parts.memory_file.display());
+    eprintln!("session saved in {}", memory_file(&parts.data).display());
     if let Some(s) = summary {
         eprintln!("simulator: {s}");
     }
