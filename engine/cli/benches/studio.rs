@@ -34,16 +34,18 @@ effect = "posture"
 params = { posture = "tired", weight = 0.8 }
 "#;
 
-/// The drag, in the page: `n` input events 16 ms apart on the kb-interp tension slider, then
-/// waits for every one to be painted; returns the page's latency records.
+/// The drag, in the page: `n` input events 16 ms apart on the slider `selector`, its value
+/// swinging around `mid` by `swing`, then waits for every one to be painted; returns the page's
+/// latency records.
 const DRAG: &str = r##"
-const [n, done] = [arguments[0], arguments[arguments.length - 1]];
-const slider = document.querySelector("#stages .stage[data-stage='0'] .param[data-param='tension'] input[type=range]");
+const [n, selector, mid, swing, done] = arguments;
+const slider = document.querySelector(selector);
+if (!slider) throw new Error(`no slider ${selector}`);
 studio.latencies.length = 0;
 let i = 0;
 const step = () => {
   if (i < n) {
-    slider.value = (Math.sin(i / 9) * 0.5).toFixed(3);
+    slider.value = (mid + Math.sin(i / 9) * swing).toFixed(3);
     slider.dispatchEvent(new Event('input'));
     i += 1;
     setTimeout(step, 16);
@@ -54,6 +56,14 @@ const step = () => {
 };
 step();
 "##;
+
+/// The slider of parameter `param` of stage `stage` (the `item`-th row of a list).
+fn slider(stage: usize, param: &str, item: Option<usize>) -> String {
+    let row = item.map_or(String::new(), |k| format!(" .item:nth-child({})", k + 1));
+    format!(
+        "#stages .stage[data-stage='{stage}'] .param[data-param='{param}']{row} input[type=range]"
+    )
+}
 
 /// The browser's own floor: from a moment with nothing to do to the next painted frame, `n`
 /// times at random moments (the wait for the next frame and its compositing, no work of ours).
@@ -141,8 +151,9 @@ fn main() {
     let picked = b.js("return studio.picked.length", json!([]));
 
     // Warm up (plugin instances, the browser's JIT), then the measured drag.
-    b.js_async(DRAG, json!([30]));
-    let records = b.js_async(DRAG, json!([events]));
+    let tension = slider(0, "tension", None);
+    b.js_async(DRAG, json!([30, tension, 0.0, 0.5]));
+    let records = b.js_async(DRAG, json!([events, tension, 0.0, 0.5]));
     let mut idle: Vec<f64> = serde_json::from_value(b.js_async(IDLE, json!([100]))).unwrap();
     let records = records.as_array().unwrap();
     let get = |key: &str| -> Vec<f64> {
@@ -219,4 +230,41 @@ fn main() {
         if pm <= 16.0 { "met" } else { "NOT met" },
         if pp <= 33.0 { "met" } else { "NOT met" },
     );
+
+    // The other sliders of the same chain: a rate changes the duration (so the plots' back
+    // layers are redrawn on every step), and a multires gain is dragged with that stage
+    // selected, so its bands are shown as well.
+    println!("\n## Every slider of the thesis chain ({events} input events each)\n");
+    println!("| slider | median ms | p95 ms | max ms |");
+    println!("|---|---:|---:|---:|");
+    let others = [
+        ("kb-interp tension", tension.clone(), None, 0.0, 0.5),
+        ("resample rate", slider(1, "rate", None), None, 1.75, 0.25),
+        (
+            "multires band 1 gain, its bands shown",
+            slider(2, "gains", Some(1)),
+            Some(2),
+            1.2,
+            0.3,
+        ),
+        ("posture weight", slider(3, "weight", None), None, 0.6, 0.3),
+    ];
+    for (name, selector, selected, mid, swing) in others {
+        b.js(
+            "studio.ws.send(JSON.stringify({op: 'select', stage: arguments[0]}))",
+            json!([selected]),
+        );
+        b.wait_for(
+            &format!("studio.chain.selected === {}", json!(selected)),
+            60,
+        );
+        let records = b.js_async(DRAG, json!([events, selector, mid, swing]));
+        let mut ms: Vec<f64> = records
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["ms"].as_f64().unwrap())
+            .collect();
+        row(name, &mut ms);
+    }
 }

@@ -71,7 +71,7 @@ struct Entry {
 }
 
 /// A stage as the editor holds it: every parameter's value (defaults filled in), bypassed or not.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 struct EditStage {
     effect: String,
     params: serde_json::Map<String, Json>,
@@ -90,6 +90,8 @@ struct Tab {
     channels: Option<Vec<String>>,
     /// The last input number it sent (its latency marks pair up by it).
     input_seq: u64,
+    /// What the bands it was last sent were computed from ([`Session::bands_key`]).
+    bands: Option<String>,
 }
 
 /// How long a result waits for the tab that asked for it to take the one before: a tab that
@@ -231,6 +233,7 @@ impl<'e> Session<'e> {
                         unacked: None,
                         channels: None,
                         input_seq: 0,
+                        bands: None,
                     },
                 );
                 self.welcome(tab);
@@ -351,8 +354,21 @@ impl<'e> Session<'e> {
                 self.send_to(tab, json!({"type": "download", "name": name, "text": text}));
             }
             "bands" => {
-                let frame = self.bands(index("stage")?, &text("channel")?)?;
-                self.send_binary(Some(tab), frame);
+                let (stage, channel) = (index("stage")?, text("channel")?);
+                // The page asks after every result; while the stage's own gains (or a later
+                // stage) are dragged, its input and so its bands stay as they were.
+                let key = self.bands_key(stage, &channel);
+                if self
+                    .tabs
+                    .get(&tab)
+                    .is_none_or(|t| t.bands.as_ref() != Some(&key))
+                {
+                    let frame = self.bands(stage, &channel)?;
+                    self.send_binary(Some(tab), frame);
+                    if let Some(t) = self.tabs.get_mut(&tab) {
+                        t.bands = Some(key);
+                    }
+                }
             }
             "pose" => {
                 let t = m["t"].as_f64().ok_or("`pose` needs `t`")?;
@@ -652,9 +668,11 @@ impl<'e> Session<'e> {
     }
 
     fn motion_changed(&mut self) {
-        // Every tab's timeline starts again at 0 with the new motion.
+        // Every tab's timeline starts again at 0 with the new motion, and its bands are of
+        // the old one.
         for tab in self.tabs.values_mut() {
             tab.t = 0.0;
+            tab.bands = None;
         }
         if let Some(frame) = self.motion_frame() {
             self.send_binary(None, frame);
@@ -897,6 +915,18 @@ impl<'e> Session<'e> {
                 tab.unacked = Some((self.run_seq, Instant::now()));
             }
         }
+    }
+
+    /// Everything the bands of stage `stage` for `channel` depend on within a motion: the
+    /// stages before it, and its own parameters but the gains.
+    fn bands_key(&self, stage: usize, channel: &str) -> String {
+        let upstream = &self.chain[..stage.min(self.chain.len())];
+        let own = self.chain.get(stage).map(|s| {
+            let mut params = s.params.clone();
+            params.remove("gains");
+            (&s.effect, params)
+        });
+        json!({"channel": channel, "stage": stage, "upstream": upstream, "own": own}).to_string()
     }
 
     /// The multires bands of stage `stage`'s input for one channel, from the plugin itself:
@@ -1437,6 +1467,53 @@ mod tests {
         // Bypassed, it is left out without an error.
         say(&mut s, json!({"op": "bypass", "stage": 0, "bypass": true}));
         assert_eq!(frames(&drain(&mut rx)), (6, json!([])));
+    }
+
+    #[test]
+    fn bands_are_sent_again_only_when_the_stage_input_changes() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        s.handle(Request::Open(1, tx));
+        for m in [
+            json!({"op": "open", "name": "wave-right-arm"}),
+            json!({"op": "add", "effect": "kb-interp"}),
+            json!({"op": "add", "effect": "multires"}),
+        ] {
+            say(&mut s, m);
+        }
+        drain(&mut rx);
+        let ask = json!({"op": "bands", "stage": 1, "channel": "neck"});
+        let mut bands_after = |s: &mut Session<'_>, edit: Option<Json>| {
+            if let Some(edit) = edit {
+                say(s, edit);
+            }
+            s.handle(Request::Message(1, ask.clone()));
+            let msgs = drain(&mut rx);
+            msgs.iter().filter(|m| m["type"] == "bands").count()
+        };
+        assert_eq!(bands_after(&mut s, None), 1);
+        // The page asks after every result: the stage's own gains leave its input alone.
+        let gains = json!({"op": "set", "stage": 1, "param": "gains", "value": [1.0, 2.0]});
+        assert_eq!(bands_after(&mut s, Some(gains)), 0);
+        assert_eq!(bands_after(&mut s, None), 0);
+        // A stage before it changes its input; so does another motion.
+        let tension = json!({"op": "set", "stage": 0, "param": "tension", "value": 0.4});
+        assert_eq!(bands_after(&mut s, Some(tension)), 1);
+        let other = json!({"op": "open", "name": "greet"});
+        assert_eq!(bands_after(&mut s, Some(other)), 1);
+        // Another channel has bands of its own.
+        s.handle(Request::Message(
+            1,
+            json!({"op": "bands", "stage": 1, "channel": "left_elbow"}),
+        ));
+        assert_eq!(
+            drain(&mut rx)
+                .iter()
+                .filter(|m| m["type"] == "bands")
+                .count(),
+            1
+        );
     }
 
     #[test]
