@@ -436,13 +436,16 @@ function canvasFor(box, i, height) {
 }
 
 // Draws `series` ({t, y, color, width}) over [0, duration] with min/max per pixel column, so a
-// long signal costs its width, not its length.
+// long signal costs its width, not its length. Without a `width` the line is one device pixel:
+// a hairline is Skia's fast path, and without a GPU a wider stroke cost 2.5 ms of raster a plot
+// on every drag step (at devicePixelRatio 2, a 1 px CSS line doubled the drag's latency; see
+// docs/studio.md).
 function drawSeries(g, W, H, duration, lo, hi, s) {
   const n = s.y.length;
   if (!n) return;
   const X = (t) => 40 + (t / (duration || 1)) * (W - 46);
   const Y = (v) => H - 14 - ((v - lo) / (hi - lo || 1)) * (H - 24);
-  g.strokeStyle = s.color; g.lineWidth = s.width; g.beginPath();
+  g.strokeStyle = s.color; g.lineWidth = s.width ?? 1 / dpr(); g.beginPath();
   let col = -1, mn = 0, mx = 0, first = true;
   for (let i = 0; i < n; i++) {
     const x = Math.round(X(s.t[i]));
@@ -511,7 +514,7 @@ function drawPlots() {
       g.fillText(name, 44, 11);
       g.fillStyle = '#999'; g.fillText(hi.toFixed(digits), 2, 14); g.fillText(lo.toFixed(digits), 2, H - 14);
       g.fillText(`${duration.toFixed(1)} s`, W - 40, H - 2); g.fillText('0', 40, H - 2);
-      const sb = b ? drawSeries(g, W, H, duration, lo, hi, { t: before.times, y: b, color: '#aaa', width: 1 }) : null;
+      const sb = b ? drawSeries(g, W, H, duration, lo, hi, { t: before.times, y: b, color: '#aaa' }) : null;
       if (sb) {
         g.fillStyle = '#888';
         if (before.frames <= 400) for (let k = 0; k < before.frames; k++) { g.beginPath(); g.arc(sb.X(before.times[k]), sb.Y(b[k]), 2, 0, 7); g.fill(); }
@@ -526,9 +529,7 @@ function drawPlots() {
     g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
     g.clearRect(0, 0, W, H);
     if (a) {
-      // One pixel wide, like the original: a hairline is Skia's fast path, and a wider stroke
-      // cost 2.5 ms a plot to raster without a GPU, on every drag step (docs/studio.md).
-      const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf', width: 1 });
+      const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf' });
       if (!sa) return;
       const cut = after.clamps[name] || [];
       g.fillStyle = '#c0392b';
@@ -572,7 +573,7 @@ function bands(m, numbers) {
     const W = c.width / dpr(); g.clearRect(0, 0, W, 56);
     let lo = Infinity, hi = -Infinity; for (const v of r.y) { if (v < lo) lo = v; if (v > hi) hi = v; }
     if (hi - lo < 1e-6) { lo -= 1; hi += 1; }
-    drawSeries(g, W, 56, duration, lo, hi, { t: times, y: r.y, color: '#6a1b9a', width: 1 });
+    drawSeries(g, W, 56, duration, lo, hi, { t: times, y: r.y, color: '#6a1b9a' });
     g.fillStyle = '#444'; g.font = '11px sans-serif'; g.fillText(`${r.label} (${(hi - lo).toFixed(2)}°)`, 44, 11);
   });
   S.bands = m;
