@@ -496,10 +496,7 @@ impl<'e> Chat<'e> {
                 return;
             }
         };
-        // A posture shows on the whole body, not only on the joints the motion moves.
-        for (_, posture) in chain.stages.iter().flat_map(|s| &s.postures) {
-            posture.widen(&mut motion, &self.robot);
-        }
+        chain.widen_postures(&mut motion, &self.robot);
         let run = chain.run(self.effects, motion, Some(&self.robot));
         for f in &run.failures {
             turn.notes.push(format!("{f}; stage skipped"));

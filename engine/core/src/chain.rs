@@ -196,6 +196,15 @@ impl Chain {
         build_stage(effects, id, given, &origin, None)
     }
 
+    /// Adds to `motion` every joint a posture stage of this chain names and the motion does not
+    /// drive, held at home ([`Posture::widen`]): how a conversation starts a motion, so that a
+    /// posture shows on the whole body and not only on the joints the motion moves.
+    pub fn widen_postures(&self, motion: &mut Motion, robot: &RobotProfile) {
+        for (_, posture) in self.stages.iter().flat_map(|s| &s.postures) {
+            posture.widen(motion, robot);
+        }
+    }
+
     /// Runs the chain over a motion. A stage whose plugin fails is reported and skipped (the
     /// motion goes on unchanged); after the last stage every joint the robot names is clamped
     /// to its limits.

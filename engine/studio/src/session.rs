@@ -13,7 +13,7 @@ use serde_json::{Value as Json, json};
 use tokio::sync::mpsc::UnboundedSender;
 
 use adverb_chat::{Chat, chain_text, describe};
-use adverb_cognition::Rules;
+use adverb_cognition::{Rules, build_chain};
 use adverb_core::chain::Chain;
 use adverb_core::config::pseudo_path;
 use adverb_core::effects::Effects;
@@ -1164,10 +1164,14 @@ impl<'e> Session<'e> {
         }
         self.chat_log.push(line.clone());
         self.send_all(self.mood_json(Some(line)));
-        // The chosen motion and chain open on the bench, as the robot plays them.
+        // The chosen motion and chain open on the bench, as the robot plays them: with every
+        // joint a posture stage names, as the conversation started it.
         if let Some((motion, chain)) = opened {
             match formats::basic_motion(&motion) {
-                Ok(m) => {
+                Ok(mut m) => {
+                    if let Ok(built) = build_chain(&chain, &self.chat.rules().path, self.effects) {
+                        built.widen_postures(&mut m, &self.robot);
+                    }
                     let name = format!("chat: {motion}");
                     let loaded = Loaded {
                         motion: m,
@@ -1514,6 +1518,34 @@ mod tests {
                 .count(),
             1
         );
+    }
+
+    #[test]
+    fn a_conversation_motion_with_a_posture_opens_on_the_whole_body() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, _rx) = tokio::sync::mpsc::unbounded_channel();
+        s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "say", "text": "SET MOOD TIRED"}));
+        say(&mut s, json!({"op": "say", "text": "what is your name"}));
+        let (name, loaded) = s.current.as_ref().unwrap();
+        assert_eq!(name, "chat: flap-arms");
+        let posture = s.chain.iter().find(|st| st.effect == "posture").unwrap();
+        assert_eq!(posture.params["posture"], json!("tired"));
+        assert_eq!(posture.params["weight"], json!(0.8));
+        // flap-arms drives only the arms; the tired posture's legs join it, held at home.
+        assert!(loaded.motion.channel("left_elbow").is_some());
+        let result = s.result.as_ref().unwrap();
+        // By hand: a joint held at home h through kb-interp stays h, and the posture stage gives
+        // h + weight · (posture − h). left_knee: home 115 (khr1.toml), tired 133
+        // (postures/tired.csv): 115 + 0.8 · 18 = 129.4. right_knee: 65 and 47: 50.6.
+        for (joint, want) in [("left_knee", 129.4), ("right_knee", 50.6)] {
+            let samples = &result.channel(joint).unwrap().samples;
+            assert!(
+                samples.iter().all(|&v| (f64::from(v) - want).abs() < 1e-3),
+                "{joint}: {samples:?}"
+            );
+        }
     }
 
     #[test]
