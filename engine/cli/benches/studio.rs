@@ -231,9 +231,9 @@ fn main() {
         if pp <= 33.0 { "met" } else { "NOT met" },
     );
 
-    // The other sliders of the same chain: a rate changes the duration (so the plots' back
-    // layers are redrawn on every step), and a multires gain is dragged with that stage
-    // selected, so its bands are shown as well.
+    // The other sliders of the same chain: a rate changes how many frames come out (and so the
+    // chain's cost), and a multires gain is dragged with that stage selected, so its bands are
+    // shown as well.
     println!("\n## Every slider of the thesis chain ({events} input events each)\n");
     println!("| slider | median ms | p95 ms | max ms |");
     println!("|---|---:|---:|---:|");
