@@ -410,7 +410,12 @@ function result(m, numbers) {
       performance.measure(`input-to-paint-${seq}`, `input-${seq}`, `painted-${seq}`);
       S.latencies.push({ seq, result: m.seq, ms: now - start, chain_ms: m.chain_ms, server_ms: m.server_ms,
         to_page_ms: arrived - start, parse_ms: t0 - arrived, draw_ms, figure_ms, to_paint_ms: now - t0 - draw_ms });
+      // A studio stays open for hours of dragging: the marks go once measured (a running
+      // trace has them already), and only the latest 2000 records stay.
+      performance.clearMarks(`input-${seq}`); performance.clearMarks(`painted-${seq}`);
+      performance.clearMeasures(`input-to-paint-${seq}`);
     }
+    if (S.latencies.length > 2000) S.latencies.splice(0, S.latencies.length - 2000);
   });
   requestBands();
 }
