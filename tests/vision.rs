@@ -436,7 +436,8 @@ fn chat_watching(data: &Path, seq: &Path, seconds: u64) -> String {
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(
         o.status.success(),
-        "{out}\n{}",
+        "{}\n{out}\n{}",
+        o.status,
         String::from_utf8_lossy(&o.stderr)
     );
     out

@@ -386,7 +386,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     let (tx, rx) = mpsc::channel();
     let (ack_tx, ack_rx) = mpsc::channel();
     #[cfg(feature = "vision")]
-    watch(&args.camera, &parts.data, tx.clone());
+    let camera = watch(&args.camera, &parts.data, tx.clone());
     std::thread::spawn(move || read_lines(tx, ack_rx, terminal));
     let voice = speaker(args.conversation.speak);
 
@@ -454,6 +454,10 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         }
         let _ = ack_tx.send(());
     }
+    #[cfg(feature = "vision")]
+    if let Some(camera) = camera {
+        camera.end();
+    }
     if !interrupted {
         // The last motion plays out before the robot goes home.
         let events = chat.performer().wait_idle(&STOP);
@@ -476,10 +480,33 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     })
 }
 
+/// The camera thread, asked to stop by [`Camera::end`].
+#[cfg(feature = "vision")]
+struct Camera {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<()>,
+}
+
+#[cfg(feature = "vision")]
+impl Camera {
+    /// Stops the thread and waits for it (at most two seconds, for a camera stuck in a read),
+    /// so the process never exits while OpenCV is mid-frame.
+    fn end(self) {
+        self.stop.store(true, Ordering::Relaxed);
+        let started = std::time::Instant::now();
+        while !self.thread.is_finished() && started.elapsed() < Duration::from_secs(2) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        if self.thread.is_finished() {
+            let _ = self.thread.join();
+        }
+    }
+}
+
 /// Starts the camera thread: face events (a recognised person before the greeting it causes)
 /// into the session loop.
 #[cfg(feature = "vision")]
-fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
+fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) -> Option<Camera> {
     use super::faces::{DetectArgs, Method, RecogniseArgs};
     use adverb_vision::{
         Embedder, FaceEvent, Frames, Lbph, Outcome, Preparer, Source, Thresholds, Tracker,
@@ -489,7 +516,7 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
         (Some(i), _, _) => (Source::Camera(*i), false),
         (_, Some(v), _) => (Source::Path(v.clone()), true),
         (_, _, Some(d)) => (Source::Path(d.clone()), true),
-        _ => return,
+        _ => return None,
     };
     let detect = DetectArgs {
         cascade: camera.cascade.clone(),
@@ -508,7 +535,9 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
         lbph_threshold: Lbph::DEFAULT_THRESHOLD,
     };
     let period = Duration::from_secs_f64(1.0 / camera.fps.max(0.1));
-    std::thread::spawn(move || {
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stopped = stop.clone();
+    let thread = std::thread::spawn(move || {
         let fail = |e: anyhow::Error| {
             let _ = tx.send(Input::Camera(format!("{e:#}; going on without it")));
         };
@@ -539,6 +568,9 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
         };
         let mut tracker = Tracker::default();
         for frame in frames {
+            if stopped.load(Ordering::Relaxed) {
+                return;
+            }
             let started = std::time::Instant::now();
             let (_, image) = match frame {
                 Ok(f) => f,
@@ -572,4 +604,5 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) {
             }
         }
     });
+    Some(Camera { stop, thread })
 }
