@@ -44,6 +44,21 @@ fn state_after<'a>(stdout: &'a str, input: &str) -> &'a str {
         .unwrap_or_else(|| panic!("no state line after `{input}` in:\n{stdout}"))
 }
 
+/// The lines printed in answer to the first turn whose input was `input`. The performer's
+/// notes are left out: they come from its own thread when a motion starts, so an earlier turn's
+/// "motion played with limits" may land after any later input.
+fn answer_to<'a>(stdout: &'a str, input: &str) -> Vec<&'a str> {
+    let after = stdout
+        .split(&format!("> {input}\n"))
+        .nth(1)
+        .unwrap_or_else(|| panic!("no turn `{input}` in:\n{stdout}"));
+    after
+        .lines()
+        .take_while(|l| !l.starts_with("> "))
+        .filter(|l| !l.starts_with("  note: motion played"))
+        .collect()
+}
+
 /// A number after `key` in a state line (`bpm` comes after its number: `100 bpm`).
 fn number(line: &str, key: &str) -> f64 {
     let words: Vec<&str> = line.split([' ', '·', '[', ']']).collect();
@@ -194,19 +209,18 @@ fn experiment_mode_hides_the_state_logs_trials_and_reports() {
         "the banner says how to guess"
     );
     // SHOW STATE says once why it is refused (it also said "command: show state" before).
-    let show = out.split("> SHOW STATE\n").nth(1).unwrap();
-    let notes: Vec<&str> = show.lines().take_while(|l| !l.starts_with("> ")).collect();
     assert_eq!(
-        notes,
+        answer_to(&out, "SHOW STATE"),
         ["  note: the state stays hidden in experiment mode"],
         "{out}"
     );
-    let bare = out.split("> GUESS\n").nth(1).unwrap();
+    let bare = answer_to(&out, "GUESS");
     assert!(
-        bare.starts_with("  note: GUESS needs the emotion you saw: GUESS <emotion> (one of: joy,"),
+        bare.first().is_some_and(|l| l
+            .starts_with("  note: GUESS needs the emotion you saw: GUESS <emotion> (one of: joy,")),
         "{out}"
     );
-    assert!(!bare.lines().next().unwrap().starts_with("Kay:"));
+    assert!(!bare.iter().any(|l| l.starts_with("Kay:")), "{out}");
     assert!(out.contains("`happy` is no emotion of the rules"), "{out}");
     assert!(out.contains("guess recorded: anger"), "{out}");
 
