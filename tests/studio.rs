@@ -38,6 +38,12 @@ fn next_result(b: &Browser, after: u64) {
     b.wait_for(&format!("studio.result && studio.result.seq > {after}"), 30);
 }
 
+/// The page raised no uncaught exception (the page keeps them in `studio.pageErrors`).
+fn no_page_errors(b: &Browser) {
+    let errors = b.js("return studio.pageErrors", json!([]));
+    assert_eq!(errors, json!([]), "the page threw");
+}
+
 fn result_seq(b: &Browser) -> u64 {
     b.js("return studio.result ? studio.result.seq : 0", json!([]))
         .as_u64()
@@ -204,6 +210,7 @@ fn the_studio_in_a_real_browser() {
         20,
     );
     std::fs::create_dir_all(repo().join("docs")).unwrap();
+    no_page_errors(&b);
     b.screenshot(&repo().join("docs/studio.png"));
 
     // A stage that traps shows its error; the rest of the chain still runs.
@@ -273,6 +280,7 @@ fn the_studio_in_a_real_browser() {
         json!("wave-right-arm")
     );
     add_stage(&b, "displace");
+    no_page_errors(&b);
     b.close_tab();
     b.switch_to(&first_tab);
     b.wait_for(
@@ -302,6 +310,7 @@ fn the_studio_in_a_real_browser() {
         "document.getElementById('tab-chat').scrollIntoView({block: 'end'})",
         json!([]),
     );
+    no_page_errors(&b);
     b.screenshot(&repo().join("docs/studio-chat.png"));
 
     // Uploads: a real Kondo script; a malformed CSV shows its line and changes nothing.
@@ -413,6 +422,7 @@ fn the_studio_in_a_real_browser() {
         ]),
     );
     next_result(&b, seq);
+    no_page_errors(&b);
     let rows_before = sim_log_rows(&sim_log).len();
     b.click("#play-robot");
     b.wait_for("studio.lastPlay && studio.lastPlay.studio && !studio.lastPlay.done && studio.lastPlay.sent > 5", 30);

@@ -25,7 +25,18 @@ const S = (window.studio = {
   motion: null, result: null, chain: { stages: [], selected: null }, picked: null,
   mood: null, t: 0, playing: false, inputSeq: 0, pending: new Map(), latencies: [], results: 0,
   errors: [], lastPlay: null, golden: new Map(), rules: null, uploadError: null, downloads: [],
+  pageErrors: [],
 });
+
+// The page's own uncaught exceptions, kept for the browser tests (which fail on any) and shown
+// in the status line, so a broken handler is not silently a dead control.
+const pageError = (message) => {
+  S.pageErrors.push(message);
+  note(`page error: ${message}`, true);
+};
+window.addEventListener('error', (ev) =>
+  pageError(`${ev.message} (${ev.filename}:${ev.lineno}:${ev.colno})`));
+window.addEventListener('unhandledrejection', (ev) => pageError(String(ev.reason)));
 
 // ----- the connection -----
 
