@@ -34,12 +34,8 @@ fn text(b: &[u8]) -> String {
 
 /// The state line printed after the turn whose input was `input` (the first such turn).
 fn state_after<'a>(stdout: &'a str, input: &str) -> &'a str {
-    let mut lines = stdout.lines().skip_while(|l| *l != format!("> {input}"));
-    lines
-        .next()
-        .unwrap_or_else(|| panic!("no turn `{input}` in:\n{stdout}"));
-    lines
-        .take_while(|l| !l.starts_with("> "))
+    answer_to(stdout, input)
+        .into_iter()
         .find(|l| l.trim_start().starts_with('['))
         .unwrap_or_else(|| panic!("no state line after `{input}` in:\n{stdout}"))
 }
@@ -48,12 +44,11 @@ fn state_after<'a>(stdout: &'a str, input: &str) -> &'a str {
 /// notes are left out: they come from its own thread when a motion starts, so an earlier turn's
 /// "motion played with limits" may land after any later input.
 fn answer_to<'a>(stdout: &'a str, input: &str) -> Vec<&'a str> {
-    let after = stdout
-        .split(&format!("> {input}\n"))
-        .nth(1)
+    let mut lines = stdout.lines().skip_while(|l| *l != format!("> {input}"));
+    lines
+        .next()
         .unwrap_or_else(|| panic!("no turn `{input}` in:\n{stdout}"));
-    after
-        .lines()
+    lines
         .take_while(|l| !l.starts_with("> "))
         .filter(|l| !l.starts_with("  note: motion played"))
         .collect()
