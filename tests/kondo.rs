@@ -150,17 +150,19 @@ fn every_row_is_reached_on_the_simulator_in_the_time_it_takes() {
                 .collect();
             assert_eq!(got.slots, want, "{name} row {i}: the pose");
             assert_eq!(got.speed, *speed, "{name} row {i}");
-            // How late this send was (a busy test machine delays some): the checks allow for it.
-            let late = (got.time_s - logged[0].time_s - due).max(0.0);
-            lateness.push(late);
-            if let Some(next) = logged.get(i + 1) {
-                assert!(
-                    next.time_s >= got.reached_s - 0.005 - late,
-                    "{name} row {i}: reached at {}, next sent at {}",
-                    got.reached_s,
-                    next.time_s
-                );
-            }
+            // How late this send was (a busy test machine delays some).
+            lateness.push((got.time_s - logged[0].time_s - due).max(0.0));
+            // The servos reach the row within its wait, so the next row, sent a wait later,
+            // comes no sooner. Measured from this row's own send: a late send shifts its reach
+            // with it, and a busy machine cannot blur the check (it did, with the lateness
+            // taken from the first row: that row can be late too).
+            let moving = got.reached_s - got.time_s;
+            assert!(
+                moving <= wait + 0.005,
+                "{name} row {i}: sent at {}, reached at {} ({moving} s), the wait is {wait} s",
+                got.time_s,
+                got.reached_s
+            );
             due += wait;
         }
         // The log's timestamps follow the script's timing: most rows on time (the deadlines do
