@@ -204,7 +204,7 @@ fn golden_prints_a_line_per_case_and_a_summary() {
 #[test]
 fn bvh_in_bvh_out_and_csv_with_skeleton() {
     let dir = tempfile::tempdir().unwrap();
-    let bvh = crate::support::shared_data().join("bvh/bvhtools_test3_first120.bvh");
+    let bvh = crate::support::fixtures().join("bvh/bvhtools_test3_first120.bvh");
     let (csv, out) = (dir.path().join("m.csv"), dir.path().join("m.bvh"));
     let o = adverb(&["apply", bvh.to_str().unwrap(), "-o", csv.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o.stderr));

@@ -1,4 +1,4 @@
-//! A 640 × 480 test clip from the stills in `../shared/data/faces`: 10 frames of camera.png (no
+//! A 640 × 480 test clip from the stills in `tests/fixtures/faces`: 10 frames of camera.png (no
 //! face), 10 of astronaut.png, 10 of camera.png, as a PNG sequence (`seq/%03d.png`) and an
 //! MPEG-4 video (`clip.avi`, letterboxed by ffmpeg). Shared by the vision tests and benchmark.
 

@@ -1,4 +1,4 @@
-//! Conversions without loss: BVH (the real motion capture in ../shared/data/bvh), H2H CSV and
+//! Conversions without loss: BVH (the real motion capture in tests/fixtures/bvh), H2H CSV and
 //! Fusion .scr, each to adverb CSV and back.
 
 use std::path::Path;
@@ -6,7 +6,7 @@ use std::path::Path;
 use adverb_core::formats::{self, Format, bvh, csv, h2h, scr};
 use adverb_core::robot::RobotProfile;
 
-use crate::support::shared_data;
+use crate::support::fixtures;
 
 fn via_csv(motion: &adverb_core::Motion) -> adverb_core::Motion {
     csv::parse(&csv::write(motion), Path::new("via.csv")).unwrap()
@@ -20,7 +20,7 @@ fn real_bvh_files_round_trip_through_bvh_and_csv() {
         ("bvhtoolbox_test_mocapbank.bvh", 19, 60, 455, 1.0 / 0.033333),
         ("bvhtools_test3_first120.bvh", 19, 111, 120, 1.0 / 0.041667),
     ] {
-        let path = shared_data().join("bvh").join(file);
+        let path = fixtures().join("bvh").join(file);
         let loaded = formats::read(&path, Format::Bvh, &robot).unwrap();
         let skeleton = loaded.skeleton.unwrap();
         let motion = loaded.motion;
@@ -45,7 +45,7 @@ fn real_bvh_files_round_trip_through_bvh_and_csv() {
 
 #[test]
 fn a_real_bvh_value_is_where_the_file_has_it() {
-    let path = shared_data().join("bvh/bvhtoolbox_test_mocapbank.bvh");
+    let path = fixtures().join("bvh/bvhtoolbox_test_mocapbank.bvh");
     let (_, motion) =
         bvh::parse(&std::fs::read_to_string(path).unwrap(), Path::new("m.bvh")).unwrap();
     // First motion row: -44.0003 93.5663 229.0256 -7.98 -20.33 -7.46 5.71 ...
@@ -147,7 +147,7 @@ fn scr_converts_to_csv_and_back_to_the_same_script() {
 fn readers_never_panic_on_corrupt_input() {
     let robot = RobotProfile::khr1();
     let bvh =
-        std::fs::read_to_string(shared_data().join("bvh/bvhtools_test3_first120.bvh")).unwrap();
+        std::fs::read_to_string(fixtures().join("bvh/bvhtools_test3_first120.bvh")).unwrap();
     let csv = std::fs::read_to_string(crate::support::repo().join("motions/dance.csv")).unwrap();
     let home: Vec<String> = robot.home.iter().map(|h| h.to_string()).collect();
     let scr = format!("motion 0 set pos 0 speed 4 ch {}\n", home.join(" ")).repeat(3);

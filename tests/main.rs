@@ -5,7 +5,7 @@
 //! | `author` | `adverb new` outside the repository: a passing check, then a wrong value, a panic and a stale build, each named |
 //! | `sandbox` | every hostile plugin is caught, named and survived |
 //! | `loading` | spec/plugin agreement, the compile cache, bad wasm |
-//! | `formats` | H2H, .scr and BVH (the real files in ../shared/data/bvh) convert without loss |
+//! | `formats` | H2H, .scr and BVH (the real files in tests/fixtures/bvh) convert without loss |
 //! | `generic` | every effect: defaults in range, deterministic, the promised shape |
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
 //! | `kondo` | Kondo's real walks: imported, written back, every row reached on the simulator in its time |

@@ -9,7 +9,7 @@ use std::path::Path;
 use serde_json::json;
 
 use crate::browser::{Browser, Studio};
-use crate::support::{adverb, repo, shared_cache, shared_data};
+use crate::support::{adverb, repo, shared_cache, fixtures};
 use adverb_core::formats::csv;
 use adverb_core::robot::RobotProfile;
 
@@ -314,7 +314,7 @@ fn the_studio_in_a_real_browser() {
     b.screenshot(&repo().join("docs/studio-chat.png"));
 
     // Uploads: a real Kondo script; a malformed CSV shows its line and changes nothing.
-    let kondo = shared_data().join("kondo/walkforwards.scr");
+    let kondo = fixtures().join("kondo/walkforwards.scr");
     b.type_into("#upload", kondo.to_str().unwrap());
     b.wait_for(
         "studio.motion.name === 'walkforwards.scr' && studio.motion.keyframes",
@@ -329,7 +329,7 @@ fn the_studio_in_a_real_browser() {
         b.js("return studio.motion.name", json!([])),
         json!("walkforwards.scr")
     );
-    let bvh = shared_data().join("bvh/bvhtools_test3_first120.bvh");
+    let bvh = fixtures().join("bvh/bvhtools_test3_first120.bvh");
     b.type_into("#upload", bvh.to_str().unwrap());
     b.wait_for(
         "studio.motion.name === 'bvhtools_test3_first120.bvh' && studio.motion.bvh",

@@ -16,9 +16,9 @@ pub fn repo() -> PathBuf {
         .to_path_buf()
 }
 
-/// `../shared/data`, beside the checkout (as on the developers' machines and in CI).
-pub fn shared_data() -> PathBuf {
-    repo().parent().unwrap().join("shared").join("data")
+/// `tests/fixtures`: the real data the tests read (sources and licenses in its `SOURCES.md`).
+pub fn fixtures() -> PathBuf {
+    repo().join("tests").join("fixtures")
 }
 
 /// A compile cache shared by every test in this run (tests that check the cache itself make

@@ -1,5 +1,5 @@
 //! Perception with OpenCV (`--features vision`): the golden detections of
-//! `../shared/data/faces/SOURCES.md`, enrolment and recognition across photos, and face events
+//! `tests/fixtures/SOURCES.md`, enrolment and recognition across photos, and face events
 //! on a real video clip made from the stills.
 
 use std::path::{Path, PathBuf};
@@ -9,15 +9,11 @@ use adverb_vision::{
     Outcome, Preparer, Source, Thresholds, Tracker,
 };
 
-use crate::support::{repo, shared_data};
+use crate::support::{repo, fixtures};
 
-/// A photo from `../shared/data/faces`, or (obama3.jpg) from `tests/fixtures/faces`.
+/// A photo from `tests/fixtures/faces`.
 fn photo(name: &str) -> PathBuf {
-    let fixture = repo().join("tests/fixtures/faces").join(name);
-    match fixture.is_file() {
-        true => fixture,
-        false => shared_data().join("faces").join(name),
-    }
+    fixtures().join("faces").join(name)
 }
 
 /// The face-embedding models: `$ADVERB_FACE_MODELS` (`.ci/run` installs them and sets it), else
@@ -235,7 +231,7 @@ fn the_four_outcomes() {
 }
 
 fn make_clip(dir: &Path) -> PathBuf {
-    crate::clip::make_clip(&shared_data().join("faces"), dir)
+    crate::clip::make_clip(&fixtures().join("faces"), dir)
 }
 
 fn events(source: Source) -> Vec<(String, FaceEvent)> {
@@ -473,7 +469,7 @@ fn chat_greets_a_returning_person_by_name() {
     let data = dir.path().join("data");
     enrol_obama_and_biden(&data);
     let seq = crate::clip::make_arrival(
-        &shared_data().join("faces"),
+        &fixtures().join("faces"),
         &photo("obama3.jpg"),
         dir.path(),
     );

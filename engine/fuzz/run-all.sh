@@ -17,7 +17,7 @@ seeds() {
         csv) echo motions tests/golden ;;
         h2h) echo motions ;;
         scr) echo tests/fixtures/kondo ;;
-        bvh) echo ../shared/data/bvh ;;
+        bvh) echo tests/fixtures/bvh ;;
         chain) echo tests/golden ;;
         rules) echo effect-specs/rules ;;
         spec) echo effect-specs tests/fixtures/specs ;;

@@ -1,4 +1,4 @@
-"""Reference implementations of the adverb effects, written from ../../shared/EFFECTS.md
+"""Reference implementations of the adverb effects, written from docs/effects.md
 (the contract), not from the Rust plugins. Float64 NumPy, vectorised where NumPy is natural:
 these are also the baseline the chain benchmark compares against.
 

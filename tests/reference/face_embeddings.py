@@ -2,7 +2,7 @@
 """Face-descriptor distances from Python dlib, an implementation independent of adverb's Rust
 binding to Debian's libdlib: the same ResNet model and 5-point landmarks (PyPI's
 face-recognition-models 0.3.0), the same 150 x 150 chip with 25 % padding (dlib's defaults, as
-face_recognition uses them), at the face boxes OpenCV's Haar cascade finds (data/SOURCES.md lists
+face_recognition uses them), at the face boxes OpenCV's Haar cascade finds (tests/fixtures/SOURCES.md lists
 them; opencv-python gives the same), so only the descriptor pipeline is compared.
 
 Writes tests/fixtures/faces/embedding-distances.csv: for every photo, its distance to the
@@ -23,17 +23,16 @@ import dlib
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-SHARED = ROOT.parent / "shared" / "data" / "faces"
 FIXTURES = ROOT / "tests" / "fixtures" / "faces"
 TABLE = FIXTURES / "embedding-distances.csv"
 
-# (photo, folder, Haar box x, y, w, h): the largest face OpenCV 4.6 finds (data/SOURCES.md).
+# (photo, Haar box x, y, w, h): the largest face OpenCV 4.6 finds (tests/fixtures/SOURCES.md).
 PHOTOS = [
-    ("obama.jpg", SHARED, (342, 95, 300, 300)),
-    ("biden.jpg", SHARED, (433, 211, 314, 314)),
-    ("obama2.jpg", SHARED, (139, 243, 343, 343)),
-    ("astronaut.png", SHARED, (177, 66, 95, 95)),
-    ("obama3.jpg", FIXTURES, (630, 255, 331, 331)),
+    ("obama.jpg", (342, 95, 300, 300)),
+    ("biden.jpg", (433, 211, 314, 314)),
+    ("obama2.jpg", (139, 243, 343, 343)),
+    ("astronaut.png", (177, 66, 95, 95)),
+    ("obama3.jpg", (630, 255, 331, 331)),
 ]
 ENROLLED = [("obama", "obama.jpg"), ("biden", "biden.jpg")]
 
@@ -52,8 +51,8 @@ def main():
     landmarks = dlib.shape_predictor(str(m / "shape_predictor_5_face_landmarks.dat"))
     network = dlib.face_recognition_model_v1(str(m / "dlib_face_recognition_resnet_model_v1.dat"))
     descriptors = {}
-    for name, folder, (x, y, w, h) in PHOTOS:
-        image = dlib.load_rgb_image(str(folder / name))
+    for name, (x, y, w, h) in PHOTOS:
+        image = dlib.load_rgb_image(str(FIXTURES / name))
         # dlib's rectangles include their right and bottom edges.
         shape = landmarks(image, dlib.rectangle(x, y, x + w - 1, y + h - 1))
         descriptors[name] = np.array(network.compute_face_descriptor(image, shape))

@@ -2,11 +2,11 @@
 """Writes the golden-signal cases under tests/golden/ for the adverb effects.
 
 Where the expected numbers come from is said per case, in its SOURCE.md:
-- "hand": worked by hand from EFFECTS.md (the derivation is in SOURCE.md, the numbers are
+- "hand": worked by hand from docs/effects.md (the derivation is in SOURCE.md, the numbers are
   literal below);
 - "thesis": the thesis's worked examples (figure 9.5, 9.6, table 10.1), computed with the
   reference and checked against the thesis's stated facts;
-- "reference": effects.py, a NumPy implementation written from EFFECTS.md, not from the Rust
+- "reference": effects.py, a NumPy implementation written from docs/effects.md, not from the Rust
   plugins;
 - "identity": parameters that must return the input, so expected = input;
 - "error": the case passes when the stage fails with the given message.
@@ -97,11 +97,11 @@ def write_case(c, out):
             lines.append("params = { " + ", ".join(f"{k} = {toml_value(v)}" for k, v in params.items()) + " }")
     (d / "chain.toml").write_text("\n".join(lines) + "\n")
     where = {
-        "hand": "Worked by hand from EFFECTS.md; the derivation is below and the numbers are literal in tests/reference/make_golden.py.",
-        "thesis": "The thesis's worked example, computed by tests/reference/effects.py (NumPy, written from EFFECTS.md, not from the Rust plugin); the thesis's stated facts are checked there too.",
-        "reference": "Computed by tests/reference/effects.py: a NumPy (float64) implementation written from EFFECTS.md, independent of the Rust plugin.",
-        "identity": "These parameters must return the input unchanged (EFFECTS.md), so expected.csv is the input.",
-        "error": "EFFECTS.md says these parameters are an error; the case passes when the stage fails with that message.",
+        "hand": "Worked by hand from docs/effects.md; the derivation is below and the numbers are literal in tests/reference/make_golden.py.",
+        "thesis": "The thesis's worked example, computed by tests/reference/effects.py (NumPy, written from docs/effects.md, not from the Rust plugin); the thesis's stated facts are checked there too.",
+        "reference": "Computed by tests/reference/effects.py: a NumPy (float64) implementation written from docs/effects.md, independent of the Rust plugin.",
+        "identity": "These parameters must return the input unchanged (docs/effects.md), so expected.csv is the input.",
+        "error": "docs/effects.md says these parameters are an error; the case passes when the stage fails with that message.",
     }[c["kind"]]
     (d / "SOURCE.md").write_text(f'# {c["effect"]} / {c["name"]}\n{c["why"]}\n\nWhere the expected numbers come from: {where}\n')
     if c["error"]:

@@ -1,5 +1,5 @@
 //! `cargo bench --bench vision --features vision`: face detection frames per second on a
-//! 640 × 480 clip made from the stills in `../shared/data/faces` (camera.png, astronaut.png,
+//! 640 × 480 clip made from the stills in `tests/fixtures/faces` (camera.png, astronaut.png,
 //! camera.png; letterboxed, MPEG-4 via ffmpeg), on one core and on all, release build.
 //! Target: ≥ 15 fps on one core. Then recognition time per face (one detected face in, an
 //! answer out) for the three methods, with obama and biden enrolled from one photo each: the
@@ -20,7 +20,7 @@ use adverb_vision::{
 mod clip;
 
 fn faces_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/faces")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/faces")
 }
 
 fn fps(frames: &[Mat], seconds: f64, downscale: f64) -> (usize, f64) {

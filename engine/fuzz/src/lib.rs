@@ -18,8 +18,7 @@ use adverb_core::spec::EffectSpec;
 use adverb_dialogue::{Bot, Session};
 
 /// Every target: its name, its function, and where its seeds are: `(folder, extension)`
-/// pairs, the folder walked recursively, from the repository's top folder (`../shared/data` is
-/// the data beside it).
+/// pairs, the folder walked recursively, from the repository's top folder.
 pub const TARGETS: &[Target] = &[
     (
         "csv",
@@ -27,8 +26,8 @@ pub const TARGETS: &[Target] = &[
         &[("motions", "csv"), ("tests/golden", "csv")],
     ),
     ("h2h", h2h_motion, &[("motions", "csv")]),
-    ("scr", scr_motion, &[("../shared/data/kondo", "scr")]),
-    ("bvh", bvh_motion, &[("../shared/data/bvh", "bvh")]),
+    ("scr", scr_motion, &[("tests/fixtures/kondo", "scr")]),
+    ("bvh", bvh_motion, &[("tests/fixtures/bvh", "bvh")]),
     ("chain", chain_toml, &[("tests/golden", "toml")]),
     ("rules", rules_toml, &[("effect-specs/rules", "toml")]),
     (

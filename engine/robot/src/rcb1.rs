@@ -1,4 +1,4 @@
-//! The RCB-1 servo board protocol (see `../shared/RCB1.md`): every command as a typed
+//! The RCB-1 servo board protocol (`docs/rcb1.md` has every command's bytes): every command as a typed
 //! [`Request`] with its typed [`Reply`], and both directions of the wire format.
 //!
 //! A command on the wire is its bytes followed by a 7-bit checksum (the sum of all preceding bytes

@@ -350,7 +350,7 @@ pub struct Thresholds {
 }
 
 impl Default for Thresholds {
-    /// Set on the photos in `../shared/data/faces`, so weak (docs/vision.md has the measured
+    /// Set on the photos in `tests/fixtures/faces`, so weak (docs/vision.md has the measured
     /// distances): set them for your own camera and people.
     fn default() -> Self {
         Thresholds {
@@ -484,7 +484,7 @@ pub struct Lbph {
 
 impl Lbph {
     /// The threshold on OpenCV's LBPH distance below which a face is the nearest person's (set
-    /// on the photos in `../shared/data/faces`; see docs/vision.md).
+    /// on the photos in `tests/fixtures/faces`; see docs/vision.md).
     pub const DEFAULT_THRESHOLD: f64 = 110.0;
 
     /// Trains on prepared crops (widened by [`variants`] like the face space).

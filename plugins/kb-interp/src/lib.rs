@@ -2,7 +2,7 @@
 //!
 //! Inserts `steps` frames between each pair of keyframes along a Hermite curve whose tangents
 //! are shaped by tension, continuity and bias (the thesis, section 9.1.1.1; exact contract in
-//! EFFECTS.md). The frame rate is kept, so the motion lasts `steps + 1` times longer, unless
+//! docs/effects.md). The frame rate is kept, so the motion lasts `steps + 1` times longer, unless
 //! `keep_duration` raises the rate instead.
 
 use adverb_plugin::Motion;

@@ -3,11 +3,11 @@
 //! A channel is split into ⌊log₂ m⌋ frequency bands by repeatedly low-passing it with the 5-tap
 //! kernel [1/16, 1/4, 3/8, 1/4, 1/16] expanded by zero insertion (spacing 2^k at level k);
 //! each band's gain then exaggerates or damps the motion at that level of detail. Band 0 is
-//! the highest frequency. All gains 1 give back the input. Contract: EFFECTS.md.
+//! the highest frequency. All gains 1 give back the input. Contract: docs/effects.md.
 
 use adverb_plugin::Motion;
 
-/// The kernel [1/16, 1/4, 3/8, 1/4, 1/16] on its five taps, term by term in the order EFFECTS.md
+/// The kernel [1/16, 1/4, 3/8, 1/4, 1/16] on its five taps, term by term in the order docs/effects.md
 /// and the NumPy reference write it. (Adding the symmetric taps first would save two multiplies:
 /// measured 6 % faster natively, 3 % as WebAssembly.)
 #[inline(always)]

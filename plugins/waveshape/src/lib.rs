@@ -7,7 +7,7 @@
 //! - `gain`: the table over time scales the excursion from the mean — a time-varying range.
 //!
 //! `mix` blends the shaped signal with the original. Presets (`sine`, `bell`) expand to
-//! tables. Contract: EFFECTS.md.
+//! tables. Contract: docs/effects.md.
 
 use adverb_plugin::{Motion, PiecewiseLinear};
 

@@ -30,7 +30,7 @@ pub struct Joint {
 
 /// How long the servo boards take to reach a keyframe: the largest change of any joint (at least
 /// `min_degrees`) times the seconds per degree of the keyframe's speed byte. The default is the
-/// RCB-1 model of `../shared/RCB1.md` (a public host library's), which Kondo's own walk-backward
+/// RCB-1 model of `docs/rcb1.md` (a public host library's), which Kondo's own walk-backward
 /// script follows to the hundredth of a second.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -382,7 +382,7 @@ mod tests {
         assert!(r.to_string().contains("left_elbow: 2 by up to 5°"), "{r}");
     }
 
-    /// RCB1.md's model by hand, against Kondo's walk-backward script's own waits: speed 3, 48°
+    /// docs/rcb1.md's model by hand, against Kondo's walk-backward script's own waits: speed 3, 48°
     /// -> 0.16 s; speed 6, 60° -> 0.52 s; small moves count as 10°.
     #[test]
     fn keyframes_take_the_rcb1_time() {
