@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::{Child, Output};
 
 use adverb_cognition::Memory;
-use adverb_core::robot::RobotProfile;
+use adverb_motion::robot::RobotProfile;
 
 use crate::support::{adverb, interrupt, repo, spawn_adverb, start_sim};
 

@@ -25,7 +25,7 @@ fn apply_passthrough_returns_the_input_unchanged() {
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let read = |p: &Path| {
-        adverb_core::formats::csv::parse(&std::fs::read_to_string(p).unwrap(), p).unwrap()
+        adverb_motion::formats::csv::parse(&std::fs::read_to_string(p).unwrap(), p).unwrap()
     };
     assert_eq!(read(&out), read(&repo().join("motions/wave-right-arm.csv")));
 }
@@ -224,7 +224,7 @@ fn bvh_in_bvh_out_and_csv_with_skeleton() {
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let p = |f: &Path| {
-        adverb_core::formats::bvh::parse(&std::fs::read_to_string(f).unwrap(), f).unwrap()
+        adverb_motion::formats::bvh::parse(&std::fs::read_to_string(f).unwrap(), f).unwrap()
     };
     assert_eq!(p(&out), p(&bvh));
 }

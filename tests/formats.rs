@@ -3,12 +3,12 @@
 
 use std::path::Path;
 
-use adverb_core::formats::{self, Format, bvh, csv, h2h, scr};
-use adverb_core::robot::RobotProfile;
+use adverb_motion::formats::{self, Format, bvh, csv, h2h, scr};
+use adverb_motion::robot::RobotProfile;
 
 use crate::support::fixtures;
 
-fn via_csv(motion: &adverb_core::Motion) -> adverb_core::Motion {
+fn via_csv(motion: &adverb_motion::Motion) -> adverb_motion::Motion {
     csv::parse(&csv::write(motion), Path::new("via.csv")).unwrap()
 }
 
@@ -146,8 +146,7 @@ fn scr_converts_to_csv_and_back_to_the_same_script() {
 #[test]
 fn readers_never_panic_on_corrupt_input() {
     let robot = RobotProfile::khr1();
-    let bvh =
-        std::fs::read_to_string(fixtures().join("bvh/bvhtools_test3_first120.bvh")).unwrap();
+    let bvh = std::fs::read_to_string(fixtures().join("bvh/bvhtools_test3_first120.bvh")).unwrap();
     let csv = std::fs::read_to_string(crate::support::repo().join("motions/dance.csv")).unwrap();
     let home: Vec<String> = robot.home.iter().map(|h| h.to_string()).collect();
     let scr = format!("motion 0 set pos 0 speed 4 ch {}\n", home.join(" ")).repeat(3);

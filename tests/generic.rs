@@ -2,7 +2,7 @@
 //! check` runs on any plugin), and that every bundled effect has golden cases.
 
 use adverb_core::check::{self, standard_motions};
-use adverb_core::robot::RobotProfile;
+use adverb_motion::robot::RobotProfile;
 
 use crate::support::{effects_with_fixtures, repo};
 

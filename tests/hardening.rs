@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
+use adverb_core::bundled;
 use adverb_core::host::{HostOptions, PluginHost};
 use adverb_core::spec::EffectSpec;
-use adverb_core::{bundled, formats};
+use adverb_motion::formats;
 
 fn passthrough() -> (EffectSpec, &'static [u8]) {
     let text = bundled::SPECS
@@ -77,7 +78,7 @@ fn only_regular_files_are_read() {
         text[1].contains("zero.toml: not a regular file (a device)"),
         "{text:?}"
     );
-    let robot = adverb_core::robot::RobotProfile::khr1();
+    let robot = adverb_motion::robot::RobotProfile::khr1();
     let csv = formats::Format::Csv;
     let e = formats::read(dir.path(), csv, &robot)
         .unwrap_err()
@@ -116,7 +117,7 @@ fn a_byte_order_mark_is_not_part_of_the_first_name() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("bom.csv");
     std::fs::write(&file, "\u{feff}neck,right_elbow\n500,90\n").unwrap();
-    let robot = adverb_core::robot::RobotProfile::khr1();
+    let robot = adverb_motion::robot::RobotProfile::khr1();
     let m = formats::read(&file, formats::Format::Csv, &robot)
         .unwrap()
         .motion;
@@ -200,7 +201,7 @@ fn deeply_nested_aiml_is_refused_at_its_line() {
     );
 }
 
-fn hostile_run(mode: &str, motion: adverb_core::Motion) -> adverb_core::chain::ChainRun {
+fn hostile_run(mode: &str, motion: adverb_motion::Motion) -> adverb_core::chain::ChainRun {
     use adverb_core::chain::Chain;
     let effects = crate::support::effects_with_fixtures();
     let words = vec!["hostile".to_string(), format!("mode={mode}")];
@@ -287,7 +288,7 @@ fn the_memory_cap_is_validated() {
 #[test]
 fn frame_rates_are_bounded() {
     for rate in ["1e-300", "1e-19", "5e-324", "1e9"] {
-        let e = adverb_core::formats::csv::parse(
+        let e = adverb_motion::formats::csv::parse(
             &format!("# rate_hz: {rate}\na\n1\n"),
             Path::new("r.csv"),
         )
@@ -299,7 +300,7 @@ fn frame_rates_are_bounded() {
         );
     }
     let bvh = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 1e300\n0\n";
-    let e = adverb_core::formats::bvh::parse(bvh, Path::new("r.bvh"))
+    let e = adverb_motion::formats::bvh::parse(bvh, Path::new("r.bvh"))
         .unwrap_err()
         .to_string();
     assert!(
@@ -329,11 +330,11 @@ fn bvh_headers_and_hierarchies_are_bounded() {
     let head = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\n";
     for frames in ["4611686018427387904", "100000000000000"] {
         let text = format!("{head}Frames: {frames}\nFrame Time: 0.04\n");
-        let e = adverb_core::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
+        let e = adverb_motion::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
         assert!(e.to_string().contains("samples"), "{e}");
     }
     let text = format!("{head}Frames: 3000000\nFrame Time: 0.04\n0\n");
-    let e = adverb_core::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
+    let e = adverb_motion::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
     assert!(e.to_string().contains("frame 1 of 3000000"), "{e}");
     let mut deep = String::from("HIERARCHY\nROOT J0\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
     for i in 1..30_000 {
@@ -341,13 +342,13 @@ fn bvh_headers_and_hierarchies_are_bounded() {
             "JOINT J{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n"
         ));
     }
-    let e = adverb_core::formats::bvh::parse(&deep, Path::new("d.bvh")).unwrap_err();
+    let e = adverb_motion::formats::bvh::parse(&deep, Path::new("d.bvh")).unwrap_err();
     assert!(
         e.to_string().contains("joints nested at most 200 deep"),
         "{e}"
     );
     let twice = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\nJOINT A\n{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.04\n0 0\n";
-    let e = adverb_core::formats::bvh::parse(twice, Path::new("t.bvh")).unwrap_err();
+    let e = adverb_motion::formats::bvh::parse(twice, Path::new("t.bvh")).unwrap_err();
     assert!(
         e.to_string()
             .starts_with("t.bvh:6: expected a joint name not used before"),
@@ -359,10 +360,10 @@ fn bvh_headers_and_hierarchies_are_bounded() {
 /// motion every plugin is then blamed for.
 #[test]
 fn an_h2h_file_of_unused_slots_is_refused() {
-    let robot = adverb_core::robot::RobotProfile::khr1();
+    let robot = adverb_motion::robot::RobotProfile::khr1();
     let row = vec!["225"; robot.slots()].join(",");
     let text = format!("header\n0,0,4,{row}\n");
-    let e = adverb_core::formats::h2h::parse(&text, Path::new("u.csv"), &robot).unwrap_err();
+    let e = adverb_motion::formats::h2h::parse(&text, Path::new("u.csv"), &robot).unwrap_err();
     assert!(e.to_string().contains("moves no joint"), "{e}");
 }
 

@@ -8,8 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
-use adverb_core::formats::scr;
-use adverb_core::robot::RobotProfile;
+use adverb_motion::formats::scr;
+use adverb_motion::robot::RobotProfile;
 
 use crate::robot::read_timed_log;
 use crate::support::{adverb, repo};
@@ -190,7 +190,7 @@ fn kb_interp_resample_and_multires_keep_the_timing_shape() {
     let text = std::fs::read_to_string(script("walkforwards")).unwrap();
     let (walk, _) = scr::parse(&text, Path::new("walkforwards.scr"), &robot).unwrap();
     let d = walk.durations.clone().unwrap();
-    let total = |m: &adverb_core::Motion| -> f64 {
+    let total = |m: &adverb_motion::Motion| -> f64 {
         m.durations
             .as_ref()
             .unwrap()

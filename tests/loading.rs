@@ -133,7 +133,8 @@ fn the_compile_cache_serves_a_warm_start_and_survives_corruption() {
 /// frame at the same relative place, so a slow keyframe stays slow.
 #[test]
 fn a_v0_1_plugin_still_loads_and_keeps_the_timing() {
-    use adverb_core::{Channel, Motion, Value};
+    use adverb_core::Value;
+    use adverb_motion::{Channel, Motion};
     let host = PluginHost::new(HostOptions::default());
     let dir = repo().join("tests/fixtures/v0.1-plugin");
     let spec = EffectSpec::load(&dir.join("kb-interp.toml")).unwrap();

@@ -5,8 +5,8 @@ use std::io::{Read, Write};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use adverb_core::robot::RobotProfile;
-use adverb_core::{Channel, Motion};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{Channel, Motion};
 use adverb_robot::driver::{Driver, DriverError, DriverOptions};
 use adverb_robot::player::{Frames, PlayError, PlayReport, play};
 use adverb_robot::rcb1::{Reply, Request};

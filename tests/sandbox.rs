@@ -135,7 +135,7 @@ fn the_message_names_the_plugin() {
 #[test]
 fn limits_are_enforced_after_the_chain() {
     let effects = effects_with_fixtures();
-    let robot = adverb_core::robot::RobotProfile::khr1();
+    let robot = adverb_motion::robot::RobotProfile::khr1();
     let mut input = small_motion();
     input.channels[1].samples[2] = 200.0; // the neck's servo stops at 180
     let run = Chain {

@@ -9,9 +9,9 @@ use std::path::Path;
 use serde_json::json;
 
 use crate::browser::{Browser, Studio};
-use crate::support::{adverb, repo, shared_cache, fixtures};
-use adverb_core::formats::csv;
-use adverb_core::robot::RobotProfile;
+use crate::support::{adverb, fixtures, repo, shared_cache};
+use adverb_motion::formats::csv;
+use adverb_motion::robot::RobotProfile;
 
 /// Sets a control's value and fires `input`, as a slider being dragged does.
 const DRAG: &str = "const [css, v] = arguments; const e = document.querySelector(css); \

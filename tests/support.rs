@@ -5,7 +5,7 @@ use std::sync::OnceLock;
 
 use adverb_core::effects::{Effects, LoadOptions};
 use adverb_core::host::HostOptions;
-use adverb_core::{Channel, Motion};
+use adverb_motion::{Channel, Motion};
 
 /// The repository's top folder.
 pub fn repo() -> PathBuf {

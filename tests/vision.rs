@@ -9,7 +9,7 @@ use adverb_vision::{
     Outcome, Preparer, Source, Thresholds, Tracker,
 };
 
-use crate::support::{repo, fixtures};
+use crate::support::{fixtures, repo};
 
 /// A photo from `tests/fixtures/faces`.
 fn photo(name: &str) -> PathBuf {
@@ -468,11 +468,8 @@ fn chat_greets_a_returning_person_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     enrol_obama_and_biden(&data);
-    let seq = crate::clip::make_arrival(
-        &fixtures().join("faces"),
-        &photo("obama3.jpg"),
-        dir.path(),
-    );
+    let seq =
+        crate::clip::make_arrival(&fixtures().join("faces"), &photo("obama3.jpg"), dir.path());
     let out = chat_watching(&data, &seq, 5);
     let recognised = out.find("note: recognised obama").expect(&out);
     let appeared = out.find("(camera: appeared 1)").expect(&out);

@@ -1,5 +1,6 @@
 //! Builds every plugin crate under `plugins/` to WebAssembly and embeds the results, together
-//! with the bundled effect specs, robot profiles, motions and postures, into the effect core.
+//! with the bundled effect specs, into the effect core (the motions, postures and robots are
+//! `adverb-motion`'s).
 //!
 //! The plugins are built by a nested `cargo build --target wasm32-unknown-unknown` with its own
 //! target directory (`target/plugin-build`): sharing the outer one would deadlock on its lock.
@@ -20,7 +21,7 @@ const TARGET: &str = "wasm32-unknown-unknown";
 
 fn main() {
     let root = embed::repo_root();
-    for watched in ["plugins", "motions", "tests/fixtures/plugins", "Cargo.lock"] {
+    for watched in ["plugins", "tests/fixtures/plugins", "Cargo.lock"] {
         embed::watch(&root.join(watched));
     }
 
@@ -45,24 +46,6 @@ fn main() {
     code.push_str("];\n");
     let specs = root.join("effect-specs");
     embed::texts(&mut code, "SPECS", "Bundled effect specs", &specs, "toml");
-    let robots = root.join("motions/robots");
-    embed::texts(
-        &mut code,
-        "ROBOTS",
-        "Bundled robot profiles",
-        &robots,
-        "toml",
-    );
-    let motions = root.join("motions");
-    embed::texts(
-        &mut code,
-        "MOTIONS",
-        "Bundled basic motions",
-        &motions,
-        "csv",
-    );
-    let postures = root.join("motions/postures");
-    embed::texts(&mut code, "POSTURES", "Bundled postures", &postures, "csv");
     embed::write(&code);
 }
 

@@ -22,10 +22,10 @@ use regex::Regex;
 use adverb_cognition::{
     Command, Flow, Input, Memory, Mind, Person, Response, Rules, StagePlan, TurnRecord, build_chain,
 };
-use adverb_core::Motion;
 use adverb_core::effects::Effects;
-use adverb_core::robot::RobotProfile;
 use adverb_dialogue::{Bot, Session};
+use adverb_motion::Motion;
+use adverb_motion::robot::RobotProfile;
 use adverb_robot::performer::{Cue, Event, Performer};
 use experiment::{Trial, TrialLog};
 
@@ -482,7 +482,7 @@ impl<'e> Chat<'e> {
 
     /// Runs motion `name` through the response's chain and cues it.
     fn perform(&mut self, turn: &mut Turn, name: &str, r: &Response) {
-        let mut motion = match adverb_core::formats::basic_motion(name) {
+        let mut motion = match adverb_motion::formats::basic_motion(name) {
             Ok(m) => m,
             Err(e) => {
                 turn.notes.push(format!("motion not played: {e}"));
@@ -515,7 +515,7 @@ impl<'e> Chat<'e> {
             let path = dir.join(record_file(self.turns, &r.state.mood.emotion, name));
             let text = format!(
                 "# {label}\n{}",
-                adverb_core::formats::csv::write(&run.motion)
+                adverb_motion::formats::csv::write(&run.motion)
             );
             if let Err(e) = std::fs::write(&path, text) {
                 turn.notes.push(format!("{}: {e}", path.display()));
@@ -622,8 +622,8 @@ impl<'e> Chat<'e> {
         }
         if let (Some(dir), Some((m, label))) = (&self.record, &self.last_motion) {
             let path = dir.join("last-motion.svg");
-            let frames = adverb_core::figure::spread(m.frames(), 6);
-            match adverb_core::figure::figure(m, &self.robot, &frames, label, &path) {
+            let frames = adverb_motion::figure::spread(m.frames(), 6);
+            match adverb_motion::figure::figure(m, &self.robot, &frames, label, &path) {
                 Ok(()) => notes.push(format!("wrote {}", path.display())),
                 Err(e) => notes.push(e.to_string()),
             }

@@ -13,11 +13,12 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use adverb_core::Params;
 use adverb_core::chain::{Chain, Stage};
 use adverb_core::effects::{Effects, LoadOptions};
 use adverb_core::host::HostOptions;
-use adverb_core::robot::RobotProfile;
-use adverb_core::{Channel, Motion, Params};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{Channel, Motion};
 
 // The same allocator as the `adverb` binary, for the native and the WebAssembly runs alike.
 #[global_allocator]
@@ -221,7 +222,7 @@ fn thesis_chain(effects: &Effects, quick: bool) {
     let input = Motion::new(20.0, channels);
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("input.csv");
-    std::fs::write(&csv, adverb_core::formats::csv::write(&input)).unwrap();
+    std::fs::write(&csv, adverb_motion::formats::csv::write(&input)).unwrap();
 
     let stage = |id: &str, words: &[&str]| -> Stage {
         let mut all = vec![id.to_string()];

@@ -13,8 +13,8 @@
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use adverb_core::robot::RobotProfile;
-use adverb_core::{Channel, Motion};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{Channel, Motion};
 use adverb_robot::driver::{Driver, DriverOptions};
 use adverb_robot::player::{Frames, play};
 use adverb_robot::sim::{LINE_BYTES_PER_S, SimConfig, Simulator};

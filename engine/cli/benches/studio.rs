@@ -9,8 +9,8 @@
 #[path = "../../../tests/browser.rs"]
 mod browser;
 
-use adverb_core::robot::RobotProfile;
-use adverb_core::{Channel, Motion};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{Channel, Motion};
 use serde_json::json;
 
 use browser::{Browser, Studio};
@@ -117,7 +117,7 @@ fn main() {
     let input = tmp.path().join("bench-17x1000.csv");
     std::fs::write(
         &input,
-        adverb_core::formats::csv::write(&Motion::new(20.0, channels)),
+        adverb_motion::formats::csv::write(&Motion::new(20.0, channels)),
     )
     .unwrap();
 

@@ -9,8 +9,8 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use adverb_core::formats::{self, Format};
-use adverb_core::robot::RobotProfile;
+use adverb_motion::formats::{self, Format};
+use adverb_motion::robot::RobotProfile;
 use adverb_robot::driver::{Driver, DriverOptions};
 use adverb_robot::player::{Frames, play};
 use adverb_robot::sim::{SimConfig, Simulator};

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
-use adverb_core::formats::Format;
+use adverb_motion::formats::Format;
 use commands::effects::EffectOptions;
 use commands::motion::RunArgs;
 use commands::robot::{PortArgs, RobotAction, SimArgs};

@@ -590,7 +590,7 @@ impl Mind {
                 let known: Vec<&str> = self.rules.physical.keys().map(String::as_str).collect();
                 return Some(Err(format!(
                     "no physical state `{p}` ({}known: {})",
-                    adverb_core::config::DidYouMean::among(&p, known.iter().copied()),
+                    adverb_motion::config::DidYouMean::among(&p, known.iter().copied()),
                     known.join(", ")
                 )));
             }

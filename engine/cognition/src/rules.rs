@@ -9,8 +9,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use adverb_core::Value;
-use adverb_core::bundled::{MOTIONS, POSTURES};
-use adverb_core::config::{self, ConfigError, DidYouMean};
+use adverb_motion::bundled::{MOTIONS, POSTURES};
+use adverb_motion::config::{self, ConfigError, DidYouMean};
 
 /// A piecewise-linear function of intensity, or a constant: one chain parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -849,7 +849,7 @@ impl File<'_> {
                 return Err(self.bad(span, &key, "must be within -1..=1"));
             }
             if !p.posture.is_empty()
-                && let Err(e) = adverb_core::posture::Posture::resolve(&p.posture)
+                && let Err(e) = adverb_motion::posture::Posture::resolve(&p.posture)
             {
                 let key = format!("physical.{name}.posture");
                 return Err(self.bad(span, &key, problem(&e, &p.posture, POSTURES)));
@@ -1040,7 +1040,7 @@ impl File<'_> {
     /// A motion the robot can play: a bundled name or a readable adverb CSV.
     fn motion(&self, v: &Spanned<String>, key: &str) -> Result<String, ConfigError> {
         let name = v.get_ref();
-        match adverb_core::formats::basic_motion(name) {
+        match adverb_motion::formats::basic_motion(name) {
             Ok(_) => Ok(name.clone()),
             Err(e) => Err(self.bad(v.span(), key, problem(&e, name, MOTIONS))),
         }
@@ -1209,7 +1209,7 @@ impl Known<'_> {
                         for x in rule.breakpoints() {
                             if let Value::Text(name) = rule.at(x)
                                 && !name.is_empty()
-                                && let Err(e) = adverb_core::posture::Posture::resolve(&name)
+                                && let Err(e) = adverb_motion::posture::Posture::resolve(&name)
                             {
                                 let message = problem(&e, &name, POSTURES);
                                 return Err(self.file.bad(value.span(), &key_path, message));

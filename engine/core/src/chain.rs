@@ -16,13 +16,14 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::config::{self, ConfigError, ConfigErrorKind, DidYouMean};
 use crate::effects::Effects;
 use crate::host::{PluginError, PluginErrorKind};
-use crate::posture::Posture;
-use crate::robot::{ClampReport, RobotProfile};
 use crate::spec::EffectSpec;
-use crate::{Motion, Params, Value};
+use crate::{Params, Value};
+use adverb_motion::Motion;
+use adverb_motion::config::{self, ConfigError, ConfigErrorKind, DidYouMean};
+use adverb_motion::posture::Posture;
+use adverb_motion::robot::{ClampReport, RobotProfile};
 
 /// One stage: an effect and its fully resolved parameters.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,12 +10,13 @@
 
 use std::fmt;
 
+use crate::Value;
 use crate::chain::Stage;
 use crate::effects::Effects;
 use crate::host::{CallUse, Plugin};
-use crate::robot::RobotProfile;
 use crate::spec::{EffectSpec, ParamKind};
-use crate::{Channel, Motion, Value, bundled, formats};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{Channel, Motion, bundled, formats};
 
 /// One check's outcome.
 #[derive(Debug, Clone, PartialEq)]

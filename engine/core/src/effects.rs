@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::bundled;
-use crate::config::ConfigError;
 use crate::host::{CacheRefused, HostOptions, Plugin, PluginError, PluginErrorKind, PluginHost};
 use crate::spec::EffectSpec;
+use adverb_motion::config::ConfigError;
 
 /// Where to find effects.
 #[derive(Debug, Clone)]

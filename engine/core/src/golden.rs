@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::Motion;
 use crate::chain::{Chain, RawStage};
-use crate::config::{self, ConfigError};
 use crate::effects::Effects;
-use crate::formats::{FormatError, csv};
-use crate::robot::RobotProfile;
+use adverb_motion::Motion;
+use adverb_motion::config::{self, ConfigError};
+use adverb_motion::formats::{FormatError, csv};
+use adverb_motion::robot::RobotProfile;
 
 /// The tolerance of a case that does not set one, in degrees.
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
@@ -102,7 +102,7 @@ impl Mismatch {
         if !self.channels.is_empty() {
             let svg = dir.join("expected-vs-actual.svg");
             let labels = ["expected", "actual"];
-            crate::plot::plot_labelled(
+            adverb_motion::plot::plot_labelled(
                 &self.expected,
                 &self.actual,
                 labels,
@@ -126,7 +126,7 @@ impl Mismatch {
                 }
                 let svg = dir.join("difference.svg");
                 let labels = ["zero", "actual − expected"];
-                crate::plot::plot_labelled(
+                adverb_motion::plot::plot_labelled(
                     &zero(&difference),
                     &difference,
                     labels,
@@ -380,7 +380,7 @@ pub fn compare(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Channel;
+    use adverb_motion::Channel;
 
     #[test]
     fn compare_reports_first_differing_frames_per_channel() {

@@ -19,7 +19,8 @@ use wasmtime::component::{Component, Linker};
 use wasmtime::{Config, Engine, InstanceAllocationStrategy, PoolingAllocationConfig, Store, Trap};
 
 use crate::spec::{EffectSpec, SUPPORTED_APIS};
-use crate::{Channel, Motion, Params, Value};
+use crate::{Params, Value};
+use adverb_motion::{Channel, Motion};
 
 /// The bindings of contract v0.2.0, the SDK's. The WIT files are frozen: a new contract version
 /// gets a module of its own, and the host converts its types to the engine's.

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::config::{self, ConfigError, DidYouMean, ParamError, ParamErrorKind};
 use crate::{Params, Value};
+use adverb_motion::config::{self, ConfigError, DidYouMean, ParamError, ParamErrorKind};
 
 /// The WIT contract versions this engine loads: the SDK's, and 0.1.0 (whose motions carry no
 /// durations; see `crate::host`).
@@ -768,7 +768,7 @@ fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::ConfigErrorKind;
+    use adverb_motion::config::ConfigErrorKind;
 
     const HEAD: &str = "id = \"demo\"\nname = \"Demo\"\nversion = \"0.1.0\"\napi = \"0.1.0\"\nwasm = \"demo.wasm\"\ndescription = \"d\"\n";
 

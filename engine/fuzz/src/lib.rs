@@ -11,11 +11,11 @@ use std::sync::{Mutex, OnceLock};
 
 use adverb_core::chain::Chain;
 use adverb_core::effects::{Effects, LoadOptions};
-use adverb_core::formats::{bvh, csv, h2h, scr};
 use adverb_core::host::{HostOptions, PluginHost};
-use adverb_core::robot::RobotProfile;
 use adverb_core::spec::EffectSpec;
 use adverb_dialogue::{Bot, Session};
+use adverb_motion::formats::{bvh, csv, h2h, scr};
+use adverb_motion::robot::RobotProfile;
 
 /// Every target: its name, its function, and where its seeds are: `(folder, extension)`
 /// pairs, the folder walked recursively, from the repository's top folder.

@@ -10,7 +10,7 @@
 //! | [`performer`] | a background thread that plays cue after cue (for the interactive robot) |
 //! | [`clock`] | the sleep-until-deadline clock both use |
 //!
-//! The robot's model (profiles, postures, kinematics) lives in [`adverb_core::robot`]; this
+//! The robot's model (profiles, postures, kinematics) lives in [`adverb_motion::robot`]; this
 //! crate only moves bytes and time.
 
 pub mod clock;

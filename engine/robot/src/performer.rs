@@ -20,8 +20,8 @@ use crate::line::{Line, LineError, RobotPort};
 use crate::player::Frames;
 use crate::rcb1;
 use crate::sim::Simulator;
-use adverb_core::Motion;
-use adverb_core::robot::RobotProfile;
+use adverb_motion::Motion;
+use adverb_motion::robot::RobotProfile;
 
 /// The part of a frame wait that is spun rather than slept (as the player's clock does).
 const SPIN: Duration = Duration::from_micros(1500);
@@ -449,7 +449,7 @@ impl Worker {
 mod tests {
     use super::*;
     use crate::sim::SimConfig;
-    use adverb_core::Channel;
+    use adverb_motion::Channel;
 
     /// A neck sweep of `frames` frames at 20 Hz.
     fn sweep(frames: usize) -> Motion {

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use crate::clock::sleep_until;
 use crate::driver::{Driver, DriverError};
 use crate::rcb1;
-use adverb_core::Motion;
-use adverb_core::robot::{ClampReport, RobotProfile};
+use adverb_motion::Motion;
+use adverb_motion::robot::{ClampReport, RobotProfile};
 
 /// Servo frames ready to send: whole degrees for every slot, inside every limit.
 #[derive(Debug, Clone, PartialEq)]
@@ -147,7 +147,7 @@ impl Frames {
             }
             let byte = speed
                 .or_else(|| motion.speed.as_ref().map(|s| s[i].min(rcb1::SLOWEST_SPEED)))
-                .unwrap_or(adverb_core::formats::DEFAULT_SPEED);
+                .unwrap_or(adverb_motion::formats::DEFAULT_SPEED);
             frames.speed.push(byte);
             frames.durations.push(duration);
             frames.slots.push(target.clone());
@@ -317,7 +317,7 @@ pub fn play(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use adverb_core::Channel;
+    use adverb_motion::Channel;
 
     #[test]
     fn frames_clamp_hold_home_and_stretch_time_for_velocity() {

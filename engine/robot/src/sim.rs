@@ -20,8 +20,8 @@ use serialport::{SerialPort, TTYPort};
 
 use crate::clock::sleep_until;
 use crate::rcb1::{self, CHANNELS, Positions, Reply, Request};
-use adverb_core::config::{self, ConfigError};
-use adverb_core::robot::Timing;
+use adverb_motion::config::{self, ConfigError};
+use adverb_motion::robot::Timing;
 
 /// Bytes per second at 115200 baud, 8N1 (ten bits a byte).
 pub const LINE_BYTES_PER_S: f64 = 11_520.0;
@@ -111,7 +111,7 @@ pub struct SimConfig {
 
 impl SimConfig {
     /// A faithful KHR-1: the profile's home pose, line rate on, 0.5 ms reply latency, no faults.
-    pub fn khr1(robot: &adverb_core::robot::RobotProfile) -> SimConfig {
+    pub fn khr1(robot: &adverb_motion::robot::RobotProfile) -> SimConfig {
         SimConfig {
             home: robot.home_positions(),
             bytes_per_s: Some(LINE_BYTES_PER_S),

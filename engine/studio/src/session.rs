@@ -15,12 +15,13 @@ use tokio::sync::mpsc::UnboundedSender;
 use adverb_chat::{Chat, chain_text, describe};
 use adverb_cognition::{Rules, build_chain};
 use adverb_core::chain::Chain;
-use adverb_core::config::pseudo_path;
 use adverb_core::effects::Effects;
-use adverb_core::figure::slots_at;
-use adverb_core::formats::{self, Format, Loaded};
-use adverb_core::robot::RobotProfile;
-use adverb_core::{Motion, Value, bundled, golden};
+use adverb_core::{Value, golden};
+use adverb_motion::config::pseudo_path;
+use adverb_motion::figure::slots_at;
+use adverb_motion::formats::{self, Format, Loaded};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{Motion, bundled};
 use adverb_robot::performer::{Cue, Event};
 use adverb_robot::player::Frames;
 
@@ -1354,7 +1355,7 @@ impl<'e> Session<'e> {
 /// A motion's samples, channel after channel (only `only`'s, when given), then its frame
 /// start times; and the layout the page reads them by.
 fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Json) {
-    let channels: Vec<&adverb_core::Channel> = m
+    let channels: Vec<&adverb_motion::Channel> = m
         .channels
         .iter()
         .filter(|c| only.is_none_or(|names| names.contains(&c.name)))

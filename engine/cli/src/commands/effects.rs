@@ -9,8 +9,8 @@ use clap::Args;
 
 use adverb_core::effects::{Effects, LoadError, LoadOptions};
 use adverb_core::host::{HostOptions, MAX_MEMORY_MIB};
-use adverb_core::robot::RobotProfile;
 use adverb_core::{check, golden};
+use adverb_motion::robot::RobotProfile;
 
 /// Where effects come from and how they run: options of every command.
 #[derive(Args)]

@@ -9,9 +9,9 @@ use clap::{Arg, ArgMatches, Args, FromArgMatches};
 
 use adverb_core::chain::{Chain, ChainRun};
 use adverb_core::effects::Effects;
-use adverb_core::formats::{self, Format, bvh};
-use adverb_core::robot::RobotProfile;
-use adverb_core::{figure, plot};
+use adverb_motion::formats::{self, Format, bvh};
+use adverb_motion::robot::RobotProfile;
+use adverb_motion::{figure, plot};
 
 use super::robot::PortArgs;
 

@@ -7,7 +7,7 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
-use adverb_core::robot::RobotProfile;
+use adverb_motion::robot::RobotProfile;
 use adverb_robot::driver::{Driver, DriverOptions};
 use adverb_robot::line::RobotPort;
 use adverb_robot::player::{self, Frames};
@@ -181,7 +181,7 @@ pub fn sim(robot: &str, args: &SimArgs) -> Result<()> {
 /// Plays `motion` (already through its chain and clamped) on the robot. Returns false when
 /// Ctrl-C stopped it early.
 pub fn play(
-    motion: &adverb_core::Motion,
+    motion: &adverb_motion::Motion,
     robot: &RobotProfile,
     port: &PortArgs,
     speed: Option<u8>,
@@ -314,9 +314,9 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
             slot,
             speed,
         } => {
-            let format = adverb_core::formats::Format::from_path(motion)
+            let format = adverb_motion::formats::Format::from_path(motion)
                 .with_context(|| format!("{}: unknown motion format", motion.display()))?;
-            let loaded = adverb_core::formats::read(motion, format, &robot)?;
+            let loaded = adverb_motion::formats::read(motion, format, &robot)?;
             for w in &loaded.warnings {
                 eprintln!("warning: {w}");
             }

@@ -171,7 +171,8 @@ pub enum FormatErrorKind {
 }
 
 impl FormatError {
-    pub(crate) fn io(path: &Path, error: impl Into<FormatErrorKind>) -> Self {
+    /// A file that could not be read at all.
+    pub fn io(path: &Path, error: impl Into<FormatErrorKind>) -> Self {
         FormatError {
             path: path.to_path_buf(),
             line: None,
