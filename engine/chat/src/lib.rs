@@ -4,14 +4,15 @@
 //! ([`adverb_dialogue`]) and then, with the reply, to the rules ([`adverb_cognition`]); the
 //! motion they choose runs through its adverb chain ([`adverb_core::effects`]) and is handed to the
 //! [`Performer`], which plays it on the robot or the simulator while the next input is read.
-//! [`Chat`] is that loop without any terminal: the `adverb chat` command and the latency
-//! benchmark drive it the same way.
+//! [`Chat`] is one turn at a time without any terminal; [`conversation::converse`] is the loop
+//! over inputs that `adverb chat` runs, and the latency benchmark drives [`Chat`] the same way.
 //!
 //! Nothing a turn does can end the session: a plugin that fails is skipped, a chain that cannot
 //! be built or a motion that cannot be read plays nothing, the person memory failing is a note,
 //! a lost serial line stops motion until the port is back. Each such thing is a [`Turn::notes`]
 //! line for the user.
 
+pub mod conversation;
 pub mod experiment;
 
 use std::path::PathBuf;
@@ -195,18 +196,36 @@ pub fn describe(event: &Event) -> Option<String> {
     }
 }
 
+/// What a session is made of: the robot it drives and how, who it talks as, how it decides,
+/// and where it remembers people.
+pub struct Parts {
+    /// The robot's profile.
+    pub robot: RobotProfile,
+    /// The chatbot.
+    pub bot: Bot,
+    /// The interaction rules.
+    pub rules: Rules,
+    /// The background player, connected to the robot or the simulator.
+    pub performer: Performer,
+    /// The person memory (none: nobody is remembered).
+    pub memory: Option<Memory>,
+}
+
 impl<'e> Chat<'e> {
-    /// A session of `bot` and `rules` driving `performer`'s robot, remembering people in
-    /// `memory` (if any). The person's last interaction and dialogue predicates are read now.
+    /// A session of `parts`, running its chains through `effects`. The person's last
+    /// interaction and dialogue predicates are read now; the notes say what could not be.
     pub fn new(
         effects: &'e Effects,
-        robot: RobotProfile,
-        bot: Bot,
-        rules: Rules,
-        performer: Performer,
-        memory: Option<Memory>,
+        parts: Parts,
         options: ChatOptions,
     ) -> (Chat<'e>, Vec<String>) {
+        let Parts {
+            robot,
+            bot,
+            rules,
+            performer,
+            memory,
+        } = parts;
         let mut chat = Chat {
             effects,
             robot,
@@ -239,6 +258,14 @@ impl<'e> Chat<'e> {
             chat.record = None;
         }
         (chat, notes)
+    }
+
+    /// The robot's name, for its lines: the bot's `name` property, else `robot`.
+    pub fn name(&self) -> String {
+        match self.bot.property("name") {
+            "" => "robot".to_string(),
+            n => n.to_string(),
+        }
     }
 
     /// The performer (for its events and the simulator).

@@ -94,11 +94,13 @@ fn main() {
         let (bot, _) = bundled_bot(1, BTreeMap::new());
         let (mut chat, _) = Chat::new(
             &effects,
-            robot.clone(),
-            bot,
-            Rules::default_rules(),
-            performer,
-            Some(memory),
+            adverb_chat::Parts {
+                robot: robot.clone(),
+                bot,
+                rules: Rules::default_rules(),
+                performer,
+                memory: Some(memory),
+            },
             ChatOptions::default(),
         );
         let mut work = Vec::new();

@@ -9,6 +9,7 @@
 
 mod memory;
 mod mind;
+pub mod palette;
 mod rules;
 
 /// The bundled interaction rules, compiled in from `effect-specs/rules/`.
@@ -21,5 +22,5 @@ pub use memory::{
 };
 pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME, region_band};
 pub use rules::{
-    Commands, Flip, Flow, POSTURE_EFFECT, ParamRule, Rules, StagePlan, StageRule, When, build_chain,
+    Commands, Flip, Flow, ParamRule, PostureEffect, Rules, StagePlan, StageRule, When, build_chain,
 };

@@ -295,7 +295,7 @@ impl Mind {
             return None;
         }
         let before = self.state.mood.intensity;
-        let after = round3((before - rate * seconds).max(0.0));
+        let after = round_3((before - rate * seconds).max(0.0));
         if after == before {
             return None;
         }
@@ -704,8 +704,9 @@ pub fn region_band(intensity: f64) -> u8 {
     }
 }
 
-/// An intensity that time has moved, to 3 decimals (as the state line shows it).
-fn round3(x: f64) -> f64 {
+/// A value as the state line shows it, to 3 decimals: an intensity that time has moved, a
+/// chain's parameters.
+pub(crate) fn round_3(x: f64) -> f64 {
     (x * 1e3).round() / 1e3
 }
 

@@ -11,6 +11,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
+pub use adverb_plugin::ParamType;
+
 use crate::{Params, Value};
 use adverb_motion::config::{self, ConfigError, DidYouMean, ParamError, ParamErrorKind};
 
@@ -50,17 +52,22 @@ pub enum ParamKind {
 }
 
 impl ParamKind {
+    /// The spec's type of this kind.
+    pub fn param_type(&self) -> ParamType {
+        match self {
+            ParamKind::Float { .. } => ParamType::Float,
+            ParamKind::Int { .. } => ParamType::Int,
+            ParamKind::Bool => ParamType::Bool,
+            ParamKind::Enum { .. } => ParamType::Enum,
+            ParamKind::Text => ParamType::Text,
+            ParamKind::FloatList { .. } => ParamType::FloatList,
+            ParamKind::Points { .. } => ParamType::Points,
+        }
+    }
+
     /// The spec's name for this type.
     pub fn name(&self) -> &'static str {
-        match self {
-            ParamKind::Float { .. } => "float",
-            ParamKind::Int { .. } => "int",
-            ParamKind::Bool => "bool",
-            ParamKind::Enum { .. } => "enum",
-            ParamKind::Text => "text",
-            ParamKind::FloatList { .. } => "float-list",
-            ParamKind::Points { .. } => "points",
-        }
+        self.param_type().name()
     }
 
     /// A short description of the allowed values, e.g. `-1..1` or `clamp|reflect`.
@@ -155,6 +162,52 @@ pub struct ParamSpec {
     /// For a `text` parameter naming a posture: the `float-list` parameter the host fills with
     /// that posture's offsets (posture − home, per channel) before the plugin runs.
     pub host_fills: Option<String>,
+    /// What the parameter is for, where the host or the studio must know (`role = "…"`).
+    pub role: Option<Role>,
+}
+
+/// What a parameter is for, declared in its spec so that nothing guesses it from a name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Per-band gains of a multiresolution filter (a `float-list`): the studio shows the bands
+    /// of the stage's input beside it.
+    BandGains,
+    /// The name of a posture (a `text` that fills a list of offsets): the rules' physical
+    /// states set it.
+    Posture,
+    /// How much of the posture (a `float`): the rules' physical states set it.
+    PostureWeight,
+}
+
+impl Role {
+    /// Every role, with the type its parameter must have.
+    pub const ALL: [(Role, ParamType); 3] = [
+        (Role::BandGains, ParamType::FloatList),
+        (Role::Posture, ParamType::Text),
+        (Role::PostureWeight, ParamType::Float),
+    ];
+
+    /// The name a spec writes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::BandGains => "band-gains",
+            Role::Posture => "posture",
+            Role::PostureWeight => "posture-weight",
+        }
+    }
+
+    /// The type a parameter with this role must have.
+    pub fn param_type(self) -> ParamType {
+        Role::ALL
+            .iter()
+            .find(|(r, _)| *r == self)
+            .map(|(_, t)| *t)
+            .expect("every role is listed")
+    }
+
+    fn from_name(name: &str) -> Option<Role> {
+        Role::ALL.iter().map(|(r, _)| *r).find(|r| r.name() == name)
+    }
 }
 
 /// An effect's spec.
@@ -203,7 +256,7 @@ struct RawSpec {
 #[serde(deny_unknown_fields)]
 struct RawParam {
     id: String,
-    #[serde(rename = "type")]
+    #[serde(rename = "type", deserialize_with = "param_type")]
     kind: ParamType,
     default: Option<toml::Value>,
     min: Option<f64>,
@@ -216,48 +269,37 @@ struct RawParam {
     y_min: Option<f64>,
     y_max: Option<f64>,
     host_fills: Option<String>,
+    role: Option<String>,
     #[serde(default)]
     unit: String,
     doc: String,
 }
 
-/// A parameter's `type` as written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-enum ParamType {
-    Float,
-    Int,
-    Bool,
-    Enum,
-    Text,
-    FloatList,
-    Points,
+/// Reads a `type = "…"` by the SDK's names, saying which there are.
+fn param_type<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ParamType, D::Error> {
+    let name = String::deserialize(d)?;
+    ParamType::from_name(&name).ok_or_else(|| {
+        let known: Vec<String> = ParamType::ALL
+            .iter()
+            .map(|t| format!("`{}`", t.name()))
+            .collect();
+        serde::de::Error::custom(format!(
+            "unknown type `{name}`, expected one of {}",
+            known.join(", ")
+        ))
+    })
 }
 
-impl ParamType {
-    fn name(self) -> &'static str {
-        match self {
-            ParamType::Float => "float",
-            ParamType::Int => "int",
-            ParamType::Bool => "bool",
-            ParamType::Enum => "enum",
-            ParamType::Text => "text",
-            ParamType::FloatList => "float-list",
-            ParamType::Points => "points",
-        }
-    }
-
-    /// The optional keys a parameter of this type may have (beside `id`, `type`, `default`,
-    /// `unit` and `doc`): one table instead of a check per key.
-    fn keys(self) -> &'static [&'static str] {
-        match self {
-            ParamType::Float | ParamType::Int => &["min", "max"],
-            ParamType::FloatList => &["min", "max", "min_len", "max_len"],
-            ParamType::Points => &["min_len", "max_len", "x_min", "x_max", "y_min", "y_max"],
-            ParamType::Enum => &["values"],
-            ParamType::Text => &["host_fills"],
-            ParamType::Bool => &[],
-        }
+/// The optional keys a parameter of type `t` may have (beside `id`, `type`, `default`,
+/// `unit`, `doc` and `role`): one table instead of a check per key.
+fn keys(t: ParamType) -> &'static [&'static str] {
+    match t {
+        ParamType::Float | ParamType::Int => &["min", "max"],
+        ParamType::FloatList => &["min", "max", "min_len", "max_len"],
+        ParamType::Points => &["min_len", "max_len", "x_min", "x_max", "y_min", "y_max"],
+        ParamType::Enum => &["values"],
+        ParamType::Text => &["host_fills"],
+        ParamType::Bool => &[],
     }
 }
 
@@ -350,6 +392,17 @@ impl EffectSpec {
                 ));
             }
         }
+        for (i, (line, p)) in params.iter().enumerate() {
+            if let Some(role) = p.role
+                && let Some((_, first)) = params[..i].iter().find(|(_, q)| q.role == Some(role))
+            {
+                return Err(invalid(
+                    *line,
+                    &format!("param.{}.role", p.id),
+                    format!("`{}` already has role `{}`", first.id, role.name()),
+                ));
+            }
+        }
         let params = params.into_iter().map(|(_, p)| p).collect();
         Ok(EffectSpec {
             id: raw.id,
@@ -368,6 +421,11 @@ impl EffectSpec {
     /// The parameter called `id`.
     pub fn param(&self, id: &str) -> Option<&ParamSpec> {
         self.params.iter().find(|p| p.id == id)
+    }
+
+    /// The parameter with `role`, if the spec declares one.
+    pub fn param_with(&self, role: Role) -> Option<&ParamSpec> {
+        self.params.iter().find(|p| p.role == Some(role))
     }
 
     /// Every parameter at its default, with the given values applied over them after checking
@@ -441,7 +499,7 @@ impl EffectSpec {
     /// Converts a TOML value (from a chain file) into a value of the parameter's type.
     pub fn toml_value(&self, id: &str, value: &toml::Value) -> Result<Value, ParamError> {
         let spec = self.param_or_error(id)?;
-        from_toml(&spec.kind, value).ok_or_else(|| {
+        value_from_toml(value, Some(&spec.kind)).map_err(|_| {
             self.error(
                 id,
                 ParamErrorKind::WrongType {
@@ -526,9 +584,9 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
     if let Some(k) = p
         .given_keys()
         .into_iter()
-        .find(|k| !p.kind.keys().contains(k))
+        .find(|k| !keys(p.kind).contains(k))
     {
-        let takes = match p.kind.keys() {
+        let takes = match keys(p.kind) {
             [] => "no other keys".to_string(),
             keys => keys.join(", "),
         };
@@ -616,13 +674,28 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
     let Some(raw_default) = &p.default else {
         return Err((key("default"), "every parameter needs a default".into()));
     };
-    let default = from_toml(&kind, raw_default).ok_or_else(|| {
-        (
-            key("default"),
-            format!("`{raw_default}` is not a {}", kind.name()),
-        )
-    })?;
+    let default = value_from_toml(raw_default, Some(&kind)).map_err(|e| (key("default"), e))?;
     check(&kind, &default).map_err(|e| (key("default"), e.to_string()))?;
+    let role = match &p.role {
+        None => None,
+        Some(name) => {
+            let known: Vec<&str> = Role::ALL.iter().map(|(r, _)| r.name()).collect();
+            let role = Role::from_name(name).ok_or_else(|| {
+                let message = format!("`{name}` is not a role ({})", known.join(", "));
+                (key("role"), message)
+            })?;
+            if role.param_type() != kind.param_type() {
+                let message = format!(
+                    "a `{}` parameter must be a {}, not a {}",
+                    role.name(),
+                    role.param_type().name(),
+                    kind.name()
+                );
+                return Err((key("role"), message));
+            }
+            Some(role)
+        }
+    };
     Ok(ParamSpec {
         id: p.id,
         kind,
@@ -630,33 +703,71 @@ fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
         unit: p.unit,
         doc: p.doc,
         host_fills: p.host_fills,
+        role,
     })
 }
 
-fn from_toml(kind: &ParamKind, v: &toml::Value) -> Option<Value> {
-    let real = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-    match kind {
-        ParamKind::Float { .. } => real(v).map(Value::Float),
+/// A TOML value as a parameter value: the one converter, for specs (their defaults), chain
+/// files and the rules. With `kind`, it must have that type's shape (a whole number where a
+/// float is wanted is that float; points are `[[x, y], …]`, flattened as plugins get them);
+/// without, it is typed by how it is written (an array of pairs flattens as points do) and
+/// [`EffectSpec::coerce`] fits it to its parameter later.
+pub fn value_from_toml(v: &toml::Value, kind: Option<&ParamKind>) -> Result<Value, String> {
+    let real = |v: &toml::Value| {
+        v.as_float()
+            .or_else(|| v.as_integer().map(|i| i as f64))
+            .ok_or_else(|| format!("{v} is not a number"))
+    };
+    let wrong = |kind: &ParamKind| format!("`{v}` is not a {}", kind.name());
+    let Some(kind) = kind else {
+        return Ok(match v {
+            toml::Value::Integer(i) => Value::Int(*i),
+            toml::Value::Float(x) => Value::Float(*x),
+            toml::Value::Boolean(b) => Value::Bool(*b),
+            toml::Value::String(s) => Value::Text(s.clone()),
+            toml::Value::Array(items) => {
+                let mut flat = Vec::new();
+                for item in items {
+                    match item {
+                        toml::Value::Array(pair) if pair.len() == 2 => {
+                            for x in pair {
+                                flat.push(real(x)?);
+                            }
+                        }
+                        x => flat.push(real(x)?),
+                    }
+                }
+                Value::FloatList(flat)
+            }
+            other => return Err(format!("{other} is not a parameter value")),
+        });
+    };
+    let value = match kind {
+        ParamKind::Float { .. } => real(v).ok().map(Value::Float),
         ParamKind::Int { .. } => v.as_integer().map(Value::Int),
         ParamKind::Bool => v.as_bool().map(Value::Bool),
         ParamKind::Enum { .. } | ParamKind::Text => v.as_str().map(|s| Value::Text(s.to_string())),
         ParamKind::FloatList { .. } => v
-            .as_array()?
-            .iter()
-            .map(real)
-            .collect::<Option<Vec<f64>>>()
+            .as_array()
+            .and_then(|items| {
+                items
+                    .iter()
+                    .map(|x| real(x).ok())
+                    .collect::<Option<Vec<f64>>>()
+            })
             .map(Value::FloatList),
-        ParamKind::Points { .. } => {
+        ParamKind::Points { .. } => v.as_array().and_then(|points| {
             let mut flat = Vec::new();
-            for point in v.as_array()? {
+            for point in points {
                 match point.as_array()?.as_slice() {
-                    [x, y] => flat.extend([real(x)?, real(y)?]),
+                    [x, y] => flat.extend([real(x).ok()?, real(y).ok()?]),
                     _ => return None,
                 }
             }
             Some(Value::FloatList(flat))
-        }
-    }
+        }),
+    };
+    value.ok_or_else(|| wrong(kind))
 }
 
 fn parse_text(kind: &ParamKind, text: &str) -> Option<Value> {
@@ -911,6 +1022,41 @@ mod tests {
     }
 
     #[test]
+    fn a_role_is_declared_checked_against_the_type_and_found_by_it() {
+        let param = |id: &str, ty: &str, default: &str, role: &str| {
+            format!(
+                "[[param]]\nid = \"{id}\"\ntype = \"{ty}\"\ndefault = {default}\nrole = \"{role}\"\ndoc = \"\"\n"
+            )
+        };
+        let e = err(&param("g", "float", "1.0", "band-gains"));
+        assert!(
+            e.to_string().contains(
+                "`param.g.role`: a `band-gains` parameter must be a float-list, not a float"
+            ),
+            "{e}"
+        );
+        let e = err(&param("g", "float", "1.0", "gain"));
+        assert!(
+            e.to_string()
+                .contains("`gain` is not a role (band-gains, posture, posture-weight)"),
+            "{e}"
+        );
+        let twice = param("a", "float-list", "[]", "band-gains")
+            + &param("b", "float-list", "[]", "band-gains");
+        let e = err(&twice);
+        assert!(
+            e.to_string().contains("`a` already has role `band-gains`"),
+            "{e}"
+        );
+        let spec = spec(&param("levels", "float-list", "[]", "band-gains")).unwrap();
+        assert_eq!(
+            spec.param_with(Role::BandGains).map(|p| p.id.as_str()),
+            Some("levels")
+        );
+        assert_eq!(spec.param_with(Role::Posture), None);
+    }
+
+    #[test]
     fn spec_errors_name_line_and_key() {
         let e = err(
             "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 2\nmin = 0\nmax = 1\ndoc = \"\"\n",
@@ -926,7 +1072,7 @@ mod tests {
         let e = err("[[param]]\nid = \"x\"\ntype = \"complex\"\ndefault = 1\ndoc = \"\"\n");
         assert!(
             e.to_string()
-                .contains("unknown variant `complex`, expected one of `float`"),
+                .contains("unknown type `complex`, expected one of `float`"),
             "{e}"
         );
         let e = err("[[param]]\nid = \"x\"\ntype = \"bool\"\ndefault = 1\ndoc = \"\"\n");

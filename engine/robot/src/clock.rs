@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 /// How much of a wait is spun instead of slept: the OS wakes a sleeping thread up to a few
 /// hundred microseconds late, which would eat the player's 1 ms lateness budget.
-const SPIN: Duration = Duration::from_micros(1500);
+pub const SPIN: Duration = Duration::from_micros(1500);
 
 /// Waits until `deadline`: sleeps most of the way, then spins (yielding) for the last stretch.
 pub fn sleep_until(deadline: Instant) {

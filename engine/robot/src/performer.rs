@@ -14,7 +14,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::clock::sleep_until;
+use crate::clock::{SPIN, sleep_until};
 use crate::driver::{Driver, DriverError, DriverOptions};
 use crate::line::{Line, LineError, RobotPort};
 use crate::player::Frames;
@@ -22,9 +22,6 @@ use crate::rcb1;
 use crate::sim::Simulator;
 use adverb_motion::Motion;
 use adverb_motion::robot::RobotProfile;
-
-/// The part of a frame wait that is spun rather than slept (as the player's clock does).
-const SPIN: Duration = Duration::from_micros(1500);
 
 /// One motion to play.
 #[derive(Debug, Clone)]

@@ -79,7 +79,10 @@ impl Frames {
             )));
         }
         if let Some(s) = speed.filter(|&s| s > rcb1::SLOWEST_SPEED) {
-            return Err(PlayError::Invalid(format!("speed {s} is outside 0..=7")));
+            let slowest = rcb1::SLOWEST_SPEED;
+            return Err(PlayError::Invalid(format!(
+                "speed {s} is outside 0..={slowest}"
+            )));
         }
         let home = robot.home_positions();
         let limited = start.is_some();

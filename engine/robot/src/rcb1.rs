@@ -19,8 +19,8 @@ pub const POSITIONS: u8 = 100;
 pub const SCENARIOS: u8 = 4;
 /// Motion indices per scenario.
 pub const SCENARIO_ENTRIES: u8 = 200;
-/// The slowest servo speed (0 is fastest).
-pub const SLOWEST_SPEED: u8 = 7;
+/// The slowest servo speed (0 is fastest), as the robot model declares it.
+pub use adverb_motion::robot::SLOWEST_SPEED;
 /// The highest servo angle in degrees.
 pub const MAX_ANGLE: u8 = 180;
 /// The red-version servos' special position codes (free, position 1/2/3, low, high).
@@ -69,7 +69,7 @@ pub enum ProtocolError {
     OutOfRange {
         field: &'static str,
         value: i32,
-        range: &'static str,
+        range: String,
     },
     /// A reply shorter than the command's reply.
     #[error("short reply: {got} of {expected} bytes")]
@@ -91,17 +91,13 @@ pub enum ProtocolError {
     UnknownCommand(u8),
 }
 
-fn check(
-    field: &'static str,
-    value: u8,
-    max: u8,
-    range: &'static str,
-) -> Result<(), ProtocolError> {
+/// `value` within 0..=`max`.
+fn check(field: &'static str, value: u8, max: u8) -> Result<(), ProtocolError> {
     if value > max {
         return Err(ProtocolError::OutOfRange {
             field,
             value: value.into(),
-            range,
+            range: format!("0..={max}"),
         });
     }
     Ok(())
@@ -113,7 +109,7 @@ fn check_positions(positions: &Positions) -> Result<(), ProtocolError> {
             return Err(ProtocolError::OutOfRange {
                 field: "position",
                 value: p.into(),
-                range: "0..=180 or a special code 0xDD..=0xE2",
+                range: "0..=180 or a special code 0xDD..=0xE2".into(),
             });
         }
     }
@@ -126,7 +122,7 @@ fn check_trims(trims: &Trims) -> Result<(), ProtocolError> {
             return Err(ProtocolError::OutOfRange {
                 field: "trim",
                 value: t.into(),
-                range: "-20..=19",
+                range: "-20..=19".into(),
             });
         }
     }
@@ -173,7 +169,7 @@ impl Wire for Trims {
             return Err(ProtocolError::OutOfRange {
                 field: "trim (on the wire)",
                 value: t.into(),
-                range: "0..=39",
+                range: "0..=39".into(),
             });
         }
         let wire: Positions = bytes.try_into().expect("take gets exactly LEN bytes");
@@ -383,11 +379,11 @@ impl Request {
     /// Checks every value against the RCB-1's ranges.
     pub fn validate(&self) -> Result<(), ProtocolError> {
         use Request::*;
-        let motion = |m| check("motion", m, MOTIONS - 1, "0..=39");
-        let scenario = |s| check("scenario", s, SCENARIOS - 1, "0..=3");
-        let speed = |s| check("speed", s, SLOWEST_SPEED, "0..=7");
-        let position_index = |p| check("position index", p, POSITIONS - 1, "0..=99");
-        let scenario_index = |i| check("scenario index", i, SCENARIO_ENTRIES - 1, "0..=199");
+        let motion = |m| check("motion", m, MOTIONS - 1);
+        let scenario = |s| check("scenario", s, SCENARIOS - 1);
+        let speed = |s| check("speed", s, SLOWEST_SPEED);
+        let position_index = |p| check("position index", p, POSITIONS - 1);
+        let scenario_index = |i| check("scenario index", i, SCENARIO_ENTRIES - 1);
         match *self {
             SetPositions {
                 speed: s,
@@ -421,7 +417,7 @@ impl Request {
                 motion: m, count, ..
             } => {
                 motion(m)?;
-                check("position count", count, POSITIONS, "0..=100")
+                check("position count", count, POSITIONS)
             }
             GetMotionCount { motion: m, .. } | PlayMotion { motion: m, .. } => motion(m),
             SetScenarioEntry {
@@ -444,10 +440,10 @@ impl Request {
                 scenario: s, count, ..
             } => {
                 scenario(s)?;
-                check("scenario count", count, SCENARIO_ENTRIES, "0..=200")
+                check("scenario count", count, SCENARIO_ENTRIES)
             }
             GetScenarioCount { scenario: s, .. } | PlayScenario { scenario: s, .. } => scenario(s),
-            SetSwitches { bits, .. } => check("switch bits", bits, 0x03, "0..=3"),
+            SetSwitches { bits, .. } => check("switch bits", bits, 0x03),
             SetTrims { ref trims, .. } => check_trims(trims),
             // Commands whose every value is valid.
             SetBoardId { .. }

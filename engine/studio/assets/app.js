@@ -62,28 +62,41 @@ function connect() {
   };
 }
 
+// The protocol (engine/studio/src/protocol.rs): every op the page sends and every message type
+// it handles, listed once here; a test on the server side checks both lists against its enums.
+const OPS = [
+  'open', 'upload', 'add', 'remove', 'move', 'bypass', 'set', 'reset', 'select', 'load-chain',
+  'save-chain', 'export', 'bands', 'pose', 'channels', 'ack', 'play', 'stop', 'home', 'say',
+  'rules-apply', 'rules-reload', 'golden',
+];
+
+const HANDLERS = Object.freeze({
+  hello: (m) => hello(m),
+  catalog: (m) => catalog(m),
+  motion: (m, numbers) => motion(m, numbers),
+  chain: (m) => chain(m),
+  result: (m, numbers) => result(m, numbers),
+  bands: (m, numbers) => bands(m, numbers),
+  pose: (m, numbers) => posed(m, numbers),
+  play: (m) => play(m),
+  mood: (m) => mood(m),
+  rules: (m) => rules(m),
+  'golden-list': (m) => goldenList(m),
+  'golden-result': (m, numbers) => goldenResult(m, numbers),
+  download: (m) => download(m),
+  'upload-error': (m) => uploadError(m),
+  error: (m) => { S.errors.push(m.message); note(m.message, true); },
+});
+
 function send(message) {
+  if (!OPS.includes(message.op)) throw new Error(`the page sent an op the protocol lacks: ${message.op}`);
   if (S.ws && S.ws.readyState === 1) S.ws.send(JSON.stringify(message));
 }
 
 function handle(m, numbers) {
-  switch (m.type) {
-    case 'hello': return hello(m);
-    case 'catalog': return catalog(m);
-    case 'motion': return motion(m, numbers);
-    case 'chain': return chain(m);
-    case 'result': return result(m, numbers);
-    case 'bands': return bands(m, numbers);
-    case 'pose': return posed(m, numbers);
-    case 'play': return play(m);
-    case 'mood': return mood(m);
-    case 'rules': return rules(m);
-    case 'golden-list': return goldenList(m);
-    case 'golden-result': return goldenResult(m, numbers);
-    case 'download': return download(m);
-    case 'upload-error': return uploadError(m);
-    case 'error': S.errors.push(m.message); return note(m.message, true);
-  }
+  const handler = HANDLERS[m.type];
+  if (!handler) throw new Error(`a message type the page does not know: ${m.type}`);
+  return handler(m, numbers);
 }
 
 function note(text, bad = false) {
@@ -110,6 +123,8 @@ function hello(m) {
   S.pending.clear();
   poseInFlight = false;
   S.effects = m.effects; S.joints = m.joints; S.body = m.body; S.postures = m.postures;
+  const uncontrolled = m.param_types.filter((type) => !CONTROLS[type]);
+  if (uncontrolled.length) throw new Error(`no control for parameter types: ${uncontrolled.join(', ')}`);
   $('robot-status').textContent = `${m.robot} on ${m.port}`;
   S.port = m.port;
   const add = $('add-effect');
@@ -263,36 +278,45 @@ function paramControl(stage, p, value) {
     el('button', { text: 'default', class: 'small', title: `Back to ${JSON.stringify(p.default)}`,
       onclick: () => { setParam(stage, p.id, p.default); renderChain(); } }));
   wrap.append(label);
-  const control = el('div', { class: 'control' });
-  if (k.type === 'float' || k.type === 'int') {
-    const step = k.type === 'int' ? 1 : stepFor(k.min, k.max, value);
-    const num = el('input', { type: 'number', value, step, ...(finite(k.min) ? { min: k.min } : {}), ...(finite(k.max) ? { max: k.max } : {}) });
-    const parse = (v) => (k.type === 'int' ? Math.round(Number(v)) : Number(v));
-    if (finite(k.min) && finite(k.max) && k.max - k.min < 1e7) {
-      const range = el('input', { type: 'range', min: k.min, max: k.max, step, value });
-      range.addEventListener('input', () => { num.value = range.value; setParam(stage, p.id, parse(range.value)); });
-      num.addEventListener('input', () => { if (num.value !== '') { range.value = num.value; setParam(stage, p.id, parse(num.value)); } });
-      control.append(range);
-    } else {
-      num.addEventListener('input', () => { if (num.value !== '') setParam(stage, p.id, parse(num.value)); });
-    }
-    control.append(num);
-  } else if (k.type === 'bool') {
-    control.append(el('input', { type: 'checkbox', ...(value ? { checked: '' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.checked) }));
-  } else if (k.type === 'enum') {
-    const sel = el('select', { onchange: (ev) => setParam(stage, p.id, ev.target.value) }, ...k.values.map((v) => el('option', { value: v, text: v })));
-    sel.value = value;
-    control.append(sel);
-  } else if (k.type === 'text') {
-    control.append(el('input', { type: 'text', value: value ?? '', ...(p.fills ? { list: 'posture-names' } : {}),
-      onchange: (ev) => setParam(stage, p.id, ev.target.value) }));
-  } else if (k.type === 'float-list') {
-    control.append(listEditor(stage, p, value || []));
-  } else if (k.type === 'points') {
-    control.append(curveEditor(stage, p, value || []));
-  }
+  const build = CONTROLS[k.type];
+  if (!build) throw new Error(`no control for a parameter of type ${k.type}`);
+  const control = el('div', { class: 'control' }, ...build(stage, p, value));
   wrap.append(control, el('div', { class: 'doc', text: p.doc }));
   return wrap;
+}
+
+// One control per parameter type, keyed by the spec's type names (the server's test checks
+// these keys against adverb_plugin::ParamType, and the hello message names the types).
+const CONTROLS = Object.freeze({
+  float: (stage, p, value) => numberControl(stage, p, value, false),
+  int: (stage, p, value) => numberControl(stage, p, value, true),
+  bool: (stage, p, value) => [el('input', { type: 'checkbox', ...(value ? { checked: '' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.checked) })],
+  enum: (stage, p, value) => [enumControl(stage, p, value)],
+  text: (stage, p, value) => [el('input', { type: 'text', value: value ?? '', ...(p.fills ? { list: 'posture-names' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.value) })],
+  'float-list': (stage, p, value) => [listEditor(stage, p, value || [])],
+  points: (stage, p, value) => [curveEditor(stage, p, value || [])],
+});
+
+// A slider and a number box (a number box alone when the range is open or huge).
+function numberControl(stage, p, value, whole) {
+  const k = p.kind;
+  const step = whole ? 1 : stepFor(k.min, k.max, value);
+  const num = el('input', { type: 'number', value, step, ...(finite(k.min) ? { min: k.min } : {}), ...(finite(k.max) ? { max: k.max } : {}) });
+  const parse = (v) => (whole ? Math.round(Number(v)) : Number(v));
+  if (finite(k.min) && finite(k.max) && k.max - k.min < 1e7) {
+    const range = el('input', { type: 'range', min: k.min, max: k.max, step, value });
+    range.addEventListener('input', () => { num.value = range.value; setParam(stage, p.id, parse(range.value)); });
+    num.addEventListener('input', () => { if (num.value !== '') { range.value = num.value; setParam(stage, p.id, parse(num.value)); } });
+    return [range, num];
+  }
+  num.addEventListener('input', () => { if (num.value !== '') setParam(stage, p.id, parse(num.value)); });
+  return [num];
+}
+
+function enumControl(stage, p, value) {
+  const sel = el('select', { onchange: (ev) => setParam(stage, p.id, ev.target.value) }, ...p.kind.values.map((v) => el('option', { value: v, text: v })));
+  sel.value = value;
+  return sel;
 }
 
 // A round step: about a thousandth of the range (0.001 for 0..1, 0.01 for 0..10).
@@ -306,7 +330,7 @@ function listEditor(stage, p, items) {
   const k = p.kind;
   const box = el('div', { class: 'list' });
   const values = [...items];
-  const bandLike = p.id === 'gains';
+  const bandLike = p.role === 'band-gains';
   const commit = () => setParam(stage, p.id, [...values]);
   const draw = () => {
     box.replaceChildren();
@@ -568,7 +592,7 @@ function requestBands() {
   const i = S.chain.selected;
   const st = i != null ? S.chain.stages[i] : null;
   const spec = st && specOf(st.effect);
-  const has = spec && spec.params.some((p) => p.id === 'gains' && p.kind.type === 'float-list');
+  const has = spec && spec.params.some((p) => p.role === 'band-gains');
   $('bands-box').hidden = !has;
   if (has && S.picked && S.picked.length) send({ op: 'bands', stage: i, channel: S.picked[0] });
 }
@@ -785,12 +809,9 @@ function play(m) {
 
 // ----- conversation and mood -----
 
-// Plutchik's wheel: the eight primary emotions in his order, with the rules' names for them.
-const WHEEL = [
-  ['joy', '#f9d423'], ['trust', '#8bc34a', 'acceptance'], ['fear', '#2e7d32'], ['surprise', '#26a69a'],
-  ['sadness', '#1e88e5'], ['disgust', '#8e44ad', 'loathing'], ['anger', '#e53935'], ['anticipation', '#fb8c00', 'curiosity'],
-];
-const colour = (name) => (WHEEL.find((w) => w[0] === name || w[2] === name) || [0, '#777'])[1];
+// Each emotion's colour comes from the rules (the mood message lists them in the wheel's
+// order, each with its colour); the last mood message says which there are.
+const colour = (name) => ((S.mood && S.mood.emotions.find((e) => e.name === name)) || { colour: '#777' }).colour;
 
 $('chat-form').addEventListener('submit', (ev) => {
   ev.preventDefault();
@@ -826,9 +847,10 @@ function wheel(m) {
   const svg = $('wheel');
   const ns = 'http://www.w3.org/2000/svg';
   svg.replaceChildren();
-  WHEEL.forEach(([name, col, alias], i) => {
-    const a0 = ((i - 0.5) / 8) * 2 * Math.PI - Math.PI / 2, a1 = ((i + 0.5) / 8) * 2 * Math.PI - Math.PI / 2;
-    const current = m.emotion === name || m.emotion === alias;
+  const n = Math.max(m.emotions.length, 1);
+  m.emotions.forEach(({ name, colour: col }, i) => {
+    const a0 = ((i - 0.5) / n) * 2 * Math.PI - Math.PI / 2, a1 = ((i + 0.5) / n) * 2 * Math.PI - Math.PI / 2;
+    const current = m.emotion === name;
     const r = current ? 30 + 70 * m.intensity : 100;
     const path = document.createElementNS(ns, 'path');
     const p = (a, rr) => `${(Math.cos(a) * rr).toFixed(1)},${(Math.sin(a) * rr).toFixed(1)}`;
@@ -842,7 +864,7 @@ function wheel(m) {
     const am = (a0 + a1) / 2;
     t.setAttribute('x', (Math.cos(am) * 78).toFixed(1)); t.setAttribute('y', (Math.sin(am) * 78 + 3).toFixed(1));
     t.setAttribute('text-anchor', 'middle'); t.setAttribute('font-size', '9');
-    t.textContent = alias && m.emotions.some((e) => e.name === alias) ? alias : name;
+    t.textContent = name;
     svg.append(t);
   });
 }

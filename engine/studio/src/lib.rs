@@ -5,6 +5,7 @@
 //!
 //! | module | holds |
 //! |---|---|
+//! | [`protocol`] | every message between the page and the session, as typed enums |
 //! | [`session`] | the one session every tab shares: motion, chain, conversation, robot |
 //! | [`web`] | axum: the embedded page, the WebSocket, the Host/token/Origin guard |
 //! | [`wire`] | parameter values as JSON, and the binary frames the signals travel in |
@@ -14,6 +15,7 @@
 //! hands it [`session::Request`]s. A chain therefore runs in the real WebAssembly host, server
 //! side, exactly as `adverb apply` runs it.
 
+pub mod protocol;
 pub mod session;
 pub mod web;
 pub mod wire;

@@ -16,6 +16,7 @@ use adverb_chat::{Chat, chain_text, describe};
 use adverb_cognition::{Rules, build_chain};
 use adverb_core::chain::Chain;
 use adverb_core::effects::Effects;
+use adverb_core::spec::{ParamType, Role};
 use adverb_core::{Value, golden};
 use adverb_motion::config::pseudo_path;
 use adverb_motion::figure::slots_at;
@@ -25,6 +26,11 @@ use adverb_motion::{Motion, bundled};
 use adverb_robot::performer::{Cue, Event};
 use adverb_robot::player::Frames;
 
+use crate::protocol::{
+    BodyInfo, CatalogEntry, ChatLine, ClientMessage, EditStage, EmotionInfo, FormatInfo,
+    GoldenChannel, Hello, JointInfo, Layout, LimbInfo, Mood, PlayStatus, RulesError, RunResult,
+    ServerMessage, StageError, TurnPoint,
+};
 use crate::wire;
 
 /// A message for one tab: JSON text, or a binary frame of [`wire::frame`].
@@ -38,8 +44,8 @@ pub enum Out {
 pub enum Request {
     /// A tab connected; this is where its messages go.
     Open(u64, UnboundedSender<Out>),
-    /// A tab's message (the page's `{op: …}` JSON).
-    Message(u64, Json),
+    /// A tab's message, or why it could not be read.
+    Message(u64, Result<ClientMessage, String>),
     /// A tab's WebSocket closed.
     Close(u64),
 }
@@ -71,14 +77,6 @@ struct Entry {
     source: Source,
 }
 
-/// A stage as the editor holds it: every parameter's value (defaults filled in), bypassed or not.
-#[derive(Debug, Clone, serde::Serialize)]
-struct EditStage {
-    effect: String,
-    params: serde_json::Map<String, Json>,
-    bypass: bool,
-}
-
 /// One open tab: where its messages go, where its timeline cursor is, and whether it has
 /// taken the last result.
 struct Tab {
@@ -98,25 +96,6 @@ struct Tab {
 /// How long a result waits for the tab that asked for it to take the one before: a tab that
 /// stopped answering must not stall the others.
 const ACK_WAIT: Duration = Duration::from_millis(500);
-
-/// The play on the robot under way (or last), for the page's counters.
-#[derive(Debug, Default, Clone)]
-struct Playing {
-    id: u64,
-    sent: usize,
-    frames: usize,
-    late_ms: f64,
-    worst_late_ms: f64,
-    done: bool,
-    note: String,
-}
-
-/// One turn of the conversation, for the mood chart.
-#[derive(Debug, Clone, serde::Serialize)]
-struct TurnPoint {
-    emotion: String,
-    intensity: f64,
-}
 
 /// Says the robot's replies aloud (the `--speak` backend), if the studio was asked to.
 pub type Speak<'e> = Box<dyn FnMut(&str) + 'e>;
@@ -143,10 +122,11 @@ pub struct Session<'e> {
     /// The tab whose edit caused the next run (it keeps its controls as they are).
     edited_by: Option<u64>,
     dirty: bool,
-    playing: Playing,
+    /// The play on the robot under way (or last), for the page's counters.
+    playing: PlayStatus,
     next_cue: u64,
     turns: Vec<TurnPoint>,
-    chat_log: Vec<Json>,
+    chat_log: Vec<ChatLine>,
 }
 
 /// Cue ids of the studio's own plays start here, apart from the conversation's.
@@ -179,7 +159,7 @@ impl<'e> Session<'e> {
             run_seq: 0,
             edited_by: None,
             dirty: false,
-            playing: Playing::default(),
+            playing: PlayStatus::default(),
             next_cue: STUDIO_CUES,
             turns: Vec::new(),
             chat_log: Vec::new(),
@@ -248,177 +228,210 @@ impl<'e> Session<'e> {
                 }
             }
             Request::Message(tab, message) => {
-                if let Err(e) = self.message(tab, &message) {
-                    self.send_to(tab, json!({"type": "error", "message": e}));
+                if let Err(message) = message.and_then(|m| self.message(tab, m)) {
+                    self.send_to(tab, &ServerMessage::Error { message });
                 }
             }
         }
     }
 
-    fn message(&mut self, tab: u64, m: &Json) -> Result<(), String> {
-        let op = m["op"].as_str().ok_or("a message needs an `op`")?;
-        let text = |key: &str| -> Result<String, String> {
-            m[key]
-                .as_str()
-                .map(str::to_string)
-                .ok_or_else(|| format!("`{op}` needs `{key}`"))
-        };
-        let index = |key: &str| -> Result<usize, String> {
-            m[key]
-                .as_u64()
-                .map(|i| i as usize)
-                .ok_or_else(|| format!("`{op}` needs `{key}`"))
-        };
-        match op {
-            "open" => self.open_motion(&text("name")?)?,
-            "upload" => self.upload(&text("name")?, &text("text")?, m["format"].as_str())?,
-            "add" => {
-                let effect = text("effect")?;
-                let stage = self.fresh_stage(&effect)?;
-                let at = m["at"].as_u64().map_or(self.chain.len(), |i| i as usize);
-                self.chain.insert(at.min(self.chain.len()), stage);
-                self.selected = Some(at.min(self.chain.len() - 1));
-                self.chain_changed(None);
-            }
-            "remove" => {
-                let i = self.stage_index(index("stage")?)?;
-                self.chain.remove(i);
-                self.selected = None;
-                self.chain_changed(None);
-            }
-            "move" => {
-                let from = self.stage_index(index("stage")?)?;
-                let to = index("to")?.min(self.chain.len() - 1);
-                let stage = self.chain.remove(from);
-                self.chain.insert(to, stage);
-                self.selected = Some(to);
-                self.chain_changed(None);
-            }
-            "bypass" => {
-                let i = self.stage_index(index("stage")?)?;
-                self.chain[i].bypass = m["bypass"].as_bool().unwrap_or(!self.chain[i].bypass);
-                self.chain_changed(None);
-            }
-            "set" => {
-                let i = self.stage_index(index("stage")?)?;
-                let param = text("param")?;
-                let spec = self
-                    .effects
-                    .spec(&self.chain[i].effect)
-                    .ok_or("no such effect")?;
-                let p = spec
-                    .param(&param)
-                    .ok_or_else(|| format!("`{}` has no parameter `{param}`", spec.id))?;
-                let value = match &m["value"] {
-                    Json::Null => wire::to_json(&p.kind, &p.default),
-                    v => v.clone(),
-                };
-                self.chain[i].params.insert(param, value);
-                // The page numbers its inputs; the result says up to which one it answers.
-                if let (Some(seq), Some(t)) = (m["seq"].as_u64(), self.tabs.get_mut(&tab)) {
-                    t.input_seq = t.input_seq.max(seq);
-                }
-                // The tab that moved the control keeps it as it is; the others follow.
+    /// One handler per message.
+    fn message(&mut self, tab: u64, message: ClientMessage) -> Result<(), String> {
+        use ClientMessage as M;
+        match message {
+            M::Open { name } => self.open_motion(&name),
+            M::Upload { name, text, format } => self.upload(&name, &text, format.as_deref()),
+            M::Add { effect, at } => self.add_stage(&effect, at),
+            M::Remove { stage } => self.remove_stage(stage),
+            M::Move { stage, to } => self.move_stage(stage, to),
+            M::Bypass { stage, bypass } => self.bypass_stage(stage, bypass),
+            M::Set {
+                stage,
+                param,
+                value,
+                seq,
+            } => self.set_param(tab, stage, param, value, seq),
+            M::Reset { stage } => self.reset_stage(stage),
+            M::Select { stage } => {
+                self.selected = stage;
                 self.chain_changed(Some(tab));
+                Ok(())
             }
-            "reset" => {
-                let i = self.stage_index(index("stage")?)?;
-                let fresh = self.fresh_stage(&self.chain[i].effect.clone())?;
-                self.chain[i].params = fresh.params;
-                self.chain_changed(None);
-            }
-            "select" => {
-                self.selected = m["stage"].as_u64().map(|i| i as usize);
-                self.chain_changed(Some(tab));
-            }
-            "load-chain" => {
-                let chain = Chain::parse(&text("text")?, &pseudo_path("chain file"), self.effects)
-                    .map_err(|e| e.to_string())?;
-                self.chain = chain
-                    .stages
-                    .iter()
-                    .map(|s| self.edit_stage(&s.effect, s.params.iter()))
-                    .collect();
-                self.selected = None;
-                self.chain_changed(None);
-            }
-            "save-chain" => {
+            M::LoadChain { text } => self.load_chain(&text),
+            M::SaveChain => {
                 let text = self.chain_toml()?;
-                self.send_to(
-                    tab,
-                    json!({"type": "download", "name": "chain.toml", "text": text}),
-                );
+                let name = "chain.toml".into();
+                self.send_to(tab, &ServerMessage::Download { name, text });
+                Ok(())
             }
-            "export" => {
-                let format = text("format")?;
+            M::Export { format } => {
                 let (name, text) = self.export(&format)?;
-                self.send_to(tab, json!({"type": "download", "name": name, "text": text}));
+                self.send_to(tab, &ServerMessage::Download { name, text });
+                Ok(())
             }
-            "bands" => {
-                let (stage, channel) = (index("stage")?, text("channel")?);
-                // The page asks after every result; while the stage's own gains (or a later
-                // stage) are dragged, its input and so its bands stay as they were.
-                let key = self.bands_key(stage, &channel);
-                if self
-                    .tabs
-                    .get(&tab)
-                    .is_none_or(|t| t.bands.as_ref() != Some(&key))
-                {
-                    let frame = self.bands(stage, &channel)?;
-                    self.send_binary(Some(tab), frame);
-                    if let Some(t) = self.tabs.get_mut(&tab) {
-                        t.bands = Some(key);
-                    }
-                }
-            }
-            "pose" => {
-                let t = m["t"].as_f64().ok_or("`pose` needs `t`")?;
+            M::Bands { stage, channel } => self.send_bands(tab, stage, &channel),
+            M::Pose { t } => {
                 if let Some(tab) = self.tabs.get_mut(&tab) {
                     tab.t = t.max(0.0);
                 }
                 self.send_pose(tab);
+                Ok(())
             }
-            "channels" => {
-                let names: Vec<String> = serde_json::from_value(m["names"].clone())
-                    .map_err(|e| format!("`channels` needs `names`: {e}"))?;
+            M::Channels { names } => {
                 if let Some(tab) = self.tabs.get_mut(&tab) {
                     tab.channels = Some(names);
                 }
                 self.dirty = true;
+                Ok(())
             }
-            "ack" => {
+            M::Ack { seq } => {
                 if let Some(tab) = self.tabs.get_mut(&tab)
-                    && tab
-                        .unacked
-                        .is_some_and(|(seq, _)| Some(seq) == m["seq"].as_u64())
+                    && tab.unacked.is_some_and(|(s, _)| Some(s) == seq)
                 {
                     tab.unacked = None;
                 }
+                Ok(())
             }
-            "play" => self.play()?,
-            "stop" => {
+            M::Play => self.play(),
+            M::Stop => {
                 self.chat.performer().stop();
                 self.playing.note = "stopped (pose held)".into();
                 self.send_playing();
+                Ok(())
             }
-            "home" => {
+            M::Home => {
                 self.chat.performer().home(4);
                 self.playing.note = "going home".into();
                 self.send_playing();
+                Ok(())
             }
-            "say" => self.say(&text("text")?),
-            "rules-apply" => self.apply_rules(text("text")?, true),
-            "rules-reload" => {
-                let Some(path) = self.folders.rules.clone() else {
-                    return Err("the bundled rules have no file to reload: start the studio with --rules FILE".into());
-                };
-                let text = adverb_limits::read_text(&path)
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
-                self.apply_rules(text, false);
+            M::Say { text } => {
+                self.say(&text);
+                Ok(())
             }
-            "golden" => self.golden(m["case"].as_str())?,
-            other => return Err(format!("unknown op `{other}`")),
+            M::RulesApply { text } => {
+                self.apply_rules(text, true);
+                Ok(())
+            }
+            M::RulesReload => self.reload_rules(),
+            M::Golden { case } => self.golden(case.as_deref()),
         }
+    }
+
+    fn add_stage(&mut self, effect: &str, at: Option<usize>) -> Result<(), String> {
+        let stage = self.fresh_stage(effect)?;
+        let at = at.unwrap_or(self.chain.len()).min(self.chain.len());
+        self.chain.insert(at, stage);
+        self.selected = Some(at);
+        self.chain_changed(None);
+        Ok(())
+    }
+
+    fn remove_stage(&mut self, stage: usize) -> Result<(), String> {
+        let i = self.stage_index(stage)?;
+        self.chain.remove(i);
+        self.selected = None;
+        self.chain_changed(None);
+        Ok(())
+    }
+
+    fn move_stage(&mut self, stage: usize, to: usize) -> Result<(), String> {
+        let from = self.stage_index(stage)?;
+        let to = to.min(self.chain.len() - 1);
+        let moved = self.chain.remove(from);
+        self.chain.insert(to, moved);
+        self.selected = Some(to);
+        self.chain_changed(None);
+        Ok(())
+    }
+
+    fn bypass_stage(&mut self, stage: usize, bypass: Option<bool>) -> Result<(), String> {
+        let i = self.stage_index(stage)?;
+        self.chain[i].bypass = bypass.unwrap_or(!self.chain[i].bypass);
+        self.chain_changed(None);
+        Ok(())
+    }
+
+    fn set_param(
+        &mut self,
+        tab: u64,
+        stage: usize,
+        param: String,
+        value: Json,
+        seq: Option<u64>,
+    ) -> Result<(), String> {
+        let i = self.stage_index(stage)?;
+        let spec = self
+            .effects
+            .spec(&self.chain[i].effect)
+            .ok_or("no such effect")?;
+        let p = spec
+            .param(&param)
+            .ok_or_else(|| format!("`{}` has no parameter `{param}`", spec.id))?;
+        let value = match value {
+            Json::Null => wire::to_json(&p.kind, &p.default),
+            v => v,
+        };
+        self.chain[i].params.insert(param, value);
+        // The page numbers its inputs; the result says up to which one it answers.
+        if let (Some(seq), Some(t)) = (seq, self.tabs.get_mut(&tab)) {
+            t.input_seq = t.input_seq.max(seq);
+        }
+        // The tab that moved the control keeps it as it is; the others follow.
+        self.chain_changed(Some(tab));
+        Ok(())
+    }
+
+    fn reset_stage(&mut self, stage: usize) -> Result<(), String> {
+        let i = self.stage_index(stage)?;
+        let fresh = self.fresh_stage(&self.chain[i].effect.clone())?;
+        self.chain[i].params = fresh.params;
+        self.chain_changed(None);
+        Ok(())
+    }
+
+    fn load_chain(&mut self, text: &str) -> Result<(), String> {
+        let chain = Chain::parse(text, &pseudo_path("chain file"), self.effects)
+            .map_err(|e| e.to_string())?;
+        self.chain = chain
+            .stages
+            .iter()
+            .map(|s| self.edit_stage(&s.effect, s.params.iter()))
+            .collect();
+        self.selected = None;
+        self.chain_changed(None);
+        Ok(())
+    }
+
+    /// The bands of `stage` for `channel`, unless this tab has them already: the page asks
+    /// after every result, and while the stage's own gains (or a later stage) are dragged,
+    /// its input and so its bands stay as they were.
+    fn send_bands(&mut self, tab: u64, stage: usize, channel: &str) -> Result<(), String> {
+        let key = self.bands_key(stage, channel);
+        if self
+            .tabs
+            .get(&tab)
+            .is_none_or(|t| t.bands.as_ref() != Some(&key))
+        {
+            let frame = self.bands(stage, channel)?;
+            self.send_binary(Some(tab), frame);
+            if let Some(t) = self.tabs.get_mut(&tab) {
+                t.bands = Some(key);
+            }
+        }
+        Ok(())
+    }
+
+    fn reload_rules(&mut self) -> Result<(), String> {
+        let Some(path) = self.folders.rules.clone() else {
+            return Err(
+                "the bundled rules have no file to reload: start the studio with --rules FILE"
+                    .into(),
+            );
+        };
+        let text =
+            adverb_limits::read_text(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        self.apply_rules(text, false);
         Ok(())
     }
 
@@ -432,14 +445,14 @@ impl<'e> Session<'e> {
 
     // ----- sending -----
 
-    fn send_to(&self, tab: u64, message: Json) {
+    fn send_to(&self, tab: u64, message: &ServerMessage) {
         if let Some(t) = self.tabs.get(&tab) {
-            let _ = t.tx.send(Out::Text(message.to_string()));
+            let _ = t.tx.send(Out::Text(message.to_text()));
         }
     }
 
-    fn send_all(&self, message: Json) {
-        let text = message.to_string();
+    fn send_all(&self, message: &ServerMessage) {
+        let text = message.to_text();
         for t in self.tabs.values() {
             let _ = t.tx.send(Out::Text(text.clone()));
         }
@@ -472,52 +485,61 @@ impl<'e> Session<'e> {
 
     /// Everything a new tab needs, then the bench's motion and result.
     fn welcome(&mut self, tab: u64) {
-        let effects: Vec<Json> = self
-            .effects
-            .plugins()
-            .iter()
-            .map(|p| wire::spec_json(p.spec()))
-            .collect();
-        let joints: Vec<Json> = self
-            .robot
-            .joints
-            .iter()
-            .map(|j| json!({"name": j.name, "min": j.min, "max": j.max, "home": self.robot.home[j.slot]}))
-            .collect();
-        let body = self.robot.kinematics.as_ref().map(|b| {
-            json!({
-                "head_radius": b.head_radius,
-                "torso": b.torso,
-                "limbs": b.limbs.iter().map(|l| json!({"name": l.name, "points": 1 + l.links.len() + usize::from(l.tip.is_some())})).collect::<Vec<_>>(),
-            })
-        });
-        let postures: Vec<&str> = bundled::POSTURES
-            .iter()
-            .map(|(f, _)| f.trim_end_matches(".csv"))
-            .collect();
-        let port = self.chat.performer().port().to_string();
-        self.send_to(
-            tab,
-            json!({
-                "type": "hello",
-                "you": tab,
-                "robot": self.robot.name,
-                "port": port,
-                "effects": effects,
-                "joints": joints,
-                "body": body,
-                "postures": postures,
-                "formats": Format::ALL.iter().map(|f| json!({"name": f.name(), "summary": f.summary()})).collect::<Vec<_>>(),
+        let robot = &self.robot;
+        let hello = Hello {
+            you: tab,
+            robot: robot.name.clone(),
+            port: self.chat.performer().port().to_string(),
+            effects: self
+                .effects
+                .plugins()
+                .iter()
+                .map(|p| wire::effect_info(p.spec()))
+                .collect(),
+            joints: robot
+                .joints
+                .iter()
+                .map(|j| JointInfo {
+                    name: j.name.clone(),
+                    min: j.min,
+                    max: j.max,
+                    home: robot.home[j.slot],
+                })
+                .collect(),
+            body: robot.kinematics.as_ref().map(|b| BodyInfo {
+                head_radius: b.head_radius,
+                torso: b.torso.clone(),
+                limbs: b
+                    .limbs
+                    .iter()
+                    .map(|l| LimbInfo {
+                        name: l.name.clone(),
+                        points: 1 + l.links.len() + usize::from(l.tip.is_some()),
+                    })
+                    .collect(),
             }),
-        );
-        self.send_to(tab, self.catalog_json());
-        self.send_to(tab, self.rules_json(None));
-        self.send_to(tab, self.mood_json(None));
-        self.send_to(tab, self.golden_list());
+            postures: bundled::POSTURES
+                .iter()
+                .map(|(f, _)| f.trim_end_matches(".csv").to_string())
+                .collect(),
+            formats: Format::ALL
+                .iter()
+                .map(|f| FormatInfo {
+                    name: f.name().into(),
+                    summary: f.summary().into(),
+                })
+                .collect(),
+            param_types: ParamType::ALL.iter().map(|t| t.name().into()).collect(),
+        };
+        self.send_to(tab, &ServerMessage::Hello(hello));
+        self.send_to(tab, &self.catalog());
+        self.send_to(tab, &self.rules_message(None));
+        self.send_to(tab, &self.mood(None));
+        self.send_to(tab, &self.golden_list());
         if let Some(frame) = self.motion_frame() {
             self.send_binary(Some(tab), frame);
         }
-        self.send_to(tab, self.chain_json(None));
+        self.send_to(tab, &self.chain_message(None));
         self.dirty = true;
     }
 
@@ -568,12 +590,18 @@ impl<'e> Session<'e> {
         self.entries = entries;
     }
 
-    fn catalog_json(&self) -> Json {
-        json!({
-            "type": "catalog",
-            "motions": self.entries.iter().map(|e| json!({"name": e.name, "origin": e.origin})).collect::<Vec<_>>(),
-            "current": self.current.as_ref().map(|(n, _)| n),
-        })
+    fn catalog(&self) -> ServerMessage {
+        ServerMessage::Catalog {
+            motions: self
+                .entries
+                .iter()
+                .map(|e| CatalogEntry {
+                    name: e.name.clone(),
+                    origin: e.origin.clone(),
+                })
+                .collect(),
+            current: self.current.as_ref().map(|(n, _)| n.clone()),
+        }
     }
 
     fn open_motion(&mut self, name: &str) -> Result<(), String> {
@@ -642,12 +670,11 @@ impl<'e> Session<'e> {
         let loaded = match loaded {
             Ok(l) => l,
             Err(e) => {
-                self.send_all(json!({
-                    "type": "upload-error",
-                    "file": path.display().to_string(),
-                    "line": e.line,
-                    "message": e.to_string(),
-                }));
+                self.send_all(&ServerMessage::UploadError {
+                    file: path.display().to_string(),
+                    line: e.line,
+                    message: e.to_string(),
+                });
                 return Ok(());
             }
         };
@@ -678,7 +705,7 @@ impl<'e> Session<'e> {
         if let Some(frame) = self.motion_frame() {
             self.send_binary(None, frame);
         }
-        self.send_all(self.catalog_json());
+        self.send_all(&self.catalog());
         self.dirty = true;
     }
 
@@ -687,15 +714,14 @@ impl<'e> Session<'e> {
         let (name, loaded) = self.current.as_ref()?;
         let m = &loaded.motion;
         let (numbers, layout) = signals(m, None);
-        let header = json!({
-            "type": "motion",
-            "name": name,
-            "rate_hz": m.rate_hz,
-            "keyframes": m.durations.is_some(),
-            "bvh": loaded.skeleton.is_some(),
-            "warnings": loaded.warnings,
-            "layout": layout,
-        });
+        let header = ServerMessage::Motion {
+            name: name.clone(),
+            rate_hz: m.rate_hz,
+            keyframes: m.durations.is_some(),
+            bvh: loaded.skeleton.is_some(),
+            warnings: loaded.warnings.clone(),
+            layout,
+        };
         Some(wire::frame(&header, &numbers))
     }
 
@@ -745,7 +771,7 @@ impl<'e> Session<'e> {
         let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
         self.send_binary(
             Some(tab),
-            wire::frame(&json!({"type": "pose", "t": t, "after": after}), &points),
+            wire::frame(&ServerMessage::Pose { t, after }, &points),
         );
     }
 
@@ -787,19 +813,16 @@ impl<'e> Session<'e> {
 
     fn chain_changed(&mut self, by: Option<u64>) {
         self.edited_by = by;
-        self.send_all(self.chain_json(by));
+        self.send_all(&self.chain_message(by));
         self.dirty = true;
     }
 
-    fn chain_json(&self, by: Option<u64>) -> Json {
-        json!({
-            "type": "chain",
-            "by": by,
-            "selected": self.selected,
-            "stages": self.chain.iter().map(|s| json!({
-                "effect": s.effect, "params": s.params, "bypass": s.bypass,
-            })).collect::<Vec<_>>(),
-        })
+    fn chain_message(&self, by: Option<u64>) -> ServerMessage {
+        ServerMessage::Chain {
+            by,
+            selected: self.selected,
+            stages: self.chain.clone(),
+        }
     }
 
     /// The editor's stage as a chain stage, checked against its spec.
@@ -884,20 +907,29 @@ impl<'e> Session<'e> {
         let server_ms = started.elapsed().as_secs_f64() * 1e3;
         errors.sort();
         self.run_seq += 1;
-        let header = json!({
-            "type": "result",
-            "seq": self.run_seq,
-            "by": self.edited_by.take(),
-            "rate_hz": motion.rate_hz,
-            "frames": motion.frames(),
-            "errors": errors.iter().map(|(i, e)| json!({"stage": i, "message": e})).collect::<Vec<_>>(),
-            "clamps": clamps,
-            "clamped": (report.total() > 0).then(|| report.to_string()),
-            "slowed": slowed,
-            "play_error": play_error,
-            "chain_ms": chain_ms,
-            "server_ms": server_ms,
-        });
+        let header = RunResult {
+            seq: self.run_seq,
+            by: self.edited_by.take(),
+            rate_hz: motion.rate_hz,
+            frames: motion.frames(),
+            errors: errors
+                .into_iter()
+                .map(|(stage, message)| StageError { stage, message })
+                .collect(),
+            clamps,
+            clamped: (report.total() > 0).then(|| report.to_string()),
+            slowed,
+            play_error,
+            chain_ms,
+            server_ms,
+            after: 0,
+            input_seq: 0,
+            layout: Layout {
+                channels: Vec::new(),
+                frames: 0,
+                duration_s: 0.0,
+            },
+        };
         self.result = Some(motion);
         // Each tab gets the channels it plots and its own figure: the poses at its cursor.
         let ids: Vec<u64> = self.tabs.keys().copied().collect();
@@ -906,16 +938,25 @@ impl<'e> Session<'e> {
             let Some(motion) = &self.result else { return };
             let (mut numbers, layout) = signals(motion, picked.as_deref());
             let (points, after) = self.poses(id);
-            let mut header = header.clone();
-            header["after"] = json!(after);
-            header["input_seq"] = json!(self.tabs.get(&id).map_or(0, |t| t.input_seq));
-            header["layout"] = layout;
+            let header = RunResult {
+                after,
+                input_seq: self.tabs.get(&id).map_or(0, |t| t.input_seq),
+                layout,
+                ..header.clone()
+            };
             numbers.extend(points);
+            let header = ServerMessage::Result(Box::new(header));
             self.send_binary(Some(id), wire::frame(&header, &numbers));
             if let Some(tab) = self.tabs.get_mut(&id) {
                 tab.unacked = Some((self.run_seq, Instant::now()));
             }
         }
+    }
+
+    /// The id of `effect`'s band gains, if its spec has a parameter of that role.
+    fn band_gains(&self, effect: &str) -> Option<String> {
+        let spec = self.effects.spec(effect)?;
+        Some(spec.param_with(Role::BandGains)?.id.clone())
     }
 
     /// Everything the bands of stage `stage` for `channel` depend on within a motion: the
@@ -924,7 +965,9 @@ impl<'e> Session<'e> {
         let upstream = &self.chain[..stage.min(self.chain.len())];
         let own = self.chain.get(stage).map(|s| {
             let mut params = s.params.clone();
-            params.remove("gains");
+            if let Some(gains) = self.band_gains(&s.effect) {
+                params.remove(&gains);
+            }
             (&s.effect, params)
         });
         json!({"channel": channel, "stage": stage, "upstream": upstream, "own": own}).to_string()
@@ -935,13 +978,12 @@ impl<'e> Session<'e> {
     /// gives G_fb + L_k, so L_k is the difference.
     fn bands(&self, stage: usize, channel: &str) -> Result<Vec<u8>, String> {
         let edit = self.chain.get(stage).ok_or("no such stage")?;
-        let spec = self.effects.spec(&edit.effect).ok_or("effect not loaded")?;
-        if !spec
-            .param("gains")
-            .is_some_and(|p| matches!(p.kind, adverb_core::spec::ParamKind::FloatList { .. }))
-        {
-            return Err(format!("`{}` has no bands", edit.effect));
-        }
+        let gains = self.band_gains(&edit.effect).ok_or_else(|| {
+            format!(
+                "`{}` has no bands (no parameter of role band-gains)",
+                edit.effect
+            )
+        })?;
         let (_, loaded) = self.current.as_ref().ok_or("no motion")?;
         let (chain, _, _) = self.runnable(stage);
         let mut input = loaded.motion.clone();
@@ -958,9 +1000,10 @@ impl<'e> Session<'e> {
             ..input.clone()
         };
         let bands = (single.frames().max(1) as f64).log2().floor() as usize;
+        let band_gains = gains;
         let run = |gains: Vec<f64>| -> Result<Vec<f32>, String> {
             let mut stage = self.build(edit)?;
-            stage.params.set("gains", Value::FloatList(gains));
+            stage.params.set(&band_gains, Value::FloatList(gains));
             let mut m = single.clone();
             Chain {
                 stages: vec![stage],
@@ -980,9 +1023,12 @@ impl<'e> Session<'e> {
         let times: Vec<f32> = single.start_times().iter().map(|&t| t as f32).collect();
         let frames = times.len();
         numbers.extend(times);
-        let header = json!({
-            "type": "bands", "stage": stage, "channel": channel, "bands": bands, "frames": frames,
-        });
+        let header = ServerMessage::Bands {
+            stage,
+            channel: channel.to_string(),
+            bands,
+            frames,
+        };
         Ok(wire::frame(&header, &numbers))
     }
 
@@ -1056,10 +1102,10 @@ impl<'e> Session<'e> {
     fn play(&mut self) -> Result<(), String> {
         let motion = self.result.clone().ok_or("nothing to play yet")?;
         self.next_cue += 1;
-        self.playing = Playing {
+        self.playing = PlayStatus {
             id: self.next_cue,
             frames: motion.frames(),
-            ..Playing::default()
+            ..PlayStatus::default()
         };
         self.chat.performer().cue(Cue {
             id: self.next_cue,
@@ -1079,10 +1125,10 @@ impl<'e> Session<'e> {
         for e in &events {
             match e {
                 Event::Started { id, frames, .. } => {
-                    self.playing = Playing {
+                    self.playing = PlayStatus {
                         id: *id,
                         frames: *frames,
-                        ..Playing::default()
+                        ..PlayStatus::default()
                     };
                 }
                 Event::Sent {
@@ -1094,9 +1140,9 @@ impl<'e> Session<'e> {
                     let late_ms = late.as_secs_f64() * 1e3;
                     let p = &mut self.playing;
                     if p.id != *id {
-                        *p = Playing {
+                        *p = PlayStatus {
                             id: *id,
-                            ..Playing::default()
+                            ..PlayStatus::default()
                         };
                     }
                     p.sent = *sent;
@@ -1125,25 +1171,23 @@ impl<'e> Session<'e> {
     }
 
     fn send_playing(&self) {
-        let p = &self.playing;
-        self.send_all(json!({
-            "type": "play",
-            "id": p.id,
-            "sent": p.sent,
-            "frames": p.frames,
-            "late_ms": p.late_ms,
-            "worst_late_ms": p.worst_late_ms,
-            "done": p.done,
-            "note": p.note,
-            "studio": p.id > STUDIO_CUES,
-        }));
+        let status = PlayStatus {
+            studio: self.playing.id > STUDIO_CUES,
+            ..self.playing.clone()
+        };
+        self.send_all(&ServerMessage::Play(status));
     }
 
     // ----- the conversation -----
 
     fn say(&mut self, text: &str) {
         let turn = self.chat.say(text);
-        let mut line = json!({"you": text, "reply": turn.reply, "notes": turn.notes});
+        let mut line = ChatLine {
+            you: text.to_string(),
+            reply: turn.reply.clone(),
+            notes: turn.notes.clone(),
+            ..ChatLine::default()
+        };
         if let Some(reply) = &turn.reply
             && let Some(speak) = &mut self.speak
         {
@@ -1155,16 +1199,16 @@ impl<'e> Session<'e> {
                 emotion: r.state.mood.emotion.clone(),
                 intensity: r.state.mood.intensity,
             });
-            line["fired"] = json!(r.fired);
-            line["chain_why"] = json!(r.chain_why);
+            line.fired = Some(r.fired.clone());
+            line.chain_why = Some(r.chain_why.clone());
             if let Some(motion) = &r.motion {
-                line["motion"] = json!(motion);
-                line["chain"] = json!(chain_text(&r.chain, " → "));
+                line.motion = Some(motion.clone());
+                line.chain = Some(chain_text(&r.chain, " → "));
                 opened = Some((motion.clone(), r.chain.clone()));
             }
         }
         self.chat_log.push(line.clone());
-        self.send_all(self.mood_json(Some(line)));
+        self.send_all(&self.mood(Some(line)));
         // The chosen motion and chain open on the bench, as the robot plays them: with every
         // joint a posture stage names, as the conversation started it.
         if let Some((motion, chain)) = opened {
@@ -1196,44 +1240,51 @@ impl<'e> Session<'e> {
                     self.selected = None;
                     self.chain_changed(None);
                 }
-                Err(e) => self.send_all(json!({"type": "error", "message": e.to_string()})),
+                Err(e) => self.send_all(&ServerMessage::Error {
+                    message: e.to_string(),
+                }),
             }
         }
     }
 
-    fn mood_json(&self, line: Option<Json>) -> Json {
+    fn mood(&self, line: Option<ChatLine>) -> ServerMessage {
         let (state, region, bpm) = self.chat.state();
         let rules = self.chat.rules();
         // A new tab gets the whole conversation; a turn, only its own line.
-        let log = if line.is_none() {
-            json!(self.chat_log)
-        } else {
-            Json::Null
-        };
-        json!({
-            "type": "mood",
-            "emotion": state.mood.emotion,
-            "intensity": state.mood.intensity,
-            "region": region,
-            "physical": state.physical,
-            "bpm": bpm,
-            "emotions": rules.emotions.iter().map(|e| json!({"name": e.name, "regions": e.regions})).collect::<Vec<_>>(),
-            "turns": self.turns,
-            "line": line,
-            "log": log,
-        })
+        let log = line.is_none().then(|| self.chat_log.clone());
+        ServerMessage::Mood(Box::new(Mood {
+            emotion: state.mood.emotion.clone(),
+            intensity: state.mood.intensity,
+            region: region.to_string(),
+            physical: state.physical.clone(),
+            bpm,
+            emotions: rules
+                .wheel()
+                .into_iter()
+                .map(|e| EmotionInfo {
+                    name: e.name.clone(),
+                    regions: e.regions.clone(),
+                    colour: e.colour.clone(),
+                })
+                .collect(),
+            turns: self.turns.clone(),
+            line,
+            log,
+        }))
     }
 
     // ----- rules -----
 
-    fn rules_json(&self, saved: Option<String>) -> Json {
-        json!({
-            "type": "rules",
-            "text": self.rules_text,
-            "path": self.folders.rules.as_ref().map(|p| p.display().to_string()),
-            "error": self.rules_error.as_ref().map(|(line, message)| json!({"line": line, "message": message})),
-            "saved": saved,
-        })
+    fn rules_message(&self, saved: Option<String>) -> ServerMessage {
+        ServerMessage::Rules {
+            text: self.rules_text.clone(),
+            path: self.folders.rules.as_ref().map(|p| p.display().to_string()),
+            error: self.rules_error.as_ref().map(|(line, message)| RulesError {
+                line: *line,
+                message: message.clone(),
+            }),
+            saved,
+        }
     }
 
     /// Checks `text` as the rules file; when it loads, the conversation takes it at once and,
@@ -1275,13 +1326,13 @@ impl<'e> Session<'e> {
             }
         };
         self.rules_text = text;
-        self.send_all(self.rules_json(saved));
-        self.send_all(self.mood_json(None));
+        self.send_all(&self.rules_message(saved));
+        self.send_all(&self.mood(None));
     }
 
     // ----- golden cases -----
 
-    fn golden_list(&self) -> Json {
+    fn golden_list(&self) -> ServerMessage {
         let cases = self
             .folders
             .golden
@@ -1294,11 +1345,14 @@ impl<'e> Session<'e> {
                     .collect::<Vec<_>>()
             })
             .unwrap_or_default();
-        json!({
-            "type": "golden-list",
-            "dir": self.folders.golden.as_ref().map(|d| d.display().to_string()),
-            "cases": cases,
-        })
+        ServerMessage::GoldenList {
+            dir: self
+                .folders
+                .golden
+                .as_ref()
+                .map(|d| d.display().to_string()),
+            cases,
+        }
     }
 
     /// Runs one case (or all of them) and sends each result; a mismatch carries expected and
@@ -1320,15 +1374,9 @@ impl<'e> Session<'e> {
                 continue;
             }
             let result = golden::run_case(self.effects, &path);
-            let mut header = json!({
-                "type": "golden-result",
-                "case": name,
-                "passed": result.is_ok(),
-                "message": result.as_ref().err().map(ToString::to_string),
-            });
             let mut numbers = Vec::new();
+            let mut channels = Vec::new();
             if let Err(golden::CaseFailure::Differs(m)) = &result {
-                let mut channels = Vec::new();
                 for c in &m.channels {
                     let e = m
                         .expected
@@ -1340,12 +1388,21 @@ impl<'e> Session<'e> {
                         .channel(c)
                         .map(|x| x.samples.clone())
                         .unwrap_or_default();
-                    channels.push(json!({"name": c, "expected": e.len(), "actual": a.len()}));
+                    channels.push(GoldenChannel {
+                        name: c.clone(),
+                        expected: e.len(),
+                        actual: a.len(),
+                    });
                     numbers.extend(e);
                     numbers.extend(a);
                 }
-                header["channels"] = json!(channels);
             }
+            let header = ServerMessage::GoldenResult {
+                case: name,
+                passed: result.is_ok(),
+                message: result.as_ref().err().map(ToString::to_string),
+                channels,
+            };
             self.send_binary(None, wire::frame(&header, &numbers));
         }
         Ok(())
@@ -1354,7 +1411,7 @@ impl<'e> Session<'e> {
 
 /// A motion's samples, channel after channel (only `only`'s, when given), then its frame
 /// start times; and the layout the page reads them by.
-fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Json) {
+fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Layout) {
     let channels: Vec<&adverb_motion::Channel> = m
         .channels
         .iter()
@@ -1368,11 +1425,11 @@ fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Json) {
     numbers.extend(starts.iter().map(|&t| t as f32));
     let duration = starts.last().copied().unwrap_or(0.0)
         + m.frames().checked_sub(1).map_or(0.0, |i| m.frame_s(i));
-    let layout = json!({
-        "channels": channels.iter().map(|c| &c.name).collect::<Vec<_>>(),
-        "frames": m.frames(),
-        "duration_s": duration,
-    });
+    let layout = Layout {
+        channels: channels.iter().map(|c| c.name.clone()).collect(),
+        frames: m.frames(),
+        duration_s: duration,
+    };
     (numbers, layout)
 }
 
@@ -1395,11 +1452,13 @@ mod tests {
         let (bot, _) = adverb_dialogue::bundled_bot(1, Default::default());
         let (chat, _) = Chat::new(
             effects,
-            robot.clone(),
-            bot,
-            Rules::default_rules(),
-            performer,
-            None,
+            adverb_chat::Parts {
+                robot: robot.clone(),
+                bot,
+                rules: Rules::default_rules(),
+                performer,
+                memory: None,
+            },
             adverb_chat::ChatOptions::default(),
         );
         Session::new(
@@ -1427,8 +1486,13 @@ mod tests {
         out
     }
 
+    /// A tab's message, as the web side hands it over.
+    fn message(m: Json) -> Request {
+        Request::Message(1, Ok(serde_json::from_value(m).unwrap()))
+    }
+
     fn say(s: &mut Session<'_>, m: Json) {
-        s.handle(Request::Message(1, m));
+        s.handle(message(m));
         s.rerun();
     }
 
@@ -1493,7 +1557,7 @@ mod tests {
             if let Some(edit) = edit {
                 say(s, edit);
             }
-            s.handle(Request::Message(1, ask.clone()));
+            s.handle(message(ask.clone()));
             let msgs = drain(&mut rx);
             msgs.iter().filter(|m| m["type"] == "bands").count()
         };
@@ -1508,8 +1572,7 @@ mod tests {
         let other = json!({"op": "open", "name": "greet"});
         assert_eq!(bands_after(&mut s, Some(other)), 1);
         // Another channel has bands of its own.
-        s.handle(Request::Message(
-            1,
+        s.handle(message(
             json!({"op": "bands", "stage": 1, "channel": "left_elbow"}),
         ));
         assert_eq!(
@@ -1566,7 +1629,7 @@ mod tests {
             json!({"op": "bypass", "stage": 3, "bypass": true}),
             json!({"op": "save-chain"}),
         ] {
-            s.handle(Request::Message(1, m));
+            s.handle(message(m));
         }
         let saved = drain(&mut rx)
             .into_iter()
@@ -1586,10 +1649,7 @@ mod tests {
         );
         assert_eq!(chain.stages[2].postures.len(), 1);
         // And back: loading it gives the same stages.
-        s.handle(Request::Message(
-            1,
-            json!({"op": "load-chain", "text": text}),
-        ));
+        s.handle(message(json!({"op": "load-chain", "text": text})));
         assert_eq!(s.chain.len(), 3);
         assert_eq!(s.chain[1].params["gains"], json!([1.0, 1.5, 0.5]));
     }

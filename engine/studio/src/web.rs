@@ -16,6 +16,7 @@ use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 
+use crate::protocol::ClientMessage;
 use crate::session::{Out, Request};
 
 /// Who may use the studio.
@@ -191,9 +192,7 @@ async fn tab(app: App, mut socket: WebSocket) {
         tokio::select! {
             incoming = socket.recv() => match incoming {
                 Some(Ok(Message::Text(text))) => {
-                    let message = serde_json::from_str(text.as_str()).unwrap_or_else(|e| {
-                        serde_json::json!({"op": "invalid", "why": e.to_string()})
-                    });
+                    let message = ClientMessage::parse(text.as_str());
                     if app.session.send(Request::Message(id, message)).is_err() {
                         break;
                     }

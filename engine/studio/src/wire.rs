@@ -9,6 +9,8 @@ use serde_json::{Value as Json, json};
 use adverb_core::Value;
 use adverb_core::spec::{EffectSpec, ParamKind, ParamSpec};
 
+use crate::protocol::{EffectInfo, ParamInfo};
+
 /// A parameter value as the page shows it: points as `[[x, y], …]`, the rest as JSON has them.
 pub fn to_json(kind: &ParamKind, value: &Value) -> Json {
     match (kind, value) {
@@ -82,65 +84,60 @@ pub fn values(
         .collect()
 }
 
-/// A spec as the page builds its controls from it.
-pub fn spec_json(spec: &EffectSpec) -> Json {
-    let params: Vec<Json> = spec
+/// A spec as the page builds its controls from it: each parameter's kind is its type's name
+/// (`type`, as the spec writes it) with the type's bounds.
+pub fn effect_info(spec: &EffectSpec) -> EffectInfo {
+    let params = spec
         .params
         .iter()
         .map(|p| {
-            let mut kind = json!({ "type": p.kind.name() });
-            match &p.kind {
-                ParamKind::Float { min, max } => {
-                    kind = json!({"type": "float", "min": min, "max": max})
-                }
-                ParamKind::Int { min, max } => {
-                    kind = json!({"type": "int", "min": min, "max": max})
-                }
-                ParamKind::Enum { values } => kind = json!({"type": "enum", "values": values}),
+            let bounds = match &p.kind {
+                ParamKind::Float { min, max } => json!({"min": min, "max": max}),
+                ParamKind::Int { min, max } => json!({"min": min, "max": max}),
+                ParamKind::Enum { values } => json!({"values": values}),
                 ParamKind::FloatList {
                     min,
                     max,
                     min_len,
                     max_len,
-                } => {
-                    kind = json!({"type": "float-list", "min": min, "max": max,
-                        "min_len": min_len, "max_len": max_len})
-                }
+                } => json!({"min": min, "max": max, "min_len": min_len, "max_len": max_len}),
                 ParamKind::Points {
                     x,
                     y,
                     min_len,
                     max_len,
-                } => {
-                    kind = json!({"type": "points", "x": [x.0, x.1], "y": [y.0, y.1],
-                        "min_len": min_len, "max_len": max_len})
-                }
-                ParamKind::Bool | ParamKind::Text => {}
+                } => json!({"x": [x.0, x.1], "y": [y.0, y.1], "min_len": min_len, "max_len": max_len}),
+                ParamKind::Bool | ParamKind::Text => json!({}),
+            };
+            let mut kind = json!({"type": p.kind.name()});
+            kind.as_object_mut()
+                .expect("an object")
+                .extend(bounds.as_object().expect("an object").clone());
+            ParamInfo {
+                id: p.id.clone(),
+                kind,
+                default: to_json(&p.kind, &p.default),
+                unit: p.unit.clone(),
+                doc: p.doc.clone(),
+                range: p.kind.range(),
+                fills: p.host_fills.clone(),
+                role: p.role.map(|r| r.name().to_string()),
             }
-            json!({
-                "id": p.id,
-                "kind": kind,
-                "default": to_json(&p.kind, &p.default),
-                "unit": p.unit,
-                "doc": p.doc,
-                "range": p.kind.range(),
-                "fills": p.host_fills,
-            })
         })
         .collect();
-    json!({
-        "id": spec.id,
-        "name": spec.name,
-        "description": spec.description,
-        "qualities": spec.qualities,
-        "params": params,
-    })
+    EffectInfo {
+        id: spec.id.clone(),
+        name: spec.name.clone(),
+        description: spec.description.clone(),
+        qualities: spec.qualities.clone(),
+        params,
+    }
 }
 
 /// One WebSocket binary frame: the header's length (u32, little-endian), the header (JSON),
 /// padding to a multiple of 4, then the numbers as little-endian `f32`.
-pub fn frame(header: &Json, numbers: &[f32]) -> Vec<u8> {
-    let head = header.to_string();
+pub fn frame(header: &impl serde::Serialize, numbers: &[f32]) -> Vec<u8> {
+    let head = serde_json::to_string(header).expect("a header always serialises");
     let pad = (4 - (4 + head.len()) % 4) % 4;
     let mut out = Vec::with_capacity(4 + head.len() + pad + numbers.len() * 4);
     out.extend_from_slice(&(head.len() as u32).to_le_bytes());

@@ -18,6 +18,7 @@ mod detect;
 mod embed;
 mod recognize;
 mod source;
+mod watch;
 
 pub use detect::{DetectParams, Detector, Face, annotate, find_cascade};
 pub use embed::{
@@ -28,6 +29,7 @@ pub use embed::{
 pub use opencv;
 pub use recognize::{CROP, Distances, FaceSpace, Gallery, Lbph, Outcome, Preparer, Thresholds};
 pub use source::{Frames, Source};
+pub use watch::{Method, Recogniser, RecogniserConfig, Watch, watch};
 
 /// A vision failure, naming what it was working on.
 #[derive(Debug, thiserror::Error)]

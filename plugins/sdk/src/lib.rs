@@ -59,7 +59,7 @@ pub mod table;
 pub use adverb_plugin_macros::effect;
 pub use frames::FrameReader;
 pub use motion::{Channel, Motion};
-pub use params::{Params, Value};
+pub use params::{ParamType, Params, Value};
 pub use table::PiecewiseLinear;
 
 /// The version of the WIT contract (`plugins/wit/v0.2.0/effect.wit`) this SDK implements.

@@ -20,12 +20,66 @@ impl Value {
     /// The spec's name for this value's type (`float`, `int`, `bool`, `text`, `float-list`).
     pub fn type_name(&self) -> &'static str {
         match self {
-            Value::Float(_) => "float",
-            Value::Int(_) => "int",
-            Value::Bool(_) => "bool",
-            Value::Text(_) => "text",
-            Value::FloatList(_) => "float-list",
+            Value::Float(_) => ParamType::Float,
+            Value::Int(_) => ParamType::Int,
+            Value::Bool(_) => ParamType::Bool,
+            Value::Text(_) => ParamType::Text,
+            Value::FloatList(_) => ParamType::FloatList,
         }
+        .name()
+    }
+}
+
+/// The types a spec's parameter may have (`type = "…"` in a `[[param]]`). Their names are
+/// written here only: the host's spec reader, its error messages, the studio's controls and
+/// (through a test, since a proc-macro crate cannot depend on this one) the `effect!` macro all
+/// take them from this list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ParamType {
+    /// A real number in a range.
+    Float,
+    /// A whole number in a range.
+    Int,
+    /// `true` or `false`.
+    Bool,
+    /// One of a fixed set of names.
+    Enum,
+    /// Any text.
+    Text,
+    /// A list of reals.
+    FloatList,
+    /// A table of (x, y) points.
+    Points,
+}
+
+impl ParamType {
+    /// Every type, in the order the docs list them.
+    pub const ALL: [ParamType; 7] = [
+        ParamType::Float,
+        ParamType::Int,
+        ParamType::Bool,
+        ParamType::Enum,
+        ParamType::Text,
+        ParamType::FloatList,
+        ParamType::Points,
+    ];
+
+    /// The name a spec writes.
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamType::Float => "float",
+            ParamType::Int => "int",
+            ParamType::Bool => "bool",
+            ParamType::Enum => "enum",
+            ParamType::Text => "text",
+            ParamType::FloatList => "float-list",
+            ParamType::Points => "points",
+        }
+    }
+
+    /// The type a spec's name stands for.
+    pub fn from_name(name: &str) -> Option<ParamType> {
+        ParamType::ALL.into_iter().find(|t| t.name() == name)
     }
 }
 

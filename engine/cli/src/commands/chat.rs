@@ -4,17 +4,18 @@
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::Ordering;
+
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
-use adverb_chat::{Chat, ChatOptions, Turn, describe, experiment};
+use adverb_chat::conversation::{Input, LoopOptions, Transcript, converse, speaker};
+use adverb_chat::{Chat, ChatOptions, Parts, experiment};
 use adverb_cognition::{Memory, Rules, default_data_dir};
 use adverb_core::effects::Effects;
-use adverb_dialogue::{Backend, Speaker};
+use adverb_dialogue::Backend;
 use adverb_motion::robot::RobotProfile;
 use adverb_robot::driver::DriverOptions;
 use adverb_robot::line::RobotPort;
@@ -142,28 +143,19 @@ pub fn experiment(command: &ExperimentCommand) -> Result<()> {
     Ok(())
 }
 
-/// What the session loop waits on.
-enum Input {
-    Line(String),
-    End,
-    /// The line editor's printer, for lines that arrive while it shows a prompt.
-    Printer(Box<dyn rustyline::ExternalPrinter + Send>),
-    #[cfg(feature = "vision")]
-    Faces(adverb_vision::FaceEvent),
-    #[cfg(feature = "vision")]
-    Camera(String),
-}
+/// The line editor's printer: lines that arrive while it shows a prompt go through it.
+type Printer = Box<dyn rustyline::ExternalPrinter + Send>;
 
 /// Reads lines on a thread: with history and editing on a terminal (prompting only after the
 /// previous turn's output, which `ack` signals), plain lines from a pipe.
-fn read_lines(tx: Sender<Input>, ack: Receiver<()>, terminal: bool) {
+fn read_lines(tx: Sender<Input>, ack: Receiver<()>, printer: Sender<Printer>, terminal: bool) {
     if terminal {
         let Ok(mut editor) = rustyline::DefaultEditor::new() else {
             let _ = tx.send(Input::End);
             return;
         };
-        if let Ok(printer) = editor.create_external_printer() {
-            let _ = tx.send(Input::Printer(Box::new(printer)));
+        if let Ok(p) = editor.create_external_printer() {
+            let _ = printer.send(Box::new(p));
         }
         loop {
             match editor.readline("you> ") {
@@ -190,37 +182,20 @@ fn read_lines(tx: Sender<Input>, ack: Receiver<()>, terminal: bool) {
     let _ = tx.send(Input::End);
 }
 
-/// Speaks replies one after another on a thread, so the next input is read meanwhile.
-pub fn speaker(backend: Backend) -> Option<Sender<String>> {
-    if matches!(backend, Backend::None) {
-        return None;
-    }
-    let (tx, rx) = mpsc::channel::<String>();
-    std::thread::spawn(move || {
-        let speaker = Speaker::new(backend);
-        for text in rx {
-            if let Err(e) = speaker.say(&text) {
-                eprintln!("note: speech: {e}");
-            }
-        }
-    });
-    Some(tx)
-}
-
 /// Where the session's lines go: stdout, or through the line editor while it shows a prompt, so
 /// a camera event or a lost serial line does not overwrite what is being typed.
-#[derive(Default)]
 struct Screen {
-    printer: Option<Box<dyn rustyline::ExternalPrinter + Send>>,
-    /// The terminal's width, when stdout is one: the state line is laid out to fit it rather
-    /// than wrapped mid-word (a pipe gets it whole, on one line).
+    printer: Option<Printer>,
+    /// The reader thread hands the printer over once its editor exists.
+    printers: Receiver<Printer>,
+    /// The terminal's width, when stdout is one.
     width: Option<usize>,
 }
 
-impl Screen {
+impl Transcript for Screen {
     fn show(&mut self, lines: Vec<String>) {
-        if lines.is_empty() {
-            return;
+        if let Ok(p) = self.printers.try_recv() {
+            self.printer = Some(p);
         }
         let text = lines.join("\n") + "\n";
         if let Some(p) = &mut self.printer
@@ -229,39 +204,80 @@ impl Screen {
             return;
         }
         print!("{text}");
+        let _ = std::io::stdout().flush();
     }
 
-    fn turn(&mut self, turn: &Turn, name: &str) {
-        let mut lines = Vec::new();
-        if let Some(reply) = &turn.reply {
-            lines.push(format!("{name}: {reply}"));
-        }
-        if let Some(line) = &turn.state_line {
-            match self.width {
-                Some(width) => lines.extend(line.fit("  ", width)),
-                None => lines.push(format!("  {line}")),
-            }
-        }
-        lines.extend(turn.notes.iter().map(|n| format!("  note: {n}")));
-        self.show(lines);
-    }
-
-    fn notes(&mut self, notes: impl IntoIterator<Item = String>) {
-        self.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
+    fn width(&self) -> Option<usize> {
+        self.width
     }
 }
 
-/// What a conversation needs, built the same way for `chat` and `studio`.
-pub struct Parts {
-    pub robot: RobotProfile,
-    pub rules: Rules,
-    pub bot: adverb_dialogue::Bot,
-    /// The bot's name, for its lines.
-    pub name: String,
-    pub memory: Memory,
-    /// The data folder (the memory, enrolled faces, face models).
-    pub data: PathBuf,
-    pub performer: Performer,
+/// Loads what a conversation needs, the same way for `chat` and `studio`: the robot profile,
+/// the rules (checked against the effects, their warnings printed), the bot and the person
+/// memory; connects to the robot and prints what was loaded. The simulator logs its frames
+/// into `record` (chat's `--record`) unless `--sim-log` says. Returns the parts and the data
+/// folder (the memory, enrolled faces, face models).
+pub fn load_parts(
+    args: &ConversationArgs,
+    rules: &str,
+    record: Option<&std::path::Path>,
+    effects: &Effects,
+    command: &str,
+) -> Result<(Parts, PathBuf)> {
+    let profile = RobotProfile::resolve(&args.robot)?;
+    let rules = Rules::resolve(rules)?;
+    rules.check_effects(effects)?;
+    for w in &rules.warnings {
+        eprintln!("{w}");
+    }
+    let bot = args.bot.load()?;
+    let data = args.data.clone().unwrap_or_else(default_data_dir);
+    std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
+    let memory_file = memory_file(&data);
+    let memory = Memory::open(&memory_file)?;
+    let line = &args.line;
+    let mut port = robot_port(
+        line.port.as_deref().unwrap_or("sim"),
+        &line.simulator,
+        &profile,
+    )?;
+    if let RobotPort::Sim(config) = &mut port
+        && config.log.is_none()
+        && let Some(dir) = record
+    {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        config.log = Some(dir.join("sim-log.csv"));
+    }
+    let simulated = port.is_sim();
+    let options = DriverOptions {
+        timeout: Duration::from_millis(line.timeout_ms),
+        ..DriverOptions::default()
+    };
+    let performer = Performer::start(port, &profile, options).context("connecting to the robot")?;
+    let name = match bot.property("name") {
+        "" => "robot",
+        n => n,
+    };
+    eprintln!(
+        "adverb {command}: {name} ({} categories), rules {}, {} on {}, memory {}",
+        bot.size(),
+        rules.path.display(),
+        if simulated {
+            format!("{} simulator", profile.name)
+        } else {
+            profile.name.clone()
+        },
+        performer.port(),
+        memory_file.display()
+    );
+    let parts = Parts {
+        robot: profile,
+        bot,
+        rules,
+        performer,
+        memory: Some(memory),
+    };
+    Ok((parts, data))
 }
 
 /// The person memory's file in the data folder `data`.
@@ -269,79 +285,9 @@ pub fn memory_file(data: &std::path::Path) -> PathBuf {
     data.join("memory.sqlite")
 }
 
-impl Parts {
-    /// Loads the robot profile, the rules (checked against the effects, their warnings printed),
-    /// the bot and the person memory, connects to the robot and prints what was loaded. The
-    /// simulator logs its frames into `record` (chat's `--record`) unless `--sim-log` says.
-    pub fn load(
-        args: &ConversationArgs,
-        rules: &str,
-        record: Option<&std::path::Path>,
-        effects: &Effects,
-        command: &str,
-    ) -> Result<Parts> {
-        let profile = RobotProfile::resolve(&args.robot)?;
-        let rules = Rules::resolve(rules)?;
-        rules.check_effects(effects)?;
-        for w in &rules.warnings {
-            eprintln!("{w}");
-        }
-        let bot = args.bot.load()?;
-        let name = match bot.property("name") {
-            "" => "robot".to_string(),
-            n => n.to_string(),
-        };
-        let data = args.data.clone().unwrap_or_else(default_data_dir);
-        std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
-        let memory_file = memory_file(&data);
-        let memory = Memory::open(&memory_file)?;
-        let line = &args.line;
-        let mut port = robot_port(
-            line.port.as_deref().unwrap_or("sim"),
-            &line.simulator,
-            &profile,
-        )?;
-        if let RobotPort::Sim(config) = &mut port
-            && config.log.is_none()
-            && let Some(dir) = record
-        {
-            std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
-            config.log = Some(dir.join("sim-log.csv"));
-        }
-        let simulated = port.is_sim();
-        let options = DriverOptions {
-            timeout: Duration::from_millis(line.timeout_ms),
-            ..DriverOptions::default()
-        };
-        let performer =
-            Performer::start(port, &profile, options).context("connecting to the robot")?;
-        eprintln!(
-            "adverb {command}: {name} ({} categories), rules {}, {} on {}, memory {}",
-            bot.size(),
-            rules.path.display(),
-            if simulated {
-                format!("{} simulator", profile.name)
-            } else {
-                profile.name.clone()
-            },
-            performer.port(),
-            memory_file.display()
-        );
-        Ok(Parts {
-            robot: profile,
-            rules,
-            bot,
-            name,
-            memory,
-            data,
-            performer,
-        })
-    }
-}
-
 /// Runs `adverb chat`.
 pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
-    let parts = Parts::load(
+    let (parts, data) = load_parts(
         &args.conversation,
         &args.rules,
         args.record.as_deref(),
@@ -356,124 +302,57 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
             ""
         }
     );
-
     let options = ChatOptions {
         user: args.conversation.user.clone(),
         experiment: args.trial_log.clone().filter(|_| args.experiment),
         record: args.record.clone(),
         hide_state: args.hide_state,
     };
-    let (mut chat, notes) = Chat::new(
-        effects,
-        parts.robot,
-        parts.bot,
-        parts.rules,
-        parts.performer,
-        Some(parts.memory),
-        options,
-    );
+    let (chat, notes) = Chat::new(effects, parts, options);
+    let (printer_tx, printers) = mpsc::channel();
     let mut screen = Screen {
+        printer: None,
+        printers,
         width: terminal_size::terminal_size()
             .map(|(w, _)| usize::from(w.0))
             .filter(|&w| w > 20),
-        ..Screen::default()
     };
-    screen.notes(notes);
+    screen.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
 
     catch_ctrl_c();
     let terminal = std::io::stdin().is_terminal();
-    let wait = !terminal && !args.no_wait;
     let (tx, rx) = mpsc::channel();
     let (ack_tx, ack_rx) = mpsc::channel();
     #[cfg(feature = "vision")]
-    let camera = watch(&args.camera, &parts.data, tx.clone());
-    std::thread::spawn(move || read_lines(tx, ack_rx, terminal));
+    let camera = watch(&args.camera, &data, tx.clone());
+    std::thread::spawn(move || read_lines(tx, ack_rx, printer_tx, terminal));
     let voice = speaker(args.conversation.speak);
-
-    let mut interrupted = false;
-    loop {
-        screen.notes(chat.performer().events().iter().filter_map(describe));
-        if STOP.load(Ordering::Relaxed) {
-            interrupted = true;
-            break;
-        }
-        let input = match rx.recv_timeout(Duration::from_millis(50)) {
-            Ok(i) => i,
-            Err(mpsc::RecvTimeoutError::Timeout) => continue,
-            Err(mpsc::RecvTimeoutError::Disconnected) => break,
-        };
-        let turn = match input {
-            Input::End => break,
-            Input::Printer(p) => {
-                screen.printer = Some(p);
-                continue;
-            }
-            Input::Line(line) => {
-                if !terminal {
-                    screen.show(vec![format!("> {line}")]);
-                }
-                if line.trim().is_empty() {
-                    let _ = ack_tx.send(());
-                    continue;
-                }
-                chat.say(&line)
-            }
-            #[cfg(feature = "vision")]
-            Input::Camera(message) => {
-                screen.notes([format!("camera: {message}")]);
-                continue;
-            }
-            #[cfg(feature = "vision")]
-            Input::Faces(event) => {
-                use adverb_vision::FaceEvent;
-                let count = match event {
-                    FaceEvent::Recognised(who) => {
-                        screen.notes(chat.recognised(&who));
-                        continue;
-                    }
-                    FaceEvent::Appeared(n) | FaceEvent::CountChanged { to: n, .. } => n,
-                    FaceEvent::Gone => 0,
-                };
-                screen.show(vec![format!("(camera: {event})")]);
-                let turn = chat.faces(count);
-                screen.turn(&turn, &parts.name);
-                continue;
-            }
-        };
-        screen.turn(&turn, &parts.name);
-        if let (Some(voice), Some(reply)) = (&voice, &turn.reply) {
-            let _ = voice.send(reply.clone());
-        }
-        if wait {
-            let events = chat.performer().wait_idle(&STOP);
-            screen.notes(events.iter().filter_map(describe));
-        }
-        std::io::stdout().flush()?;
-        if turn.quit {
-            break;
-        }
-        let _ = ack_tx.send(());
-    }
+    let options = LoopOptions {
+        echo: !terminal,
+        wait: !terminal && !args.no_wait,
+    };
+    let ended = converse(
+        chat,
+        &rx,
+        &ack_tx,
+        &mut screen,
+        voice.as_ref(),
+        &STOP,
+        options,
+    );
     #[cfg(feature = "vision")]
     if let Some(camera) = camera {
         camera.end();
     }
-    if !interrupted {
-        // The last motion plays out before the robot goes home.
-        let events = chat.performer().wait_idle(&STOP);
-        screen.notes(events.iter().filter_map(describe));
-    }
-    let person = chat.person().to_string();
-    let (notes, summary) = chat.close();
-    screen.notes(notes);
     eprintln!(
-        "session with {person} saved in {}",
-        memory_file(&parts.data).display()
+        "session with {} saved in {}",
+        ended.person,
+        memory_file(&data).display()
     );
-    if let Some(s) = summary {
+    if let Some(s) = ended.summary {
         eprintln!("simulator: {s}");
     }
-    Ok(if interrupted {
+    Ok(if ended.interrupted {
         ExitCode::from(130)
     } else {
         ExitCode::SUCCESS
@@ -492,7 +371,7 @@ impl Camera {
     /// Stops the thread and waits for it (at most two seconds, for a camera stuck in a read),
     /// so the process never exits while OpenCV is mid-frame.
     fn end(self) {
-        self.stop.store(true, Ordering::Relaxed);
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
         let started = std::time::Instant::now();
         while !self.thread.is_finished() && started.elapsed() < Duration::from_secs(2) {
             std::thread::sleep(Duration::from_millis(10));
@@ -503,14 +382,12 @@ impl Camera {
     }
 }
 
-/// Starts the camera thread: face events (a recognised person before the greeting it causes)
-/// into the session loop.
+/// Starts the camera thread: the library's watch loop, its face events (a recognised person
+/// before the greeting it causes) into the session's inputs.
 #[cfg(feature = "vision")]
 fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) -> Option<Camera> {
-    use super::faces::{DetectArgs, Method, RecogniseArgs};
-    use adverb_vision::{
-        Embedder, FaceEvent, Frames, Lbph, Outcome, Preparer, Source, Thresholds, Tracker,
-    };
+    use super::faces::DetectArgs;
+    use adverb_vision::{FaceEvent, Preparer, Recogniser, RecogniserConfig, Source, Watch};
 
     let (source, paced) = match (&camera.camera, &camera.video, &camera.faces) {
         (Some(i), _, _) => (Source::Camera(*i), false),
@@ -525,83 +402,55 @@ fn watch(camera: &CameraArgs, data: &std::path::Path, tx: Sender<Input>) -> Opti
         min_size: 30,
         downscale: None,
     };
-    let recognise = RecogniseArgs {
-        data: data.to_path_buf(),
-        method: Method::Embedding,
-        embedding_threshold: Embedder::THRESHOLD,
-        components: 20,
-        face_threshold: Thresholds::default().face,
-        person_threshold: Thresholds::default().person,
-        lbph_threshold: Lbph::DEFAULT_THRESHOLD,
-    };
-    let period = Duration::from_secs_f64(1.0 / camera.fps.max(0.1));
+    let data = data.to_path_buf();
+    let pace = paced.then(|| Duration::from_secs_f64(1.0 / camera.fps.max(0.1)));
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let stopped = stop.clone();
     let thread = std::thread::spawn(move || {
-        let fail = |e: anyhow::Error| {
-            let _ = tx.send(Input::Camera(format!("{e:#}; going on without it")));
+        let fail = |e: String| {
+            let _ = tx.send(Input::Note(format!("camera: {e}; going on without it")));
         };
         let mut detector = match detect.detector(true) {
             Ok(d) => d,
-            Err(e) => return fail(e),
+            Err(e) => return fail(format!("{e:#}")),
         };
         // Nobody enrolled is fine: faces are still seen, just not named. Any other reason
         // (no models) is said once.
-        let recogniser = match recognise.recogniser() {
+        let recogniser = match Recogniser::train(&data, &RecogniserConfig::default()) {
             Ok(r) => Some(r),
+            Err(adverb_vision::VisionError::Empty(_)) => None,
             Err(e) => {
-                if !matches!(
-                    e.downcast_ref::<adverb_vision::VisionError>(),
-                    Some(adverb_vision::VisionError::Empty(_))
-                ) {
-                    let _ = tx.send(Input::Camera(format!(
-                        "{e:#}; faces are seen but not named"
-                    )));
-                }
+                let _ = tx.send(Input::Note(format!(
+                    "camera: {e}; faces are seen but not named"
+                )));
                 None
             }
         };
         let mut preparer = Preparer::new(detect.cascade.as_deref());
-        let frames = match Frames::open(&source) {
-            Ok(f) => f,
-            Err(e) => return fail(e.into()),
+        let watching = Watch {
+            source: &source,
+            detector: &mut detector,
+            recogniser: recogniser.as_ref(),
+            preparer: &mut preparer,
+            pace,
         };
-        let mut tracker = Tracker::default();
-        for frame in frames {
-            if stopped.load(Ordering::Relaxed) {
-                return;
-            }
-            let started = std::time::Instant::now();
-            let (_, image) = match frame {
-                Ok(f) => f,
-                Err(e) => return fail(e.into()),
+        let sent = adverb_vision::watch(watching, &stopped, |_, event| {
+            let seen = event.to_string();
+            let input = match event {
+                FaceEvent::Recognised(who) => Input::Recognised(who),
+                FaceEvent::Appeared(n) | FaceEvent::CountChanged { to: n, .. } => Input::Faces {
+                    count: n,
+                    event: seen,
+                },
+                FaceEvent::Gone => Input::Faces {
+                    count: 0,
+                    event: seen,
+                },
             };
-            let found = match detector.detect(&image) {
-                Ok(f) => f,
-                Err(e) => return fail(e.into()),
-            };
-            let person = match (&recogniser, found.first()) {
-                (Some(r), Some(&face)) => {
-                    r.who(&image, face, &mut preparer)
-                        .ok()
-                        .and_then(|(o, _)| match o {
-                            Outcome::Known(name) => Some(name),
-                            _ => None,
-                        })
-                }
-                _ => None,
-            };
-            let mut events = tracker.update(found.len(), person.as_deref());
-            // Who it is first, so the greeting is for them.
-            events.sort_by_key(|e| !matches!(e, FaceEvent::Recognised(_)));
-            for e in events {
-                if tx.send(Input::Faces(e)).is_err() {
-                    return;
-                }
-            }
-            if paced {
-                std::thread::sleep(period.saturating_sub(started.elapsed()));
-            }
+            tx.send(input).is_ok()
+        });
+        if let Err(e) = sent {
+            fail(e.to_string());
         }
     });
     Some(Camera { stop, thread })

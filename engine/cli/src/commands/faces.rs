@@ -2,15 +2,15 @@
 //! feature).
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, Subcommand};
 
 use adverb_cognition::Memory;
-use adverb_vision::opencv::core::Mat;
 use adverb_vision::{
-    DetectParams, Detector, Embedder, Embeddings, Face, FaceSpace, Frames, Gallery, Lbph, Outcome,
-    Preparer, Source, Thresholds, Tracker, annotate,
+    DetectParams, Detector, Embedder, Frames, Gallery, Lbph, Method, Preparer, Recogniser,
+    RecogniserConfig, Source, Thresholds, Watch, annotate, watch,
 };
 
 /// Detection options shared by every `faces` command.
@@ -50,18 +50,6 @@ impl DetectArgs {
     }
 }
 
-/// The recogniser.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Method {
-    /// dlib's ResNet face descriptors (the `face_recognition` model): known or unknown by the
-    /// distance to the nearest enrolled photo. Needs the models (docs/vision.md).
-    Embedding,
-    /// PCA eigenfaces with the thesis's four outcomes.
-    Pca,
-    /// OpenCV's local binary pattern histograms: known or unknown.
-    Lbph,
-}
-
 /// Recognition options.
 #[derive(Args, Clone)]
 pub struct RecogniseArgs {
@@ -70,7 +58,7 @@ pub struct RecogniseArgs {
     #[arg(long, value_name = "DIR", default_value_os_t = adverb_cognition::default_data_dir(), hide_default_value = true)]
     pub data: PathBuf,
     /// The recogniser.
-    #[arg(long, value_enum, default_value = "embedding")]
+    #[arg(long, value_parser = super::choice(&Method::ALL, Method::name, Method::summary), default_value = "embedding")]
     pub method: Method,
     /// Embedding: at or under this distance to the nearest enrolled photo, that person.
     #[arg(long, default_value_t = Embedder::THRESHOLD)]
@@ -89,79 +77,24 @@ pub struct RecogniseArgs {
     pub lbph_threshold: f64,
 }
 
-/// A trained recogniser.
-pub enum Recogniser {
-    Embedding(Box<Embedder>, Embeddings, f64),
-    Pca(FaceSpace, Thresholds),
-    Lbph(Lbph, f64),
-}
-
 impl RecogniseArgs {
-    pub fn recogniser(&self) -> Result<Recogniser> {
-        let gallery = Gallery::new(&self.data.join("faces"));
-        let faces = gallery.load()?;
-        Ok(match self.method {
-            Method::Embedding => {
-                let embedder = Embedder::open(&self.data)?;
-                let people = Embeddings::new(gallery.descriptors(&embedder)?);
-                Recogniser::Embedding(Box::new(embedder), people, self.embedding_threshold)
-            }
-            Method::Pca => Recogniser::Pca(
-                FaceSpace::train(&faces, self.components)?,
-                Thresholds {
-                    face: self.face_threshold,
-                    person: self.person_threshold,
-                },
-            ),
-            Method::Lbph => Recogniser::Lbph(Lbph::train(&faces)?, self.lbph_threshold),
-        })
+    /// The library's settings from these options.
+    pub fn config(&self) -> RecogniserConfig {
+        RecogniserConfig {
+            method: self.method,
+            embedding_threshold: self.embedding_threshold,
+            components: self.components,
+            thresholds: Thresholds {
+                face: self.face_threshold,
+                person: self.person_threshold,
+            },
+            lbph_threshold: self.lbph_threshold,
+        }
     }
-}
 
-impl Recogniser {
-    /// The outcome for `face` in `image`, and a note of the distances.
-    pub fn who(
-        &self,
-        image: &Mat,
-        face: Face,
-        preparer: &mut Preparer,
-    ) -> Result<(Outcome, String)> {
-        Ok(match self {
-            Recogniser::Embedding(embedder, people, threshold) => {
-                let d = embedder.describe(image, face)?;
-                let (name, distance) = people.nearest(&d);
-                let outcome = match distance <= *threshold {
-                    true => Outcome::Known(name.clone()),
-                    false => Outcome::Unknown,
-                };
-                let all: Vec<String> = people
-                    .distances(&d)
-                    .iter()
-                    .map(|(n, x)| format!("{n} {x:.2}"))
-                    .collect();
-                (outcome, format!("embedding distance to {}", all.join(", ")))
-            }
-            Recogniser::Pca(space, t) => {
-                let d = space.distances(&preparer.prepare(image, face)?)?;
-                let note = format!(
-                    "distance from face space {:.1}, to nearest ({}) {:.1}",
-                    d.from_face_space, d.nearest, d.to_nearest
-                );
-                (Outcome::from_distances(&d, *t), note)
-            }
-            Recogniser::Lbph(model, threshold) => {
-                let (name, distance) = model.predict(&preparer.prepare(image, face)?)?;
-                let outcome = if distance <= *threshold {
-                    Outcome::Known(name.clone())
-                } else {
-                    Outcome::Unknown
-                };
-                (
-                    outcome,
-                    format!("LBPH distance to nearest ({name}) {distance:.1}"),
-                )
-            }
-        })
+    /// A recogniser trained on the enrolled faces.
+    pub fn recogniser(&self) -> Result<Recogniser> {
+        Ok(Recogniser::train(&self.data, &self.config())?)
     }
 }
 
@@ -303,21 +236,17 @@ pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
             } else {
                 None
             };
-            let mut tracker = Tracker::default();
-            for frame in Frames::open(&source)? {
-                let (label, image) = frame?;
-                let found = detector.detect(&image)?;
-                let person = match (&recogniser, found.first()) {
-                    (Some(r), Some(&face)) => match r.who(&image, face, &mut preparer)?.0 {
-                        Outcome::Known(name) => Some(name),
-                        _ => None,
-                    },
-                    _ => None,
-                };
-                for event in tracker.update(found.len(), person.as_deref()) {
-                    println!("{label}: {event}");
-                }
-            }
+            let watching = Watch {
+                source: &source,
+                detector: &mut detector,
+                recogniser: recogniser.as_ref(),
+                preparer: &mut preparer,
+                pace: None,
+            };
+            watch(watching, &AtomicBool::new(false), |label, event| {
+                println!("{label}: {event}");
+                true
+            })?;
         }
     }
     Ok(())

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use plotters::prelude::*;
 
-use adverb_cognition::{Memory, PastTurn, default_data_dir};
+use adverb_cognition::{Memory, PastTurn, Rules, default_data_dir, palette};
 
 /// The `history` command's arguments.
 #[derive(Args)]
@@ -21,6 +21,9 @@ pub struct HistoryArgs {
     /// Also draw intensity per emotion and the heartbeat over the turns, to this SVG file.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// The rules whose emotion colours the chart uses (a bundled name or a file).
+    #[arg(long, value_name = "FILE", default_value = "default")]
+    pub rules: String,
 }
 
 /// Runs `adverb history`.
@@ -43,7 +46,8 @@ pub fn history(args: &HistoryArgs) -> Result<()> {
     }
     print!("{}", text(&turns));
     if let Some(out) = &args.output {
-        chart(&turns, out).with_context(|| out.display().to_string())?;
+        let rules = Rules::resolve(&args.rules)?;
+        chart(&turns, &rules, out).with_context(|| out.display().to_string())?;
         println!("wrote {}", out.display());
     }
     Ok(())
@@ -105,24 +109,15 @@ fn utc(at: f64) -> String {
     adverb_dialogue::UtcTime::at(at.floor() as i64).to_string()
 }
 
-/// Plutchik's wheel colours for the eight bundled emotions; others grey.
-fn colour(emotion: &str) -> RGBColor {
-    match emotion {
-        "joy" => RGBColor(230, 180, 0),
-        "acceptance" | "trust" => RGBColor(120, 190, 40),
-        "fear" => RGBColor(0, 130, 70),
-        "surprise" => RGBColor(0, 150, 200),
-        "sadness" => RGBColor(40, 80, 200),
-        "disgust" => RGBColor(140, 60, 170),
-        "anger" => RGBColor(210, 30, 30),
-        "curiosity" | "anticipation" => RGBColor(240, 120, 20),
-        _ => RGBColor(120, 120, 120),
-    }
+/// The colour `rules` give emotion `name` (the one palette for a name they do not declare).
+fn colour(rules: &Rules, name: &str) -> RGBColor {
+    let (r, g, b) = palette::rgb(&rules.colour_of(name));
+    RGBColor(r, g, b)
 }
 
 /// Two panels over the turns (numbered across all interactions): the intensity, each segment
 /// in its emotion's colour with a legend, and the heartbeat.
-fn chart(turns: &[PastTurn], path: &Path) -> Result<()> {
+fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
     let known: Vec<(usize, &PastTurn)> = turns
         .iter()
         .enumerate()
@@ -184,7 +179,7 @@ fn chart(turns: &[PastTurn], path: &Path) -> Result<()> {
     let mut seen: Vec<&str> = Vec::new();
     for (i, t) in &known {
         let s = t.state.as_ref().expect("filtered");
-        let c = colour(&s.mood.emotion);
+        let c = colour(rules, &s.mood.emotion);
         let x = *i as f64;
         let y = s.mood.intensity;
         // A step from the turn before (its height) to this one, in this turn's colour.

@@ -11,7 +11,9 @@ use adverb_chat::{Chat, ChatOptions};
 use adverb_core::effects::Effects;
 use adverb_studio::{Folders, Session};
 
-use super::chat::{ConversationArgs, Parts, memory_file, speaker};
+use adverb_chat::conversation::speaker;
+
+use super::chat::{ConversationArgs, load_parts, memory_file};
 use super::robot::{STOP, catch_ctrl_c};
 
 /// The `studio` command's arguments.
@@ -53,7 +55,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
         .rules
         .as_ref()
         .map_or_else(|| "default".to_string(), |p| p.display().to_string());
-    let parts = Parts::load(&args.conversation, &rules_name, None, effects, "studio")?;
+    let (parts, data) = load_parts(&args.conversation, &rules_name, None, effects, "studio")?;
     let rules_text = match &args.rules {
         Some(path) => adverb_limits::read_text(path).with_context(|| path.display().to_string())?,
         None => adverb_cognition::bundled::RULES
@@ -71,15 +73,8 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
         user: args.conversation.user.clone(),
         ..ChatOptions::default()
     };
-    let (chat, notes) = Chat::new(
-        effects,
-        parts.robot.clone(),
-        parts.bot,
-        parts.rules,
-        parts.performer,
-        Some(parts.memory),
-        options,
-    );
+    let robot = parts.robot.clone();
+    let (chat, notes) = Chat::new(effects, parts, options);
     for n in notes {
         eprintln!("note: {n}");
     }
@@ -89,7 +84,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
             let _ = tx.send(text.to_string());
         }) as adverb_studio::session::Speak<'_>
     });
-    let session = Session::new(effects, parts.robot, chat, folders, rules_text, speak);
+    let session = Session::new(effects, robot, chat, folders, rules_text, speak);
     let token = (!args.listen.ip().is_loopback())
         .then(|| args.token.clone().unwrap_or_else(adverb_studio::new_token));
     catch_ctrl_c();
@@ -102,7 +97,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
     for n in notes {
         eprintln!("note: {n}");
     }
-    eprintln!("session saved in {}", memory_file(&parts.data).display());
+    eprintln!("session saved in {}", memory_file(&data).display());
     if let Some(s) = summary {
         eprintln!("simulator: {s}");
     }

@@ -89,7 +89,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Motion, FormatError> {
         }
         for (column, cell) in columns.iter().zip(&cells) {
             match *column {
-                Column::Speed => speed.push(parse_speed(cell, path, line_no)?),
+                Column::Speed => speed.push(super::slots::parse_speed(cell, path, line_no)?),
                 Column::Duration => durations.push(parse_duration(cell, path, line_no)?),
                 Column::Channel(c) => {
                     let what = format!("channel `{}`", names[c]);
@@ -181,18 +181,6 @@ fn parse_duration(cell: &str, path: &Path, line: usize) -> Result<f32, FormatErr
                 range.start(),
                 range.end()
             ),
-            quote(cell),
-        )),
-    }
-}
-
-fn parse_speed(cell: &str, path: &Path, line: usize) -> Result<u8, FormatError> {
-    match cell.parse::<u8>() {
-        Ok(s) if s <= 7 => Ok(s),
-        _ => Err(FormatError::expected(
-            path,
-            line,
-            "a speed byte 0..7 in column `speed`",
             quote(cell),
         )),
     }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use super::FormatError;
 use super::csv::DEFAULT_RATE_HZ;
-use crate::robot::{RobotProfile, SERVO_RANGE_DEG};
+use crate::robot::{RobotProfile, SERVO_RANGE_DEG, SLOWEST_SPEED};
 use crate::{Channel, Motion};
 
 /// The value that marks a slot as unused ("hold home"); never an angle.
@@ -140,14 +140,15 @@ pub fn from_motion(
     Ok(rows)
 }
 
-/// Parses a speed byte 0..7.
+/// Parses a speed byte 0..=[`SLOWEST_SPEED`] (the one reader of them: adverb CSV's `speed`
+/// column, H2H and `.scr`).
 pub fn parse_speed(cell: &str, path: &Path, line: usize) -> Result<u8, FormatError> {
     match cell.trim().parse::<u8>() {
-        Ok(s) if s <= 7 => Ok(s),
+        Ok(s) if s <= SLOWEST_SPEED => Ok(s),
         _ => Err(FormatError::expected(
             path,
             line,
-            "a speed byte 0..7",
+            format!("a speed byte 0..{SLOWEST_SPEED}"),
             super::quote(cell),
         )),
     }

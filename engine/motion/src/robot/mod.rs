@@ -5,4 +5,6 @@
 pub mod kinematics;
 mod profile;
 
-pub use profile::{ClampReport, Clamped, Joint, RobotProfile, SERVO_RANGE_DEG, Timing};
+pub use profile::{
+    ClampReport, Clamped, Joint, RobotProfile, SERVO_RANGE_DEG, SLOWEST_SPEED, Timing,
+};

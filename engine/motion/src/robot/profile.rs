@@ -14,6 +14,10 @@ use crate::config::{self, ConfigError};
 /// The RCB-1's position range in degrees; no profile may allow more.
 pub const SERVO_RANGE_DEG: (f32, f32) = (0.0, 180.0);
 
+/// The slowest RCB-1 servo speed byte: speeds are 0 (fastest) ..= 7. Every reader, the timing
+/// model, the codec and the player take the bound from here.
+pub const SLOWEST_SPEED: u8 = 7;
+
 /// One servo: where it sits and how far it may go.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -36,7 +40,7 @@ pub struct Joint {
 #[serde(deny_unknown_fields)]
 pub struct Timing {
     /// Seconds per degree for speed bytes 0 (fastest) ..= 7 (slowest).
-    pub seconds_per_degree: [f64; 8],
+    pub seconds_per_degree: [f64; SLOWEST_SPEED as usize + 1],
     /// Small moves take as long as one of this many degrees.
     pub min_degrees: f64,
 }
@@ -53,9 +57,11 @@ impl Default for Timing {
 }
 
 impl Timing {
-    /// Seconds to move the largest joint change `degrees` at `speed` (bytes past 7 count as 7).
+    /// Seconds to move the largest joint change `degrees` at `speed` (bytes past the slowest
+    /// count as the slowest).
     pub fn move_s(&self, degrees: f64, speed: u8) -> f64 {
-        degrees.max(self.min_degrees) * self.seconds_per_degree[usize::from(speed.min(7))]
+        let speed = speed.min(SLOWEST_SPEED);
+        degrees.max(self.min_degrees) * self.seconds_per_degree[usize::from(speed)]
     }
 }
 
@@ -182,7 +188,10 @@ impl RobotProfile {
         {
             return bad(
                 "timing",
-                "seconds_per_degree (8 values) and min_degrees must be positive numbers".into(),
+                format!(
+                    "seconds_per_degree ({} values) and min_degrees must be positive numbers",
+                    usize::from(SLOWEST_SPEED) + 1
+                ),
             );
         }
         let (lo, hi) = SERVO_RANGE_DEG;

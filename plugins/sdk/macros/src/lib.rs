@@ -278,3 +278,28 @@ pub fn run(
 "
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::generate;
+
+    /// The macro matches type names itself (a proc-macro crate cannot depend on the SDK that
+    /// re-exports it), so this keeps it to the SDK's one list: every type there has a field
+    /// type here, and a name not there is refused.
+    #[test]
+    fn every_param_type_of_the_sdk_has_a_field_type() {
+        for t in adverb_plugin::ParamType::ALL {
+            let spec = format!(
+                "id = \"x\"\n[[param]]\nid = \"p\"\ntype = \"{}\"\nvalues = [\"a\"]\ndoc = \"\"\n",
+                t.name()
+            );
+            let table: toml::Table = spec.parse().unwrap();
+            let code = generate(&table, "spec.toml", "apply");
+            assert!(code.is_ok(), "{}: {code:?}", t.name());
+        }
+        let table: toml::Table = "id = \"x\"\n[[param]]\nid = \"p\"\ntype = \"complex\"\n"
+            .parse()
+            .unwrap();
+        assert!(generate(&table, "spec.toml", "apply").is_err());
+    }
+}

@@ -1,748 +1,85 @@
-//! The interaction rules file (`effect-specs/rules/*.toml`): everything the cognition layer
-//! decides by, declared as data. See the bundled `default.toml` for a commented example.
+//! From the file as written to the model: each section's own rules (ranges, names that must be
+//! declared, regexes that must compile, motions and postures that must exist), each error with
+//! its file, line and key.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use regex::{Regex, RegexBuilder};
-use serde::Deserialize;
 use toml::Spanned;
 
 use adverb_core::Value;
 use adverb_motion::bundled::{MOTIONS, POSTURES};
 use adverb_motion::config::{self, ConfigError, DidYouMean};
 
-/// A piecewise-linear function of intensity, or a constant: one chain parameter.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ParamRule {
-    /// The same value at every intensity (typed by how it is written: `3` an int, `3.0` a float,
-    /// `[[x, y], …]` points; the effect's spec converts ints and floats where it must).
-    Constant(Value),
-    /// `(intensity, values)` breakpoints, intensity ascending: numbers, lists of numbers, or
-    /// points tables (flattened `x0, y0, x1, y1, …`), all of one shape, interpolated element-wise
-    /// (a points table point by point) and held flat outside the table.
-    Table {
-        points: Vec<(f64, Vec<f64>)>,
-        /// The values are lists (or points tables), not single numbers.
-        list: bool,
-        /// Every value is written as an integer: the result is rounded to the nearest one (an
-        /// `int` parameter such as kb-interp's `steps`).
-        whole: bool,
-    },
-    /// `(intensity, value)` breakpoints of words or booleans (an `enum`, `text` or `bool`
-    /// parameter), intensity ascending: the value of the last breakpoint at or below the
-    /// intensity (the first one below them all).
-    Steps(Vec<(f64, Value)>),
-}
+use super::raw::*;
+use super::*;
 
-impl ParamRule {
-    /// The value at intensity `x`.
-    pub fn at(&self, x: f64) -> Value {
-        match self {
-            ParamRule::Constant(v) => v.clone(),
-            ParamRule::Steps(steps) => steps
-                .iter()
-                .rev()
-                .find(|(at, _)| *at <= x)
-                .unwrap_or(&steps[0])
-                .1
-                .clone(),
-            ParamRule::Table {
-                points,
-                list,
-                whole,
-            } => {
-                let (first, last) = (&points[0], &points[points.len() - 1]);
-                let values: Vec<f64> = if x <= first.0 {
-                    first.1.clone()
-                } else if x >= last.0 {
-                    last.1.clone()
-                } else {
-                    let i = points
-                        .windows(2)
-                        .position(|w| x <= w[1].0)
-                        .expect("x inside");
-                    let (a, b) = (&points[i], &points[i + 1]);
-                    let t = (x - a.0) / (b.0 - a.0);
-                    a.1.iter().zip(&b.1).map(|(p, q)| p + t * (q - p)).collect()
-                };
-                match (list, whole) {
-                    (true, _) => Value::FloatList(values),
-                    (false, true) => Value::Int(values[0].round() as i64),
-                    (false, false) => Value::Float(values[0]),
-                }
-            }
-        }
-    }
-
-    /// The intensities where the function has a corner (for checking every value it can take).
-    pub fn breakpoints(&self) -> Vec<f64> {
-        match self {
-            ParamRule::Constant(_) => vec![0.0],
-            ParamRule::Table { points, .. } => points.iter().map(|p| p.0).collect(),
-            ParamRule::Steps(steps) => steps.iter().map(|p| p.0).collect(),
-        }
-    }
-}
-
-/// One stage of the intensity-to-chain mapping.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StageRule {
-    /// The effect id.
-    pub effect: String,
-    /// Its parameters.
-    pub params: BTreeMap<String, ParamRule>,
-    /// The line of the stage in the rules file.
-    pub line: usize,
-    /// The states it applies in (every state when empty).
-    pub when: When,
-}
-
-/// The states a chain stage is limited to: a state must match every list that is given, and a
-/// list matches when it holds the state's emotion, region or physical state. Empty lists
-/// limit nothing.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct When {
-    pub emotions: Vec<String>,
-    /// Region names (`rage`), or the calm name for intensity 0.
-    pub regions: Vec<String>,
-    pub physical: Vec<String>,
-}
-
-impl When {
-    /// Why a stage does not apply in this state (`None`: it does).
-    pub fn excludes(&self, emotion: &str, region: &str, physical: &str) -> Option<String> {
-        let lists = [
-            ("emotion", &self.emotions, emotion),
-            ("region", &self.regions, region),
-            ("physical", &self.physical, physical),
-        ];
-        lists
-            .into_iter()
-            .find(|(_, list, value)| !list.is_empty() && !list.iter().any(|x| x == value))
-            .map(|(what, list, value)| {
-                format!("only for {what} {} (now {value})", list.join(" or "))
-            })
-    }
-
-    /// `emotion anger, region rage`, or empty for a stage with no limits.
-    pub fn describe(&self) -> String {
-        let lists = [
-            ("emotion", &self.emotions),
-            ("region", &self.regions),
-            ("physical", &self.physical),
-        ];
-        let parts: Vec<String> = lists
-            .into_iter()
-            .filter(|(_, list)| !list.is_empty())
-            .map(|(what, list)| format!("{what} {}", list.join(" or ")))
-            .collect();
-        parts.join(", ")
-    }
-}
-
-impl StageRule {
-    /// The stage with every parameter's value at intensity `x`.
-    pub fn plan(&self, x: f64) -> StagePlan {
-        StagePlan {
-            effect: self.effect.clone(),
-            params: self
-                .params
-                .iter()
-                .map(|(k, v)| (k.clone(), v.at(x)))
-                .collect(),
-            line: Some(self.line),
-        }
-    }
-}
-
-/// One stage of the chain a response asks for: an effect and typed parameter values, checked
-/// against the effect's spec when the chain is built ([`build_chain`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct StagePlan {
-    /// The effect id.
-    pub effect: String,
-    /// Its parameter values (the rest take their defaults).
-    pub params: BTreeMap<String, Value>,
-    /// The line of the rules file the stage comes from.
-    pub line: Option<usize>,
-}
-
-impl std::fmt::Display for StagePlan {
-    /// As `adverb apply` takes it after `--effect`: `resample rate=1.2`.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.effect)?;
-        for (k, v) in &self.params {
-            match v {
-                Value::Float(x) => write!(f, " {k}={}", round_3(*x))?,
-                Value::FloatList(xs) => {
-                    let items: Vec<String> = xs.iter().map(|x| round_3(*x).to_string()).collect();
-                    write!(f, " {k}={}", items.join(","))?
-                }
-                other => write!(f, " {k}={other}")?,
-            }
-        }
-        Ok(())
-    }
-}
-
-/// A value as the state line shows it: to 3 decimals.
-fn round_3(x: f64) -> f64 {
-    (x * 1000.0).round() / 1000.0
-}
-
-/// The chain a plan asks for, built against the loaded effects (each value checked against its
-/// spec); errors name `origin` (the rules file) and the stage's line.
-pub fn build_chain(
-    plan: &[StagePlan],
-    origin: &Path,
-    effects: &adverb_core::effects::Effects,
-) -> Result<adverb_core::chain::Chain, ConfigError> {
-    adverb_core::chain::Chain::from_plan(
-        plan.iter().map(|s| (s.effect.as_str(), &s.params, s.line)),
-        origin,
-        effects,
-    )
-}
-
-/// An emotion: its opposite, the names of its regions, the motion that shows it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EmotionRule {
-    pub name: String,
-    pub opposite: String,
-    /// Plutchik's names from mild to intense, e.g. serenity, joy, ecstasy.
-    pub regions: Vec<String>,
-    /// The basic motion played when this emotion is stirred.
-    pub motion: String,
-}
-
-/// A physical state: how it shifts the chain, and the stages it adds after it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PhysicalRule {
-    /// A posture name or file, empty for none.
-    pub posture: String,
-    /// How much of the posture.
-    pub weight: f64,
-    /// Added to the intensity the chain is computed at: negative = smaller and slower.
-    pub shift: f64,
-    /// The stages this state appends to every chain: the posture's, when it has one.
-    pub stages: Vec<StageRule>,
-}
-
-/// The bundled effect that a physical state's `posture` and `weight` are written for (the
-/// file's shorthand for a stage `{ effect = "posture", params = { posture, weight } }`): its id
-/// and its two parameters.
-pub const POSTURE_EFFECT: (&str, &str, &str) = ("posture", "posture", "weight");
-
-/// Whether a new action may cut into a running one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Flow {
-    /// The motion may be interrupted by the next one.
-    Free,
-    /// The motion plays to its end before the next starts.
-    Bound,
-}
-
-impl std::fmt::Display for Flow {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Flow::Free => "free",
-            Flow::Bound => "bound",
-        })
-    }
-}
-
-/// A keyword that triggers a motion.
-#[derive(Debug, Clone)]
-pub struct ActionRule {
-    pub name: String,
-    pub pattern: Regex,
-    pub motion: String,
-    pub flow: Flow,
-    /// A sound file to play with it, if configured.
-    pub music: Option<PathBuf>,
-}
-
-/// A keyword that stirs an emotion and/or sets a physical state.
-#[derive(Debug, Clone)]
-pub struct TriggerRule {
-    pub name: String,
-    pub pattern: Regex,
-    pub emotion: Option<String>,
-    pub physical: Option<String>,
-}
-
-/// Where a context variable is captured from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Source {
-    /// The user's sentence.
-    Input,
-    /// The chatbot's reply.
-    Reply,
-}
-
-/// A context variable captured by a regex's first group.
-#[derive(Debug, Clone)]
-pub struct CaptureRule {
-    pub variable: String,
-    pub from: Source,
-    pub pattern: Regex,
-}
-
-/// A pattern over the last turns: a trigger seen `at_least` times in the last `window` turns.
-#[derive(Debug, Clone)]
-pub struct TrendRule {
-    pub name: String,
-    pub trigger: String,
-    pub at_least: usize,
-    /// Raise this emotion one more step when the trend holds.
-    pub emotion: Option<String>,
-}
-
-/// How the intensity of an emotion is left after a flip to its opposite.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Flip {
-    /// `1 − intensity before the input`: the thesis's formula.
-    OneMinusPrevious,
-    /// How far below 0 the intensity went.
-    Remainder,
-    /// A fixed intensity.
-    Fixed(f64),
-}
-
-/// The reserved direct commands, as patterns.
-#[derive(Debug, Clone)]
-pub struct Commands {
-    pub set_mood: Regex,
-    pub set_emotion: Regex,
-    pub show_state: Regex,
-    pub hide_state: Regex,
-    pub play: Regex,
-    pub quit: Regex,
-}
-
-impl Commands {
-    /// The commands' keys in the rules file's `[commands]`, in the order of the fields above.
-    pub const KEYS: [&str; 6] = [
-        "set_mood",
-        "set_emotion",
-        "show_state",
-        "hide_state",
-        "play",
-        "quit",
-    ];
-
-    /// Is `sentence` a reserved command (which the chatbot never sees)?
-    pub fn matches(&self, sentence: &str) -> bool {
-        let Commands {
-            set_mood,
-            set_emotion,
-            show_state,
-            hide_state,
-            play,
-            quit,
-        } = self;
-        [set_mood, set_emotion, show_state, hide_state, play, quit]
-            .iter()
-            .any(|r| r.is_match(sentence))
-    }
-}
-
-/// A whole rules file, checked.
-#[derive(Debug, Clone)]
-pub struct Rules {
-    /// Where it came from (for errors and `explain`).
-    pub path: PathBuf,
-    pub start_emotion: String,
-    pub start_intensity: f64,
-    pub start_physical: String,
-    /// The emotion that rises when an interaction starts (rule 2).
-    pub greet_emotion: String,
-    /// The motion played when a face appears with no input.
-    pub greet_motion: String,
-    pub step: f64,
-    pub decay: f64,
-    /// How much the intensity falls per second of silence before a turn (0: not at all, the
-    /// thesis's behaviour; the robot's mood then changes only with what is said).
-    pub decay_per_second: f64,
-    /// An opposite emotion lowers the intensity by this many steps (rule 7).
-    pub opposite_steps: f64,
-    pub flip: Flip,
-    pub min_bpm: f64,
-    pub max_bpm: f64,
-    /// The name of intensity 0, whatever the emotion.
-    pub calm_name: String,
-    pub emotions: Vec<EmotionRule>,
-    pub physical: BTreeMap<String, PhysicalRule>,
-    pub actions: Vec<ActionRule>,
-    pub triggers: Vec<TriggerRule>,
-    pub captures: Vec<CaptureRule>,
-    pub trend_window: usize,
-    pub trends: Vec<TrendRule>,
-    pub gestures: Vec<String>,
-    pub commands: Commands,
-    /// The shared chain: for every emotion without a chain of its own.
-    pub chain: Vec<StageRule>,
-    /// Chains of their own, by emotion (`[[chain.emotion.sadness.stage]]`).
-    pub emotion_chains: BTreeMap<String, Vec<StageRule>>,
-    /// Chains of their own, by region (`[[chain.region.calm.stage]]`): before the emotion's.
-    pub region_chains: BTreeMap<String, Vec<StageRule>>,
-    /// What the file allows but probably does not mean (triggers that overlap), as sentences
-    /// with their lines; the commands print them at load.
-    pub warnings: Vec<String>,
-}
-
-// ---- the file as written ----
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRules {
-    start: RawStart,
-    intensity: RawIntensity,
-    heartbeat: RawHeartbeat,
-    emotion: Vec<Spanned<RawEmotion>>,
-    physical: BTreeMap<String, Spanned<RawPhysical>>,
-    #[serde(default)]
-    action: Vec<Spanned<RawAction>>,
-    #[serde(default)]
-    trigger: Vec<Spanned<RawTrigger>>,
-    #[serde(default)]
-    capture: Vec<Spanned<RawCapture>>,
-    #[serde(default)]
-    trends: RawTrends,
-    #[serde(default)]
-    trend: Vec<Spanned<RawTrend>>,
-    conversation: RawConversation,
-    commands: BTreeMap<String, Spanned<String>>,
-    chain: RawChain,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawStart {
-    emotion: Spanned<String>,
-    intensity: Spanned<f64>,
-    physical: Spanned<String>,
-    greet_emotion: Spanned<String>,
-    greet_motion: Spanned<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawIntensity {
-    step: Spanned<f64>,
-    decay: Spanned<f64>,
-    #[serde(default)]
-    decay_per_second: Option<Spanned<f64>>,
-    opposite_steps: Spanned<f64>,
-    flip: Spanned<toml::Value>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawHeartbeat {
-    min_bpm: Spanned<f64>,
-    max_bpm: Spanned<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawEmotion {
-    name: String,
-    opposite: String,
-    regions: Vec<String>,
-    motion: String,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPhysical {
-    #[serde(default)]
-    posture: String,
-    #[serde(default = "one")]
-    weight: f64,
-    #[serde(default)]
-    shift: f64,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawAction {
-    name: String,
-    pattern: String,
-    motion: String,
-    #[serde(default = "free")]
-    flow: Flow,
-    #[serde(default)]
-    music: Option<PathBuf>,
-}
-
-fn free() -> Flow {
-    Flow::Free
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawTrigger {
-    name: String,
-    pattern: String,
-    #[serde(default)]
-    emotion: Option<String>,
-    #[serde(default)]
-    physical: Option<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawCapture {
-    variable: String,
-    from: Source,
-    pattern: String,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawTrends {
-    window: usize,
-}
-
-impl Default for RawTrends {
-    fn default() -> Self {
-        RawTrends { window: 5 }
-    }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawTrend {
-    name: String,
-    trigger: String,
-    at_least: usize,
-    #[serde(default)]
-    emotion: Option<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawConversation {
-    gestures: Spanned<Vec<String>>,
-    #[serde(default = "calm")]
-    calm_name: String,
-}
-
-fn calm() -> String {
-    "calm".into()
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawChain {
-    #[serde(default)]
-    stage: Vec<Spanned<RawStage>>,
-    // Not `Spanned`: `[[chain.emotion.x.stage]]` makes `chain.emotion.x` an implicit table,
-    // which has no span; errors take the line of its first stage.
-    #[serde(default)]
-    emotion: BTreeMap<String, RawStages>,
-    #[serde(default)]
-    region: BTreeMap<String, RawStages>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawStages {
-    stage: Vec<Spanned<RawStage>>,
-}
-
-impl RawStages {
-    /// Where the first stage is (the chain's own table has no span of its own).
-    fn span(&self) -> Span {
-        self.stage.first().map_or(0..0, |s| s.span())
-    }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawStage {
-    effect: String,
-    #[serde(default)]
-    params: BTreeMap<String, Spanned<toml::Value>>,
-    #[serde(default)]
-    emotion: Names,
-    #[serde(default)]
-    region: Names,
-    #[serde(default)]
-    physical: Names,
-}
-
-/// One name or a list of names (`emotion = "anger"`, `region = ["rage", "terror"]`).
-#[derive(Default)]
-struct Names(Vec<String>);
-
-impl<'de> Deserialize<'de> for Names {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Names, D::Error> {
-        struct Visitor;
-        impl<'de> serde::de::Visitor<'de> for Visitor {
-            type Value = Names;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a name or a list of names")
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Names, E> {
-                Ok(Names(vec![v.to_string()]))
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(
-                self,
-                mut seq: A,
-            ) -> Result<Names, A::Error> {
-                let mut names = Vec::new();
-                while let Some(n) = seq.next_element::<String>()? {
-                    names.push(n);
-                }
-                Ok(Names(names))
-            }
-        }
-        d.deserialize_any(Visitor)
-    }
-}
-
-impl Rules {
-    /// The bundled rules by name (`default`), or a rules file by path.
-    pub fn resolve(name_or_path: &str) -> Result<Rules, ConfigError> {
-        let (text, path) = config::bundled_or_file(
-            name_or_path,
-            "toml",
-            crate::bundled::RULES,
-            "effect-specs/rules",
-            "rules",
-        )?;
-        Self::parse(&text, &path)
-    }
-
-    /// The bundled default rules (the thesis's behaviour).
-    pub fn default_rules() -> Rules {
-        Self::resolve("default").expect("the bundled default rules are valid")
-    }
-
-    /// Parses and checks rules text; `path` is used in errors. serde checks the shape (keys,
-    /// types); each section's own rules are checked by one function below, in file order.
-    pub fn parse(text: &str, path: &Path) -> Result<Rules, ConfigError> {
-        let raw: RawRules = config::parse(text, path)?;
-        let file = File { text, path };
-        let emotions = file.emotions(&raw.emotion)?;
-        let physical = file.physical(&raw.physical)?;
-        let known = Known {
-            file: &file,
-            emotions: &emotions,
-            physical: &physical,
-            calm_name: &raw.conversation.calm_name,
-        };
-        let s = &raw.start;
-        let start_emotion = known.emotion(&s.emotion, "start.emotion")?;
-        let greet_emotion = known.emotion(&s.greet_emotion, "start.greet_emotion")?;
-        let start_physical = known.physical(&s.physical, "start.physical")?;
-        let start_intensity = file.unit(&s.intensity, "start.intensity", false)?;
-        let i = &raw.intensity;
-        let step = file.unit(&i.step, "intensity.step", true)?;
-        let decay = file.unit(&i.decay, "intensity.decay", false)?;
-        let decay_per_second = match &i.decay_per_second {
-            Some(v) => file.unit(v, "intensity.decay_per_second", false)?,
-            None => 0.0,
-        };
-        let opposite_steps = file.opposite_steps(&i.opposite_steps)?;
-        let flip = file.flip(&i.flip)?;
-        let (min_bpm, max_bpm) = file.heartbeat(&raw.heartbeat)?;
-        let actions = file.actions(&raw.action)?;
-        let triggers = known.triggers(&raw.trigger)?;
-        let warnings = file.overlapping(&raw.trigger, &triggers);
-        let captures = file.captures(&raw.capture)?;
-        let trends = known.trends(&raw.trend, &triggers, raw.trends.window)?;
-        let gestures = file.gestures(&raw.conversation.gestures)?;
-        let commands = file.commands(&raw.commands)?;
-        let chain = known.stages(&raw.chain.stage, None)?;
-        let (emotion_chains, region_chains) = known.own_chains(&raw.chain)?;
-        Ok(Rules {
-            path: path.to_path_buf(),
-            start_emotion,
-            start_intensity,
-            start_physical,
-            greet_emotion,
-            greet_motion: file.motion(&s.greet_motion, "start.greet_motion")?,
-            step,
-            decay,
-            decay_per_second,
-            opposite_steps,
-            flip,
-            min_bpm,
-            max_bpm,
-            calm_name: raw.conversation.calm_name.clone(),
-            emotions,
-            physical,
-            actions,
-            triggers,
-            captures,
-            trend_window: raw.trends.window,
-            trends,
-            gestures,
-            commands,
-            chain,
-            emotion_chains,
-            region_chains,
-            warnings,
-        })
-    }
-
-    /// Checks the chain mapping against the loaded effects at every intensity where a
-    /// parameter has a corner (and 0 and 1), and every physical state's stages: an unknown
-    /// effect, posture or a value outside its spec is an error with the stage's line.
-    pub fn check_effects(
-        &self,
-        effects: &adverb_core::effects::Effects,
-    ) -> Result<(), ConfigError> {
-        // Every stage of each chain, whatever it is limited to: all may apply together.
-        let own = self
-            .emotion_chains
-            .values()
-            .chain(self.region_chains.values());
-        for chain in std::iter::once(&self.chain).chain(own) {
-            let mut xs: Vec<f64> = vec![0.0, 1.0];
-            for stage in chain {
-                for p in stage.params.values() {
-                    xs.extend(p.breakpoints());
-                }
-            }
-            for &x in &xs {
-                let plan: Vec<StagePlan> = chain.iter().map(|s| s.plan(x)).collect();
-                build_chain(&plan, &self.path, effects)?;
-            }
-        }
-        for p in self.physical.values() {
-            let plan: Vec<StagePlan> = p.stages.iter().map(|s| s.plan(0.0)).collect();
-            build_chain(&plan, &self.path, effects)?;
-        }
-        Ok(())
-    }
-
-    /// The chain a state moves by, and which it is: the region's own (`region calm`), else the
-    /// emotion's own (`emotion sadness`), else the shared one (`None`).
-    pub fn chain_for(&self, emotion: &str, region: &str) -> (&[StageRule], Option<String>) {
-        if let Some(chain) = self.region_chains.get(region) {
-            return (chain, Some(format!("region {region}")));
-        }
-        match self.emotion_chains.get(emotion) {
-            Some(chain) => (chain, Some(format!("emotion {emotion}"))),
-            None => (&self.chain, None),
-        }
-    }
-
-    /// The declared emotion called `name`.
-    pub fn emotion(&self, name: &str) -> Option<&EmotionRule> {
-        self.emotions.iter().find(|e| e.name == name)
-    }
+/// The rules of `raw` (read from `text`, at `path`), each section checked by its function below,
+/// in file order.
+pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, ConfigError> {
+    let file = File { text, path };
+    let emotions = file.emotions(&raw.emotion)?;
+    let physical = file.physical(&raw.physical)?;
+    let known = Known {
+        file: &file,
+        emotions: &emotions,
+        physical: &physical,
+        calm_name: &raw.conversation.calm_name,
+    };
+    let s = &raw.start;
+    let start_emotion = known.emotion(&s.emotion, "start.emotion")?;
+    let greet_emotion = known.emotion(&s.greet_emotion, "start.greet_emotion")?;
+    let start_physical = known.physical(&s.physical, "start.physical")?;
+    let start_intensity = file.unit(&s.intensity, "start.intensity", false)?;
+    let i = &raw.intensity;
+    let step = file.unit(&i.step, "intensity.step", true)?;
+    let decay = file.unit(&i.decay, "intensity.decay", false)?;
+    let decay_per_second = match &i.decay_per_second {
+        Some(v) => file.unit(v, "intensity.decay_per_second", false)?,
+        None => 0.0,
+    };
+    let opposite_steps = file.opposite_steps(&i.opposite_steps)?;
+    let flip = file.flip(&i.flip)?;
+    let (min_bpm, max_bpm) = file.heartbeat(&raw.heartbeat)?;
+    let actions = file.actions(&raw.action)?;
+    let triggers = known.triggers(&raw.trigger)?;
+    let warnings = file.overlapping(&raw.trigger, &triggers);
+    let captures = file.captures(&raw.capture)?;
+    let trends = known.trends(&raw.trend, &triggers, raw.trends.window)?;
+    let gestures = file.gestures(&raw.conversation.gestures)?;
+    let commands = file.commands(&raw.commands)?;
+    let chain = known.stages(&raw.chain.stage, None)?;
+    let (emotion_chains, region_chains) = known.own_chains(&raw.chain)?;
+    Ok(Rules {
+        path: path.to_path_buf(),
+        start_emotion,
+        start_intensity,
+        start_physical,
+        greet_emotion,
+        greet_motion: file.motion(&s.greet_motion, "start.greet_motion")?,
+        step,
+        decay,
+        decay_per_second,
+        opposite_steps,
+        flip,
+        min_bpm,
+        max_bpm,
+        calm_name: raw.conversation.calm_name.clone(),
+        emotions,
+        physical,
+        actions,
+        triggers,
+        captures,
+        trend_window: raw.trends.window,
+        trends,
+        gestures,
+        commands,
+        chain,
+        emotion_chains,
+        region_chains,
+        warnings,
+    })
 }
 
 /// The rules text being checked, for errors with its path and lines.
@@ -788,11 +125,20 @@ impl File<'_> {
                 );
                 return Err(self.bad(span, &key, message));
             }
+            let colour = match &e.colour {
+                Some(c) if palette::is_colour(c) => c.clone(),
+                Some(c) => {
+                    let key = format!("emotion.{}.colour", e.name);
+                    return Err(self.bad(span, &key, format!("`{c}` is not a #rrggbb colour")));
+                }
+                None => palette::default_colour(&e.name, &e.regions, emotions.len()).to_string(),
+            };
             emotions.push(EmotionRule {
                 name: e.name.clone(),
                 opposite: e.opposite.clone(),
                 regions: e.regions.clone(),
                 motion: e.motion.clone(),
+                colour,
             });
         }
         let declared: Vec<&str> = emotions.iter().map(|e| e.name.as_str()).collect();
@@ -854,17 +200,20 @@ impl File<'_> {
                 let key = format!("physical.{name}.posture");
                 return Err(self.bad(span, &key, problem(&e, &p.posture, POSTURES)));
             }
-            let (effect, posture, weight) = POSTURE_EFFECT;
+            let posture = PostureEffect::bundled();
             let stages = match p.posture.is_empty() {
                 true => Vec::new(),
                 false => vec![StageRule {
-                    effect: effect.into(),
+                    effect: posture.effect.clone(),
                     params: BTreeMap::from([
                         (
-                            posture.into(),
+                            posture.posture.clone(),
                             ParamRule::Constant(Value::Text(p.posture.clone())),
                         ),
-                        (weight.into(), ParamRule::Constant(Value::Float(p.weight))),
+                        (
+                            posture.weight.clone(),
+                            ParamRule::Constant(Value::Float(p.weight)),
+                        ),
                     ]),
                     line: config::line_of(self.text, span.start),
                     when: When::default(),
@@ -1204,8 +553,8 @@ impl Known<'_> {
                     let rule = param_rule(value.get_ref())
                         .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
                     // A posture by name is checked here, where its line is known.
-                    if (stage.effect.as_str(), key.as_str()) == (POSTURE_EFFECT.0, POSTURE_EFFECT.1)
-                    {
+                    let posture = PostureEffect::bundled();
+                    if stage.effect == posture.effect && *key == posture.posture {
                         for x in rule.breakpoints() {
                             if let Value::Text(name) = rule.at(x)
                                 && !name.is_empty()
@@ -1356,7 +705,7 @@ impl Known<'_> {
 
 /// The phrases a pattern spells out, as examples of what it fires on: `\b(kill|scary)\b` gives
 /// `kill` and `scary`; a pattern with classes or repetition (`\w+`) gives those it can.
-fn literal_phrases(pattern: &str) -> Vec<String> {
+pub(super) fn literal_phrases(pattern: &str) -> Vec<String> {
     use regex_syntax::hir::literal::Extractor;
     let Ok(hir) = regex_syntax::Parser::new().parse(pattern) else {
         return Vec::new();
@@ -1388,7 +737,7 @@ fn problem(e: &ConfigError, name: &str, bundled: &[(&str, &str)]) -> String {
 }
 
 /// A chain parameter as written: a constant, or `{ intensity = [[x, value], …] }`.
-fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
+pub(super) fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
     let table = match value {
         toml::Value::Table(t) if t.len() == 1 && t.contains_key("intensity") => &t["intensity"],
         toml::Value::Table(t) => {
@@ -1486,91 +835,8 @@ fn steps_kind(v: &toml::Value) -> Value {
     }
 }
 
-/// A constant parameter value, typed by how it is written.
+/// A constant parameter value, typed by how it is written (the spec fits it when the chain is
+/// built).
 fn constant(value: &toml::Value) -> Result<Value, String> {
-    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-    Ok(match value {
-        toml::Value::Integer(i) => Value::Int(*i),
-        toml::Value::Float(x) => Value::Float(*x),
-        toml::Value::Boolean(b) => Value::Bool(*b),
-        toml::Value::String(s) => Value::Text(s.clone()),
-        toml::Value::Array(items) => {
-            let mut flat = Vec::new();
-            for item in items {
-                match item {
-                    toml::Value::Array(pair) if pair.len() == 2 => {
-                        for v in pair {
-                            flat.push(number(v).ok_or_else(|| format!("{v} is not a number"))?);
-                        }
-                    }
-                    v => flat.push(number(v).ok_or_else(|| format!("{v} is not a number"))?),
-                }
-            }
-            Value::FloatList(flat)
-        }
-        other => return Err(format!("{other} is not a parameter value")),
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_default_rules_load() {
-        let r = Rules::default_rules();
-        assert_eq!(r.emotions.len(), 8);
-        assert_eq!(r.step, 0.25);
-        assert_eq!(r.flip, Flip::OneMinusPrevious);
-        assert_eq!(r.emotion("joy").unwrap().opposite, "sadness");
-    }
-
-    #[test]
-    fn tables_interpolate_and_hold() {
-        let v: toml::Value =
-            toml::from_str::<toml::Table>("x = { intensity = [[0.0, 0.7], [1.0, 2.5]] }").unwrap()
-                ["x"]
-                .clone();
-        let rule = param_rule(&v).unwrap();
-        assert_eq!(rule.at(0.5), Value::Float(1.6));
-        assert_eq!(rule.at(-1.0), Value::Float(0.7));
-        let v: toml::Value =
-            toml::from_str::<toml::Table>("x = { intensity = [[0.0, [1, 0.8]], [1.0, [1, 1.6]]] }")
-                .unwrap()["x"]
-                .clone();
-        let rule = param_rule(&v).unwrap();
-        assert_eq!(rule.at(0.25), Value::FloatList(vec![1.0, 1.0]));
-        let at = |text: &str, x: f64| {
-            let v = toml::from_str::<toml::Table>(text).unwrap()["x"].clone();
-            param_rule(&v).unwrap().at(x)
-        };
-        // Integers stay integers, rounded to the nearest: 2 + 0.3 x (7 - 2) = 3.5 -> 4.
-        let steps = "x = { intensity = [[0, 2], [1, 7]] }";
-        assert_eq!(at(steps, 0.3), Value::Int(4));
-        assert_eq!(at(steps, 0.0), Value::Int(2));
-        // Words and booleans by threshold: the last breakpoint at or below.
-        let boundary = r#"x = { intensity = [[0.0, "clamp"], [0.6, "reflect"]] }"#;
-        assert_eq!(at(boundary, 0.59), Value::Text("clamp".into()));
-        assert_eq!(at(boundary, 0.6), Value::Text("reflect".into()));
-        assert_eq!(
-            at("x = { intensity = [[0.5, true]] }", 0.1),
-            Value::Bool(true)
-        );
-        // A points table point by point: [[0, 0], [1, 1]] to [[0, 0], [1, 3]] at 0.5.
-        let table = "x = { intensity = [[0.0, [[0, 0], [1, 1]]], [1.0, [[0, 0], [1, 3]]]] }";
-        assert_eq!(at(table, 0.5), Value::FloatList(vec![0.0, 0.0, 1.0, 2.0]));
-        for bad in [
-            "x = { intensity = [] }",
-            "x = { intensity = [[0.5, 1], [0.2, 2]] }",
-            "x = { intensity = [[0.0, 1], [1.0, [2]]] }",
-            "x = { intensity = [[2.0, 1]] }",
-            "x = { slope = 2 }",
-            r#"x = { intensity = [[0.0, "clamp"], [1.0, 2]] }"#,
-            r#"x = { intensity = [[0.0, "clamp"], [1.0, true]] }"#,
-            "x = { intensity = [[0.0, [[0, 0]]], [1.0, [[0, 0], [1, 1]]]] }",
-        ] {
-            let v = toml::from_str::<toml::Table>(bad).unwrap()["x"].clone();
-            assert!(param_rule(&v).is_err(), "{bad}");
-        }
-    }
+    adverb_core::spec::value_from_toml(value, None)
 }

@@ -1,0 +1,507 @@
+//! Every message between the page and the studio, typed: what a tab sends
+//! ([`ClientMessage`], `{"op": "<name>", …}`) and what it is sent ([`ServerMessage`],
+//! `{"type": "<name>", …}`, as text or as the JSON header of a binary frame of signals). One
+//! variant per message; the session has one small handler per client variant. The page lists
+//! the same names once on its side (`OPS` and `HANDLERS` in `assets/app.js`), and a test here
+//! checks the two lists agree.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value as Json;
+
+/// What a tab asks of the session.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "op", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ClientMessage {
+    /// Put a motion of the list on the bench.
+    Open { name: String },
+    /// A file the user dropped, read by `format` (`auto` or none: by its name).
+    Upload {
+        name: String,
+        text: String,
+        #[serde(default)]
+        format: Option<String>,
+    },
+    /// Insert a fresh stage of `effect` at `at` (the end when none).
+    Add {
+        effect: String,
+        #[serde(default)]
+        at: Option<usize>,
+    },
+    /// Remove stage `stage`.
+    Remove { stage: usize },
+    /// Move stage `stage` to position `to`.
+    Move { stage: usize, to: usize },
+    /// Bypass stage `stage` (toggle it when `bypass` is not given).
+    Bypass {
+        stage: usize,
+        #[serde(default)]
+        bypass: Option<bool>,
+    },
+    /// Set one parameter (`null`: back to its default). `seq` numbers the tab's inputs, so
+    /// its latency marks pair with the result that answers them.
+    Set {
+        stage: usize,
+        param: String,
+        #[serde(default)]
+        value: Json,
+        #[serde(default)]
+        seq: Option<u64>,
+    },
+    /// Every parameter of stage `stage` back to its default.
+    Reset { stage: usize },
+    /// Select a stage (none: clear the selection).
+    Select {
+        #[serde(default)]
+        stage: Option<usize>,
+    },
+    /// Replace the chain by a chain file's stages.
+    LoadChain { text: String },
+    /// Ask for the chain as a chain file (answered by a download).
+    SaveChain,
+    /// Ask for the result in `format` (answered by a download).
+    Export { format: String },
+    /// Ask for the multires bands of stage `stage`'s input, for one channel.
+    Bands { stage: usize, channel: String },
+    /// Move this tab's timeline cursor to `t` seconds (answered by a pose).
+    Pose { t: f64 },
+    /// The channels this tab plots: its results carry only these.
+    Channels { names: Vec<String> },
+    /// This tab took result `seq` off its socket.
+    Ack {
+        #[serde(default)]
+        seq: Option<u64>,
+    },
+    /// Play the result on the robot.
+    Play,
+    /// Stop the robot where it is.
+    Stop,
+    /// Send the robot home.
+    Home,
+    /// A line to the robot's conversation.
+    Say { text: String },
+    /// Load `text` as the rules, and save it to the `--rules` file.
+    RulesApply { text: String },
+    /// Read the `--rules` file again.
+    RulesReload,
+    /// Run one golden case, or all of them.
+    Golden {
+        #[serde(default)]
+        case: Option<String>,
+    },
+}
+
+/// What the session tells a tab.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum ServerMessage {
+    /// Everything a new tab needs first.
+    Hello(Hello),
+    /// The motions to pick from, and the one on the bench.
+    Catalog {
+        motions: Vec<CatalogEntry>,
+        current: Option<String>,
+    },
+    /// The bench's motion (a binary frame: its signals, then its frame times).
+    Motion {
+        name: String,
+        rate_hz: f64,
+        keyframes: bool,
+        bvh: bool,
+        warnings: Vec<String>,
+        layout: Layout,
+    },
+    /// The chain as the editor holds it; `by` is the tab whose edit it answers.
+    Chain {
+        by: Option<u64>,
+        selected: Option<usize>,
+        stages: Vec<EditStage>,
+    },
+    /// The chain's result (a binary frame: the tab's channels, frame times, then its figure).
+    Result(Box<RunResult>),
+    /// A stage input's bands for one channel (a binary frame: the coarsest level, each band,
+    /// the frame times).
+    Bands {
+        stage: usize,
+        channel: String,
+        bands: usize,
+        frames: usize,
+    },
+    /// The figure at the tab's cursor (a binary frame: the result's points, then the
+    /// original's from index `after`).
+    Pose { t: f64, after: usize },
+    /// The robot's play, as far as it has gone.
+    Play(PlayStatus),
+    /// The conversation's state, and its newest line (or, for a new tab, its whole log).
+    Mood(Box<Mood>),
+    /// The rules in the editor, their load error and what saving did.
+    Rules {
+        text: String,
+        path: Option<String>,
+        error: Option<RulesError>,
+        saved: Option<String>,
+    },
+    /// The golden cases there are.
+    GoldenList {
+        dir: Option<String>,
+        cases: Vec<String>,
+    },
+    /// One golden case's outcome (a binary frame: for a mismatch, each channel's expected
+    /// then actual samples).
+    GoldenResult {
+        case: String,
+        passed: bool,
+        message: Option<String>,
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        channels: Vec<GoldenChannel>,
+    },
+    /// A file for the browser to save.
+    Download { name: String, text: String },
+    /// An upload that could not be read, at its line.
+    UploadError {
+        file: String,
+        line: Option<usize>,
+        message: String,
+    },
+    /// A message that could not be carried out.
+    Error { message: String },
+}
+
+/// The first message a tab gets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Hello {
+    /// This tab's number.
+    pub you: u64,
+    pub robot: String,
+    pub port: String,
+    /// Every loaded effect's spec, as the page builds controls from it.
+    pub effects: Vec<EffectInfo>,
+    pub joints: Vec<JointInfo>,
+    pub body: Option<BodyInfo>,
+    /// The bundled postures' names.
+    pub postures: Vec<String>,
+    pub formats: Vec<FormatInfo>,
+    /// The parameter types the page must have a control for.
+    pub param_types: Vec<String>,
+}
+
+/// An effect's spec, for the page.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EffectInfo {
+    pub id: String,
+    pub name: String,
+    pub description: String,
+    pub qualities: Vec<String>,
+    pub params: Vec<ParamInfo>,
+}
+
+/// A parameter's spec, for the page: `kind` has `type` (the spec's type name) and the type's
+/// bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamInfo {
+    pub id: String,
+    pub kind: Json,
+    pub default: Json,
+    pub unit: String,
+    pub doc: String,
+    pub range: String,
+    /// The parameter the host fills from this one, if any.
+    pub fills: Option<String>,
+    /// What the parameter is for, when its spec says (`band-gains`, `posture`, …).
+    pub role: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointInfo {
+    pub name: String,
+    pub min: f32,
+    pub max: f32,
+    pub home: f32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BodyInfo {
+    pub head_radius: f64,
+    pub torso: Vec<String>,
+    pub limbs: Vec<LimbInfo>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LimbInfo {
+    pub name: String,
+    /// How many points the limb's polyline has in a pose frame.
+    pub points: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FormatInfo {
+    pub name: String,
+    pub summary: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CatalogEntry {
+    pub name: String,
+    /// `bundled`, the file's path, `upload` or `conversation`.
+    pub origin: String,
+}
+
+/// How a binary frame's signals are laid out: `frames` samples per channel, channel after
+/// channel, then the frame start times.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Layout {
+    pub channels: Vec<String>,
+    pub frames: usize,
+    pub duration_s: f64,
+}
+
+/// A stage as the editor holds it: every parameter's value (defaults filled in), bypassed or
+/// not.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EditStage {
+    pub effect: String,
+    pub params: serde_json::Map<String, Json>,
+    pub bypass: bool,
+}
+
+/// The header of a result frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub seq: u64,
+    /// The tab whose edit caused the run.
+    pub by: Option<u64>,
+    pub rate_hz: f64,
+    pub frames: usize,
+    pub errors: Vec<StageError>,
+    /// Per channel, the frames the joint limits cut.
+    pub clamps: BTreeMap<String, Vec<usize>>,
+    /// What the joint limits did, in words.
+    pub clamped: Option<String>,
+    /// The frames the player will slow to the velocity limit.
+    pub slowed: Vec<usize>,
+    /// Why the result could not be played, if it cannot.
+    pub play_error: Option<String>,
+    pub chain_ms: f64,
+    pub server_ms: f64,
+    /// Where the original's figure starts among the pose points.
+    pub after: usize,
+    /// The tab's last input this result answers.
+    pub input_seq: u64,
+    pub layout: Layout,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageError {
+    pub stage: usize,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlayStatus {
+    pub id: u64,
+    pub sent: usize,
+    pub frames: usize,
+    pub late_ms: f64,
+    pub worst_late_ms: f64,
+    pub done: bool,
+    pub note: String,
+    /// Whether the studio cued it (rather than the conversation).
+    pub studio: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mood {
+    pub emotion: String,
+    pub intensity: f64,
+    pub region: String,
+    pub physical: String,
+    pub bpm: f64,
+    /// The rules' emotions, each with its regions and its colour.
+    pub emotions: Vec<EmotionInfo>,
+    pub turns: Vec<TurnPoint>,
+    /// The turn this message answers.
+    pub line: Option<ChatLine>,
+    /// The whole conversation (to a new tab only).
+    pub log: Option<Vec<ChatLine>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EmotionInfo {
+    pub name: String,
+    pub regions: Vec<String>,
+    /// `#rrggbb`, from the rules (or the one palette).
+    pub colour: String,
+}
+
+/// One turn of the conversation, for the mood chart.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TurnPoint {
+    pub emotion: String,
+    pub intensity: f64,
+}
+
+/// One line of the conversation as the page shows it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ChatLine {
+    pub you: String,
+    pub reply: Option<String>,
+    pub notes: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fired: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain_why: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RulesError {
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoldenChannel {
+    pub name: String,
+    pub expected: usize,
+    pub actual: usize,
+}
+
+impl ServerMessage {
+    /// The message as the text a WebSocket carries.
+    pub fn to_text(&self) -> String {
+        serde_json::to_string(self).expect("a server message always serialises")
+    }
+}
+
+impl ClientMessage {
+    /// Reads one message of the page; the error says what is wrong with it.
+    pub fn parse(text: &str) -> Result<ClientMessage, String> {
+        serde_json::from_str(text).map_err(|e| format!("a message the studio cannot read: {e}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The names serde knows for a tagged enum, from the error it gives for an unknown one
+    /// ("unknown variant `?`, expected one of `a`, `b`, …"): the Rust side's list, derived
+    /// from the enum itself.
+    fn names<T: serde::de::DeserializeOwned + std::fmt::Debug>(tag: &str) -> Vec<String> {
+        let error = serde_json::from_str::<T>(&format!(r#"{{"{tag}": "?"}}"#))
+            .unwrap_err()
+            .to_string();
+        let list = error
+            .split("expected one of ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("serde's message changed: {error}"));
+        let mut names: Vec<String> = list
+            .split(',')
+            .filter_map(|n| n.split('`').nth(1).map(str::to_string))
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// The names in the page's `const NAME = [ 'a', 'b', … ];` (every quoted string) or
+    /// `const NAME = Object.freeze({ a: …, 'b-c': …, … });` (each line's key).
+    pub(crate) fn page_list(name: &str) -> Vec<String> {
+        let page = include_str!("../assets/app.js");
+        let start = page
+            .find(&format!("const {name} = "))
+            .unwrap_or_else(|| panic!("app.js has no `const {name}`"));
+        let body = &page[start..];
+        let is_list = body.starts_with(&format!("const {name} = ["));
+        let body = &body[..body
+            .find(if is_list { "];" } else { "});" })
+            .expect("the list ends")];
+        let mut names: Vec<String> = if is_list {
+            body.split('\'')
+                .skip(1)
+                .step_by(2)
+                .map(str::to_string)
+                .collect()
+        } else {
+            body.lines()
+                .skip(1)
+                .filter_map(|line| {
+                    let key = line.trim().split(':').next()?.trim().trim_matches('\'');
+                    let ok = !key.is_empty()
+                        && key
+                            .chars()
+                            .all(|c| c.is_alphanumeric() || c == '-' || c == '_');
+                    ok.then(|| key.to_string())
+                })
+                .collect()
+        };
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn the_page_and_the_server_list_the_same_messages() {
+        let ops = names::<ClientMessage>("op");
+        assert_eq!(ops.len(), 23, "{ops:?}");
+        assert_eq!(page_list("OPS"), ops, "app.js OPS against ClientMessage");
+        let kinds = names::<ServerMessage>("type");
+        assert_eq!(kinds.len(), 15, "{kinds:?}");
+        assert_eq!(
+            page_list("HANDLERS"),
+            kinds,
+            "app.js HANDLERS against ServerMessage"
+        );
+    }
+
+    #[test]
+    fn the_page_has_a_control_for_every_parameter_type() {
+        let mut types: Vec<String> = adverb_core::spec::ParamType::ALL
+            .iter()
+            .map(|t| t.name().to_string())
+            .collect();
+        types.sort();
+        assert_eq!(page_list("CONTROLS"), types);
+    }
+
+    #[test]
+    fn a_message_is_read_by_its_op_and_a_bad_one_says_why() {
+        assert_eq!(
+            ClientMessage::parse(r#"{"op": "set", "stage": 1, "param": "rate", "value": 2}"#),
+            Ok(ClientMessage::Set {
+                stage: 1,
+                param: "rate".into(),
+                value: serde_json::json!(2),
+                seq: None,
+            })
+        );
+        assert_eq!(
+            ClientMessage::parse(r#"{"op": "play"}"#),
+            Ok(ClientMessage::Play)
+        );
+        let missing = ClientMessage::parse(r#"{"op": "remove"}"#).unwrap_err();
+        assert!(missing.contains("missing field `stage`"), "{missing}");
+        let unknown = ClientMessage::parse(r#"{"op": "explode"}"#).unwrap_err();
+        assert!(unknown.contains("unknown variant `explode`"), "{unknown}");
+        let typo = ClientMessage::parse(r#"{"op": "open", "nmae": "x"}"#).unwrap_err();
+        assert!(typo.contains("unknown field `nmae`"), "{typo}");
+        let wrong = ClientMessage::parse(r#"{"op": "remove", "stage": "one"}"#).unwrap_err();
+        assert!(wrong.contains("invalid type"), "{wrong}");
+    }
+
+    #[test]
+    fn a_server_message_is_tagged_by_its_type() {
+        let m = ServerMessage::Download {
+            name: "chain.toml".into(),
+            text: "x".into(),
+        };
+        assert_eq!(
+            m.to_text(),
+            r#"{"type":"download","name":"chain.toml","text":"x"}"#
+        );
+        let back: ServerMessage = serde_json::from_str(&m.to_text()).unwrap();
+        assert_eq!(back, m);
+    }
+}
