@@ -9,7 +9,10 @@ use std::process::{Child, Output};
 use adverb_cognition::Memory;
 use adverb_motion::robot::RobotProfile;
 
-use crate::support::{adverb, interrupt, repo, spawn_adverb, start_sim};
+use crate::support::{
+    adverb, interrupt, khr1_home, repo, signal, sim_log_rows, spawn_adverb, start_sim,
+    wait_for_turns,
+};
 
 /// Starts `adverb chat ARGS` with its input, output and errors piped.
 fn spawn_chat(args: &[&str]) -> Child {
@@ -321,15 +324,7 @@ fn ctrl_c_ends_the_session_cleanly() {
     stdin.write_all(b"hello\n").unwrap();
     // The input stays open: only Ctrl-C (SIGINT) ends this session, mid-motion.
     let memory_file = dir.path().join("memory.sqlite");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while Memory::open(&memory_file)
-        .ok()
-        .and_then(|m| m.last_interaction("guest").ok().flatten())
-        .is_none_or(|i| i.turns == 0)
-    {
-        assert!(std::time::Instant::now() < deadline, "no turn recorded");
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    wait_for_turns(&memory_file, "guest", 1);
     interrupt(&child);
     let o = child.wait_with_output().unwrap();
     drop(stdin);
@@ -341,6 +336,83 @@ fn ctrl_c_ends_the_session_cleanly() {
         .unwrap();
     assert!(i.ended.is_some(), "the interaction was closed");
     assert!(text(&o.stderr).contains("session with guest saved"));
+}
+
+/// A service manager's stop (SIGTERM) and a closed terminal (SIGHUP) end a session as QUIT
+/// does: the interaction closed with the chatbot's predicates, the robot sent home, the last
+/// line said; the exit status is 128 + the signal.
+#[test]
+fn sigterm_and_sighup_end_a_session_as_quit_does() {
+    for (name, number) in [("TERM", 15), ("HUP", 1)] {
+        let dir = tempfile::tempdir().unwrap();
+        let sim_log = dir.path().join("sim-log.csv");
+        let mut child = spawn_chat(&[
+            "--data",
+            dir.path().to_str().unwrap(),
+            "--user",
+            "bob",
+            "--sim-log",
+            sim_log.to_str().unwrap(),
+        ]);
+        let mut stdin = child.stdin.take().unwrap();
+        stdin
+            .write_all(b"hello\nmy name is bob\nyou are stupid\n")
+            .unwrap();
+        // The input stays open: only the signal ends this session.
+        let memory_file = dir.path().join("memory.sqlite");
+        wait_for_turns(&memory_file, "bob", 3);
+        signal(&child, name);
+        let o = child.wait_with_output().unwrap();
+        drop(stdin);
+        assert_eq!(
+            o.status.code(),
+            Some(128 + number),
+            "SIG{name}: {}",
+            text(&o.stderr)
+        );
+        assert!(
+            text(&o.stderr).contains("session with bob saved"),
+            "SIG{name}: {}",
+            text(&o.stderr)
+        );
+        let memory = Memory::open(&memory_file).unwrap();
+        let i = memory.last_interaction("bob").unwrap().unwrap();
+        assert!(i.ended.is_some(), "SIG{name}: the interaction was closed");
+        let kept = memory.predicates("bob").unwrap();
+        assert!(
+            kept.contains(&("name".to_string(), "Bob".to_string())),
+            "SIG{name}: the chatbot's predicates were kept: {kept:?}"
+        );
+        let last = sim_log_rows(&sim_log).last().map(|r| r[3..].to_vec());
+        assert_eq!(last, Some(khr1_home()), "SIG{name}: the robot went home");
+    }
+}
+
+/// `--no-wait`: each new motion cuts the one playing short, whatever its flow (the dance is
+/// bound), so nothing piles up and the session ends soon after QUIT. Before, 50 lines with four
+/// `PLAY dance` took 67 s to exit (the dances queued behind each other); a queue would take
+/// minutes, so a bound of 30 s says which behaviour this is, on a slow machine too.
+#[test]
+fn a_session_that_does_not_wait_never_queues_its_motions() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut input = String::new();
+    for i in 0..50 {
+        input.push_str(match i % 12 {
+            3 => "PLAY dance\n",
+            7 => "you are stupid\n",
+            _ => "hello\n",
+        });
+    }
+    input.push_str("QUIT\n");
+    let started = std::time::Instant::now();
+    let o = chat(
+        &["--data", dir.path().to_str().unwrap(), "--no-wait"],
+        &input,
+    );
+    let took = started.elapsed();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("> QUIT"));
+    assert!(took < std::time::Duration::from_secs(30), "took {took:?}");
 }
 
 fn stop(mut sim: Child) {

@@ -9,7 +9,9 @@ use std::path::Path;
 use serde_json::json;
 
 use crate::browser::{Browser, Studio};
-use crate::support::{adverb, fixtures, repo, shared_cache};
+use crate::support::{
+    adverb, fixtures, khr1_home, repo, shared_cache, signal, sim_log_rows, wait_for_turns,
+};
 use adverb_motion::formats::csv;
 use adverb_motion::robot::RobotProfile;
 
@@ -48,15 +50,6 @@ fn result_seq(b: &Browser) -> u64 {
     b.js("return studio.result ? studio.result.seq : 0", json!([]))
         .as_u64()
         .unwrap()
-}
-
-fn sim_log_rows(path: &Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap_or_default()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect()
 }
 
 #[test]
@@ -567,4 +560,92 @@ fn the_studio_refuses_other_hosts_origins_and_missing_tokens() {
     let own = format!("http://{host}");
     assert!(upgrade(&host, &own, "").contains("403"), "no token");
     assert!(upgrade(&host, &own, &format!("?token={token}")).contains("101"));
+}
+
+/// Opens a WebSocket to the studio at `host` (as a page on its own origin) and sends `message`
+/// as one masked text frame (RFC 6455 §5.2); returns the connection, to keep it open.
+fn send_over_websocket(host: &str, message: &serde_json::Value) -> TcpStream {
+    let mut s = TcpStream::connect(host).unwrap();
+    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+        .unwrap();
+    let handshake = [
+        "GET /ws HTTP/1.1".to_string(),
+        format!("Host: {host}"),
+        "Connection: Upgrade".into(),
+        "Upgrade: websocket".into(),
+        "Sec-WebSocket-Version: 13".into(),
+        "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==".into(),
+        format!("Origin: http://{host}"),
+    ]
+    .join("\r\n")
+        + "\r\n\r\n";
+    s.write_all(handshake.as_bytes()).unwrap();
+    let mut head = Vec::new();
+    let mut byte = [0u8; 1];
+    while !head.ends_with(b"\r\n\r\n") && s.read(&mut byte).is_ok_and(|n| n == 1) {
+        head.push(byte[0]);
+    }
+    assert!(
+        String::from_utf8_lossy(&head).starts_with("HTTP/1.1 101"),
+        "{}",
+        String::from_utf8_lossy(&head)
+    );
+    let payload = message.to_string().into_bytes();
+    assert!(payload.len() < 126, "a short message");
+    let mask = [0x12u8, 0x34, 0x56, 0x78];
+    let mut frame = vec![0x81, 0x80 | payload.len() as u8];
+    frame.extend(mask);
+    frame.extend(payload.iter().enumerate().map(|(i, b)| b ^ mask[i % 4]));
+    s.write_all(&frame).unwrap();
+    s
+}
+
+/// SIGTERM (a service manager's stop) and SIGHUP (a closed terminal) end the studio as Ctrl-C
+/// does: the conversation's interaction closed with the chatbot's predicates, the robot sent
+/// home, exit 128 + the signal.
+#[test]
+fn sigterm_and_sighup_end_the_studio_as_ctrl_c_does() {
+    for (name, number) in [("TERM", 15), ("HUP", 1)] {
+        let tmp = tempfile::tempdir().unwrap();
+        let data = tmp.path().join("data");
+        let sim_log = tmp.path().join("sim-log.csv");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+            .args(["studio", "--listen", "127.0.0.1:0", "--user", "bob"])
+            .arg("--data")
+            .arg(&data)
+            .arg("--sim-log")
+            .arg(&sim_log)
+            .current_dir(repo())
+            .env("ADVERB_CACHE_DIR", shared_cache())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut url = String::new();
+        std::io::BufRead::read_line(
+            &mut std::io::BufReader::new(child.stdout.take().unwrap()),
+            &mut url,
+        )
+        .unwrap();
+        let host = url
+            .trim()
+            .trim_start_matches("http://")
+            .trim_end_matches('/');
+        let _tab = send_over_websocket(host, &json!({"op": "say", "text": "my name is bob"}));
+        let memory_file = data.join("memory.sqlite");
+        wait_for_turns(&memory_file, "bob", 1);
+        signal(&child, name);
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(128 + number), "SIG{name}: {stderr}");
+        assert!(stderr.contains("session saved in"), "SIG{name}: {stderr}");
+        let memory = adverb_cognition::Memory::open(&memory_file).unwrap();
+        let i = memory.last_interaction("bob").unwrap().unwrap();
+        assert!(i.ended.is_some(), "SIG{name}: the interaction was closed");
+        let kept = memory.predicates("bob").unwrap();
+        let name_kept = ("name".to_string(), "Bob".to_string());
+        assert!(kept.contains(&name_kept), "SIG{name}: {kept:?}");
+        let last = sim_log_rows(&sim_log).last().map(|r| r[3..].to_vec());
+        assert_eq!(last, Some(khr1_home()), "SIG{name}: the robot went home");
+    }
 }

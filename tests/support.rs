@@ -90,8 +90,13 @@ pub fn start_sim(args: &[&str]) -> (std::process::Child, String) {
 
 /// Sends `child` SIGINT, as Ctrl-C does.
 pub fn interrupt(child: &std::process::Child) {
+    signal(child, "INT");
+}
+
+/// Sends `child` the signal `name` (`INT`, `TERM`, `HUP`, …).
+pub fn signal(child: &std::process::Child, name: &str) {
     let status = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{name}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
@@ -110,4 +115,41 @@ pub fn spawn_adverb(args: &[&str]) -> std::process::Child {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap()
+}
+
+/// The rows of a simulator log (`time_s,speed,reached_s,p0..pN`), as numbers.
+pub fn sim_log_rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// The KHR-1's home pose, every slot, as a simulator log row has it after its first three
+/// columns.
+pub fn khr1_home() -> Vec<f64> {
+    adverb_motion::robot::RobotProfile::khr1()
+        .home
+        .iter()
+        .map(|&h| f64::from(h))
+        .collect()
+}
+
+/// Waits (a generous minute at most) until `person`'s last interaction in `memory_file` has
+/// `turns` turns.
+pub fn wait_for_turns(memory_file: &Path, person: &str, turns: i64) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while adverb_cognition::Memory::open(memory_file)
+        .ok()
+        .and_then(|m| m.last_interaction(person).ok().flatten())
+        .is_none_or(|i| i.turns < turns)
+    {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{turns} turns of {person} not recorded"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
 }

@@ -57,8 +57,9 @@ pub struct Ended {
     pub interrupted: bool,
 }
 
-/// Runs `chat` over `inputs` until they end, QUIT, or `stop` is set, then plays out the last
-/// motion (unless stopped), sends the robot home and saves the session. After each line's turn
+/// Runs `chat` over `inputs` until they end, QUIT, or `stop` is set, then lets the motion in
+/// progress finish (unless stopped; a motion waiting behind it is skipped), sends the robot
+/// home and saves the session: one way out for every way a session ends. After each line's turn
 /// it sends on `ack`, so a prompt is shown only after the answer; each reply goes to `voice`.
 pub fn converse(
     mut chat: Chat<'_>,
@@ -126,7 +127,9 @@ pub fn converse(
         let _ = ack.send(());
     }
     if !interrupted {
-        // The last motion plays out before the robot goes home.
+        // The motion in progress plays out before the robot goes home; none waiting behind it
+        // begins.
+        chat.performer().drop_waiting();
         let events = chat.performer().wait_idle(stop);
         notes(transcript, events.iter().filter_map(describe));
     }

@@ -42,6 +42,9 @@ pub struct ChatOptions {
     pub record: Option<PathBuf>,
     /// Start with the state line hidden (`SHOW STATE` shows it).
     pub hide_state: bool,
+    /// Every motion gives way to the next, whatever the rules' flow: a session that reads on
+    /// without waiting for its motions (`chat --no-wait`) must not let them queue.
+    pub newest_wins: bool,
 }
 
 impl Default for ChatOptions {
@@ -51,6 +54,7 @@ impl Default for ChatOptions {
             experiment: None,
             record: None,
             hide_state: false,
+            newest_wins: false,
         }
     }
 }
@@ -157,6 +161,8 @@ pub struct Chat<'e> {
     trial: Option<Trial>,
     guess: Regex,
     record: Option<PathBuf>,
+    /// [`ChatOptions::newest_wins`].
+    newest_wins: bool,
     /// The last motion played, with its label (turn, state, motion, chain) for the figure.
     last_motion: Option<(Motion, String)>,
     turns: usize,
@@ -244,6 +250,7 @@ impl<'e> Chat<'e> {
             trial: None,
             guess: Regex::new(r"(?i)^\s*guess(?:\s+(\w+))?\s*$").expect("a valid pattern"),
             record: options.record,
+            newest_wins: options.newest_wins,
             last_motion: None,
             turns: 0,
             next_cue: 0,
@@ -554,7 +561,7 @@ impl<'e> Chat<'e> {
         self.performer.cue(Cue {
             id,
             motion: run.motion,
-            interruptible: r.flow == Flow::Free,
+            interruptible: self.newest_wins || r.flow == Flow::Free,
             speed: None,
         });
         turn.cue = Some((id, name.to_string()));

@@ -6,7 +6,7 @@
 //! whether every turn was stored, and the time from `QUIT` being answered to the process's
 //! exit. A table, not a gate: the targets are checked by eye (and printed beside it).
 //!
-//! `cargo bench --bench soak -- --quick` runs 1,000 lines (a smoke test).
+//! `cargo bench --bench soak -- --quick` runs 1,000 lines (a smoke test); `-- --lines N`, N.
 
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
@@ -46,8 +46,18 @@ fn rss_mb(pid: u32) -> (f64, f64) {
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
-    let lines = if quick { 1_000 } else { 10_000 };
+    let args: Vec<String> = std::env::args().collect();
+    let lines = match args.iter().position(|a| a == "--lines") {
+        Some(i) => args[i + 1].parse().expect("--lines N"),
+        None if args.iter().any(|a| a == "--quick") => 1_000,
+        None => 10_000,
+    };
+    // What the memory keeps: the sentences (commands and silences are not turns of talk).
+    let command =
+        |l: &str| l.is_empty() || l.split(' ').next().is_some_and(|w| w == w.to_uppercase());
+    let sentences = (0..lines)
+        .filter(|&i| !command(SCRIPT[i % SCRIPT.len()]))
+        .count();
     let data = tempfile::tempdir().expect("a temporary folder");
     let cache = tempfile::tempdir().expect("a temporary folder");
     let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
@@ -103,7 +113,10 @@ fn main() {
         if n % 1_000 == 0 {
             let (rss, peak) = rss_mb(pid);
             let s = at.duration_since(start).as_secs_f64();
-            println!("| {n} | {s:.1} | {:.0} | {rss:.1} | {peak:.1} |", n as f64 / s);
+            println!(
+                "| {n} | {s:.1} | {:.0} | {rss:.1} | {peak:.1} |",
+                n as f64 / s
+            );
             samples.push((n, rss, peak));
         }
     }
@@ -127,7 +140,12 @@ fn main() {
             |r| r.get(0),
         )
         .expect("its interactions");
-    let growth = match (samples.first(), samples.last()) {
+    // Warm-up: the first 2,000 turns (the plugins' compile and the first chains allocate; the
+    // allocator hands memory back some thousands of turns later, so the RSS peaks early and
+    // falls). Growth is measured from the lowest RSS after warm-up to the end: what stays.
+    let after_warm_up = samples.iter().filter(|s| s.0 >= 2_000);
+    let lowest = after_warm_up.min_by(|a, b| a.1.total_cmp(&b.1));
+    let growth = match (lowest, samples.last()) {
         (Some(&(n0, r0, _)), Some(&(n1, r1, _))) if n1 > n0 => (r1 - r0) / ((n1 - n0) as f64 / 1e3),
         _ => 0.0,
     };
@@ -140,13 +158,17 @@ fn main() {
         lines as f64 / elapsed.max(1e-9)
     );
     println!("| peak resident memory | {peak:.1} MB | |");
-    println!("| RSS growth per 1,000 turns after the first 1,000 | {growth:.2} MB | ≤ 1 MB |");
+    println!(
+        "| RSS growth per 1,000 turns, from its lowest after 2,000 turns of warm-up | {growth:.2} MB | ≤ 1 MB |"
+    );
     println!(
         "| person memory per turn | {:.0} bytes ({:.1} MB in all) | |",
         size as f64 / stored.max(1) as f64,
         size as f64 / 1e6
     );
-    println!("| turns stored / state lines printed | {stored} / {states} | every turn stored |");
+    println!(
+        "| turns stored / sentences said ({states} state lines) | {stored} / {sentences} | every turn stored |"
+    );
     println!("| interactions left open | {open} | 0 |");
     println!(
         "| QUIT answered → exit | {:.2} s | ≤ 3 s |",

@@ -270,14 +270,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             commands::effects::golden(dir, write_actual.as_deref(), &effects()?)
         }
         Command::Chat(args) => commands::chat::chat(args, &effects()?),
-        Command::Studio(args) => done(commands::studio::studio(args, &effects()?)),
+        Command::Studio(args) => commands::studio::studio(args, &effects()?),
         Command::Explain(args) => done(commands::explain::explain(args, &effects()?)),
         Command::History(args) => done(commands::history::history(args)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),
         Command::Aiml { command } => done(commands::aiml::aiml(command)),
         #[cfg(feature = "vision")]
         Command::Faces { detect, command } => done(commands::faces::faces(detect, command)),
-        Command::Sim { robot, sim } => done(commands::robot::sim(robot, sim)),
+        Command::Sim { robot, sim } => commands::robot::sim(robot, sim),
         Command::Robot {
             robot,
             port,

@@ -3,7 +3,9 @@
 //! [`Performer::cue`] hands it a motion; a thread owns the serial line and streams the motion's
 //! safe frames on a deadline clock (as [`crate::player::play`] does). A cue marked
 //! `interruptible` (the rules' *free* flow) gives way at once to the next cue; a *bound* one plays
-//! to its end and the next waits. The performer remembers the last pose it sent, so a new motion
+//! to its end and the next waits. At most one cue waits: a newer one takes its place (the older
+//! is skipped), so motions never pile up behind a long bound one, and [`Performer::drop_waiting`]
+//! (the end of a session) leaves only the motion in progress. The performer remembers the last pose it sent, so a new motion
 //! starts from where the robot is without asking the boards. When the line fails it says so,
 //! drops the port and plays nothing until a later cue finds the port again (a device path is
 //! reopened on every cue; the in-process simulator cannot come back once it has vanished).
@@ -73,6 +75,8 @@ enum Job {
     Play(Cue),
     Stop,
     Home(u8),
+    /// Skip the cue waiting behind the current one, if any.
+    DropWaiting,
 }
 
 /// The background player of one robot.
@@ -128,7 +132,8 @@ impl Performer {
             jobs: job_rx,
             events: event_tx,
             current: None,
-            queue: VecDeque::new(),
+            waiting: None,
+            pending: VecDeque::new(),
         };
         let thread = std::thread::Builder::new()
             .name("performer".into())
@@ -150,15 +155,21 @@ impl Performer {
     }
 
     /// Plays `cue`: at once if nothing plays or the current motion is interruptible, else after
-    /// the current one.
+    /// the current one, in place of any cue already waiting there (which is skipped).
     pub fn cue(&mut self, cue: Cue) {
         self.outstanding.insert(cue.id);
         self.send(Job::Play(cue));
     }
 
-    /// Stops the current motion (the robot holds its pose) and forgets queued ones.
+    /// Stops the current motion (the robot holds its pose) and forgets the one waiting.
     pub fn stop(&mut self) {
         self.send(Job::Stop);
+    }
+
+    /// Lets the current motion play on but skips the one waiting behind it: what a session
+    /// does as it ends, so that only the motion in progress finishes before the way home.
+    pub fn drop_waiting(&mut self) {
+        self.send(Job::DropWaiting);
     }
 
     /// Stops the current motion and sends the robot to its home pose at `speed` (0 fastest ..=
@@ -276,7 +287,10 @@ struct Worker {
     jobs: Receiver<Job>,
     events: Sender<Event>,
     current: Option<Playing>,
-    queue: VecDeque<Cue>,
+    /// The cue that waits for a bound motion to end (one at most: the newest).
+    waiting: Option<Cue>,
+    /// Jobs taken off the channel to look past the one in hand (see [`Worker::superseded`]).
+    pending: VecDeque<Job>,
 }
 
 impl Worker {
@@ -284,14 +298,25 @@ impl Worker {
         let _ = self.events.send(e);
     }
 
+    /// Whether a cue that would start now is cut at once by a newer one already sent: an
+    /// interruptible cue with another cue right behind it. Skipping it before its first frame
+    /// is what keeps a session that talks faster than motions start (`chat --no-wait`) from
+    /// building a backlog in the channel.
+    fn superseded(&mut self, cue: &Cue) -> bool {
+        let starts_now = self.current.as_ref().is_none_or(|p| p.interruptible);
+        self.pending.extend(self.jobs.try_iter());
+        starts_now && cue.interruptible && matches!(self.pending.front(), Some(Job::Play(_)))
+    }
+
     fn run(&mut self) {
         loop {
-            let job = match &self.current {
-                None => match self.jobs.recv() {
+            let job = match (self.pending.pop_front(), &self.current) {
+                (Some(job), _) => Some(job),
+                (None, None) => match self.jobs.recv() {
                     Ok(j) => Some(j),
                     Err(_) => return,
                 },
-                Some(p) => {
+                (None, Some(p)) => {
                     let wait = p
                         .deadline()
                         .saturating_duration_since(Instant::now())
@@ -304,8 +329,15 @@ impl Worker {
                 }
             };
             match job {
+                Some(Job::Play(cue)) if self.superseded(&cue) => self.emit(Event::Skipped {
+                    id: cue.id,
+                    why: "a newer motion took its place".into(),
+                }),
                 Some(Job::Play(cue)) => match &self.current {
-                    Some(p) if !p.interruptible => self.queue.push_back(cue),
+                    Some(p) if !p.interruptible => {
+                        self.skip_waiting("a newer motion took its place");
+                        self.waiting = Some(cue);
+                    }
                     _ => {
                         self.interrupt();
                         self.begin(cue);
@@ -313,13 +345,9 @@ impl Worker {
                 },
                 Some(Job::Stop) => {
                     self.interrupt();
-                    for cue in std::mem::take(&mut self.queue) {
-                        self.emit(Event::Skipped {
-                            id: cue.id,
-                            why: "stopped before it began".into(),
-                        });
-                    }
+                    self.skip_waiting("stopped before it began");
                 }
+                Some(Job::DropWaiting) => self.skip_waiting("the session ended before it began"),
                 Some(Job::Home(speed)) => {
                     if let Some(d) = &mut self.driver
                         && let Err(e) = d.go_home(speed.min(rcb1::SLOWEST_SPEED))
@@ -329,6 +357,16 @@ impl Worker {
                 }
                 None => self.step(),
             }
+        }
+    }
+
+    /// Skips the cue waiting behind the current one, if there is one, saying `why`.
+    fn skip_waiting(&mut self, why: &str) {
+        if let Some(cue) = self.waiting.take() {
+            self.emit(Event::Skipped {
+                id: cue.id,
+                why: why.into(),
+            });
         }
     }
 
@@ -435,7 +473,7 @@ impl Worker {
             };
             self.current = None;
             self.emit(done);
-            if let Some(cue) = self.queue.pop_front() {
+            if let Some(cue) = self.waiting.take() {
                 self.begin(cue);
             }
         }
@@ -509,6 +547,86 @@ mod tests {
             "{events:?}"
         );
         assert!(summary.is_some());
+    }
+
+    #[test]
+    fn behind_a_bound_motion_only_the_newest_cue_waits_and_a_session_end_skips_it() {
+        let stop = AtomicBool::new(false);
+        let mut p = performer();
+        // Bound: 10 frames (0.5 s). Three cues arrive while it plays: only the last waits.
+        p.cue(cue(1, 10, false));
+        p.cue(cue(2, 2, true));
+        p.cue(cue(3, 2, true));
+        p.cue(cue(4, 2, true));
+        let events = p.wait_idle(&stop);
+        let skipped: Vec<u64> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Skipped { id, why } if why.contains("newer motion") => Some(*id),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(skipped, [2, 3], "{events:?}");
+        let started: Vec<u64> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Started { id, .. } => Some(*id),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(started, [1, 4], "{events:?}");
+        // The end of a session: the bound motion in progress finishes, the one waiting does not
+        // begin.
+        p.cue(cue(5, 10, false));
+        p.cue(cue(6, 2, true));
+        p.drop_waiting();
+        let events = p.wait_idle(&stop);
+        assert!(
+            events.iter().any(|e| matches!(
+                e,
+                Event::Finished {
+                    id: 5,
+                    sent: 10,
+                    interrupted: false
+                }
+            )),
+            "{events:?}"
+        );
+        assert!(
+            events.iter().any(
+                |e| matches!(e, Event::Skipped { id: 6, why } if why.contains("session ended"))
+            ),
+            "{events:?}"
+        );
+        assert!(!p.busy());
+    }
+
+    #[test]
+    fn cues_sent_faster_than_motions_start_do_not_pile_up() {
+        let stop = AtomicBool::new(false);
+        let mut p = performer();
+        for id in 1..=200 {
+            p.cue(cue(id, 4, true));
+        }
+        let events = p.wait_idle(&stop);
+        let started = events
+            .iter()
+            .filter(|e| matches!(e, Event::Started { .. }))
+            .count();
+        // Each start is a frame on the line: the 200 would take seconds one after another.
+        assert!(started < 50, "{started} of 200 cues started");
+        assert!(
+            events.iter().any(|e| matches!(
+                e,
+                Event::Finished {
+                    id: 200,
+                    sent: 4,
+                    interrupted: false
+                }
+            )),
+            "the newest plays to its end: {events:?}"
+        );
+        assert!(!p.busy());
     }
 
     #[test]

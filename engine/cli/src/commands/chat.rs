@@ -22,7 +22,8 @@ use adverb_robot::line::RobotPort;
 use adverb_robot::performer::Performer;
 
 use super::aiml::BotArgs;
-use super::robot::{STOP, SimArgs, catch_ctrl_c, robot_port};
+use super::robot::{SimArgs, robot_port};
+use super::shutdown::{self, STOP, catch_signals};
 
 /// Where a conversation's robot is (`chat` and `studio`).
 #[derive(Args)]
@@ -75,9 +76,9 @@ pub struct ChatArgs {
     /// Start with the state line hidden (SHOW STATE shows it).
     #[arg(long)]
     pub hide_state: bool,
-    /// Read the next piped line while the motion still plays (by default a piped session lets
-    /// each motion finish first, as a person waiting for the robot would; a terminal never
-    /// waits).
+    /// Read the next piped line while the motion still plays, each new motion cutting the one
+    /// playing short whatever its flow (by default a piped session lets each motion finish
+    /// first, as a person waiting for the robot would; a terminal never waits).
     #[arg(long)]
     pub no_wait: bool,
     /// Write the simulator's frame log, each turn's motion (CSV) and a figure of the last
@@ -307,6 +308,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
         experiment: args.trial_log.clone().filter(|_| args.experiment),
         record: args.record.clone(),
         hide_state: args.hide_state,
+        newest_wins: args.no_wait,
     };
     let (chat, notes) = Chat::new(effects, parts, options);
     let (printer_tx, printers) = mpsc::channel();
@@ -319,7 +321,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     };
     screen.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
 
-    catch_ctrl_c();
+    catch_signals();
     let terminal = std::io::stdin().is_terminal();
     let (tx, rx) = mpsc::channel();
     let (ack_tx, ack_rx) = mpsc::channel();
@@ -352,11 +354,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
     if let Some(s) = ended.summary {
         eprintln!("simulator: {s}");
     }
-    Ok(if ended.interrupted {
-        ExitCode::from(130)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(shutdown::status())
 }
 
 /// The camera thread, asked to stop by [`Camera::end`].

@@ -10,6 +10,7 @@ pub mod faces;
 pub mod history;
 pub mod motion;
 pub mod robot;
+pub mod shutdown;
 pub mod studio;
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};

@@ -227,7 +227,8 @@ pub fn figure(
     Ok(status(&result))
 }
 
-/// `adverb play`: the result streamed to the robot; 130 when Ctrl-C stopped it.
+/// `adverb play`: the result streamed to the robot; 128 + the signal when one stopped it (130
+/// for Ctrl-C).
 pub fn play(
     run: &RunArgs,
     port: &PortArgs,
@@ -237,8 +238,8 @@ pub fn play(
 ) -> Result<ExitCode> {
     let (_, result, robot) = run.run(effects)?;
     if !super::robot::play(&result.motion, &robot, port, speed, rate_hz)? {
-        // Interrupted by Ctrl-C: the shell's convention for SIGINT.
-        return Ok(ExitCode::from(130));
+        // Interrupted by a signal: the shell's convention, 128 + its number.
+        return Ok(super::shutdown::status());
     }
     Ok(status(&result))
 }

@@ -1,7 +1,7 @@
 //! The robot commands of the `adverb` binary: `sim`, `play` and `robot`.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
@@ -13,13 +13,7 @@ use adverb_robot::line::RobotPort;
 use adverb_robot::player::{self, Frames};
 use adverb_robot::sim::{Faults, LINE_BYTES_PER_S, SimConfig, Simulator};
 
-/// Set by Ctrl-C: the simulator stops, the player stops and the robot holds its pose.
-pub static STOP: AtomicBool = AtomicBool::new(false);
-
-/// Installs the Ctrl-C handler (once; later calls are no-ops).
-pub fn catch_ctrl_c() {
-    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
-}
+use super::shutdown::{self, STOP, catch_signals, stopping};
 
 /// How the simulator behaves (for `adverb sim`, and `--port sim` of `play` and `robot`).
 #[derive(Args, Clone)]
@@ -154,11 +148,12 @@ impl Connection {
     }
 }
 
-/// `adverb sim`: runs the simulator until Ctrl-C.
-pub fn sim(robot: &str, args: &SimArgs) -> Result<()> {
+/// `adverb sim`: runs the simulator until a signal (Ctrl-C, SIGTERM, SIGHUP) asks it to end,
+/// then flushes its log; exits 128 + the signal.
+pub fn sim(robot: &str, args: &SimArgs) -> Result<ExitCode> {
     let robot = RobotProfile::resolve(robot)?;
     let sim = Simulator::start(args.config(&robot)?).context("starting the simulator")?;
-    catch_ctrl_c();
+    catch_signals();
     println!("{}", sim.path());
     eprintln!(
         "{} simulator ({} boards) on {} — use it as --port {}; Ctrl-C stops",
@@ -167,7 +162,7 @@ pub fn sim(robot: &str, args: &SimArgs) -> Result<()> {
         sim.path(),
         sim.path()
     );
-    while !STOP.load(Ordering::Relaxed) && sim.is_running() {
+    while !stopping() && sim.is_running() {
         std::thread::sleep(Duration::from_millis(50));
     }
     if !sim.is_running() {
@@ -175,7 +170,7 @@ pub fn sim(robot: &str, args: &SimArgs) -> Result<()> {
     }
     eprintln!("{}", sim.stats().summary());
     sim.stop().context("stopping the simulator")?;
-    Ok(())
+    Ok(shutdown::status())
 }
 
 /// Plays `motion` (already through its chain and clamped) on the robot. Returns false when
@@ -196,7 +191,7 @@ pub fn play(
     if let Some(what) = frames.adjustments(robot) {
         eprintln!("note: {what}");
     }
-    catch_ctrl_c();
+    catch_signals();
     let timing = match (&motion.durations, rate_hz) {
         (Some(_), None) => "keyframe timing".to_string(),
         _ => format!("{} Hz", rate_hz.unwrap_or(motion.rate_hz)),
@@ -212,7 +207,7 @@ pub fn play(
         Ok(report) => {
             if report.interrupted {
                 eprintln!(
-                    "stopped by Ctrl-C after {} frames; the robot holds its pose",
+                    "stopped by a signal after {} frames; the robot holds its pose",
                     report.frames
                 );
             }

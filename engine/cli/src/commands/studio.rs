@@ -3,6 +3,7 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -14,7 +15,7 @@ use adverb_studio::{Folders, Session};
 use adverb_chat::conversation::speaker;
 
 use super::chat::{ConversationArgs, load_parts, memory_file};
-use super::robot::{STOP, catch_ctrl_c};
+use super::shutdown::{self, STOP, catch_signals};
 
 /// The `studio` command's arguments.
 #[derive(Args)]
@@ -50,7 +51,7 @@ fn folder(given: &Option<PathBuf>, default: &str) -> Result<Option<PathBuf>> {
 }
 
 /// Runs `adverb studio` until Ctrl-C.
-pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
+pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<ExitCode> {
     let rules_name = args
         .rules
         .as_ref()
@@ -87,11 +88,13 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
     let session = Session::new(effects, robot, chat, folders, rules_text, speak);
     let token = (!args.listen.ip().is_loopback())
         .then(|| args.token.clone().unwrap_or_else(adverb_studio::new_token));
-    catch_ctrl_c();
+    catch_signals();
     let session = adverb_studio::serve(session, args.listen, token.clone(), &STOP, |bound| {
         // The first line of stdout is the address, for scripts and tests.
         println!("{}", adverb_studio::url(bound, token.as_deref()));
-        eprintln!("adverb studio: open the address above in a browser; Ctrl-C ends the session");
+        eprintln!(
+            "adverb studio: open the address above in a browser; Ctrl-C (or SIGTERM) ends the session"
+        );
     })?;
     let (notes, summary) = session.close();
     for n in notes {
@@ -101,5 +104,5 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<()> {
     if let Some(s) = summary {
         eprintln!("simulator: {s}");
     }
-    Ok(())
+    Ok(shutdown::status())
 }
