@@ -4,9 +4,10 @@
 //! safe frames on a deadline clock (as [`crate::player::play`] does). A cue marked
 //! `interruptible` (the rules' *free* flow) gives way at once to the next cue; a *bound* one plays
 //! to its end and the next waits. At most one cue waits: a newer one takes its place (the older
-//! is skipped), so motions never pile up behind a long bound one, and [`Performer::drop_waiting`]
-//! (the end of a session) leaves only the motion in progress. The performer remembers the last pose it sent, so a new motion
-//! starts from where the robot is without asking the boards. When the line fails it says so,
+//! is skipped), so motions never pile up behind a long bound one, and a cue that a newer one
+//! would cut at once is skipped before it starts; [`Performer::drop_waiting`] (the end of a
+//! session) leaves only the motion in progress. The performer remembers the last pose it sent,
+//! so a new motion starts from where the robot is without asking the boards. When the line fails it says so,
 //! drops the port and plays nothing until a later cue finds the port again (a device path is
 //! reopened on every cue; the in-process simulator cannot come back once it has vanished).
 
