@@ -278,9 +278,9 @@ fn play_to_a_separate_sim_process_logs_the_expected_clamped_frames() {
         "--speed",
         "2",
     ]);
-    // Stop the simulator (SIGINT, as Ctrl-C) so it flushes its log.
+    // Stop the simulator (SIGINT, as Ctrl-C) so it flushes its log: a clean close, 128 + 2.
     crate::support::interrupt(&sim);
-    assert!(sim.wait().unwrap().success());
+    assert_eq!(sim.wait().unwrap().code(), Some(130));
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
         text(&o.stdout).starts_with("3 frames in "),

@@ -207,7 +207,8 @@ pub fn play(
         Ok(report) => {
             if report.interrupted {
                 eprintln!(
-                    "stopped by a signal after {} frames; the robot holds its pose",
+                    "stopped by {} after {} frames; the robot holds its pose",
+                    shutdown::cause(),
                     report.frames
                 );
             }

@@ -40,6 +40,16 @@ pub fn stopping() -> bool {
     STOP.load(Ordering::Relaxed)
 }
 
+/// What asked the command to end, in words (`Ctrl-C`, `SIGTERM`, `SIGHUP`).
+pub fn cause() -> &'static str {
+    match SIGNAL.load(Ordering::Relaxed) as i32 {
+        SIGINT => "Ctrl-C",
+        SIGTERM => "SIGTERM",
+        SIGHUP => "SIGHUP",
+        _ => "a signal",
+    }
+}
+
 /// The exit status of a command that closed cleanly: 128 + the signal that asked it to end,
 /// else success.
 pub fn status() -> ExitCode {
