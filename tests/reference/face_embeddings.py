@@ -57,7 +57,7 @@ def main():
         shape = landmarks(image, dlib.rectangle(x, y, x + w - 1, y + h - 1))
         descriptors[name] = np.array(network.compute_face_descriptor(image, shape))
     lines = ["photo," + ",".join(person for person, _ in ENROLLED)]
-    for name, _, _ in PHOTOS:
+    for name, _ in PHOTOS:
         d = [np.linalg.norm(descriptors[name] - descriptors[photo]) for _, photo in ENROLLED]
         lines.append(name + "," + ",".join(f"{x:.4f}" for x in d))
     text = "\n".join(lines) + "\n"
