@@ -35,6 +35,13 @@ pub trait Transcript {
     fn width(&self) -> Option<usize> {
         None
     }
+
+    /// Shows each of `notes` as a `  note: …` line.
+    fn notes(&mut self, notes: Vec<String>) {
+        if !notes.is_empty() {
+            self.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
+        }
+    }
 }
 
 /// How the loop runs.
@@ -162,10 +169,7 @@ fn show_turn(transcript: &mut dyn Transcript, turn: &Turn, name: &str) {
 }
 
 fn notes(transcript: &mut dyn Transcript, notes: impl IntoIterator<Item = String>) {
-    let lines: Vec<String> = notes.into_iter().map(|n| format!("  note: {n}")).collect();
-    if !lines.is_empty() {
-        transcript.show(lines);
-    }
+    transcript.notes(notes.into_iter().collect());
 }
 
 /// Speaks replies one after another on a thread of its own, so the next input is read

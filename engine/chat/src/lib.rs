@@ -202,6 +202,14 @@ pub fn describe(event: &Event) -> Option<String> {
     }
 }
 
+/// The name a bot's lines go under: its `name` property, else `robot`.
+pub fn bot_name(bot: &Bot) -> String {
+    match bot.property("name") {
+        "" => "robot".to_string(),
+        n => n.to_string(),
+    }
+}
+
 /// What a session is made of: the robot it drives and how, who it talks as, how it decides,
 /// and where it remembers people.
 pub struct Parts {
@@ -267,12 +275,9 @@ impl<'e> Chat<'e> {
         (chat, notes)
     }
 
-    /// The robot's name, for its lines: the bot's `name` property, else `robot`.
+    /// The robot's name, for its lines ([`bot_name`]).
     pub fn name(&self) -> String {
-        match self.bot.property("name") {
-            "" => "robot".to_string(),
-            n => n.to_string(),
-        }
+        bot_name(&self.bot)
     }
 
     /// The performer (for its events and the simulator).

@@ -91,28 +91,25 @@ pub fn effect_info(spec: &EffectSpec) -> EffectInfo {
         .params
         .iter()
         .map(|p| {
-            let bounds = match &p.kind {
-                ParamKind::Float { min, max } => json!({"min": min, "max": max}),
-                ParamKind::Int { min, max } => json!({"min": min, "max": max}),
-                ParamKind::Enum { values } => json!({"values": values}),
+            let name = p.kind.name();
+            let kind = match &p.kind {
+                ParamKind::Float { min, max } => json!({"type": name, "min": min, "max": max}),
+                ParamKind::Int { min, max } => json!({"type": name, "min": min, "max": max}),
+                ParamKind::Enum { values } => json!({"type": name, "values": values}),
                 ParamKind::FloatList {
                     min,
                     max,
                     min_len,
                     max_len,
-                } => json!({"min": min, "max": max, "min_len": min_len, "max_len": max_len}),
+                } => json!({"type": name, "min": min, "max": max, "min_len": min_len, "max_len": max_len}),
                 ParamKind::Points {
                     x,
                     y,
                     min_len,
                     max_len,
-                } => json!({"x": [x.0, x.1], "y": [y.0, y.1], "min_len": min_len, "max_len": max_len}),
-                ParamKind::Bool | ParamKind::Text => json!({}),
+                } => json!({"type": name, "x": [x.0, x.1], "y": [y.0, y.1], "min_len": min_len, "max_len": max_len}),
+                ParamKind::Bool | ParamKind::Text => json!({"type": name}),
             };
-            let mut kind = json!({"type": p.kind.name()});
-            kind.as_object_mut()
-                .expect("an object")
-                .extend(bounds.as_object().expect("an object").clone());
             ParamInfo {
                 id: p.id.clone(),
                 kind,

@@ -255,10 +255,7 @@ pub fn load_parts(
         ..DriverOptions::default()
     };
     let performer = Performer::start(port, &profile, options).context("connecting to the robot")?;
-    let name = match bot.property("name") {
-        "" => "robot",
-        n => n,
-    };
+    let name = adverb_chat::bot_name(&bot);
     eprintln!(
         "adverb {command}: {name} ({} categories), rules {}, {} on {}, memory {}",
         bot.size(),
@@ -319,7 +316,7 @@ pub fn chat(args: &ChatArgs, effects: &Effects) -> Result<ExitCode> {
             .map(|(w, _)| usize::from(w.0))
             .filter(|&w| w > 20),
     };
-    screen.show(notes.into_iter().map(|n| format!("  note: {n}")).collect());
+    screen.notes(notes);
 
     catch_signals();
     let terminal = std::io::stdin().is_terminal();
