@@ -218,14 +218,25 @@ impl Browser {
         self.call("DELETE", "/window", None);
     }
 
-    /// Writes a PNG of the page.
-    pub fn screenshot(&self, path: &Path) {
+    /// Writes a PNG of the page as `name` into `target/screenshots/`, or, with
+    /// `ADVERB_UPDATE_SCREENSHOTS=1`, over the README's copy in `docs/` (updated on purpose,
+    /// never by an ordinary test run). Returns where it went.
+    pub fn screenshot(&self, name: &str) -> std::path::PathBuf {
         use base64::Engine as _;
         let png = self.call("GET", "/screenshot", None);
         let bytes = base64::engine::general_purpose::STANDARD
             .decode(png.as_str().unwrap())
             .unwrap();
-        std::fs::write(path, bytes).unwrap();
+        let top = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let dir = if std::env::var("ADVERB_UPDATE_SCREENSHOTS").as_deref() == Ok("1") {
+            top.join("docs")
+        } else {
+            top.join("target/screenshots")
+        };
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
     }
 }
 

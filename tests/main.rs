@@ -14,7 +14,8 @@
 //! | `cli` | the `adverb` command's stable forms |
 //! | `aiml` | the AIML interpreter agrees with python-aiml on the conformance suite |
 //! | `chat` | `adverb chat` end to end: transcript, simulator log, person memory, experiments, faults |
-//! | `studio` | `adverb studio` in headless Chromium: chain editing against `adverb apply`, traps, play on the simulator, chat, uploads, rules, golden cases, tabs; its Host/token/Origin guard |
+//! | `studio` | `adverb studio` in headless Chromium: chain editing against `adverb apply`, traps, play on the simulator, chat, uploads, rules, golden cases, tabs |
+//! | `studio_guard` | the studio attacked over raw HTTP and WebSockets: tokens, Host and Origin, slowloris, a tab that never reads, a full disk under the rules, long lines, signals |
 //! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
 mod browser;
@@ -37,5 +38,6 @@ mod loading;
 mod robot;
 mod sandbox;
 mod studio;
+mod studio_guard;
 #[cfg(feature = "vision")]
 mod vision;

@@ -1,17 +1,13 @@
 //! `adverb studio` in a real browser (headless Chromium over WebDriver, `tests/browser.rs`):
-//! everything a user does on the page, checked against the CLI and the simulator's log; and
-//! its guard (Host, token, Origin) over plain HTTP.
+//! everything a user does on the page, checked against the CLI and the simulator's log. Its
+//! guard and its limits, attacked without a browser, are in `studio_guard.rs`.
 
-use std::io::{Read, Write};
-use std::net::TcpStream;
 use std::path::Path;
 
 use serde_json::json;
 
 use crate::browser::{Browser, Studio};
-use crate::support::{
-    adverb, fixtures, khr1_home, repo, shared_cache, signal, sim_log_rows, wait_for_turns,
-};
+use crate::support::{adverb, fixtures, repo, shared_cache, sim_log_rows};
 use adverb_motion::formats::csv;
 use adverb_motion::robot::RobotProfile;
 
@@ -204,7 +200,7 @@ fn the_studio_in_a_real_browser() {
     );
     std::fs::create_dir_all(repo().join("docs")).unwrap();
     no_page_errors(&b);
-    b.screenshot(&repo().join("docs/studio.png"));
+    b.screenshot("studio.png");
 
     // A stage that traps shows its error; the rest of the chain still runs.
     let clean = b.js("return studio.result.frames", json!([]));
@@ -244,7 +240,7 @@ fn the_studio_in_a_real_browser() {
     // Play on the simulator: every frame arrives in its log.
     b.click("#play-robot");
     let played = b.wait_for(
-        "studio.lastPlay && studio.lastPlay.studio && studio.lastPlay.done && studio.lastPlay",
+        "studio.lastPlay && studio.lastPlay.studio && studio.lastPlay.state === 'done' && studio.lastPlay",
         120,
     );
     assert_eq!(played["sent"], played["frames"], "{played}");
@@ -281,7 +277,8 @@ fn the_studio_in_a_real_browser() {
         20,
     );
 
-    // Talk: the state updates, the wheel shows the emotion, the chain opens in the editor.
+    // Talk: the state updates, the wheel shows the emotion. The conversation's motion and chain
+    // wait beside the user's work, never over it; opened, one undo brings the work back.
     b.type_into("#chat-input", "you are stupid");
     b.click("#chat-form button");
     b.wait_for("studio.mood && studio.mood.emotion === 'anger'", 30);
@@ -289,8 +286,23 @@ fn the_studio_in_a_real_browser() {
         "document.querySelector(\"#wheel path[data-current='anger']\")",
         10,
     );
+    b.wait_for("document.querySelector('#chat-log .open-chat')", 20);
+    assert_eq!(
+        b.js(
+            "return [studio.motion.name, studio.chain.stages.length]",
+            json!([])
+        ),
+        json!(["wave-right-arm", 4]),
+        "talking left the editor's work alone"
+    );
+    b.click("#chat-log .open-chat");
     b.wait_for("studio.motion.name.startsWith('chat: ')", 20);
     assert!(stages(&b) >= 2, "the conversation's chain is in the editor");
+    b.click("#undo");
+    b.wait_for(
+        "studio.motion.name === 'wave-right-arm' && studio.chain.stages.length === 4",
+        20,
+    );
     let reply = b.wait_for("document.querySelector('#chat-log .bot') && document.querySelector('#chat-log .bot').textContent", 10);
     assert!(reply.as_str().unwrap().starts_with("robot: "), "{reply}");
     // Twice more: the mood chart has the turns, one point each.
@@ -304,7 +316,7 @@ fn the_studio_in_a_real_browser() {
         json!([]),
     );
     no_page_errors(&b);
-    b.screenshot(&repo().join("docs/studio-chat.png"));
+    b.screenshot("studio-chat.png");
 
     // Uploads: a real Kondo script; a malformed CSV shows its line and changes nothing.
     let kondo = fixtures().join("kondo/walkforwards.scr");
@@ -317,7 +329,11 @@ fn the_studio_in_a_real_browser() {
     std::fs::write(&bad, "# rate_hz: 20\nneck,right_elbow\n90,90\n91,oops\n").unwrap();
     b.type_into("#upload", bad.to_str().unwrap());
     let shown = b.wait_for("!document.getElementById('upload-error').hidden && document.getElementById('upload-error').textContent", 20);
-    assert!(shown.as_str().unwrap().starts_with("line 4: "), "{shown}");
+    // The reader's own words, once: the file and line, then what is wrong.
+    assert_eq!(
+        shown,
+        json!("bad.csv:4: expected a finite number for channel `right_elbow`, found `oops`")
+    );
     assert_eq!(
         b.js("return studio.motion.name", json!([])),
         json!("walkforwards.scr")
@@ -418,7 +434,7 @@ fn the_studio_in_a_real_browser() {
     no_page_errors(&b);
     let rows_before = sim_log_rows(&sim_log).len();
     b.click("#play-robot");
-    b.wait_for("studio.lastPlay && studio.lastPlay.studio && !studio.lastPlay.done && studio.lastPlay.sent > 5", 30);
+    b.wait_for("studio.lastPlay && studio.lastPlay.studio && studio.lastPlay.state === 'playing' && studio.lastPlay.sent > 5", 30);
     let frames = b
         .js("return studio.lastPlay.frames", json!([]))
         .as_u64()
@@ -438,214 +454,4 @@ fn the_studio_in_a_real_browser() {
     );
     drop(b);
     drop(studio);
-}
-
-/// One HTTP request to the studio, raw; returns the status line.
-fn request(host: &str, lines: &[&str]) -> String {
-    let mut s = TcpStream::connect(host).unwrap();
-    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
-        .unwrap();
-    let text = lines.join("\r\n") + "\r\n\r\n";
-    s.write_all(text.as_bytes()).unwrap();
-    // Only the status line: an upgraded connection stays open.
-    let mut out = Vec::new();
-    let mut byte = [0u8; 1];
-    while !out.ends_with(b"\r\n") && s.read(&mut byte).is_ok_and(|n| n == 1) {
-        out.push(byte[0]);
-    }
-    String::from_utf8_lossy(&out).trim().to_string()
-}
-
-fn upgrade(host: &str, origin: &str, query: &str) -> String {
-    request(
-        host,
-        &[
-            &format!("GET /ws{query} HTTP/1.1"),
-            &format!("Host: {host}"),
-            "Connection: Upgrade",
-            "Upgrade: websocket",
-            "Sec-WebSocket-Version: 13",
-            "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==",
-            &format!("Origin: {origin}"),
-        ],
-    )
-}
-
-#[test]
-fn the_studio_refuses_other_hosts_origins_and_missing_tokens() {
-    let tmp = tempfile::tempdir().unwrap();
-    let data = tmp.path().join("data");
-    let studio = Studio::start(
-        &repo(),
-        shared_cache(),
-        &[],
-        &["--data", data.to_str().unwrap()],
-    );
-    let host = studio.host().to_string();
-    let get = |h: &str| {
-        request(
-            &host,
-            &["GET / HTTP/1.1", &format!("Host: {h}"), "Connection: close"],
-        )
-    };
-    assert!(get(&host).contains("200"), "{}", get(&host));
-    // A page on another name that resolves to loopback (DNS rebinding) is refused.
-    assert!(get("evil.example:8737").contains("403"));
-    let own = format!("http://{host}");
-    assert!(
-        upgrade(&host, &own, "").contains("101"),
-        "{}",
-        upgrade(&host, &own, "")
-    );
-    assert!(upgrade(&host, "http://evil.example", "").contains("403"));
-    drop(studio);
-
-    // Beyond loopback: the token, in the address or the cookie, on every request.
-    let wide = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
-        .args([
-            "studio",
-            "--listen",
-            "0.0.0.0:0",
-            "--data",
-            data.to_str().unwrap(),
-        ])
-        .current_dir(repo())
-        .env("ADVERB_CACHE_DIR", shared_cache())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut studio = Studio {
-        url: String::new(),
-        child: wide,
-    };
-    let mut line = String::new();
-    std::io::BufRead::read_line(
-        &mut std::io::BufReader::new(studio.child.stdout.take().unwrap()),
-        &mut line,
-    )
-    .unwrap();
-    studio.url = line.trim().to_string();
-    let token = studio
-        .url
-        .split("token=")
-        .nth(1)
-        .expect("a token in the address")
-        .to_string();
-    assert_eq!(token.len(), 32, "{}", studio.url);
-    let host = studio.host().to_string();
-    let plain = |path: &str, extra: &str| {
-        let mut lines = vec![
-            format!("GET {path} HTTP/1.1"),
-            format!("Host: {host}"),
-            "Connection: close".into(),
-        ];
-        if !extra.is_empty() {
-            lines.push(extra.into());
-        }
-        let lines: Vec<&str> = lines.iter().map(String::as_str).collect();
-        request(&host, &lines)
-    };
-    assert!(plain("/", "").contains("403"));
-    assert!(plain("/assets/app.js", "").contains("403"));
-    assert!(plain(&format!("/?token={token}"), "").contains("200"));
-    assert!(
-        plain(
-            "/assets/app.js",
-            &format!("Cookie: adverb_studio_token={token}")
-        )
-        .contains("200")
-    );
-    assert!(plain("/?token=0123", "").contains("403"));
-    let own = format!("http://{host}");
-    assert!(upgrade(&host, &own, "").contains("403"), "no token");
-    assert!(upgrade(&host, &own, &format!("?token={token}")).contains("101"));
-}
-
-/// Opens a WebSocket to the studio at `host` (as a page on its own origin) and sends `message`
-/// as one masked text frame (RFC 6455 §5.2); returns the connection, to keep it open.
-fn send_over_websocket(host: &str, message: &serde_json::Value) -> TcpStream {
-    let mut s = TcpStream::connect(host).unwrap();
-    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
-        .unwrap();
-    let handshake = [
-        "GET /ws HTTP/1.1".to_string(),
-        format!("Host: {host}"),
-        "Connection: Upgrade".into(),
-        "Upgrade: websocket".into(),
-        "Sec-WebSocket-Version: 13".into(),
-        "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==".into(),
-        format!("Origin: http://{host}"),
-    ]
-    .join("\r\n")
-        + "\r\n\r\n";
-    s.write_all(handshake.as_bytes()).unwrap();
-    let mut head = Vec::new();
-    let mut byte = [0u8; 1];
-    while !head.ends_with(b"\r\n\r\n") && s.read(&mut byte).is_ok_and(|n| n == 1) {
-        head.push(byte[0]);
-    }
-    assert!(
-        String::from_utf8_lossy(&head).starts_with("HTTP/1.1 101"),
-        "{}",
-        String::from_utf8_lossy(&head)
-    );
-    let payload = message.to_string().into_bytes();
-    assert!(payload.len() < 126, "a short message");
-    let mask = [0x12u8, 0x34, 0x56, 0x78];
-    let mut frame = vec![0x81, 0x80 | payload.len() as u8];
-    frame.extend(mask);
-    frame.extend(payload.iter().enumerate().map(|(i, b)| b ^ mask[i % 4]));
-    s.write_all(&frame).unwrap();
-    s
-}
-
-/// SIGTERM (a service manager's stop) and SIGHUP (a closed terminal) end the studio as Ctrl-C
-/// does: the conversation's interaction closed with the chatbot's predicates, the robot sent
-/// home, exit 128 + the signal.
-#[test]
-fn sigterm_and_sighup_end_the_studio_as_ctrl_c_does() {
-    for (name, number) in [("TERM", 15), ("HUP", 1)] {
-        let tmp = tempfile::tempdir().unwrap();
-        let data = tmp.path().join("data");
-        let sim_log = tmp.path().join("sim-log.csv");
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
-            .args(["studio", "--listen", "127.0.0.1:0", "--user", "bob"])
-            .arg("--data")
-            .arg(&data)
-            .arg("--sim-log")
-            .arg(&sim_log)
-            .current_dir(repo())
-            .env("ADVERB_CACHE_DIR", shared_cache())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut url = String::new();
-        std::io::BufRead::read_line(
-            &mut std::io::BufReader::new(child.stdout.take().unwrap()),
-            &mut url,
-        )
-        .unwrap();
-        let host = url
-            .trim()
-            .trim_start_matches("http://")
-            .trim_end_matches('/');
-        let _tab = send_over_websocket(host, &json!({"op": "say", "text": "my name is bob"}));
-        let memory_file = data.join("memory.sqlite");
-        wait_for_turns(&memory_file, "bob", 1);
-        signal(&child, name);
-        let o = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(128 + number), "SIG{name}: {stderr}");
-        assert!(stderr.contains("session saved in"), "SIG{name}: {stderr}");
-        let memory = adverb_cognition::Memory::open(&memory_file).unwrap();
-        let i = memory.last_interaction("bob").unwrap().unwrap();
-        assert!(i.ended.is_some(), "SIG{name}: the interaction was closed");
-        let kept = memory.predicates("bob").unwrap();
-        let name_kept = ("name".to_string(), "Bob".to_string());
-        assert!(kept.contains(&name_kept), "SIG{name}: {kept:?}");
-        let last = sim_log_rows(&sim_log).last().map(|r| r[3..].to_vec());
-        assert_eq!(last, Some(khr1_home()), "SIG{name}: the robot went home");
-    }
 }

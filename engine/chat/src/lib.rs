@@ -198,8 +198,26 @@ pub fn describe(event: &Event) -> Option<String> {
             adjustments: Some(what),
             ..
         } => Some(format!("motion played with limits: {what}")),
-        Event::Started { .. } | Event::Sent { .. } | Event::Finished { .. } => None,
+        Event::Started { .. }
+        | Event::Sent { .. }
+        | Event::Finished { .. }
+        | Event::Homing { .. } => None,
     }
+}
+
+/// Whether `text` may be said to the robot: not longer than
+/// [`adverb_limits::MAX_CHAT_LINE_BYTES`] (a line pasted by mistake, or a flood, would otherwise
+/// go to the chatbot and the memory whole).
+pub fn check_line(text: &str) -> Result<(), String> {
+    let limit = adverb_limits::MAX_CHAT_LINE_BYTES;
+    if text.len() > limit {
+        return Err(format!(
+            "not said: the line has {} bytes, more than the {} KiB a line may have",
+            text.len(),
+            limit >> 10
+        ));
+    }
+    Ok(())
 }
 
 /// The name a bot's lines go under: its `name` property, else `robot`.
@@ -379,9 +397,14 @@ impl<'e> Chat<'e> {
         }
     }
 
-    /// What the user said.
+    /// What the user said. A line past [`adverb_limits::MAX_CHAT_LINE_BYTES`] is not said:
+    /// the turn has only a note why ([`check_line`]).
     pub fn say(&mut self, text: &str) -> Turn {
         let mut turn = Turn::new(Instant::now());
+        if let Err(why) = check_line(text) {
+            turn.notes.push(why);
+            return turn;
+        }
         self.pass_time(&mut turn);
         let text = text.trim();
         if self.log.is_some()

@@ -12,6 +12,12 @@ use super::mind::{Mood, State};
 #[derive(Debug, thiserror::Error)]
 pub enum MemoryError {
     #[error("person memory {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("person memory {path}: {source}")]
     Sql {
         path: String,
         #[source]
@@ -155,9 +161,15 @@ fn now() -> String {
 }
 
 impl Memory {
-    /// Opens (creating if needed) the memory at `path` and brings its schema up to date.
+    /// Opens (creating if needed) the memory at `path` and brings its schema up to date. The
+    /// file is private to the user (0600): it holds what people said (SQLite gives its
+    /// journal the same mode).
     pub fn open(path: &Path) -> Result<Memory, MemoryError> {
         let shown = path.display().to_string();
+        adverb_limits::private_file(path, false).map_err(|source| MemoryError::Io {
+            path: shown.clone(),
+            source,
+        })?;
         let err = |source| MemoryError::Sql {
             path: shown.clone(),
             source,

@@ -47,6 +47,13 @@ pub const MAX_SRAI_CALLS: usize = 1_000;
 /// The longest text a template (or any part of it, such as a `<set>` value) may produce, bytes.
 pub const MAX_REPLY_BYTES: usize = 16 << 10;
 
+/// The longest line one may say to the robot (`chat`, the studio), bytes: a sentence or ten,
+/// far past any real one, and few enough that a log of them stays small.
+pub const MAX_CHAT_LINE_BYTES: usize = 2 << 10;
+
+/// How many lines of the conversation the studio keeps to show a new tab.
+pub const MAX_SHOWN_LINES: usize = 200;
+
 /// Why a file was not read.
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
@@ -107,6 +114,72 @@ fn kind_name(kind: &std::fs::FileType) -> &'static str {
     } else {
         "special file"
     }
+}
+
+/// Writes `bytes` to `path` so that a reader sees the old file or the new one, never a part:
+/// into a temporary file beside it, flushed to disk, then renamed over it (and the folder
+/// flushed). With `backup`, the old file is kept as `path` + `.bak` first. On any error (a
+/// full disk, say) `path` is as it was. The new file is private to the user (0600).
+pub fn write_atomic(path: &Path, bytes: &[u8], backup: bool) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
+    let mut temp_name = std::ffi::OsString::from(".");
+    temp_name.push(name);
+    temp_name.push(format!(".{}.tmp", std::process::id()));
+    let temp = dir.join(temp_name);
+    let written = (|| {
+        let mut file = private_file(&temp, true)?;
+        file.write_all(bytes)?;
+        file.sync_all()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&temp);
+        return Err(e);
+    }
+    if backup && std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file()) {
+        let mut bak = path.as_os_str().to_owned();
+        bak.push(".bak");
+        let kept = std::fs::copy(path, &bak).and_then(|_| std::fs::File::open(&bak)?.sync_all());
+        if let Err(e) = kept {
+            let _ = std::fs::remove_file(&temp);
+            return Err(e);
+        }
+    }
+    if let Err(e) = std::fs::rename(&temp, path) {
+        let _ = std::fs::remove_file(&temp);
+        return Err(e);
+    }
+    std::fs::File::open(dir)?.sync_all()
+}
+
+/// Opens `path` for writing, created private to the user (0600) if it is new; with `truncate`,
+/// emptied. An existing file keeps its content (unless truncated) and is made 0600 too.
+pub fn private_file(path: &Path, truncate: bool) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::{OpenOptionsExt as _, PermissionsExt as _};
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(truncate)
+        .mode(0o600)
+        .open(path)?;
+    file.set_permissions(std::fs::Permissions::from_mode(0o600))?;
+    Ok(file)
+}
+
+/// Creates the folder `dir` (and its parents) private to the user (0700). A folder that is
+/// already there is left as it is: it may be one the user chose to share.
+pub fn private_dir(dir: &Path) -> std::io::Result<()> {
+    use std::os::unix::fs::DirBuilderExt as _;
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(dir)
 }
 
 /// Every folder under `root` (itself included) and every regular file in them, sorted. A
@@ -171,6 +244,27 @@ mod tests {
             read(&dir.path().join("none"), 10),
             Err(ReadError::Io(_))
         ));
+    }
+
+    #[test]
+    fn an_atomic_write_keeps_the_old_file_as_a_backup_and_is_private() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("rules.toml");
+        std::fs::write(&file, "old").unwrap();
+        write_atomic(&file, b"new", true).unwrap();
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "new");
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("rules.toml.bak")).unwrap(),
+            "old"
+        );
+        let mode = std::fs::metadata(&file).unwrap().permissions().mode();
+        assert_eq!(mode & 0o777, 0o600);
+        // Nothing else is left in the folder.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        // A write that cannot happen (the folder is gone) leaves no file behind.
+        let gone = dir.path().join("none/x.toml");
+        assert!(write_atomic(&gone, b"x", true).is_err());
     }
 
     #[test]

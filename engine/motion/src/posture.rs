@@ -31,6 +31,31 @@ impl Posture {
         Self::parse(&text, &path)
     }
 
+    /// A bundled posture by name only (no file is read): `None` for another name.
+    pub fn bundled(name: &str) -> Option<Posture> {
+        let file = format!("{name}.csv");
+        let (_, text) = bundled::POSTURES.iter().find(|(f, _)| *f == file)?;
+        Self::parse(text, &Path::new("motions/postures").join(file)).ok()
+    }
+
+    /// The posture a one-frame motion holds, named `name`.
+    pub fn of_frame(name: &str, motion: &Motion) -> Result<Posture, String> {
+        if motion.frames() != 1 {
+            return Err(format!(
+                "a posture is one frame, `{name}` has {}",
+                motion.frames()
+            ));
+        }
+        Ok(Posture {
+            name: name.to_string(),
+            angles: motion
+                .channels
+                .iter()
+                .map(|c| (c.name.clone(), c.samples[0]))
+                .collect(),
+        })
+    }
+
     /// Parses a one-frame adverb CSV.
     pub fn parse(text: &str, path: &Path) -> Result<Posture, ConfigError> {
         let motion = csv::parse(text, path)

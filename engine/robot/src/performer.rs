@@ -66,6 +66,8 @@ pub enum Event {
     },
     /// A cue was not played (no robot on the line, or a motion the robot cannot play).
     Skipped { id: u64, why: String },
+    /// The home pose was sent; the robot's timing model says it is there after `arrives_in`.
+    Homing { arrives_in: Duration },
     /// The line failed; motion stops until the port comes back.
     Lost(String),
     /// The port is back.
@@ -350,10 +352,26 @@ impl Worker {
                 }
                 Some(Job::DropWaiting) => self.skip_waiting("the session ended before it began"),
                 Some(Job::Home(speed)) => {
-                    if let Some(d) = &mut self.driver
-                        && let Err(e) = d.go_home(speed.min(rcb1::SLOWEST_SPEED))
-                    {
-                        self.emit(Event::Lost(format!("going home: {e}")));
+                    let speed = speed.min(rcb1::SLOWEST_SPEED);
+                    if let Some(d) = &mut self.driver {
+                        match d.go_home(speed) {
+                            Ok(()) => {
+                                let home = self.robot.home_positions();
+                                let farthest = self
+                                    .pose
+                                    .iter()
+                                    .zip(&home)
+                                    .map(|(a, b)| a.abs_diff(*b))
+                                    .max()
+                                    .unwrap_or(0);
+                                let s = self.robot.timing.move_s(f64::from(farthest), speed);
+                                self.pose = home;
+                                self.emit(Event::Homing {
+                                    arrives_in: Duration::from_secs_f64(s),
+                                });
+                            }
+                            Err(e) => self.emit(Event::Lost(format!("going home: {e}"))),
+                        }
                     }
                 }
                 None => self.step(),

@@ -22,7 +22,7 @@ const el = (tag, props = {}, ...children) => {
 // Everything the page knows, exposed for the browser tests and the latency benchmark.
 const S = (window.studio = {
   ws: null, me: null, effects: [], joints: [], body: null, postures: [],
-  motion: null, result: null, chain: { stages: [], selected: null }, picked: null,
+  motion: null, result: null, chain: { stages: [], selected: null, picks: [] }, picked: [],
   mood: null, t: 0, playing: false, inputSeq: 0, pending: new Map(), latencies: [], results: 0,
   errors: [], lastPlay: null, golden: new Map(), rules: null, uploadError: null, downloads: [],
   pageErrors: [],
@@ -32,7 +32,7 @@ const S = (window.studio = {
 // in the status line, so a broken handler is not silently a dead control.
 const pageError = (message) => {
   S.pageErrors.push(message);
-  note(`page error: ${message}`, true);
+  notice(`page error: ${message}`, true);
 };
 window.addEventListener('error', (ev) =>
   pageError(`${ev.message} (${ev.filename}:${ev.lineno}:${ev.colno})`));
@@ -44,9 +44,17 @@ function connect() {
   const ws = new WebSocket(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`);
   ws.binaryType = 'arraybuffer';
   S.ws = ws;
-  ws.onopen = () => { $('connection').textContent = 'connected'; $('connection').className = 'good'; };
+  ws.onopen = () => {
+    $('connection').textContent = 'connected'; $('connection').className = 'good';
+    document.body.classList.remove('offline');
+    setHidden($('offline'), true);
+  };
+  // While the studio cannot be reached every control is refused visibly (greyed, and an edit
+  // says it was not sent); on reconnect the page shows what the studio has.
   ws.onclose = () => {
     $('connection').textContent = 'offline (reconnecting)'; $('connection').className = 'bad';
+    document.body.classList.add('offline');
+    setHidden($('offline'), false);
     setTimeout(connect, 1000);
   };
   ws.onmessage = (ev) => {
@@ -65,9 +73,9 @@ function connect() {
 // The protocol (engine/studio/src/protocol.rs): every op the page sends and every message type
 // it handles, listed once here; a test on the server side checks both lists against its enums.
 const OPS = [
-  'open', 'upload', 'add', 'remove', 'move', 'bypass', 'set', 'reset', 'select', 'load-chain',
-  'save-chain', 'export', 'bands', 'pose', 'channels', 'ack', 'play', 'stop', 'home', 'say',
-  'rules-apply', 'rules-reload', 'golden',
+  'open', 'add', 'remove', 'move', 'bypass', 'set', 'reset', 'select', 'load-chain', 'undo',
+  'redo', 'save-chain', 'export', 'bands', 'pose', 'channels', 'ack', 'play', 'stop', 'home',
+  'say', 'rules-edit', 'rules-apply', 'rules-reload', 'golden',
 ];
 
 const HANDLERS = Object.freeze({
@@ -75,6 +83,7 @@ const HANDLERS = Object.freeze({
   catalog: (m) => catalog(m),
   motion: (m, numbers) => motion(m, numbers),
   chain: (m) => chain(m),
+  history: (m) => history(m),
   result: (m, numbers) => result(m, numbers),
   bands: (m, numbers) => bands(m, numbers),
   pose: (m, numbers) => posed(m, numbers),
@@ -84,25 +93,32 @@ const HANDLERS = Object.freeze({
   'golden-list': (m) => goldenList(m),
   'golden-result': (m, numbers) => goldenResult(m, numbers),
   download: (m) => download(m),
-  'upload-error': (m) => uploadError(m),
-  error: (m) => { S.errors.push(m.message); note(m.message, true); },
+  error: (m) => notice(m.message, true),
 });
+
+// Ops that only ask for something; anything else is an edit, refused visibly while offline.
+const ASKS = new Set(['ack', 'pose', 'bands']);
 
 function send(message) {
   if (!OPS.includes(message.op)) throw new Error(`the page sent an op the protocol lacks: ${message.op}`);
-  if (S.ws && S.ws.readyState === 1) S.ws.send(JSON.stringify(message));
+  if (S.ws && S.ws.readyState === 1) { S.ws.send(JSON.stringify(message)); return true; }
+  if (!ASKS.has(message.op)) notice(`not sent (${message.op}): the studio is offline; the page shows the studio's state again when it is back`, true);
+  return false;
+}
+
+// The one place messages for the user go: the header, where they are seen, until the next
+// success replaces them.
+function notice(text, bad = false) {
+  const n = $('notice');
+  setText(n, text);
+  n.className = bad ? 'bad' : '';
+  if (bad) S.errors.push(text);
 }
 
 function handle(m, numbers) {
   const handler = HANDLERS[m.type];
   if (!handler) throw new Error(`a message type the page does not know: ${m.type}`);
   return handler(m, numbers);
-}
-
-function note(text, bad = false) {
-  const n = $('chain-note');
-  n.textContent = text;
-  n.className = bad ? 'error' : 'small';
 }
 
 // A motion's signals from a frame: per channel a view of its samples, then the times.
@@ -123,6 +139,9 @@ function hello(m) {
   S.pending.clear();
   poseInFlight = false;
   S.effects = m.effects; S.joints = m.joints; S.body = m.body; S.postures = m.postures;
+  S.limits = { upload: m.upload_limit, line: m.line_limit };
+  S.restored = m.restored;
+  notice(m.restored || '');
   const uncontrolled = m.param_types.filter((type) => !CONTROLS[type]);
   if (uncontrolled.length) throw new Error(`no control for parameter types: ${uncontrolled.join(', ')}`);
   $('robot-status').textContent = `${m.robot} on ${m.port}`;
@@ -156,18 +175,8 @@ function motion(m, numbers) {
   $('upload-error').hidden = true;
   const warn = m.warnings.length ? ` · ${m.warnings.join('; ')}` : '';
   $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.frames} ${m.keyframes ? 'keyframes' : `frames @ ${m.rate_hz} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
-  if (!S.picked || !S.picked.every((c) => S.motion.channels.has(c))) {
-    S.picked = moving(S.motion).slice(0, 4);
-  }
   pickers();
-  sendPicked();
   S.t = 0;
-}
-
-// The channels that move, most first.
-function moving(mo) {
-  const range = (a) => { let lo = Infinity, hi = -Infinity; for (const x of a) { if (x < lo) lo = x; if (x > hi) hi = x; } return hi - lo; };
-  return [...mo.names].sort((a, b) => range(mo.channels.get(b)) - range(mo.channels.get(a)));
 }
 
 function pickers() {
@@ -175,21 +184,37 @@ function pickers() {
   box.replaceChildren(...S.motion.names.map((name) => el('label', {},
     el('input', { type: 'checkbox', value: name, ...(S.picked.includes(name) ? { checked: '' } : {}),
       onchange: (ev) => {
-        S.picked = ev.target.checked ? [...S.picked, name] : S.picked.filter((c) => c !== name);
-        S.picked.sort((a, b) => S.motion.names.indexOf(a) - S.motion.names.indexOf(b));
-        sendPicked(); requestBands();
+        const names = ev.target.checked ? [...S.picked, name] : S.picked.filter((c) => c !== name);
+        names.sort((a, b) => S.motion.names.indexOf(a) - S.motion.names.indexOf(b));
+        send({ op: 'channels', names });
       } }), ' ', name, el('br'))));
 }
 
-// The server sends this tab's results with only the channels it plots.
-function sendPicked() { send({ op: 'channels', names: S.picked }); }
-S.pick = (names) => { S.picked = names; pickers(); sendPicked(); };
+// The channels plotted are the session's, per motion (an edit like any other): every tab's
+// results carry them.
+S.pick = (names) => send({ op: 'channels', names });
 
 $('motions').addEventListener('change', (ev) => send({ op: 'open', name: ev.target.value }));
 
+// A file goes to the bench over an HTTP upload (its bytes as they are, streamed), not inside a
+// WebSocket message; the answer says what the studio made of it.
 async function uploadFile(file) {
-  if (file.size > 16 * 1024 * 1024) return uploadError({ message: `${file.name}: ${file.size} bytes is over the 16 MiB upload limit` });
-  send({ op: 'upload', name: file.name, text: await file.text(), format: $('upload-format').value });
+  const limit = S.limits.upload;
+  if (file.size > limit) {
+    return uploadError({ message: `${file.name}: ${(file.size / 2 ** 20).toFixed(1)} MiB is larger than the ${limit / 2 ** 20} MiB upload limit: give the file to the studio with --motions DIR instead` });
+  }
+  $('upload-error').hidden = true;
+  setText($('upload-status'), `uploading ${file.name}…`);
+  const query = new URLSearchParams({ name: file.name, format: $('upload-format').value });
+  let answer;
+  try {
+    const response = await fetch(`/upload?${query}`, { method: 'POST', body: file });
+    answer = await response.json();
+  } catch (e) {
+    answer = { message: `${file.name}: not uploaded: ${e.message}` };
+  }
+  setText($('upload-status'), '');
+  if (answer.message) uploadError(answer);
 }
 $('upload').addEventListener('change', (ev) => { if (ev.target.files[0]) uploadFile(ev.target.files[0]); ev.target.value = ''; });
 document.addEventListener('dragover', (ev) => ev.preventDefault());
@@ -199,15 +224,18 @@ document.addEventListener('drop', (ev) => {
   if (f) (f.name.endsWith('.toml') ? loadChainFile(f) : uploadFile(f));
 });
 
+// The message names the file and its line itself (`walk.csv:2: expected …`).
 function uploadError(m) {
   S.uploadError = m;
   const e = $('upload-error');
   e.hidden = false;
-  e.textContent = m.line ? `line ${m.line}: ${m.message}` : m.message;
+  e.textContent = m.message;
 }
 
 function download(m) {
   S.downloads.push(m);
+  setHidden($('export-note'), !m.lost);
+  setText($('export-note'), m.lost ? `${m.name}: ${m.lost}` : '');
   const a = el('a', { href: URL.createObjectURL(new Blob([m.text], { type: 'text/plain' })), download: m.name });
   document.body.append(a); a.click(); a.remove();
 }
@@ -224,6 +252,11 @@ $('load-chain').addEventListener('change', (ev) => { if (ev.target.files[0]) loa
 function chain(m) {
   const mine = m.by != null && m.by === S.me;
   S.chain = m;
+  if (JSON.stringify(m.picks) !== JSON.stringify(S.picked)) {
+    S.picked = m.picks;
+    if (S.motion) pickers();
+    drawPlots();
+  }
   // The tab that moved a control keeps its controls (rebuilding them would end the drag).
   if (!mine || document.querySelectorAll('#stages .stage').length !== m.stages.length) renderChain();
   else markSelected();
@@ -234,13 +267,53 @@ function markSelected() {
   document.querySelectorAll('#stages .stage').forEach((card, i) => card.classList.toggle('selected', i === S.chain.selected));
 }
 
-function setParam(stage, param, value) {
+// A gesture is one step of the history: every input of one drag or one typed number carries
+// the control's gesture number, and its `change` (the drag let go, the number committed) ends it.
+let gestures = 0;
+const gestureOf = new WeakMap();
+function gesture(control) {
+  if (!control) return ++gestures;
+  if (!gestureOf.has(control)) {
+    gestureOf.set(control, ++gestures);
+    control.addEventListener?.('change', () => gestureOf.delete(control), { once: true });
+  }
+  return gestureOf.get(control);
+}
+
+function setParam(stage, param, value, control = null) {
   const seq = ++S.inputSeq;
   S.pending.set(seq, performance.now());
   performance.mark(`input-${seq}`);
   S.chain.stages[stage].params[param] = value;
-  send({ op: 'set', stage, param, value, seq });
+  send({ op: 'set', stage, param, value, seq, gesture: gesture(control) });
 }
+
+// ----- undo and redo -----
+
+function history(m) {
+  S.history = m;
+  const last = (list) => list[list.length - 1];
+  $('undo').disabled = !m.undo.length;
+  $('redo').disabled = !m.redo.length;
+  $('undo').title = m.undo.length ? `Undo ${last(m.undo)} (Ctrl+Z)` : 'Nothing to undo';
+  $('redo').title = m.redo.length ? `Redo ${last(m.redo)} (Ctrl+Shift+Z or Ctrl+Y)` : 'Nothing to redo';
+  setText($('history-count'), `${m.undo.length} ↶ · ${m.redo.length} ↷`);
+  $('history-list').replaceChildren(
+    ...m.undo.map((label) => el('li', { text: label })),
+    ...[...m.redo].reverse().map((label) => el('li', { class: 'undone', text: label })));
+  if (m.did) notice(m.did);
+}
+$('undo').addEventListener('click', () => send({ op: 'undo' }));
+$('redo').addEventListener('click', () => send({ op: 'redo' }));
+// Ctrl+Z in a text field undoes its typing (the browser's own); anywhere else, the session's.
+document.addEventListener('keydown', (ev) => {
+  if (!(ev.ctrlKey || ev.metaKey)) return;
+  const typing = ev.target.matches && ev.target.matches('textarea, input[type=text], input:not([type])');
+  if (typing) return;
+  const key = ev.key.toLowerCase();
+  if (key === 'z' && !ev.shiftKey) { ev.preventDefault(); send({ op: 'undo' }); }
+  else if ((key === 'z' && ev.shiftKey) || key === 'y') { ev.preventDefault(); send({ op: 'redo' }); }
+});
 
 function renderChain() {
   const box = $('stages');
@@ -305,11 +378,11 @@ function numberControl(stage, p, value, whole) {
   const parse = (v) => (whole ? Math.round(Number(v)) : Number(v));
   if (finite(k.min) && finite(k.max) && k.max - k.min < 1e7) {
     const range = el('input', { type: 'range', min: k.min, max: k.max, step, value });
-    range.addEventListener('input', () => { num.value = range.value; setParam(stage, p.id, parse(range.value)); });
-    num.addEventListener('input', () => { if (num.value !== '') { range.value = num.value; setParam(stage, p.id, parse(num.value)); } });
+    range.addEventListener('input', () => { num.value = range.value; setParam(stage, p.id, parse(range.value), range); });
+    num.addEventListener('input', () => { if (num.value !== '') { range.value = num.value; setParam(stage, p.id, parse(num.value), num); } });
     return [range, num];
   }
-  num.addEventListener('input', () => { if (num.value !== '') setParam(stage, p.id, parse(num.value)); });
+  num.addEventListener('input', () => { if (num.value !== '') setParam(stage, p.id, parse(num.value), num); });
   return [num];
 }
 
@@ -331,14 +404,14 @@ function listEditor(stage, p, items) {
   const box = el('div', { class: 'list' });
   const values = [...items];
   const bandLike = p.role === 'band-gains';
-  const commit = () => setParam(stage, p.id, [...values]);
+  const commit = (control) => setParam(stage, p.id, [...values], control);
   const draw = () => {
     box.replaceChildren();
     values.forEach((v, j) => {
       const num = el('input', { type: 'number', value: v, step: 0.01, min: k.min, max: k.max });
       const range = el('input', { type: 'range', min: k.min, max: k.max, step: (k.max - k.min) / 400, value: v });
-      range.addEventListener('input', () => { values[j] = Number(range.value); num.value = range.value; commit(); });
-      num.addEventListener('input', () => { if (num.value !== '') { values[j] = Number(num.value); range.value = num.value; commit(); } });
+      range.addEventListener('input', () => { values[j] = Number(range.value); num.value = range.value; commit(range); });
+      num.addEventListener('input', () => { if (num.value !== '') { values[j] = Number(num.value); range.value = num.value; commit(num); } });
       box.append(el('div', { class: 'item' }, el('span', { text: bandLike ? `band ${j}` : `#${j}` }), range, num));
     });
     box.append(el('div', { class: 'row' },
@@ -376,22 +449,22 @@ function curveEditor(stage, p, points) {
   };
   const round = (v) => Math.round(v * 1000) / 1000;
   const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
-  let drag = -1;
+  let drag = -1, dragGesture = null;
   const at = (ev) => { const r = c.getBoundingClientRect(); return [(ev.clientX - r.left) * (W / r.width), (ev.clientY - r.top) * (H / r.height)]; };
   c.addEventListener('pointerdown', (ev) => {
     const [X, Y] = at(ev);
     const i = pts.findIndex((q) => Math.hypot(px(q[0]) - X, py(q[1]) - Y) < 7);
     if (i >= 0 && ev.shiftKey && pts.length > k.min_len) { pts.splice(i, 1); draw(); setParam(stage, p.id, pts.map((q) => [...q])); return; }
-    drag = i; if (i >= 0) c.setPointerCapture(ev.pointerId);
+    drag = i; if (i >= 0) { c.setPointerCapture(ev.pointerId); dragGesture = { }; }
   });
   c.addEventListener('pointermove', (ev) => {
     if (drag < 0) return;
     const [X, Y] = at(ev);
     const lo = drag > 0 ? pts[drag - 1][0] + 1e-3 : x0, hi = drag < pts.length - 1 ? pts[drag + 1][0] - 1e-3 : x1;
     pts[drag] = [round(clamp(ux(X), lo, hi)), round(clamp(uy(Y), y0, y1))];
-    draw(); setParam(stage, p.id, pts.map((q) => [...q]));
+    draw(); setParam(stage, p.id, pts.map((q) => [...q]), dragGesture);
   });
-  c.addEventListener('pointerup', () => { drag = -1; });
+  c.addEventListener('pointerup', () => { drag = -1; dragGesture = null; });
   c.addEventListener('dblclick', (ev) => {
     if (pts.length >= k.max_len) return;
     const [X, Y] = at(ev);
@@ -799,12 +872,24 @@ $('play-robot').addEventListener('click', () => send({ op: 'play' }));
 $('stop-robot').addEventListener('click', () => send({ op: 'stop' }));
 $('home-robot').addEventListener('click', () => send({ op: 'home' }));
 
+// One state, as the studio says it: never "playing … stopped".
+const PLAY_STATES = Object.freeze({
+  idle: () => 'idle: nothing played yet',
+  waiting: (m, what) => `${what}: waiting for the robot`,
+  playing: (m, what) => `${what}: playing, frame ${m.sent} of ${m.frames}`,
+  done: (m, what) => `${what}: played, all ${m.frames} frames`,
+  stopped: (m, what) => `${what}: stopped at frame ${m.sent} of ${m.frames}`,
+  refused: (m, what) => `${what}: not played`,
+  homing: () => 'going home',
+  home: () => 'home reached',
+});
+
 function play(m) {
   S.lastPlay = m;
-  if (!m.id) return;
   const what = m.studio ? 'result' : 'conversation motion';
-  const state = m.done ? 'done' : 'playing';
-  $('play-status').textContent = `${what} on ${S.port}: ${state}, ${m.sent} / ${m.frames} frames · lateness ${m.late_ms.toFixed(2)} ms (worst ${m.worst_late_ms.toFixed(2)} ms)${m.note ? ` · ${m.note}` : ''}`;
+  const timing = m.sent ? ` · lateness ${m.late_ms.toFixed(2)} ms (worst ${m.worst_late_ms.toFixed(2)} ms)` : '';
+  const note = m.note && !['home', 'homing'].includes(m.state) ? ` · ${m.note}` : '';
+  setText($('play-status'), `${PLAY_STATES[m.state](m, what)} on ${S.port}${timing}${note}`);
 }
 
 // ----- conversation and mood -----
@@ -816,6 +901,13 @@ const colour = (name) => ((S.mood && S.mood.emotions.find((e) => e.name === name
 $('chat-form').addEventListener('submit', (ev) => {
   ev.preventDefault();
   const text = $('chat-input').value.trim();
+  const bytes = new TextEncoder().encode(text).length;
+  const tooLong = S.limits && bytes > S.limits.line;
+  setHidden($('chat-error'), !tooLong);
+  if (tooLong) {
+    setText($('chat-error'), `not sent: the line has ${bytes} bytes, more than the ${S.limits.line / 1024} KiB a line may have`);
+    return;
+  }
   if (text) send({ op: 'say', text });
   $('chat-input').value = '';
 });
@@ -824,7 +916,12 @@ function chatLine(line) {
   const log = $('chat-log');
   log.append(el('div', { class: 'you', text: `you: ${line.you}` }));
   if (line.reply) log.append(el('div', { class: 'bot', text: `robot: ${line.reply}` }));
-  if (line.motion) log.append(el('div', { class: 'meta', text: `${line.motion} · ${line.chain}` }));
+  if (line.motion) {
+    log.append(el('div', { class: 'meta' }, `${line.motion} · ${line.chain} `,
+      line.opened ? el('button', { class: 'small open-chat', text: `open ${line.opened} in the editor`,
+        title: 'Puts the conversation\'s motion and chain on the bench (Undo brings back your work)',
+        onclick: () => send({ op: 'open', name: line.opened }) }) : null));
+  }
   for (const n of line.notes || []) log.append(el('div', { class: 'meta', text: `note: ${n}` }));
   log.scrollTop = log.scrollHeight;
 }
@@ -901,7 +998,13 @@ function moodChart(m) {
 function rules(m) {
   S.rules = m;
   const text = $('rules-text');
-  if (text.value !== m.text) text.value = m.text;
+  // This tab's own typing comes back: its text is newer than the echo.
+  if (m.by !== S.me && text.value !== m.text) {
+    const [a, b] = [text.selectionStart, text.selectionEnd];
+    text.value = m.text;
+    if (document.activeElement === text) text.setSelectionRange(a, b);
+  }
+  setHidden($('rules-confirm'), true);
   $('rules-path').textContent = m.path ? `rules file: ${m.path}` : 'bundled rules (edits stay in memory: start with --rules FILE to save)';
   $('rules-reload').disabled = !m.path;
   const err = $('rules-error');
@@ -918,10 +1021,26 @@ function gutter() {
   g.replaceChildren(...Array.from({ length: lines }, (_, i) => (i + 1 === bad ? el('span', { class: 'bad', text: `${i + 1}` }) : `${i + 1}`)).flatMap((x) => [x, '\n']));
   g.scrollTop = $('rules-text').scrollTop;
 }
-$('rules-text').addEventListener('input', gutter);
+// Typing is kept by the studio (a restart keeps it; Undo takes it back): sent after a short
+// pause, and a pause of a second or more starts a new step of the history.
+let rulesTimer = null, rulesGesture = 0, rulesTyped = 0;
+$('rules-text').addEventListener('input', () => {
+  gutter();
+  const now = performance.now();
+  if (now - rulesTyped > 1000) rulesGesture = ++gestures;
+  rulesTyped = now;
+  clearTimeout(rulesTimer);
+  rulesTimer = setTimeout(() => send({ op: 'rules-edit', text: $('rules-text').value, gesture: rulesGesture }), 250);
+});
 $('rules-text').addEventListener('scroll', () => { $('rules-gutter').scrollTop = $('rules-text').scrollTop; });
 $('rules-apply').addEventListener('click', () => send({ op: 'rules-apply', text: $('rules-text').value }));
-$('rules-reload').addEventListener('click', () => send({ op: 'rules-reload' }));
+// Reloading over edits not applied asks first (and Undo still brings them back).
+$('rules-reload').addEventListener('click', () => {
+  if (S.rules && $('rules-text').value !== S.rules.applied) setHidden($('rules-confirm'), false);
+  else send({ op: 'rules-reload' });
+});
+$('rules-reload-anyway').addEventListener('click', () => { setHidden($('rules-confirm'), true); send({ op: 'rules-reload' }); });
+$('rules-keep').addEventListener('click', () => setHidden($('rules-confirm'), true));
 
 // ----- golden cases -----
 

@@ -16,13 +16,6 @@ use serde_json::Value as Json;
 pub enum ClientMessage {
     /// Put a motion of the list on the bench.
     Open { name: String },
-    /// A file the user dropped, read by `format` (`auto` or none: by its name).
-    Upload {
-        name: String,
-        text: String,
-        #[serde(default)]
-        format: Option<String>,
-    },
     /// Insert a fresh stage of `effect` at `at` (the end when none).
     Add {
         effect: String,
@@ -40,7 +33,8 @@ pub enum ClientMessage {
         bypass: Option<bool>,
     },
     /// Set one parameter (`null`: back to its default). `seq` numbers the tab's inputs, so
-    /// its latency marks pair with the result that answers them.
+    /// its latency marks pair with the result that answers them; the sets of one `gesture` (a
+    /// drag, a number typed) are one step of the history.
     Set {
         stage: usize,
         param: String,
@@ -48,6 +42,8 @@ pub enum ClientMessage {
         value: Json,
         #[serde(default)]
         seq: Option<u64>,
+        #[serde(default)]
+        gesture: Option<u64>,
     },
     /// Every parameter of stage `stage` back to its default.
     Reset { stage: usize },
@@ -58,6 +54,10 @@ pub enum ClientMessage {
     },
     /// Replace the chain by a chain file's stages.
     LoadChain { text: String },
+    /// Undo the newest edit (of any tab: the history is the session's).
+    Undo,
+    /// Redo the newest undone edit.
+    Redo,
     /// Ask for the chain as a chain file (answered by a download).
     SaveChain,
     /// Ask for the result in `format` (answered by a download).
@@ -66,7 +66,7 @@ pub enum ClientMessage {
     Bands { stage: usize, channel: String },
     /// Move this tab's timeline cursor to `t` seconds (answered by a pose).
     Pose { t: f64 },
-    /// The channels this tab plots: its results carry only these.
+    /// The channels plotted for the motion on the bench (every tab's results carry these).
     Channels { names: Vec<String> },
     /// This tab took result `seq` off its socket.
     Ack {
@@ -81,6 +81,13 @@ pub enum ClientMessage {
     Home,
     /// A line to the robot's conversation.
     Say { text: String },
+    /// The rules editor's text changed (not applied): kept, shown in the other tabs, undoable;
+    /// the edits of one `gesture` (typing without a pause) are one step.
+    RulesEdit {
+        text: String,
+        #[serde(default)]
+        gesture: Option<u64>,
+    },
     /// Load `text` as the rules, and save it to the `--rules` file.
     RulesApply { text: String },
     /// Read the `--rules` file again.
@@ -112,11 +119,21 @@ pub enum ServerMessage {
         warnings: Vec<String>,
         layout: Layout,
     },
-    /// The chain as the editor holds it; `by` is the tab whose edit it answers.
+    /// The chain as the editor holds it, and the channels plotted; `by` is the tab whose edit
+    /// it answers.
     Chain {
         by: Option<u64>,
         selected: Option<usize>,
         stages: Vec<EditStage>,
+        picks: Vec<String>,
+    },
+    /// The session's history: the steps that can be undone and redone (oldest first), `by`
+    /// the tab whose edit added one, `did` what an undo or redo just did.
+    History {
+        undo: Vec<String>,
+        redo: Vec<String>,
+        by: Option<u64>,
+        did: Option<String>,
     },
     /// The chain's result (a binary frame: the tab's channels, frame times, then its figure).
     Result(Box<RunResult>),
@@ -135,12 +152,16 @@ pub enum ServerMessage {
     Play(PlayStatus),
     /// The conversation's state, and its newest line (or, for a new tab, its whole log).
     Mood(Box<Mood>),
-    /// The rules in the editor, their load error and what saving did.
+    /// The rules in the editor, their load error and what saving did; `by` the tab whose
+    /// typing it echoes (that tab keeps its own text).
     Rules {
         text: String,
         path: Option<String>,
         error: Option<RulesError>,
         saved: Option<String>,
+        /// The text the conversation uses (the last applied).
+        applied: String,
+        by: Option<u64>,
     },
     /// The golden cases there are.
     GoldenList {
@@ -156,16 +177,24 @@ pub enum ServerMessage {
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         channels: Vec<GoldenChannel>,
     },
-    /// A file for the browser to save.
-    Download { name: String, text: String },
-    /// An upload that could not be read, at its line.
-    UploadError {
-        file: String,
-        line: Option<usize>,
-        message: String,
+    /// A file for the browser to save, and what its format could not keep, if anything.
+    Download {
+        name: String,
+        text: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lost: Option<String>,
     },
     /// A message that could not be carried out.
     Error { message: String },
+}
+
+/// What the studio made of an upload (`POST /upload`): the file, and why it was not read
+/// (with the line), or nothing when it went on the bench.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UploadAnswer {
+    pub file: String,
+    pub line: Option<usize>,
+    pub message: Option<String>,
 }
 
 /// The first message a tab gets.
@@ -184,6 +213,12 @@ pub struct Hello {
     pub formats: Vec<FormatInfo>,
     /// The parameter types the page must have a control for.
     pub param_types: Vec<String>,
+    /// The largest upload, bytes, and the longest line to the robot, bytes: the page checks
+    /// both before it sends.
+    pub upload_limit: usize,
+    pub line_limit: usize,
+    /// What the studio restored from its autosave when it started, in words.
+    pub restored: Option<String>,
 }
 
 /// An effect's spec, for the page.
@@ -297,14 +332,36 @@ pub struct StageError {
     pub message: String,
 }
 
+/// Where a play on the robot is: one state, so the page never says two things at once.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlayState {
+    /// Nothing played yet.
+    #[default]
+    Idle,
+    /// Cued, not started (the robot is finishing something else).
+    Waiting,
+    Playing,
+    /// Every frame sent.
+    Done,
+    /// Stopped or interrupted before the end (the pose held).
+    Stopped,
+    /// It could not be played (the note says why).
+    Refused,
+    /// Going home.
+    Homing,
+    /// Home reached.
+    Home,
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlayStatus {
     pub id: u64,
+    pub state: PlayState,
     pub sent: usize,
     pub frames: usize,
     pub late_ms: f64,
     pub worst_late_ms: f64,
-    pub done: bool,
     pub note: String,
     /// Whether the studio cued it (rather than the conversation).
     pub studio: bool,
@@ -355,6 +412,10 @@ pub struct ChatLine {
     pub motion: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain: Option<String>,
+    /// The motion list's entry that holds the motion and chain (`chat: flap-arms`): it opens
+    /// beside the user's work, never over it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opened: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -445,7 +506,7 @@ mod tests {
     #[test]
     fn the_page_and_the_server_list_the_same_messages() {
         let ops = names::<ClientMessage>("op");
-        assert_eq!(ops.len(), 23, "{ops:?}");
+        assert_eq!(ops.len(), 25, "{ops:?}");
         assert_eq!(page_list("OPS"), ops, "app.js OPS against ClientMessage");
         let kinds = names::<ServerMessage>("type");
         assert_eq!(kinds.len(), 15, "{kinds:?}");
@@ -475,6 +536,7 @@ mod tests {
                 param: "rate".into(),
                 value: serde_json::json!(2),
                 seq: None,
+                gesture: None,
             })
         );
         assert_eq!(
@@ -496,6 +558,7 @@ mod tests {
         let m = ServerMessage::Download {
             name: "chain.toml".into(),
             text: "x".into(),
+            lost: None,
         };
         assert_eq!(
             m.to_text(),

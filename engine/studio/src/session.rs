@@ -3,14 +3,13 @@
 //! through [`Request`]s, so all tabs see one consistent state: each change is applied here and
 //! its result sent to every tab.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value as Json, json};
-use tokio::sync::mpsc::UnboundedSender;
 
 use adverb_chat::{Chat, chain_text, describe};
 use adverb_cognition::{Rules, build_chain};
@@ -21,33 +20,41 @@ use adverb_core::{Value, golden};
 use adverb_motion::config::pseudo_path;
 use adverb_motion::figure::slots_at;
 use adverb_motion::formats::{self, Format, Loaded};
+use adverb_motion::posture::Posture;
 use adverb_motion::robot::RobotProfile;
 use adverb_motion::{Motion, bundled};
 use adverb_robot::performer::{Cue, Event};
 use adverb_robot::player::Frames;
 
+use crate::autosave::{self, Editor, Saved, SavedEntry};
+use crate::history::History;
+use crate::outbox::{Out, Outbox};
 use crate::protocol::{
     BodyInfo, CatalogEntry, ChatLine, ClientMessage, EditStage, EmotionInfo, FormatInfo,
-    GoldenChannel, Hello, JointInfo, Layout, LimbInfo, Mood, PlayStatus, RulesError, RunResult,
-    ServerMessage, StageError, TurnPoint,
+    GoldenChannel, Hello, JointInfo, Layout, LimbInfo, Mood, PlayState, PlayStatus, RulesError,
+    RunResult, ServerMessage, StageError, TurnPoint, UploadAnswer,
 };
 use crate::wire;
-
-/// A message for one tab: JSON text, or a binary frame of [`wire::frame`].
-#[derive(Debug, Clone)]
-pub enum Out {
-    Text(String),
-    Binary(Vec<u8>),
-}
 
 /// What the web side hands the session.
 pub enum Request {
     /// A tab connected; this is where its messages go.
-    Open(u64, UnboundedSender<Out>),
+    Open(u64, Outbox),
     /// A tab's message, or why it could not be read.
     Message(u64, Result<ClientMessage, String>),
+    /// A file posted to `/upload`.
+    Upload(Upload),
     /// A tab's WebSocket closed.
     Close(u64),
+}
+
+/// A file posted to `/upload`: its name, the format the page chose (`auto` or none: by its
+/// name), its text, and where the answer goes.
+pub struct Upload {
+    pub name: String,
+    pub format: Option<String>,
+    pub text: String,
+    pub answer: tokio::sync::oneshot::Sender<UploadAnswer>,
 }
 
 /// The folders and files the session may read and write; nothing the page sends names a path.
@@ -59,7 +66,21 @@ pub struct Folders {
     pub rules: Option<PathBuf>,
     /// Golden cases (folders with a `chain.toml`).
     pub golden: Option<PathBuf>,
+    /// Where the session is saved as it changes and restored from at start
+    /// ([`autosave::folder`] of the data folder); none: nothing is kept.
+    pub autosave: Option<PathBuf>,
 }
+
+/// The autosave's folder, the session's own motions kept there, and when the next save is due.
+struct Autosave {
+    dir: PathBuf,
+    entries: Vec<SavedEntry>,
+    due: Option<Instant>,
+}
+
+/// How long after an edit the session is saved: a drag is saved once it pauses, not on every
+/// step.
+const SAVE_AFTER: Duration = Duration::from_millis(500);
 
 /// Where a motion of the list comes from.
 #[derive(Debug, Clone)]
@@ -72,21 +93,22 @@ enum Source {
 #[derive(Debug, Clone)]
 struct Entry {
     name: String,
-    /// Where it is from, for the list: `bundled`, the file's path under the folder, `upload`.
+    /// Where it is from, for the list: `bundled`, the file's path under the folder, `upload`,
+    /// `conversation`.
     origin: String,
     source: Source,
+    /// The chain it opens with (a conversation's motion), if any.
+    chain: Option<Vec<EditStage>>,
 }
 
 /// One open tab: where its messages go, where its timeline cursor is, and whether it has
 /// taken the last result.
 struct Tab {
-    tx: UnboundedSender<Out>,
+    out: Outbox,
     /// The cursor's time, seconds: its figure is posed there.
     t: f64,
     /// The last result sent to it that it has not said it took (seq, when sent).
     unacked: Option<(u64, Instant)>,
-    /// The channels it plots: its results carry only these (all until it says).
-    channels: Option<Vec<String>>,
     /// The last input number it sent (its latency marks pair up by it).
     input_seq: u64,
     /// What the bands it was last sent were computed from ([`Session::bands_key`]).
@@ -106,16 +128,20 @@ pub struct Session<'e> {
     robot: RobotProfile,
     chat: Chat<'e>,
     folders: Folders,
-    /// The rules text shown in the editor, and the last load error (line, message).
-    rules_text: String,
+    /// The rules text the conversation uses (the last applied; the editor may hold edits).
+    applied_rules: String,
+    /// The last rules load error (line, message).
     rules_error: Option<(Option<usize>, String)>,
     speak: Option<Speak<'e>>,
     tabs: BTreeMap<u64, Tab>,
     entries: Vec<Entry>,
+    /// What the user edits: undo restores it, the autosave keeps it.
+    editor: Editor,
+    history: History<Editor>,
+    /// Where the session is saved, and when it is next due to be.
+    autosave: Option<Autosave>,
     /// The motion on the bench: its list name and what was read.
     current: Option<(String, Loaded)>,
-    chain: Vec<EditStage>,
-    selected: Option<usize>,
     /// The last result, for export and play.
     result: Option<Motion>,
     run_seq: u64,
@@ -124,9 +150,16 @@ pub struct Session<'e> {
     dirty: bool,
     /// The play on the robot under way (or last), for the page's counters.
     playing: PlayStatus,
+    /// When the robot reaches home, after a Home.
+    homing: Option<Instant>,
+    /// What was restored from the autosave at start, in words.
+    restored: Option<String>,
+    /// The history as the tabs were last told it.
+    sent_history: Option<(Vec<String>, Vec<String>)>,
     next_cue: u64,
     turns: Vec<TurnPoint>,
-    chat_log: Vec<ChatLine>,
+    /// The conversation's newest lines ([`adverb_limits::MAX_SHOWN_LINES`]), for a new tab.
+    chat_log: VecDeque<ChatLine>,
 }
 
 /// Cue ids of the studio's own plays start here, apart from the conversation's.
@@ -147,27 +180,42 @@ impl<'e> Session<'e> {
             robot,
             chat,
             folders,
-            rules_text,
+            applied_rules: rules_text.clone(),
             rules_error: None,
             speak,
             tabs: BTreeMap::new(),
             entries: Vec::new(),
+            editor: Editor {
+                rules: rules_text,
+                ..Editor::default()
+            },
+            history: History::default(),
+            autosave: None,
             current: None,
-            chain: Vec::new(),
-            selected: None,
             result: None,
             run_seq: 0,
             edited_by: None,
             dirty: false,
             playing: PlayStatus::default(),
+            homing: None,
+            restored: None,
+            sent_history: None,
             next_cue: STUDIO_CUES,
             turns: Vec::new(),
-            chat_log: Vec::new(),
+            chat_log: VecDeque::new(),
         };
         session.scan_motions();
-        if let Some(first) = session.entries.first().map(|e| e.name.clone()) {
+        session.autosave = session.folders.autosave.clone().map(|dir| Autosave {
+            dir,
+            entries: Vec::new(),
+            due: None,
+        });
+        session.restored = session.restore_saved();
+        if session.current.is_none()
+            && let Some(first) = session.entries.first().map(|e| e.name.clone())
+        {
             // Nothing is open yet, so there is no one to tell of an error.
-            let _ = session.open_motion(&first);
+            let _ = session.open_entry(&first);
         }
         session
     }
@@ -195,24 +243,172 @@ impl<'e> Session<'e> {
                 self.rerun();
             }
             self.poll_robot();
+            if self
+                .autosave
+                .as_ref()
+                .and_then(|a| a.due)
+                .is_some_and(|due| Instant::now() >= due)
+            {
+                self.save();
+            }
         }
     }
 
-    /// Ends the session: the robot goes home, the conversation is saved.
-    pub fn close(self) -> (Vec<String>, Option<String>) {
-        self.chat.close()
+    /// Ends the session: it is saved, the robot goes home, the conversation is saved.
+    pub fn close(mut self) -> (Vec<String>, Option<String>) {
+        let error = self.save();
+        let (mut notes, summary) = self.chat.close();
+        notes.extend(error);
+        (notes, summary)
+    }
+
+    // ----- the autosave -----
+
+    /// Saves the session soon ([`SAVE_AFTER`]).
+    fn save_soon(&mut self) {
+        if let Some(a) = &mut self.autosave
+            && a.due.is_none()
+        {
+            a.due = Some(Instant::now() + SAVE_AFTER);
+        }
+    }
+
+    /// Saves the session now; the error, in words, if it could not be.
+    fn save(&mut self) -> Option<String> {
+        let a = self.autosave.as_mut()?;
+        a.due = None;
+        let saved = Saved {
+            version: autosave::VERSION,
+            saved_at: autosave::now(),
+            editor: self.editor.clone(),
+            history: self.history.clone(),
+            entries: a.entries.clone(),
+            log: self.chat_log.iter().cloned().collect(),
+            turns: self.turns.clone(),
+        };
+        let error = autosave::write(&a.dir, &saved)
+            .err()
+            .map(|e| format!("the session could not be saved in {}: {e}", a.dir.display()));
+        if let Some(e) = &error {
+            self.send_all(&ServerMessage::Error { message: e.clone() });
+        }
+        error
+    }
+
+    /// Keeps an upload's text with the session, so a restart lists it again.
+    fn keep_upload(&mut self, name: &str, format: Format, text: &str) {
+        self.keep_entry(name, "upload", format, text, None);
+    }
+
+    /// Keeps a conversation's motion (as adverb CSV) with the session.
+    fn keep_conversation_motion(&mut self, name: &str, motion: &Motion, chain: &[EditStage]) {
+        let text = formats::csv::write(motion);
+        self.keep_entry(
+            name,
+            "conversation",
+            Format::Csv,
+            &text,
+            Some(chain.to_vec()),
+        );
+    }
+
+    fn keep_entry(
+        &mut self,
+        name: &str,
+        origin: &str,
+        format: Format,
+        text: &str,
+        chain: Option<Vec<EditStage>>,
+    ) {
+        let Some(a) = &mut self.autosave else { return };
+        match autosave::keep(&a.dir, name, text) {
+            Ok(file) => {
+                a.entries.retain(|e| e.name != name);
+                a.entries.push(SavedEntry {
+                    name: name.into(),
+                    origin: origin.into(),
+                    format: format.name().into(),
+                    file,
+                    chain,
+                });
+            }
+            Err(e) => {
+                let message = format!("{name} is not kept for a restart: {e}");
+                self.send_all(&ServerMessage::Error { message });
+            }
+        }
+    }
+
+    /// Restores the saved session, if there is one; what it restored, in words.
+    fn restore_saved(&mut self) -> Option<String> {
+        let dir = self.autosave.as_ref()?.dir.clone();
+        let saved = match autosave::read(&dir) {
+            Ok(Some(s)) => s,
+            Ok(None) => return None,
+            Err(e) => return Some(format!("the last session was not restored: {e}")),
+        };
+        let mut lost = Vec::new();
+        for entry in &saved.entries {
+            let format = Format::ALL
+                .iter()
+                .copied()
+                .find(|f| f.name() == entry.format);
+            let read = autosave::kept(&dir, &entry.file).and_then(|text| {
+                let format = format.ok_or_else(|| format!("unknown format {}", entry.format))?;
+                formats::parse(&text, Path::new(&entry.name), format, &self.robot)
+                    .map_err(|e| e.to_string())
+            });
+            match read {
+                Ok(loaded) => {
+                    self.entries.retain(|e| e.name != entry.name);
+                    self.entries.push(Entry {
+                        name: entry.name.clone(),
+                        origin: entry.origin.clone(),
+                        source: Source::Upload(loaded),
+                        chain: entry.chain.clone(),
+                    });
+                    if let Some(a) = &mut self.autosave {
+                        a.entries.push(entry.clone());
+                    }
+                }
+                Err(e) => lost.push(format!("{}: {e}", entry.name)),
+            }
+        }
+        self.editor = saved.editor;
+        self.history = saved.history;
+        self.chat_log = saved.log.into_iter().collect();
+        self.turns = saved.turns;
+        if let Err(e) = self.load_current() {
+            lost.push(e);
+        }
+        let (undo, _) = self.history.labels();
+        let mut said = format!(
+            "restored the session saved {} s ago: {}, {} stages, {} steps to undo, {} lines of \
+             conversation",
+            autosave::now().saturating_sub(saved.saved_at),
+            self.editor.motion.as_deref().unwrap_or("no motion"),
+            self.editor.chain.len(),
+            undo.len(),
+            self.chat_log.len()
+        );
+        if self.editor.rules != self.applied_rules {
+            said.push_str("; the rules editor holds edits not applied");
+        }
+        if !lost.is_empty() {
+            said.push_str(&format!("; not restored: {}", lost.join("; ")));
+        }
+        Some(said)
     }
 
     fn handle(&mut self, request: Request) {
         match request {
-            Request::Open(tab, tx) => {
+            Request::Open(tab, out) => {
                 self.tabs.insert(
                     tab,
                     Tab {
-                        tx,
+                        out,
                         t: 0.0,
                         unacked: None,
-                        channels: None,
                         input_seq: 0,
                         bands: None,
                     },
@@ -224,6 +420,7 @@ impl<'e> Session<'e> {
                 if self.tabs.is_empty() && self.chat.performer().busy() {
                     // No one is watching: the robot stops where it is and holds that pose.
                     self.chat.performer().stop();
+                    self.playing.state = PlayState::Stopped;
                     self.playing.note = "stopped: the last page closed (pose held)".into();
                 }
             }
@@ -232,41 +429,88 @@ impl<'e> Session<'e> {
                     self.send_to(tab, &ServerMessage::Error { message });
                 }
             }
+            Request::Upload(upload) => {
+                let mut answer = None;
+                let label = format!("upload {}", upload.name);
+                let _ = self.edit(0, label, None, |s| {
+                    answer = Some(s.upload(&upload.name, &upload.text, upload.format.as_deref()));
+                    Ok(())
+                });
+                let _ = upload.answer.send(answer.expect("the edit ran"));
+            }
         }
     }
 
-    /// One handler per message.
+    /// One handler per message. Every edit goes through [`Session::edit`], so it can be
+    /// undone and is saved.
     fn message(&mut self, tab: u64, message: ClientMessage) -> Result<(), String> {
         use ClientMessage as M;
         match message {
-            M::Open { name } => self.open_motion(&name),
-            M::Upload { name, text, format } => self.upload(&name, &text, format.as_deref()),
-            M::Add { effect, at } => self.add_stage(&effect, at),
-            M::Remove { stage } => self.remove_stage(stage),
-            M::Move { stage, to } => self.move_stage(stage, to),
-            M::Bypass { stage, bypass } => self.bypass_stage(stage, bypass),
+            M::Open { name } => {
+                let label = format!("open {name}");
+                self.edit(tab, label, None, |s| s.open_entry(&name))
+            }
+            M::Add { effect, at } => {
+                let label = format!("add {effect}");
+                self.edit(tab, label, None, |s| s.add_stage(&effect, at))
+            }
+            M::Remove { stage } => {
+                let label = format!("remove {}", self.stage_name(stage));
+                self.edit(tab, label, None, |s| s.remove_stage(stage))
+            }
+            M::Move { stage, to } => {
+                let label = format!("move {} to {}", self.stage_name(stage), to + 1);
+                self.edit(tab, label, None, |s| s.move_stage(stage, to))
+            }
+            M::Bypass { stage, bypass } => {
+                let label = format!("bypass {}", self.stage_name(stage));
+                self.edit(tab, label, None, |s| s.bypass_stage(stage, bypass))
+            }
             M::Set {
                 stage,
                 param,
                 value,
                 seq,
-            } => self.set_param(tab, stage, param, value, seq),
-            M::Reset { stage } => self.reset_stage(stage),
+                gesture,
+            } => {
+                let label = format!("{param} of {}", self.stage_name(stage));
+                let gesture = gesture.map(|g| format!("{tab}/{g}/{stage}/{param}"));
+                self.edit(tab, label, gesture, |s| {
+                    s.set_param(tab, stage, param, value, seq)
+                })
+            }
+            M::Reset { stage } => {
+                let label = format!("reset {}", self.stage_name(stage));
+                self.edit(tab, label, None, |s| s.reset_stage(stage))
+            }
             M::Select { stage } => {
-                self.selected = stage;
+                // Not an edit: what is selected is kept with the editor, but undo skips it.
+                self.editor.selected = stage.filter(|&i| i < self.editor.chain.len());
                 self.chain_changed(Some(tab));
+                self.save_soon();
                 Ok(())
             }
-            M::LoadChain { text } => self.load_chain(&text),
+            M::LoadChain { text } => {
+                self.edit(tab, "load a chain".into(), None, |s| s.load_chain(&text))
+            }
+            M::Undo => self.step(true),
+            M::Redo => self.step(false),
             M::SaveChain => {
                 let text = self.chain_toml()?;
                 let name = "chain.toml".into();
-                self.send_to(tab, &ServerMessage::Download { name, text });
+                self.send_to(
+                    tab,
+                    &ServerMessage::Download {
+                        name,
+                        text,
+                        lost: None,
+                    },
+                );
                 Ok(())
             }
             M::Export { format } => {
-                let (name, text) = self.export(&format)?;
-                self.send_to(tab, &ServerMessage::Download { name, text });
+                let (name, text, lost) = self.export(&format)?;
+                self.send_to(tab, &ServerMessage::Download { name, text, lost });
                 Ok(())
             }
             M::Bands { stage, channel } => self.send_bands(tab, stage, &channel),
@@ -278,11 +522,13 @@ impl<'e> Session<'e> {
                 Ok(())
             }
             M::Channels { names } => {
-                if let Some(tab) = self.tabs.get_mut(&tab) {
-                    tab.channels = Some(names);
-                }
-                self.dirty = true;
-                Ok(())
+                let label = format!("plot {}", names.join(", "));
+                self.edit(tab, label, None, |s| {
+                    let motion = s.editor.motion.clone().ok_or("no motion")?;
+                    s.editor.picks.insert(motion, names);
+                    s.dirty = true;
+                    Ok(())
+                })
             }
             M::Ack { seq } => {
                 if let Some(tab) = self.tabs.get_mut(&tab)
@@ -295,59 +541,146 @@ impl<'e> Session<'e> {
             M::Play => self.play(),
             M::Stop => {
                 self.chat.performer().stop();
-                self.playing.note = "stopped (pose held)".into();
+                self.playing.state = PlayState::Stopped;
+                self.playing.note = "stopped where it was (pose held)".into();
                 self.send_playing();
                 Ok(())
             }
-            M::Home => {
-                self.chat.performer().home(4);
-                self.playing.note = "going home".into();
-                self.send_playing();
-                Ok(())
+            M::Home => self.home(),
+            M::Say { text } => self.say(&text),
+            M::RulesEdit { text, gesture } => {
+                let gesture = gesture.map(|g| format!("{tab}/{g}/rules"));
+                self.edit(tab, "edit the rules".into(), gesture, |s| {
+                    s.editor.rules = text;
+                    s.send_all(&s.rules_message(None, Some(tab)));
+                    Ok(())
+                })
             }
-            M::Say { text } => {
-                self.say(&text);
+            M::RulesApply { text } => self.edit(tab, "apply the rules".into(), None, |s| {
+                s.apply_rules(text, true);
                 Ok(())
-            }
-            M::RulesApply { text } => {
-                self.apply_rules(text, true);
-                Ok(())
-            }
-            M::RulesReload => self.reload_rules(),
+            }),
+            M::RulesReload => self.edit(tab, "reload the rules".into(), None, Self::reload_rules),
             M::Golden { case } => self.golden(case.as_deref()),
+        }
+    }
+
+    /// Carries out an edit of the editor: notes the state before it in the history (one step
+    /// per gesture), tells every tab the history, and saves the session soon.
+    fn edit(
+        &mut self,
+        tab: u64,
+        label: String,
+        gesture: Option<String>,
+        change: impl FnOnce(&mut Self) -> Result<(), String>,
+    ) -> Result<(), String> {
+        let before = self.editor.clone();
+        self.history.record(label, gesture, &before);
+        let done = change(self);
+        self.history.drop_if_unchanged(&self.editor);
+        self.send_history(Some(tab), None);
+        self.save_soon();
+        done
+    }
+
+    /// Undoes (`back`) or redoes the newest step.
+    fn step(&mut self, back: bool) -> Result<(), String> {
+        let step = if back {
+            self.history.undo(&self.editor)
+        } else {
+            self.history.redo(&self.editor)
+        };
+        let verb = if back { "undo" } else { "redo" };
+        let step = step.ok_or_else(|| format!("nothing to {verb}"))?;
+        let done = self.restore(step.state);
+        let did = if back { "undid" } else { "redid" };
+        self.send_history(None, Some(format!("{did}: {}", step.label)));
+        self.save_soon();
+        done
+    }
+
+    /// Puts `editor` in place: the motion it names opened again when it is another one.
+    fn restore(&mut self, editor: Editor) -> Result<(), String> {
+        let motion_changed = editor.motion != self.editor.motion;
+        let rules_changed = editor.rules != self.editor.rules;
+        self.editor = editor;
+        let opened = if motion_changed {
+            self.load_current()
+        } else {
+            Ok(())
+        };
+        self.chain_changed(None);
+        if rules_changed {
+            self.send_all(&self.rules_message(None, None));
+        }
+        opened
+    }
+
+    fn send_history(&mut self, by: Option<u64>, did: Option<String>) {
+        let (undo, redo) = self.history.labels();
+        if did.is_none() && self.sent_history.as_ref() == Some(&(undo.clone(), redo.clone())) {
+            return;
+        }
+        self.send_all(&ServerMessage::History {
+            undo: undo.clone(),
+            redo: redo.clone(),
+            by,
+            did,
+        });
+        self.sent_history = Some((undo, redo));
+    }
+
+    /// `1. kb-interp`, for history labels.
+    fn stage_name(&self, stage: usize) -> String {
+        match self.editor.chain.get(stage) {
+            Some(s) => format!("{}. {}", stage + 1, s.effect),
+            None => format!("stage {}", stage + 1),
         }
     }
 
     fn add_stage(&mut self, effect: &str, at: Option<usize>) -> Result<(), String> {
         let stage = self.fresh_stage(effect)?;
-        let at = at.unwrap_or(self.chain.len()).min(self.chain.len());
-        self.chain.insert(at, stage);
-        self.selected = Some(at);
+        let at = at
+            .unwrap_or(self.editor.chain.len())
+            .min(self.editor.chain.len());
+        self.editor.chain.insert(at, stage);
+        self.editor.selected = Some(at);
         self.chain_changed(None);
         Ok(())
     }
 
     fn remove_stage(&mut self, stage: usize) -> Result<(), String> {
         let i = self.stage_index(stage)?;
-        self.chain.remove(i);
-        self.selected = None;
+        self.editor.chain.remove(i);
+        // The selection stays on its stage, wherever it now is.
+        self.editor.selected = match self.editor.selected {
+            Some(k) if k == i => None,
+            Some(k) if k > i => Some(k - 1),
+            other => other,
+        };
         self.chain_changed(None);
         Ok(())
     }
 
     fn move_stage(&mut self, stage: usize, to: usize) -> Result<(), String> {
         let from = self.stage_index(stage)?;
-        let to = to.min(self.chain.len() - 1);
-        let moved = self.chain.remove(from);
-        self.chain.insert(to, moved);
-        self.selected = Some(to);
+        let to = to.min(self.editor.chain.len() - 1);
+        let moved = self.editor.chain.remove(from);
+        self.editor.chain.insert(to, moved);
+        // The selection follows the stage it was on.
+        self.editor.selected = self.editor.selected.map(|k| {
+            let mut order: Vec<usize> = (0..self.editor.chain.len()).collect();
+            let m = order.remove(from);
+            order.insert(to, m);
+            order.iter().position(|&x| x == k).unwrap_or(k)
+        });
         self.chain_changed(None);
         Ok(())
     }
 
     fn bypass_stage(&mut self, stage: usize, bypass: Option<bool>) -> Result<(), String> {
         let i = self.stage_index(stage)?;
-        self.chain[i].bypass = bypass.unwrap_or(!self.chain[i].bypass);
+        self.editor.chain[i].bypass = bypass.unwrap_or(!self.editor.chain[i].bypass);
         self.chain_changed(None);
         Ok(())
     }
@@ -363,7 +696,7 @@ impl<'e> Session<'e> {
         let i = self.stage_index(stage)?;
         let spec = self
             .effects
-            .spec(&self.chain[i].effect)
+            .spec(&self.editor.chain[i].effect)
             .ok_or("no such effect")?;
         let p = spec
             .param(&param)
@@ -372,7 +705,7 @@ impl<'e> Session<'e> {
             Json::Null => wire::to_json(&p.kind, &p.default),
             v => v,
         };
-        self.chain[i].params.insert(param, value);
+        self.editor.chain[i].params.insert(param, value);
         // The page numbers its inputs; the result says up to which one it answers.
         if let (Some(seq), Some(t)) = (seq, self.tabs.get_mut(&tab)) {
             t.input_seq = t.input_seq.max(seq);
@@ -384,8 +717,8 @@ impl<'e> Session<'e> {
 
     fn reset_stage(&mut self, stage: usize) -> Result<(), String> {
         let i = self.stage_index(stage)?;
-        let fresh = self.fresh_stage(&self.chain[i].effect.clone())?;
-        self.chain[i].params = fresh.params;
+        let fresh = self.fresh_stage(&self.editor.chain[i].effect.clone())?;
+        self.editor.chain[i].params = fresh.params;
         self.chain_changed(None);
         Ok(())
     }
@@ -393,12 +726,12 @@ impl<'e> Session<'e> {
     fn load_chain(&mut self, text: &str) -> Result<(), String> {
         let chain = Chain::parse(text, &pseudo_path("chain file"), self.effects)
             .map_err(|e| e.to_string())?;
-        self.chain = chain
+        self.editor.chain = chain
             .stages
             .iter()
             .map(|s| self.edit_stage(&s.effect, s.params.iter()))
             .collect();
-        self.selected = None;
+        self.editor.selected = None;
         self.chain_changed(None);
         Ok(())
     }
@@ -436,10 +769,13 @@ impl<'e> Session<'e> {
     }
 
     fn stage_index(&self, i: usize) -> Result<usize, String> {
-        if i < self.chain.len() {
+        if i < self.editor.chain.len() {
             Ok(i)
         } else {
-            Err(format!("no stage {i} (the chain has {})", self.chain.len()))
+            Err(format!(
+                "no stage {i} (the chain has {})",
+                self.editor.chain.len()
+            ))
         }
     }
 
@@ -447,14 +783,14 @@ impl<'e> Session<'e> {
 
     fn send_to(&self, tab: u64, message: &ServerMessage) {
         if let Some(t) = self.tabs.get(&tab) {
-            let _ = t.tx.send(Out::Text(message.to_text()));
+            t.out.push(Out::Text(message.to_text()));
         }
     }
 
     fn send_all(&self, message: &ServerMessage) {
         let text = message.to_text();
         for t in self.tabs.values() {
-            let _ = t.tx.send(Out::Text(text.clone()));
+            t.out.push(Out::Text(text.clone()));
         }
     }
 
@@ -462,12 +798,12 @@ impl<'e> Session<'e> {
         match tab {
             Some(tab) => {
                 if let Some(t) = self.tabs.get(&tab) {
-                    let _ = t.tx.send(Out::Binary(frame));
+                    t.out.push(Out::Binary(frame));
                 }
             }
             None => {
                 for t in self.tabs.values() {
-                    let _ = t.tx.send(Out::Binary(frame.clone()));
+                    t.out.push(Out::Binary(frame.clone()));
                 }
             }
         }
@@ -530,16 +866,32 @@ impl<'e> Session<'e> {
                 })
                 .collect(),
             param_types: ParamType::ALL.iter().map(|t| t.name().into()).collect(),
+            upload_limit: adverb_limits::MAX_UPLOAD_BYTES,
+            line_limit: adverb_limits::MAX_CHAT_LINE_BYTES,
+            restored: self.restored.clone(),
         };
         self.send_to(tab, &ServerMessage::Hello(hello));
         self.send_to(tab, &self.catalog());
-        self.send_to(tab, &self.rules_message(None));
+        self.send_to(tab, &self.rules_message(None, None));
         self.send_to(tab, &self.mood(None));
         self.send_to(tab, &self.golden_list());
         if let Some(frame) = self.motion_frame() {
             self.send_binary(Some(tab), frame);
         }
         self.send_to(tab, &self.chain_message(None));
+        let (undo, redo) = self.history.labels();
+        let history = ServerMessage::History {
+            undo,
+            redo,
+            by: None,
+            did: None,
+        };
+        self.send_to(tab, &history);
+        let status = PlayStatus {
+            studio: self.playing.id > STUDIO_CUES,
+            ..self.playing.clone()
+        };
+        self.send_to(tab, &ServerMessage::Play(status));
         self.dirty = true;
     }
 
@@ -552,6 +904,7 @@ impl<'e> Session<'e> {
                 name: file.trim_end_matches(".csv").to_string(),
                 origin: "bundled".into(),
                 source: Source::Bundled(file),
+                chain: None,
             })
             .collect();
         if let Some(dir) = &self.folders.motions
@@ -578,6 +931,7 @@ impl<'e> Session<'e> {
                     name: rel.clone(),
                     origin: dir.join(&rel).display().to_string(),
                     source: Source::File(file, format),
+                    chain: None,
                 });
             }
         }
@@ -604,7 +958,30 @@ impl<'e> Session<'e> {
         }
     }
 
-    fn open_motion(&mut self, name: &str) -> Result<(), String> {
+    /// Opens a motion of the list in the editor; one the conversation chose brings its
+    /// chain along (an edit like any other: undo brings back what was there).
+    fn open_entry(&mut self, name: &str) -> Result<(), String> {
+        let entry = self
+            .entries
+            .iter()
+            .find(|e| e.name == name)
+            .ok_or_else(|| format!("no motion `{name}` in the list"))?;
+        if let Some(chain) = entry.chain.clone() {
+            self.editor.chain = chain;
+            self.editor.selected = None;
+            self.chain_changed(None);
+        }
+        let previous = self.editor.motion.replace(name.to_string());
+        if let Err(e) = self.load_current() {
+            self.editor.motion = previous;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Reads the motion the editor names onto the bench.
+    fn load_current(&mut self) -> Result<(), String> {
+        let name = self.editor.motion.clone().ok_or("no motion")?;
         let entry = self
             .entries
             .iter()
@@ -628,71 +1005,94 @@ impl<'e> Session<'e> {
             Source::Upload(loaded) => Ok(loaded.clone()),
         }
         .map_err(|e| e.to_string())?;
-        self.current = Some((name.to_string(), loaded));
+        // Each motion has its own channel picks: the ones that move most, to begin with.
+        if !self.editor.picks.contains_key(&name) {
+            self.editor
+                .picks
+                .insert(name.clone(), moving(&loaded.motion, 4));
+        }
+        self.current = Some((name, loaded));
         self.motion_changed();
         Ok(())
     }
 
+    /// The channels plotted for the motion on the bench.
+    fn picks(&self) -> Vec<String> {
+        self.editor
+            .motion
+            .as_ref()
+            .and_then(|m| self.editor.picks.get(m))
+            .cloned()
+            .unwrap_or_default()
+    }
+
     /// An uploaded file, read by the same readers as `adverb apply`'s input. `format` is the
-    /// page's choice; by default the extension says, and a `.csv` that is not adverb CSV is
-    /// tried as Heart-to-Heart.
-    fn upload(&mut self, name: &str, text: &str, format: Option<&str>) -> Result<(), String> {
+    /// page's choice; by default the extension says, and a `.csv` whose header is
+    /// Heart-to-Heart's is read as that.
+    fn upload(&mut self, name: &str, text: &str, format: Option<&str>) -> UploadAnswer {
         let path = PathBuf::from(
             Path::new(name)
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "upload".into()),
         );
-        let chosen = format
-            .filter(|f| *f != "auto")
-            .map(|f| {
-                Format::ALL
-                    .iter()
-                    .copied()
-                    .find(|x| x.name() == f)
-                    .ok_or_else(|| format!("unknown format `{f}`"))
-            })
-            .transpose()?;
-        let loaded = match chosen.or_else(|| Format::from_path(&path)) {
-            Some(Format::Csv) if chosen.is_none() => {
-                formats::parse(text, &path, Format::Csv, &self.robot).or_else(|csv_error| {
-                    formats::parse(text, &path, Format::H2h, &self.robot).map_err(|_| csv_error)
-                })
-            }
-            Some(f) => formats::parse(text, &path, f, &self.robot),
-            None => {
-                return Err(format!(
-                    "{}: say its format (csv, h2h, scr, bvh): the extension does not",
-                    path.display()
-                ));
-            }
+        let file = path.display().to_string();
+        let refused = |line: Option<usize>, message: String| UploadAnswer {
+            file: file.clone(),
+            line,
+            message: Some(message),
         };
-        let loaded = match loaded {
-            Ok(l) => l,
-            Err(e) => {
-                self.send_all(&ServerMessage::UploadError {
-                    file: path.display().to_string(),
-                    line: e.line,
-                    message: e.to_string(),
-                });
-                return Ok(());
-            }
+        let format = match format.filter(|f| *f != "auto") {
+            Some(f) => match Format::ALL.iter().copied().find(|x| x.name() == f) {
+                Some(f) => f,
+                None => return refused(None, format!("unknown format `{f}`")),
+            },
+            None => match Format::detect(&path, text) {
+                Some(f) => f,
+                None => {
+                    return refused(
+                        None,
+                        "say its format (csv, h2h, scr, bvh): neither its name nor its first \
+                         line does"
+                            .into(),
+                    );
+                }
+            },
         };
-        self.put_on_bench(path.display().to_string(), "upload", loaded);
-        Ok(())
+        match formats::parse(text, &path, format, &self.robot) {
+            Ok(loaded) => {
+                self.keep_upload(&file, format, text);
+                self.add_entry(file.clone(), "upload", loaded, None);
+                if let Err(e) = self.open_entry(&file) {
+                    return refused(None, e);
+                }
+                UploadAnswer {
+                    file,
+                    line: None,
+                    message: None,
+                }
+            }
+            Err(e) => refused(e.line, e.to_string()),
+        }
     }
 
     /// A motion read here (an upload, the conversation's) joins the list, replacing one of
-    /// its name, and goes on the bench.
-    fn put_on_bench(&mut self, name: String, origin: &str, loaded: Loaded) {
+    /// its name; `chain` is the one it comes with (the conversation's).
+    fn add_entry(
+        &mut self,
+        name: String,
+        origin: &str,
+        loaded: Loaded,
+        chain: Option<Vec<EditStage>>,
+    ) {
         self.entries.retain(|e| e.name != name);
         self.entries.push(Entry {
             name: name.clone(),
             origin: origin.into(),
-            source: Source::Upload(loaded.clone()),
+            source: Source::Upload(loaded),
+            chain,
         });
-        self.current = Some((name, loaded));
-        self.motion_changed();
+        self.send_all(&self.catalog());
     }
 
     fn motion_changed(&mut self) {
@@ -820,8 +1220,9 @@ impl<'e> Session<'e> {
     fn chain_message(&self, by: Option<u64>) -> ServerMessage {
         ServerMessage::Chain {
             by,
-            selected: self.selected,
-            stages: self.chain.clone(),
+            selected: self.editor.selected,
+            stages: self.editor.chain.clone(),
+            picks: self.picks(),
         }
     }
 
@@ -831,14 +1232,51 @@ impl<'e> Session<'e> {
             .effects
             .spec(&stage.effect)
             .ok_or_else(|| format!("effect `{}` is not loaded", stage.effect))?;
-        let values = wire::values(spec, &stage.params)?;
+        let mut values = wire::values(spec, &stage.params)?;
+        // A posture is named, never a path: the page can reach no file of the machine.
+        let mut postures = Vec::new();
+        for p in &spec.params {
+            let (Some(target), Some(Value::Text(name))) = (&p.host_fills, values.get(&p.id)) else {
+                continue;
+            };
+            if !name.is_empty() {
+                postures.push((target.clone(), self.posture(&p.id, name)?));
+                values.insert(p.id.clone(), Value::Text(String::new()));
+            }
+        }
         let chain = Chain::from_plan(
             [(stage.effect.as_str(), &values, None)],
             &pseudo_path("studio"),
             self.effects,
         )
         .map_err(|e| e.to_string())?;
-        Ok(chain.stages.into_iter().next().expect("one stage"))
+        let mut built = chain.stages.into_iter().next().expect("one stage");
+        built.postures = postures;
+        Ok(built)
+    }
+
+    /// The posture `name` for parameter `param`: a bundled one, or an uploaded one-frame
+    /// motion of the list.
+    fn posture(&self, param: &str, name: &str) -> Result<Posture, String> {
+        if let Some(p) = Posture::bundled(name) {
+            return Ok(p);
+        }
+        let uploaded = self.entries.iter().find_map(|e| match &e.source {
+            Source::Upload(loaded) if e.name == name => Some(&loaded.motion),
+            _ => None,
+        });
+        match uploaded {
+            Some(motion) => Posture::of_frame(name, motion).map_err(|e| format!("{param}: {e}")),
+            None => Err(format!(
+                "{param}: no posture `{name}`: the studio takes a bundled posture ({}) or an \
+                 uploaded one-frame motion, never a path",
+                bundled::POSTURES
+                    .iter()
+                    .map(|(f, _)| f.trim_end_matches(".csv"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
     }
 
     /// The chain as the stages that run (bypassed ones left out), each with its editor index;
@@ -846,7 +1284,7 @@ impl<'e> Session<'e> {
     fn runnable(&self, until: usize) -> (Chain, Vec<usize>, Vec<(usize, String)>) {
         let mut chain = Chain::default();
         let (mut index, mut errors) = (Vec::new(), Vec::new());
-        for (i, s) in self.chain.iter().enumerate().take(until) {
+        for (i, s) in self.editor.chain.iter().enumerate().take(until) {
             if s.bypass {
                 continue;
             }
@@ -869,7 +1307,7 @@ impl<'e> Session<'e> {
             return;
         };
         let started = Instant::now();
-        let (chain, index, mut errors) = self.runnable(self.chain.len());
+        let (chain, index, mut errors) = self.runnable(self.editor.chain.len());
         let mut motion = loaded.motion.clone();
         for (k, &i) in index.iter().enumerate() {
             if let Err(e) = chain.run_stage(k, self.effects, &mut motion, Some(&self.robot)) {
@@ -931,12 +1369,12 @@ impl<'e> Session<'e> {
             },
         };
         self.result = Some(motion);
-        // Each tab gets the channels it plots and its own figure: the poses at its cursor.
+        // Each tab gets the channels plotted and its own figure: the poses at its cursor.
+        let picks = self.picks();
         let ids: Vec<u64> = self.tabs.keys().copied().collect();
         for id in ids {
-            let picked = self.tabs.get(&id).and_then(|t| t.channels.clone());
             let Some(motion) = &self.result else { return };
-            let (mut numbers, layout) = signals(motion, picked.as_deref());
+            let (mut numbers, layout) = signals(motion, Some(&picks));
             let (points, after) = self.poses(id);
             let header = RunResult {
                 after,
@@ -962,8 +1400,8 @@ impl<'e> Session<'e> {
     /// Everything the bands of stage `stage` for `channel` depend on within a motion: the
     /// stages before it, and its own parameters but the gains.
     fn bands_key(&self, stage: usize, channel: &str) -> String {
-        let upstream = &self.chain[..stage.min(self.chain.len())];
-        let own = self.chain.get(stage).map(|s| {
+        let upstream = &self.editor.chain[..stage.min(self.editor.chain.len())];
+        let own = self.editor.chain.get(stage).map(|s| {
             let mut params = s.params.clone();
             if let Some(gains) = self.band_gains(&s.effect) {
                 params.remove(&gains);
@@ -977,7 +1415,7 @@ impl<'e> Session<'e> {
     /// with every gain 0 the stage gives the coarsest level G_fb, and with gain k alone 1 it
     /// gives G_fb + L_k, so L_k is the difference.
     fn bands(&self, stage: usize, channel: &str) -> Result<Vec<u8>, String> {
-        let edit = self.chain.get(stage).ok_or("no such stage")?;
+        let edit = self.editor.chain.get(stage).ok_or("no such stage")?;
         let gains = self.band_gains(&edit.effect).ok_or_else(|| {
             format!(
                 "`{}` has no bands (no parameter of role band-gains)",
@@ -1045,6 +1483,7 @@ impl<'e> Session<'e> {
         }
         let file = File {
             stage: self
+                .editor
                 .chain
                 .iter()
                 .filter(|s| !s.bypass)
@@ -1060,7 +1499,9 @@ impl<'e> Session<'e> {
         ))
     }
 
-    fn export(&self, format: &str) -> Result<(String, String), String> {
+    /// The result as a file of `format`: its name, its text, and what the format lost of its
+    /// timing, if anything.
+    fn export(&self, format: &str) -> Result<(String, String, Option<String>), String> {
         let motion = self.result.as_ref().ok_or("no result to export")?;
         let (name, loaded) = self.current.as_ref().ok_or("no motion")?;
         let format = Format::ALL
@@ -1094,7 +1535,8 @@ impl<'e> Session<'e> {
                 formats::bvh::write(skeleton, motion, path).map_err(|e| e.to_string())?
             }
         };
-        Ok((file, text))
+        let lost = formats::timing_lost(motion, &text, format, &self.robot);
+        Ok((file, text, lost))
     }
 
     // ----- the robot -----
@@ -1104,6 +1546,7 @@ impl<'e> Session<'e> {
         self.next_cue += 1;
         self.playing = PlayStatus {
             id: self.next_cue,
+            state: PlayState::Waiting,
             frames: motion.frames(),
             ..PlayStatus::default()
         };
@@ -1117,16 +1560,36 @@ impl<'e> Session<'e> {
         Ok(())
     }
 
+    fn home(&mut self) -> Result<(), String> {
+        self.chat.performer().home(4);
+        self.playing.state = PlayState::Homing;
+        self.playing.note = "going home".into();
+        self.homing = None;
+        self.send_playing();
+        Ok(())
+    }
+
+    /// The performer's events, as one play status: what the page shows is never two states.
     fn poll_robot(&mut self) {
+        if let Some(at) = self.homing
+            && Instant::now() >= at
+        {
+            self.homing = None;
+            self.playing.state = PlayState::Home;
+            self.playing.note = "home reached".into();
+            self.send_playing();
+        }
         let events = self.chat.performer().events();
         if events.is_empty() {
             return;
         }
         for e in &events {
+            let p = &mut self.playing;
             match e {
                 Event::Started { id, frames, .. } => {
-                    self.playing = PlayStatus {
+                    *p = PlayStatus {
                         id: *id,
+                        state: PlayState::Playing,
                         frames: *frames,
                         ..PlayStatus::default()
                     };
@@ -1138,13 +1601,13 @@ impl<'e> Session<'e> {
                     late,
                 } => {
                     let late_ms = late.as_secs_f64() * 1e3;
-                    let p = &mut self.playing;
                     if p.id != *id {
                         *p = PlayStatus {
                             id: *id,
                             ..PlayStatus::default()
                         };
                     }
+                    p.state = PlayState::Playing;
                     p.sent = *sent;
                     p.frames = *frames;
                     p.late_ms = late_ms;
@@ -1154,12 +1617,20 @@ impl<'e> Session<'e> {
                     id,
                     sent,
                     interrupted,
-                } if *id == self.playing.id => {
-                    self.playing.sent = *sent;
-                    self.playing.done = true;
-                    if *interrupted && self.playing.note.is_empty() {
-                        self.playing.note = "interrupted (pose held)".into();
+                } if *id == p.id => {
+                    p.sent = *sent;
+                    if *interrupted {
+                        if p.state != PlayState::Stopped {
+                            p.note = "interrupted (pose held)".into();
+                        }
+                        p.state = PlayState::Stopped;
+                    } else {
+                        p.state = PlayState::Done;
                     }
+                }
+                Event::Skipped { id, .. } if *id == p.id => p.state = PlayState::Refused,
+                Event::Homing { arrives_in } => {
+                    self.homing = Some(Instant::now() + *arrives_in);
                 }
                 _ => {}
             }
@@ -1180,7 +1651,8 @@ impl<'e> Session<'e> {
 
     // ----- the conversation -----
 
-    fn say(&mut self, text: &str) {
+    fn say(&mut self, text: &str) -> Result<(), String> {
+        adverb_chat::check_line(text)?;
         let turn = self.chat.say(text);
         let mut line = ChatLine {
             you: text.to_string(),
@@ -1207,10 +1679,9 @@ impl<'e> Session<'e> {
                 opened = Some((motion.clone(), r.chain.clone()));
             }
         }
-        self.chat_log.push(line.clone());
-        self.send_all(&self.mood(Some(line)));
-        // The chosen motion and chain open on the bench, as the robot plays them: with every
-        // joint a posture stage names, as the conversation started it.
+        // The chosen motion and chain join the list beside the user's work, never over it,
+        // as the robot plays them: with every joint a posture stage names, as the conversation
+        // started it. The line says its name; opening it is the user's choice.
         if let Some((motion, chain)) = opened {
             match formats::basic_motion(&motion) {
                 Ok(mut m) => {
@@ -1218,13 +1689,7 @@ impl<'e> Session<'e> {
                         built.widen_postures(&mut m, &self.robot);
                     }
                     let name = format!("chat: {motion}");
-                    let loaded = Loaded {
-                        motion: m,
-                        skeleton: None,
-                        warnings: Vec::new(),
-                    };
-                    self.put_on_bench(name, "conversation", loaded);
-                    self.chain = chain
+                    let stages: Vec<EditStage> = chain
                         .iter()
                         .filter_map(|s| {
                             let mut stage = self.fresh_stage(&s.effect).ok()?;
@@ -1237,21 +1702,34 @@ impl<'e> Session<'e> {
                             Some(stage)
                         })
                         .collect();
-                    self.selected = None;
-                    self.chain_changed(None);
+                    let loaded = Loaded {
+                        motion: m,
+                        skeleton: None,
+                        warnings: Vec::new(),
+                    };
+                    self.keep_conversation_motion(&name, &loaded.motion, &stages);
+                    self.add_entry(name.clone(), "conversation", loaded, Some(stages));
+                    line.opened = Some(name);
                 }
-                Err(e) => self.send_all(&ServerMessage::Error {
-                    message: e.to_string(),
-                }),
+                Err(e) => line.notes.push(e.to_string()),
             }
         }
+        if self.chat_log.len() == adverb_limits::MAX_SHOWN_LINES {
+            self.chat_log.pop_front();
+        }
+        self.chat_log.push_back(line.clone());
+        self.send_all(&self.mood(Some(line)));
+        self.save_soon();
+        Ok(())
     }
 
     fn mood(&self, line: Option<ChatLine>) -> ServerMessage {
         let (state, region, bpm) = self.chat.state();
         let rules = self.chat.rules();
         // A new tab gets the whole conversation; a turn, only its own line.
-        let log = line.is_none().then(|| self.chat_log.clone());
+        let log = line
+            .is_none()
+            .then(|| self.chat_log.iter().cloned().collect());
         ServerMessage::Mood(Box::new(Mood {
             emotion: state.mood.emotion.clone(),
             intensity: state.mood.intensity,
@@ -1275,15 +1753,17 @@ impl<'e> Session<'e> {
 
     // ----- rules -----
 
-    fn rules_message(&self, saved: Option<String>) -> ServerMessage {
+    fn rules_message(&self, saved: Option<String>, by: Option<u64>) -> ServerMessage {
         ServerMessage::Rules {
-            text: self.rules_text.clone(),
+            text: self.editor.rules.clone(),
             path: self.folders.rules.as_ref().map(|p| p.display().to_string()),
             error: self.rules_error.as_ref().map(|(line, message)| RulesError {
                 line: *line,
                 message: message.clone(),
             }),
             saved,
+            applied: self.applied_rules.clone(),
+            by,
         }
     }
 
@@ -1307,13 +1787,23 @@ impl<'e> Session<'e> {
             }
             Ok(rules) => {
                 self.rules_error = None;
+                self.applied_rules = text.clone();
                 let warnings = rules.warnings.join("; ");
                 self.chat.set_rules(rules);
                 let mut said = match (&self.folders.rules, save) {
-                    (Some(file), true) => match std::fs::write(file, &text) {
-                        Ok(()) => format!("loaded and saved to {}", file.display()),
-                        Err(e) => format!("loaded; saving {} failed: {e}", file.display()),
-                    },
+                    (Some(file), true) => {
+                        match adverb_limits::write_atomic(file, text.as_bytes(), true) {
+                            Ok(()) => format!(
+                                "loaded and saved to {} (the previous file is {}.bak)",
+                                file.display(),
+                                file.display()
+                            ),
+                            Err(e) => format!(
+                                "loaded, but NOT saved: {}: {e} (the file is as it was)",
+                                file.display()
+                            ),
+                        }
+                    }
                     (Some(file), false) => format!("reloaded from {}", file.display()),
                     (None, _) => {
                         "loaded (bundled rules: in memory only; give --rules FILE to save)".into()
@@ -1325,8 +1815,8 @@ impl<'e> Session<'e> {
                 Some(said)
             }
         };
-        self.rules_text = text;
-        self.send_all(&self.rules_message(saved));
+        self.editor.rules = text;
+        self.send_all(&self.rules_message(saved, None));
         self.send_all(&self.mood(None));
     }
 
@@ -1409,6 +1899,25 @@ impl<'e> Session<'e> {
     }
 }
 
+/// The `n` channels of `m` that move the most (largest range first).
+fn moving(m: &Motion, n: usize) -> Vec<String> {
+    let range = |c: &adverb_motion::Channel| {
+        let (lo, hi) = c
+            .samples
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        hi - lo
+    };
+    let mut by_range: Vec<&adverb_motion::Channel> = m.channels.iter().collect();
+    by_range.sort_by(|a, b| range(b).total_cmp(&range(a)));
+    let mut picked: Vec<String> = by_range.iter().take(n).map(|c| c.name.clone()).collect();
+    // In the motion's own order, as the plots list them.
+    picked.sort_by_key(|name| m.channels.iter().position(|c| &c.name == name));
+    picked
+}
+
 /// A motion's samples, channel after channel (only `only`'s, when given), then its frame
 /// start times; and the layout the page reads them by.
 fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Layout) {
@@ -1441,9 +1950,12 @@ mod tests {
     use adverb_robot::line::RobotPort;
     use adverb_robot::performer::Performer;
     use adverb_robot::sim::SimConfig;
-    use tokio::sync::mpsc::UnboundedReceiver;
 
     fn session(effects: &Effects) -> Session<'_> {
+        session_in(effects, Folders::default())
+    }
+
+    fn session_in(effects: &Effects, folders: Folders) -> Session<'_> {
         let robot = RobotProfile::khr1();
         let mut sim = SimConfig::khr1(&robot);
         sim.bytes_per_s = None;
@@ -1461,20 +1973,13 @@ mod tests {
             },
             adverb_chat::ChatOptions::default(),
         );
-        Session::new(
-            effects,
-            robot,
-            chat,
-            Folders::default(),
-            String::new(),
-            None,
-        )
+        Session::new(effects, robot, chat, folders, String::new(), None)
     }
 
     /// The headers of the messages waiting for a tab (binary frames decoded).
-    fn drain(rx: &mut UnboundedReceiver<Out>) -> Vec<Json> {
+    fn drain(rx: &mut crate::outbox::Inbox) -> Vec<Json> {
         let mut out = Vec::new();
-        while let Ok(m) = rx.try_recv() {
+        while let Some(m) = rx.try_recv() {
             out.push(match m {
                 Out::Text(t) => serde_json::from_str(&t).unwrap(),
                 Out::Binary(b) => {
@@ -1501,7 +2006,7 @@ mod tests {
         let (effects, errors) = Effects::load(&LoadOptions::default());
         assert!(errors.is_empty(), "{errors:?}");
         let mut s = session(&effects);
-        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        let (tx, mut rx) = crate::outbox::queue();
         s.handle(Request::Open(1, tx));
         say(&mut s, json!({"op": "open", "name": "wave-right-arm"}));
         say(&mut s, json!({"op": "add", "effect": "kb-interp"}));
@@ -1542,7 +2047,7 @@ mod tests {
     fn bands_are_sent_again_only_when_the_stage_input_changes() {
         let (effects, _) = Effects::load(&LoadOptions::default());
         let mut s = session(&effects);
-        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        let (tx, mut rx) = crate::outbox::queue();
         s.handle(Request::Open(1, tx));
         for m in [
             json!({"op": "open", "name": "wave-right-arm"}),
@@ -1588,13 +2093,28 @@ mod tests {
     fn a_conversation_motion_with_a_posture_opens_on_the_whole_body() {
         let (effects, _) = Effects::load(&LoadOptions::default());
         let mut s = session(&effects);
-        let (tx, _rx) = tokio::sync::mpsc::unbounded_channel();
+        let (tx, _rx) = crate::outbox::queue();
         s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "open", "name": "greet"}));
+        say(&mut s, json!({"op": "add", "effect": "resample"}));
         say(&mut s, json!({"op": "say", "text": "SET MOOD TIRED"}));
         say(&mut s, json!({"op": "say", "text": "what is your name"}));
+        // The user's work stays on the bench; the conversation's motion waits in the list.
+        assert_eq!(s.editor.motion.as_deref(), Some("greet"));
+        assert_eq!(s.editor.chain.len(), 1);
+        assert_eq!(
+            s.chat_log.back().unwrap().opened.as_deref(),
+            Some("chat: flap-arms")
+        );
+        say(&mut s, json!({"op": "open", "name": "chat: flap-arms"}));
         let (name, loaded) = s.current.as_ref().unwrap();
         assert_eq!(name, "chat: flap-arms");
-        let posture = s.chain.iter().find(|st| st.effect == "posture").unwrap();
+        let posture = s
+            .editor
+            .chain
+            .iter()
+            .find(|st| st.effect == "posture")
+            .unwrap();
         assert_eq!(posture.params["posture"], json!("tired"));
         assert_eq!(posture.params["weight"], json!(0.8));
         // flap-arms drives only the arms; the tired posture's legs join it, held at home.
@@ -1610,13 +2130,149 @@ mod tests {
                 "{joint}: {samples:?}"
             );
         }
+        // One undo brings the user's work back.
+        say(&mut s, json!({"op": "undo"}));
+        assert_eq!(s.editor.motion.as_deref(), Some("greet"));
+        assert_eq!(s.editor.chain[0].effect, "resample");
+    }
+
+    #[test]
+    fn every_edit_can_be_undone_and_redone_and_a_drag_is_one_step() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, mut rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        let start = s.editor.clone();
+        let edits = [
+            json!({"op": "open", "name": "wave-right-arm"}),
+            json!({"op": "add", "effect": "kb-interp"}),
+            json!({"op": "add", "effect": "resample"}),
+            json!({"op": "move", "stage": 1, "to": 0}),
+            json!({"op": "bypass", "stage": 0}),
+            json!({"op": "channels", "names": ["neck"]}),
+            json!({"op": "rules-edit", "text": "# mine", "gesture": 1}),
+        ];
+        let mut states = vec![start.clone()];
+        for e in &edits {
+            say(&mut s, e.clone());
+            states.push(s.editor.clone());
+        }
+        // A drag of 30 steps is one step.
+        for k in 0..30 {
+            let v = 0.01 * f64::from(k);
+            say(
+                &mut s,
+                json!({"op": "set", "stage": 1, "param": "tension", "value": v, "gesture": 7}),
+            );
+        }
+        states.push(s.editor.clone());
+        assert_eq!(s.history.labels().0.len(), edits.len() + 1);
+        for want in states.iter().rev().skip(1) {
+            say(&mut s, json!({"op": "undo"}));
+            assert_eq!(&s.editor, want);
+        }
+        let e = s.message(1, ClientMessage::Undo).unwrap_err();
+        assert_eq!(e, "nothing to undo");
+        for want in states.iter().skip(1) {
+            say(&mut s, json!({"op": "redo"}));
+            assert_eq!(&s.editor, want);
+        }
+        // Every tab is told the history, and what an undo did.
+        say(&mut s, json!({"op": "undo"}));
+        let history = drain(&mut rx)
+            .into_iter()
+            .rfind(|m| m["type"] == "history")
+            .unwrap();
+        assert_eq!(history["did"], json!("undid: tension of 2. kb-interp"));
+    }
+
+    #[test]
+    fn a_restarted_session_has_its_motion_chain_uploads_history_and_log() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let tmp = tempfile::tempdir().unwrap();
+        let folders = Folders {
+            autosave: Some(tmp.path().join("studio")),
+            ..Folders::default()
+        };
+        let mut s = session_in(&effects, folders.clone());
+        let (tx, _rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        let (answer, _) = tokio::sync::oneshot::channel();
+        s.handle(Request::Upload(Upload {
+            name: "mine.csv".into(),
+            format: None,
+            text: "# rate_hz: 10\nneck,left_elbow\n90,90\n100,80\n95,85\n".into(),
+            answer,
+        }));
+        say(&mut s, json!({"op": "add", "effect": "kb-interp"}));
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 0, "param": "tension", "value": 0.5}),
+        );
+        say(&mut s, json!({"op": "select", "stage": 0}));
+        say(&mut s, json!({"op": "say", "text": "hello"}));
+        let editor = s.editor.clone();
+        let labels = s.history.labels();
+        drop(s.close());
+
+        let mut again = session_in(&effects, folders);
+        assert_eq!(again.editor, editor);
+        assert_eq!(again.history.labels(), labels);
+        assert_eq!(again.chat_log.len(), 1);
+        assert_eq!(again.current.as_ref().unwrap().0, "mine.csv");
+        let restored = again.restored.clone().unwrap();
+        assert!(
+            restored.contains("mine.csv, 1 stages, 3 steps to undo"),
+            "{restored}"
+        );
+        // The history goes on where it was: undo the tension, then the stage.
+        again.message(1, ClientMessage::Undo).unwrap();
+        assert_eq!(again.editor.chain[0].params["tension"], json!(0.0));
+    }
+
+    #[test]
+    fn the_posture_parameter_takes_no_path() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (out, _inbox) = crate::outbox::queue();
+        s.handle(Request::Open(1, out));
+        say(&mut s, json!({"op": "add", "effect": "posture"}));
+        let secret = tempfile::NamedTempFile::with_suffix(".csv").unwrap();
+        std::fs::write(secret.path(), "password\nhunter2\n").unwrap();
+        let path = secret.path().display().to_string();
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 0, "param": "posture", "value": path}),
+        );
+        let e = s.build(&s.editor.chain[0]).unwrap_err();
+        assert!(e.contains("never a path"), "{e}");
+        assert!(!e.contains("hunter2") && !e.contains("password"), "{e}");
+        // A bundled name works, and so does an uploaded one-frame motion.
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 0, "param": "posture", "value": "tired"}),
+        );
+        assert_eq!(s.build(&s.editor.chain[0]).unwrap().postures.len(), 1);
+        let (tx, _rx) = tokio::sync::oneshot::channel();
+        s.handle(Request::Upload(Upload {
+            name: "slouch.csv".into(),
+            format: None,
+            text: "neck,left_knee\n70,133\n".into(),
+            answer: tx,
+        }));
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 0, "param": "posture", "value": "slouch.csv"}),
+        );
+        let built = s.build(&s.editor.chain[0]).unwrap();
+        assert_eq!(built.postures[0].1.angles.len(), 2);
     }
 
     #[test]
     fn a_saved_chain_is_the_chain_file_apply_reads() {
         let (effects, _) = Effects::load(&LoadOptions::default());
         let mut s = session(&effects);
-        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        let (tx, mut rx) = crate::outbox::queue();
         s.handle(Request::Open(1, tx));
         for m in [
             json!({"op": "add", "effect": "waveshape"}),
@@ -1650,7 +2306,7 @@ mod tests {
         assert_eq!(chain.stages[2].postures.len(), 1);
         // And back: loading it gives the same stages.
         s.handle(message(json!({"op": "load-chain", "text": text})));
-        assert_eq!(s.chain.len(), 3);
-        assert_eq!(s.chain[1].params["gains"], json!([1.0, 1.5, 0.5]));
+        assert_eq!(s.editor.chain.len(), 3);
+        assert_eq!(s.editor.chain[1].params["gains"], json!([1.0, 1.5, 0.5]));
     }
 }

@@ -233,7 +233,7 @@ pub fn load_parts(
     }
     let bot = args.bot.load()?;
     let data = args.data.clone().unwrap_or_else(default_data_dir);
-    std::fs::create_dir_all(&data).with_context(|| data.display().to_string())?;
+    adverb_limits::private_dir(&data).with_context(|| data.display().to_string())?;
     let memory_file = memory_file(&data);
     let memory = Memory::open(&memory_file)?;
     let line = &args.line;

@@ -196,7 +196,7 @@ pub fn faces(detect: &DetectArgs, command: &FacesCommand) -> Result<()> {
             for (file, d) in files.iter().zip(&descriptors) {
                 gallery.save_descriptor(file, d)?;
             }
-            std::fs::create_dir_all(data).with_context(|| data.display().to_string())?;
+            adverb_limits::private_dir(data).with_context(|| data.display().to_string())?;
             let mut memory = Memory::open(&data.join("memory.sqlite"))?;
             memory.enrol(name, &gallery.dir().join(name).display().to_string())?;
             println!(

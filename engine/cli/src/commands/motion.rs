@@ -85,16 +85,18 @@ impl RunArgs {
     /// stages) and reports skipped stages and clamps on stderr.
     fn run(&self, effects: &Effects) -> Result<(formats::Loaded, ChainRun, RobotProfile)> {
         let robot = RobotProfile::resolve(&self.robot)?;
+        let text = adverb_limits::read_text(&self.input)
+            .map_err(|e| formats::FormatError::io(&self.input, e))?;
         let format = match self.from {
             Some(f) => f,
-            None => Format::from_path(&self.input).with_context(|| {
+            None => Format::detect(&self.input, &text).with_context(|| {
                 format!(
                     "{}: say the input format with --from (csv, h2h, scr, bvh)",
                     self.input.display()
                 )
             })?,
         };
-        let mut loaded = formats::read(&self.input, format, &robot)?;
+        let mut loaded = formats::parse(&text, &self.input, format, &robot)?;
         for warning in &loaded.warnings {
             eprintln!("warning: {warning}");
         }
@@ -174,7 +176,10 @@ pub fn apply(
             bvh::write(&skeleton, &result.motion, output)?
         }
     };
-    std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
+    std::fs::write(output, &text).with_context(|| format!("writing {}", output.display()))?;
+    if let Some(lost) = formats::timing_lost(&result.motion, &text, format, &robot) {
+        eprintln!("note: {}: {lost}", output.display());
+    }
     let m = &result.motion;
     let timing = match &m.durations {
         Some(d) => format!(

@@ -20,12 +20,17 @@ use super::shutdown::{self, STOP, catch_signals};
 /// The `studio` command's arguments.
 #[derive(Args)]
 pub struct StudioArgs {
-    /// The address to serve on. Anything but loopback needs the token (printed in the URL).
+    /// The address to serve on.
     #[arg(long, value_name = "ADDR:PORT", default_value = "127.0.0.1:8737")]
     pub listen: SocketAddr,
-    /// The token for a --listen beyond loopback [default: a random one].
-    #[arg(long, value_name = "TEXT")]
+    /// The token every request needs, on loopback too (it is in the printed address; the page
+    /// keeps it as a cookie) [default: 128 random bits from the OS].
+    #[arg(long, value_name = "TEXT", value_parser = token)]
     pub token: Option<String>,
+    /// Serve without a token: any user of this machine can then drive the studio, play on
+    /// the robot and rewrite the rules file. Loopback only.
+    #[arg(long, conflicts_with = "token")]
+    pub no_token: bool,
     #[command(flatten)]
     pub conversation: ConversationArgs,
     /// The interaction rules file the page edits (saved there) [default: the bundled rules,
@@ -39,6 +44,10 @@ pub struct StudioArgs {
     /// The golden cases the page lists and runs [default: ./tests/golden when there is one].
     #[arg(long, value_name = "DIR")]
     pub golden: Option<PathBuf>,
+}
+
+fn token(text: &str) -> Result<String, String> {
+    adverb_studio::check_token(text).map(|()| text.to_string())
 }
 
 /// A folder given, or the default one when it exists here.
@@ -69,6 +78,7 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<ExitCode> {
         motions: folder(&args.motions, "motions")?,
         rules: args.rules.clone(),
         golden: folder(&args.golden, "tests/golden")?,
+        autosave: Some(adverb_studio::autosave::folder(&data)),
     };
     let options = ChatOptions {
         user: args.conversation.user.clone(),
@@ -86,8 +96,20 @@ pub fn studio(args: &StudioArgs, effects: &Effects) -> Result<ExitCode> {
         }) as adverb_studio::session::Speak<'_>
     });
     let session = Session::new(effects, robot, chat, folders, rules_text, speak);
-    let token = (!args.listen.ip().is_loopback())
-        .then(|| args.token.clone().unwrap_or_else(adverb_studio::new_token));
+    let token = match (&args.token, args.no_token) {
+        (_, true) if !args.listen.ip().is_loopback() => bail!(
+            "--no-token serves loopback only: beyond it anyone on the network could drive the robot"
+        ),
+        (_, true) => {
+            eprintln!(
+                "warning: --no-token: every user of this machine can drive this studio, play on \
+                 the robot and rewrite its rules file"
+            );
+            None
+        }
+        (Some(t), false) => Some(t.clone()),
+        (None, false) => Some(adverb_studio::new_token()?),
+    };
     catch_signals();
     let session = adverb_studio::serve(session, args.listen, token.clone(), &STOP, |bound| {
         // The first line of stdout is the address, for scripts and tests.

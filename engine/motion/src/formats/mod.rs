@@ -61,8 +61,13 @@ impl Format {
         }
     }
 
-    /// The format a path's extension names (`.csv` is adverb CSV; H2H must be asked for).
+    /// The format a path's extension names: `.h2h.csv` is Heart-to-Heart (as adverb writes
+    /// it), another `.csv` adverb CSV.
     pub fn from_path(path: &Path) -> Option<Format> {
+        let name = path.file_name()?.to_str()?.to_ascii_lowercase();
+        if name.ends_with(".h2h.csv") {
+            return Some(Format::H2h);
+        }
         match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
             "csv" => Some(Format::Csv),
             "scr" => Some(Format::Scr),
@@ -70,6 +75,71 @@ impl Format {
             _ => None,
         }
     }
+}
+
+impl Format {
+    /// The format of `text` from `path`: as its name says ([`Format::from_path`]), except that
+    /// a `.csv` whose header is Heart-to-Heart's (`No,Flag,Speed,…`, as the editor and adverb
+    /// write it) is H2H whatever its name.
+    pub fn detect(path: &Path, text: &str) -> Option<Format> {
+        let by_name = Format::from_path(path)?;
+        let header = text
+            .trim_start_matches('\u{feff}')
+            .lines()
+            .find(|l| !l.trim().is_empty())
+            .unwrap_or("");
+        let h2h = header
+            .split(',')
+            .take(2)
+            .map(|c| c.trim().to_ascii_lowercase())
+            .eq(["no", "flag"]);
+        Some(if by_name == Format::Csv && h2h {
+            Format::H2h
+        } else {
+            by_name
+        })
+    }
+}
+
+/// How long `motion` lasts, seconds: its last frame's start plus that frame's length.
+pub fn duration_s(motion: &Motion) -> f64 {
+    let starts = motion.start_times();
+    match starts.last() {
+        Some(&last) => last + motion.frame_s(motion.frames() - 1),
+        None => 0.0,
+    }
+}
+
+/// What writing `motion` as `text` in `format` lost of its timing, read back as adverb reads
+/// it, in words; `None` when it reads back as long as it was. H2H keeps no times, only each
+/// row's speed byte, so its rows last what the robot's timing model gives them.
+pub fn timing_lost(
+    motion: &Motion,
+    text: &str,
+    format: Format,
+    robot: &RobotProfile,
+) -> Option<String> {
+    if matches!(format, Format::Csv | Format::Bvh) {
+        return None;
+    }
+    let back = parse(text, Path::new("written"), format, robot)
+        .ok()?
+        .motion;
+    let (was, is) = (duration_s(motion), duration_s(&back));
+    if (was - is).abs() <= 0.01 * was.max(0.01) && back.frames() == motion.frames() {
+        return None;
+    }
+    let why = match format {
+        Format::H2h => {
+            "H2H keeps no times, only a speed byte per row, paced by the robot's timing model"
+        }
+        _ => "the format keeps waits in whole steps only",
+    };
+    Some(format!(
+        "{why}: {} frames of {was:.2} s are read back as {} frames of {is:.2} s",
+        motion.frames(),
+        back.frames()
+    ))
 }
 
 /// A motion read from a file, with what its format carries besides the signals.
