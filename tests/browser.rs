@@ -196,6 +196,55 @@ impl Browser {
         );
     }
 
+    /// Presses `keys` on whatever has the focus, as a keyboard does (WebDriver actions): each
+    /// `char` a key down and up; WebDriver's codes for others (`\u{E004}` Tab, `\u{E008}`
+    /// Shift, `\u{E009}` Control, `\u{E013}` ArrowUp, `\u{E015}` ArrowDown).
+    pub fn keys(&self, keys: &str) {
+        let mut actions = Vec::new();
+        for k in keys.chars() {
+            actions.push(json!({"type": "keyDown", "value": k.to_string()}));
+            actions.push(json!({"type": "keyUp", "value": k.to_string()}));
+        }
+        self.press(actions);
+    }
+
+    /// Presses `key` with `modifier` held (`\u{E009}` Control, `\u{E008}` Shift).
+    pub fn chord(&self, modifiers: &[char], key: char) {
+        let mut actions = Vec::new();
+        for m in modifiers {
+            actions.push(json!({"type": "keyDown", "value": m.to_string()}));
+        }
+        actions.push(json!({"type": "keyDown", "value": key.to_string()}));
+        actions.push(json!({"type": "keyUp", "value": key.to_string()}));
+        for m in modifiers.iter().rev() {
+            actions.push(json!({"type": "keyUp", "value": m.to_string()}));
+        }
+        self.press(actions);
+    }
+
+    fn press(&self, actions: Vec<Json>) {
+        let body = json!({"actions": [{"type": "key", "id": "keyboard", "actions": actions}]});
+        self.call("POST", "/actions", Some(body));
+        self.call("DELETE", "/actions", None);
+    }
+
+    /// Sets the browser window's outer size.
+    pub fn resize(&self, width: u32, height: u32) {
+        self.call(
+            "POST",
+            "/window/rect",
+            Some(json!({"width": width, "height": height})),
+        );
+    }
+
+    /// The current tab's handle.
+    pub fn handle(&self) -> String {
+        self.call("GET", "/window", None)
+            .as_str()
+            .unwrap()
+            .to_string()
+    }
+
     /// Opens a new tab and switches to it; returns the old tab's handle.
     pub fn new_tab(&self) -> String {
         let old = self

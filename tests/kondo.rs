@@ -264,7 +264,7 @@ fn apply_reports_every_clamp() {
     // The 17th channel (right_ankle_roll, rows 88..102) plus 180 is past 180 in every row.
     assert!(
         err.contains(
-            "note: 29 samples clamped to joint limits (right_ankle_roll: 29 by up to 102°)"
+            "note: 29 samples clamped to joint limits (right_ankle_roll: 29 by up to 102.0°)"
         ),
         "{err}"
     );

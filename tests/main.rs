@@ -15,6 +15,7 @@
 //! | `aiml` | the AIML interpreter agrees with python-aiml on the conformance suite |
 //! | `chat` | `adverb chat` end to end: transcript, simulator log, person memory, experiments, faults |
 //! | `studio` | `adverb studio` in headless Chromium: chain editing against `adverb apply`, traps, play on the simulator, chat, uploads, rules, golden cases, tabs |
+//! | `studio_work` | the studio never loses work, in Chromium: undo/redo, a restart, offline edits, two tabs, numbers, the keyboard, layout |
 //! | `studio_guard` | the studio attacked over raw HTTP and WebSockets: tokens, Host and Origin, slowloris, a tab that never reads, a full disk under the rules, long lines, signals |
 //! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
@@ -39,5 +40,6 @@ mod robot;
 mod sandbox;
 mod studio;
 mod studio_guard;
+mod studio_work;
 #[cfg(feature = "vision")]
 mod vision;

@@ -15,7 +15,7 @@ use crate::browser::Studio;
 use crate::support::{khr1_home, repo, shared_cache, signal, sim_log_rows, wait_for_turns};
 
 /// Starts `adverb studio ARGS` (from the repository, this run's cache) and reads its address.
-fn start(args: &[&str]) -> Studio {
+pub fn start(args: &[&str]) -> Studio {
     start_with(Command::new(env!("CARGO_BIN_EXE_adverb")), args)
 }
 

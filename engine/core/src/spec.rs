@@ -871,7 +871,7 @@ fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
         }
         (kind, value) => Err(ParamErrorKind::WrongType {
             expected: kind.name().into(),
-            found: format!("a {}", value.type_name()),
+            found: config::with_article(value.type_name()),
         }),
     }
 }
@@ -975,7 +975,7 @@ mod tests {
             err("bias", Value::Float(0.0))
                 .contains("no such parameter (it has tension, steps, keep_last, boundary, gains)")
         );
-        assert!(err("steps", Value::Float(1.0)).contains("expected a int, found a float"));
+        assert!(err("steps", Value::Float(1.0)).contains("expected an int, found a float"));
     }
 
     #[test]
@@ -991,7 +991,7 @@ mod tests {
             s.parse_value("steps", "3.5")
                 .unwrap_err()
                 .to_string()
-                .contains("expected a int, found `3.5`")
+                .contains("expected an int, found `3.5`")
         );
         assert_eq!(
             s.toml_value("tension", &toml::Value::Integer(1)),

@@ -112,7 +112,7 @@ pub enum ParamErrorKind {
         known: String,
     },
     /// A value that is not of the parameter's type.
-    #[error("expected a {expected}, found {found}")]
+    #[error("expected {}, found {found}", with_article(expected))]
     WrongType {
         /// The parameter's type.
         expected: String,
@@ -320,6 +320,12 @@ pub fn bundled_or_file(
             ))
         }
     }
+}
+
+/// `word` with its indefinite article: `an int`, `a float`.
+pub fn with_article(word: &str) -> String {
+    let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {word}", if vowel { "an" } else { "a" })
 }
 
 /// A path that stands for something that is not a file, for use in errors.

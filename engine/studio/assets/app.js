@@ -174,7 +174,7 @@ function motion(m, numbers) {
   view3d.floor = null;
   $('upload-error').hidden = true;
   const warn = m.warnings.length ? ` · ${m.warnings.join('; ')}` : '';
-  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.frames} ${m.keyframes ? 'keyframes' : `frames @ ${m.rate_hz} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
+  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.frames} ${m.keyframes ? 'keyframes' : `frames @ ${Number(m.rate_hz.toPrecision(6))} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
   pickers();
   S.t = 0;
 }
@@ -216,6 +216,8 @@ async function uploadFile(file) {
   setText($('upload-status'), '');
   if (answer.message) uploadError(answer);
 }
+$('upload-button').addEventListener('click', () => $('upload').click());
+$('load-chain-button').addEventListener('click', () => $('load-chain').click());
 $('upload').addEventListener('change', (ev) => { if (ev.target.files[0]) uploadFile(ev.target.files[0]); ev.target.value = ''; });
 document.addEventListener('dragover', (ev) => ev.preventDefault());
 document.addEventListener('drop', (ev) => {
@@ -251,16 +253,49 @@ $('load-chain').addEventListener('change', (ev) => { if (ev.target.files[0]) loa
 
 function chain(m) {
   const mine = m.by != null && m.by === S.me;
+  const old = S.chain.stages;
+  const sameShape = old.length === m.stages.length && m.stages.every((st, i) => st.effect === old[i].effect);
   S.chain = m;
   if (JSON.stringify(m.picks) !== JSON.stringify(S.picked)) {
     S.picked = m.picks;
     if (S.motion) pickers();
     drawPlots();
   }
-  // The tab that moved a control keeps its controls (rebuilding them would end the drag).
-  if (!mine || document.querySelectorAll('#stages .stage').length !== m.stages.length) renderChain();
-  else markSelected();
+  // The controls are updated in place when the chain keeps its shape, and the one in use (a
+  // drag, a number being typed) is left alone: another tab's edit never takes its focus.
+  const cards = document.querySelectorAll('#stages .stage').length;
+  if (sameShape && cards === m.stages.length) { if (!mine) refreshChain(old); else markSelected(); }
+  else renderChain();
   requestBands();
+}
+
+function refreshChain(old) {
+  document.querySelectorAll('#stages .stage').forEach((card, i) => {
+    const st = S.chain.stages[i], was = old[i];
+    card.classList.toggle('bypassed', st.bypass);
+    card.querySelector('.bypass').checked = st.bypass;
+    const spec = specOf(st.effect);
+    if (!spec) return;
+    for (const p of spec.params) {
+      if (JSON.stringify(st.params[p.id]) === JSON.stringify(was.params[p.id])) continue;
+      const wrap = card.querySelector(`.param[data-param="${CSS.escape(p.id)}"]`);
+      if (wrap && !wrap.contains(document.activeElement)) wrap.replaceWith(paramControl(i, p, st.params[p.id]));
+    }
+  });
+  markSelected();
+  showStageErrors();
+}
+
+// After ↑ ↓ ✕ ↺ the chain is drawn again; focus goes back to the control that did it (on its
+// stage's new card), not to the page.
+let refocus = null;
+function focusAfterRender() {
+  if (!refocus) return;
+  const { stage, role } = refocus;
+  refocus = null;
+  const card = document.querySelector(`#stages .stage[data-stage="${stage}"]`);
+  const target = (card && (card.querySelector(`[data-role="${role}"]:not([disabled])`) || card.querySelector('.name'))) || $('add-effect');
+  target.focus();
 }
 
 function markSelected() {
@@ -320,21 +355,34 @@ function renderChain() {
   box.replaceChildren(...S.chain.stages.map((st, i) => stageCard(st, i)));
   markSelected();
   showStageErrors();
+  focusAfterRender();
+}
+
+// A stage's action: sent, and focus kept on `role` of stage `after` once the chain is back.
+function stageAction(message, after, role) {
+  refocus = { stage: after, role };
+  send(message);
 }
 
 function stageCard(st, i) {
   const spec = specOf(st.effect);
   const n = S.chain.stages.length;
+  const name = `${i + 1}. ${st.effect}`;
   const head = el('div', { class: 'stage-head' },
-    el('span', { class: 'name', text: `${i + 1}. ${st.effect}`, title: spec ? spec.description : '',
-      onclick: () => send({ op: 'select', stage: S.chain.selected === i ? null : i }) }),
+    el('button', { class: 'name', text: name, title: spec ? `${spec.description} (select: its bands)` : '',
+      'aria-pressed': String(S.chain.selected === i),
+      onclick: () => stageAction({ op: 'select', stage: S.chain.selected === i ? null : i }, i, 'name') }),
     el('label', { title: 'Bypass: leave this stage out of the run' },
-      el('input', { type: 'checkbox', class: 'bypass', ...(st.bypass ? { checked: '' } : {}),
+      el('input', { type: 'checkbox', class: 'bypass', 'aria-label': `bypass ${name}`, ...(st.bypass ? { checked: '' } : {}),
         onchange: (ev) => send({ op: 'bypass', stage: i, bypass: ev.target.checked }) }), 'bypass'),
-    el('button', { text: '↑', title: 'Move up', ...(i === 0 ? { disabled: '' } : {}), onclick: () => send({ op: 'move', stage: i, to: i - 1 }) }),
-    el('button', { text: '↓', title: 'Move down', ...(i === n - 1 ? { disabled: '' } : {}), onclick: () => send({ op: 'move', stage: i, to: i + 1 }) }),
-    el('button', { text: '↺', title: 'Every parameter back to its default', onclick: () => send({ op: 'reset', stage: i }) }),
-    el('button', { text: '✕', title: 'Remove the stage', class: 'remove', onclick: () => send({ op: 'remove', stage: i }) }));
+    el('button', { text: '↑', title: 'Move up', 'aria-label': `move ${name} up`, 'data-role': 'up', ...(i === 0 ? { disabled: '' } : {}),
+      onclick: () => stageAction({ op: 'move', stage: i, to: i - 1 }, i - 1, 'up') }),
+    el('button', { text: '↓', title: 'Move down', 'aria-label': `move ${name} down`, 'data-role': 'down', ...(i === n - 1 ? { disabled: '' } : {}),
+      onclick: () => stageAction({ op: 'move', stage: i, to: i + 1 }, i + 1, 'down') }),
+    el('button', { text: '↺', title: 'Every parameter back to its default', 'aria-label': `reset ${name}`, 'data-role': 'reset',
+      onclick: () => stageAction({ op: 'reset', stage: i }, i, 'reset') }),
+    el('button', { text: '✕', title: 'Remove the stage', 'aria-label': `remove ${name}`, class: 'remove', 'data-role': 'remove',
+      onclick: () => stageAction({ op: 'remove', stage: i }, Math.min(i, n - 2), 'remove') }));
   const card = el('div', { class: `stage${st.bypass ? ' bypassed' : ''}`, 'data-stage': i, 'data-effect': st.effect }, head,
     el('div', { class: 'error stage-error', hidden: '' }));
   if (!spec) return card;
@@ -344,72 +392,129 @@ function stageCard(st, i) {
 
 const finite = (x) => typeof x === 'number' && Number.isFinite(x);
 
+// One parameter: its name (a label for its control, nothing more), a default button named for
+// assistive technology, the control, a line for what the control refused, and the doc.
 function paramControl(stage, p, value) {
   const k = p.kind;
+  const id = `param-${stage}-${p.id}`;
   const wrap = el('div', { class: 'param', 'data-param': p.id });
-  const label = el('label', { class: 'pname' }, el('span', { text: `${p.id}${p.unit ? ` (${p.unit})` : ''}`, title: p.range }),
-    el('button', { text: 'default', class: 'small', title: `Back to ${JSON.stringify(p.default)}`,
-      onclick: () => { setParam(stage, p.id, p.default); renderChain(); } }));
-  wrap.append(label);
+  const head = el('div', { class: 'pname' },
+    el('label', { for: id, text: `${p.id}${p.unit ? ` (${p.unit})` : ''}`, title: p.range }),
+    el('button', { text: 'default', class: 'small default', title: `Back to ${JSON.stringify(p.default)}`,
+      'aria-label': `${p.id}: back to its default, ${JSON.stringify(p.default)}`,
+      onclick: () => {
+        setParam(stage, p.id, p.default);
+        const fresh = paramControl(stage, p, p.default);
+        wrap.replaceWith(fresh);
+        fresh.querySelector('.default').focus();
+      } }));
+  wrap.append(head);
   const build = CONTROLS[k.type];
   if (!build) throw new Error(`no control for a parameter of type ${k.type}`);
-  const control = el('div', { class: 'control' }, ...build(stage, p, value));
-  wrap.append(control, el('div', { class: 'doc', text: p.doc }));
+  const control = el('div', { class: 'control' }, ...build(stage, p, value, id));
+  wrap.append(control, el('div', { class: 'error param-error', role: 'alert', hidden: '' }), el('div', { class: 'doc', text: p.doc }));
   return wrap;
+}
+
+// What a control refused (not a number, out of range), beside it; cleared by the next good value.
+function refusal(control, text) {
+  const box = control.closest('.param').querySelector('.param-error');
+  setHidden(box, !text);
+  setText(box, text || '');
 }
 
 // One control per parameter type, keyed by the spec's type names (the server's test checks
 // these keys against adverb_plugin::ParamType, and the hello message names the types).
 const CONTROLS = Object.freeze({
-  float: (stage, p, value) => numberControl(stage, p, value, false),
-  int: (stage, p, value) => numberControl(stage, p, value, true),
-  bool: (stage, p, value) => [el('input', { type: 'checkbox', ...(value ? { checked: '' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.checked) })],
-  enum: (stage, p, value) => [enumControl(stage, p, value)],
-  text: (stage, p, value) => [el('input', { type: 'text', value: value ?? '', ...(p.fills ? { list: 'posture-names' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.value) })],
-  'float-list': (stage, p, value) => [listEditor(stage, p, value || [])],
-  points: (stage, p, value) => [curveEditor(stage, p, value || [])],
+  float: (stage, p, value, id) => numberControl(stage, p, value, false, id),
+  int: (stage, p, value, id) => numberControl(stage, p, value, true, id),
+  bool: (stage, p, value, id) => [el('input', { type: 'checkbox', id, ...(value ? { checked: '' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.checked) })],
+  enum: (stage, p, value, id) => [enumControl(stage, p, value, id)],
+  text: (stage, p, value, id) => [el('input', { type: 'text', id, value: value ?? '', ...(p.fills ? { list: 'posture-names' } : {}), onchange: (ev) => setParam(stage, p.id, ev.target.value) })],
+  'float-list': (stage, p, value, id) => [listEditor(stage, p, value || [], id)],
+  points: (stage, p, value, id) => [curveEditor(stage, p, value || [], id)],
 });
 
-// A slider and a number box (a number box alone when the range is open or huge).
-function numberControl(stage, p, value, whole) {
+// A slider and a number box (a number box alone when the range is open or huge). The box
+// takes only numbers: anything else is refused beside it and the value stays; a number out of
+// the range is clamped, and says so. Arrow keys step a hundredth of the range (Shift: a
+// thousandth), PageUp/PageDown a tenth.
+function numberControl(stage, p, value, whole, id) {
   const k = p.kind;
-  const step = whole ? 1 : stepFor(k.min, k.max, value);
-  const num = el('input', { type: 'number', value, step, ...(finite(k.min) ? { min: k.min } : {}), ...(finite(k.max) ? { max: k.max } : {}) });
-  const parse = (v) => (whole ? Math.round(Number(v)) : Number(v));
-  if (finite(k.min) && finite(k.max) && k.max - k.min < 1e7) {
-    const range = el('input', { type: 'range', min: k.min, max: k.max, step, value });
-    range.addEventListener('input', () => { num.value = range.value; setParam(stage, p.id, parse(range.value), range); });
-    num.addEventListener('input', () => { if (num.value !== '') { range.value = num.value; setParam(stage, p.id, parse(num.value), num); } });
-    return [range, num];
+  const lo = finite(k.min) ? k.min : -Infinity, hi = finite(k.max) ? k.max : Infinity;
+  const { coarse, fine } = stepsFor(lo, hi, value, whole);
+  const num = el('input', { type: 'number', value, step: 'any', 'aria-label': `${p.id}, as a number`,
+    ...(finite(k.min) ? { min: k.min } : {}), ...(finite(k.max) ? { max: k.max } : {}) });
+  const slider = finite(k.min) && finite(k.max) && k.max - k.min < 1e7;
+  const range = slider ? el('input', { type: 'range', id, min: k.min, max: k.max, step: fine, value, 'aria-label': p.id }) : null;
+  if (!slider) num.id = id;
+  let current = value;
+  const show = (v, except) => { for (const c of [range, num]) if (c && c !== except) c.value = v; };
+  const take = (v, control) => {
+    const x = whole ? Math.round(v) : v;
+    const clamped = Math.min(hi, Math.max(lo, x));
+    refusal(num, clamped !== x ? `${x} is outside ${p.range}: ${clamped} is used` : '');
+    current = clamped;
+    show(clamped, clamped === x ? control : null);
+    setParam(stage, p.id, clamped, control);
+  };
+  if (range) range.addEventListener('input', () => take(Number(range.value), range));
+  num.addEventListener('input', () => {
+    // A box that holds no number (empty, `abc`, a lone `-`) sends nothing until it does.
+    if (num.value === '' || !Number.isFinite(Number(num.value))) return;
+    const x = Number(num.value);
+    if (x >= lo && x <= hi) take(x, num);
+  });
+  num.addEventListener('change', () => {
+    const x = Number(num.value);
+    if (num.value === '' || !Number.isFinite(x)) {
+      refusal(num, `not a number: ${p.id} stays ${current}`);
+      num.value = current;
+    } else take(x, num);
+  });
+  for (const c of [range, num]) {
+    if (!c) continue;
+    c.addEventListener('keydown', (ev) => {
+      const dir = { ArrowUp: 1, ArrowRight: 1, ArrowDown: -1, ArrowLeft: -1, PageUp: 10, PageDown: -10 }[ev.key];
+      if (!dir) return;
+      ev.preventDefault();
+      const step = ev.shiftKey && Math.abs(dir) === 1 ? fine : coarse;
+      const next = Number((current + dir * step).toPrecision(12));
+      take(next, c);
+    });
   }
-  num.addEventListener('input', () => { if (num.value !== '') setParam(stage, p.id, parse(num.value), num); });
-  return [num];
+  return range ? [range, num] : [num];
 }
 
-function enumControl(stage, p, value) {
-  const sel = el('select', { onchange: (ev) => setParam(stage, p.id, ev.target.value) }, ...p.kind.values.map((v) => el('option', { value: v, text: v })));
+function enumControl(stage, p, value, id) {
+  const sel = el('select', { id, onchange: (ev) => setParam(stage, p.id, ev.target.value) }, ...p.kind.values.map((v) => el('option', { value: v, text: v })));
   sel.value = value;
   return sel;
 }
 
-// A round step: about a thousandth of the range (0.001 for 0..1, 0.01 for 0..10).
-function stepFor(min, max, value) {
-  if (finite(min) && finite(max)) return 10 ** Math.floor(Math.log10((max - min) / 500));
-  return Math.abs(value) > 10 ? 1 : 0.01;
+// Steps sized to the range: a hundredth of it rounded to 1, 2 or 5 of a power of ten (0.01 for
+// 0..1, 0.1 for 0..10), and a tenth of that for fine moves.
+function stepsFor(lo, hi, value, whole) {
+  const round = (x) => { const e = 10 ** Math.floor(Math.log10(x)); const m = x / e; return (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * e; };
+  const span = Number.isFinite(hi - lo) ? hi - lo : Math.max(Math.abs(value) * 2, 1);
+  const coarse = round(span / 100);
+  return whole ? { coarse: Math.max(1, Math.round(coarse)), fine: 1 } : { coarse, fine: coarse / 10 };
 }
+S.stepsFor = stepsFor;
 
 // A float list as one row per item (multires gains: one per band, band 0 the finest).
-function listEditor(stage, p, items) {
+function listEditor(stage, p, items, id) {
   const k = p.kind;
-  const box = el('div', { class: 'list' });
+  const box = el('div', { class: 'list', id, role: 'group', 'aria-label': p.id });
   const values = [...items];
   const bandLike = p.role === 'band-gains';
   const commit = (control) => setParam(stage, p.id, [...values], control);
   const draw = () => {
     box.replaceChildren();
     values.forEach((v, j) => {
-      const num = el('input', { type: 'number', value: v, step: 0.01, min: k.min, max: k.max });
-      const range = el('input', { type: 'range', min: k.min, max: k.max, step: (k.max - k.min) / 400, value: v });
+      const item = bandLike ? `band ${j}` : `item ${j}`;
+      const num = el('input', { type: 'number', value: v, step: 0.01, min: k.min, max: k.max, 'aria-label': `${p.id}, ${item}, as a number` });
+      const range = el('input', { type: 'range', min: k.min, max: k.max, step: (k.max - k.min) / 400, value: v, 'aria-label': `${p.id}, ${item}` });
       range.addEventListener('input', () => { values[j] = Number(range.value); num.value = range.value; commit(range); });
       num.addEventListener('input', () => { if (num.value !== '') { values[j] = Number(num.value); range.value = num.value; commit(num); } });
       box.append(el('div', { class: 'item' }, el('span', { text: bandLike ? `band ${j}` : `#${j}` }), range, num));
@@ -426,14 +531,15 @@ function listEditor(stage, p, items) {
 
 // A points table (x ascending) as a small curve: drag a point, double-click to add one,
 // shift-click to remove one.
-function curveEditor(stage, p, points) {
+function curveEditor(stage, p, points, id) {
   const k = p.kind;
   const [x0, x1] = k.x.map((v, i) => (finite(v) ? v : (i ? 1 : -1)));
   const [y0, y1] = k.y.map((v, i) => (finite(v) ? v : (i ? 1 : -1)));
   const xs = [Math.max(x0, Math.min(...points.map((q) => q[0]), -1)), Math.min(x1, Math.max(...points.map((q) => q[0]), 1))];
   const ys = [Math.max(y0, Math.min(...points.map((q) => q[1]), -1)), Math.min(y1, Math.max(...points.map((q) => q[1]), 1))];
   const W = 260, H = 140;
-  const c = el('canvas', { class: 'curve', width: W, height: H });
+  const c = el('canvas', { class: 'curve', id, width: W, height: H, tabindex: 0, role: 'img',
+    'aria-label': `${p.id}: ${points.map((q) => `(${q[0]}, ${q[1]})`).join(' ')} (drag a point; double-click adds one, shift-click removes one)` });
   const pts = points.map((q) => [...q]);
   const px = (x) => ((x - xs[0]) / (xs[1] - xs[0] || 1)) * (W - 12) + 6;
   const py = (y) => H - 6 - ((y - ys[0]) / (ys[1] - ys[0] || 1)) * (H - 12);
@@ -1010,6 +1116,8 @@ function rules(m) {
   const err = $('rules-error');
   err.hidden = !m.error;
   err.textContent = m.error ? m.error.message : '';
+  // An error's line is scrolled into view (16 px a line, as the editor's CSS sets).
+  if (m.error && m.error.line && m.by == null) text.scrollTop = Math.max(0, (m.error.line - 6) * 16);
   $('rules-status').textContent = m.saved || (m.error ? 'not applied: the rules in use stay' : '');
   gutter();
 }

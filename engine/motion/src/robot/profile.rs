@@ -119,7 +119,7 @@ impl std::fmt::Display for ClampReport {
         let parts: Vec<String> = self
             .clamped
             .iter()
-            .map(|c| format!("{}: {} by up to {}°", c.channel, c.samples, c.worst_deg))
+            .map(|c| format!("{}: {} by up to {:.1}°", c.channel, c.samples, c.worst_deg))
             .collect();
         write!(
             f,
@@ -388,7 +388,7 @@ mod tests {
                 worst_deg: 5.0
             }]
         );
-        assert!(r.to_string().contains("left_elbow: 2 by up to 5°"), "{r}");
+        assert!(r.to_string().contains("left_elbow: 2 by up to 5.0°"), "{r}");
     }
 
     /// docs/rcb1.md's model by hand, against Kondo's walk-backward script's own waits: speed 3, 48°
