@@ -315,7 +315,7 @@ fn play_through(faults: Faults) -> FaultyRun {
     FaultyRun {
         result,
         logged,
-        sent: frames.slots,
+        sent: frames.poses().map(<[u8]>::to_vec).collect(),
     }
 }
 

@@ -105,7 +105,7 @@ fn main() {
         let t0 = Instant::now();
         let mut late = Vec::with_capacity(n);
         let mut last_start = t0;
-        for (i, slots) in f.slots.iter().enumerate() {
+        for (i, slots) in f.poses().enumerate() {
             let deadline = t0 + period * i as u32;
             if let Some(left) = deadline.checked_duration_since(Instant::now()) {
                 std::thread::sleep(left);

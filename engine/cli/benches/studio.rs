@@ -1,7 +1,9 @@
 //! The studio's latency, measured in the real browser: a slider of the thesis chain dragged over
 //! a 17 × 1000 motion, one input event every 16 ms (a 60 Hz pointer), each timed by Performance
 //! API marks from the input event to the frame painted with its result. Printed next to the
-//! chain's own time in the same run, and split into where the time goes.
+//! chain's own time in the same run, and split into where the time goes. Then the same drag on
+//! real and long motions, in the same run: Kondo's walk (29 keyframes) and a motion of 10^6
+//! frames (sent to the page as each plot column's extremes).
 //!
 //! `cargo bench --bench studio` (needs Debian's `chromium` and `chromium-driver`);
 //! `-- --quick` drags for fewer events.
@@ -25,6 +27,18 @@ params = { steps = 7, tension = 0.3 }
 effect = "resample"
 params = { rate = 2.0 }
 
+[[stage]]
+effect = "multires"
+params = { gains = [1.0, 1.4, 1.4, 1.2] }
+
+[[stage]]
+effect = "posture"
+params = { posture = "tired", weight = 0.8 }
+"#;
+
+/// The chain on the long motion: the per-sample and filter stages of the thesis chain (kb-interp
+/// and resample would multiply its 10^6 frames).
+const LONG_CHAIN: &str = r#"
 [[stage]]
 effect = "multires"
 params = { gains = [1.0, 1.4, 1.4, 1.2] }
@@ -121,11 +135,35 @@ fn main() {
     )
     .unwrap();
 
+    // A long motion: four joints at 1000 Hz for 1000 s (10^6 frames), too long to upload.
+    let motions = tmp.path().join("motions");
+    std::fs::create_dir_all(&motions).unwrap();
+    let long: Vec<Channel> = ["neck", "left_elbow", "right_elbow", "left_knee"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            let home = robot.home[robot.joint(name).unwrap().slot];
+            let samples = (0..1_000_000)
+                .map(|i| home + 15.0 * ((i as f32) * 0.003 + c as f32).sin())
+                .collect();
+            Channel::new(name.to_string(), samples)
+        })
+        .collect();
+    std::fs::write(
+        motions.join("long-4x1000000.csv"),
+        adverb_motion::formats::csv::write(&Motion::new(1000.0, long)),
+    )
+    .unwrap();
     let studio = Studio::start(
         &repo,
         tmp.path(),
         &[],
-        &["--data", tmp.path().join("data").to_str().unwrap()],
+        &[
+            "--data",
+            tmp.path().join("data").to_str().unwrap(),
+            "--motions",
+            motions.to_str().unwrap(),
+        ],
     );
     let extra: Vec<String> = std::env::var("STUDIO_BENCH_CHROMIUM_FLAGS")
         .map(|f| f.split_whitespace().map(String::from).collect())
@@ -250,21 +288,109 @@ fn main() {
         ("posture weight", slider(3, "weight", None), None, 0.6, 0.3),
     ];
     for (name, selector, selected, mid, swing) in others {
-        b.js(
-            "studio.ws.send(JSON.stringify({op: 'select', stage: arguments[0]}))",
-            json!([selected]),
-        );
-        b.wait_for(
-            &format!("studio.chain.selected === {}", json!(selected)),
-            60,
-        );
-        let records = b.js_async(DRAG, json!([events, selector, mid, swing]));
-        let mut ms: Vec<f64> = records
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r["ms"].as_f64().unwrap())
-            .collect();
+        let mut ms = drag(&b, &selector, selected, mid, swing, events);
         row(name, &mut ms);
     }
+
+    // The same drag on a real motion and on a long one, each beside its own chain-alone time.
+    println!("\n## Real and long motions ({events} input events each)\n");
+    println!(
+        "| motion, chain, slider | frames out | input → painted median ms | p95 ms | chain alone | server | → page | drawn | → painted | painted / chain alone |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let walk = repo.join("tests/fixtures/kondo/walkforwards.scr");
+    let cases = [
+        (
+            "Kondo walk (29 keyframes), thesis chain, kb-interp tension",
+            Some(walk),
+            "walkforwards.scr",
+            THESIS_CHAIN,
+            slider(0, "tension", None),
+            0.0,
+            0.5,
+        ),
+        (
+            "10^6 frames x 4 joints, multires → posture, posture weight",
+            None,
+            "long-4x1000000.csv",
+            LONG_CHAIN,
+            slider(1, "weight", None),
+            0.6,
+            0.3,
+        ),
+    ];
+    for (name, upload, motion, chain, selector, mid, swing) in cases {
+        match upload {
+            Some(file) => b.type_into("#upload", file.to_str().unwrap()),
+            None => {
+                b.js(
+                    "studio.ws.send(JSON.stringify({op: 'open', name: arguments[0]}))",
+                    json!([motion]),
+                );
+            }
+        }
+        b.wait_for(
+            &format!("studio.motion && studio.motion.name === {}", json!(motion)),
+            300,
+        );
+        b.js(
+            "studio.ws.send(JSON.stringify({op: 'load-chain', text: arguments[0]}))",
+            json!([chain]),
+        );
+        b.wait_for(
+            &format!(
+                "studio.chain.stages.length === {} && studio.result && studio.result.layout.source_frames > 0",
+                chain.matches("[[stage]]").count()
+            ),
+            300,
+        );
+        let frames = b.js("return studio.result.frames", json!([]));
+        b.js_async(DRAG, json!([20, selector, mid, swing]));
+        let records = b.js_async(DRAG, json!([events, selector, mid, swing]));
+        let records = records.as_array().unwrap();
+        let median = |key: &str| {
+            let mut xs: Vec<f64> = records.iter().map(|r| r[key].as_f64().unwrap()).collect();
+            quantile(&mut xs, 0.5)
+        };
+        let mut ms: Vec<f64> = records.iter().map(|r| r["ms"].as_f64().unwrap()).collect();
+        let (m, p) = (quantile(&mut ms, 0.5), quantile(&mut ms, 0.95));
+        let c = median("chain_ms");
+        println!(
+            "| {name} | {frames} | {m:.2} | {p:.2} | {c:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1}x |",
+            median("server_ms"),
+            median("to_page_ms"),
+            median("draw_ms"),
+            median("to_paint_ms"),
+            m / c.max(1e-9)
+        );
+    }
+    println!(
+        "\ntargets: the walk median ≤ 16 ms and p95 ≤ 33 ms, as the wave; 10^6 frames median ≤ 100 ms"
+    );
+}
+
+/// Drags `selector` with stage `selected` selected; the latencies.
+fn drag(
+    b: &Browser,
+    selector: &str,
+    selected: Option<usize>,
+    mid: f64,
+    swing: f64,
+    events: usize,
+) -> Vec<f64> {
+    b.js(
+        "studio.ws.send(JSON.stringify({op: 'select', stage: arguments[0]}))",
+        json!([selected]),
+    );
+    b.wait_for(
+        &format!("studio.chain.selected === {}", json!(selected)),
+        60,
+    );
+    let records = b.js_async(DRAG, json!([events, selector, mid, swing]));
+    records
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["ms"].as_f64().unwrap())
+        .collect()
 }

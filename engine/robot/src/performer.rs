@@ -451,7 +451,7 @@ impl Worker {
         sleep_until(deadline);
         let late = Instant::now().saturating_duration_since(deadline);
         let i = p.next;
-        let slots = &p.frames.slots[i];
+        let slots = p.frames.pose(i);
         if let Err(e) = driver.set_positions(slots, p.frames.speed[i]) {
             let (id, frames) = (p.id, p.frames.len());
             self.current = None;
@@ -467,7 +467,8 @@ impl Worker {
             });
             return;
         }
-        self.pose.clone_from(slots);
+        self.pose.clear();
+        self.pose.extend_from_slice(slots);
         p.next += 1;
         let _ = self.events.send(Event::Sent {
             id: p.id,

@@ -20,8 +20,10 @@ use adverb_motion::robot::{ClampReport, RobotProfile};
 /// Servo frames ready to send: whole degrees for every slot, inside every limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frames {
-    /// Every slot of every board, per frame.
-    pub slots: Vec<Vec<u8>>,
+    /// Every slot of every board, frame after frame (`width` a frame): one allocation for a
+    /// motion of any length ([`Frames::pose`]).
+    slots: Vec<u8>,
+    width: usize,
     /// The RCB-1 speed byte per frame.
     pub speed: Vec<u8>,
     /// How long each frame lasts, seconds (stretched where the velocity limit needs it).
@@ -69,94 +71,56 @@ impl Frames {
         speed: Option<u8>,
         rate_hz: Option<f64>,
     ) -> Result<Frames, PlayError> {
-        let range = adverb_limits::RATE_HZ;
-        if let Some(rate_hz) = rate_hz.filter(|r| !range.contains(r)) {
-            // Outside it a frame period overflows the clock (1e-19 Hz) or rounds to nothing.
-            return Err(PlayError::Invalid(format!(
-                "frame rate {rate_hz:?} Hz is outside {}..={} Hz",
-                range.start(),
-                range.end()
-            )));
-        }
         if let Some(s) = speed.filter(|&s| s > rcb1::SLOWEST_SPEED) {
             let slowest = rcb1::SLOWEST_SPEED;
             return Err(PlayError::Invalid(format!(
                 "speed {s} is outside 0..={slowest}"
             )));
         }
-        let home = robot.home_positions();
-        let limited = start.is_some();
-        let start = start.unwrap_or(&home);
-        if start.len() != robot.slots() {
-            return Err(PlayError::Invalid(format!(
-                "start pose has {} slots, the {} has {}",
-                start.len(),
-                robot.name,
-                robot.slots()
-            )));
+        let plan = Plan::new(motion, robot, start, rate_hz)?;
+        let width = robot.slots();
+        let n = motion.frames();
+        let mut slots = vec![0; n * width];
+        for (i, pose) in slots.chunks_exact_mut(width.max(1)).enumerate() {
+            plan.pose(i, pose);
         }
-        let mut columns = Vec::new();
-        for channel in &motion.channels {
-            let Some(joint) = robot.joint(&channel.name) else {
-                return Err(PlayError::UnknownChannel {
-                    channel: channel.name.clone(),
-                    robot: robot.name.clone(),
-                    known: robot
-                        .joints
-                        .iter()
-                        .map(|j| j.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                });
-            };
-            columns.push((joint, &channel.samples));
-        }
-        let clamp_report = robot.clamp_report(motion);
-        let mut prev: Vec<u8> = start.to_vec();
-        // A slot outside its joint's limits at the start is first brought inside them.
-        for joint in &robot.joints {
-            prev[joint.slot] = clamp_to(prev[joint.slot] as f32, joint.min, joint.max);
-        }
-        let mut frames = Frames {
-            slots: Vec::with_capacity(motion.frames()),
-            speed: Vec::with_capacity(motion.frames()),
-            durations: Vec::with_capacity(motion.frames()),
-            clamped: clamp_report,
-            stretched: 0,
-            stretched_s: 0.0,
-        };
-        let velocity = f64::from(robot.max_velocity_dps);
-        for i in 0..motion.frames() {
-            // Unused slots and joints the motion does not drive hold home.
-            let mut target = home.clone();
-            for (joint, samples) in &columns {
-                target[joint.slot] = clamp_to(samples[i], joint.min, joint.max);
-            }
-            let planned = rate_hz.map_or_else(|| motion.frame_s(i), |r| 1.0 / r);
-            let mut duration = planned;
-            if limited {
-                let largest = robot
-                    .joints
-                    .iter()
-                    .map(|j| target[j.slot].abs_diff(prev[j.slot]))
-                    .max()
-                    .unwrap_or(0);
-                let needed = f64::from(largest) / velocity;
-                if needed > planned {
-                    duration = needed;
-                    frames.stretched += 1;
-                    frames.stretched_s += needed - planned;
-                }
-            }
-            let byte = speed
-                .or_else(|| motion.speed.as_ref().map(|s| s[i].min(rcb1::SLOWEST_SPEED)))
-                .unwrap_or(adverb_motion::formats::DEFAULT_SPEED);
-            frames.speed.push(byte);
-            frames.durations.push(duration);
-            frames.slots.push(target.clone());
-            prev = target;
-        }
-        Ok(frames)
+        let speed = (0..n)
+            .map(|i| {
+                speed
+                    .or_else(|| motion.speed.as_ref().map(|s| s[i].min(rcb1::SLOWEST_SPEED)))
+                    .unwrap_or(adverb_motion::formats::DEFAULT_SPEED)
+            })
+            .collect();
+        Ok(Frames {
+            slots,
+            width,
+            speed,
+            clamped: robot.clamp_report(motion),
+            stretched: plan.stretched,
+            stretched_s: plan.stretched_s,
+            durations: plan.durations,
+        })
+    }
+
+    /// How long each frame of `motion` lasts when played from `start`, as [`Frames::new`]
+    /// times them, without building the poses (the studio marks the frames the velocity limit
+    /// slows on every drag step, over motions of a million frames).
+    pub fn durations(
+        motion: &Motion,
+        robot: &RobotProfile,
+        start: Option<&[u8]>,
+    ) -> Result<Vec<f64>, PlayError> {
+        Ok(Plan::new(motion, robot, start, None)?.durations)
+    }
+
+    /// Frame `i`'s pose: one value per slot.
+    pub fn pose(&self, i: usize) -> &[u8] {
+        &self.slots[i * self.width..(i + 1) * self.width]
+    }
+
+    /// Every frame's pose, in order.
+    pub fn poses(&self) -> impl Iterator<Item = &[u8]> {
+        self.slots.chunks_exact(self.width.max(1))
     }
 
     /// When each frame is sent, seconds from the first.
@@ -195,20 +159,178 @@ impl Frames {
 
     /// How many frames.
     pub fn len(&self) -> usize {
-        self.slots.len()
+        self.speed.len()
     }
 
     /// True for a motion of no frames.
     pub fn is_empty(&self) -> bool {
-        self.slots.is_empty()
+        self.speed.is_empty()
+    }
+}
+
+/// `motion` as the robot will take it: each driven joint's samples in whole degrees inside its
+/// limits (what the motion does not drive holds home), and each frame's duration (the
+/// motion's, or `rate_hz`'s, stretched where the velocity limit from the frame before needs it;
+/// no limit without a `start`).
+struct Plan {
+    /// (slot, whole degrees per frame) for each channel.
+    columns: Vec<(usize, Vec<u8>)>,
+    durations: Vec<f64>,
+    home: Vec<u8>,
+    /// Frames stretched by the velocity limit, and the time they gained in all.
+    stretched: usize,
+    stretched_s: f64,
+}
+
+impl Plan {
+    /// Worked out column by column (each channel's samples are contiguous), so a million
+    /// frames take a few milliseconds.
+    fn new(
+        motion: &Motion,
+        robot: &RobotProfile,
+        start: Option<&[u8]>,
+        rate_hz: Option<f64>,
+    ) -> Result<Plan, PlayError> {
+        let range = adverb_limits::RATE_HZ;
+        if let Some(rate_hz) = rate_hz.filter(|r| !range.contains(r)) {
+            // Outside it a frame period overflows the clock (1e-19 Hz) or rounds to nothing.
+            return Err(PlayError::Invalid(format!(
+                "frame rate {rate_hz:?} Hz is outside {}..={} Hz",
+                range.start(),
+                range.end()
+            )));
+        }
+        let home = robot.home_positions();
+        let limited = start.is_some();
+        let start = start.unwrap_or(&home);
+        if start.len() != robot.slots() {
+            return Err(PlayError::Invalid(format!(
+                "start pose has {} slots, the {} has {}",
+                start.len(),
+                robot.name,
+                robot.slots()
+            )));
+        }
+        let mut columns = Vec::new();
+        for channel in &motion.channels {
+            let Some(joint) = robot.joint(&channel.name) else {
+                return Err(PlayError::UnknownChannel {
+                    channel: channel.name.clone(),
+                    robot: robot.name.clone(),
+                    known: robot
+                        .joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            };
+            let whole = Whole::new(joint.min, joint.max);
+            let degrees: Vec<u8> = channel.samples.iter().map(|&v| whole.round(v)).collect();
+            columns.push((joint.slot, degrees));
+        }
+        // The pose before the first frame, each slot first brought inside its joint's limits.
+        let mut before: Vec<u8> = start.to_vec();
+        for joint in &robot.joints {
+            before[joint.slot] = clamp_to(before[joint.slot] as f32, joint.min, joint.max);
+        }
+        let frames = motion.frames();
+        // The largest move of any joint into each frame.
+        let mut largest = vec![0u8; frames];
+        if frames > 0 {
+            // Into the first frame every joint may move: the undriven ones go home.
+            let mut first = home.clone();
+            for (slot, degrees) in &columns {
+                first[*slot] = degrees[0];
+            }
+            largest[0] = robot
+                .joints
+                .iter()
+                .map(|j| first[j.slot].abs_diff(before[j.slot]))
+                .max()
+                .unwrap_or(0);
+            for (_, degrees) in &columns {
+                for (l, pair) in largest[1..].iter_mut().zip(degrees.windows(2)) {
+                    *l = (*l).max(pair[1].abs_diff(pair[0]));
+                }
+            }
+        }
+        let velocity = f64::from(robot.max_velocity_dps);
+        let (mut stretched, mut stretched_s) = (0, 0.0);
+        let durations = (0..frames)
+            .map(|i| {
+                let planned = rate_hz.map_or_else(|| motion.frame_s(i), |r| 1.0 / r);
+                let needed = f64::from(largest[i]) / velocity;
+                if limited && needed > planned {
+                    stretched += 1;
+                    stretched_s += needed - planned;
+                    needed
+                } else {
+                    planned
+                }
+            })
+            .collect();
+        Ok(Plan {
+            columns,
+            durations,
+            home,
+            stretched,
+            stretched_s,
+        })
+    }
+
+    /// Frame `i`'s pose into `pose` (one value per slot).
+    fn pose(&self, i: usize, pose: &mut [u8]) {
+        pose.copy_from_slice(&self.home);
+        for (slot, degrees) in &self.columns {
+            pose[*slot] = degrees[i];
+        }
     }
 }
 
 /// Rounds to whole degrees inside `min..=max` (NaN goes to the middle of the range; the engine's
 /// result checks keep NaN out, this is the last line of defence).
 fn clamp_to(v: f32, min: f32, max: f32) -> u8 {
-    let v = if v.is_nan() { (min + max) / 2.0 } else { v };
-    v.clamp(min, max).round().clamp(min.ceil(), max.floor()) as u8
+    Whole::new(min, max).round(v)
+}
+
+/// A joint's limits in whole servo degrees, worked out once: rounding a million samples must
+/// not call `round`, `ceil` and `floor` (library calls on x86-64 without SSE4.1) each time.
+#[derive(Debug, Clone, Copy)]
+struct Whole {
+    min: f32,
+    max: f32,
+    lo: u8,
+    hi: u8,
+}
+
+impl Whole {
+    fn new(min: f32, max: f32) -> Whole {
+        Whole {
+            min,
+            max,
+            lo: min.ceil().clamp(0.0, 255.0) as u8,
+            hi: max.floor().clamp(0.0, 255.0) as u8,
+        }
+    }
+
+    /// `v` to the nearest whole degree (halves away from zero, as `f32::round`) inside the
+    /// limits. Servo angles are not negative, so the fraction is `v` less its truncation, exact.
+    fn round(self, v: f32) -> u8 {
+        let v = if v.is_nan() {
+            (self.min + self.max) / 2.0
+        } else {
+            v
+        };
+        let c = v.clamp(self.min, self.max).max(0.0);
+        let t = c as u8;
+        let r = if c - f32::from(t) >= 0.5 {
+            t.saturating_add(1)
+        } else {
+            t
+        };
+        r.clamp(self.lo, self.hi)
+    }
 }
 
 /// How the streaming went.
@@ -270,7 +392,7 @@ pub fn play(
     let mut starts = Vec::with_capacity(frames.len());
     let mut interrupted = false;
     let t0 = Instant::now();
-    for (i, (slots, &speed)) in frames.slots.iter().zip(&frames.speed).enumerate() {
+    for (i, (slots, &speed)) in frames.poses().zip(&frames.speed).enumerate() {
         if stop.load(Ordering::Relaxed) {
             interrupted = true;
             break;
@@ -338,7 +460,7 @@ mod tests {
             vec![Channel::new("neck", vec![100.0, 200.0, 10.0, 10.0])],
         );
         let f = Frames::new(&m, &robot, Some(&start), None, None).unwrap();
-        let neck: Vec<u8> = f.slots.iter().map(|s| s[5]).collect();
+        let neck: Vec<u8> = f.poses().map(|s| s[5]).collect();
         // Every pose is sent as it is (after the limits): 100, 180 (from 200), 30 (from 10), 30.
         assert_eq!(neck, [100, 180, 30, 30]);
         assert_eq!(f.clamped.total(), 3);
@@ -351,7 +473,7 @@ mod tests {
         assert_eq!(f.stretched, 2);
         assert!((f.stretched_s - (230.0 / 360.0 - 0.2)).abs() < 1e-12);
         assert!(f.adjustments(&robot).unwrap().contains("2 frames slowed"));
-        for s in &f.slots {
+        for s in f.poses() {
             // Every other slot holds home.
             for (i, v) in s.iter().enumerate().filter(|(i, _)| *i != 5) {
                 assert_eq!(*v as f32, robot.home[i]);
@@ -395,5 +517,17 @@ mod tests {
         assert_eq!(clamp_to(-4.0, 0.0, 180.0), 0);
         assert_eq!(clamp_to(185.0, 0.0, 180.0), 180);
         assert_eq!(clamp_to(60.4, 60.5, 120.0), 61);
+    }
+
+    #[test]
+    fn whole_degrees_round_as_f32_round_does() {
+        let w = Whole::new(0.0, 180.0);
+        for k in 0..=180_000 {
+            let v = k as f32 * 0.001;
+            assert_eq!(w.round(v), v.round() as u8, "{v}");
+        }
+        for v in [0.5, 1.5, 2.5, 179.5, 0.49999997, 89.99999] {
+            assert_eq!(w.round(v), v.round() as u8, "{v}");
+        }
     }
 }

@@ -174,7 +174,7 @@ function motion(m, numbers) {
   view3d.floor = null;
   $('upload-error').hidden = true;
   const warn = m.warnings.length ? ` · ${m.warnings.join('; ')}` : '';
-  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.frames} ${m.keyframes ? 'keyframes' : `frames @ ${Number(m.rate_hz.toPrecision(6))} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
+  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.source_frames} ${m.keyframes ? 'keyframes' : `frames @ ${Number(m.rate_hz.toPrecision(6))} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
   pickers();
   S.t = 0;
 }
@@ -612,7 +612,8 @@ function result(m, numbers) {
   // Text last: the canvases read their boxes' widths, and a change written before would make
   // that read lay the page out again.
   const clamped = m.clamped ? ` · ${m.clamped}` : '';
-  setText($('timing'), `chain ${m.chain_ms.toFixed(1)} ms · ${m.layout.frames} frames${clamped}`);
+  const columns = m.layout.frames < m.frames ? ' (plotted per pixel column)' : '';
+  setText($('timing'), `chain ${m.chain_ms.toFixed(1)} ms · ${m.frames} frames${columns}${clamped}`);
   showStageErrors();
   const draw_ms = performance.now() - t0, figure_ms = performance.now() - t1;
   const answered = [...S.pending.entries()].filter(([seq]) => m.by === S.me && seq <= m.input_seq);

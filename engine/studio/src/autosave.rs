@@ -62,9 +62,73 @@ fn session_file(dir: &Path) -> PathBuf {
 
 /// Writes `saved` (atomically: a crash mid-write leaves the last one).
 pub fn write(dir: &Path, saved: &Saved) -> std::io::Result<()> {
-    adverb_limits::private_dir(dir)?;
     let text = serde_json::to_vec(saved).map_err(std::io::Error::other)?;
-    adverb_limits::write_atomic(&session_file(dir), &text, false)
+    write_bytes(dir, &text)
+}
+
+fn write_bytes(dir: &Path, text: &[u8]) -> std::io::Result<()> {
+    adverb_limits::private_dir(dir)?;
+    adverb_limits::write_atomic(&session_file(dir), text, false)
+}
+
+/// Writes saves on a thread of its own: a save flushes to disk (fsync), which can take tens of
+/// milliseconds, and the session's thread answers a drag every 16. Only the newest save waiting
+/// is written; [`Saver::finish`] writes the last one and waits for it.
+pub struct Saver {
+    tx: Option<std::sync::mpsc::Sender<Vec<u8>>>,
+    errors: std::sync::mpsc::Receiver<String>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Saver {
+    /// A writer of `dir`'s `session.json`.
+    pub fn start(dir: PathBuf) -> Saver {
+        let (tx, rx) = std::sync::mpsc::channel::<Vec<u8>>();
+        let (etx, errors) = std::sync::mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("studio-autosave".into())
+            .spawn(move || {
+                while let Ok(mut bytes) = rx.recv() {
+                    // Newer saves make the older ones moot.
+                    while let Ok(newer) = rx.try_recv() {
+                        bytes = newer;
+                    }
+                    if let Err(e) = write_bytes(&dir, &bytes) {
+                        let _ = etx.send(format!(
+                            "the session could not be saved in {}: {e}",
+                            dir.display()
+                        ));
+                    }
+                }
+            })
+            .ok();
+        Saver {
+            tx: Some(tx),
+            errors,
+            thread,
+        }
+    }
+
+    /// Queues `saved` to be written.
+    pub fn save(&self, saved: &Saved) {
+        if let (Some(tx), Ok(bytes)) = (&self.tx, serde_json::to_vec(saved)) {
+            let _ = tx.send(bytes);
+        }
+    }
+
+    /// The errors of saves written since the last call.
+    pub fn errors(&self) -> Vec<String> {
+        self.errors.try_iter().collect()
+    }
+
+    /// Writes what is queued and waits for it; its errors.
+    pub fn finish(mut self) -> Vec<String> {
+        self.tx = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+        self.errors()
+    }
 }
 
 /// Keeps a motion's text under `uploads/`; returns the file's name there.

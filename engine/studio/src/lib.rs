@@ -142,7 +142,12 @@ async fn accept(listener: tokio::net::TcpListener, router: axum::Router) {
     use hyper_util::rt::{TokioIo, TokioTimer};
     loop {
         let stream = match listener.accept().await {
-            Ok((stream, _)) => stream,
+            // Without TCP_NODELAY a small result written right after a small chain message
+            // waits for the page's next packet (Nagle): 16 ms on every drag step.
+            Ok((stream, _)) => {
+                let _ = stream.set_nodelay(true);
+                stream
+            }
             Err(_) => {
                 // Out of file descriptors, say: wait for connections to end.
                 tokio::time::sleep(Duration::from_millis(50)).await;

@@ -283,11 +283,14 @@ pub struct CatalogEntry {
 }
 
 /// How a binary frame's signals are laid out: `frames` samples per channel, channel after
-/// channel, then the frame start times.
+/// channel, then their times. A motion of more frames than a plot can show comes as each
+/// plot column's extremes ([`crate::wire::columns`]): then `frames` is what was sent and
+/// `source_frames` how many the motion has.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Layout {
     pub channels: Vec<String>,
     pub frames: usize,
+    pub source_frames: usize,
     pub duration_s: f64,
 }
 

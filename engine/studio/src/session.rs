@@ -71,9 +71,11 @@ pub struct Folders {
     pub autosave: Option<PathBuf>,
 }
 
-/// The autosave's folder, the session's own motions kept there, and when the next save is due.
+/// The autosave's folder, its writer, the session's own motions kept there, and when the next
+/// save is due.
 struct Autosave {
     dir: PathBuf,
+    saver: autosave::Saver,
     entries: Vec<SavedEntry>,
     due: Option<Instant>,
 }
@@ -206,6 +208,7 @@ impl<'e> Session<'e> {
         };
         session.scan_motions();
         session.autosave = session.folders.autosave.clone().map(|dir| Autosave {
+            saver: autosave::Saver::start(dir.clone()),
             dir,
             entries: Vec::new(),
             due: None,
@@ -256,9 +259,10 @@ impl<'e> Session<'e> {
 
     /// Ends the session: it is saved, the robot goes home, the conversation is saved.
     pub fn close(mut self) -> (Vec<String>, Option<String>) {
-        let error = self.save();
+        self.save();
+        let errors = self.autosave.take().map(|a| a.saver.finish());
         let (mut notes, summary) = self.chat.close();
-        notes.extend(error);
+        notes.extend(errors.into_iter().flatten());
         (notes, summary)
     }
 
@@ -273,9 +277,12 @@ impl<'e> Session<'e> {
         }
     }
 
-    /// Saves the session now; the error, in words, if it could not be.
-    fn save(&mut self) -> Option<String> {
-        let a = self.autosave.as_mut()?;
+    /// Hands the session to the autosave's writer now, and tells every tab of a save that
+    /// failed.
+    fn save(&mut self) {
+        let Some(a) = self.autosave.as_mut() else {
+            return;
+        };
         a.due = None;
         let saved = Saved {
             version: autosave::VERSION,
@@ -286,13 +293,10 @@ impl<'e> Session<'e> {
             log: self.chat_log.iter().cloned().collect(),
             turns: self.turns.clone(),
         };
-        let error = autosave::write(&a.dir, &saved)
-            .err()
-            .map(|e| format!("the session could not be saved in {}: {e}", a.dir.display()));
-        if let Some(e) = &error {
-            self.send_all(&ServerMessage::Error { message: e.clone() });
+        a.saver.save(&saved);
+        for message in a.saver.errors() {
+            self.send_all(&ServerMessage::Error { message });
         }
-        error
     }
 
     /// Keeps an upload's text with the session, so a restart lists it again.
@@ -1134,8 +1138,7 @@ impl<'e> Session<'e> {
         if motion.frames() == 0 {
             return Vec::new();
         }
-        let starts = motion.start_times();
-        let frame = starts.partition_point(|&s| s <= t).saturating_sub(1);
+        let frame = frame_at(motion, t);
         let slot_of = |n: &str| self.robot.joint(n).map(|j| j.slot);
         let slots = slots_at(motion, &self.robot, frame);
         let (Ok(home), Ok(pose)) = (
@@ -1314,32 +1317,31 @@ impl<'e> Session<'e> {
                 errors.push((i, e.to_string()));
             }
         }
-        let unclamped = motion.clone();
-        let report = self.robot.clamp(&mut motion);
         let chain_ms = started.elapsed().as_secs_f64() * 1e3;
-        let mut clamps = BTreeMap::new();
-        for (before, after) in unclamped.channels.iter().zip(&motion.channels) {
-            let cut: Vec<usize> = (0..after.samples.len())
-                .filter(|&i| before.samples[i] != after.samples[i])
-                .collect();
-            if !cut.is_empty() {
-                clamps.insert(after.name.clone(), cut);
+        // Where the joint limits cut (the samples outside them, found before they are clamped)
+        // and where the player will slow the motion to the velocity limit, starting from home
+        // (the player clamps as it goes, so it reads the motion before the clamp): the two
+        // passes run side by side, each over every sample of a long motion.
+        let home = self.robot.home_positions();
+        let (durations, clamps) = std::thread::scope(|scope| {
+            let timing = scope.spawn(|| Frames::durations(&motion, &self.robot, Some(&home)));
+            let clamps = self.cuts(&motion);
+            (
+                timing.join().expect("the timing pass does not panic"),
+                clamps,
+            )
+        });
+        let report = self.robot.clamp(&mut motion);
+        let (slowed, play_error) = match durations {
+            Ok(durations) => {
+                let n = motion.frames();
+                let mut slowed: Vec<usize> = (0..n)
+                    .filter(|&i| durations[i] > motion.frame_s(i) + 1e-9)
+                    .map(|i| wire::sent_index(i, n))
+                    .collect();
+                slowed.dedup();
+                (slowed, None)
             }
-        }
-        // Where the player will slow the motion to the velocity limit, starting from home.
-        let (slowed, play_error) = match Frames::new(
-            &motion,
-            &self.robot,
-            Some(&self.robot.home_positions()),
-            None,
-            None,
-        ) {
-            Ok(frames) => (
-                (0..motion.frames())
-                    .filter(|&i| frames.durations[i] > motion.frame_s(i) + 1e-9)
-                    .collect::<Vec<_>>(),
-                None,
-            ),
             Err(e) => (Vec::new(), Some(e.to_string())),
         };
         let server_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -1365,6 +1367,7 @@ impl<'e> Session<'e> {
             layout: Layout {
                 channels: Vec::new(),
                 frames: 0,
+                source_frames: 0,
                 duration_s: 0.0,
             },
         };
@@ -1389,6 +1392,27 @@ impl<'e> Session<'e> {
                 tab.unacked = Some((self.run_seq, Instant::now()));
             }
         }
+    }
+
+    /// Per joint channel of `motion`, where its samples are outside the joint's limits (as
+    /// indices among what is sent of it).
+    fn cuts(&self, motion: &Motion) -> BTreeMap<String, Vec<usize>> {
+        let mut clamps = BTreeMap::new();
+        for c in &motion.channels {
+            let Some(joint) = self.robot.joint(&c.name) else {
+                continue;
+            };
+            let n = c.samples.len();
+            let mut cut: Vec<usize> = (0..n)
+                .filter(|&i| !(joint.min..=joint.max).contains(&c.samples[i]))
+                .map(|i| wire::sent_index(i, n))
+                .collect();
+            cut.dedup();
+            if !cut.is_empty() {
+                clamps.insert(c.name.clone(), cut);
+            }
+        }
+        clamps
     }
 
     /// The id of `effect`'s band gains, if its spec has a parameter of that role.
@@ -1450,15 +1474,26 @@ impl<'e> Session<'e> {
             .map_err(|e| e.to_string())?;
             Ok(m.channels[0].samples.clone())
         };
+        // A long signal's bands are sent as its plot columns' extremes, as its signals are.
+        let columns = wire::columns(single.frames());
+        let sent = |series: &[f32]| match &columns {
+            Some(cols) => wire::extremes(series, cols),
+            None => series.to_vec(),
+        };
         let coarse = run(vec![0.0; bands])?;
-        let mut numbers = coarse.clone();
+        let mut numbers = sent(&coarse);
         for k in 0..bands {
             let mut gains = vec![0.0; bands];
             gains[k] = 1.0;
             let with = run(gains)?;
-            numbers.extend(with.iter().zip(&coarse).map(|(a, b)| a - b));
+            let band: Vec<f32> = with.iter().zip(&coarse).map(|(a, b)| a - b).collect();
+            numbers.extend(sent(&band));
         }
         let times: Vec<f32> = single.start_times().iter().map(|&t| t as f32).collect();
+        let times = match &columns {
+            Some(cols) => wire::column_times(&times, cols),
+            None => times,
+        };
         let frames = times.len();
         numbers.extend(times);
         let header = ServerMessage::Bands {
@@ -1899,6 +1934,29 @@ impl<'e> Session<'e> {
     }
 }
 
+/// The frame of `m` under time `t`: arithmetic at an even rate, a search among keyframes.
+fn frame_at(m: &Motion, t: f64) -> usize {
+    let last = m.frames().saturating_sub(1);
+    match m.durations {
+        None => ((t.max(0.0) * m.rate_hz).floor() as usize).min(last),
+        Some(_) => m
+            .start_times()
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1),
+    }
+}
+
+/// The start time of each frame of `m` in `frames`, as `f32`: arithmetic at an even rate.
+fn times_of(m: &Motion, frames: impl Iterator<Item = usize>) -> Vec<f32> {
+    match m.durations {
+        None => frames.map(|i| (i as f64 / m.rate_hz) as f32).collect(),
+        Some(_) => {
+            let starts = m.start_times();
+            frames.map(|i| starts[i] as f32).collect()
+        }
+    }
+}
+
 /// The `n` channels of `m` that move the most (largest range first).
 fn moving(m: &Motion, n: usize) -> Vec<String> {
     let range = |c: &adverb_motion::Channel| {
@@ -1926,18 +1984,23 @@ fn signals(m: &Motion, only: Option<&[String]>) -> (Vec<f32>, Layout) {
         .iter()
         .filter(|c| only.is_none_or(|names| names.contains(&c.name)))
         .collect();
-    let mut numbers = Vec::with_capacity((channels.len() + 1) * m.frames());
+    let columns = wire::columns(m.frames());
+    let mut numbers = Vec::new();
     for c in &channels {
-        numbers.extend_from_slice(&c.samples);
+        match &columns {
+            Some(cols) => numbers.extend(wire::extremes(&c.samples, cols)),
+            None => numbers.extend_from_slice(&c.samples),
+        }
     }
-    let starts = m.start_times();
-    numbers.extend(starts.iter().map(|&t| t as f32));
-    let duration = starts.last().copied().unwrap_or(0.0)
-        + m.frames().checked_sub(1).map_or(0.0, |i| m.frame_s(i));
+    match &columns {
+        Some(cols) => numbers.extend(times_of(m, cols.iter().flat_map(|r| [r.start, r.end - 1]))),
+        None => numbers.extend(times_of(m, 0..m.frames())),
+    }
     let layout = Layout {
         channels: channels.iter().map(|c| c.name.clone()).collect(),
-        frames: m.frames(),
-        duration_s: duration,
+        frames: columns.as_ref().map_or(m.frames(), |c| 2 * c.len()),
+        source_frames: m.frames(),
+        duration_s: formats::duration_s(m),
     };
     (numbers, layout)
 }

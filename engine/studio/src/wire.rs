@@ -11,6 +11,61 @@ use adverb_core::spec::{EffectSpec, ParamKind, ParamSpec};
 
 use crate::protocol::{EffectInfo, ParamInfo};
 
+/// How many columns a plot of a long signal is sent as. A plot is at most a screen wide, so a
+/// signal of more frames than twice this is sent as each column's two extremes (its first
+/// and last frame's times), which draw exactly as every frame would: the page draws each
+/// pixel column's min and max either way.
+pub const PLOT_COLUMNS: usize = 2048;
+
+/// For a signal of `frames` frames, each column's frame range, when it is long enough to be
+/// sent per column; `None`: every frame is sent.
+pub fn columns(frames: usize) -> Option<Vec<std::ops::Range<usize>>> {
+    if frames <= 2 * PLOT_COLUMNS {
+        return None;
+    }
+    Some(
+        (0..PLOT_COLUMNS)
+            .map(|c| c * frames / PLOT_COLUMNS..(c + 1) * frames / PLOT_COLUMNS)
+            .collect(),
+    )
+}
+
+/// Each column's extremes of `samples`, in the order they occur (two values a column).
+pub fn extremes(samples: &[f32], columns: &[std::ops::Range<usize>]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(2 * columns.len());
+    for range in columns {
+        let part = &samples[range.clone()];
+        let (mut lo, mut hi) = (0, 0);
+        for (i, &v) in part.iter().enumerate() {
+            if v < part[lo] {
+                lo = i;
+            }
+            if v > part[hi] {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.extend([part[a], part[b]]);
+    }
+    out
+}
+
+/// Each column's first and last time of `times`: where its two values are drawn.
+pub fn column_times(times: &[f32], columns: &[std::ops::Range<usize>]) -> Vec<f32> {
+    columns
+        .iter()
+        .flat_map(|r| [times[r.start], times[r.end - 1]])
+        .collect()
+}
+
+/// Where frame `frame` of the whole signal is among what is sent.
+pub fn sent_index(frame: usize, frames: usize) -> usize {
+    match columns(frames) {
+        Some(_) => 2 * (frame * PLOT_COLUMNS / frames),
+        None => frame,
+    }
+}
+
 /// A parameter value as the page shows it: points as `[[x, y], …]`, the rest as JSON has them.
 pub fn to_json(kind: &ParamKind, value: &Value) -> Json {
     match (kind, value) {
@@ -144,6 +199,28 @@ pub fn frame(header: &impl serde::Serialize, numbers: &[f32]) -> Vec<u8> {
         out.extend_from_slice(&x.to_le_bytes());
     }
     out
+}
+
+#[cfg(test)]
+mod column_tests {
+    use super::*;
+
+    #[test]
+    fn a_long_signal_is_sent_as_its_extremes_per_column() {
+        assert!(columns(2 * PLOT_COLUMNS).is_none());
+        let n = 10 * PLOT_COLUMNS;
+        let samples: Vec<f32> = (0..n)
+            .map(|i| if i == 7 { 100.0 } else { (i % 10) as f32 })
+            .collect();
+        let cols = columns(n).unwrap();
+        assert_eq!(cols.len(), PLOT_COLUMNS);
+        assert_eq!(cols.iter().map(|r| r.len()).sum::<usize>(), n);
+        let sent = extremes(&samples, &cols);
+        // Column 0 holds frames 0..10: min 0 at frame 0, then the spike at frame 7.
+        assert_eq!(&sent[..2], &[0.0, 100.0]);
+        assert_eq!(&sent[2..4], &[0.0, 9.0]);
+        assert_eq!(sent_index(15, n), 2);
+    }
 }
 
 #[cfg(test)]

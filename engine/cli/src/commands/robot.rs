@@ -324,7 +324,7 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
                 .speed
                 .iter()
                 .copied()
-                .zip(frames.slots.iter().cloned())
+                .zip(frames.poses().map(<[u8]>::to_vec))
                 .collect();
             d.upload(*slot, &keyframes)?;
             println!("stored {} positions as motion {slot}", keyframes.len());

@@ -103,10 +103,9 @@ impl Format {
 
 /// How long `motion` lasts, seconds: its last frame's start plus that frame's length.
 pub fn duration_s(motion: &Motion) -> f64 {
-    let starts = motion.start_times();
-    match starts.last() {
-        Some(&last) => last + motion.frame_s(motion.frames() - 1),
-        None => 0.0,
+    match &motion.durations {
+        Some(d) => d.iter().map(|&x| f64::from(x)).sum(),
+        None => motion.frames() as f64 / motion.rate_hz,
     }
 }
 
