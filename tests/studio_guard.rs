@@ -42,7 +42,7 @@ fn start_with(mut command: Command, args: &[&str]) -> Studio {
 }
 
 /// The token in a studio's address.
-fn token(studio: &Studio) -> String {
+pub fn token(studio: &Studio) -> String {
     studio
         .url
         .split("token=")

@@ -406,3 +406,307 @@ fn the_page_fits_from_1024_by_768_to_1920_by_1080() {
     no_page_errors(&b);
     drop(studio);
 }
+
+/// The studio with `args`, a browser on it, the page loaded.
+fn open(args: &[&str]) -> (crate::browser::Studio, Browser) {
+    let studio = start(args);
+    let b = Browser::start();
+    b.goto(&studio.url);
+    b.wait_for("studio.results > 0", 60);
+    (studio, b)
+}
+
+#[test]
+fn h2h_exports_say_what_they_lose_and_read_back_as_the_cli_reads_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    let walk = crate::support::fixtures().join("kondo/walkforwards.scr");
+    b.type_into("#upload", walk.to_str().unwrap());
+    b.wait_for(
+        "studio.motion.name === 'walkforwards.scr' && studio.result",
+        30,
+    );
+    let walk_s = b.js("return studio.motion.layout.duration_s", json!([]));
+    b.click("#export button[data-format='h2h']");
+    let export = b.wait_for("studio.downloads.at(-1) && studio.downloads.at(-1).name.endsWith('.h2h.csv') && studio.downloads.at(-1)", 20);
+    // H2H keeps no times: the export says so, beside the export buttons.
+    let lost = export["lost"]
+        .as_str()
+        .expect("the export says what it lost");
+    assert!(lost.starts_with("H2H keeps no times"), "{lost}");
+    let shown = b.js(
+        "return document.getElementById('export-note').textContent",
+        json!([]),
+    );
+    assert!(
+        shown.as_str().unwrap().contains("H2H keeps no times"),
+        "{shown}"
+    );
+    // Read back under "format: auto", by its header, even named plain `.csv`.
+    let text = export["text"].as_str().unwrap();
+    let file = tmp.path().join("walk-export.csv");
+    std::fs::write(&file, text).unwrap();
+    b.type_into("#upload", file.to_str().unwrap());
+    b.wait_for("studio.motion.name === 'walk-export.csv'", 30);
+    let page = b.js(
+        "return [studio.motion.keyframes, studio.motion.layout.channels.length, studio.motion.layout.source_frames, studio.motion.layout.duration_s]",
+        json!([]),
+    );
+    assert_eq!(page[0], json!(true), "read as H2H keyframes: {page}");
+    assert_eq!(page[2], json!(29), "{page}");
+    // The CLI reads the same file the same way, to the same duration.
+    let out = tmp.path().join("back.csv");
+    let o = crate::support::adverb(&["apply", file.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let page_s = page[3].as_f64().unwrap();
+    assert!(
+        stderr.contains(&format!("keyframes, {page_s:.2} s")),
+        "the CLI read {stderr}, the page {page_s:.2} s (the walk was {walk_s} s)"
+    );
+    no_page_errors(&b);
+    drop(studio);
+}
+
+#[test]
+fn the_play_status_says_one_true_thing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    let status = || {
+        b.js(
+            "return document.getElementById('play-status').textContent",
+            json!([]),
+        )
+        .as_str()
+        .unwrap()
+        .to_string()
+    };
+    assert!(status().starts_with("idle"), "{}", status());
+    // A BVH's channels are not the robot's joints: not played, and never "playing".
+    let bvh = crate::support::fixtures().join("bvh/bvhtools_test3_first120.bvh");
+    b.type_into("#upload", bvh.to_str().unwrap());
+    b.wait_for("studio.motion.bvh && studio.result", 30);
+    b.click("#play-robot");
+    b.wait_for("studio.lastPlay && studio.lastPlay.state === 'refused'", 30);
+    let said = status();
+    assert!(
+        said.contains("not played") && !said.contains("playing"),
+        "{said}"
+    );
+    // A long motion: playing k of n; a reload mid-play still says so; Stop says where.
+    b.click("#motions option[value='dance']");
+    b.wait_for(
+        "studio.motion.name === 'dance' && studio.result && studio.result.play_error === null",
+        30,
+    );
+    // A second tab keeps the robot going while the first reloads (with no tab open, a play
+    // stops where it is).
+    let first = b.new_tab();
+    b.goto(&studio.url);
+    b.wait_for("studio.results > 0", 30);
+    b.switch_to(&first);
+    b.click("#play-robot");
+    b.wait_for(
+        "studio.lastPlay.state === 'playing' && studio.lastPlay.sent > 3",
+        30,
+    );
+    b.goto(&studio.url);
+    b.wait_for("studio.lastPlay && studio.lastPlay.state === 'playing'", 30);
+    assert!(status().contains("playing, frame"), "{}", status());
+    b.click("#stop-robot");
+    b.wait_for("studio.lastPlay.state === 'stopped'", 30);
+    let said = status();
+    assert!(
+        said.contains("stopped at frame") && !said.contains("playing"),
+        "{said}"
+    );
+    // Home: going, then there.
+    b.click("#home-robot");
+    b.wait_for("studio.lastPlay.state === 'home'", 30);
+    assert!(status().starts_with("home reached"), "{}", status());
+    no_page_errors(&b);
+    drop(studio);
+}
+
+#[test]
+fn rules_edits_are_asked_about_kept_and_their_errors_shown_at_their_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let rules = tmp.path().join("rules.toml");
+    let bundled = adverb_cognition::bundled::RULES
+        .iter()
+        .find(|(f, _)| *f == "default.toml")
+        .unwrap()
+        .1;
+    std::fs::write(&rules, bundled).unwrap();
+    let (studio, b) = open(&[
+        "--listen",
+        "127.0.0.1:0",
+        "--data",
+        data.to_str().unwrap(),
+        "--rules",
+        rules.to_str().unwrap(),
+    ]);
+    b.click("nav#tabs button[data-tab='rules']");
+    b.wait_for("studio.rules && studio.rules.text", 10);
+    // An edit not applied: Reload asks first, and keeping it keeps it.
+    b.click("#rules-text");
+    b.keys("# my edit\n");
+    b.wait_for("studio.rules.text.includes('# my edit')", 10);
+    b.click("#rules-reload");
+    b.wait_for("!document.getElementById('rules-confirm').hidden", 10);
+    b.click("#rules-keep");
+    let kept = b.js(
+        "return document.getElementById('rules-text').value",
+        json!([]),
+    );
+    assert!(kept.as_str().unwrap().contains("# my edit"));
+    // Reloaded anyway, Undo brings the edit back.
+    b.click("#rules-reload");
+    b.click("#rules-reload-anyway");
+    b.wait_for(
+        "!document.getElementById('rules-text').value.includes('# my edit')",
+        10,
+    );
+    b.click("#undo");
+    b.wait_for(
+        "document.getElementById('rules-text').value.includes('# my edit')",
+        10,
+    );
+    // An error far down is scrolled into view, its line marked.
+    let lines = bundled.lines().count();
+    let mut broken = bundled.to_string();
+    for _ in lines..269 {
+        broken.push_str("# padding\n");
+    }
+    broken.push_str("this line = is [not toml\n");
+    let line = broken.lines().count();
+    b.js(
+        "studio.ws.send(JSON.stringify({op: 'rules-apply', text: arguments[0]}))",
+        json!([broken]),
+    );
+    let error = b.wait_for("studio.rules.error && studio.rules.error.line", 20);
+    assert_eq!(error, json!(line));
+    let seen = b.js(
+        "const t = document.getElementById('rules-text'); return [t.scrollTop, t.clientHeight, document.querySelector('#rules-gutter .bad').textContent]",
+        json!([]),
+    );
+    let (top, height) = (seen[0].as_f64().unwrap(), seen[1].as_f64().unwrap());
+    let at = (line - 1) as f64 * 16.0;
+    assert!(
+        top <= at && at < top + height,
+        "line {line} at {at} px, shown {top}..{}",
+        top + height
+    );
+    assert_eq!(seen[2], json!(line.to_string()));
+    no_page_errors(&b);
+    drop(studio);
+}
+
+#[test]
+fn a_large_upload_loads_and_one_past_the_limit_says_so_beside_the_button() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    // 15.5 MiB of valid adverb CSV: inside the limit once, not inside a JSON-escaped message.
+    let write = |name: &str, bytes: usize| {
+        let mut text = String::from("# rate_hz: 1000\nneck\n");
+        let mut i = 0u64;
+        while text.len() < bytes {
+            text.push_str(&format!("{}\n", 60 + i % 60));
+            i += 1;
+        }
+        let path = tmp.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let big = write("big.csv", 31 << 19);
+    b.type_into("#upload", big.to_str().unwrap());
+    b.wait_for("studio.motion.name === 'big.csv' && studio.result", 120);
+    let frames = b.js("return studio.motion.layout.source_frames", json!([]));
+    assert!(frames.as_u64().unwrap() > 4_000_000, "{frames}");
+    // A bad file then a good one: the error shows beside the button, then goes.
+    let bad = tmp.path().join("bad.csv");
+    std::fs::write(&bad, "neck\n90\noops\n").unwrap();
+    b.type_into("#upload", bad.to_str().unwrap());
+    b.wait_for("!document.getElementById('upload-error').hidden", 20);
+    let over = write("over.csv", (16 << 20) + 1000);
+    b.type_into("#upload", over.to_str().unwrap());
+    let said = b.wait_for(
+        "document.getElementById('upload-error').textContent.includes('upload limit') && document.getElementById('upload-error').textContent",
+        20,
+    );
+    assert!(
+        said.as_str()
+            .unwrap()
+            .starts_with("over.csv: 16.0 MiB is larger than the 16 MiB upload limit"),
+        "{said}"
+    );
+    let small = write("small.csv", 100);
+    b.type_into("#upload", small.to_str().unwrap());
+    b.wait_for(
+        "studio.motion.name === 'small.csv' && document.getElementById('upload-error').hidden",
+        20,
+    );
+    // The limit is the server's too: a client that skips the page's check is refused from
+    // its headers, before a byte of the body is read.
+    let host = studio.host().to_string();
+    let token = crate::studio_guard::token(&studio);
+    let mut tcp = std::net::TcpStream::connect(&host).unwrap();
+    tcp.set_read_timeout(Some(std::time::Duration::from_secs(20)))
+        .unwrap();
+    let head = format!(
+        "POST /upload?name=x.csv&token={token} HTTP/1.1\r\nHost: {host}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        (16 << 20) + 1
+    );
+    std::io::Write::write_all(&mut tcp, head.as_bytes()).unwrap();
+    let mut answer = String::new();
+    let _ = std::io::Read::read_to_string(&mut tcp, &mut answer);
+    assert!(answer.starts_with("HTTP/1.1 413"), "{answer}");
+    assert!(answer.contains("upload limit"), "{answer}");
+    no_page_errors(&b);
+    drop(studio);
+}
+
+#[test]
+fn each_motion_keeps_its_own_channel_picks_and_a_move_keeps_the_selection() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    b.click("#motions option[value='wave-right-arm']");
+    b.wait_for("studio.motion.name === 'wave-right-arm'", 20);
+    b.js("studio.pick(['neck'])", json!([]));
+    b.wait_for("studio.chain.picks.join() === 'neck'", 20);
+    b.click("#motions option[value='greet']");
+    b.wait_for(
+        "studio.motion.name === 'greet' && studio.chain.picks.join() !== 'neck'",
+        20,
+    );
+    let drawn = b.js(
+        "return document.querySelectorAll('#plots .plot').length",
+        json!([]),
+    );
+    assert_eq!(
+        drawn.as_u64().unwrap() as usize,
+        b.js("return studio.chain.picks.length", json!([]))
+            .as_u64()
+            .unwrap() as usize
+    );
+    b.click("#motions option[value='wave-right-arm']");
+    b.wait_for(
+        "studio.motion.name === 'wave-right-arm' && studio.chain.picks.join() === 'neck'",
+        20,
+    );
+    // Select the first of two stages, move it down: it stays selected.
+    add_stage(&b, "kb-interp");
+    add_stage(&b, "resample");
+    b.click("#stages .stage[data-stage='0'] .name");
+    b.wait_for("studio.chain.selected === 0", 20);
+    b.click("#stages .stage[data-stage='0'] [data-role='down']");
+    b.wait_for("studio.chain.stages[1].effect === 'kb-interp'", 20);
+    assert_eq!(b.js("return studio.chain.selected", json!([])), json!(1));
+    no_page_errors(&b);
+    drop(studio);
+}

@@ -530,7 +530,7 @@ impl<'e> Session<'e> {
                 self.edit(tab, label, None, |s| {
                     let motion = s.editor.motion.clone().ok_or("no motion")?;
                     s.editor.picks.insert(motion, names);
-                    s.dirty = true;
+                    s.chain_changed(Some(tab));
                     Ok(())
                 })
             }
@@ -1110,6 +1110,8 @@ impl<'e> Session<'e> {
             self.send_binary(None, frame);
         }
         self.send_all(&self.catalog());
+        // The chain message carries the new motion's channel picks.
+        self.send_all(&self.chain_message(None));
         self.dirty = true;
     }
 

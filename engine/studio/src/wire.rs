@@ -60,9 +60,10 @@ pub fn column_times(times: &[f32], columns: &[std::ops::Range<usize>]) -> Vec<f3
 
 /// Where frame `frame` of the whole signal is among what is sent.
 pub fn sent_index(frame: usize, frames: usize) -> usize {
-    match columns(frames) {
-        Some(_) => 2 * (frame * PLOT_COLUMNS / frames),
-        None => frame,
+    if frames > 2 * PLOT_COLUMNS {
+        2 * (frame * PLOT_COLUMNS / frames)
+    } else {
+        frame
     }
 }
 
