@@ -710,3 +710,97 @@ fn each_motion_keeps_its_own_channel_picks_and_a_move_keeps_the_selection() {
     no_page_errors(&b);
     drop(studio);
 }
+
+#[test]
+fn what_is_drawn_is_what_apply_computes_and_the_figure_moves_with_the_pose() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    b.click("#motions option[value='wave-right-arm']");
+    b.wait_for("studio.motion.name === 'wave-right-arm'", 20);
+    add_stage(&b, "posture");
+    b.js(
+        "studio.ws.send(JSON.stringify({op: 'set', stage: 0, param: 'posture', value: 'tired'}))",
+        json!([]),
+    );
+    b.wait_for(
+        "studio.chain.stages[0].params.posture === 'tired' && studio.result",
+        20,
+    );
+    b.js("studio.pick(['right_elbow'])", json!([]));
+    b.wait_for("studio.chain.picks.join() === 'right_elbow' && studio.result.layout.channels.join() === 'right_elbow'", 20);
+    // The same chain through `adverb apply`: the numbers the plot must show.
+    b.click("#save-chain");
+    let saved = b.wait_for("studio.downloads.at(-1) && studio.downloads.at(-1).name === 'chain.toml' && studio.downloads.at(-1).text", 20);
+    let chain = tmp.path().join("chain.toml");
+    std::fs::write(&chain, saved.as_str().unwrap()).unwrap();
+    let out = tmp.path().join("out.csv");
+    let wave = crate::support::repo().join("motions/wave-right-arm.csv");
+    let o = crate::support::adverb(&[
+        "apply",
+        wave.to_str().unwrap(),
+        "--chain",
+        chain.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cli =
+        adverb_motion::formats::csv::parse(&std::fs::read_to_string(&out).unwrap(), &out).unwrap();
+    let elbow = &cli.channel("right_elbow").unwrap().samples;
+    let times = cli.start_times();
+    // The result's line as drawn: each column's blue pixels on the plot's front canvas.
+    let drawn = b.js(
+        "const p = document.querySelector('#plots .plot'); const c = p.querySelector('canvas.front'); \
+         const g = c.getContext('2d'); const d = g.getImageData(0, 0, c.width, c.height).data; \
+         const blue = []; for (let x = 0; x < c.width; x++) { const ys = []; \
+           for (let y = 0; y < c.height; y++) { const i = (y * c.width + x) * 4; \
+             if (d[i + 3] > 60 && d[i + 2] > 120 && d[i] < 120) ys.push(y); } blue.push(ys); } \
+         return {blue, dpr: window.devicePixelRatio || 1, width: c.width, height: c.height, \
+                 lo: Number(p.dataset.lo), hi: Number(p.dataset.hi), duration: Number(p.dataset.duration), channel: p.dataset.channel};",
+        json!([]),
+    );
+    assert_eq!(drawn["channel"], json!("right_elbow"));
+    let dpr = drawn["dpr"].as_f64().unwrap();
+    let w = drawn["width"].as_f64().unwrap() / dpr;
+    let h = drawn["height"].as_f64().unwrap() / dpr;
+    let (lo, hi, duration) = (
+        drawn["lo"].as_f64().unwrap(),
+        drawn["hi"].as_f64().unwrap(),
+        drawn["duration"].as_f64().unwrap(),
+    );
+    let blue: Vec<Vec<f64>> = serde_json::from_value(drawn["blue"].clone()).unwrap();
+    // The plot's axes (docs/studio.md): x from 40 px to the width less 6, y from 10 px above
+    // the bottom margin of 14 to the top; a value v is at H − 14 − (v − lo)/(hi − lo)·(H − 24).
+    let mut checked = 0;
+    for (k, (&t, &v)) in times.iter().zip(elbow).enumerate() {
+        let x = ((40.0 + t / duration * (w - 46.0)) * dpr).round() as usize;
+        let y = (h - 14.0 - (f64::from(v) - lo) / (hi - lo) * (h - 24.0)) * dpr;
+        // A hairline on a whole pixel's edge is shared by the columns either side of it.
+        let columns = &blue[x.saturating_sub(1)..(x + 2).min(blue.len())];
+        let near = columns
+            .iter()
+            .flatten()
+            .any(|&py| (py - y).abs() <= 2.0 * dpr);
+        assert!(
+            near,
+            "frame {k}: apply's {v} at y {y:.1} px, the plot's blue at {columns:?}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 5, "{checked} frames checked");
+
+    // The figure's pixels change with the pose.
+    let figure = "const c = document.getElementById('figure'); const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+                  let h = 0; for (let i = 0; i < d.length; i += 97) h = (h * 31 + d[i]) >>> 0; return h;";
+    let before = b.js(figure, json!([]));
+    let poses = b
+        .js("return studio.poses || 0", json!([]))
+        .as_u64()
+        .unwrap();
+    b.js(DRAG, json!(["#scrub", "1.5"]));
+    b.wait_for(&format!("(studio.poses || 0) > {poses}"), 20);
+    b.wait_for(&format!("(() => {{ {figure} }})() !== {before}"), 20);
+    no_page_errors(&b);
+    drop(studio);
+}

@@ -725,6 +725,8 @@ function drawPlots() {
     const { lo, hi, digits } = plotRange(b, a);
     const W = back.width / dpr();
     const key = [name, W, lo, hi, duration, before.opened].join();
+    // The plot's scale, for the browser tests to find where a value is drawn.
+    Object.assign(p.dataset, { channel: name, lo, hi, duration });
     if (p.key !== key) {
       p.key = key;
       const g = back.getContext('2d');
