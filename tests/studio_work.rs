@@ -229,9 +229,33 @@ fn two_tabs_editing_at_once_lose_no_keystroke() {
     );
     assert_eq!(typed, json!("0.45"));
     b.wait_for("studio.chain.stages[0].params.tension === 0.45", 20);
+    // A drag in progress here (its slider focused) survives the other tab toggling a checkbox
+    // of the same stage: the slider is the same element, and its next move still counts.
+    let slider = control(0, "tension", "range");
+    b.js(
+        "window.held = document.querySelector(arguments[0]); window.held.focus();",
+        json!([slider]),
+    );
+    b.switch_to(&other);
+    b.click(
+        "#stages .stage[data-stage='0'] .param[data-param='keep_duration'] input[type=checkbox]",
+    );
+    b.switch_to(&first);
+    b.wait_for("studio.chain.stages[0].params.keep_duration === true", 20);
+    let same = b.js(
+        "return window.held === document.querySelector(arguments[0]) && document.activeElement === window.held",
+        json!([slider]),
+    );
+    assert_eq!(
+        same,
+        json!(true),
+        "the other tab's change replaced the slider being dragged"
+    );
+    b.js(DRAG, json!([slider, "0.6"]));
+    b.wait_for("studio.chain.stages[0].params.tension === 0.6", 20);
     // And the other tab has it too.
     b.switch_to(&other);
-    b.wait_for("studio.chain.stages[0].params.tension === 0.45", 20);
+    b.wait_for("studio.chain.stages[0].params.tension === 0.6", 20);
     no_page_errors(&b);
 }
 
