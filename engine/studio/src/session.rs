@@ -156,12 +156,27 @@ pub struct Session<'e> {
     homing: Option<Instant>,
     /// What was restored from the autosave at start, in words.
     restored: Option<String>,
+    /// The chain's output before the stage being edited, kept for the next run.
+    prefix: Option<Prefix>,
+    /// The prefix keys of the last run: which stage an edit changed.
+    last_keys: Vec<String>,
+    /// How many times a motion was put on the bench (part of every prefix key).
+    motion_loads: u64,
     /// The history as the tabs were last told it.
     sent_history: Option<(Vec<String>, Vec<String>)>,
     next_cue: u64,
     turns: Vec<TurnPoint>,
     /// The conversation's newest lines ([`adverb_limits::MAX_SHOWN_LINES`]), for a new tab.
     chat_log: VecDeque<ChatLine>,
+}
+
+/// The motion after the first `stages` stages of a run, with their errors, and the key of
+/// what it was computed from ([`Session::prefix_key`]).
+struct Prefix {
+    key: String,
+    stages: usize,
+    motion: Motion,
+    errors: Vec<(usize, String)>,
 }
 
 /// Cue ids of the studio's own plays start here, apart from the conversation's.
@@ -201,6 +216,9 @@ impl<'e> Session<'e> {
             playing: PlayStatus::default(),
             homing: None,
             restored: None,
+            prefix: None,
+            last_keys: Vec::new(),
+            motion_loads: 0,
             sent_history: None,
             next_cue: STUDIO_CUES,
             turns: Vec::new(),
@@ -1100,6 +1118,7 @@ impl<'e> Session<'e> {
     }
 
     fn motion_changed(&mut self) {
+        self.motion_loads += 1;
         // Every tab's timeline starts again at 0 with the new motion, and its bands are of
         // the old one.
         for tab in self.tabs.values_mut() {
@@ -1308,17 +1327,49 @@ impl<'e> Session<'e> {
     /// each stage's error, where the joint limits cut and where the velocity limit slows, the
     /// figure, and the chain's own time.
     fn rerun(&mut self) {
-        let Some((_, loaded)) = &self.current else {
+        if self.current.is_none() {
             return;
-        };
+        }
         let started = Instant::now();
-        let (chain, index, mut errors) = self.runnable(self.editor.chain.len());
-        let mut motion = loaded.motion.clone();
+        let (chain, index, build_errors) = self.runnable(self.editor.chain.len());
+        // A drag on stage k leaves the stages before it as they were: their output is kept
+        // from the last run, and the chain starts at k (a filter over a million frames is not
+        // run again for every move of a later slider).
+        let keys: Vec<String> = (0..=self.editor.chain.len())
+            .map(|n| self.prefix_key(n))
+            .collect();
+        let edited = (0..self.editor.chain.len())
+            .find(|&n| self.last_keys.get(n + 1) != Some(&keys[n + 1]))
+            .unwrap_or(self.editor.chain.len());
+        let (mut motion, from, mut errors) = match &self.prefix {
+            Some(p) if keys.get(p.stages) == Some(&p.key) => {
+                (p.motion.clone(), p.stages, p.errors.clone())
+            }
+            _ => {
+                let (_, loaded) = self.current.as_ref().expect("checked above");
+                (loaded.motion.clone(), 0, Vec::new())
+            }
+        };
+        let mut kept = false;
         for (k, &i) in index.iter().enumerate() {
+            if i < from {
+                continue;
+            }
+            if i >= edited && !kept {
+                kept = true;
+                self.prefix = Some(Prefix {
+                    key: keys[i].clone(),
+                    stages: i,
+                    motion: motion.clone(),
+                    errors: errors.clone(),
+                });
+            }
             if let Err(e) = chain.run_stage(k, self.effects, &mut motion, Some(&self.robot)) {
                 errors.push((i, e.to_string()));
             }
         }
+        self.last_keys = keys;
+        errors.extend(build_errors);
         let chain_ms = started.elapsed().as_secs_f64() * 1e3;
         // Where the joint limits cut (the samples outside them, found before they are clamped)
         // and where the player will slow the motion to the velocity limit, starting from home
@@ -1415,6 +1466,13 @@ impl<'e> Session<'e> {
             }
         }
         clamps
+    }
+
+    /// What the motion after the first `n` stages depends on: the motion on the bench (which
+    /// load of it) and those stages as the editor holds them.
+    fn prefix_key(&self, n: usize) -> String {
+        let upstream = &self.editor.chain[..n.min(self.editor.chain.len())];
+        json!({"motion": self.motion_loads, "stages": upstream}).to_string()
     }
 
     /// The id of `effect`'s band gains, if its spec has a parameter of that role.
@@ -2293,6 +2351,50 @@ mod tests {
         // The history goes on where it was: undo the tension, then the stage.
         again.message(1, ClientMessage::Undo).unwrap();
         assert_eq!(again.editor.chain[0].params["tension"], json!(0.0));
+    }
+
+    #[test]
+    fn a_drag_on_a_later_stage_starts_from_the_kept_output_and_gets_the_same_result() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, _rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        for m in [
+            json!({"op": "open", "name": "wave-right-arm"}),
+            json!({"op": "add", "effect": "kb-interp"}),
+            json!({"op": "add", "effect": "multires"}),
+            json!({"op": "add", "effect": "posture"}),
+            json!({"op": "set", "stage": 2, "param": "posture", "value": "tired"}),
+        ] {
+            say(&mut s, m);
+        }
+        let fresh = |s: &mut Session<'_>| {
+            let kept = s.prefix.take();
+            let keys = std::mem::take(&mut s.last_keys);
+            s.rerun();
+            let result = s.result.clone().unwrap();
+            s.prefix = kept;
+            s.last_keys = keys;
+            result
+        };
+        for (stage, param, value) in [
+            (2, "weight", json!(0.3)),
+            (2, "weight", json!(0.6)),
+            (1, "gains", json!([1.0, 2.0, 0.5])),
+            (2, "weight", json!(0.9)),
+            (0, "tension", json!(0.5)),
+            (2, "weight", json!(0.1)),
+        ] {
+            say(
+                &mut s,
+                json!({"op": "set", "stage": stage, "param": param, "value": value}),
+            );
+            let kept = s.result.clone().unwrap();
+            assert!(s.prefix.is_some());
+            assert_eq!(kept, fresh(&mut s), "after {param} of stage {stage}");
+        }
+        // The drag on the posture started after the multires: the kept output is stage 2's input.
+        assert_eq!(s.prefix.as_ref().unwrap().stages, 2);
     }
 
     #[test]
