@@ -318,6 +318,11 @@ impl<'e> Chat<'e> {
         self.mind.set_interacting(interacting);
     }
 
+    /// Puts the robot in `state` (the studio restoring a session).
+    pub fn set_state(&mut self, state: adverb_cognition::State) {
+        self.mind.set_state(state);
+    }
+
     /// The robot's state now, with its region's name and heartbeat.
     pub fn state(&self) -> (&adverb_cognition::State, String, f64) {
         let state = self.mind.state();

@@ -46,6 +46,17 @@ pub struct Saved {
     pub entries: Vec<SavedEntry>,
     pub log: Vec<ChatLine>,
     pub turns: Vec<TurnPoint>,
+    /// The robot's mood and physical state when saved.
+    #[serde(default)]
+    pub mood: Option<SavedMood>,
+}
+
+/// The robot's state, as the conversation left it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SavedMood {
+    pub emotion: String,
+    pub intensity: f64,
+    pub physical: String,
 }
 
 /// The format version this studio writes and reads.
@@ -224,6 +235,7 @@ mod tests {
             entries: Vec::new(),
             log: Vec::new(),
             turns: Vec::new(),
+            mood: None,
         };
         write(&dir, &saved).unwrap();
         assert_eq!(read(&dir).unwrap(), Some(saved));

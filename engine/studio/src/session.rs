@@ -26,7 +26,7 @@ use adverb_motion::{Motion, bundled};
 use adverb_robot::performer::{Cue, Event};
 use adverb_robot::player::Frames;
 
-use crate::autosave::{self, Editor, Saved, SavedEntry};
+use crate::autosave::{self, Editor, Saved, SavedEntry, SavedMood};
 use crate::history::History;
 use crate::outbox::{Out, Outbox};
 use crate::protocol::{
@@ -298,6 +298,7 @@ impl<'e> Session<'e> {
     /// Hands the session to the autosave's writer now, and tells every tab of a save that
     /// failed.
     fn save(&mut self) {
+        let state = self.chat.state().0.clone();
         let Some(a) = self.autosave.as_mut() else {
             return;
         };
@@ -310,6 +311,11 @@ impl<'e> Session<'e> {
             entries: a.entries.clone(),
             log: self.chat_log.iter().cloned().collect(),
             turns: self.turns.clone(),
+            mood: Some(SavedMood {
+                emotion: state.mood.emotion.clone(),
+                intensity: state.mood.intensity,
+                physical: state.physical.clone(),
+            }),
         };
         a.saver.save(&saved);
         for message in a.saver.errors() {
@@ -400,6 +406,15 @@ impl<'e> Session<'e> {
         self.history = saved.history;
         self.chat_log = saved.log.into_iter().collect();
         self.turns = saved.turns;
+        if let Some(m) = saved.mood {
+            self.chat.set_state(adverb_cognition::State {
+                mood: adverb_cognition::Mood {
+                    emotion: m.emotion,
+                    intensity: m.intensity,
+                },
+                physical: m.physical,
+            });
+        }
         if let Err(e) = self.load_current() {
             lost.push(e);
         }
@@ -2334,6 +2349,8 @@ mod tests {
         );
         say(&mut s, json!({"op": "select", "stage": 0}));
         say(&mut s, json!({"op": "say", "text": "hello"}));
+        say(&mut s, json!({"op": "say", "text": "SET MOOD TIRED"}));
+        let mood = s.chat.state().0.clone();
         let editor = s.editor.clone();
         let labels = s.history.labels();
         drop(s.close());
@@ -2341,7 +2358,12 @@ mod tests {
         let mut again = session_in(&effects, folders);
         assert_eq!(again.editor, editor);
         assert_eq!(again.history.labels(), labels);
-        assert_eq!(again.chat_log.len(), 1);
+        assert_eq!(again.chat_log.len(), 2);
+        assert_eq!(
+            again.chat.state().0,
+            &mood,
+            "the robot's mood and physical state"
+        );
         assert_eq!(again.current.as_ref().unwrap().0, "mine.csv");
         let restored = again.restored.clone().unwrap();
         assert!(
