@@ -318,6 +318,15 @@ fn main() {
             0.6,
             0.3,
         ),
+        (
+            "10^6 frames x 4 joints, multires → posture, multires band 1 gain (the whole chain each step)",
+            None,
+            "long-4x1000000.csv",
+            LONG_CHAIN,
+            slider(0, "gains", Some(1)),
+            1.2,
+            0.3,
+        ),
     ];
     for (name, upload, motion, chain, selector, mid, swing) in cases {
         match upload {
