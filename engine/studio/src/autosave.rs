@@ -86,7 +86,7 @@ fn write_bytes(dir: &Path, text: &[u8]) -> std::io::Result<()> {
 /// milliseconds, and the session's thread answers a drag every 16. Only the newest save waiting
 /// is written; [`Saver::finish`] writes the last one and waits for it.
 pub struct Saver {
-    tx: Option<std::sync::mpsc::Sender<Vec<u8>>>,
+    tx: Option<std::sync::mpsc::Sender<Saved>>,
     errors: std::sync::mpsc::Receiver<String>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
@@ -94,17 +94,23 @@ pub struct Saver {
 impl Saver {
     /// A writer of `dir`'s `session.json`.
     pub fn start(dir: PathBuf) -> Saver {
-        let (tx, rx) = std::sync::mpsc::channel::<Vec<u8>>();
+        let (tx, rx) = std::sync::mpsc::channel::<Saved>();
         let (etx, errors) = std::sync::mpsc::channel();
         let thread = std::thread::Builder::new()
             .name("studio-autosave".into())
             .spawn(move || {
-                while let Ok(mut bytes) = rx.recv() {
+                while let Ok(mut saved) = rx.recv() {
                     // Newer saves make the older ones moot.
                     while let Ok(newer) = rx.try_recv() {
-                        bytes = newer;
+                        saved = newer;
                     }
-                    if let Err(e) = write_bytes(&dir, &bytes) {
+                    let written = serde_json::to_vec(&saved)
+                        .map_err(std::io::Error::other)
+                        .and_then(|bytes| write_bytes(&dir, &bytes));
+                    if written.is_ok() {
+                        forget_unkept(&dir, &saved);
+                    }
+                    if let Err(e) = written {
                         let _ = etx.send(format!(
                             "the session could not be saved in {}: {e}",
                             dir.display()
@@ -120,10 +126,11 @@ impl Saver {
         }
     }
 
-    /// Queues `saved` to be written.
-    pub fn save(&self, saved: &Saved) {
-        if let (Some(tx), Ok(bytes)) = (&self.tx, serde_json::to_vec(saved)) {
-            let _ = tx.send(bytes);
+    /// Queues `saved` to be written (serialised on the writer's thread: a long history is
+    /// megabytes of JSON).
+    pub fn save(&self, saved: Saved) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(saved);
         }
     }
 
@@ -163,6 +170,26 @@ pub fn keep(dir: &Path, name: &str, text: &str) -> std::io::Result<String> {
     let file = format!("{hash:016x}-{safe}");
     adverb_limits::write_atomic(&uploads.join(&file), text.as_bytes(), false)?;
     Ok(file)
+}
+
+/// Deletes the kept motions `saved` no longer lists (an upload replaced by one of its name).
+/// A file written since `saved` was taken is left for the next save to list.
+fn forget_unkept(dir: &Path, saved: &Saved) {
+    let Ok(files) = std::fs::read_dir(dir.join("uploads")) else {
+        return;
+    };
+    let taken = std::time::UNIX_EPOCH + std::time::Duration::from_secs(saved.saved_at);
+    for file in files.flatten() {
+        let name = file.file_name().to_string_lossy().into_owned();
+        let listed = saved.entries.iter().any(|e| e.file == name);
+        let older = file
+            .metadata()
+            .and_then(|m| m.modified())
+            .is_ok_and(|t| t < taken);
+        if !listed && older && !name.starts_with('.') {
+            let _ = std::fs::remove_file(file.path());
+        }
+    }
 }
 
 /// The text of a kept motion.

@@ -317,7 +317,7 @@ impl<'e> Session<'e> {
                 physical: state.physical.clone(),
             }),
         };
-        a.saver.save(&saved);
+        a.saver.save(saved);
         for message in a.saver.errors() {
             self.send_all(&ServerMessage::Error { message });
         }
