@@ -253,6 +253,8 @@ $('load-chain').addEventListener('change', (ev) => { if (ev.target.files[0]) loa
 
 function chain(m) {
   const mine = m.by != null && m.by === S.me;
+  // An edit of this tab that went through clears an error the header still shows.
+  if (mine && $('notice').className === 'bad') notice('');
   const old = S.chain.stages;
   const sameShape = old.length === m.stages.length && m.stages.every((st, i) => st.effect === old[i].effect);
   S.chain = m;
