@@ -172,6 +172,9 @@ impl Frames {
 /// limits (what the motion does not drive holds home), and each frame's duration (the
 /// motion's, or `rate_hz`'s, stretched where the velocity limit from the frame before needs it;
 /// no limit without a `start`).
+/// Past this many frames a plan rounds its channels on threads of their own.
+const PARALLEL_FRAMES: usize = 100_000;
+
 struct Plan {
     /// (slot, whole degrees per frame) for each channel.
     columns: Vec<(usize, Vec<u8>)>,
@@ -211,7 +214,7 @@ impl Plan {
                 robot.slots()
             )));
         }
-        let mut columns = Vec::new();
+        let mut joints = Vec::new();
         for channel in &motion.channels {
             let Some(joint) = robot.joint(&channel.name) else {
                 return Err(PlayError::UnknownChannel {
@@ -225,10 +228,28 @@ impl Plan {
                         .join(", "),
                 });
             };
-            let whole = Whole::new(joint.min, joint.max);
-            let degrees: Vec<u8> = channel.samples.iter().map(|&v| whole.round(v)).collect();
-            columns.push((joint.slot, degrees));
+            joints.push((joint, &channel.samples));
         }
+        let round = |(joint, samples): &(&adverb_motion::robot::Joint, &Vec<f32>)| {
+            let whole = Whole::new(joint.min, joint.max);
+            let degrees: Vec<u8> = samples.iter().map(|&v| whole.round(v)).collect();
+            (joint.slot, degrees)
+        };
+        // A long motion's channels are rounded side by side.
+        let columns: Vec<(usize, Vec<u8>)> = if motion.frames() > PARALLEL_FRAMES {
+            std::thread::scope(|scope| {
+                let rounding: Vec<_> = joints
+                    .iter()
+                    .map(|column| scope.spawn(move || round(column)))
+                    .collect();
+                rounding
+                    .into_iter()
+                    .map(|r| r.join().expect("rounding does not panic"))
+                    .collect()
+            })
+        } else {
+            joints.iter().map(round).collect()
+        };
         // The pose before the first frame, each slot first brought inside its joint's limits.
         let mut before: Vec<u8> = start.to_vec();
         for joint in &robot.joints {
@@ -322,14 +343,11 @@ impl Whole {
         } else {
             v
         };
-        let c = v.clamp(self.min, self.max).max(0.0);
-        let t = c as u8;
-        let r = if c - f32::from(t) >= 0.5 {
-            t.saturating_add(1)
-        } else {
-            t
-        };
-        r.clamp(self.lo, self.hi)
+        // Branch-free, so a channel's loop vectorises: in f64 `c + 0.5` is exact, and its
+        // truncation is `c` rounded half up (half away from zero: `c` is not negative).
+        let c = v.max(self.min).min(self.max).max(0.0);
+        let r = (f64::from(c) + 0.5) as u8;
+        r.max(self.lo).min(self.hi)
     }
 }
 

@@ -1370,7 +1370,8 @@ impl<'e> Session<'e> {
             if i < from {
                 continue;
             }
-            if i >= edited && !kept {
+            // (A drag on the stage the kept output feeds keeps it as it is.)
+            if i >= edited && !kept && i != from {
                 kept = true;
                 self.prefix = Some(Prefix {
                     key: keys[i].clone(),
