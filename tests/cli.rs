@@ -759,3 +759,42 @@ fn explain_at_shows_the_mood_decaying_in_silence() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn new_refuses_ids_of_adverbs_own_crates_and_of_bundled_effects() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (id, says) in [
+        ("adverb-plugin", "one of adverb's own crates"),
+        ("adverb", "one of adverb's own crates"),
+        ("kb-interp", "is a bundled effect"),
+    ] {
+        let dir = tmp.path().join(id);
+        let o = adverb(&["new", id, "--dir", dir.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{id}: {stderr}");
+        assert!(stderr.contains(says), "{id}: {stderr}");
+        assert!(!dir.exists(), "{id}: nothing is made");
+    }
+}
+
+#[test]
+fn scr_upload_with_an_output_that_is_not_scr_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("wave.csv");
+    let o = adverb(&[
+        "apply",
+        "motions/wave-right-arm.csv",
+        "-o",
+        out.to_str().unwrap(),
+        "--scr-upload",
+        "3",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--scr-upload writes a .scr in the upload form")
+            && stderr.contains("is csv"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing is written");
+}

@@ -56,6 +56,22 @@ pub fn new(id: &str, dir: Option<&Path>) -> Result<ExitCode> {
             "`{id}` is not an effect id: lowercase letters, digits and `-`, starting with a letter"
         );
     }
+    if id == "adverb" || id.starts_with("adverb-") {
+        bail!(
+            "`{id}` is the name of one of adverb's own crates: a plugin crate of that name \
+             cannot depend on the SDK (adverb-plugin); pick another id"
+        );
+    }
+    let bundled: Vec<&str> = adverb_core::bundled::SPECS
+        .iter()
+        .map(|(f, _)| f.trim_end_matches(".toml"))
+        .collect();
+    if bundled.contains(&id) {
+        bail!(
+            "`{id}` is a bundled effect (bundled: {}); pick another id",
+            bundled.join(", ")
+        );
+    }
     let crate_name = id;
     let wasm_file = format!("{}.wasm", id.replace('-', "_"));
     let strukt = format!(

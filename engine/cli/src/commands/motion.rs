@@ -149,6 +149,14 @@ pub fn apply(
             )
         })?,
     };
+    if scr_upload.is_some() && format != Format::Scr {
+        bail!(
+            "--scr-upload writes a .scr in the upload form; {} is {} (give a .scr output, or \
+             leave --scr-upload out)",
+            output.display(),
+            format.name()
+        );
+    }
     let skeleton = match skeleton {
         Some(path) => Some(
             formats::read(path, Format::Bvh, &robot)?
