@@ -59,7 +59,8 @@ impl Motion {
 
     /// Which channels a comma-separated list of names picks (a `text` parameter such as
     /// `channels = "right_elbow, neck"`), one flag per channel; an empty list picks all. A name
-    /// the motion does not have is an error saying so.
+    /// the motion does not have is an error that lists the motion's channels and, for a near
+    /// miss, says which one was meant.
     pub fn pick(&self, names: &str) -> Result<Vec<bool>, String> {
         let names: Vec<&str> = names
             .split(',')
@@ -67,7 +68,17 @@ impl Motion {
             .filter(|s| !s.is_empty())
             .collect();
         if let Some(missing) = names.iter().find(|n| self.channel(n).is_none()) {
-            return Err(format!("no channel `{missing}` in the motion"));
+            let known: Vec<&str> = self.channels.iter().map(|c| c.name.as_str()).collect();
+            let near = known
+                .iter()
+                .map(|k| (edits(missing, k), k))
+                .filter(|(d, k)| *d <= 2.max(k.len() / 4))
+                .min();
+            let meant = near.map_or(String::new(), |(_, k)| format!("; did you mean `{k}`?"));
+            return Err(format!(
+                "no channel `{missing}` in the motion (it has: {}){meant}",
+                known.join(", ")
+            ));
         }
         Ok(self
             .channels
@@ -112,4 +123,23 @@ impl Motion {
             None => frames.saturating_sub(1) as f64 / self.rate_hz,
         }
     }
+}
+
+/// How many single-character insertions, deletions and substitutions turn `a` into `b`
+/// (Levenshtein), for "did you mean".
+fn edits(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
 }

@@ -187,8 +187,14 @@ mod tests {
             ..params
         };
         assert_eq!(
-            apply(&tail, m),
-            Err("no channel `tail` in the motion".into())
+            apply(&tail, m.clone()),
+            Err("no channel `tail` in the motion (it has: a, b)".into())
         );
+        let near = WaveshapeParams {
+            channels: "bb".into(),
+            ..tail
+        };
+        let e = apply(&near, m).unwrap_err();
+        assert!(e.ends_with("did you mean `b`?"), "{e}");
     }
 }
