@@ -1365,14 +1365,18 @@ impl<'e> Session<'e> {
                 (loaded.motion.clone(), 0, Vec::new())
             }
         };
-        let mut kept = false;
+        // Kept: the input of the first stage that runs at or after the edited one, unless that
+        // is where this run started (the kept output is already that) or the motion itself.
+        let keep_at = index
+            .iter()
+            .copied()
+            .find(|&i| i >= edited)
+            .filter(|&i| i != from);
         for (k, &i) in index.iter().enumerate() {
             if i < from {
                 continue;
             }
-            // (A drag on the stage the kept output feeds keeps it as it is.)
-            if i >= edited && !kept && i != from {
-                kept = true;
+            if Some(i) == keep_at {
                 self.prefix = Some(Prefix {
                     key: keys[i].clone(),
                     stages: i,
