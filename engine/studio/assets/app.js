@@ -445,7 +445,7 @@ function numberControl(stage, p, value, whole, id) {
   const k = p.kind;
   const lo = finite(k.min) ? k.min : -Infinity, hi = finite(k.max) ? k.max : Infinity;
   const { coarse, fine } = stepsFor(lo, hi, value, whole);
-  const num = el('input', { type: 'number', value, step: 'any', 'aria-label': `${p.id}, as a number`,
+  const num = el('input', { type: 'number', value, step: coarse, 'aria-label': `${p.id}, as a number`,
     ...(finite(k.min) ? { min: k.min } : {}), ...(finite(k.max) ? { max: k.max } : {}) });
   const slider = finite(k.min) && finite(k.max) && k.max - k.min < 1e7;
   const range = slider ? el('input', { type: 'range', id, min: k.min, max: k.max, step: fine, value, 'aria-label': p.id }) : null;
