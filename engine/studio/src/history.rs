@@ -23,6 +23,9 @@ pub struct History<T> {
     /// numbers start again).
     #[serde(skip)]
     gesture: Option<String>,
+    /// Bumped whenever the stacks change, so the tabs are told only then.
+    #[serde(skip)]
+    revision: u64,
 }
 
 impl<T> Default for History<T> {
@@ -31,27 +34,36 @@ impl<T> Default for History<T> {
             undo: Vec::new(),
             redo: Vec::new(),
             gesture: None,
+            revision: 0,
         }
     }
 }
 
 impl<T: Clone + PartialEq> History<T> {
-    /// Notes an edit about to change `before`: a new step, unless it continues the newest
-    /// step's `gesture`. Any redo is gone, as in every editor.
-    pub fn record(&mut self, label: String, gesture: Option<String>, before: &T) {
+    /// Notes an edit about to change the state `before` gives: a new step, unless it
+    /// continues the newest step's `gesture` (then `before` is not called: a drag step costs
+    /// no copy of the state). Any redo is gone, as in every editor. Whether a step was added.
+    pub fn record(
+        &mut self,
+        label: String,
+        gesture: Option<String>,
+        before: impl FnOnce() -> T,
+    ) -> bool {
         let continues = gesture.is_some() && gesture == self.gesture;
         self.gesture = gesture;
         if continues {
-            return;
+            return false;
         }
         self.redo.clear();
         self.undo.push(Step {
             label,
-            state: before.clone(),
+            state: before(),
         });
         if self.undo.len() > MAX_STEPS {
             self.undo.remove(0);
         }
+        self.revision += 1;
+        true
     }
 
     /// Forgets the newest step if it changed nothing (an edit that was refused, say).
@@ -59,7 +71,13 @@ impl<T: Clone + PartialEq> History<T> {
         if self.undo.last().is_some_and(|s| &s.state == now) {
             self.undo.pop();
             self.gesture = None;
+            self.revision += 1;
         }
+    }
+
+    /// A number that changes whenever the steps do.
+    pub fn revision(&self) -> u64 {
+        self.revision
     }
 
     /// The state before the newest step, which `now` replaces on the redo stack.
@@ -70,6 +88,7 @@ impl<T: Clone + PartialEq> History<T> {
             state: now.clone(),
         });
         self.gesture = None;
+        self.revision += 1;
         Some(step)
     }
 
@@ -81,6 +100,7 @@ impl<T: Clone + PartialEq> History<T> {
             state: now.clone(),
         });
         self.gesture = None;
+        self.revision += 1;
         Some(step)
     }
 
@@ -106,7 +126,7 @@ mod tests {
             ("drag", Some("g1"), 4),
             ("drag", Some("g2"), 5),
         ] {
-            h.record(label.into(), gesture.map(String::from), &x);
+            h.record(label.into(), gesture.map(String::from), || x);
             x = value;
         }
         assert_eq!(h.labels().0, ["a", "drag", "drag"]);
@@ -118,14 +138,14 @@ mod tests {
         assert_eq!(x, 4);
         assert_eq!(h.labels().1, ["drag"]);
         // A new edit ends the redo.
-        h.record("b".into(), None, &x);
+        h.record("b".into(), None, || x);
         assert!(h.labels().1.is_empty());
     }
 
     #[test]
     fn an_edit_that_changed_nothing_leaves_no_step() {
         let mut h = History::default();
-        h.record("refused".into(), None, &7);
+        h.record("refused".into(), None, || 7);
         h.drop_if_unchanged(&7);
         assert!(h.labels().0.is_empty());
     }

@@ -162,8 +162,8 @@ pub struct Session<'e> {
     last_keys: Vec<String>,
     /// How many times a motion was put on the bench (part of every prefix key).
     motion_loads: u64,
-    /// The history as the tabs were last told it.
-    sent_history: Option<(Vec<String>, Vec<String>)>,
+    /// The history's revision the tabs were last told.
+    sent_history: Option<u64>,
     next_cue: u64,
     turns: Vec<TurnPoint>,
     /// The conversation's newest lines ([`adverb_limits::MAX_SHOWN_LINES`]), for a new tab.
@@ -611,10 +611,12 @@ impl<'e> Session<'e> {
         gesture: Option<String>,
         change: impl FnOnce(&mut Self) -> Result<(), String>,
     ) -> Result<(), String> {
-        let before = self.editor.clone();
-        self.history.record(label, gesture, &before);
+        let editor = &self.editor;
+        let added = self.history.record(label, gesture, || editor.clone());
         let done = change(self);
-        self.history.drop_if_unchanged(&self.editor);
+        if added {
+            self.history.drop_if_unchanged(&self.editor);
+        }
         self.send_history(Some(tab), None);
         self.save_soon();
         done
@@ -653,18 +655,21 @@ impl<'e> Session<'e> {
         opened
     }
 
+    /// Tells every tab the history, when it changed since they were last told (a drag step
+    /// adds no step, so it sends nothing) or an undo or redo `did` something.
     fn send_history(&mut self, by: Option<u64>, did: Option<String>) {
-        let (undo, redo) = self.history.labels();
-        if did.is_none() && self.sent_history.as_ref() == Some(&(undo.clone(), redo.clone())) {
+        let revision = self.history.revision();
+        if did.is_none() && self.sent_history == Some(revision) {
             return;
         }
+        let (undo, redo) = self.history.labels();
         self.send_all(&ServerMessage::History {
-            undo: undo.clone(),
-            redo: redo.clone(),
+            undo,
+            redo,
             by,
             did,
         });
-        self.sent_history = Some((undo, redo));
+        self.sent_history = Some(revision);
     }
 
     /// `1. kb-interp`, for history labels.
