@@ -26,7 +26,8 @@ pub struct Browser {
     _profile: tempfile::TempDir,
 }
 
-fn free_port() -> u16 {
+/// A loopback port nothing listens on now.
+pub fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -308,25 +309,27 @@ impl Studio {
     /// Starts `adverb [GLOBAL…] studio --listen 127.0.0.1:0 ARGS…` in `dir`, with the compile
     /// cache `cache`, and reads its address.
     pub fn start(dir: &Path, cache: &Path, global: &[&str], args: &[&str]) -> Studio {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_adverb"))
+        let mut command = Command::new(env!("CARGO_BIN_EXE_adverb"));
+        command
             .args(global)
             .args(["studio", "--listen", "127.0.0.1:0"])
             .args(args)
             .current_dir(dir)
             .env("ADVERB_CACHE_DIR", cache)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap();
+            .stderr(Stdio::inherit());
+        Studio::run(command)
+    }
+
+    /// Runs `command` (an `adverb … studio …` however wrapped, its stderr as the caller set it)
+    /// and reads the address it prints first.
+    pub fn run(mut command: Command) -> Studio {
+        let mut child = command.stdout(Stdio::piped()).spawn().unwrap();
         let mut url = String::new();
         BufReader::new(child.stdout.take().unwrap())
             .read_line(&mut url)
             .unwrap();
         let url = url.trim().to_string();
-        assert!(
-            url.starts_with("http://127.0.0.1:"),
-            "studio printed {url:?}"
-        );
+        assert!(url.starts_with("http://"), "studio printed {url:?}");
         Studio { child, url }
     }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde_json::json;
 
 use crate::browser::{Browser, Studio};
-use crate::support::{adverb, fixtures, repo, shared_cache, sim_log_rows};
+use crate::support::{adverb, default_rules, fixtures, repo, shared_cache, sim_log_rows};
 use adverb_motion::formats::csv;
 use adverb_motion::robot::RobotProfile;
 
@@ -52,12 +52,7 @@ fn result_seq(b: &Browser) -> u64 {
 fn the_studio_in_a_real_browser() {
     let tmp = tempfile::tempdir().unwrap();
     let rules = tmp.path().join("rules.toml");
-    let default_rules = adverb_cognition::bundled::RULES
-        .iter()
-        .find(|(f, _)| *f == "default.toml")
-        .unwrap()
-        .1;
-    std::fs::write(&rules, default_rules).unwrap();
+    std::fs::write(&rules, default_rules()).unwrap();
     // Golden cases: one that passes, and a copy of it whose expected numbers are wrong.
     let golden = tmp.path().join("golden");
     for (name, break_it) in [("good", false), ("broken", true)] {
@@ -381,7 +376,7 @@ fn the_studio_in_a_real_browser() {
     assert_eq!(marked, json!(line.to_string()));
     assert_eq!(
         std::fs::read_to_string(&rules).unwrap(),
-        default_rules,
+        default_rules(),
         "a bad edit is not saved"
     );
     let fixed = text

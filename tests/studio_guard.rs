@@ -3,7 +3,7 @@
 //! half-sent headers, a tab that never reads, files the page could name, a full disk under the
 //! rules file, lines too long to say.
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 use serde_json::{Value as Json, json};
 
 use crate::browser::Studio;
-use crate::support::{khr1_home, repo, shared_cache, signal, sim_log_rows, wait_for_turns};
+use crate::support::{
+    default_rules, khr1_home, repo, shared_cache, signal, sim_log_rows, wait_for_turns,
+};
 
 /// Starts `adverb studio ARGS` (from the repository, this run's cache) and reads its address.
 pub fn start(args: &[&str]) -> Studio {
@@ -21,24 +23,13 @@ pub fn start(args: &[&str]) -> Studio {
 
 /// [`start`] through `command` (a wrapper such as `prlimit`, whose arguments come first).
 fn start_with(mut command: Command, args: &[&str]) -> Studio {
-    let mut child = command
+    command
         .arg("studio")
         .args(args)
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", shared_cache())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut url = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut url)
-        .unwrap();
-    assert!(url.starts_with("http://"), "studio printed {url:?}");
-    Studio {
-        child,
-        url: url.trim().to_string(),
-    }
+        .stderr(Stdio::piped());
+    Studio::run(command)
 }
 
 /// The token in a studio's address.
@@ -429,11 +420,7 @@ fn the_rules_are_saved_whole_or_not_at_all_and_the_data_is_private() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     let rules = tmp.path().join("rules.toml");
-    let bundled = adverb_cognition::bundled::RULES
-        .iter()
-        .find(|(f, _)| *f == "default.toml")
-        .unwrap()
-        .1;
+    let bundled = default_rules();
     std::fs::write(&rules, bundled).unwrap();
     // A disk that takes only 1 MiB more per file: writes past it fail with EFBIG, as a full
     // disk fails with ENOSPC (SIGXFSZ ignored, so the write returns the error).

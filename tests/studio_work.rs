@@ -3,11 +3,9 @@
 //! studio is down, two tabs editing at once, numbers that are numbers, a keyboard that reaches
 //! every named control, and a page that fits from 1024 × 768 to 1920 × 1080.
 
-use std::net::TcpListener;
-
 use serde_json::{Value as Json, json};
 
-use crate::browser::Browser;
+use crate::browser::{Browser, free_port};
 use crate::studio_guard::start;
 
 /// Sets a control's value and fires `input`, as a slider being dragged does.
@@ -24,14 +22,6 @@ const SHIFT: char = '\u{E008}';
 const TAB: char = '\u{E004}';
 const ARROW_UP: char = '\u{E013}';
 
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// The selector of stage `i`'s parameter `param`'s control of `kind` (`range`, `number`).
 fn control(i: usize, param: &str, kind: &str) -> String {
     format!("#stages .stage[data-stage='{i}'] .param[data-param='{param}'] input[type={kind}]")
@@ -43,6 +33,15 @@ fn add_stage(b: &Browser, effect: &str) {
     b.click("#add-stage");
     b.wait_for(
         &format!("studio.chain.stages.length === {}", n.as_u64().unwrap() + 1),
+        20,
+    );
+}
+
+/// Clicks motion `name` in the list and waits for it on the bench.
+fn open_motion(b: &Browser, name: &str) {
+    b.click(&format!("#motions option[value='{name}']"));
+    b.wait_for(
+        &format!("studio.motion && studio.motion.name === {}", json!(name)),
         20,
     );
 }
@@ -88,11 +87,7 @@ fn undo_redo_and_a_restart_lose_nothing() {
 
     // Five edits: a motion, two stages, a drag of tension (one step however many moves), a
     // bypass.
-    b.click("#motions option[value='wave-right-arm']");
-    b.wait_for(
-        "studio.motion && studio.motion.name === 'wave-right-arm'",
-        20,
-    );
+    open_motion(&b, "wave-right-arm");
     add_stage(&b, "kb-interp");
     add_stage(&b, "resample");
     b.wait_for("studio.history.undo.at(-1) === 'add resample'", 20);
@@ -187,12 +182,8 @@ fn undo_redo_and_a_restart_lose_nothing() {
 fn two_tabs_editing_at_once_lose_no_keystroke() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    let studio = start(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
-    let b = Browser::start();
-    b.goto(&studio.url);
-    b.wait_for("studio.results > 0", 60);
-    b.click("#motions option[value='wave-right-arm']");
-    b.wait_for("studio.motion.name === 'wave-right-arm'", 20);
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    open_motion(&b, "wave-right-arm");
     add_stage(&b, "kb-interp");
     add_stage(&b, "resample");
     let first = b.new_tab();
@@ -263,12 +254,8 @@ fn two_tabs_editing_at_once_lose_no_keystroke() {
 fn numbers_are_numbers_and_the_keyboard_reaches_every_named_control() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    let studio = start(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
-    let b = Browser::start();
-    b.goto(&studio.url);
-    b.wait_for("studio.results > 0", 60);
-    b.click("#motions option[value='wave-right-arm']");
-    b.wait_for("studio.motion.name === 'wave-right-arm'", 20);
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
+    open_motion(&b, "wave-right-arm");
     add_stage(&b, "kb-interp");
     b.js(DRAG, json!([control(0, "tension", "range"), "0.3"]));
     b.wait_for("studio.chain.stages[0].params.tension === 0.3", 20);
@@ -396,10 +383,7 @@ fn numbers_are_numbers_and_the_keyboard_reaches_every_named_control() {
 fn the_page_fits_from_1024_by_768_to_1920_by_1080() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    let studio = start(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
-    let b = Browser::start();
-    b.goto(&studio.url);
-    b.wait_for("studio.results > 0", 60);
+    let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
     for (w, h) in [(1024, 768), (1280, 800), (1920, 1080)] {
         b.resize(w, h);
         b.wait_for(&format!("window.innerWidth <= {w}"), 10);
@@ -559,11 +543,7 @@ fn rules_edits_are_asked_about_kept_and_their_errors_shown_at_their_line() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     let rules = tmp.path().join("rules.toml");
-    let bundled = adverb_cognition::bundled::RULES
-        .iter()
-        .find(|(f, _)| *f == "default.toml")
-        .unwrap()
-        .1;
+    let bundled = crate::support::default_rules();
     std::fs::write(&rules, bundled).unwrap();
     let (studio, b) = open(&[
         "--listen",
@@ -699,8 +679,7 @@ fn each_motion_keeps_its_own_channel_picks_and_a_move_keeps_the_selection() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
-    b.click("#motions option[value='wave-right-arm']");
-    b.wait_for("studio.motion.name === 'wave-right-arm'", 20);
+    open_motion(&b, "wave-right-arm");
     b.js("studio.pick(['neck'])", json!([]));
     b.wait_for("studio.chain.picks.join() === 'neck'", 20);
     b.click("#motions option[value='greet']");
@@ -740,8 +719,7 @@ fn what_is_drawn_is_what_apply_computes_and_the_figure_moves_with_the_pose() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     let (studio, b) = open(&["--listen", "127.0.0.1:0", "--data", data.to_str().unwrap()]);
-    b.click("#motions option[value='wave-right-arm']");
-    b.wait_for("studio.motion.name === 'wave-right-arm'", 20);
+    open_motion(&b, "wave-right-arm");
     add_stage(&b, "posture");
     b.js(
         "studio.ws.send(JSON.stringify({op: 'set', stage: 0, param: 'posture', value: 'tired'}))",

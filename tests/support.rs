@@ -21,6 +21,15 @@ pub fn fixtures() -> PathBuf {
     repo().join("tests").join("fixtures")
 }
 
+/// The bundled interaction rules' text (`default.toml`).
+pub fn default_rules() -> &'static str {
+    adverb_cognition::bundled::RULES
+        .iter()
+        .find(|(f, _)| *f == "default.toml")
+        .expect("the bundled rules")
+        .1
+}
+
 /// A compile cache shared by every test in this run (tests that check the cache itself make
 /// their own), so each plugin is compiled once per run, not once per test.
 pub fn shared_cache() -> &'static Path {
