@@ -1000,7 +1000,8 @@ function play(m) {
   const what = m.studio ? 'result' : 'conversation motion';
   const timing = m.sent ? ` · lateness ${m.late_ms.toFixed(2)} ms (worst ${m.worst_late_ms.toFixed(2)} ms)` : '';
   const note = m.note && !['home', 'homing'].includes(m.state) ? ` · ${m.note}` : '';
-  setText($('play-status'), `${PLAY_STATES[m.state](m, what)} on ${S.port}${timing}${note}`);
+  const where = m.state === 'idle' ? '' : ` on ${S.port}`;
+  setText($('play-status'), `${PLAY_STATES[m.state](m, what)}${where}${timing}${note}`);
 }
 
 // ----- conversation and mood -----
