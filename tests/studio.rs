@@ -291,7 +291,7 @@ fn the_studio_in_a_real_browser() {
         "talking left the editor's work alone"
     );
     b.click("#chat-log .open-chat");
-    b.wait_for("studio.motion.name.startsWith('chat: ')", 20);
+    b.wait_for("studio.motion.name.startsWith('chat ')", 20);
     assert!(stages(&b) >= 2, "the conversation's chain is in the editor");
     b.click("#undo");
     b.wait_for(

@@ -179,6 +179,9 @@ struct Prefix {
     errors: Vec<(usize, String)>,
 }
 
+/// How many of the conversation's motions the list keeps.
+const CONVERSATION_ENTRIES: usize = 20;
+
 /// Cue ids of the studio's own plays start here, apart from the conversation's.
 const STUDIO_CUES: u64 = 1 << 32;
 
@@ -1808,7 +1811,8 @@ impl<'e> Session<'e> {
                     if let Ok(built) = build_chain(&chain, &self.chat.rules().path, self.effects) {
                         built.widen_postures(&mut m, &self.robot);
                     }
-                    let name = format!("chat: {motion}");
+                    // Each turn's own entry, so every line's button opens what that turn chose.
+                    let name = format!("chat {}: {motion}", self.turns.len());
                     let stages: Vec<EditStage> = chain
                         .iter()
                         .filter_map(|s| {
@@ -1829,6 +1833,7 @@ impl<'e> Session<'e> {
                     };
                     self.keep_conversation_motion(&name, &loaded.motion, &stages);
                     self.add_entry(name.clone(), "conversation", loaded, Some(stages));
+                    self.forget_old_conversation_entries();
                     line.opened = Some(name);
                 }
                 Err(e) => line.notes.push(e.to_string()),
@@ -1841,6 +1846,28 @@ impl<'e> Session<'e> {
         self.send_all(&self.mood(Some(line)));
         self.save_soon();
         Ok(())
+    }
+
+    /// Keeps the newest [`CONVERSATION_ENTRIES`] of the conversation's motions in the list
+    /// (and the autosave); one on the bench stays.
+    fn forget_old_conversation_entries(&mut self) {
+        let current = self.editor.motion.clone();
+        let names: Vec<String> = self
+            .entries
+            .iter()
+            .filter(|e| e.origin == "conversation" && Some(&e.name) != current.as_ref())
+            .map(|e| e.name.clone())
+            .collect();
+        let old = names.len().saturating_sub(CONVERSATION_ENTRIES);
+        let gone = &names[..old];
+        if gone.is_empty() {
+            return;
+        }
+        self.entries.retain(|e| !gone.contains(&e.name));
+        if let Some(a) = &mut self.autosave {
+            a.entries.retain(|e| !gone.contains(&e.name));
+        }
+        self.send_all(&self.catalog());
     }
 
     fn mood(&self, line: Option<ChatLine>) -> ServerMessage {
@@ -2252,11 +2279,11 @@ mod tests {
         assert_eq!(s.editor.chain.len(), 1);
         assert_eq!(
             s.chat_log.back().unwrap().opened.as_deref(),
-            Some("chat: flap-arms")
+            Some("chat 2: flap-arms")
         );
-        say(&mut s, json!({"op": "open", "name": "chat: flap-arms"}));
+        say(&mut s, json!({"op": "open", "name": "chat 2: flap-arms"}));
         let (name, loaded) = s.current.as_ref().unwrap();
-        assert_eq!(name, "chat: flap-arms");
+        assert_eq!(name, "chat 2: flap-arms");
         let posture = s
             .editor
             .chain
@@ -2278,6 +2305,20 @@ mod tests {
                 "{joint}: {samples:?}"
             );
         }
+        // Every turn's motion has its own entry, and the list keeps the newest 20 of them.
+        for _ in 0..25 {
+            say(&mut s, json!({"op": "say", "text": "what is your name"}));
+        }
+        let kept = s
+            .entries
+            .iter()
+            .filter(|e| e.origin == "conversation")
+            .count();
+        assert_eq!(
+            kept,
+            CONVERSATION_ENTRIES + 1,
+            "20, and the one on the bench"
+        );
         // One undo brings the user's work back.
         say(&mut s, json!({"op": "undo"}));
         assert_eq!(s.editor.motion.as_deref(), Some("greet"));
