@@ -24,7 +24,7 @@ pub mod plot;
 pub mod posture;
 pub mod robot;
 
-pub use adverb_plugin::{Channel, Motion};
+pub use adverb_plugin::{Channel, Motion, extent};
 
 /// What the build compiled in: robot profiles, motions, postures.
 pub mod bundled {

@@ -15,7 +15,7 @@ use crate::clock::sleep_until;
 use crate::driver::{Driver, DriverError};
 use crate::rcb1;
 use adverb_motion::Motion;
-use adverb_motion::robot::{ClampReport, RobotProfile};
+use adverb_motion::robot::{ClampReport, Joint, RobotProfile};
 
 /// Servo frames ready to send: whole degrees for every slot, inside every limit.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,15 +102,29 @@ impl Frames {
         })
     }
 
-    /// How long each frame of `motion` lasts when played from `start`, as [`Frames::new`]
-    /// times them, without building the poses (the studio marks the frames the velocity limit
-    /// slows on every drag step, over motions of a million frames).
-    pub fn durations(
+    /// The frames of `motion` that the velocity limit makes longer when it is played from
+    /// `start`, as [`Frames::new`] times them, without building the poses or the durations
+    /// (the studio marks them on every drag step, over motions of a million frames).
+    pub fn slowed(
         motion: &Motion,
         robot: &RobotProfile,
-        start: Option<&[u8]>,
-    ) -> Result<Vec<f64>, PlayError> {
-        Ok(Plan::new(motion, robot, start, None)?.durations)
+        start: &[u8],
+    ) -> Result<Vec<usize>, PlayError> {
+        let largest = largest_moves(&joints(motion, robot)?, robot, start)?;
+        let velocity = f64::from(robot.max_velocity_dps);
+        let frames = 0..motion.frames();
+        Ok(match &motion.durations {
+            // Evenly timed: which of the 256 possible moves are too fast, worked out once.
+            None => {
+                let planned = 1.0 / motion.rate_hz;
+                let fast: [bool; 256] =
+                    std::array::from_fn(|d| stretch(d as u8, planned, velocity).is_some());
+                frames.filter(|&i| fast[usize::from(largest[i])]).collect()
+            }
+            Some(_) => frames
+                .filter(|&i| stretch(largest[i], motion.frame_s(i), velocity).is_some())
+                .collect(),
+        })
     }
 
     /// Frame `i`'s pose: one value per slot.
@@ -168,26 +182,32 @@ impl Frames {
     }
 }
 
-/// `motion` as the robot will take it: each driven joint's samples in whole degrees inside its
-/// limits (what the motion does not drive holds home), and each frame's duration (the
-/// motion's, or `rate_hz`'s, stretched where the velocity limit from the frame before needs it;
-/// no limit without a `start`).
 /// Past this many frames a plan rounds its channels on threads of their own.
 const PARALLEL_FRAMES: usize = 100_000;
 
+/// `motion` as the robot will take it: each driven joint's samples in whole degrees inside its
+/// limits (what the motion does not drive holds home), and each frame's duration (the
+/// motion's, or `rate_hz`'s, stretched where the velocity limit from the frame before needs it;
+/// no limit without a `start`). Worked out column by column (each channel's samples are
+/// contiguous), so a million frames take a few milliseconds.
 struct Plan {
     /// (slot, whole degrees per frame) for each channel.
     columns: Vec<(usize, Vec<u8>)>,
-    durations: Vec<f64>,
     home: Vec<u8>,
+    durations: Vec<f64>,
     /// Frames stretched by the velocity limit, and the time they gained in all.
     stretched: usize,
     stretched_s: f64,
 }
 
+/// How long a frame planned to last `planned` s must take instead, when its largest move of
+/// `degrees` is too fast for `velocity` °/s.
+fn stretch(degrees: u8, planned: f64, velocity: f64) -> Option<f64> {
+    let needed = f64::from(degrees) / velocity;
+    (needed > planned).then_some(needed)
+}
+
 impl Plan {
-    /// Worked out column by column (each channel's samples are contiguous), so a million
-    /// frames take a few milliseconds.
     fn new(
         motion: &Motion,
         robot: &RobotProfile,
@@ -204,33 +224,9 @@ impl Plan {
             )));
         }
         let home = robot.home_positions();
-        let limited = start.is_some();
-        let start = start.unwrap_or(&home);
-        if start.len() != robot.slots() {
-            return Err(PlayError::Invalid(format!(
-                "start pose has {} slots, the {} has {}",
-                start.len(),
-                robot.name,
-                robot.slots()
-            )));
-        }
-        let mut joints = Vec::new();
-        for channel in &motion.channels {
-            let Some(joint) = robot.joint(&channel.name) else {
-                return Err(PlayError::UnknownChannel {
-                    channel: channel.name.clone(),
-                    robot: robot.name.clone(),
-                    known: robot
-                        .joints
-                        .iter()
-                        .map(|j| j.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                });
-            };
-            joints.push((joint, &channel.samples));
-        }
-        let round = |(joint, samples): &(&adverb_motion::robot::Joint, &Vec<f32>)| {
+        let joints = joints(motion, robot)?;
+        let largest = largest_moves(&joints, robot, start.unwrap_or(&home))?;
+        let round = |(joint, samples): &(&Joint, &[f32])| {
             let whole = Whole::new(joint.min, joint.max);
             let degrees: Vec<u8> = samples.iter().map(|&v| whole.round(v)).collect();
             (joint.slot, degrees)
@@ -250,51 +246,25 @@ impl Plan {
         } else {
             joints.iter().map(round).collect()
         };
-        // The pose before the first frame, each slot first brought inside its joint's limits.
-        let mut before: Vec<u8> = start.to_vec();
-        for joint in &robot.joints {
-            before[joint.slot] = clamp_to(before[joint.slot] as f32, joint.min, joint.max);
-        }
-        let frames = motion.frames();
-        // The largest move of any joint into each frame.
-        let mut largest = vec![0u8; frames];
-        if frames > 0 {
-            // Into the first frame every joint may move: the undriven ones go home.
-            let mut first = home.clone();
-            for (slot, degrees) in &columns {
-                first[*slot] = degrees[0];
-            }
-            largest[0] = robot
-                .joints
-                .iter()
-                .map(|j| first[j.slot].abs_diff(before[j.slot]))
-                .max()
-                .unwrap_or(0);
-            for (_, degrees) in &columns {
-                for (l, pair) in largest[1..].iter_mut().zip(degrees.windows(2)) {
-                    *l = (*l).max(pair[1].abs_diff(pair[0]));
-                }
-            }
-        }
         let velocity = f64::from(robot.max_velocity_dps);
         let (mut stretched, mut stretched_s) = (0, 0.0);
-        let durations = (0..frames)
+        let durations = (0..motion.frames())
             .map(|i| {
                 let planned = rate_hz.map_or_else(|| motion.frame_s(i), |r| 1.0 / r);
-                let needed = f64::from(largest[i]) / velocity;
-                if limited && needed > planned {
-                    stretched += 1;
-                    stretched_s += needed - planned;
-                    needed
-                } else {
-                    planned
+                match stretch(largest[i], planned, velocity).filter(|_| start.is_some()) {
+                    Some(needed) => {
+                        stretched += 1;
+                        stretched_s += needed - planned;
+                        needed
+                    }
+                    None => planned,
                 }
             })
             .collect();
         Ok(Plan {
             columns,
-            durations,
             home,
+            durations,
             stretched,
             stretched_s,
         })
@@ -307,6 +277,76 @@ impl Plan {
             pose[*slot] = degrees[i];
         }
     }
+}
+
+/// Each channel of `motion` with the joint it drives.
+fn joints<'a>(
+    motion: &'a Motion,
+    robot: &'a RobotProfile,
+) -> Result<Vec<(&'a Joint, &'a [f32])>, PlayError> {
+    motion
+        .channels
+        .iter()
+        .map(|channel| match robot.joint(&channel.name) {
+            Some(joint) => Ok((joint, channel.samples.as_slice())),
+            None => Err(PlayError::UnknownChannel {
+                channel: channel.name.clone(),
+                robot: robot.name.clone(),
+                known: robot
+                    .joints
+                    .iter()
+                    .map(|j| j.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }),
+        })
+        .collect()
+}
+
+/// The largest move of any joint into each frame, whole degrees: into the first from `start`
+/// (where the joints the motion does not drive go home), into each later one from the frame
+/// before.
+fn largest_moves(
+    joints: &[(&Joint, &[f32])],
+    robot: &RobotProfile,
+    start: &[u8],
+) -> Result<Vec<u8>, PlayError> {
+    if start.len() != robot.slots() {
+        return Err(PlayError::Invalid(format!(
+            "start pose has {} slots, the {} has {}",
+            start.len(),
+            robot.name,
+            robot.slots()
+        )));
+    }
+    let frames = joints.first().map_or(0, |(_, s)| s.len());
+    let mut largest = vec![0u8; frames];
+    if frames == 0 {
+        return Ok(largest);
+    }
+    // Each channel rounded into one buffer, then its moves: two plain loops that vectorise.
+    let mut first = robot.home_positions();
+    let mut rounded = vec![0u8; frames];
+    for (joint, samples) in joints {
+        let whole = Whole::new(joint.min, joint.max);
+        for (r, &v) in rounded.iter_mut().zip(*samples) {
+            *r = whole.round(v);
+        }
+        first[joint.slot] = rounded[0];
+        let pairs = rounded[1..].iter().zip(&rounded[..frames - 1]);
+        for (l, (&now, &before)) in largest[1..].iter_mut().zip(pairs) {
+            *l = (*l).max(now.abs_diff(before));
+        }
+    }
+    // Into the first frame every joint may move from the start pose (each slot of it brought
+    // inside its joint's limits), the joints the motion does not drive going home.
+    largest[0] = robot
+        .joints
+        .iter()
+        .map(|j| first[j.slot].abs_diff(clamp_to(start[j.slot] as f32, j.min, j.max)))
+        .max()
+        .unwrap_or(0);
+    Ok(largest)
 }
 
 /// Rounds to whole degrees inside `min..=max` (NaN goes to the middle of the range; the engine's
@@ -336,18 +376,28 @@ impl Whole {
     }
 
     /// `v` to the nearest whole degree (halves away from zero, as `f32::round`) inside the
-    /// limits. Servo angles are not negative, so the fraction is `v` less its truncation, exact.
+    /// limits.
     fn round(self, v: f32) -> u8 {
         let v = if v.is_nan() {
             (self.min + self.max) / 2.0
         } else {
             v
         };
-        // Branch-free, so a channel's loop vectorises: in f64 `c + 0.5` is exact, and its
-        // truncation is `c` rounded half up (half away from zero: `c` is not negative).
-        let c = v.max(self.min).min(self.max).max(0.0);
-        let r = (f64::from(c) + 0.5) as u8;
-        r.max(self.lo).min(self.hi)
+        // Branch-free and in f32 lanes, so a channel's loop vectorises. Compares, not
+        // `f32::max`/`min` (whose NaN rules cost extra instructions): `v` is not NaN here.
+        let at_least = |x: f32, lo: f32| if x < lo { lo } else { x };
+        let at_most = |x: f32, hi: f32| if x > hi { hi } else { x };
+        let c = at_most(
+            at_least(at_least(at_most(v, self.max), self.min), 0.0),
+            255.0,
+        );
+        // SAFETY: `c` is finite and inside 0.0..=255.0, so its truncation fits an i32. (The
+        // saturating `as` would not vectorise.)
+        let whole = unsafe { c.to_int_unchecked::<i32>() };
+        // The fraction is exact (Sterbenz: `whole` is within a factor 2 of `c`, or 0), so
+        // comparing it with a half rounds half up: half away from zero, `c` not being negative.
+        let r = whole + i32::from(c - whole as f32 >= 0.5);
+        (r as u8).max(self.lo).min(self.hi)
     }
 }
 
@@ -547,5 +597,34 @@ mod tests {
         for v in [0.5, 1.5, 2.5, 179.5, 0.49999997, 89.99999] {
             assert_eq!(w.round(v), v.round() as u8, "{v}");
         }
+        assert_eq!(w.round(f32::INFINITY), 180);
+        assert_eq!(w.round(f32::NEG_INFINITY), 0);
+        // Limits past a byte's range never wrap.
+        let wide = Whole::new(-20.0, 300.0);
+        assert_eq!(wide.round(280.0), 255);
+        assert_eq!(wide.round(-10.0), 0);
+    }
+
+    #[test]
+    fn slowed_frames_are_those_frames_new_stretches() {
+        let robot = RobotProfile::khr1();
+        let slot = robot.joint("right_elbow").unwrap().slot;
+        let home = robot.home[slot];
+        // Steps of 1°, 30° and 0° at 20 Hz (0.05 s a frame): only the 30° step is too fast.
+        let samples = vec![home, home + 1.0, home + 31.0, home + 31.0, home];
+        let motion = Motion::new(20.0, vec![Channel::new("right_elbow", samples)]);
+        let start = robot.home_positions();
+        let frames = Frames::new(&motion, &robot, Some(&start), None, None).unwrap();
+        let stretched: Vec<usize> = (0..motion.frames())
+            .filter(|&i| frames.durations[i] > motion.frame_s(i))
+            .collect();
+        assert_eq!(stretched, [2, 4]);
+        assert_eq!(Frames::slowed(&motion, &robot, &start).unwrap(), stretched);
+        // Keyframes of their own durations: the 30° step over 0.2 s is slow enough.
+        let mut keyframed = motion.clone();
+        keyframed.durations = Some(vec![0.05, 0.05, 0.2, 0.05, 0.05]);
+        let frames = Frames::new(&keyframed, &robot, Some(&start), None, None).unwrap();
+        assert!(frames.durations[2] == 0.2f32 as f64 && frames.durations[4] > 0.05);
+        assert_eq!(Frames::slowed(&keyframed, &robot, &start).unwrap(), [4]);
     }
 }

@@ -755,11 +755,20 @@ function drawPlots() {
     if (a) {
       const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf' });
       if (!sa) return;
-      const cut = after.clamps[name] || [];
-      g.fillStyle = '#c0392b';
-      for (const k of cut) g.fillRect(sa.X(after.times[k]) - 1, sa.Y(a[k]) - 3, 3, 6);
-      g.fillStyle = '#e08e0b';
-      for (const k of after.slowed) { const x = sa.X(after.times[k]); g.beginPath(); g.moveTo(x, H - 12); g.lineTo(x - 3, H - 6); g.lineTo(x + 3, H - 6); g.fill(); }
+      // Each kind of mark is one path, filled once, and a slowed mark one a pixel column: a long
+      // motion can have a mark on every frame sent, and a fill each cost 15 ms of raster a drag
+      // step over 10^6 frames.
+      g.fillStyle = '#c0392b'; g.beginPath();
+      for (const k of after.clamps[name] || []) g.rect(sa.X(after.times[k]) - 1, sa.Y(a[k]) - 3, 3, 6);
+      g.fill();
+      g.fillStyle = '#e08e0b'; g.beginPath();
+      let last = NaN;
+      for (const k of after.slowed) {
+        const x = Math.round(sa.X(after.times[k]));
+        if (x !== last) { g.moveTo(x, H - 12); g.lineTo(x - 3, H - 6); g.lineTo(x + 3, H - 6); g.closePath(); }
+        last = x;
+      }
+      g.fill();
     }
   });
   S.plotted = { names, duration };

@@ -1404,8 +1404,16 @@ impl<'e> Session<'e> {
         // (the player clamps as it goes, so it reads the motion before the clamp): the two
         // passes run side by side, each over every sample of a long motion.
         let home = self.robot.home_positions();
-        let (durations, clamps) = std::thread::scope(|scope| {
-            let timing = scope.spawn(|| Frames::durations(&motion, &self.robot, Some(&home)));
+        let (slowed, clamps) = std::thread::scope(|scope| {
+            let timing = scope.spawn(|| {
+                let n = motion.frames();
+                Frames::slowed(&motion, &self.robot, &home).map(|frames| {
+                    let mut sent: Vec<usize> =
+                        frames.into_iter().map(|i| wire::sent_index(i, n)).collect();
+                    sent.dedup();
+                    sent
+                })
+            });
             let clamps = self.cuts(&motion);
             (
                 timing.join().expect("the timing pass does not panic"),
@@ -1413,16 +1421,8 @@ impl<'e> Session<'e> {
             )
         });
         let report = self.robot.clamp(&mut motion);
-        let (slowed, play_error) = match durations {
-            Ok(durations) => {
-                let n = motion.frames();
-                let mut slowed: Vec<usize> = (0..n)
-                    .filter(|&i| durations[i] > motion.frame_s(i) + 1e-9)
-                    .map(|i| wire::sent_index(i, n))
-                    .collect();
-                slowed.dedup();
-                (slowed, None)
-            }
+        let (slowed, play_error) = match slowed {
+            Ok(slowed) => (slowed, None),
             Err(e) => (Vec::new(), Some(e.to_string())),
         };
         let server_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -1476,22 +1476,30 @@ impl<'e> Session<'e> {
     }
 
     /// Per joint channel of `motion`, where its samples are outside the joint's limits (as
-    /// indices among what is sent of it).
+    /// indices among what is sent of it: a long signal's plot columns holding such a sample).
     fn cuts(&self, motion: &Motion) -> BTreeMap<String, Vec<usize>> {
+        let n = motion.frames();
+        let columns = wire::columns(n);
         let mut clamps = BTreeMap::new();
         for c in &motion.channels {
             let Some(joint) = self.robot.joint(&c.name) else {
                 continue;
             };
-            let n = c.samples.len();
-            let mut cut: Vec<usize> = (0..n)
-                .filter(|&i| !(joint.min..=joint.max).contains(&c.samples[i]))
-                .map(|i| wire::sent_index(i, n))
-                .collect();
-            cut.dedup();
-            if !cut.is_empty() {
-                clamps.insert(c.name.clone(), cut);
+            let outside = |part: &[f32]| {
+                let (lo, hi) = adverb_motion::extent(part);
+                lo < joint.min || hi > joint.max
+            };
+            if !outside(&c.samples) {
+                continue;
             }
+            let cut: Vec<usize> = match &columns {
+                Some(cols) => (0..cols.len())
+                    .filter(|&k| outside(&c.samples[cols[k].clone()]))
+                    .map(|k| 2 * k)
+                    .collect(),
+                None => (0..n).filter(|&i| outside(&c.samples[i..=i])).collect(),
+            };
+            clamps.insert(c.name.clone(), cut);
         }
         clamps
     }
@@ -2072,12 +2080,7 @@ fn times_of(m: &Motion, frames: impl Iterator<Item = usize>) -> Vec<f32> {
 /// The `n` channels of `m` that move the most (largest range first).
 fn moving(m: &Motion, n: usize) -> Vec<String> {
     let range = |c: &adverb_motion::Channel| {
-        let (lo, hi) = c
-            .samples
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            });
+        let (lo, hi) = c.extent();
         hi - lo
     };
     let mut by_range: Vec<&adverb_motion::Channel> = m.channels.iter().collect();
@@ -2216,6 +2219,40 @@ mod tests {
         // Bypassed, it is left out without an error.
         say(&mut s, json!({"op": "bypass", "stage": 0, "bypass": true}));
         assert_eq!(frames(&drain(&mut rx)), (6, json!([])));
+    }
+
+    #[test]
+    fn cuts_mark_the_sent_values_whose_frames_are_outside_the_limits() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let s = session(&effects);
+        let elbow = s.robot.joint("right_elbow").unwrap().clone();
+        for n in [50, 10_001] {
+            let mut samples = vec![90.0f32; n];
+            for &i in &[3, n / 2, n / 2 + 1, n - 1] {
+                samples[i] = elbow.max + 5.0;
+            }
+            samples[7] = elbow.min - 1.0;
+            let motion = Motion::new(
+                20.0,
+                vec![
+                    adverb_motion::Channel::new("right_elbow", samples.clone()),
+                    adverb_motion::Channel::new("left_elbow", vec![90.0; n]),
+                ],
+            );
+            // Frame by frame, as the page indexes what it is sent.
+            let mut want: Vec<usize> = (0..n)
+                .filter(|&i| !(elbow.min..=elbow.max).contains(&samples[i]))
+                .map(|i| wire::sent_index(i, n))
+                .collect();
+            want.dedup();
+            let cuts = s.cuts(&motion);
+            assert_eq!(
+                cuts.keys().collect::<Vec<_>>(),
+                ["right_elbow"],
+                "{n} frames"
+            );
+            assert_eq!(cuts["right_elbow"], want, "{n} frames");
+        }
     }
 
     #[test]

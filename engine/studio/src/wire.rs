@@ -35,17 +35,13 @@ pub fn extremes(samples: &[f32], columns: &[std::ops::Range<usize>]) -> Vec<f32>
     let mut out = Vec::with_capacity(2 * columns.len());
     for range in columns {
         let part = &samples[range.clone()];
-        let (mut lo, mut hi) = (0, 0);
-        for (i, &v) in part.iter().enumerate() {
-            if v < part[lo] {
-                lo = i;
-            }
-            if v > part[hi] {
-                hi = i;
-            }
-        }
-        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        out.extend([part[a], part[b]]);
+        // The values in one pass that vectorises, then which comes first (a shorter scan).
+        let (lo, hi) = adverb_motion::extent(part);
+        let first = part.iter().position(|&v| v == lo || v == hi);
+        out.extend(match first {
+            Some(i) if part[i] == hi => [hi, lo],
+            _ => [lo, hi],
+        });
     }
     out
 }
@@ -58,10 +54,12 @@ pub fn column_times(times: &[f32], columns: &[std::ops::Range<usize>]) -> Vec<f3
         .collect()
 }
 
-/// Where frame `frame` of the whole signal is among what is sent.
+/// Where frame `frame` of the whole signal is among what is sent: for a long signal, the first
+/// value of the [`columns`] range holding it (the last `c` with `c * frames / PLOT_COLUMNS` at
+/// or before `frame`).
 pub fn sent_index(frame: usize, frames: usize) -> usize {
     if frames > 2 * PLOT_COLUMNS {
-        2 * (frame * PLOT_COLUMNS / frames)
+        2 * (((frame + 1) * PLOT_COLUMNS - 1) / frames)
     } else {
         frame
     }
@@ -221,6 +219,22 @@ mod column_tests {
         assert_eq!(&sent[..2], &[0.0, 100.0]);
         assert_eq!(&sent[2..4], &[0.0, 9.0]);
         assert_eq!(sent_index(15, n), 2);
+        // Every frame's sent index is its column's, for lengths that do and do not divide.
+        for frames in [n, n + 1, 3 * PLOT_COLUMNS + 7, 1_000_000] {
+            for (k, range) in columns(frames).unwrap().iter().enumerate() {
+                for frame in [range.start, range.end - 1] {
+                    assert_eq!(
+                        sent_index(frame, frames),
+                        2 * k,
+                        "frame {frame} of {frames}"
+                    );
+                }
+            }
+        }
+        // The maximum first when it comes first; a repeated extreme counts where it first is.
+        let mut falling = samples.clone();
+        falling[10..20].copy_from_slice(&[3.0, 100.0, 2.0, -5.0, 1.0, 100.0, -5.0, 0.0, 0.0, 0.0]);
+        assert_eq!(&extremes(&falling, &cols)[2..4], &[100.0, -5.0]);
     }
 }
 

@@ -58,7 +58,7 @@ pub mod table;
 /// spec cannot drift apart.
 pub use adverb_plugin_macros::effect;
 pub use frames::FrameReader;
-pub use motion::{Channel, Motion};
+pub use motion::{Channel, Motion, extent};
 pub use params::{ParamType, Params, Value};
 pub use table::PiecewiseLinear;
 

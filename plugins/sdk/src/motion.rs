@@ -17,6 +17,40 @@ impl Channel {
             samples,
         }
     }
+
+    /// The smallest and the largest sample: [`extent`] of its samples.
+    pub fn extent(&self) -> (f32, f32) {
+        extent(&self.samples)
+    }
+}
+
+/// The smallest and the largest of `samples`, `(min, max)`; NaN is passed over, and no samples
+/// give `(inf, -inf)`. Vectorised, for a signal of any length.
+pub fn extent(samples: &[f32]) -> (f32, f32) {
+    // Compares, not `f32::min`/`max`: those have IEEE minNum semantics, which WebAssembly's
+    // `f32.min` lacks, so on wasm32 they become a call to a libm function per sample. A compare
+    // chain cannot be reordered into a vector reduction, so it runs in LANES independent lanes
+    // (3x faster natively than one chain), folded at the end.
+    const LANES: usize = 16;
+    let lower = |a: f32, s: f32| if s < a { s } else { a };
+    let higher = |a: f32, s: f32| if s > a { s } else { a };
+    let (mut lo, mut hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
+    let blocks = samples.chunks_exact(LANES);
+    let rest = blocks.remainder();
+    for block in blocks {
+        for k in 0..LANES {
+            lo[k] = lower(lo[k], block[k]);
+            hi[k] = higher(hi[k], block[k]);
+        }
+    }
+    (
+        lo.iter()
+            .chain(rest)
+            .fold(f32::INFINITY, |a, &s| lower(a, s)),
+        hi.iter()
+            .chain(rest)
+            .fold(f32::NEG_INFINITY, |a, &s| higher(a, s)),
+    )
 }
 
 /// A motion: named channels of joint angles in degrees, one sample per frame.
@@ -142,4 +176,25 @@ fn edits(a: &str, b: &str) -> usize {
         }
     }
     row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::extent;
+
+    #[test]
+    fn extent_is_the_min_and_max_wherever_they_fall() {
+        assert_eq!(extent(&[]), (f32::INFINITY, f32::NEG_INFINITY));
+        assert_eq!(extent(&[3.0]), (3.0, 3.0));
+        assert_eq!(extent(&[f32::NAN, 2.0, f32::NAN, -1.0]), (-1.0, 2.0));
+        // Every length around the lane width, with the extremes in the lanes and in the rest.
+        for n in 2..40 {
+            for at in 0..n {
+                let mut s: Vec<f32> = (0..n).map(|i| (i % 5) as f32).collect();
+                s[at] = -7.0;
+                s[(at + 1) % n] = 9.0;
+                assert_eq!(extent(&s), (-7.0, 9.0), "{n} samples, -7 at {at}");
+            }
+        }
+    }
 }

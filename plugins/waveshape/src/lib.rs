@@ -24,13 +24,7 @@ pub fn shape(p: &[f32], mode: Mode, f: &PiecewiseLinear, mix: f64) -> Vec<f32> {
     if n == 0 {
         return Vec::new();
     }
-    let (lo, hi) = p
-        .iter()
-        // Compares, not `f32::min`/`max`: those have IEEE minNum semantics, which WebAssembly's
-        // `f32.min` lacks, so on wasm32 they become a call to a libm function per sample.
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &s| {
-            (if s < lo { s } else { lo }, if s > hi { s } else { hi })
-        });
+    let (lo, hi) = adverb_plugin::extent(p);
     let (lo, hi) = (f64::from(lo), f64::from(hi));
     let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0);
     let blend = |s: f64, shaped: f64| (s + mix * (shaped - s)) as f32;

@@ -284,6 +284,11 @@ impl RobotProfile {
             .iter()
             .filter_map(|channel| {
                 let joint = self.joint(&channel.name)?;
+                // Most channels are inside: one pass that vectorises tells, before the count.
+                let (lo, hi) = channel.extent();
+                if joint.min <= lo && hi <= joint.max {
+                    return None;
+                }
                 let outside = channel
                     .samples
                     .iter()
