@@ -316,6 +316,7 @@ impl Studio {
             .args(args)
             .current_dir(dir)
             .env("ADVERB_CACHE_DIR", cache)
+            .env("ADVERB_EFFECTS_DIR", cache.join("installed"))
             .stderr(Stdio::inherit());
         Studio::run(command)
     }

@@ -622,6 +622,10 @@ fn a_pasted_line_on_a_terminal_is_read_whole_while_a_motion_plays() {
         ])
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .env(
+            "ADVERB_EFFECTS_DIR",
+            crate::support::shared_cache().join("installed"),
+        )
         .env("TERM", "xterm")
         .stdin(open())
         .stdout(open())

@@ -443,6 +443,10 @@ fn ctrl_c_stops_play_and_reports_the_frames_sent() {
         ])
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .env(
+            "ADVERB_EFFECTS_DIR",
+            crate::support::shared_cache().join("installed"),
+        )
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -766,7 +770,7 @@ fn new_refuses_ids_of_adverbs_own_crates_and_of_bundled_effects() {
     for (id, says) in [
         ("adverb-plugin", "one of adverb's own crates"),
         ("adverb", "one of adverb's own crates"),
-        ("kb-interp", "is a bundled effect"),
+        ("kb-interp", "is the id of a loaded effect (bundled;"),
     ] {
         let dir = tmp.path().join(id);
         let o = adverb(&["new", id, "--dir", dir.to_str().unwrap()]);

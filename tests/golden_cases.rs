@@ -51,6 +51,11 @@ fn a_case_without_source_fails() {
     .unwrap();
     let effects = effects_with_fixtures();
     let err = golden::run_case(effects, &case).unwrap_err().to_string();
+    assert!(err.contains("missing input.csv, expected.csv"), "{err}");
+    for file in ["input.csv", "expected.csv"] {
+        std::fs::write(case.join(file), "a\n1\n").unwrap();
+    }
+    let err = golden::run_case(effects, &case).unwrap_err().to_string();
     assert!(err.contains("SOURCE.md is missing"), "{err}");
 }
 

@@ -20,6 +20,7 @@ fn hostile_spec_text() -> String {
 fn load_dir(dir: &std::path::Path, cache: Option<std::path::PathBuf>) -> (Effects, Vec<LoadError>) {
     let options = LoadOptions {
         bundled: false,
+        installed: None,
         spec_dirs: vec![dir.to_path_buf()],
         allow_override: false,
         host: HostOptions {

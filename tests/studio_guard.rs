@@ -28,6 +28,7 @@ fn start_with(mut command: Command, args: &[&str]) -> Studio {
         .args(args)
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", shared_cache())
+        .env("ADVERB_EFFECTS_DIR", shared_cache().join("installed"))
         .stderr(Stdio::piped());
     Studio::run(command)
 }
@@ -275,6 +276,7 @@ fn tokens_are_checked_and_the_opt_out_is_loud_and_loopback_only() {
         ])
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", shared_cache())
+        .env("ADVERB_EFFECTS_DIR", shared_cache().join("installed"))
         .output()
         .unwrap();
     assert!(!o.status.success());
@@ -495,6 +497,7 @@ fn a_line_too_long_is_refused_by_the_studio_and_by_chat() {
         .args(["chat", "--data", data.to_str().unwrap()])
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", shared_cache())
+        .env("ADVERB_EFFECTS_DIR", shared_cache().join("installed"))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -74,6 +74,8 @@ pub fn adverb(args: &[&str]) -> std::process::Output {
         .args(args)
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", shared_cache())
+        // Installed effects of the user running the tests stay out of them.
+        .env("ADVERB_EFFECTS_DIR", shared_cache().join("installed"))
         .output()
         .unwrap()
 }
@@ -119,6 +121,8 @@ pub fn spawn_adverb(args: &[&str]) -> std::process::Child {
         .args(args)
         .current_dir(repo())
         .env("ADVERB_CACHE_DIR", shared_cache())
+        // Installed effects of the user running the tests stay out of them.
+        .env("ADVERB_EFFECTS_DIR", shared_cache().join("installed"))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

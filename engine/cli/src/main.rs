@@ -10,6 +10,7 @@ use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
 use adverb_motion::formats::Format;
+use commands::author::Template;
 use commands::effects::EffectOptions;
 use commands::motion::RunArgs;
 use commands::robot::{PortArgs, RobotAction, SimArgs};
@@ -90,6 +91,25 @@ enum Command {
         /// The folder to make [default: ./ID, or plugins/ID inside the adverb repository].
         #[arg(long, value_name = "DIR")]
         dir: Option<PathBuf>,
+        /// What the new effect starts from.
+        #[arg(long, value_name = "KIND", default_value = "gain",
+              value_parser = commands::choice(&Template::ALL, Template::name, Template::summary))]
+        template: Template,
+    },
+    /// Install an effect plugin for every command: builds the plugin crate in DIR (or takes the
+    /// spec file DIR names, with its built wasm), checks that it loads, and copies its spec and
+    /// wasm into $ADVERB_EFFECTS_DIR (else the data folder's `effects/`). Every command then
+    /// loads it after the bundled effects, with no --specs.
+    Install {
+        /// The plugin's folder (the one `adverb new` made), or its spec file. A bundled id is
+        /// refused unless --allow-override (then it replaces the bundled effect everywhere).
+        #[arg(default_value = ".")]
+        dir: PathBuf,
+    },
+    /// Remove an installed effect (`adverb effects` says which are installed, and where).
+    Uninstall {
+        /// The effect id.
+        id: String,
     },
     /// Build a plugin crate (one `adverb new` made) to WebAssembly, as adverb's own plugins are
     /// built, so `check`, `golden` and `--specs` load the new build.
@@ -118,6 +138,11 @@ enum Command {
         /// actual per differing channel (`expected-vs-actual.svg`) into DIR/<case>/.
         #[arg(long, value_name = "DIR")]
         write_actual: Option<PathBuf>,
+        /// First write each case's expected.csv with SCRIPT, the effect worked in NumPy
+        /// (`effect(samples, times, params, names)`), independently of the plugin; `adverb new`
+        /// makes one (`reference.py`). Python 3 with NumPy, or $ADVERB_PYTHON.
+        #[arg(long, value_name = "SCRIPT")]
+        from_python: Option<PathBuf>,
     },
     /// Draw the robot's pose at some frames as a stick figure (front and side views), SVG.
     Figure {
@@ -264,10 +289,32 @@ fn run(cli: Cli) -> Result<ExitCode> {
             golden,
             watch,
         } => commands::effects::check(paths, golden.as_deref(), *watch, &cli.global.effects),
-        Command::New { id, dir } => commands::author::new(id, dir.as_deref()),
+        Command::New { id, dir, template } => {
+            commands::author::new(id, dir.as_deref(), *template, &effects()?)
+        }
+        Command::Install { dir } => commands::install::install(dir, &cli.global.effects),
+        Command::Uninstall { id } => commands::install::uninstall(id),
         Command::Build { dir } => commands::author::build(dir),
-        Command::Golden { dir, write_actual } => {
-            commands::effects::golden(dir, write_actual.as_deref(), &effects()?)
+        Command::Golden {
+            dir,
+            write_actual,
+            from_python,
+        } => {
+            let effects = match from_python {
+                // The plugin beside the script is loaded, so its cases' chains can name it.
+                Some(script) => {
+                    let folder = script.parent().filter(|p| !p.as_os_str().is_empty());
+                    let folder = folder.unwrap_or(std::path::Path::new(".")).to_path_buf();
+                    if commands::author::is_plugin_crate(&folder) {
+                        commands::author::build_quietly(&folder, true)?;
+                    }
+                    let effects = cli.global.effects.load_with(&[folder], true)?;
+                    commands::effects::expect_from_python(dir, script, &effects)?;
+                    effects
+                }
+                None => effects()?,
+            };
+            commands::effects::golden(dir, write_actual.as_deref(), &effects)
         }
         Command::Chat(args) => commands::chat::chat(args, &effects()?),
         Command::Studio(args) => commands::studio::studio(args, &effects()?),

@@ -13,6 +13,10 @@ use adverb_motion::config::ConfigError;
 pub struct LoadOptions {
     /// Load the specs and plugins built into adverb.
     pub bundled: bool,
+    /// The folder of installed effects (`adverb install`): each folder in it holds one effect's
+    /// spec and its wasm. Loaded after the bundled effects, before `spec_dirs`; one may replace a
+    /// bundled effect only when its folder holds [`OVERRIDES_BUNDLED`].
+    pub installed: Option<PathBuf>,
     /// Extra folders of `*.toml` specs (or single spec files).
     pub spec_dirs: Vec<PathBuf>,
     /// May a spec reuse an id already loaded (a bundled effect's, or another spec's) and
@@ -26,12 +30,38 @@ impl Default for LoadOptions {
     fn default() -> Self {
         LoadOptions {
             bundled: true,
+            installed: None,
             spec_dirs: Vec::new(),
             allow_override: false,
             host: HostOptions {
                 cache_dir: HostOptions::default_cache_dir(),
                 ..HostOptions::default()
             },
+        }
+    }
+}
+
+/// The file in an installed effect's folder that lets it replace the bundled effect of its id
+/// (`adverb install --allow-override` writes it).
+pub const OVERRIDES_BUNDLED: &str = "overrides-bundled";
+
+/// Where a loaded effect came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// Built into adverb.
+    Bundled,
+    /// Installed (`adverb install`): its folder.
+    Installed(PathBuf),
+    /// A spec given for this run (`--specs`, or the path `adverb check` checks).
+    Given(PathBuf),
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Origin::Bundled => write!(f, "bundled"),
+            Origin::Installed(dir) => write!(f, "installed in {}", dir.display()),
+            Origin::Given(spec) => write!(f, "from {}", spec.display()),
         }
     }
 }
@@ -50,7 +80,7 @@ pub enum LoadError {
     Cache(#[from] CacheRefused),
     /// Its id is already taken and overriding was not allowed.
     #[error(
-        "{}: effect `{id}` is already loaded from {}; refused (give --allow-override to replace it)",
+        "{}: effect `{id}` is already loaded from {}; refused ({remedy})",
         path.display(),
         first.display()
     )]
@@ -61,6 +91,8 @@ pub enum LoadError {
         path: PathBuf,
         /// Where the loaded one came from.
         first: PathBuf,
+        /// How to let it replace the loaded one.
+        remedy: &'static str,
     },
 }
 
@@ -68,6 +100,8 @@ pub enum LoadError {
 pub struct Effects {
     host: PluginHost,
     plugins: Vec<Plugin>,
+    /// Where each of `plugins` came from, in the same order.
+    origins: Vec<Origin>,
 }
 
 impl Effects {
@@ -75,51 +109,64 @@ impl Effects {
     /// beside the registry, so one broken plugin does not take the others down.
     pub fn load(options: &LoadOptions) -> (Effects, Vec<LoadError>) {
         let host = PluginHost::new(options.host.clone());
-        let mut specs: Vec<(EffectSpec, Option<PathBuf>)> = Vec::new();
         let mut errors: Vec<LoadError> = host
             .cache_refused()
             .cloned()
             .into_iter()
             .map(Into::into)
             .collect();
+        let mut specs = Specs::default();
         if options.bundled {
             for (file, text) in bundled::SPECS {
                 match EffectSpec::parse(text, &Path::new("effect-specs").join(file)) {
-                    Ok(spec) => specs.push((spec, None)),
+                    Ok(spec) => specs.0.push((spec, Origin::Bundled)),
                     Err(e) => errors.push(e.into()),
                 }
+            }
+        }
+        for folder in options.installed.iter().flat_map(|d| installed_folders(d)) {
+            let overrides = folder.join(OVERRIDES_BUNDLED).exists();
+            for file in spec_files(&folder, &mut errors) {
+                let origin = Origin::Installed(folder.clone());
+                specs.admit(file, origin, overrides, &mut errors);
             }
         }
         for dir in &options.spec_dirs {
             for file in spec_files(dir, &mut errors) {
-                match EffectSpec::load(&file) {
-                    Ok(spec) => {
-                        if let Some((taken, _)) = specs.iter().find(|(s, _)| s.id == spec.id)
-                            && !options.allow_override
-                        {
-                            errors.push(LoadError::Shadows {
-                                id: spec.id.clone(),
-                                path: file.clone(),
-                                first: taken.path.clone(),
-                            });
-                            continue;
-                        }
-                        specs.retain(|(s, _)| s.id != spec.id);
-                        specs.push((spec, file.parent().map(Path::to_path_buf)));
-                    }
-                    Err(e) => errors.push(e.into()),
-                }
+                let origin = Origin::Given(file.clone());
+                specs.admit(file, origin, options.allow_override, &mut errors);
             }
         }
-        specs.sort_by(|a, b| a.0.id.cmp(&b.0.id));
-        let mut plugins = Vec::new();
-        for (spec, dir) in specs {
+        specs.0.sort_by(|a, b| a.0.id.cmp(&b.0.id));
+        let (mut plugins, mut origins) = (Vec::new(), Vec::new());
+        for (spec, origin) in specs.0 {
+            let dir = match &origin {
+                Origin::Bundled => None,
+                Origin::Installed(dir) => Some(dir.clone()),
+                Origin::Given(file) => file.parent().map(Path::to_path_buf),
+            };
             match wasm_bytes(&spec, dir.as_deref()).and_then(|bytes| host.load(spec, &bytes)) {
-                Ok(plugin) => plugins.push(plugin),
+                Ok(plugin) => {
+                    plugins.push(plugin);
+                    origins.push(origin);
+                }
                 Err(e) => errors.push(e.into()),
             }
         }
-        (Effects { host, plugins }, errors)
+        (
+            Effects {
+                host,
+                plugins,
+                origins,
+            },
+            errors,
+        )
+    }
+
+    /// Where the effect with this id came from.
+    pub fn origin(&self, id: &str) -> Option<&Origin> {
+        let i = self.plugins.iter().position(|p| p.spec().id == id)?;
+        self.origins.get(i)
     }
 
     /// The loaded plugins, by id.
@@ -151,6 +198,57 @@ impl Effects {
     pub fn host(&self) -> &PluginHost {
         &self.host
     }
+}
+
+/// The specs found so far, each with where it came from.
+#[derive(Default)]
+struct Specs(Vec<(EffectSpec, Origin)>);
+
+impl Specs {
+    /// Adds the spec in `file`, replacing a loaded one of its id only when `may_replace`.
+    fn admit(
+        &mut self,
+        file: PathBuf,
+        origin: Origin,
+        may_replace: bool,
+        errors: &mut Vec<LoadError>,
+    ) {
+        let spec = match EffectSpec::load(&file) {
+            Ok(spec) => spec,
+            Err(e) => return errors.push(e.into()),
+        };
+        if let Some((taken, _)) = self.0.iter().find(|(s, _)| s.id == spec.id)
+            && !may_replace
+        {
+            let remedy = match origin {
+                Origin::Installed(_) => {
+                    "installed without --allow-override: `adverb install --allow-override` it again"
+                }
+                _ => "give --allow-override to replace it",
+            };
+            return errors.push(LoadError::Shadows {
+                id: spec.id.clone(),
+                path: file,
+                first: taken.path.clone(),
+                remedy,
+            });
+        }
+        self.0.retain(|(s, _)| s.id != spec.id);
+        self.0.push((spec, origin));
+    }
+}
+
+/// The folders of installed effects in `dir`, sorted; none when it does not exist yet.
+pub fn installed_folders(dir: &Path) -> Vec<PathBuf> {
+    let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    folders.sort();
+    folders
 }
 
 /// The `*.toml` files in a folder, sorted; or the path itself when it is a file.

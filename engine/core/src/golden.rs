@@ -41,9 +41,20 @@ struct RawCase {
     stage: Vec<RawStage>,
 }
 
+/// The files a case folder holds; a folder with any of them is a case, and needs them all
+/// (`expected.csv` not with `expect_error`).
+pub const CASE_FILES: [&str; 4] = ["chain.toml", "input.csv", "expected.csv", "SOURCE.md"];
+
 /// Why a case failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseFailure {
+    /// A case folder without some of its files (a half-made case is not skipped).
+    #[error(
+        "missing {}: a case holds chain.toml, input.csv, expected.csv (not with expect_error) \
+         and SOURCE.md",
+        .0.join(", ")
+    )]
+    Incomplete(Vec<&'static str>),
     /// The case does not say where its expected numbers came from.
     #[error("{} is missing: say where the expected numbers came from", .0.display())]
     NoSource(PathBuf),
@@ -175,8 +186,59 @@ pub fn find_cases(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     let (dirs, _) = adverb_limits::walk(dir)?;
     Ok(dirs
         .into_iter()
-        .filter(|d| d.join("chain.toml").is_file())
+        .filter(|d| CASE_FILES.iter().any(|f| d.join(f).exists()))
         .collect())
+}
+
+/// Whether the effect whose cases are `dir` has a neutral case: one named `identity…` whose
+/// expected output is its input, or one named `neutral…` (a documented neutral output that
+/// differs from the input, its SOURCE.md saying why). `Err` says what is missing.
+pub fn neutral_case(dir: &Path) -> Result<PathBuf, String> {
+    let cases = find_cases(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let named = |prefix: &str| {
+        cases
+            .iter()
+            .filter(|c| {
+                c.file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
+            })
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    if let Some(neutral) = named("neutral").into_iter().next() {
+        return Ok(neutral);
+    }
+    let identity = named("identity");
+    let mut wrong = Vec::new();
+    for case in identity {
+        let (input, expected) = (
+            read_csv(&case.join("input.csv")),
+            read_csv(&case.join("expected.csv")),
+        );
+        match (input, expected) {
+            (Ok(input), Ok(expected)) if compare(&expected, &input, DEFAULT_TOLERANCE).is_ok() => {
+                return Ok(case);
+            }
+            _ => wrong.push(
+                case.file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .to_string(),
+            ),
+        }
+    }
+    Err(if wrong.is_empty() {
+        "no identity case: add a case `identity` whose parameters leave the motion unchanged \
+         (expected.csv = input.csv), or `neutral-…` for a neutral output that differs from the \
+         input (SOURCE.md says why); it shows the effect does nothing at its neutral setting"
+            .to_string()
+    } else {
+        format!(
+            "{}: expected.csv is not its input.csv, so it is no identity case (name a neutral \
+             output that differs from the input `neutral-…`, and say why in SOURCE.md)",
+            wrong.join(", ")
+        )
+    })
 }
 
 /// Runs every case under `dir`, calling `progress` after each.
@@ -207,15 +269,45 @@ pub fn run_all(
     Ok(summary)
 }
 
+/// A case's chain, as [`run_case`] builds it, and whether it expects an error.
+pub fn case_chain(effects: &Effects, dir: &Path) -> Result<(Chain, bool), CaseFailure> {
+    let chain_path = dir.join("chain.toml");
+    let text = config::read(&chain_path)?;
+    let raw: RawCase = config::parse(&text, &chain_path)?;
+    let expects_error = raw.expect_error.is_some();
+    Ok((
+        Chain::from_raw(raw.stage, &text, &chain_path, effects)?,
+        expects_error,
+    ))
+}
+
 /// Runs one case folder: `Ok` when it passes, else why not.
 pub fn run_case(effects: &Effects, dir: &Path) -> Result<(), CaseFailure> {
+    let chain_path = dir.join("chain.toml");
+    let text = chain_path
+        .is_file()
+        .then(|| config::read(&chain_path))
+        .transpose()?;
+    let raw: Option<RawCase> = text
+        .as_deref()
+        .map(|t| config::parse(t, &chain_path))
+        .transpose()?;
+    let needs_expected = raw.as_ref().is_none_or(|r| r.expect_error.is_none());
+    let missing: Vec<&'static str> = CASE_FILES
+        .into_iter()
+        .filter(|f| *f != "SOURCE.md" && (*f != "expected.csv" || needs_expected))
+        .filter(|f| !dir.join(f).is_file())
+        .collect();
+    let (Some(text), Some(raw)) = (text, raw) else {
+        return Err(CaseFailure::Incomplete(missing));
+    };
+    if !missing.is_empty() {
+        return Err(CaseFailure::Incomplete(missing));
+    }
     let source = dir.join("SOURCE.md");
     if !source.is_file() {
         return Err(CaseFailure::NoSource(source));
     }
-    let chain_path = dir.join("chain.toml");
-    let text = config::read(&chain_path)?;
-    let raw: RawCase = config::parse(&text, &chain_path)?;
     let tolerance = raw.tolerance.unwrap_or(DEFAULT_TOLERANCE);
     let robot = raw
         .robot
@@ -263,7 +355,8 @@ fn join(errors: &[impl std::fmt::Display]) -> String {
         .join("; ")
 }
 
-fn read_csv(path: &Path) -> Result<Motion, FormatError> {
+/// Reads a case's `input.csv` or `expected.csv` (adverb CSV).
+pub fn read_csv(path: &Path) -> Result<Motion, FormatError> {
     let text = adverb_limits::read_text(path).map_err(|e| FormatError::io(path, e))?;
     csv::parse(&text, path)
 }

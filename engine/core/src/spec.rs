@@ -363,7 +363,15 @@ impl EffectSpec {
         let mut params = Vec::new();
         let mut seen = HashSet::new();
         for spanned in raw.params {
-            let line = Some(config::line_of(text, spanned.span().start));
+            let span = spanned.span();
+            let line = Some(config::line_of(text, span.start));
+            // An error about one key of the table is at that key's own line.
+            let key_line = |key: &str| {
+                let name = key.rsplit('.').next().unwrap_or(key);
+                key_offset(&text[span.clone()], name)
+                    .map(|at| config::line_of(text, span.start + at))
+                    .or(line)
+            };
             let p = spanned.into_inner();
             if !seen.insert(p.id.clone()) {
                 return Err(invalid(
@@ -372,7 +380,7 @@ impl EffectSpec {
                     "the id is used twice".into(),
                 ));
             }
-            let param = build_param(p).map_err(|(key, msg)| invalid(line, &key, msg))?;
+            let param = build_param(p).map_err(|(key, msg)| invalid(key_line(&key), &key, msg))?;
             params.push((line, param));
         }
         for (line, p) in &params {
@@ -577,6 +585,21 @@ impl EffectSpec {
             kind,
         }
     }
+}
+
+/// Where the line setting `key` (`key = …`) starts in a table's text.
+fn key_offset(table: &str, key: &str) -> Option<usize> {
+    let mut at = 0;
+    for line in table.split_inclusive('\n') {
+        let rest = line.trim_start();
+        if let Some(after) = rest.strip_prefix(key)
+            && after.trim_start().starts_with('=')
+        {
+            return Some(at + line.len() - rest.len());
+        }
+        at += line.len();
+    }
+    None
 }
 
 fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {
@@ -1058,10 +1081,11 @@ mod tests {
 
     #[test]
     fn spec_errors_name_line_and_key() {
+        // HEAD is six lines: the [[param]] header is line 7, its `default` line 10.
         let e = err(
             "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 2\nmin = 0\nmax = 1\ndoc = \"\"\n",
         );
-        assert_eq!(e.line, Some(7));
+        assert_eq!(e.line, Some(10), "the key's own line, not the table's");
         assert!(
             e.to_string()
                 .contains("`param.x.default`: 2 is outside 0..1"),
@@ -1084,6 +1108,10 @@ mod tests {
         assert!(e.to_string().contains("non-empty `values`"));
         let e = err("[[param]]\nid = \"x\"\ntype = \"int\"\ndefault = 1\nmin = 0.5\ndoc = \"\"\n");
         assert!(e.to_string().contains("whole numbers"));
+        assert_eq!(e.line, Some(11));
+        // A key the table lacks is at the table's line.
+        let e = err("[[param]]\nid = \"x\"\ntype = \"float\"\nmin = 0\ndoc = \"\"\n");
+        assert_eq!(e.line, Some(7), "{e}");
         let e = err(
             "[[param]]\nid = \"x\"\ntype = \"float\"\ndefault = 1\nmin = 2\nmax = 1\ndoc = \"\"\n",
         );

@@ -39,7 +39,11 @@ pub enum ConfigErrorKind {
         message: String,
     },
     /// A chain names an effect that is not loaded.
-    #[error("unknown effect `{id}` ({suggestion}loaded effects: {known})")]
+    #[error(
+        "unknown effect `{id}` ({suggestion}loaded effects: {known}); an effect of your own loads \
+         in every command once installed (`adverb install PLUGIN_DIR`), or in one with \
+         `--specs PLUGIN_DIR`"
+    )]
     UnknownEffect {
         /// The effect id named.
         id: String,

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use adverb_core::effects::{Effects, LoadError, LoadOptions};
@@ -20,7 +20,7 @@ pub struct EffectOptions {
     #[arg(long, value_name = "DIR", global = true)]
     specs: Vec<PathBuf>,
     /// Let a --specs spec replace a loaded effect of the same id (a bundled one, or an earlier
-    /// spec's).
+    /// spec's); with `install`, let an installed effect replace the bundled one of its id.
     #[arg(long, global = true)]
     allow_override: bool,
     /// Where compiled plugins are cached [default: $ADVERB_CACHE_DIR, else ~/.cache/adverb].
@@ -36,6 +36,11 @@ pub struct EffectOptions {
 }
 
 impl EffectOptions {
+    /// Whether `--allow-override` was given.
+    pub fn allow_override(&self) -> bool {
+        self.allow_override
+    }
+
     /// Loads the bundled effects and any `--specs`. An effect that does not load (a missing
     /// `--specs` path, a broken spec or plugin) is an error before anything runs: it was asked
     /// for. A compile cache that cannot be used is only a warning.
@@ -46,7 +51,7 @@ impl EffectOptions {
     /// [`EffectOptions::load`] with `extra` spec files or folders, which may replace a loaded
     /// effect when `allow_override` (how `check` puts a plugin under test in place of its bundled
     /// build).
-    fn load_with(&self, extra: &[PathBuf], allow_override: bool) -> Result<Effects> {
+    pub fn load_with(&self, extra: &[PathBuf], allow_override: bool) -> Result<Effects> {
         let cache_dir = if self.no_cache {
             None
         } else {
@@ -55,6 +60,7 @@ impl EffectOptions {
                 .or_else(HostOptions::default_cache_dir)
         };
         let mut options = LoadOptions {
+            installed: Some(installed_dir()),
             spec_dirs: self.specs.iter().chain(extra).cloned().collect(),
             allow_override,
             ..LoadOptions::default()
@@ -84,11 +90,22 @@ impl EffectOptions {
     }
 }
 
-/// `adverb effects`: every loaded effect with its parameters.
+/// Where `adverb install` puts effects, which every command then loads: `$ADVERB_EFFECTS_DIR`,
+/// else `effects/` in the data folder.
+pub fn installed_dir() -> PathBuf {
+    std::env::var_os("ADVERB_EFFECTS_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| adverb_cognition::default_data_dir().join("effects"))
+}
+
+/// `adverb effects`: every loaded effect with its parameters and where it came from.
 pub fn list(effects: &Effects) {
     for plugin in effects.plugins() {
         let spec = plugin.spec();
         println!("{} {} — {}", spec.id, plugin.version(), spec.name);
+        if let Some(origin) = effects.origin(&spec.id) {
+            println!("    {origin}");
+        }
         println!("    {}", spec.description);
         if !spec.qualities.is_empty() {
             println!("    serves: {}", spec.qualities.join(", "));
@@ -254,6 +271,16 @@ fn check_once(
                     summary.passed(),
                     summary.failed()
                 ));
+                match golden::neutral_case(&dir) {
+                    Ok(case) => out.push(format!(
+                        "  ok   neutral case {}",
+                        case.file_name().unwrap_or_default().to_string_lossy()
+                    )),
+                    Err(reason) => {
+                        ok = false;
+                        out.push(format!("  FAIL {reason}"));
+                    }
+                }
             }
         }
         out.push(format!("{} {}", if ok { "PASS" } else { "FAIL" }, spec.id));
@@ -292,4 +319,130 @@ fn shown(paths: &[PathBuf]) -> String {
         .map(|p| p.display().to_string())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// Runs the author's reference (`effect(samples, times, params, names)` in a Python file, NumPy
+/// arrays of frames × channels) over a case's input: `adverb golden --from-python` (see
+/// docs/plugins.md). It reads JSON on stdin and writes JSON on stdout; adverb does the CSV.
+const PYTHON_DRIVER: &str = r#"
+import importlib.util, json, sys
+import numpy as np
+spec = importlib.util.spec_from_file_location("reference", sys.argv[1])
+reference = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(reference)
+job = json.load(sys.stdin)
+samples = np.array(job["samples"], dtype=np.float64).reshape(len(job["times"]), len(job["names"]))
+out = np.asarray(reference.effect(samples, np.array(job["times"], dtype=np.float64), job["params"], job["names"]), dtype=np.float64)
+if out.shape != samples.shape:
+    sys.exit(f"effect returned shape {out.shape}, expected {samples.shape} (frames x channels)")
+if not np.all(np.isfinite(out)):
+    sys.exit("effect returned NaN or infinity")
+json.dump(out.tolist(), sys.stdout)
+"#;
+
+/// `adverb golden DIR --from-python SCRIPT`: each case's `expected.csv` worked by the author's
+/// NumPy reference from its `input.csv` and the parameters of its one-stage `chain.toml` (the
+/// spec's defaults filled in), so the expected numbers do not come from the plugin. Cases that
+/// expect an error, or chain more than one stage, are left as they are, and said so.
+pub fn expect_from_python(dir: &Path, script: &Path, effects: &Effects) -> Result<()> {
+    if !script.is_file() {
+        bail!("{}: no such reference script", script.display());
+    }
+    let python = std::env::var_os("ADVERB_PYTHON").unwrap_or_else(|| "python3".into());
+    for case in golden::find_cases(dir)? {
+        let shown = case.display();
+        let (chain, expects_error) =
+            golden::case_chain(effects, &case).map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
+        let [stage] = chain.stages.as_slice() else {
+            println!(
+                "kept {shown}: {} stages, and a reference works one effect",
+                chain.stages.len()
+            );
+            continue;
+        };
+        if expects_error {
+            println!("kept {shown}: it expects an error, not an output");
+            continue;
+        }
+        let input = golden::read_csv(&case.join("input.csv"))?;
+        let params = stage
+            .params_for(&input, None)
+            .map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
+        let params: serde_json::Map<String, serde_json::Value> = params
+            .iter()
+            .map(|(name, value)| (name.to_string(), json_value(value)))
+            .collect();
+        let frames = input.frames();
+        let samples: Vec<f32> = (0..frames)
+            .flat_map(|i| input.channels.iter().map(move |c| c.samples[i]))
+            .collect();
+        let job = serde_json::json!({
+            "names": input.channels.iter().map(|c| &c.name).collect::<Vec<_>>(),
+            "times": input.start_times(),
+            "samples": samples,
+            "params": params,
+        });
+        let mut child = std::process::Command::new(&python)
+            .arg("-c")
+            .arg(PYTHON_DRIVER)
+            .arg(script)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .with_context(|| {
+                format!(
+                    "running {} (Python 3 with NumPy; $ADVERB_PYTHON names another)",
+                    python.to_string_lossy()
+                )
+            })?;
+        let mut stdin = child.stdin.take().expect("piped");
+        std::io::Write::write_all(&mut stdin, job.to_string().as_bytes())?;
+        drop(stdin);
+        let output = child.wait_with_output()?;
+        if !output.status.success() {
+            bail!(
+                "{shown}: {} failed (its error is above; NumPy missing? `pip install numpy`)",
+                script.display()
+            );
+        }
+        let rows: Vec<Vec<f64>> = serde_json::from_slice(&output.stdout)
+            .with_context(|| format!("{shown}: the reference's output is not frames x channels"))?;
+        let mut expected = input.clone();
+        for (k, channel) in expected.channels.iter_mut().enumerate() {
+            channel.samples = rows.iter().map(|row| row[k] as f32).collect();
+        }
+        let path = case.join("expected.csv");
+        std::fs::write(&path, adverb_motion::formats::csv::write(&expected))
+            .with_context(|| format!("writing {}", path.display()))?;
+        let name = script.file_name().unwrap_or_default().to_string_lossy();
+        let source = std::fs::read_to_string(case.join("SOURCE.md")).unwrap_or_default();
+        if !source.contains(name.as_ref()) {
+            std::fs::write(
+                case.join("SOURCE.md"),
+                format!(
+                    "{source}{}expected.csv computed by {name} (NumPy, independent of the plugin) \
+                     from input.csv and chain.toml: `adverb golden --from-python {name}`.\n",
+                    if source.is_empty() || source.ends_with('\n') {
+                        ""
+                    } else {
+                        "\n"
+                    }
+                ),
+            )?;
+        }
+        println!("wrote {} (from {name})", path.display());
+    }
+    Ok(())
+}
+
+/// A parameter value as JSON, for a reference script.
+fn json_value(value: &adverb_core::Value) -> serde_json::Value {
+    use adverb_core::Value;
+    match value {
+        Value::Float(x) => serde_json::json!(x),
+        Value::Int(x) => serde_json::json!(x),
+        Value::Bool(x) => serde_json::json!(x),
+        Value::Text(x) => serde_json::json!(x),
+        Value::FloatList(x) => serde_json::json!(x),
+    }
 }

@@ -8,6 +8,7 @@ pub mod explain;
 #[cfg(feature = "vision")]
 pub mod faces;
 pub mod history;
+pub mod install;
 pub mod motion;
 pub mod robot;
 pub mod shutdown;

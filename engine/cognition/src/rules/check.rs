@@ -542,10 +542,11 @@ impl Known<'_> {
         raw.iter()
             .map(|stage| {
                 let (span, stage) = (stage.span(), stage.get_ref());
-                let line = config::line_of(self.file.text, span.start);
+                let effect = stage.effect.get_ref();
+                let line = config::line_of(self.file.text, stage.effect.span().start);
                 let prefix = match of {
-                    Some(own) => format!("chain.{own}.stage.{}", stage.effect),
-                    None => format!("chain.stage.{}", stage.effect),
+                    Some(own) => format!("chain.{own}.stage.{effect}"),
+                    None => format!("chain.stage.{effect}"),
                 };
                 let mut params = BTreeMap::new();
                 for (key, value) in &stage.params {
@@ -554,7 +555,7 @@ impl Known<'_> {
                         .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
                     // A posture by name is checked here, where its line is known.
                     let posture = PostureEffect::bundled();
-                    if stage.effect == posture.effect && *key == posture.posture {
+                    if *effect == posture.effect && *key == posture.posture {
                         for x in rule.breakpoints() {
                             if let Value::Text(name) = rule.at(x)
                                 && !name.is_empty()
@@ -589,7 +590,7 @@ impl Known<'_> {
                     self.physical_at(span.clone(), &format!("{prefix}.physical"), p)?;
                 }
                 Ok(StageRule {
-                    effect: stage.effect.clone(),
+                    effect: effect.clone(),
                     params,
                     line,
                     when,

@@ -183,7 +183,8 @@ impl RawStages {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawStage {
-    pub(super) effect: String,
+    /// Spanned, so an unknown effect is reported at this key's own line.
+    pub(super) effect: Spanned<String>,
     #[serde(default)]
     pub(super) params: BTreeMap<String, Spanned<toml::Value>>,
     #[serde(default)]
