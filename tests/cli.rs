@@ -802,3 +802,58 @@ fn scr_upload_with_an_output_that_is_not_scr_is_an_error() {
     );
     assert!(!out.exists(), "nothing is written");
 }
+
+#[test]
+fn a_chain_explain_prints_pastes_back_into_apply_as_the_same_chain() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rules = std::fs::read_to_string(repo().join("effect-specs/rules/default.toml")).unwrap();
+    let at = rules.find("\n[[chain.stage]]\n").unwrap() + 1;
+    let stage = "[[chain.stage]]\neffect = \"waveshape\"\nparams = { table = [[-1.0, -1.0], \
+                 [0.0, 0.28], [1.0, 1.0]], mix = { intensity = [[0.0, 0.8125], [1.0, 0.8125]] } }\n\n";
+    let path = tmp.path().join("rules.toml");
+    std::fs::write(&path, format!("{}{stage}{}", &rules[..at], &rules[at..])).unwrap();
+    let o = adverb(&[
+        "explain",
+        "--rules",
+        path.to_str().unwrap(),
+        "--state",
+        "joy:0.5",
+        "you are great",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Points as x:y, and 0.8125 whole (it printed 0.813, which reads back as another value).
+    let waveshape = out
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("--effect waveshape "))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        waveshape.contains("table=-1:-1,0:0.28,1:1") && waveshape.contains("mix=0.8125"),
+        "{waveshape}"
+    );
+    // Every printed stage, pasted after --effect, is taken by apply as it is.
+    let mut args = vec![
+        "apply".to_string(),
+        "motions/wave-right-arm.csv".to_string(),
+    ];
+    for stage in out
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("--effect "))
+    {
+        args.push("--effect".into());
+        args.extend(stage.split(' ').map(String::from));
+    }
+    let result = tmp.path().join("out.csv");
+    args.extend(["-o".into(), result.to_str().unwrap().into()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = adverb(&args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -679,7 +679,8 @@ fn at(m: &mut Mind, emotion: &str, intensity: f64, physical: &str) -> (Vec<Strin
         physical: physical.into(),
     });
     let (chain, why) = m.chain_with_reasons();
-    (chain.iter().map(|s| s.to_string()).collect(), why)
+    let effects = crate::support::effects_with_fixtures();
+    (chain.iter().map(|s| s.args(effects)).collect(), why)
 }
 
 #[test]

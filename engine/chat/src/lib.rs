@@ -510,7 +510,10 @@ impl<'e> Chat<'e> {
             }
         }
         if let Some(id) = self.interaction {
-            let chain = r.motion.as_ref().map(|_| chain_text(&r.chain, " | "));
+            let chain = r
+                .motion
+                .as_ref()
+                .map(|_| chain_text(&r.chain, " | ", self.effects));
             let record = TurnRecord {
                 input: text,
                 reply: r.reply.as_deref(),
@@ -573,7 +576,7 @@ impl<'e> Chat<'e> {
             "turn {}: {} · {name} · {}",
             self.turns,
             self.mind.state_text(&r.state, " · "),
-            chain_text(&r.chain, " | ")
+            chain_text(&r.chain, " | ", self.effects)
         );
         if let Some(dir) = &self.record {
             if run.clamped.total() > 0 {
@@ -615,7 +618,7 @@ impl<'e> Chat<'e> {
                 region: r.region.clone(),
                 physical: r.state.physical.clone(),
                 motion: name.into(),
-                chain: chain_text(&r.chain, " | "),
+                chain: chain_text(&r.chain, " | ", self.effects),
                 guess: None,
             });
         }
@@ -668,7 +671,7 @@ impl<'e> Chat<'e> {
         StateLine {
             state: format!("{} · {motion}", self.mind.state_text(&r.state, " · ")),
             chain: match r.motion {
-                Some(_) => r.chain.iter().map(ToString::to_string).collect(),
+                Some(_) => r.chain.iter().map(|s| s.args(self.effects)).collect(),
                 None => Vec::new(),
             },
         }
@@ -701,11 +704,11 @@ impl<'e> Chat<'e> {
     }
 }
 
-/// A chain as its `--effect` stages joined by `sep`.
-pub fn chain_text(chain: &[StagePlan], sep: &str) -> String {
+/// A chain as its `--effect` stages joined by `sep` (each pastes back: [`StagePlan::args`]).
+pub fn chain_text(chain: &[StagePlan], sep: &str, effects: &Effects) -> String {
     chain
         .iter()
-        .map(ToString::to_string)
+        .map(|s| s.args(effects))
         .collect::<Vec<_>>()
         .join(sep)
 }

@@ -113,15 +113,27 @@ impl ParamKind {
         }
     }
 
-    /// A value of this kind as a person writes it on the command line (points as `x:y,x:y`).
+    /// A value of this kind as a person writes it on the command line (points as `x:y,x:y`), so
+    /// that what is printed reads back as the same value: numbers to 1e-9 (float noise such as
+    /// 0.30000000000000004 dropped, 0.8125 kept whole).
     pub fn show(&self, value: &Value) -> String {
+        let number = |x: f64| ((x * 1e9).round() / 1e9).to_string();
+        let list = |xs: &[f64]| xs.iter().map(|&x| number(x)).collect::<Vec<_>>().join(",");
         match (self, value) {
             (_, Value::FloatList(xs)) if xs.is_empty() => "[]".into(),
             (ParamKind::Points { .. }, Value::FloatList(flat)) => flat
                 .chunks(2)
-                .map(|p| format!("{}:{}", p[0], p.get(1).copied().unwrap_or(f64::NAN)))
+                .map(|p| {
+                    format!(
+                        "{}:{}",
+                        number(p[0]),
+                        number(p.get(1).copied().unwrap_or(f64::NAN))
+                    )
+                })
                 .collect::<Vec<_>>()
                 .join(","),
+            (_, Value::FloatList(xs)) => list(xs),
+            (_, Value::Float(x)) => number(*x),
             (_, Value::Text(t)) if t.is_empty() => "\"\"".into(),
             _ => value.to_string(),
         }

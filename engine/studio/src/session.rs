@@ -1806,7 +1806,7 @@ impl<'e> Session<'e> {
             line.chain_why = Some(r.chain_why.clone());
             if let Some(motion) = &r.motion {
                 line.motion = Some(motion.clone());
-                line.chain = Some(chain_text(&r.chain, " → "));
+                line.chain = Some(chain_text(&r.chain, " → ", self.effects));
                 opened = Some((motion.clone(), r.chain.clone()));
             }
         }

@@ -106,7 +106,7 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
         let (which, reasons) = r.chain_why.split_first().unzip();
         println!("chain: {}", which.map_or("", String::as_str));
         for s in &r.chain {
-            println!("  --effect {s}");
+            println!("  --effect {}", s.args(effects));
         }
         for why in reasons.unwrap_or_default() {
             println!("  ({why})");

@@ -17,7 +17,6 @@ use serde::Deserialize;
 use adverb_core::Value;
 use adverb_core::spec::{EffectSpec, Role};
 
-use crate::mind::round_3;
 use crate::palette;
 use adverb_motion::config::{self, ConfigError};
 use raw::RawRules;
@@ -178,21 +177,20 @@ pub struct StagePlan {
     pub line: Option<usize>,
 }
 
-impl std::fmt::Display for StagePlan {
-    /// As `adverb apply` takes it after `--effect`: `resample rate=1.2`.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.effect)?;
+impl StagePlan {
+    /// As `adverb apply` takes it after `--effect`, each value as its effect's spec writes it
+    /// (`waveshape table=0:0.28,1:0.28`), so a printed chain pastes back as the same chain.
+    pub fn args(&self, effects: &adverb_core::effects::Effects) -> String {
+        let spec = effects.spec(&self.effect);
+        let mut out = self.effect.clone();
         for (k, v) in &self.params {
-            match v {
-                Value::Float(x) => write!(f, " {k}={}", round_3(*x))?,
-                Value::FloatList(xs) => {
-                    let items: Vec<String> = xs.iter().map(|x| round_3(*x).to_string()).collect();
-                    write!(f, " {k}={}", items.join(","))?
-                }
-                other => write!(f, " {k}={other}")?,
-            }
+            let shown = match spec.and_then(|s| s.param(k)) {
+                Some(p) => p.kind.show(v),
+                None => v.to_string(),
+            };
+            out.push_str(&format!(" {k}={shown}"));
         }
-        Ok(())
+        out
     }
 }
 
