@@ -932,3 +932,79 @@ fn the_whole_file_is_checked_at_load() {
         ["no physical state `sleepy` (known: energetic, neutral, tired)"]
     );
 }
+
+#[test]
+fn two_sessions_on_one_memory_file_lose_no_turn() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("memory.sqlite");
+    Memory::open(&path).unwrap();
+    let state = State {
+        mood: Mood {
+            emotion: "joy".into(),
+            intensity: 0.25,
+        },
+        physical: "neutral".into(),
+    };
+    // Two sessions (two `chat`s, or chat and the studio) writing turns as fast as they can.
+    let sessions: Vec<_> = ["Ada", "Bo"]
+        .into_iter()
+        .map(|name| {
+            let (path, state) = (path.clone(), state.clone());
+            std::thread::spawn(move || {
+                let mut mem = Memory::open(&path).unwrap();
+                let id = mem.begin(name, &state).unwrap();
+                for i in 0..300 {
+                    let input = format!("line {i}");
+                    let turn = TurnRecord {
+                        input: Some(&input),
+                        ..TurnRecord::default()
+                    };
+                    mem.record_turn(id, &turn, &state).unwrap();
+                }
+                mem.end(id, &state).unwrap();
+            })
+        })
+        .collect();
+    for s in sessions {
+        s.join().expect("no turn failed with `database is locked`");
+    }
+    let mem = Memory::open(&path).unwrap();
+    assert_eq!(mem.history(None).unwrap().len(), 600);
+}
+
+#[test]
+fn a_damaged_memory_file_is_refused_untouched_with_how_to_recover_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("memory.sqlite");
+    {
+        let mut mem = Memory::open(&path).unwrap();
+        let state = State {
+            mood: Mood {
+                emotion: "joy".into(),
+                intensity: 0.25,
+            },
+            physical: "neutral".into(),
+        };
+        for name in 0..200 {
+            mem.begin(&format!("person {name}"), &state).unwrap();
+        }
+    }
+    // Into the WAL's checkpointed file: overwrite one page (4096 bytes) past the header.
+    let mut bytes = std::fs::read(&path).unwrap();
+    assert!(bytes.len() > 3 * 4096, "{} bytes", bytes.len());
+    bytes[2 * 4096..3 * 4096].fill(0x5a);
+    std::fs::write(&path, &bytes).unwrap();
+    let e = Memory::open(&path)
+        .err()
+        .expect("a damaged file is refused")
+        .to_string();
+    assert!(
+        e.contains("is damaged") && e.contains(".recover | sqlite3 recovered.sqlite"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        bytes,
+        "nothing written to it"
+    );
+}

@@ -23,6 +23,14 @@ pub enum MemoryError {
         #[source]
         source: rusqlite::Error,
     },
+    /// The file is damaged (SQLite's `quick_check` found a problem): it is neither used nor
+    /// written, so nothing more is lost.
+    #[error(
+        "person memory {path} is damaged ({detail}); it was not used. Recover what it holds with \
+         `sqlite3 {path} .recover | sqlite3 recovered.sqlite`, then move recovered.sqlite in its \
+         place (or move the file away to start afresh)"
+    )]
+    Corrupt { path: String, detail: String },
     /// The file was written by a newer adverb.
     #[error("person memory {path}: schema version {found} is newer than this adverb's {known}")]
     TooNew {
@@ -160,6 +168,13 @@ fn now() -> String {
     format!("{}.{:03}", t.as_secs(), t.subsec_millis())
 }
 
+/// How long a write waits for another session's turn to be written.
+const BUSY_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Every write takes the write lock when it begins, so two sessions queue (the busy wait)
+/// instead of both reading first and one failing when it upgrades to write.
+const WRITE: rusqlite::TransactionBehavior = rusqlite::TransactionBehavior::Immediate;
+
 impl Memory {
     /// Opens (creating if needed) the memory at `path` and brings its schema up to date. The
     /// file is private to the user (0600): it holds what people said (SQLite gives its
@@ -175,6 +190,32 @@ impl Memory {
             source,
         };
         let db = Connection::open(path).map_err(err)?;
+        // Another session on the same file (a second `chat`, the studio) holds the write lock
+        // for one turn at a time: wait for it rather than fail with "database is locked".
+        db.busy_timeout(BUSY_WAIT).map_err(err)?;
+        // A damaged file is refused before anything reads or writes it.
+        let check: Result<String, _> = db.query_row("PRAGMA quick_check", [], |r| r.get(0));
+        match check {
+            Ok(ok) if ok == "ok" => {}
+            Ok(detail) => {
+                return Err(MemoryError::Corrupt {
+                    path: shown,
+                    detail,
+                });
+            }
+            Err(e @ rusqlite::Error::SqliteFailure(f, _))
+                if matches!(
+                    f.code,
+                    rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase
+                ) =>
+            {
+                return Err(MemoryError::Corrupt {
+                    path: shown,
+                    detail: e.to_string(),
+                });
+            }
+            Err(e) => return Err(err(e)),
+        }
         db.pragma_update(None, "journal_mode", "WAL").map_err(err)?;
         db.pragma_update(None, "synchronous", "NORMAL")
             .map_err(err)?;
@@ -214,7 +255,7 @@ impl Memory {
                 path: path.clone(),
                 source,
             };
-            let tx = self.db.transaction().map_err(err)?;
+            let tx = self.db.transaction_with_behavior(WRITE).map_err(err)?;
             tx.execute_batch(sql).map_err(err)?;
             tx.pragma_update(None, "user_version", i as i64 + 1)
                 .map_err(err)?;
@@ -264,7 +305,7 @@ impl Memory {
             source,
         };
         let t = now();
-        let tx = self.db.transaction().map_err(err)?;
+        let tx = self.db.transaction_with_behavior(WRITE).map_err(err)?;
         tx.execute(
             "INSERT INTO person (name, first_seen, last_seen) VALUES (?1, ?2, ?2)
              ON CONFLICT(name) DO UPDATE SET last_seen = ?2",
@@ -305,7 +346,7 @@ impl Memory {
             path: path.clone(),
             source,
         };
-        let tx = self.db.transaction().map_err(err)?;
+        let tx = self.db.transaction_with_behavior(WRITE).map_err(err)?;
         let (turns, keywords): (i64, String) = tx
             .query_row(
                 "SELECT turns, keywords FROM interaction WHERE id = ?1",
