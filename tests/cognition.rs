@@ -1008,3 +1008,52 @@ fn a_damaged_memory_file_is_refused_untouched_with_how_to_recover_it() {
         "nothing written to it"
     );
 }
+
+#[test]
+fn rules_that_would_eat_memory_or_time_are_refused_at_their_line() {
+    let parse = |text: &str| Rules::parse(text, std::path::Path::new("r.toml"));
+    let default = default_text();
+    let trigger = |pattern: &str| {
+        format!(
+            "[[trigger]]\nname = \"huge\"\npattern = '{pattern}'\nemotion = \"fear\"\n\n{default}"
+        )
+    };
+    // One pattern that compiles to megabytes: refused, at its trigger.
+    let e = parse(&trigger(r"\w{50}x")).unwrap_err().to_string();
+    assert!(
+        e.starts_with("r.toml:1: `trigger.huge.pattern`: compiles to more than 256 KiB"),
+        "{e}"
+    );
+    // An ordinary pattern is far inside the limit.
+    parse(&trigger(r"\b(scared|afraid|frightened)\b")).unwrap();
+    // Too many patterns.
+    let many: String = (0..1001)
+        .map(|i| format!("[[trigger]]\nname = \"t{i}\"\npattern = 'w{i}'\nemotion = \"fear\"\n\n"))
+        .collect();
+    let e = parse(&format!("{many}{default}")).unwrap_err().to_string();
+    assert!(
+        e.contains("patterns (actions, triggers and captures): a rules file holds at most 1000"),
+        "{e}"
+    );
+    // An intensity table of 200 000 points: refused at its key, not evaluated for 27 s.
+    let points: Vec<String> = (0..200_000)
+        .map(|i| format!("[{}, 1.0]", i as f64 / 200_000.0))
+        .collect();
+    let at = default.find("params = { rate = { intensity = ").unwrap();
+    let end = at + default[at..].find('\n').unwrap();
+    let long = format!(
+        "{}params = {{ rate = {{ intensity = [{}] }} }}{}",
+        &default[..at],
+        points.join(", "),
+        &default[end..]
+    );
+    let started = std::time::Instant::now();
+    let e = parse(&long).unwrap_err().to_string();
+    assert!(
+        e.contains("200000 points: an intensity table has at most 1000"),
+        "{e}"
+    );
+    let line = default[..at].lines().count() + 1;
+    assert!(e.starts_with(&format!("r.toml:{line}:")), "{e}");
+    println!("refused in {:.2} s", started.elapsed().as_secs_f64());
+}

@@ -6,6 +6,17 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use regex::{Regex, RegexBuilder};
+
+/// The most one pattern of a rules file may compile to (its program, and its lazy DFA's cache):
+/// a rules file of ordinary patterns stays far below it, and [`MAX_PATTERNS`] of them bound the
+/// whole (500 patterns of `\w{50}x` took `explain` to 2.1 GB without it).
+const MAX_REGEX_BYTES: usize = 256 << 10;
+
+/// The most patterns (actions, triggers, captures) a rules file may hold.
+const MAX_PATTERNS: usize = 1000;
+
+/// The most points an intensity table may have.
+const MAX_TABLE_POINTS: usize = 1000;
 use toml::Spanned;
 
 use adverb_core::Value;
@@ -42,6 +53,18 @@ pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, Co
     let opposite_steps = file.opposite_steps(&i.opposite_steps)?;
     let flip = file.flip(&i.flip)?;
     let (min_bpm, max_bpm) = file.heartbeat(&raw.heartbeat)?;
+    let patterns = raw.action.len() + raw.trigger.len() + raw.capture.len();
+    if patterns > MAX_PATTERNS {
+        return Err(ConfigError::invalid(
+            path,
+            None,
+            "trigger",
+            format!(
+                "{patterns} patterns (actions, triggers and captures): a rules file holds at most \
+                 {MAX_PATTERNS}"
+            ),
+        ));
+    }
     let actions = file.actions(&raw.action)?;
     let triggers = known.triggers(&raw.trigger)?;
     let warnings = file.overlapping(&raw.trigger, &triggers);
@@ -100,12 +123,25 @@ impl File<'_> {
         ConfigError::invalid(self.path, self.line(span), key, message)
     }
 
-    /// A case-insensitive regex.
+    /// A case-insensitive regex, within [`MAX_REGEX_BYTES`] compiled.
     fn regex(&self, span: Span, key: &str, pattern: &str) -> Result<Regex, ConfigError> {
         RegexBuilder::new(pattern)
             .case_insensitive(true)
+            .size_limit(MAX_REGEX_BYTES)
+            .dfa_size_limit(MAX_REGEX_BYTES)
             .build()
-            .map_err(|e| self.bad(span, key, format!("not a valid regex: {e}")))
+            .map_err(|e| match e {
+                regex::Error::CompiledTooBig(_) => self.bad(
+                    span,
+                    key,
+                    format!(
+                        "compiles to more than {} KiB (a pattern such as \\w{{50}} repeats a large \
+                         class); write it shorter",
+                        MAX_REGEX_BYTES >> 10
+                    ),
+                ),
+                e => self.bad(span, key, format!("not a valid regex: {e}")),
+            })
     }
 
     /// Emotions: unique names, three regions each, opposites that name each other.
@@ -758,6 +794,13 @@ pub(super) fn param_rule(value: &toml::Value) -> Result<ParamRule, String> {
     let Some(rows) = table.as_array().filter(|r| !r.is_empty()) else {
         return Err("`intensity` needs a non-empty list of [intensity, value] pairs".into());
     };
+    if rows.len() > MAX_TABLE_POINTS {
+        return Err(format!(
+            "{} points: an intensity table has at most {MAX_TABLE_POINTS} (intensity only runs \
+             over 0..=1)",
+            rows.len()
+        ));
+    }
     // (intensity, the value as written); the shape of the first decides the kind of table.
     let mut pairs: Vec<(f64, &toml::Value)> = Vec::new();
     for row in rows {

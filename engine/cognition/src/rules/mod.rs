@@ -67,10 +67,8 @@ impl ParamRule {
                 } else if x >= last.0 {
                     last.1.clone()
                 } else {
-                    let i = points
-                        .windows(2)
-                        .position(|w| x <= w[1].0)
-                        .expect("x inside");
+                    // The first breakpoint at or past x, by bisection: a long table costs log n.
+                    let i = points.partition_point(|p| p.0 < x) - 1;
                     let (a, b) = (&points[i], &points[i + 1]);
                     let t = (x - a.0) / (b.0 - a.0);
                     a.1.iter().zip(&b.1).map(|(p, q)| p + t * (q - p)).collect()
@@ -508,6 +506,8 @@ impl Rules {
                     xs.extend(p.breakpoints());
                 }
             }
+            xs.sort_by(f64::total_cmp);
+            xs.dedup();
             for &x in &xs {
                 let plan: Vec<StagePlan> = chain.iter().map(|s| s.plan(x)).collect();
                 build_chain(&plan, &self.path, effects)?;
