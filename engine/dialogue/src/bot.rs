@@ -56,6 +56,9 @@ pub struct Bot {
     properties: BTreeMap<String, String>,
     /// Where `<learn>` may read from.
     root: Option<PathBuf>,
+    /// The files `<learn>` has loaded: each once a session (a template that learns on every
+    /// call re-added a file's categories each time: 36 s and 2.5 GB for one input).
+    learned: std::collections::HashSet<PathBuf>,
     rng: fastrand::Rng,
     /// Problems found while running (srai loops, learn refused), drained by the caller.
     pub warnings: Vec<String>,
@@ -110,6 +113,7 @@ impl Bot {
             templates: Vec::new(),
             properties,
             root: None,
+            learned: Default::default(),
             rng: fastrand::Rng::with_seed(seed),
             warnings: Vec::new(),
             srai_left: adverb_limits::MAX_SRAI_CALLS,
@@ -462,12 +466,19 @@ impl Bot {
             ));
             return;
         };
+        // A learn costs what an srai does: a sentence's budget bounds both.
+        if self.srai_left == 0 {
+            return;
+        }
+        self.srai_left -= 1;
         let target = root.join(name);
         match target.canonicalize() {
+            Ok(p) if self.learned.contains(&p) => {}
             Ok(p) if p.starts_with(&root) => match adverb_limits::read_text(&p) {
                 Ok(text) => {
                     let w = self.add_text(&text, &p);
                     self.warnings.extend(w.iter().map(|w| w.to_string()));
+                    self.learned.insert(p);
                 }
                 Err(e) => self.warnings.push(format!("<learn>{name}</learn>: {e}")),
             },
@@ -812,5 +823,37 @@ mod tests {
         assert_eq!(back, s);
         assert_eq!(back.predicates["likes"], "tea");
         assert_eq!(back.inputs.back().unwrap(), "I like tea");
+    }
+
+    #[test]
+    fn learn_loads_a_file_once_a_session_and_costs_an_srai() {
+        let dir = tempfile::tempdir().unwrap();
+        let many: String = (0..200)
+            .map(|i| {
+                format!("<category><pattern>EXTRA {i}</pattern><template>{i}</template></category>")
+            })
+            .collect();
+        std::fs::write(
+            dir.path().join("extra.aiml"),
+            format!("<aiml>{many}</aiml>"),
+        )
+        .unwrap();
+        // Every call learns it again, and the srai recursion calls it hundreds of times.
+        std::fs::write(
+            dir.path().join("main.aiml"),
+            "<aiml><category><pattern>LEARN *</pattern><template><learn>extra.aiml</learn>\
+             <srai>LEARN <star/></srai></template></category></aiml>",
+        )
+        .unwrap();
+        let mut b = Bot::new(BTreeMap::new(), 1);
+        b.load_dir(dir.path()).unwrap();
+        let before = b.size();
+        let mut s = Session::new("test");
+        for _ in 0..20 {
+            b.respond(&mut s, "learn now");
+        }
+        // The file's 200 categories, added once, not once per call.
+        assert_eq!(b.size(), before + 200);
+        assert_eq!(b.respond(&mut s, "extra 7"), "7");
     }
 }
