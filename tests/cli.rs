@@ -857,3 +857,42 @@ fn a_chain_explain_prints_pastes_back_into_apply_as_the_same_chain() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+#[test]
+fn a_folder_of_aiml_brings_its_own_robot_properties() {
+    let dir = tempfile::tempdir().unwrap();
+    let aiml = dir.path().join("shy");
+    std::fs::create_dir_all(&aiml).unwrap();
+    std::fs::write(
+        aiml.join("shy.aiml"),
+        "<aiml><category><pattern>WHAT IS YOUR NAME</pattern>\
+         <template>My name is <bot name=\"name\"/>.</template></category></aiml>",
+    )
+    .unwrap();
+    let inputs = dir.path().join("inputs.txt");
+    std::fs::write(&inputs, "what is your name\n").unwrap();
+    let transcript = || {
+        let o = adverb(&[
+            "aiml",
+            "transcript",
+            "--aiml",
+            aiml.to_str().unwrap(),
+            inputs.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        (text(&o.stdout), text(&o.stderr))
+    };
+    // Without properties it says so, instead of answering "My name is ." unexplained.
+    let (out, err) = transcript();
+    assert!(out.contains("< My name is .\n"), "{out}");
+    assert!(
+        err.contains(
+            "robot.properties and no --bot-file: the bot's properties (its name, …) are empty"
+        ),
+        "{err}"
+    );
+    std::fs::write(aiml.join("robot.properties"), "name = Shy\n").unwrap();
+    let (out, err) = transcript();
+    assert!(out.contains("< My name is Shy.\n"), "{out}");
+    assert!(!err.contains("note:"), "{err}");
+}

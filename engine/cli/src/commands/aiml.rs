@@ -17,7 +17,8 @@ pub struct BotArgs {
     /// A folder of AIML files (searched recursively) [default: the bundled personality].
     #[arg(long, value_name = "DIR")]
     pub aiml: Option<PathBuf>,
-    /// Bot properties, `key=value` lines [default: the bundled personality's].
+    /// Bot properties, `key=value` lines [default: `robot.properties` in the --aiml folder,
+    /// else the bundled personality's].
     #[arg(long, value_name = "FILE")]
     pub bot_file: Option<PathBuf>,
     /// Seed for `<random>`, so a transcript is repeatable.
@@ -29,12 +30,24 @@ impl BotArgs {
     /// Loads the bot, printing load warnings and the time taken.
     pub fn load(&self) -> Result<Bot> {
         let started = Instant::now();
-        let properties = match &self.bot_file {
+        // A folder of AIML is a personality: its properties are beside it, as the bundled one's.
+        let beside = self.aiml.as_ref().map(|dir| dir.join("robot.properties"));
+        let file = self
+            .bot_file
+            .clone()
+            .or_else(|| beside.clone().filter(|f| f.is_file()));
+        let properties = match &file {
             Some(f) => parse_properties(
                 &std::fs::read_to_string(f).with_context(|| f.display().to_string())?,
             ),
             None => Default::default(),
         };
+        if let (None, Some(beside)) = (&file, &beside) {
+            eprintln!(
+                "note: no {} and no --bot-file: the bot's properties (its name, …) are empty",
+                beside.display()
+            );
+        }
         let (bot, warnings) = match &self.aiml {
             None => bundled_bot(self.seed, properties),
             Some(dir) => {
