@@ -662,3 +662,24 @@ fn a_pasted_line_on_a_terminal_is_read_whole_while_a_motion_plays() {
     drop(slave);
     assert!(answered, "the pasted line was not answered:\n{seen}");
 }
+
+#[test]
+fn the_words_follow_the_mood_an_angry_robot_is_not_sad() {
+    let data = tempfile::tempdir().unwrap();
+    let data = data.path().to_str().unwrap();
+    let o = chat(
+        &["--data", data, "--speak", "none"],
+        "I hate you\nSET EMOTION anger 1\nI hate you\n",
+    );
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let calm = answer_to(&out, "I hate you").join("\n");
+    assert!(calm.contains("Oh. That makes me sad."), "{calm}");
+    // At rage the reply is angry, as the motion is.
+    let rage = out.rsplit("> I hate you").next().unwrap();
+    assert!(
+        rage.contains("And I am angry with you. Leave me alone!"),
+        "{rage}"
+    );
+    assert!(!rage.contains("makes me sad"), "{rage}");
+}
