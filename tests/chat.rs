@@ -683,3 +683,85 @@ fn the_words_follow_the_mood_an_angry_robot_is_not_sad() {
     );
     assert!(!rage.contains("makes me sad"), "{rage}");
 }
+
+#[test]
+fn history_charts_by_seconds_and_its_legend_covers_no_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let data_arg = data.to_str().unwrap();
+    let o = chat(
+        &["--data", data_arg, "--speak", "none"],
+        "you are stupid\nyou are stupid\nI am sad\n",
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // The third turn comes after 57 s of silence.
+    let db = rusqlite::Connection::open(data.join("memory.sqlite")).unwrap();
+    let first: String = db
+        .query_row("SELECT at FROM turn ORDER BY rowid LIMIT 1", [], |r| {
+            r.get(0)
+        })
+        .unwrap();
+    let first: f64 = first.parse().unwrap();
+    for (rowid, after) in [(1, 0.0), (2, 1.0), (3, 58.0)] {
+        db.execute(
+            "UPDATE turn SET at = ?1 WHERE rowid = ?2",
+            rusqlite::params![format!("{:.3}", first + after), rowid],
+        )
+        .unwrap();
+    }
+    drop(db);
+    let chart = |by: &str| {
+        let svg = dir.path().join(format!("{by}.svg"));
+        let o = adverb(&[
+            "history",
+            "--data",
+            data_arg,
+            "--by",
+            by,
+            "-o",
+            svg.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        std::fs::read_to_string(svg).unwrap()
+    };
+    // The intensity panel's points (the top 300 pixels), and the legend's box.
+    let points = |svg: &str| -> Vec<f64> {
+        svg.split("<circle cx=\"")
+            .skip(1)
+            .filter_map(|c| {
+                let (x, rest) = c.split_once('"')?;
+                let y: f64 = rest.split('"').nth(1)?.parse().ok()?;
+                (y < 300.0).then(|| x.parse().unwrap())
+            })
+            .collect()
+    };
+    let legend_left = |svg: &str| -> f64 {
+        let at = svg
+            .find("opacity=\"0.8\" fill=\"#FFFFFF\"")
+            .expect("a legend box");
+        let rect = &svg[svg[..at].rfind("<rect").unwrap()..at];
+        rect.split("x=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let seconds = chart("seconds");
+    let xs = points(&seconds);
+    assert_eq!(xs.len(), 3, "{xs:?}");
+    assert!(
+        xs[2] - xs[1] > 20.0 * (xs[1] - xs[0]),
+        "57 s of silence is wider than 1 s: {xs:?}"
+    );
+    assert!(
+        seconds.contains("\nseconds\n"),
+        "the axis says what it counts"
+    );
+    for svg in [&seconds, &chart("turns")] {
+        let xs = points(svg);
+        assert!(xs[xs.len() - 1] + 3.0 < legend_left(svg), "{xs:?}");
+    }
+}

@@ -24,6 +24,19 @@ pub struct HistoryArgs {
     /// The rules whose emotion colours the chart uses (a bundled name or a file).
     #[arg(long, value_name = "FILE", default_value = "default")]
     pub rules: String,
+    /// The chart's time axis: one step a turn, or the seconds between turns (a long silence
+    /// shows, and the rules' decay per second with it).
+    #[arg(long, value_enum, default_value_t = Axis::Turns)]
+    pub by: Axis,
+}
+
+/// What the chart's x axis counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Axis {
+    /// Turn numbers.
+    Turns,
+    /// Seconds from the first turn shown.
+    Seconds,
 }
 
 /// Runs `adverb history`.
@@ -47,7 +60,7 @@ pub fn history(args: &HistoryArgs) -> Result<()> {
     print!("{}", text(&turns));
     if let Some(out) = &args.output {
         let rules = Rules::resolve(&args.rules)?;
-        chart(&turns, &rules, out).with_context(|| out.display().to_string())?;
+        chart(&turns, &rules, args.by, out).with_context(|| out.display().to_string())?;
         println!("wrote {}", out.display());
     }
     Ok(())
@@ -115,14 +128,29 @@ fn colour(rules: &Rules, name: &str) -> RGBColor {
     RGBColor(r, g, b)
 }
 
-/// Two panels over the turns (numbered across all interactions): the intensity, each segment
-/// in its emotion's colour with a legend, and the heartbeat.
-fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
+/// Two panels over the turns (numbered across all interactions, or in seconds): the intensity,
+/// each segment in its emotion's colour with a legend, and the heartbeat.
+fn chart(turns: &[PastTurn], rules: &Rules, by: Axis, path: &Path) -> Result<()> {
+    // Where each turn lies on the x axis: from its start to the next turn's, and its mark.
+    let t0 = turns[0].at;
+    let spans: Vec<(f64, f64)> = (0..turns.len())
+        .map(|i| match by {
+            Axis::Turns => (i as f64 + 0.5, i as f64 + 1.5),
+            Axis::Seconds => {
+                let start = turns[i].at - t0;
+                let end = turns.get(i + 1).map_or(start + 1.0, |n| n.at - t0);
+                (start, end.max(start))
+            }
+        })
+        .collect();
+    let mark = |i: usize| match by {
+        Axis::Turns => i as f64 + 1.0,
+        Axis::Seconds => spans[i].0,
+    };
     let known: Vec<(usize, &PastTurn)> = turns
         .iter()
         .enumerate()
         .filter(|(_, t)| t.state.is_some())
-        .map(|(i, t)| (i + 1, t))
         .collect();
     if known.is_empty() {
         bail!("none of these turns has its state recorded: nothing to draw");
@@ -131,7 +159,9 @@ fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
     let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (top, bottom) = root.split_vertically(300);
-    let last = turns.len().max(2) as f64;
+    let (left, right) = (spans[0].0, spans[spans.len() - 1].1.max(spans[0].0 + 1.0));
+    // Room on the right for the legend, past the last point, so it covers none.
+    let x_range = left..right + (right - left) * 0.2;
     let who = match turns.iter().all(|t| t.person == turns[0].person) {
         true => turns[0].person.clone(),
         false => "everyone".into(),
@@ -144,23 +174,27 @@ fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(45)
-        .build_cartesian_2d(0.5..last + 0.5, 0.0..1.05)
+        .build_cartesian_2d(x_range.clone(), 0.0..1.05)
         .map_err(|e| err(&e))?;
-    let turn_label = |x: &f64| format!("{x:.0}");
-    let ticks = turns.len().min(20);
+    let x_label = |x: &f64| format!("{x:.0}");
+    let x_desc = match by {
+        Axis::Turns => "turn",
+        Axis::Seconds => "seconds",
+    };
+    let ticks = turns.len().clamp(2, 20);
     intensity
         .configure_mesh()
-        .x_desc("turn")
+        .x_desc(x_desc)
         .y_desc("intensity")
         .x_labels(ticks)
-        .x_label_formatter(&turn_label)
+        .x_label_formatter(&x_label)
         .disable_x_mesh()
         .draw()
         .map_err(|e| err(&e))?;
     // Where each interaction starts: a grey line and its number.
     for (i, t) in turns.iter().enumerate() {
         if i == 0 || turns[i - 1].interaction != t.interaction {
-            let x = i as f64 + 0.5;
+            let x = spans[i].0;
             intensity
                 .draw_series(LineSeries::new(
                     [(x, 0.0), (x, 1.05)],
@@ -180,7 +214,7 @@ fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
     for (i, t) in &known {
         let s = t.state.as_ref().expect("filtered");
         let c = colour(rules, &s.mood.emotion);
-        let x = *i as f64;
+        let ((a, b), x) = (spans[*i], mark(*i));
         let y = s.mood.intensity;
         // A step from the turn before (its height) to this one, in this turn's colour.
         let prev = known
@@ -189,7 +223,7 @@ fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
             .find(|(j, _)| j < i)
             .and_then(|(_, p)| p.state.as_ref())
             .map(|p| p.mood.intensity);
-        let mut points = vec![(x - 0.5, prev.unwrap_or(y)), (x - 0.5, y), (x + 0.5, y)];
+        let mut points = vec![(a, prev.unwrap_or(y)), (a, y), (b, y)];
         if prev.is_none() {
             points.remove(0);
         }
@@ -210,12 +244,12 @@ fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(|e| err(&e))?;
     let bpm: Vec<(f64, f64)> = known
         .iter()
-        .filter_map(|(i, t)| t.bpm.map(|b| (*i as f64, b)))
+        .filter_map(|(i, t)| t.bpm.map(|b| (mark(*i), b)))
         .collect();
     let (lo, hi) = bpm
         .iter()
@@ -232,14 +266,14 @@ fn chart(turns: &[PastTurn], rules: &Rules, path: &Path) -> Result<()> {
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(45)
-        .build_cartesian_2d(0.5..last + 0.5, lo..hi)
+        .build_cartesian_2d(x_range, lo..hi)
         .map_err(|e| err(&e))?;
     heart
         .configure_mesh()
-        .x_desc("turn")
+        .x_desc(x_desc)
         .y_desc("bpm")
         .x_labels(ticks)
-        .x_label_formatter(&turn_label)
+        .x_label_formatter(&x_label)
         .disable_x_mesh()
         .draw()
         .map_err(|e| err(&e))?;
