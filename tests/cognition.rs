@@ -1057,3 +1057,58 @@ fn rules_that_would_eat_memory_or_time_are_refused_at_their_line() {
     assert!(e.starts_with(&format!("r.toml:{line}:")), "{e}");
     println!("refused in {:.2} s", started.elapsed().as_secs_f64());
 }
+
+#[test]
+fn a_backspace_pattern_is_warned_about_and_paths_are_from_the_rules_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let default = default_text();
+    // `\b` in double quotes is a backspace: the file loads, the warning says why it never fires.
+    let text = format!(
+        "[[trigger]]\nname = \"kind\"\npattern = \"\\b(kind|sweet)\\b\"\nemotion = \"joy\"\n\n{default}"
+    );
+    let rules = Rules::parse(&text, &dir.path().join("r.toml")).unwrap();
+    let warning = rules
+        .warnings
+        .iter()
+        .find(|w| w.contains("trigger.kind.pattern"))
+        .unwrap_or_else(|| panic!("{:?}", rules.warnings));
+    assert!(
+        warning.contains("r.toml:1: warning:")
+            && warning.contains("U+0008")
+            && warning.contains("write the pattern in single quotes"),
+        "{warning}"
+    );
+    // The bundled rules warn about none of their patterns.
+    assert!(
+        Rules::default_rules()
+            .warnings
+            .iter()
+            .all(|w| !w.contains("control character"))
+    );
+    // A motion named by a relative path is found beside the rules file, wherever adverb runs.
+    let folder = dir.path().join("shy");
+    std::fs::create_dir_all(folder.join("motions")).unwrap();
+    std::fs::copy(
+        crate::support::repo().join("motions/bow.csv"),
+        folder.join("motions/hide.csv"),
+    )
+    .unwrap();
+    let with_motion = default.replacen(
+        "greet_motion = \"greet\"",
+        "greet_motion = \"motions/hide.csv\"",
+        1,
+    );
+    assert_ne!(with_motion, default);
+    let rules = Rules::parse(&with_motion, &folder.join("shy.toml")).unwrap();
+    let hide = folder.join("motions/hide.csv").display().to_string();
+    assert_eq!(rules.greet_motion, hide);
+    adverb_motion::formats::basic_motion(&rules.greet_motion).unwrap();
+    // Not found: the message names where it looked.
+    let e = Rules::parse(&with_motion, &dir.path().join("elsewhere.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&dir.path().join("motions/hide.csv").display().to_string()),
+        "{e}"
+    );
+}

@@ -67,7 +67,23 @@ pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, Co
     }
     let actions = file.actions(&raw.action)?;
     let triggers = known.triggers(&raw.trigger)?;
-    let warnings = file.overlapping(&raw.trigger, &triggers);
+    let mut warnings = file.overlapping(&raw.trigger, &triggers);
+    let patterns = raw
+        .action
+        .iter()
+        .map(|a| {
+            (
+                a.span(),
+                format!("action.{}.pattern", a.get_ref().name),
+                &a.get_ref().pattern,
+            )
+        })
+        .chain(raw.trigger.iter().map(|t| {
+            let key = format!("trigger.{}.pattern", t.get_ref().name);
+            (t.span(), key, &t.get_ref().pattern)
+        }));
+    warnings
+        .extend(patterns.filter_map(|(span, key, pattern)| file.unmatchable(span, &key, pattern)));
     let captures = file.captures(&raw.capture)?;
     let trends = known.trends(&raw.trend, &triggers, raw.trends.window)?;
     let gestures = file.gestures(&raw.conversation.gestures)?;
@@ -116,6 +132,37 @@ type Span = std::ops::Range<usize>;
 impl File<'_> {
     fn line(&self, span: Span) -> Option<usize> {
         Some(config::line_of(self.text, span.start))
+    }
+
+    /// A motion or posture as the rules name it: a bundled name as it is, a relative `.csv`
+    /// path from the rules file's folder (not from wherever adverb was started).
+    fn beside(&self, name: &str) -> String {
+        let path = Path::new(name);
+        if name.ends_with(".csv") && path.is_relative() {
+            let folder = self.path.parent().unwrap_or(Path::new(""));
+            return folder.join(path).display().to_string();
+        }
+        name.to_string()
+    }
+
+    /// A warning for a pattern no typed line can match: one holding a control character, as a
+    /// double-quoted TOML string makes of `\b` (a backspace) — the file loads, the trigger
+    /// never fires.
+    fn unmatchable(&self, span: Span, key: &str, pattern: &str) -> Option<String> {
+        let c = pattern.chars().find(|c| c.is_control() && *c != '\t')?;
+        let line = config::line_of(self.text, span.start);
+        let fix = match c {
+            '\u{8}' => "a double-quoted TOML string makes `\\b` a backspace: write the pattern in \
+                         single quotes ('\\b(good|great)\\b') or as \"\\\\b\""
+                .to_string(),
+            _ => "write the pattern in single quotes, where a backslash stays a backslash".into(),
+        };
+        Some(format!(
+            "{}:{line}: warning: `{key}` holds the control character U+{:04X}, which no typed line \
+             holds, so it never matches; {fix}",
+            self.path.display(),
+            c as u32
+        ))
     }
 
     /// An error at `span` about `key`.
@@ -230,11 +277,12 @@ impl File<'_> {
                 let key = format!("physical.{name}.shift");
                 return Err(self.bad(span, &key, "must be within -1..=1"));
             }
+            let posture_name = self.beside(&p.posture);
             if !p.posture.is_empty()
-                && let Err(e) = adverb_motion::posture::Posture::resolve(&p.posture)
+                && let Err(e) = adverb_motion::posture::Posture::resolve(&posture_name)
             {
                 let key = format!("physical.{name}.posture");
-                return Err(self.bad(span, &key, problem(&e, &p.posture, POSTURES)));
+                return Err(self.bad(span, &key, problem(&e, &posture_name, POSTURES)));
             }
             let posture = PostureEffect::bundled();
             let stages = match p.posture.is_empty() {
@@ -244,7 +292,7 @@ impl File<'_> {
                     params: BTreeMap::from([
                         (
                             posture.posture.clone(),
-                            ParamRule::Constant(Value::Text(p.posture.clone())),
+                            ParamRule::Constant(Value::Text(posture_name.clone())),
                         ),
                         (
                             posture.weight.clone(),
@@ -424,10 +472,10 @@ impl File<'_> {
 
     /// A motion the robot can play: a bundled name or a readable adverb CSV.
     fn motion(&self, v: &Spanned<String>, key: &str) -> Result<String, ConfigError> {
-        let name = v.get_ref();
-        match adverb_motion::formats::basic_motion(name) {
-            Ok(_) => Ok(name.clone()),
-            Err(e) => Err(self.bad(v.span(), key, problem(&e, name, MOTIONS))),
+        let name = self.beside(v.get_ref());
+        match adverb_motion::formats::basic_motion(&name) {
+            Ok(_) => Ok(name),
+            Err(e) => Err(self.bad(v.span(), key, problem(&e, &name, MOTIONS))),
         }
     }
 
@@ -587,11 +635,25 @@ impl Known<'_> {
                 let mut params = BTreeMap::new();
                 for (key, value) in &stage.params {
                     let key_path = format!("{prefix}.params.{key}");
-                    let rule = param_rule(value.get_ref())
+                    let mut rule = param_rule(value.get_ref())
                         .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
-                    // A posture by name is checked here, where its line is known.
+                    // A posture by name is checked here, where its line is known (a path is
+                    // from the rules file's folder).
                     let posture = PostureEffect::bundled();
                     if *effect == posture.effect && *key == posture.posture {
+                        match &mut rule {
+                            ParamRule::Constant(Value::Text(name)) => {
+                                *name = self.file.beside(name)
+                            }
+                            ParamRule::Steps(steps) => {
+                                for (_, v) in steps {
+                                    if let Value::Text(name) = v {
+                                        *name = self.file.beside(name);
+                                    }
+                                }
+                            }
+                            _ => {}
+                        }
                         for x in rule.breakpoints() {
                             if let Value::Text(name) = rule.at(x)
                                 && !name.is_empty()
