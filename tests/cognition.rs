@@ -659,6 +659,27 @@ fn every_parameter_type_varies_with_intensity() {
     let rules = Rules::parse(&bad, std::path::Path::new("r.toml")).unwrap();
     let e = rules.check_effects(effects).unwrap_err().to_string();
     assert!(e.contains("mirror"), "{e}");
+    assert!(e.contains("(in the shared chain, at intensity 0.6)"), "{e}");
+}
+
+#[test]
+fn an_out_of_range_corner_of_a_table_names_its_chain_and_intensity() {
+    let effects = crate::support::effects_with_fixtures();
+    let text = default_text();
+    // Sadness's resample rate: 1 at calm, then 6 at intensity 1 (the spec allows 0.2..5).
+    let bad = text.replacen(
+        "params = { rate = { intensity = [[0.0, 1.0], [1.0, 0.5]] } }",
+        "params = { rate = { intensity = [[0.0, 1.0], [1.0, 6.0]] } }",
+        1,
+    );
+    assert_ne!(bad, text);
+    let rules = Rules::parse(&bad, std::path::Path::new("r.toml")).unwrap();
+    let e = rules.check_effects(effects).unwrap_err().to_string();
+    assert!(
+        e.contains("6 is outside")
+            && e.contains("(in the chain of emotion sadness, at intensity 1)"),
+        "{e}"
+    );
 }
 
 /// The default rules' text, for tests that edit a copy.

@@ -875,7 +875,17 @@ fn check(kind: &ParamKind, value: &Value) -> Result<(), ParamErrorKind> {
             Value::FloatList(xs),
         ) => {
             length(xs.len(), *min_len, *max_len)?;
-            xs.iter().try_for_each(|x| in_range(*x, (*min, *max)))
+            // An item's error names the item and the range of one item, not the list's.
+            match xs
+                .iter()
+                .position(|x| !(x.is_finite() && (min..=max).contains(&x)))
+            {
+                None => Ok(()),
+                Some(i) => Err(ParamErrorKind::OutOfRange {
+                    value: format!("item {} ({})", i + 1, xs[i]),
+                    range: bounds(*min, *max),
+                }),
+            }
         }
         (
             ParamKind::Points {
@@ -1005,7 +1015,8 @@ mod tests {
                 .contains("`wrap` is not one of clamp, reflect")
         );
         assert!(err("gains", Value::FloatList(vec![1.0; 4])).contains("4 items given"));
-        assert!(err("gains", Value::FloatList(vec![5.0])).contains("5 is outside"));
+        let e = err("gains", Value::FloatList(vec![1.0, 5.0]));
+        assert!(e.contains("item 2 (5) is outside 0..4"), "{e}");
         assert!(
             err("bias", Value::Float(0.0))
                 .contains("no such parameter (it has tension, steps, keep_last, boundary, gains)")

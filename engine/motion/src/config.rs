@@ -55,6 +55,15 @@ pub enum ConfigErrorKind {
     /// A parameter value that its effect's spec does not allow.
     #[error(transparent)]
     Param(Box<ParamError>),
+    /// An error of a value the file computes, with where it was computed (an intensity
+    /// table's chain and corner).
+    #[error("{error} ({at})")]
+    At {
+        /// The error.
+        error: Box<ConfigErrorKind>,
+        /// Where: `in the chain of emotion sadness, at intensity 0.5`.
+        at: String,
+    },
 }
 
 impl From<ParamError> for ConfigErrorKind {
@@ -221,6 +230,20 @@ pub fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigEr
         {
             message = format!("`{key}`: {message}");
         }
+        // TOML 1.0 keeps an inline table on one line: the parser only says what it expected.
+        let inline = e.span().is_some_and(|s| {
+            // The error's line opens more braces than it closes: a table left open at its end.
+            let at = s.start.min(text.len());
+            let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+            let line = text[start..].lines().next().unwrap_or("");
+            line.matches('{').count() > line.matches('}').count()
+        });
+        if inline {
+            message.push_str(
+                " (an inline table `{ … }` must be on one line in TOML: join its lines, or write \
+                 it as a [table] of its own)",
+            );
+        }
         // The line and a caret under where the problem is.
         if let Some(span) = e.span() {
             let start = text[..span.start.min(text.len())]
@@ -384,5 +407,13 @@ mod tests {
         // A syntax error shows where.
         let e = parse::<T>("a = 1 2\n", Path::new("x.toml")).unwrap_err();
         assert!(e.to_string().ends_with("\n  | a = 1 2\n  |       ^"), "{e}");
+        assert!(!e.to_string().contains("inline table"), "{e}");
+        // An inline table over two lines: the parser's "expected" gets the reason.
+        let e = parse::<toml::Value>("p = { a = 1,\n  b = 2 }\n", Path::new("x.toml")).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("an inline table `{ … }` must be on one line in TOML"),
+            "{e}"
+        );
     }
 }

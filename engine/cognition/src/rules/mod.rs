@@ -497,9 +497,16 @@ impl Rules {
         // Every stage of each chain, whatever it is limited to: all may apply together.
         let own = self
             .emotion_chains
-            .values()
-            .chain(self.region_chains.values());
-        for chain in std::iter::once(&self.chain).chain(own) {
+            .iter()
+            .map(|(name, c)| (format!("the chain of emotion {name}"), c))
+            .chain(
+                self.region_chains
+                    .iter()
+                    .map(|(name, c)| (format!("the chain of region {name}"), c)),
+            );
+        for (which, chain) in
+            std::iter::once(("the shared chain".to_string(), &self.chain)).chain(own)
+        {
             let mut xs: Vec<f64> = vec![0.0, 1.0];
             for stage in chain {
                 for p in stage.params.values() {
@@ -510,7 +517,14 @@ impl Rules {
             xs.dedup();
             for &x in &xs {
                 let plan: Vec<StagePlan> = chain.iter().map(|s| s.plan(x)).collect();
-                build_chain(&plan, &self.path, effects)?;
+                // A value out of range says where in the table it is: which chain, which corner.
+                build_chain(&plan, &self.path, effects).map_err(|e| ConfigError {
+                    kind: adverb_motion::config::ConfigErrorKind::At {
+                        error: Box::new(e.kind),
+                        at: format!("in {which}, at intensity {x}"),
+                    },
+                    ..e
+                })?;
             }
         }
         for p in self.physical.values() {
