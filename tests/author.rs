@@ -305,6 +305,10 @@ fn every_template_builds_passes_check_and_shows_its_helpers() {
             out.contains("ok   neutral case identity") && out.ends_with(&format!("PASS {id}\n")),
             "{out}"
         );
+        // Each build's host crates take 160 MB, and CI's disk is small.
+        if template != "filter" {
+            std::fs::remove_dir_all(dir.join("target")).unwrap();
+        }
     }
     // The SDK's API docs, as the generated crates point to them.
     let o = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
