@@ -456,7 +456,11 @@ fn malformed_rule_files_name_the_line_and_key() {
     );
     let e = err("pattern = '\\bdance\\b'", "pattern = '(dance'");
     assert!(
-        e.starts_with(&format!("rules.toml:{}:", line_of("name = \"dance\"") - 1)),
+        // At the key's own line, not the [[action]] header's.
+        e.starts_with(&format!(
+            "rules.toml:{}:",
+            line_of("pattern = '\\bdance\\b'")
+        )),
         "{e}"
     );
     assert!(
@@ -811,7 +815,7 @@ fn the_whole_file_is_checked_at_load() {
     assert!(
         e.starts_with(&format!(
             "rules.toml:{}: `action.dance.motion`",
-            line_of(&text, "name = \"dance\"") - 1
+            line_of(&text, "motion = \"dnace\"")
         )),
         "{e}"
     );
@@ -880,7 +884,7 @@ fn the_whole_file_is_checked_at_load() {
     assert!(
         e.starts_with(&format!(
             "rules.toml:{}: `emotion.fear.opposite`: `fear` cannot be its own opposite",
-            line_of(&text, "name = \"fear\"") - 1
+            line_of(&text, "name = \"fear\"") + 1
         )),
         "{e}"
     );
@@ -898,7 +902,7 @@ fn the_whole_file_is_checked_at_load() {
         e,
         format!(
             "rules.toml:{}: `physical.tired.posture`: no bundled `downcast` (bundled: energetic, neutral, tired; or give a path to a .csv file)",
-            line_of(&text, "[physical.tired]")
+            line_of(&text, "posture = \"downcast\"")
         )
     );
     // ...and one a chain stage names, with the stage's key.
@@ -1042,7 +1046,7 @@ fn rules_that_would_eat_memory_or_time_are_refused_at_their_line() {
     // One pattern that compiles to megabytes: refused, at its trigger.
     let e = parse(&trigger(r"\w{50}x")).unwrap_err().to_string();
     assert!(
-        e.starts_with("r.toml:1: `trigger.huge.pattern`: compiles to more than 256 KiB"),
+        e.starts_with("r.toml:3: `trigger.huge.pattern`: compiles to more than 256 KiB"),
         "{e}"
     );
     // An ordinary pattern is far inside the limit.

@@ -378,12 +378,7 @@ impl EffectSpec {
             let span = spanned.span();
             let line = Some(config::line_of(text, span.start));
             // An error about one key of the table is at that key's own line.
-            let key_line = |key: &str| {
-                let name = key.rsplit('.').next().unwrap_or(key);
-                key_offset(&text[span.clone()], name)
-                    .map(|at| config::line_of(text, span.start + at))
-                    .or(line)
-            };
+            let key_line = |key: &str| Some(config::key_line(text, span.clone(), key));
             let p = spanned.into_inner();
             if !seen.insert(p.id.clone()) {
                 return Err(invalid(
@@ -597,21 +592,6 @@ impl EffectSpec {
             kind,
         }
     }
-}
-
-/// Where the line setting `key` (`key = …`) starts in a table's text.
-fn key_offset(table: &str, key: &str) -> Option<usize> {
-    let mut at = 0;
-    for line in table.split_inclusive('\n') {
-        let rest = line.trim_start();
-        if let Some(after) = rest.strip_prefix(key)
-            && after.trim_start().starts_with('=')
-        {
-            return Some(at + line.len() - rest.len());
-        }
-        at += line.len();
-    }
-    None
 }
 
 fn build_param(p: RawParam) -> Result<ParamSpec, (String, String)> {

@@ -306,6 +306,25 @@ fn key_at(text: &str, offset: usize) -> Option<String> {
 }
 
 /// The 1-based line of a byte offset.
+/// The line of `key = …` inside the table at `span` of `text` (the last part of a dotted key:
+/// `trigger.kind.pattern` → `pattern`), else the table's own line: an error about one key is
+/// at that key.
+pub fn key_line(text: &str, span: std::ops::Range<usize>, key: &str) -> usize {
+    let name = key.rsplit('.').next().unwrap_or(key);
+    let table = &text[span.start.min(text.len())..span.end.min(text.len())];
+    let mut at = 0;
+    for line in table.split_inclusive('\n') {
+        let rest = line.trim_start();
+        if let Some(after) = rest.strip_prefix(name)
+            && after.trim_start().starts_with('=')
+        {
+            return line_of(text, span.start + at);
+        }
+        at += line.len();
+    }
+    line_of(text, span.start)
+}
+
 pub fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
         .iter()

@@ -130,10 +130,6 @@ struct File<'a> {
 type Span = std::ops::Range<usize>;
 
 impl File<'_> {
-    fn line(&self, span: Span) -> Option<usize> {
-        Some(config::line_of(self.text, span.start))
-    }
-
     /// A motion or posture as the rules name it: a bundled name as it is, a relative `.csv`
     /// path from the rules file's folder (not from wherever adverb was started).
     fn beside(&self, name: &str) -> String {
@@ -165,9 +161,10 @@ impl File<'_> {
         ))
     }
 
-    /// An error at `span` about `key`.
+    /// An error about `key`, at its own line in the table at `span`.
     fn bad(&self, span: Span, key: &str, message: impl Into<String>) -> ConfigError {
-        ConfigError::invalid(self.path, self.line(span), key, message)
+        let line = config::key_line(self.text, span, key);
+        ConfigError::invalid(self.path, Some(line), key, message)
     }
 
     /// A case-insensitive regex, within [`MAX_REGEX_BYTES`] compiled.
