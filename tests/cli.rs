@@ -896,3 +896,28 @@ fn a_folder_of_aiml_brings_its_own_robot_properties() {
     assert!(out.contains("< My name is Shy.\n"), "{out}");
     assert!(!err.contains("note:"), "{err}");
 }
+
+#[test]
+fn explain_shows_the_words_a_conversation_would_say() {
+    let o = adverb(&[
+        "explain",
+        "--state",
+        "anger:1",
+        "what is your name",
+        "I hate you",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The AIML's reply to each sentence, told the mood first, as chat tells it.
+    assert!(out.contains("reply: My name is Kay.\n"), "{out}");
+    assert!(
+        out.contains("reply: And I am angry with you. Leave me alone!\n  (the AIML saw emotion=anger, intensity=0.75, region=rage, physical=neutral)"),
+        "{out}"
+    );
+    // The reply is what the rules capture context from.
+    assert!(out.contains("captured Robotmood = angry"), "{out}");
+    // A given --reply replaces the AIML's.
+    let o = adverb(&["explain", "--reply", "fine", "hello"]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success() && !out.contains("reply:"), "{out}");
+}

@@ -453,16 +453,7 @@ impl<'e> Chat<'e> {
     /// Sets the [`MOOD_PREDICATES`] to the robot's state before it replies, so the AIML can
     /// answer "how are you" as the robot moves.
     fn tell_the_dialogue_the_mood(&mut self) {
-        let state = self.mind.state();
-        let mood = [
-            ("emotion", state.mood.emotion.clone()),
-            ("intensity", format!("{}", state.mood.intensity)),
-            ("region", self.mind.region(&state.mood)),
-            ("physical", state.physical.clone()),
-        ];
-        for (name, value) in mood {
-            self.dialogue.predicates.insert(name.into(), value);
-        }
+        tell_the_mood(&self.mind, &mut self.dialogue);
     }
 
     /// Acts on the rules' response: session commands, memory, the motion, the state line.
@@ -702,6 +693,22 @@ impl<'e> Chat<'e> {
         notes.extend(events.iter().filter_map(describe));
         (notes, summary)
     }
+}
+
+/// Sets the [`MOOD_PREDICATES`] of a dialogue `session` to `mind`'s state, as a conversation
+/// does before each reply (and `adverb explain`, to show the same words); returns them.
+pub fn tell_the_mood(mind: &Mind, session: &mut Session) -> Vec<(&'static str, String)> {
+    let state = mind.state();
+    let mood = vec![
+        ("emotion", state.mood.emotion.clone()),
+        ("intensity", format!("{}", state.mood.intensity)),
+        ("region", mind.region(&state.mood)),
+        ("physical", state.physical.clone()),
+    ];
+    for (name, value) in &mood {
+        session.predicates.insert(name.to_string(), value.clone());
+    }
+    mood
 }
 
 /// A chain as its `--effect` stages joined by `sep` (each pastes back: [`StagePlan::args`]).

@@ -25,9 +25,12 @@ pub struct ExplainArgs {
     /// Treat the first sentence as the start of an interaction (rule 2 fires).
     #[arg(long)]
     pub new: bool,
-    /// The chatbot's reply to capture context from (for every turn).
+    /// The chatbot's reply to capture context from, for every turn, instead of the AIML's own
+    /// (which explain otherwise runs and prints, as a conversation would answer).
     #[arg(long, value_name = "TEXT")]
     pub reply: Option<String>,
+    #[command(flatten)]
+    pub bot: super::aiml::BotArgs,
     /// Who is talking; with --data, a person the robot remembers starts where they left off.
     #[arg(long, value_name = "NAME")]
     pub person: Option<String>,
@@ -158,6 +161,14 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
         name: name.clone(),
         last,
     });
+    // The words: the chatbot a conversation would use, told the mood before each reply.
+    let mut words = match &args.reply {
+        Some(_) => None,
+        None => Some((
+            args.bot.load()?,
+            adverb_dialogue::Session::new(args.person.as_deref().unwrap_or("guest")),
+        )),
+    };
     for (i, sentence) in args.sentences.iter().enumerate() {
         println!();
         match args.at.get(i) {
@@ -172,9 +183,24 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
             println!("silence: {what}");
         }
         println!("before: {}", mind.state_text(mind.state(), ", "));
+        let command = mind.rules().commands.matches(sentence);
+        let reply = match &mut words {
+            Some((bot, session)) if !command => {
+                let mood = adverb_chat::tell_the_mood(&mind, session);
+                let reply = bot.respond(session, sentence);
+                let shown: Vec<String> = mood.iter().map(|(k, v)| format!("{k}={v}")).collect();
+                println!("reply: {reply}");
+                println!("  (the AIML saw {})", shown.join(", "));
+                for w in bot.warnings.drain(..) {
+                    println!("  (dialogue: {w})");
+                }
+                Some(reply)
+            }
+            _ => args.reply.clone(),
+        };
         let input = Input {
             sentence: Some(sentence.clone()),
-            reply: args.reply.clone(),
+            reply,
             faces: None,
             person: person.clone(),
         };
