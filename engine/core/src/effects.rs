@@ -1,5 +1,6 @@
-//! The effect registry: every spec found (the bundled `effect-specs/` and any folders given),
-//! each with its plugin loaded and checked. A chain runs on it (`chain::Chain::run`).
+//! The effect registry: every spec found (the bundled `effect-specs/`, the installed effects'
+//! folder, and any folders given), each with its plugin loaded and checked, and where it came
+//! from ([`Origin`]). A chain runs on it (`chain::Chain::run`).
 
 use std::path::{Path, PathBuf};
 
