@@ -239,12 +239,14 @@ impl Specs {
     }
 }
 
-/// The folders of installed effects in `dir`, sorted; none when it does not exist yet.
+/// The folders of installed effects in `dir`, sorted; none when it does not exist yet. A hidden
+/// folder (an install being written) is not one.
 pub fn installed_folders(dir: &Path) -> Vec<PathBuf> {
     let mut folders: Vec<PathBuf> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
         .flatten()
+        .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
         .map(|e| e.path())
         .filter(|p| p.is_dir())
         .collect();
