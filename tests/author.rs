@@ -269,6 +269,12 @@ fn a_bundled_id_is_installed_only_on_purpose() {
         "{}",
         text(&o.stdout)
     );
+    // An install left half-written (a hidden folder) is not loaded.
+    let half = home.join("effects/.passthrough.installing");
+    std::fs::create_dir_all(&half).unwrap();
+    std::fs::copy(mine.join("passthrough.toml"), half.join("passthrough.toml")).unwrap();
+    let o = run(&["effects"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
     // A folder put there by hand cannot take over a bundled effect.
     std::fs::remove_file(home.join("effects/passthrough/overrides-bundled")).unwrap();
     let o = run(&["effects"]);
