@@ -181,7 +181,10 @@ fn chart(turns: &[PastTurn], rules: &Rules, by: Axis, path: &Path) -> Result<()>
         Axis::Turns => "turn",
         Axis::Seconds => "seconds",
     };
-    let ticks = turns.len().clamp(2, 20);
+    let ticks = match by {
+        Axis::Turns => turns.len().clamp(2, 20),
+        Axis::Seconds => 12,
+    };
     intensity
         .configure_mesh()
         .x_desc(x_desc)
