@@ -3,7 +3,7 @@
 
 use std::io::{Read, Write};
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use adverb_motion::robot::RobotProfile;
 use adverb_motion::{Channel, Motion};
@@ -24,8 +24,33 @@ fn sim(faults: Faults, log: Option<&std::path::Path>) -> Simulator {
     Simulator::start(config).unwrap()
 }
 
+/// A driver for a line without injected faults. Its reply timeout is generous: on a loaded test
+/// machine the simulator's thread can be held past the 30 ms a real board gets, and a retried
+/// command would count its EEPROM write twice.
 fn driver(sim: &Simulator) -> Driver {
+    let options = DriverOptions {
+        timeout: Duration::from_secs(2),
+        ..DriverOptions::default()
+    };
+    Driver::open(sim.path(), 2, options).unwrap()
+}
+
+/// A driver with the real boards' 30 ms timeout, for the lines with injected faults.
+fn strict_driver(sim: &Simulator) -> Driver {
     Driver::open(sim.path(), 2, DriverOptions::default()).unwrap()
+}
+
+/// Reads the positions until they are `want` (the servos are travelling), for up to 5 s.
+fn await_positions(d: &mut Driver, want: &[u8]) {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let now = d.positions().unwrap();
+        if now == want {
+            return;
+        }
+        assert!(Instant::now() < deadline, "still at {now:?}, want {want:?}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
 }
 
 /// The simulator's frame log: (speed, 24 slots) per row.
@@ -78,13 +103,12 @@ fn driver_reads_and_writes_every_kind_of_board_state() {
     let mut pose = khr1_home();
     pose[5] = 60;
     pose[20] = 100;
-    d.set_positions(&pose, 2).unwrap();
-    // The servos travel at the speed byte's pace: 35° (slot 20) at 0.0032 s/° is 112 ms by the
+    d.set_positions(&pose, 7).unwrap();
+    // The servos travel at the speed byte's pace: 35° (slot 20) at 0.0178 s/° is 623 ms by the
     // timing model. Read at once, the pose is on the way; read after it, it is there.
     let on_the_way = d.positions().unwrap();
     assert!(on_the_way[20] < 100 && on_the_way[5] > 60, "{on_the_way:?}");
-    std::thread::sleep(Duration::from_millis(150));
-    assert_eq!(d.positions().unwrap(), pose);
+    await_positions(&mut d, &pose);
 
     let trims: Vec<i8> = (0..24).map(|i| i as i8 - 12).collect();
     d.set_trims(&trims).unwrap();
@@ -99,8 +123,7 @@ fn driver_reads_and_writes_every_kind_of_board_state() {
     d.set_positions(&khr1_home(), 0).unwrap();
     d.go_home(0).unwrap();
     // 35° at speed 0 (2.8 ms/°) by the timing model: there within 98 ms.
-    std::thread::sleep(Duration::from_millis(150));
-    assert_eq!(d.positions().unwrap(), pose);
+    await_positions(&mut d, &pose);
     // trims (2 boards) + home (2 boards) were EEPROM writes; positions and switches are not.
     assert_eq!(
         sim.stats()
@@ -141,8 +164,7 @@ fn upload_stores_the_motion_and_play_stored_moves_there() {
 
     d.play_stored(3).unwrap();
     // Each keyframe takes max(|delta|, 10) x k(speed): 20 x 2.8 ms + 10 x 3.0 ms, under 0.1 s.
-    std::thread::sleep(Duration::from_millis(300));
-    assert_eq!(d.positions().unwrap(), b);
+    await_positions(&mut d, &b);
 
     // Scenario 1 = [motion 3]; play it from home.
     for board in 0..2 {
@@ -162,8 +184,7 @@ fn upload_stores_the_motion_and_play_stored_moves_there() {
     }
     d.set_positions(&home, 0).unwrap();
     d.play_scenario(1).unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    assert_eq!(d.positions().unwrap(), b);
+    await_positions(&mut d, &b);
 
     let too_long = vec![(4, home.clone()); 101];
     let e = d.upload(0, &too_long).unwrap_err().to_string();
@@ -194,9 +215,9 @@ fn a_bad_checksum_gets_no_reply() {
     let e = port.read(&mut buf).unwrap_err();
     assert_eq!(e.kind(), std::io::ErrorKind::TimedOut);
     // The board is not confused: the next good command is answered.
+    port.set_timeout(Duration::from_secs(2)).unwrap();
     port.write_all(&Request::GetPositions { board: 0 }.encode().unwrap())
         .unwrap();
-    std::thread::sleep(Duration::from_millis(20));
     let mut got: Vec<u8> = Vec::new();
     while got.len() < 14 {
         let n = port.read(&mut buf).unwrap();
@@ -299,7 +320,7 @@ fn play_through(faults: Faults) -> FaultyRun {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("frames.csv");
     let sim = sim(faults, Some(&log));
-    let mut d = driver(&sim);
+    let mut d = strict_driver(&sim);
     let robot = RobotProfile::khr1();
     // 40 frames at 50 Hz whose consecutive frames all differ: from home (90) the neck sweeps
     // 92..132 and back to 94, 2 degrees a frame (under the 7 the velocity limit allows).
@@ -406,7 +427,7 @@ fn a_line_that_never_answers_gives_up_after_four_tries() {
         },
         None,
     );
-    let mut d = driver(&sim);
+    let mut d = strict_driver(&sim);
     let e = d.positions().unwrap_err().to_string();
     assert!(
         e.contains("board 0 did not answer get-positions (FC) after 4 tries"),
