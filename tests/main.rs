@@ -4,6 +4,7 @@
 //! |---|---|
 //! | `author` | `adverb new` outside the repository: a passing check, then a wrong value, a panic and a stale build, each named |
 //! | `sandbox` | every hostile plugin is caught, named and survived |
+//! | `attacks` | the second hardening round: a cache swapped while loading, an address-space limit, summed `.scr` waits |
 //! | `loading` | spec/plugin agreement, the compile cache, bad wasm |
 //! | `formats` | H2H, .scr and BVH (the real files in tests/fixtures/bvh) convert without loss |
 //! | `generic` | every effect: defaults in range, deterministic, the promised shape |
@@ -23,6 +24,7 @@ mod browser;
 mod support;
 
 mod aiml;
+mod attacks;
 mod author;
 mod chat;
 mod cli;

@@ -5,7 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::bundled;
-use crate::host::{CacheRefused, HostOptions, Plugin, PluginError, PluginErrorKind, PluginHost};
+use crate::host::{
+    CacheRefused, HostOptions, NoPool, Plugin, PluginError, PluginErrorKind, PluginHost,
+};
 use crate::spec::EffectSpec;
 use adverb_motion::config::ConfigError;
 
@@ -79,6 +81,9 @@ pub enum LoadError {
     /// The compile cache folder is not safe to use; everything still loads, compiled.
     #[error(transparent)]
     Cache(#[from] CacheRefused),
+    /// The plugin memory pool could not be reserved; everything still loads and runs.
+    #[error(transparent)]
+    NoPool(#[from] NoPool),
     /// Its id is already taken and overriding was not allowed.
     #[error(
         "{}: effect `{id}` is already loaded from {}; refused ({remedy})",
@@ -97,6 +102,13 @@ pub enum LoadError {
     },
 }
 
+impl LoadError {
+    /// Whether everything still loaded, only slower (the cache or the memory pool is not used).
+    pub fn is_warning(&self) -> bool {
+        matches!(self, LoadError::Cache(_) | LoadError::NoPool(_))
+    }
+}
+
 /// The loaded effects.
 pub struct Effects {
     host: PluginHost,
@@ -113,8 +125,9 @@ impl Effects {
         let mut errors: Vec<LoadError> = host
             .cache_refused()
             .cloned()
+            .map(LoadError::from)
             .into_iter()
-            .map(Into::into)
+            .chain(host.no_pool().cloned().map(LoadError::from))
             .collect();
         let mut specs = Specs::default();
         if options.bundled {

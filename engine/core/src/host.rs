@@ -10,7 +10,7 @@
 //! Whatever a plugin returns is checked (shape, rate, speed bytes, finiteness) before use.
 
 use std::hash::{Hash, Hasher};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -18,6 +18,7 @@ use sha2::{Digest, Sha256};
 use wasmtime::component::{Component, Linker};
 use wasmtime::{Config, Engine, InstanceAllocationStrategy, PoolingAllocationConfig, Store, Trap};
 
+use crate::cache::CacheDir;
 use crate::spec::{EffectSpec, SUPPORTED_APIS};
 use crate::{Params, Value};
 use adverb_motion::{Channel, Motion};
@@ -413,7 +414,58 @@ pub struct PluginHost {
     linker: Linker<CallState>,
     options: HostOptions,
     idle_total: Arc<AtomicUsize>,
+    cache: Option<CacheDir>,
     cache_refused: Option<CacheRefused>,
+    no_pool: Option<NoPool>,
+}
+
+/// The engine for plugins of at most `memory_bytes` of memory, and why it has no pool if it has
+/// none.
+///
+/// A call without an idle instance instantiates one; a pool of pre-reserved slots makes that
+/// cheap, and keeping a slot's pages resident (zeroed by memset on release, which touches only
+/// what was used) spares the page faults a fresh mapping would take. The pool reserves address
+/// space for every slot up front (4 GiB and guard pages each, about 260 GB in all), which a
+/// process under an address-space limit (`ulimit -v`, `prlimit --as`, many containers) cannot
+/// have: then each memory is reserved when an instance is made, only as large as the sandbox
+/// allows, with explicit bounds checks in the compiled code instead of guard pages.
+fn engine(memory_bytes: usize) -> (Engine, Option<NoPool>) {
+    let mut config = Config::new();
+    config.consume_fuel(true);
+    config.cranelift_opt_level(wasmtime::OptLevel::Speed);
+    let mut pool = PoolingAllocationConfig::new();
+    pool.total_component_instances(POOL_SLOTS)
+        .total_core_instances(4 * POOL_SLOTS)
+        .total_memories(POOL_SLOTS)
+        .total_tables(2 * POOL_SLOTS)
+        .max_memory_size(memory_bytes)
+        .linear_memory_keep_resident(memory_bytes)
+        .table_keep_resident(64 << 10);
+    config.allocation_strategy(InstanceAllocationStrategy::Pooling(pool));
+    let why = match Engine::new(&config) {
+        Ok(engine) => return (engine, None),
+        Err(e) => format!("{e:#}"),
+    };
+    config
+        .allocation_strategy(InstanceAllocationStrategy::OnDemand)
+        .memory_reservation(memory_bytes as u64)
+        .memory_reservation_for_growth(0)
+        .memory_guard_size(64 << 10);
+    let engine = Engine::new(&config).expect("an on-demand engine reserves nothing up front");
+    (engine, Some(NoPool { why }))
+}
+
+/// The plugin memory pool could not be reserved (an address-space limit), so each instance
+/// reserves its own memory; everything runs, instantiation is slower.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "plugin memories are reserved per instance, not pooled: reserving the pool's address space \
+     failed ({why}); is an address-space limit set (`ulimit -v`)? Effects run, each new \
+     instance a little slower"
+)]
+pub struct NoPool {
+    /// What reserving the pool said.
+    pub why: String,
 }
 
 /// The compile cache folder could not be used safely, so plugins are compiled without it.
@@ -436,31 +488,18 @@ impl PluginHost {
     pub fn new(mut options: HostOptions) -> PluginHost {
         let memory = &mut options.sandbox.memory_bytes;
         *memory = (*memory).clamp(1 << 20, MAX_MEMORY_MIB << 20);
-        let cache_refused = options.cache_dir.as_deref().and_then(|dir| {
-            private_folder(dir).err().map(|why| CacheRefused {
-                dir: dir.to_path_buf(),
-                why,
-            })
-        });
-        if cache_refused.is_some() {
-            options.cache_dir = None;
-        }
-        let mut config = Config::new();
-        config.consume_fuel(true);
-        config.cranelift_opt_level(wasmtime::OptLevel::Speed);
-        // A call without an idle instance instantiates one; a pool of pre-reserved slots makes
-        // that cheap, and keeping a slot's pages resident (zeroed by memset on release, which
-        // touches only what was used) spares the page faults a fresh mapping would take.
-        let mut pool = PoolingAllocationConfig::new();
-        pool.total_component_instances(POOL_SLOTS)
-            .total_core_instances(4 * POOL_SLOTS)
-            .total_memories(POOL_SLOTS)
-            .total_tables(2 * POOL_SLOTS)
-            .max_memory_size(options.sandbox.memory_bytes)
-            .linear_memory_keep_resident(options.sandbox.memory_bytes)
-            .table_keep_resident(64 << 10);
-        config.allocation_strategy(InstanceAllocationStrategy::Pooling(pool));
-        let engine = Engine::new(&config).expect("the engine configuration is valid");
+        let (cache, cache_refused) = match options.cache_dir.as_deref().map(CacheDir::open) {
+            None => (None, None),
+            Some(Ok(cache)) => (Some(cache), None),
+            Some(Err(why)) => (
+                None,
+                Some(CacheRefused {
+                    dir: options.cache_dir.take().expect("given"),
+                    why,
+                }),
+            ),
+        };
+        let (engine, no_pool) = engine(options.sandbox.memory_bytes);
         // One host function: the sandbox is a linker that offers nothing else.
         let mut linker = Linker::new(&engine);
         wit::Effect::add_to_linker::<_, wasmtime::component::HasSelf<CallState>>(
@@ -473,8 +512,15 @@ impl PluginHost {
             linker,
             options,
             idle_total: Arc::new(AtomicUsize::new(0)),
+            cache,
             cache_refused,
+            no_pool,
         }
+    }
+
+    /// Why plugin memories are not taken from a pool, if they are not.
+    pub fn no_pool(&self) -> Option<&NoPool> {
+        self.no_pool.as_ref()
     }
 
     /// Why the compile cache folder given is not used, if it is not.
@@ -491,41 +537,16 @@ impl PluginHost {
             kind,
         };
         let (component, cached) = self.compile(wasm).map_err(&fail)?;
-        let pre = self
-            .linker
-            .instantiate_pre(&component)
-            .map_err(|e| fail(PluginErrorKind::Imports(format!("{e:#}"))))?;
-        let pre = Pre::new(pre).map_err(|e| fail(PluginErrorKind::Invalid(format!("{e:#}"))))?;
-
-        let mut store = self.store(self.options.sandbox.fuel_base);
-        let (version, api_version, built_spec) = pre
-            .instantiate(&mut store)
-            .and_then(|effect| effect.describe(&mut store))
-            .map_err(|e| {
-                fail(classify(
-                    e,
-                    &store,
-                    self.options.sandbox.fuel_base,
-                    self.options.sandbox.memory_bytes,
-                ))
-            })?;
-        if !SUPPORTED_APIS.contains(&api_version.as_str()) {
-            return Err(fail(PluginErrorKind::ApiVersion {
-                found: api_version,
-                supported: SUPPORTED_APIS.join(", "),
-            }));
-        }
-        let built_path = PathBuf::from(format!("<spec built into {}>", spec.wasm));
-        let differences = match EffectSpec::parse(&built_spec, &built_path) {
-            Ok(built) => spec.contract_differences(&built),
-            Err(e) => vec![format!("its built-in spec does not parse: {e}")],
+        let ((pre, version), cached) = match self.check(&spec, &component) {
+            Ok(checked) => (checked, cached),
+            // A cached artifact that is not this plugin (one written under its key by someone
+            // or something else) is the cache's fault, not the plugin's: compile it again.
+            Err(_) if cached => {
+                let component = self.compile_fresh(wasm).map_err(&fail)?;
+                (self.check(&spec, &component).map_err(&fail)?, false)
+            }
+            Err(kind) => return Err(fail(kind)),
         };
-        if !differences.is_empty() {
-            return Err(fail(PluginErrorKind::SpecMismatch {
-                spec: spec.path.display().to_string(),
-                differences,
-            }));
-        }
         Ok(Plugin {
             spec,
             pre,
@@ -534,6 +555,50 @@ impl PluginHost {
             idle: Mutex::new(Vec::new()),
             idle_total: Arc::clone(&self.idle_total),
         })
+    }
+
+    /// Links `component`, asks it what it is, and checks that against `spec`: the instance
+    /// template and the plugin's version.
+    fn check(
+        &self,
+        spec: &EffectSpec,
+        component: &Component,
+    ) -> Result<(Pre, String), PluginErrorKind> {
+        let pre = self
+            .linker
+            .instantiate_pre(component)
+            .map_err(|e| PluginErrorKind::Imports(format!("{e:#}")))?;
+        let pre = Pre::new(pre).map_err(|e| PluginErrorKind::Invalid(format!("{e:#}")))?;
+        let mut store = self.store(self.options.sandbox.fuel_base);
+        let (version, api_version, built_spec) = pre
+            .instantiate(&mut store)
+            .and_then(|effect| effect.describe(&mut store))
+            .map_err(|e| {
+                classify(
+                    e,
+                    &store,
+                    self.options.sandbox.fuel_base,
+                    self.options.sandbox.memory_bytes,
+                )
+            })?;
+        if !SUPPORTED_APIS.contains(&api_version.as_str()) {
+            return Err(PluginErrorKind::ApiVersion {
+                found: api_version,
+                supported: SUPPORTED_APIS.join(", "),
+            });
+        }
+        let built_path = PathBuf::from(format!("<spec built into {}>", spec.wasm));
+        let differences = match EffectSpec::parse(&built_spec, &built_path) {
+            Ok(built) => spec.contract_differences(&built),
+            Err(e) => vec![format!("its built-in spec does not parse: {e}")],
+        };
+        if !differences.is_empty() {
+            return Err(PluginErrorKind::SpecMismatch {
+                spec: spec.path.display().to_string(),
+                differences,
+            });
+        }
+        Ok((pre, version))
     }
 
     /// Runs a plugin once on a motion with fully resolved parameters and checks the result,
@@ -618,35 +683,44 @@ impl PluginHost {
         store
     }
 
-    /// Compiles wasm to a component, through the cache when there is one.
+    /// Compiles wasm to a component, through the cache when there is one: the component, and
+    /// whether it came from the cache.
     fn compile(&self, wasm: &[u8]) -> Result<(Component, bool), PluginErrorKind> {
-        let cache_file = self
-            .options
-            .cache_dir
-            .as_ref()
-            .map(|dir| dir.join(self.cache_key(wasm)));
-        // Read into memory rather than mapped, so another process replacing or truncating the
-        // file cannot pull pages out from under running code.
-        let cached = cache_file
-            .as_ref()
-            .and_then(|f| adverb_limits::read(f, adverb_limits::MAX_COMPILED_BYTES).ok());
-        if let Some(artifact) = cached.as_deref().and_then(verified) {
-            // SAFETY: the bytes are what `Component::serialize` of this very engine build (the
-            // key includes the engine's compatibility hash) wrote into a folder only this user
-            // can write (checked by `PluginHost::new`), and their SHA-256 matches, so they are
-            // not damaged; wasmtime still refuses an incompatible or foreign artifact.
-            if let Ok(component) = unsafe { Component::deserialize(&self.engine, artifact) } {
-                return Ok((component, true));
-            }
+        if let Some(component) = self.cached(wasm) {
+            return Ok((component, true));
         }
+        self.compile_fresh(wasm).map(|c| (c, false))
+    }
+
+    /// The cached component of `wasm`, if the cache has a sound one.
+    fn cached(&self, wasm: &[u8]) -> Option<Component> {
+        let cache = self.cache.as_ref()?;
+        // Read into memory rather than mapped, so another process replacing or truncating the
+        // file cannot pull pages out from under running code; the hash is of these bytes.
+        let file = cache.read(&self.cache_key(wasm), adverb_limits::MAX_COMPILED_BYTES)?;
+        let artifact = verified(&file)?;
+        // SAFETY: the bytes are what `Component::serialize` of this very engine build (the
+        // key includes the engine's compatibility hash) wrote into a folder only this user
+        // can write, read through a handle that nobody else can swap (`CacheDir`), and their
+        // SHA-256 matches, so they are not damaged; wasmtime still refuses an incompatible or
+        // foreign artifact.
+        unsafe { Component::deserialize(&self.engine, artifact) }.ok()
+    }
+
+    /// Compiles `wasm` and writes it to the cache (a cache that cannot be written only costs
+    /// time, so that is not an error).
+    fn compile_fresh(&self, wasm: &[u8]) -> Result<Component, PluginErrorKind> {
         let bytes = componentize(wasm)?;
         let component = Component::new(&self.engine, &bytes)
             .map_err(|e| PluginErrorKind::Invalid(format!("{e:#}")))?;
-        if let Some(file) = &cache_file {
-            // A cache that cannot be written only costs time, so it is not an error.
-            let _ = write_atomically(file, &component);
+        if let Some(cache) = &self.cache
+            && let Ok(artifact) = component.serialize()
+        {
+            let mut file = Sha256::digest(&artifact).to_vec();
+            file.extend(artifact);
+            let _ = cache.write(&self.cache_key(wasm), &file);
         }
-        Ok((component, false))
+        Ok(component)
     }
 
     fn cache_key(&self, wasm: &[u8]) -> String {
@@ -664,53 +738,6 @@ impl PluginHost {
 fn verified(file: &[u8]) -> Option<&[u8]> {
     let (digest, artifact) = file.split_at_checked(32)?;
     (Sha256::digest(artifact).as_slice() == digest).then_some(artifact)
-}
-
-/// Makes `dir` (private to this user when it is new) and checks that it is a folder this user
-/// owns and nobody else may write.
-fn private_folder(dir: &Path) -> Result<(), String> {
-    use std::os::unix::fs::{DirBuilderExt as _, MetadataExt as _};
-    std::fs::DirBuilder::new()
-        .recursive(true)
-        .mode(0o700)
-        .create(dir)
-        .map_err(|e| e.to_string())?;
-    let meta = std::fs::metadata(dir).map_err(|e| e.to_string())?;
-    if !meta.is_dir() {
-        return Err("not a folder".into());
-    }
-    // `/proc/self` belongs to this process's user.
-    if let Ok(me) = std::fs::metadata("/proc/self")
-        && me.uid() != meta.uid()
-    {
-        return Err(format!(
-            "owned by user {}, not by this user ({})",
-            meta.uid(),
-            me.uid()
-        ));
-    }
-    if meta.mode() & 0o022 != 0 {
-        return Err(format!(
-            "others may write it (mode {:o}); make it private with `chmod go-w`",
-            meta.mode() & 0o777
-        ));
-    }
-    Ok(())
-}
-
-fn write_atomically(file: &Path, component: &Component) -> std::io::Result<()> {
-    let artifact = component.serialize().map_err(std::io::Error::other)?;
-    let mut bytes = Sha256::digest(&artifact).to_vec();
-    bytes.extend(artifact);
-    let dir = file.parent().expect("cache files live in a folder");
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(
-        ".{}.{}",
-        file.file_name().unwrap().to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, file)
 }
 
 /// A component as is; a core module (what `cargo build --target wasm32-unknown-unknown` makes

@@ -16,6 +16,7 @@
 //! | [`golden`] | golden-signal test cases |
 //! | [`bundled`] | what the build compiled in: plugins and their specs |
 
+mod cache;
 pub mod chain;
 pub mod check;
 pub mod effects;

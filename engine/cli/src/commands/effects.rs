@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use adverb_core::effects::{Effects, LoadError, LoadOptions};
+use adverb_core::effects::{Effects, LoadOptions};
 use adverb_core::host::{HostOptions, MAX_MEMORY_MIB};
 use adverb_core::{check, golden};
 use adverb_motion::robot::RobotProfile;
@@ -71,16 +71,20 @@ impl EffectOptions {
         let (effects, errors) = Effects::load(&options);
         let mut failed = Vec::new();
         for e in errors {
-            match e {
-                LoadError::Cache(e) => eprintln!("warning: {e}"),
-                e => failed.push(e.to_string()),
+            if e.is_warning() {
+                eprintln!("warning: {e}");
+            } else {
+                failed.push(e.to_string());
             }
         }
         if !failed.is_empty() {
             bail!("effects not loaded:\n  {}", failed.join("\n  "));
         }
         let compiled = effects.plugins().iter().filter(|p| !p.was_cached()).count();
-        if compiled > 0 && options.host.cache_dir.is_some() {
+        if compiled > 0
+            && options.host.cache_dir.is_some()
+            && effects.host().cache_refused().is_none()
+        {
             eprintln!(
                 "compiled {compiled} plugin(s) in {:.1} s; later runs load them from the cache",
                 started.elapsed().as_secs_f64()
