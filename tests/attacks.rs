@@ -221,3 +221,75 @@ fn effects_run_under_an_address_space_limit() {
         assert!(motion.frames() > 17, "{} frames", motion.frames());
     }
 }
+
+/// `pos set …` then 100,000 × `wait 100` made one frame of 10^7 s: `apply` wrote a `.csv` and a
+/// `.scr` that adverb then refused to read. Now the script itself is refused at the wait that
+/// passes the longest frame, and what `apply` writes reads back.
+#[test]
+fn summed_scr_waits_are_refused_where_they_pass_one_frame() {
+    use crate::support::adverb;
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("hold.scr");
+    let position = "pos set speed 2 channels 5 0 90 225 225 90 175 180 90 225 225 225 88 115 \
+                    115 90 92 225 92 65 65 90 88 225\n";
+    std::fs::write(
+        &script,
+        format!("{position}{}{position}", "wait 100\n".repeat(100_000)),
+    )
+    .unwrap();
+    let out = dir.path().join("out.csv");
+    let o = adverb(&[
+        "apply",
+        script.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("{}:3:", script.display()))
+            && err.contains("waits after one position adding up to at most 100 s")
+            && err.contains("found 200 s"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+/// The upload form keeps no waits (the boards time each position by the timing model): `apply`
+/// reported the motion's 200 s while the file read back as 0.32 s. Now it reports what the file
+/// holds, and says why it differs.
+#[test]
+fn the_upload_form_reports_the_duration_it_reads_back_as() {
+    use crate::support::adverb;
+    let dir = tempfile::tempdir().unwrap();
+    let motion = dir.path().join("slow.csv");
+    std::fs::write(&motion, "duration_s,neck\n100,90\n100,180\n").unwrap();
+    let out = dir.path().join("slow.scr");
+    let o = adverb(&[
+        "apply",
+        motion.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--scr-upload",
+        "3",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // By the timing model at speed 4, the default (`motions/robots/khr1.toml`: 3.6 ms a degree,
+    // at least 10 degrees): 10 × 0.0036 for the first position, then 90 × 0.0036 to 180: 0.36 s
+    // (speed 3 would give 0.34 s).
+    let want = 10.0 * 0.0036 + 90.0 * 0.0036;
+    assert!(err.contains(&format!("keyframes, {want:.2} s")), "{err}");
+    assert!(err.contains("the upload form keeps no waits"), "{err}");
+    let back = adverb(&[
+        "apply",
+        out.to_str().unwrap(),
+        "-o",
+        motion.to_str().unwrap(),
+    ]);
+    let back_err = String::from_utf8_lossy(&back.stderr);
+    assert!(
+        back_err.contains(&format!("keyframes, {want:.2} s")),
+        "{back_err}"
+    );
+}

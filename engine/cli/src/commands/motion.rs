@@ -188,7 +188,12 @@ pub fn apply(
     if let Some(lost) = formats::timing_lost(&result.motion, &text, format, &robot) {
         eprintln!("note: {}: {lost}", output.display());
     }
-    let m = &result.motion;
+    // What the file holds, as adverb reads it back: H2H and the upload form keep no waits.
+    let written = matches!(format, Format::H2h | Format::Scr)
+        .then(|| formats::parse(&text, output, format, &robot).ok())
+        .flatten()
+        .map(|loaded| loaded.motion);
+    let m = written.as_ref().unwrap_or(&result.motion);
     let timing = match &m.durations {
         Some(d) => format!(
             "keyframes, {:.2} s",

@@ -132,7 +132,9 @@ pub fn timing_lost(
         Format::H2h => {
             "H2H keeps no times, only a speed byte per row, paced by the robot's timing model"
         }
-        _ => "the format keeps waits in whole steps only",
+        _ => {
+            "the upload form keeps no waits: the boards time each position by the robot's timing model"
+        }
     };
     Some(format!(
         "{why}: {} frames of {was:.2} s are read back as {} frames of {is:.2} s",

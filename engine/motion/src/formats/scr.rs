@@ -152,6 +152,18 @@ impl Script {
             ));
         };
         let total = row.wait.unwrap_or(0.0) + seconds;
+        if f64::from(total) > *range.end() {
+            return Err(FormatError::expected(
+                path,
+                line_no,
+                format!(
+                    "waits after one position adding up to at most {} s (the longest a frame may \
+                     last; repeat the position to hold it longer)",
+                    range.end()
+                ),
+                format!("{total} s"),
+            ));
+        }
         // A zero wait sends the next position at once: the frame lasts the shortest time.
         row.wait = Some(total.max(*range.start() as f32));
         Ok(())
@@ -461,6 +473,22 @@ mod tests {
         assert!(e(&format!("{STREAM}wait soon\n")).contains("`wait T`"));
         assert!(e(&format!("{STREAM}{TWO}")).contains("one form per script"));
         assert!(e("# nothing\necho hi\n").contains("defines no position"));
+    }
+
+    #[test]
+    fn summed_waits_stay_within_one_frame() {
+        // 100,000 × `wait 100` made one frame of 10^7 s, which adverb then refused to read.
+        let mut text = STREAM.lines().take(3).collect::<Vec<_>>().join("\n");
+        text.push('\n');
+        text.push_str(&"wait 60\n".repeat(3));
+        let e = p(&text).unwrap_err().to_string();
+        assert!(e.starts_with("g.scr:5: "), "{e}");
+        assert!(e.contains("adding up to at most 100 s"), "{e}");
+        assert!(e.contains("found 120 s"), "{e}");
+        let mut held = text.lines().take(4).collect::<Vec<_>>().join("\n");
+        held.push_str("\nwait 40\n");
+        let (m, _) = p(&held).unwrap();
+        assert_eq!(m.durations.unwrap().last(), Some(&100.0));
     }
 
     #[test]
