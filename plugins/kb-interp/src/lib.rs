@@ -191,4 +191,38 @@ mod tests {
         // s = 1/2: h1 = 1/2, h2 = 1/2, h3 = 1/8, h4 = -1/8 -> 5 + 5/8 - 5/8 = 5.
         assert_eq!(interpolate(&[0.0, 10.0], 1, PLAIN), vec![0.0, 5.0, 10.0]);
     }
+
+    /// Six keyframes, so that every segment but the ends has distinct neighbours on both sides:
+    /// a tangent taking the wrong neighbour (`i + 3`, `i - 2`, or the ends not duplicated)
+    /// changes a midpoint. By hand at s = 1/2 (h1 = h2 = 1/2, h3 = 1/8, h4 = -1/8):
+    /// mid = (p0 + p1)/2 + (T1 - T2)/8 with T1 = a1 (p0 - prev) + b1 (p1 - p0) and
+    /// T2 = a2 (p1 - p0) + b2 (next - p1).
+    #[test]
+    fn midpoints_of_six_keyframes_by_hand() {
+        let keys = [0.0, 10.0, 5.0, 20.0, 0.0, 8.0];
+        // Plain (all weights 1/2): mid = (p0 + p1)/2 + ((p1 - prev) - (next - p0))/16.
+        // 0→10: 5 + (10 - 5)/16; 10→5: 7.5 + (5 - 10)/16; 5→20: 12.5 + (10 + 5)/16;
+        // 20→0: 10 + (-5 + 12)/16; 0→8 (next is 8 again): 4 + (-12 - 8)/16.
+        let plain = [5.3125, 7.1875, 13.4375, 10.4375, 2.75];
+        // Bias 1/2: a1 = a2 = 3/4, b1 = b2 = 1/4. 0→10: T1 = 0 + 2.5, T2 = 7.5 - 1.25,
+        // mid = 5 - 3.75/8; the others likewise.
+        let biased = [4.53125, 8.28125, 11.71875, 12.40625, 1.625];
+        let bias = Tcb { bias: 0.5, ..PLAIN };
+        // Steps 1, 3 and 7 (the generic loop and both fixed-size ones): the midpoint of segment
+        // i is at i·(steps + 1) + (steps + 1)/2.
+        for steps in [1, 3, 7] {
+            for (tcb, want) in [(PLAIN, plain), (bias, biased)] {
+                let out = interpolate(&keys, steps, tcb);
+                let per = steps + 1;
+                for (i, mid) in want.iter().enumerate() {
+                    let got = out[i * per + per / 2];
+                    assert!(
+                        (got - mid).abs() < 1e-5,
+                        "steps {steps}, segment {i}: {got}"
+                    );
+                    assert_eq!(out[i * per], keys[i], "steps {steps}: keyframe {i} kept");
+                }
+            }
+        }
+    }
 }
