@@ -921,3 +921,73 @@ fn explain_shows_the_words_a_conversation_would_say() {
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success() && !out.contains("reply:"), "{out}");
 }
+
+/// The bundled profile's limits are the servos' whole 0..180, so a clamp that used the servo
+/// range instead of the joint's would pass every other test. Under a profile with narrow limits
+/// (`tests/fixtures/robots/khr1-narrow.toml`: neck 40..140, right elbow 30..150, the rest
+/// 0..180) the output of `apply`, and the frames `play` sends, keep to the joint's limits.
+#[test]
+fn narrow_joint_limits_clamp_the_result_and_the_frames_sent() {
+    let dir = tempfile::tempdir().unwrap();
+    let narrow = repo().join("tests/fixtures/robots/khr1-narrow.toml");
+    let input = dir.path().join("in.csv");
+    std::fs::write(
+        &input,
+        "# rate_hz: 2\nneck,right_elbow,left_elbow\n90,90,90\n20,10,10\n160,170,170\n90,90,90\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out.csv");
+    let o = adverb(&[
+        "apply",
+        input.to_str().unwrap(),
+        "--robot",
+        narrow.to_str().unwrap(),
+        "--effect",
+        "passthrough",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // By hand: neck 20 → 40 and 160 → 140, right elbow 10 → 30 and 170 → 150 (each 20°); the
+    // left elbow's 0..180 lets 10 and 170 through.
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "# rate_hz: 2\nneck,right_elbow,left_elbow\n90,90,90\n40,30,10\n140,150,170\n90,90,90\n"
+    );
+    assert!(
+        text(&o.stderr).contains(
+            "4 samples clamped to joint limits (neck: 2 by up to 20.0°, right_elbow: 2 by up to \
+             20.0°)"
+        ),
+        "{}",
+        text(&o.stderr)
+    );
+
+    let log = dir.path().join("frames.csv");
+    let (mut sim, path) = crate::support::start_sim(&["--sim-log", log.to_str().unwrap()]);
+    let o = adverb(&[
+        "play",
+        input.to_str().unwrap(),
+        "--port",
+        &path,
+        "--robot",
+        narrow.to_str().unwrap(),
+    ]);
+    crate::support::interrupt(&sim);
+    assert_eq!(sim.wait().unwrap().code(), Some(130));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // Slots 5 (neck), 8 (right elbow) and 2 (left elbow), after time_s, speed and reached_s.
+    let sent: Vec<[f64; 3]> = crate::support::sim_log_rows(&log)
+        .iter()
+        .map(|r| [r[3 + 5], r[3 + 8], r[3 + 2]])
+        .collect();
+    assert_eq!(
+        sent,
+        [
+            [90.0, 90.0, 90.0],
+            [40.0, 30.0, 10.0],
+            [140.0, 150.0, 170.0],
+            [90.0, 90.0, 90.0]
+        ]
+    );
+}
