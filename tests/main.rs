@@ -10,6 +10,7 @@
 //! | `generic` | every effect: defaults in range, deterministic, the promised shape |
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
 //! | `kondo` | Kondo's real walks: imported, written back, every row reached on the simulator in its time |
+//! | `rcb1_wire` | every RCB-1 command's bytes and reply against frames computed by hand, by a decoder of the test's own (driver and simulator each) |
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
@@ -38,6 +39,7 @@ mod golden_cases;
 mod hardening;
 mod kondo;
 mod loading;
+mod rcb1_wire;
 mod robot;
 mod sandbox;
 mod studio;
