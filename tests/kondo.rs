@@ -269,3 +269,46 @@ fn apply_reports_every_clamp() {
         "{err}"
     );
 }
+
+/// The player's own row spacing: each row sent a wait after the one before (it sleeps until a
+/// deadline, so never sooner), as the script's waits say, read from the script by this test.
+/// Measured from the player's send times, not the simulator's travel model.
+#[test]
+fn the_player_sends_each_row_a_wait_after_the_last() {
+    use adverb_robot::driver::{Driver, DriverOptions};
+    use adverb_robot::player::{Frames, play};
+    use adverb_robot::sim::{SimConfig, Simulator};
+    let robot = RobotProfile::khr1();
+    for name in WALKS {
+        let text = std::fs::read_to_string(script(name)).unwrap();
+        let (motion, _) = scr::parse(&text, &script(name), &robot).unwrap();
+        let sim = Simulator::start(SimConfig::khr1(&robot)).unwrap();
+        let mut driver = Driver::open(sim.path(), 2, DriverOptions::default()).unwrap();
+        let start = driver.positions().unwrap();
+        let frames = Frames::new(&motion, &robot, Some(&start), None, None).unwrap();
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let report = play(&mut driver, &frames, &stop, false).unwrap();
+        let waits: Vec<f64> = rows(name).iter().map(|r| r.2).collect();
+        assert_eq!(report.sent.len(), waits.len(), "{name}: one send per row");
+        let mut off = Vec::new();
+        for (i, pair) in report.sent.windows(2).enumerate() {
+            let gap = (pair[1] - pair[0]).as_secs_f64();
+            // A late send (a busy machine) shortens the gap after it, by the lateness at most:
+            // the deadlines are the sums of the waits, so they do not drift.
+            let due = waits[..=i].iter().sum::<f64>();
+            let early = due - report.sent[i + 1].as_secs_f64();
+            assert!(
+                early <= 0.0005,
+                "{name} row {}: sent {early} s early",
+                i + 1
+            );
+            off.push((gap - waits[i]).abs());
+        }
+        off.sort_by(f64::total_cmp);
+        let median = off[off.len() / 2];
+        assert!(
+            median < 0.005,
+            "{name}: the median gap is {median} s off its wait"
+        );
+    }
+}

@@ -420,6 +420,9 @@ pub struct PlayReport {
     pub max_late: Duration,
     /// Retries the driver needed.
     pub retries: u64,
+    /// When each frame's first command went out, from the start of the play: the spacing the
+    /// player kept, as it kept it.
+    pub sent: Vec<Duration>,
 }
 
 impl std::fmt::Display for PlayReport {
@@ -504,6 +507,7 @@ pub fn play(
         p99_late: pick(0.99),
         max_late: late.last().copied().unwrap_or_default(),
         retries: driver.stats().retries - retries_before,
+        sent: starts.iter().map(|&s| s - t0).collect(),
     })
 }
 
