@@ -50,6 +50,20 @@ fn a_panic_is_reported_with_its_message() {
     );
 }
 
+/// Raw traps, with no panic message from the plugin (an `unreachable` instruction, a load far
+/// outside its memory): the host's own words for the trap, and the stage skipped.
+#[test]
+fn a_raw_trap_is_named_by_the_host() {
+    assert_eq!(
+        failure_of("unreachable"),
+        PluginErrorKind::Trap("wasm trap: wasm `unreachable` instruction executed".into())
+    );
+    assert_eq!(
+        failure_of("out-of-bounds"),
+        PluginErrorKind::Trap("wasm trap: out of bounds memory access".into())
+    );
+}
+
 /// A wasm32 plugin cannot ask for 3 GiB at all (Rust refuses with "capacity overflow" before
 /// any memory grows): it is the memory cap all the same, not a bare trap.
 #[test]
