@@ -37,8 +37,11 @@ fn a_truncated_plugin_is_refused_not_a_panic() {
     );
     for bytes in cuts {
         let e = host.load(spec.clone(), bytes).err().expect("refused");
+        // The reason after it is the validator's, and differs from cut to cut.
         assert!(
-            e.to_string().contains("not a valid"),
+            e.to_string().starts_with(
+                "plugin `passthrough`: not a valid adverb:effect plugin (0.2.0 or 0.1.0): "
+            ),
             "{} bytes: {e}",
             bytes.len()
         );
@@ -148,6 +151,13 @@ fn wildcard_heavy_patterns_match_in_polynomial_time() {
     let input = vec!["word"; 60].join(" ");
     assert_eq!(b.respond(&mut session, &input), "none");
     assert_eq!(b.respond(&mut session, &format!("{input} zzz")), "found");
+    // Within the matching budget (`MAX_MATCH_STEPS`, about 20 ms of work): running out of it
+    // would be an empty reply and this warning. `graph`'s unit test bounds the steps tighter.
+    assert!(
+        !b.warnings.iter().any(|w| w.contains("matching steps")),
+        "{:?}",
+        b.warnings
+    );
 }
 
 /// A template that calls itself twice (52 s and 6 GB before), and a `<set>` that doubles
@@ -331,7 +341,13 @@ fn bvh_headers_and_hierarchies_are_bounded() {
     for frames in ["4611686018427387904", "100000000000000"] {
         let text = format!("{head}Frames: {frames}\nFrame Time: 0.04\n");
         let e = adverb_motion::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();
-        assert!(e.to_string().contains("samples"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "f.bvh:8: expected at most {} samples, found {frames} frames of 1 channel",
+                adverb_limits::MAX_SAMPLES
+            )
+        );
     }
     let text = format!("{head}Frames: 3000000\nFrame Time: 0.04\n0\n");
     let e = adverb_motion::formats::bvh::parse(&text, Path::new("f.bvh")).unwrap_err();

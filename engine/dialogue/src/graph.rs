@@ -252,7 +252,13 @@ mod tests {
         g.insert(&path(&pattern), 1);
         let input = format!("{} <THAT> X <TOPIC> Y", vec!["W"; 60].join(" "));
         let words: Vec<&str> = input.split(' ').collect();
-        assert_eq!(g.find(&words, &mut 1_000_000), Ok(None));
+        let mut steps = 1_000_000;
+        assert_eq!(g.find(&words, &mut steps), Ok(None));
+        // The time bound, in work rather than wall time: a (node, word) pair that failed is
+        // not walked again, so no more steps than pairs (without that, C(60, 12) ≈ 1.4e12).
+        let pairs = g.nodes.len() * (words.len() + 1);
+        let used = 1_000_000 - steps;
+        assert!(used <= pairs, "{used} steps for {pairs} (node, word) pairs");
         let input = format!("{} ZZZ <THAT> X <TOPIC> Y", vec!["W"; 60].join(" "));
         let words: Vec<&str> = input.split(' ').collect();
         assert_eq!(

@@ -244,7 +244,8 @@ pub fn parse(text: &str, path: &Path) -> Result<(Skeleton, Motion), FormatError>
     let names = skeleton.channel_names();
     if frames.saturating_mul(names.len()) > adverb_limits::MAX_SAMPLES {
         let want = format!("at most {} samples", adverb_limits::MAX_SAMPLES);
-        let found = format!("{frames} frames of {} channels", names.len());
+        let plural = if names.len() == 1 { "" } else { "s" };
+        let found = format!("{frames} frames of {} channel{plural}", names.len());
         return Err(FormatError::expected(path, n - 1, want, found));
     }
     // The header's count is checked against the lines below, not trusted for allocation.
