@@ -239,11 +239,19 @@ case("waveshape", "preset-bell-gain", "reference", "The bell preset (centre 0.7,
      bundled("dance"), [("kb-interp", {"steps": 3}), ("waveshape", {"mode": "gain", "preset": "bell", "center": 0.7, "width": 0.1, "amplitude": 1.0})])
 case("waveshape", "edge-extreme-presets", "reference", "The preset extremes: a sine of 50 cycles at amplitude -2 added, on a real motion.",
      bundled("shake-head"), [("kb-interp", {"steps": 9}), ("waveshape", {"mode": "add", "preset": "sine", "cycles": 50.0, "amplitude": -2.0})])
+SINE_PER_SECOND = [("kb-interp", {"steps": 9, "keep_duration": True}),
+                   ("waveshape", {"mode": "add", "preset": "sine", "amplitude": 0.2, "cycles_per_second": 2.0,
+                                  "channels": "right_shoulder_flexion,right_elbow"})]
 case("waveshape", "preset-sine-per-second-one-joint", "reference",
      "The sine preset at 2 cycles per second (the same tremor whatever the motion's length) added to the right arm's joints only:\n"
-     "wave-right-arm lasts (n-1)/rate seconds, so cycles = 2 x that; the other channels are unchanged.",
-     bundled("wave-right-arm"), [("waveshape", {"mode": "add", "preset": "sine", "amplitude": 0.2, "cycles_per_second": 2.0,
-                                                "channels": "right_shoulder_flexion,right_elbow"})])
+     "the motion lasts (n-1)/rate seconds, so cycles = 2 x that; the other channels are unchanged. wave-right-arm is first\n"
+     "interpolated to 40 Hz (kb-interp, steps 9, keep_duration), 20 samples a cycle: at its own 4 Hz every sample of a 2 Hz\n"
+     "sine is a zero crossing and the tremor would never show (here it moves the arm by up to 11.4 degrees).",
+     bundled("wave-right-arm"), SINE_PER_SECOND)
+# The case must show the tremor it is about: the sine moves the arm by degrees, not hundredths.
+_interpolated = run_reference(bundled("wave-right-arm"), SINE_PER_SECOND[:1], None)
+_tremor = np.abs(run_reference(bundled("wave-right-arm"), SINE_PER_SECOND, None)["data"] - _interpolated["data"]).max()
+assert _tremor > 5.0, f"the 2 Hz tremor moves the arm by only {_tremor} degrees"
 case("waveshape", "edge-zero-frames", "identity", "No frames.", motion(20, a=[]), [("waveshape", {"mode": "add"})])
 case("waveshape", "edge-one-frame-add", "hand", "One frame: lo = hi, half = 0, so add contributes 0: unchanged.", motion(20, a=[9]),
      [("waveshape", {"mode": "add", "table": [[0, 3], [1, 3]]})], expected=motion(20, a=[9]))
