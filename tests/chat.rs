@@ -436,12 +436,14 @@ fn a_lost_port_is_reported_and_reconnected() {
         dir.path().to_str().unwrap(),
     ]);
     let mut stdin = child.stdin.take().unwrap();
-    let pause = |s| std::thread::sleep(std::time::Duration::from_secs(s));
+    let stdout = crate::support::Output::read(child.stdout.take().unwrap());
     stdin.write_all(b"hello\n").unwrap();
-    pause(4);
+    // The turn is over when its state line is printed; its motion may still be playing when the
+    // robot goes away, which is a loss all the same.
+    stdout.wait_for("\n  [", 1, 60);
     stop(sim);
     stdin.write_all(b"you are great\n").unwrap();
-    pause(2);
+    stdout.wait_for("serial line lost", 1, 60);
     let (sim, path) = start_sim(&[]);
     std::fs::remove_file(&link).unwrap();
     std::os::unix::fs::symlink(&path, &link).unwrap();
@@ -449,7 +451,7 @@ fn a_lost_port_is_reported_and_reconnected() {
     drop(stdin);
     let o = child.wait_with_output().unwrap();
     stop(sim);
-    let out = text(&o.stdout);
+    let out = stdout.finish();
     assert!(o.status.success(), "{out}\n{}", text(&o.stderr));
     let lost = out.find("serial line lost").expect(&out);
     let back = out.find("the robot is back on").expect(&out);

@@ -435,8 +435,22 @@ fn the_studio_in_a_real_browser() {
         .as_u64()
         .unwrap() as usize;
     b.goto("about:blank");
-    std::thread::sleep(std::time::Duration::from_millis(600));
-    let stopped = sim_log_rows(&sim_log).len();
+    // The robot stops: the log stops growing (polled; half a second without a row is many
+    // frames of this motion), then stays as it is.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let mut stopped = sim_log_rows(&sim_log).len();
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let now = sim_log_rows(&sim_log).len();
+        if now == stopped {
+            break;
+        }
+        stopped = now;
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the robot never stopped"
+        );
+    }
     std::thread::sleep(std::time::Duration::from_millis(800));
     assert_eq!(
         sim_log_rows(&sim_log).len(),

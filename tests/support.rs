@@ -166,3 +166,55 @@ pub fn wait_for_turns(memory_file: &Path, person: &str, turns: i64) {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
 }
+
+/// A child's output read as it comes, on a thread of its own, so a test can wait for a line
+/// instead of sleeping a guessed time.
+pub struct Output {
+    text: std::sync::Arc<std::sync::Mutex<String>>,
+    reader: std::thread::JoinHandle<()>,
+}
+
+impl Output {
+    /// Starts reading `from` (a child's stdout or stderr).
+    pub fn read(mut from: impl std::io::Read + Send + 'static) -> Output {
+        let text = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+        let into = std::sync::Arc::clone(&text);
+        let reader = std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            while let Ok(n) = from.read(&mut buf) {
+                if n == 0 {
+                    break;
+                }
+                into.lock()
+                    .unwrap()
+                    .push_str(&String::from_utf8_lossy(&buf[..n]));
+            }
+        });
+        Output { text, reader }
+    }
+
+    /// Waits until `needle` has been printed `times` times in all, for up to `seconds`.
+    pub fn wait_for(&self, needle: &str, times: usize, seconds: u64) {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+        loop {
+            let text = self.text.lock().unwrap().clone();
+            if text.matches(needle).count() >= times {
+                return;
+            }
+            assert!(
+                std::time::Instant::now() < deadline,
+                "no {needle:?} ({times} times) within {seconds} s:\n{text}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    }
+
+    /// Everything, once the child has closed it.
+    pub fn finish(self) -> String {
+        self.reader.join().unwrap();
+        std::sync::Arc::try_unwrap(self.text)
+            .unwrap()
+            .into_inner()
+            .unwrap()
+    }
+}

@@ -413,9 +413,9 @@ fn faces_commands_end_to_end() {
     );
 }
 
-/// `adverb chat --data DATA --video SEQ --fps 20` with nobody typing for `seconds`, then the
-/// input ends; its stdout (the session must succeed).
-fn chat_watching(data: &Path, seq: &Path, seconds: u64) -> String {
+/// `adverb chat --data DATA --video SEQ --fps 20` with nobody typing until it prints `until`,
+/// then the input ends; its stdout (the session must succeed).
+fn chat_watching(data: &Path, seq: &Path, until: &str) -> String {
     let mut child = crate::support::spawn_adverb(&[
         "chat",
         "--data",
@@ -426,10 +426,11 @@ fn chat_watching(data: &Path, seq: &Path, seconds: u64) -> String {
         "20",
     ]);
     let stdin = child.stdin.take().unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(seconds));
+    let stdout = crate::support::Output::read(child.stdout.take().unwrap());
+    stdout.wait_for(until, 1, 60);
     drop(stdin);
     let o = child.wait_with_output().unwrap();
-    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let out = stdout.finish();
     assert!(
         o.status.success(),
         "{}\n{out}\n{}",
@@ -447,7 +448,7 @@ fn chat_greets_a_face_that_appears_and_ends_when_it_goes() {
     make_clip(dir.path());
     let seq = dir.path().join("seq/%03d.png");
     // Nobody types: the face (frames 10..20, 0.5 s to 1 s at 20 fps) does it all.
-    let out = chat_watching(dir.path(), &seq, 4);
+    let out = chat_watching(dir.path(), &seq, "(camera: gone)");
     let appeared = out.find("(camera: appeared 1)").expect(&out);
     let gone = out.find("(camera: gone)").expect(&out);
     assert!(appeared < gone);
@@ -470,7 +471,7 @@ fn chat_greets_a_returning_person_by_name() {
     enrol_obama_and_biden(&data);
     let seq =
         crate::clip::make_arrival(&fixtures().join("faces"), &photo("obama3.jpg"), dir.path());
-    let out = chat_watching(&data, &seq, 5);
+    let out = chat_watching(&data, &seq, "· greet (free flow)");
     let recognised = out.find("note: recognised obama").expect(&out);
     let appeared = out.find("(camera: appeared 1)").expect(&out);
     assert!(recognised < appeared, "named before the greeting:\n{out}");

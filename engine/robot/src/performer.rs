@@ -519,6 +519,22 @@ mod tests {
         Performer::start(RobotPort::Sim(config), &robot, DriverOptions::default()).unwrap()
     }
 
+    /// Takes events into `seen` until one is `want` (for up to 10 s): a wait on what happened,
+    /// not a guessed sleep.
+    fn await_event(p: &mut Performer, seen: &mut Vec<Event>, want: impl Fn(&Event) -> bool) {
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        loop {
+            if let Some(e) = p.next_event(Duration::from_millis(50)) {
+                let found = want(&e);
+                seen.push(e);
+                if found {
+                    return;
+                }
+            }
+            assert!(std::time::Instant::now() < deadline, "{seen:?}");
+        }
+    }
+
     fn cue(id: u64, frames: usize, interruptible: bool) -> Cue {
         Cue {
             id,
@@ -532,14 +548,19 @@ mod tests {
     fn a_free_motion_gives_way_and_a_bound_one_plays_to_its_end() {
         let stop = AtomicBool::new(false);
         let mut p = performer();
+        let mut events = Vec::new();
         // Free: 40 frames (2 s) cut short by the next cue.
         p.cue(cue(1, 40, true));
-        std::thread::sleep(Duration::from_millis(200));
+        await_event(&mut p, &mut events, |e| {
+            matches!(e, Event::Sent { id: 1, sent: 4, .. })
+        });
         // Bound: 10 frames (0.5 s); the cue after it waits for all of them.
         p.cue(cue(2, 10, false));
-        std::thread::sleep(Duration::from_millis(100));
+        await_event(&mut p, &mut events, |e| {
+            matches!(e, Event::Started { id: 2, .. })
+        });
         p.cue(cue(3, 2, true));
-        let events = p.wait_idle(&stop);
+        events.extend(p.wait_idle(&stop));
         let finished: Vec<(u64, usize, bool)> = events
             .iter()
             .filter_map(|e| match e {
@@ -653,11 +674,14 @@ mod tests {
     fn stop_skips_what_waits_behind_a_bound_motion() {
         let stop = AtomicBool::new(false);
         let mut p = performer();
+        let mut events = Vec::new();
         p.cue(cue(1, 20, false));
         p.cue(cue(2, 5, true));
-        std::thread::sleep(Duration::from_millis(100));
+        await_event(&mut p, &mut events, |e| {
+            matches!(e, Event::Started { id: 1, .. })
+        });
         p.stop();
-        let events = p.wait_idle(&stop);
+        events.extend(p.wait_idle(&stop));
         assert!(
             events.iter().any(|e| matches!(
                 e,
