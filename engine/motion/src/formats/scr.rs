@@ -127,7 +127,8 @@ impl Script {
         }
     }
 
-    /// `wait T`: the duration of the streaming row before it (two waits add up).
+    /// `wait T`: the duration of the streaming row before it (two waits add up, to at most one
+    /// frame's 100 s).
     fn wait(&mut self, words: &[&str], line_no: usize, path: &Path) -> Result<(), FormatError> {
         let range = adverb_limits::FRAME_S;
         let seconds = match words {
