@@ -293,3 +293,42 @@ fn the_upload_form_reports_the_duration_it_reads_back_as() {
         "{back_err}"
     );
 }
+
+/// With the cache refused, `apply` says so once and does not claim that later runs will load
+/// from it (it did, right after the refusal).
+#[test]
+fn a_refused_cache_is_not_promised_to_later_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let open = dir.path().join("open");
+    let cache = open.join("cache");
+    std::fs::create_dir_all(&cache).unwrap();
+    chmod(&cache, 0o700);
+    chmod(&open, 0o777);
+    let out = dir.path().join("out.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "apply",
+            "motions/greet.csv",
+            "--effect",
+            "passthrough",
+            "-o",
+        ])
+        .arg(&out)
+        .current_dir(crate::support::repo())
+        .env("ADVERB_CACHE_DIR", &cache)
+        .env("ADVERB_EFFECTS_DIR", dir.path().join("installed"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(
+        err.matches("others may write the folder above it").count(),
+        1,
+        "{err}"
+    );
+    assert!(err.contains("plugins are compiled without it"), "{err}");
+    assert!(
+        !err.contains("later runs load them from the cache"),
+        "{err}"
+    );
+}
