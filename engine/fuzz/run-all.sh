@@ -17,6 +17,7 @@ seeds() {
         csv) echo motions tests/golden ;;
         h2h) echo motions ;;
         scr) echo tests/fixtures/kondo ;;
+        studio_messages) echo engine/fuzz/seeds/studio_messages ;;
         bvh) echo tests/fixtures/bvh ;;
         chain) echo tests/golden ;;
         rules) echo effect-specs/rules ;;
@@ -33,6 +34,7 @@ seeds() {
 max_len() {
     case "$1" in
         aiml_input) echo 512 ;;
+        studio_messages) echo 4096 ;;
         *) echo 65536 ;;
     esac
 }

@@ -48,6 +48,11 @@ pub const TARGETS: &[Target] = &[
     ),
     ("aiml_input", aiml_input, &[("tests/aiml", "txt")]),
     ("rcb1_reply", rcb1_reply, &[]),
+    (
+        "studio_messages",
+        studio_messages,
+        &[("engine/fuzz/seeds/studio_messages", "jsonl")],
+    ),
 ];
 
 /// A target's name, body and seed folders.
@@ -71,6 +76,7 @@ fn khr1() -> &'static RobotProfile {
 pub fn warm_up() {
     effects();
     khr1();
+    default_rules();
 }
 
 /// The bundled effects, loaded once (compiled without a cache).
@@ -231,4 +237,62 @@ pub fn rcb1_reply(data: &[u8]) {
         let encoded = request.encode().expect("a decoded request is valid");
         assert_eq!(encoded, data, "decode then encode is the identity");
     }
+}
+
+/// The bundled rules, parsed once (their patterns compile to regexes: most of a session's start).
+fn default_rules() -> &'static adverb_cognition::Rules {
+    static RULES: OnceLock<adverb_cognition::Rules> = OnceLock::new();
+    RULES.get_or_init(adverb_cognition::Rules::default_rules)
+}
+
+/// Lines of the studio page's messages (`{"op": …}` JSON, one a line), each read as the web side
+/// reads it and handed to a fresh studio session, as one tab's: what does not parse is answered
+/// with an error, what does is applied (chain edits, runs, undo, rules, the conversation, plays on
+/// the simulator), and none of it may panic.
+pub fn studio_messages(data: &[u8]) {
+    use adverb_robot::driver::DriverOptions;
+    use adverb_robot::line::RobotPort;
+    use adverb_robot::sim::SimConfig;
+    use adverb_studio::protocol::ClientMessage;
+    use adverb_studio::session::Request;
+    use std::sync::atomic::AtomicBool;
+    let Some(text) = text(data) else { return };
+    let robot = khr1().clone();
+    let mut sim = SimConfig::khr1(&robot);
+    sim.bytes_per_s = None;
+    let performer = adverb_robot::performer::Performer::start(
+        RobotPort::Sim(sim),
+        &robot,
+        DriverOptions::default(),
+    )
+    .expect("the simulator starts");
+    let (bot, _) = adverb_dialogue::bundled_bot(1, Default::default());
+    let (chat, _) = adverb_chat::Chat::new(
+        effects(),
+        adverb_chat::Parts {
+            robot: robot.clone(),
+            bot,
+            rules: default_rules().clone(),
+            performer,
+            memory: None,
+        },
+        adverb_chat::ChatOptions::default(),
+    );
+    let mut session = adverb_studio::Session::new(
+        effects(),
+        robot,
+        chat,
+        adverb_studio::Folders::default(),
+        String::new(),
+        None,
+    );
+    let (tx, rx) = std::sync::mpsc::channel();
+    let (out, _inbox) = adverb_studio::outbox::queue();
+    tx.send(Request::Open(1, out)).expect("the session listens");
+    for line in text.lines().take(64) {
+        tx.send(Request::Message(1, ClientMessage::parse(line)))
+            .expect("the session listens");
+    }
+    drop(tx);
+    session.run(&rx, &AtomicBool::new(false));
 }
