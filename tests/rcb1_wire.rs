@@ -255,7 +255,11 @@ fn every_command_goes_on_the_line_as_computed_by_hand() {
         timeout: Duration::from_secs(2),
         tries: 1,
     };
-    let mut driver = Driver::from_port(Box::new(line), 2, options);
+    // As adverb meets a robot: the line opened by its path (raw, 115200 8N1), the simulator's
+    // way too. The board reads only once it is open: with no side open, a pty's master hangs up.
+    let path = line.name().unwrap();
+    drop(line);
+    let mut driver = Driver::open(&path, 2, options).unwrap();
     let exchanges = exchanges();
     let replies: Vec<Vec<u8>> = exchanges.iter().map(|(_, _, r, _)| bytes(r)).collect();
     let heard = std::thread::spawn(move || {
@@ -276,13 +280,15 @@ fn every_command_goes_on_the_line_as_computed_by_hand() {
             board.write_all(&reply).unwrap();
             heard.push(command);
         }
-        heard
+        // The board stays open until the driver has read its last reply: a master closed at
+        // once hangs the line up under the reader (`BrokenPipe` with the reply unread).
+        (heard, board)
     });
     let mut decoded = Vec::new();
     for (request, _, _, _) in &exchanges {
         decoded.push(driver.call(request).unwrap());
     }
-    let heard = heard.join().unwrap();
+    let (heard, _board) = heard.join().unwrap();
     for (i, (request, sent, _, reply)) in exchanges.iter().enumerate() {
         assert_eq!(heard[i], bytes(sent), "{request:?} on the line");
         assert_eq!(&decoded[i], reply, "{request:?}'s reply");
