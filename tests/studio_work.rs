@@ -387,13 +387,25 @@ fn the_page_fits_from_1024_by_768_to_1920_by_1080() {
     for (w, h) in [(1024, 768), (1280, 800), (1920, 1080)] {
         b.resize(w, h);
         b.wait_for(&format!("window.innerWidth <= {w}"), 10);
-        let fit = b.js(
-            "const d = document.documentElement; const fig = document.getElementById('figure').getBoundingClientRect(); \
-             return {sideways: d.scrollWidth - d.clientWidth, figure_right: fig.right, width: d.clientWidth, \
-                     tabs: document.getElementById('tabs').getBoundingClientRect().top, height: window.innerHeight, \
-                     chain: document.getElementById('left').getBoundingClientRect().width}",
-            json!([]),
-        );
+        // The page lays itself out again after a resize (its plots on `resize`, the figure by a
+        // ResizeObserver): measure until it fits, for up to 10 s, and judge the last measure.
+        let measure = || {
+            b.js(
+                "const d = document.documentElement; const fig = document.getElementById('figure').getBoundingClientRect(); \
+                 return {sideways: d.scrollWidth - d.clientWidth, figure_right: fig.right, width: d.clientWidth, \
+                         tabs: document.getElementById('tabs').getBoundingClientRect().top, height: window.innerHeight, \
+                         chain: document.getElementById('left').getBoundingClientRect().width}",
+                json!([]),
+            )
+        };
+        let settled = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        let mut fit = measure();
+        while (fit["sideways"] != json!(0) || fit["figure_right"].as_f64() > fit["width"].as_f64())
+            && std::time::Instant::now() < settled
+        {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            fit = measure();
+        }
         assert_eq!(
             fit["sideways"],
             json!(0),
