@@ -1,26 +1,12 @@
 //! The second hardening round's reproductions (issue 32), each as a test: a compile cache swapped
 //! under adverb, an address-space limit, summed `.scr` waits.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use adverb_core::bundled;
 use adverb_core::host::{HostOptions, PluginHost};
-use adverb_core::spec::EffectSpec;
 
-fn bundled_plugin(id: &str) -> (EffectSpec, &'static [u8]) {
-    let (file, text) = bundled::SPECS
-        .iter()
-        .find(|(f, _)| *f == format!("{id}.toml"))
-        .unwrap();
-    let spec = EffectSpec::parse(text, Path::new(file)).unwrap();
-    let wasm = bundled::PLUGINS
-        .iter()
-        .find(|(f, _)| *f == format!("{id}.wasm"))
-        .unwrap()
-        .1;
-    (spec, wasm)
-}
+use crate::support::bundled_plugin;
 
 fn host_with_cache(cache: &Path) -> PluginHost {
     PluginHost::new(HostOptions {
@@ -34,17 +20,23 @@ fn chmod(path: &Path, mode: u32) {
     std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)).unwrap();
 }
 
+/// `DIR/open/cache`: a private cache folder inside one everyone may write, not sticky.
+fn cache_in_open_folder(dir: &Path) -> (PathBuf, PathBuf) {
+    let open = dir.join("open");
+    let cache = open.join("cache");
+    std::fs::create_dir_all(&cache).unwrap();
+    chmod(&cache, 0o700);
+    chmod(&open, 0o777);
+    (open, cache)
+}
+
 /// The attack's setting: a private cache inside a folder everyone may write and that is not
 /// sticky, where anyone may swap the cache folder for their own. Such a cache is not used; one
 /// inside a sticky folder (as `/tmp` is) is.
 #[test]
 fn a_cache_inside_a_folder_others_may_write_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let open = dir.path().join("open");
-    let cache = open.join("cache");
-    std::fs::create_dir_all(&cache).unwrap();
-    chmod(&cache, 0o700);
-    chmod(&open, 0o777);
+    let (open, cache) = cache_in_open_folder(dir.path());
     let host = host_with_cache(&cache);
     let refused = host.cache_refused().expect("refused").to_string();
     assert!(
@@ -299,11 +291,7 @@ fn the_upload_form_reports_the_duration_it_reads_back_as() {
 #[test]
 fn a_refused_cache_is_not_promised_to_later_runs() {
     let dir = tempfile::tempdir().unwrap();
-    let open = dir.path().join("open");
-    let cache = open.join("cache");
-    std::fs::create_dir_all(&cache).unwrap();
-    chmod(&cache, 0o700);
-    chmod(&open, 0o777);
+    let (_, cache) = cache_in_open_folder(dir.path());
     let out = dir.path().join("out.csv");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
         .args([

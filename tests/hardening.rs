@@ -9,18 +9,7 @@ use adverb_core::spec::EffectSpec;
 use adverb_motion::formats;
 
 fn passthrough() -> (EffectSpec, &'static [u8]) {
-    let text = bundled::SPECS
-        .iter()
-        .find(|(f, _)| *f == "passthrough.toml")
-        .unwrap()
-        .1;
-    let spec = EffectSpec::parse(text, Path::new("passthrough.toml")).unwrap();
-    let wasm = bundled::PLUGINS
-        .iter()
-        .find(|(f, _)| *f == "passthrough.wasm")
-        .unwrap()
-        .1;
-    (spec, wasm)
+    crate::support::bundled_plugin("passthrough")
 }
 
 /// P1: a core module cut anywhere is refused as invalid.

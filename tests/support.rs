@@ -218,3 +218,18 @@ impl Output {
             .unwrap()
     }
 }
+
+/// A bundled effect's spec and plugin bytes, by id.
+pub fn bundled_plugin(id: &str) -> (adverb_core::spec::EffectSpec, &'static [u8]) {
+    let (file, text) = adverb_core::bundled::SPECS
+        .iter()
+        .find(|(f, _)| *f == format!("{id}.toml"))
+        .unwrap();
+    let spec = adverb_core::spec::EffectSpec::parse(text, Path::new(file)).unwrap();
+    let wasm = adverb_core::bundled::PLUGINS
+        .iter()
+        .find(|(f, _)| *f == format!("{id}.wasm"))
+        .unwrap()
+        .1;
+    (spec, wasm)
+}
