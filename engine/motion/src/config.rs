@@ -7,12 +7,20 @@ use serde::de::DeserializeOwned;
 
 /// An error in one of adverb's TOML files.
 #[derive(Debug, thiserror::Error)]
-#[error("{}{}: {kind}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+#[error(
+    "{}{}{}: {kind}",
+    path.display(),
+    line.map(|l| format!(":{l}")).unwrap_or_default(),
+    column.filter(|_| line.is_some()).map(|c| format!(":{c}")).unwrap_or_default()
+)]
 pub struct ConfigError {
     /// The file (or a name like `<command line>` for values that came from elsewhere).
     pub path: PathBuf,
     /// The 1-based line, when known.
     pub line: Option<usize>,
+    /// The 1-based column (in characters) of the key or value on that line, when known: an
+    /// editor jumps to `file:line:column`.
+    pub column: Option<u32>,
     /// What is wrong.
     pub kind: ConfigErrorKind,
 }
@@ -78,6 +86,7 @@ impl ConfigError {
         ConfigError {
             path: path.to_path_buf(),
             line,
+            column: None,
             kind: kind.into(),
         }
     }
@@ -253,7 +262,9 @@ pub fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigEr
             let column = text[start..span.start.min(text.len())].chars().count();
             message.push_str(&format!("\n  | {source}\n  | {}^", " ".repeat(column)));
         }
-        ConfigError::new(path, line, ConfigErrorKind::Syntax(message))
+        let mut error = ConfigError::new(path, line, ConfigErrorKind::Syntax(message));
+        error.column = e.span().map(|s| position(text, s.start).1);
+        error
     })
 }
 
@@ -305,26 +316,62 @@ fn key_at(text: &str, offset: usize) -> Option<String> {
     })
 }
 
-/// The 1-based line of a byte offset.
 /// The line of `key = …` inside the table at `span` of `text` (the last part of a dotted key:
 /// `trigger.kind.pattern` → `pattern`), else the table's own line: an error about one key is
-/// at that key.
+/// at that key. [`key_position`] gives its column too.
 pub fn key_line(text: &str, span: std::ops::Range<usize>, key: &str) -> usize {
-    let name = key.rsplit('.').next().unwrap_or(key);
-    let table = &text[span.start.min(text.len())..span.end.min(text.len())];
-    let mut at = 0;
-    for line in table.split_inclusive('\n') {
-        let rest = line.trim_start();
-        if let Some(after) = rest.strip_prefix(name)
-            && after.trim_start().starts_with('=')
-        {
-            return line_of(text, span.start + at);
-        }
-        at += line.len();
-    }
-    line_of(text, span.start)
+    key_position(text, span, key).0
 }
 
+/// The 1-based line and column of `key` in the table at `span` of `text`: of the last part of
+/// a dotted key written `name =` at a line's start or inside an inline table (`when = {
+/// emotion = … }`); failing that, of the part before it (`when`), and so on up; failing all,
+/// the table's own first line.
+pub fn key_position(text: &str, span: std::ops::Range<usize>, key: &str) -> (usize, u32) {
+    let (start, end) = (span.start.min(text.len()), span.end.min(text.len()));
+    let table = &text[start..end];
+    let parts = key.split('.').rev().filter(|p| p.parse::<usize>().is_err());
+    for name in parts {
+        let mut at = 0;
+        for line in table.split_inclusive('\n') {
+            if let Some(column) = key_in_line(line, name) {
+                return position(text, start + at + column);
+            }
+            at += line.len();
+        }
+    }
+    position(text, start)
+}
+
+/// Where `name =` is written as a key in `line` (at its start, or after `{` or `,`): the byte
+/// offset of the name.
+fn key_in_line(line: &str, name: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(i) = line[from..].find(name).map(|i| i + from) {
+        let before = line[..i].trim_end();
+        let after = line[i + name.len()..].trim_start();
+        if (before.is_empty() || before.ends_with('{') || before.ends_with(','))
+            && after.starts_with('=')
+        {
+            return Some(i);
+        }
+        from = i + name.len();
+    }
+    None
+}
+
+/// The 1-based line and column (in characters) of a byte offset.
+pub fn position(text: &str, offset: usize) -> (usize, u32) {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let column = text[start..offset].chars().count() + 1;
+    (
+        line_of(text, offset),
+        u32::try_from(column).unwrap_or(u32::MAX),
+    )
+}
+
+/// The 1-based line of a byte offset.
 pub fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
         .iter()
@@ -412,8 +459,9 @@ mod tests {
     fn syntax_errors_have_lines() {
         let e = parse::<T>("a = 1\nb = 2\n", Path::new("x.toml")).unwrap_err();
         assert_eq!(e.line, Some(2));
+        assert_eq!(e.column, Some(1));
         assert!(
-            e.to_string().starts_with("x.toml:2: unknown field `b`"),
+            e.to_string().starts_with("x.toml:2:1: unknown field `b`"),
             "{e}"
         );
         let e = parse::<T>("\n\na = \"no\"\n", Path::new("x.toml")).unwrap_err();
@@ -421,7 +469,7 @@ mod tests {
         // A wrong type in a TOML writer's words, with the key, the line and a caret.
         assert_eq!(
             e.to_string(),
-            "x.toml:3: `a`: expected a whole number, found the text \"no\"\n  | a = \"no\"\n  |     ^"
+            "x.toml:3:5: `a`: expected a whole number, found the text \"no\"\n  | a = \"no\"\n  |     ^"
         );
         // A syntax error shows where.
         let e = parse::<T>("a = 1 2\n", Path::new("x.toml")).unwrap_err();

@@ -9,6 +9,7 @@
 //!
 //! | module | holds |
 //! |---|---|
+//! | [`blend`] | cross-fading two results of one motion (a change of chain) |
 //! | [`formats`] | adverb CSV, Heart-to-Heart CSV, Fusion `.scr`, BVH |
 //! | [`robot`] | the robot's model: profiles, kinematics, timing |
 //! | [`posture`] | named poses (bundled or CSV files), as offsets from a robot's home |
@@ -17,6 +18,7 @@
 //! | [`figure`] | stick figures of robot poses (forward kinematics) as SVG |
 //! | [`bundled`] | what the build compiled in: robot profiles, motions, postures |
 
+pub mod blend;
 pub mod config;
 pub mod figure;
 pub mod formats;

@@ -494,7 +494,7 @@ mod tests {
         );
         assert!(
             err(&format!("{OK}joints=[]\ncolour='red'"))
-                .starts_with("r.toml:7: unknown field `colour`")
+                .starts_with("r.toml:7:1: unknown field `colour`")
         );
         assert!(
             RobotProfile::resolve("nao")
