@@ -1,4 +1,5 @@
-//! Embeds the bundled interaction rules (`effect-specs/rules/`).
+//! Embeds the bundled interaction rules (`effect-specs/rules/`) and their conversation tests
+//! (`effect-specs/rules/tests/`).
 
 #[path = "../embed.rs"]
 mod embed;
@@ -12,6 +13,15 @@ fn main() {
         "RULES",
         "Bundled interaction rules",
         &rules,
+        "toml",
+    );
+    let tests = rules.join("tests");
+    embed::watch(&tests);
+    embed::texts(
+        &mut code,
+        "RULE_TESTS",
+        "The bundled rules' conversation tests (`adverb test-rules`)",
+        &tests,
         "toml",
     );
     embed::write(&code);

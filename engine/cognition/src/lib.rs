@@ -12,7 +12,8 @@ mod mind;
 pub mod palette;
 mod rules;
 
-/// The bundled interaction rules, compiled in from `effect-specs/rules/`.
+/// The bundled interaction rules, compiled in from `effect-specs/rules/`, and their
+/// conversation tests from `effect-specs/rules/tests/`.
 pub mod bundled {
     include!(concat!(env!("OUT_DIR"), "/bundled.rs"));
 }
@@ -20,7 +21,10 @@ pub mod bundled {
 pub use memory::{
     Exchange, Interaction, Memory, MemoryError, PastTurn, TurnRecord, default_data_dir,
 };
-pub use mind::{Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME, region_band};
+pub use mind::{
+    Blend, Command, Input, Mind, Mood, Person, Response, State, TOPIC, USERNAME, region_band,
+};
 pub use rules::{
-    Commands, Flip, Flow, ParamRule, PostureEffect, Rules, StagePlan, StageRule, When, build_chain,
+    Alternative, Commands, Flip, Flow, ParamRule, PostureEffect, Rules, StagePlan, StageRule, When,
+    build_chain,
 };

@@ -4,7 +4,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use super::rules::{Flip, Flow, Rules, Source, StagePlan};
+use super::rules::{Alternative, Flip, Flow, Rules, Source, StagePlan};
 
 /// An emotion and how strongly it is felt.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +21,54 @@ pub struct State {
     pub mood: Mood,
     /// A declared physical state's name.
     pub physical: String,
+}
+
+impl State {
+    /// `EMOTION:INTENSITY[:PHYSICAL]` (`anger:0.5:tired`) under `rules`: a region's name stands
+    /// for its emotion (`rage` is anger); the physical state defaults to the rules' start.
+    pub fn parse(text: &str, rules: &Rules) -> Result<State, String> {
+        let parts: Vec<&str> = text.split(':').collect();
+        let (emotion, intensity, physical) = match parts.as_slice() {
+            [e, i] => (*e, *i, rules.start_physical.as_str()),
+            [e, i, p] => (*e, *i, *p),
+            _ => {
+                return Err(format!(
+                    "`{text}`: write EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired"
+                ));
+            }
+        };
+        let Some(emotion) = rules
+            .emotions
+            .iter()
+            .find(|e| e.name == emotion || e.regions.iter().any(|r| r == emotion))
+            .map(|e| e.name.as_str())
+        else {
+            let known: Vec<&str> = rules.emotions.iter().map(|e| e.name.as_str()).collect();
+            return Err(format!(
+                "no emotion or region `{emotion}` in {} (emotions: {})",
+                rules.path.display(),
+                known.join(", ")
+            ));
+        };
+        if !rules.physical.contains_key(physical) {
+            return Err(format!(
+                "no physical state `{physical}` in {}",
+                rules.path.display()
+            ));
+        }
+        let intensity: f64 = intensity
+            .parse()
+            .ok()
+            .filter(|i| (0.0..=1.0).contains(i))
+            .ok_or_else(|| format!("intensity `{intensity}` is not a number within 0..=1"))?;
+        Ok(State {
+            mood: Mood {
+                emotion: emotion.into(),
+                intensity,
+            },
+            physical: physical.into(),
+        })
+    }
 }
 
 /// A person the vision layer recognised, with how their last interaction ended (from memory).
@@ -68,6 +116,9 @@ pub struct Response {
     /// Why the chain is what it is: which chain (an emotion's own or the shared one), at which
     /// intensity, and each limited stage that applied or was left out, as sentences.
     pub chain_why: Vec<String>,
+    /// When the chain changed with the state and the rules blend changes
+    /// (`transitions.blend_s`): the chain the motion blends in from.
+    pub blend: Option<Blend>,
     /// The state after the turn.
     pub state: State,
     /// Its region name, e.g. `annoyance`.
@@ -82,6 +133,17 @@ pub struct Response {
     pub command: Option<Command>,
     /// The interaction ended this turn (all faces gone).
     pub ended: bool,
+}
+
+/// A change of chain to blend in: the motion runs through both chains and the result
+/// cross-fades from `from`'s to the new chain's over `seconds`
+/// ([`adverb_motion::blend::cross_fade`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Blend {
+    /// The chain of the state before the turn.
+    pub from: Vec<StagePlan>,
+    /// How long the cross-fade takes.
+    pub seconds: f64,
 }
 
 /// What a reserved command did: the session command, the motion to play, and a sentence.
@@ -262,6 +324,8 @@ impl Mind {
         {
             return self.command_response(input, handled);
         }
+        // The chain before the turn, to blend from if the turn changes it.
+        let before = (self.rules.blend_s > 0.0).then(|| self.chain_key());
         let mut turn = Turn::default();
         let appeared = self.faces(input, &mut turn);
         self.rule_2_interaction_starts(input, sentence.is_some(), appeared, &mut turn);
@@ -282,8 +346,25 @@ impl Mind {
             out.flow = flow;
             out.music = music;
             (out.chain, out.chain_why) = self.chain_with_reasons();
+            if let Some((key, from)) = before
+                && key != self.chain_key().0
+            {
+                let seconds = self.rules.blend_s;
+                out.chain_why.push(format!(
+                    "blends in over {seconds} s from the chain of {key} (transitions.blend_s)"
+                ));
+                out.blend = Some(Blend { from, seconds });
+            }
         }
         out
+    }
+
+    /// What picks the chain (`joy (serenity, neutral)`: emotion, region, physical state), and
+    /// the chain.
+    fn chain_key(&self) -> (String, Vec<StagePlan>) {
+        let State { mood, physical } = &self.state;
+        let key = format!("{} ({}, {physical})", mood.emotion, self.region(mood));
+        (key, self.chain())
     }
 
     /// `seconds` of silence pass: the intensity falls by the rules' `decay_per_second` (down to
@@ -314,6 +395,7 @@ impl Mind {
             flow: Flow::Free,
             chain: Vec::new(),
             chain_why: Vec::new(),
+            blend: None,
             state: self.state.clone(),
             region: self.region(&self.state.mood),
             bpm: self.bpm(self.state.mood.intensity),
@@ -340,7 +422,13 @@ impl Mind {
         out.command = command;
         if let Some(m) = motion {
             // PLAY of a motion an action plays moves as that action does (dance is bound).
-            if let Some(a) = self.rules.actions.iter().find(|a| a.motion == m) {
+            if let Some(a) = self
+                .rules
+                .actions
+                .iter()
+                .flat_map(|a| &a.alternatives)
+                .find(|a| a.motion == m)
+            {
                 out.flow = a.flow;
                 out.music = a.music.clone();
             }
@@ -451,19 +539,49 @@ impl Mind {
         }
     }
 
-    /// Rule 3: a keyword action; the first match wins.
+    /// Rule 3: a keyword action; the first that matches and has an alternative for the state
+    /// before this sentence (the state the chatbot answers in) wins.
     fn rule_3_action(&mut self, sentence: &str, turn: &mut Turn) {
-        if let Some(a) = self
+        let State { mood, physical } = &self.state;
+        let region = self.region(mood);
+        let mut chosen = None;
+        for a in self
             .rules
             .actions
             .iter()
-            .find(|a| a.pattern.is_match(sentence))
+            .filter(|a| a.pattern.is_match(sentence))
         {
-            turn.keywords.push(a.name.clone());
-            turn.fired
-                .push(format!("rule 3, action `{}`: {}", a.name, a.motion));
-            turn.motion = Some((a.motion.clone(), a.flow, a.music.clone()));
+            match Alternative::choose(&a.alternatives, &mood.emotion, &region, physical) {
+                (Some(alt), passed) => {
+                    chosen = Some((a, alt, passed));
+                    break;
+                }
+                (None, passed) => turn.fired.push(format!(
+                    "action `{}` matches, but none of its alternatives applies: {}",
+                    a.name,
+                    passed.join("; ")
+                )),
+            }
         }
+        let Some((a, alt, passed)) = chosen else {
+            return;
+        };
+        let (name, alt) = (a.name.clone(), alt.clone());
+        let mut why = format!("rule 3, action `{name}`: {}", alt.motion);
+        if a.alternatives.len() > 1 || alt.when != super::rules::When::default() {
+            why.push_str(&format!(" ({})", alt.describe()));
+            for p in passed {
+                why.push_str(&format!("; {p}"));
+            }
+        }
+        turn.keywords.push(name.clone());
+        turn.fired.push(why);
+        if let Some(e) = &alt.stir {
+            turn.fired
+                .push(self.stir(e, &format!("action `{name}` stirs {e}")));
+            turn.stirred = true;
+        }
+        turn.motion = Some((alt.motion, alt.flow, alt.music));
     }
 
     /// Rule 5: every trigger that matches stirs its emotion and sets its physical state.
@@ -543,9 +661,19 @@ impl Mind {
         if turn.stirred
             && let Some(e) = self.rules.emotion(&self.state.mood.emotion)
         {
-            turn.fired
-                .push(format!("rule 9, {} shows as {}", e.name, e.motion));
-            turn.motion = Some((e.motion.clone(), Flow::Free, None));
+            let region = self.region(&self.state.mood);
+            let (alt, passed) =
+                Alternative::choose(&e.alternatives, &e.name, &region, &self.state.physical);
+            let alt = alt.expect("an emotion's own motion is its unguarded last alternative");
+            let mut why = format!("rule 9, {} shows as {}", e.name, alt.motion);
+            if e.alternatives.len() > 1 {
+                why.push_str(&format!(" ({})", alt.describe()));
+                for p in passed {
+                    why.push_str(&format!("; {p}"));
+                }
+            }
+            turn.fired.push(why);
+            turn.motion = Some((alt.motion.clone(), alt.flow, alt.music.clone()));
         } else {
             let g = self.rules.gestures[self.next_gesture % self.rules.gestures.len()].clone();
             self.next_gesture += 1;

@@ -189,14 +189,18 @@ pub enum Role {
     Posture,
     /// How much of the posture (a `float`): the rules' physical states set it.
     PostureWeight,
+    /// The channels the effect acts on (a `text`, comma-separated names, empty for all): a rules
+    /// file's values are checked against the robot's joints when it loads.
+    Channels,
 }
 
 impl Role {
     /// Every role, with the type its parameter must have.
-    pub const ALL: [(Role, ParamType); 3] = [
+    pub const ALL: [(Role, ParamType); 4] = [
         (Role::BandGains, ParamType::FloatList),
         (Role::Posture, ParamType::Text),
         (Role::PostureWeight, ParamType::Float),
+        (Role::Channels, ParamType::Text),
     ];
 
     /// The name a spec writes.
@@ -205,6 +209,7 @@ impl Role {
             Role::BandGains => "band-gains",
             Role::Posture => "posture",
             Role::PostureWeight => "posture-weight",
+            Role::Channels => "channels",
         }
     }
 
@@ -1064,7 +1069,7 @@ mod tests {
         let e = err(&param("g", "float", "1.0", "gain"));
         assert!(
             e.to_string()
-                .contains("`gain` is not a role (band-gains, posture, posture-weight)"),
+                .contains("`gain` is not a role (band-gains, posture, posture-weight, channels)"),
             "{e}"
         );
         let twice = param("a", "float-list", "[]", "band-gains")

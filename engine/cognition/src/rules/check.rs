@@ -15,6 +15,9 @@ const MAX_REGEX_BYTES: usize = 256 << 10;
 /// The most patterns (actions, triggers, captures) a rules file may hold.
 const MAX_PATTERNS: usize = 1000;
 
+/// The longest blend between two chains, in seconds (longer than any bundled motion).
+const MAX_BLEND_S: f64 = 10.0;
+
 /// The most points an intensity table may have.
 const MAX_TABLE_POINTS: usize = 1000;
 use toml::Spanned;
@@ -30,8 +33,18 @@ use super::*;
 /// in file order.
 pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, ConfigError> {
     let file = File { text, path };
-    let emotions = file.emotions(&raw.emotion)?;
+    let mut emotions = file.emotions(&raw.emotion)?;
     let physical = file.physical(&raw.physical)?;
+    let shows = Known {
+        file: &file,
+        emotions: &emotions,
+        physical: &physical,
+        calm_name: &raw.conversation.calm_name,
+    }
+    .emotion_alternatives(&raw.emotion)?;
+    for (e, alternatives) in emotions.iter_mut().zip(shows) {
+        e.alternatives = alternatives;
+    }
     let known = Known {
         file: &file,
         emotions: &emotions,
@@ -65,7 +78,7 @@ pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, Co
             ),
         ));
     }
-    let actions = file.actions(&raw.action)?;
+    let actions = known.actions(&raw.action)?;
     let triggers = known.triggers(&raw.trigger)?;
     let mut warnings = file.overlapping(&raw.trigger, &triggers);
     let patterns = raw
@@ -88,6 +101,14 @@ pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, Co
     let trends = known.trends(&raw.trend, &triggers, raw.trends.window)?;
     let gestures = file.gestures(&raw.conversation.gestures)?;
     let commands = file.commands(&raw.commands)?;
+    let blend_s = match raw
+        .transitions
+        .as_ref()
+        .and_then(|t| t.get_ref().blend_s.as_ref())
+    {
+        Some(v) => file.seconds(v, "transitions.blend_s")?,
+        None => 0.0,
+    };
     let chain = known.stages(&raw.chain.stage, None)?;
     let (emotion_chains, region_chains) = known.own_chains(&raw.chain)?;
     Ok(Rules {
@@ -113,6 +134,7 @@ pub(super) fn rules(raw: &RawRules, text: &str, path: &Path) -> Result<Rules, Co
         trend_window: raw.trends.window,
         trends,
         gestures,
+        blend_s,
         commands,
         chain,
         emotion_chains,
@@ -163,8 +185,10 @@ impl File<'_> {
 
     /// An error about `key`, at its own line in the table at `span`.
     fn bad(&self, span: Span, key: &str, message: impl Into<String>) -> ConfigError {
-        let line = config::key_line(self.text, span, key);
-        ConfigError::invalid(self.path, Some(line), key, message)
+        let (line, column) = config::key_position(self.text, span, key);
+        let mut error = ConfigError::invalid(self.path, Some(line), key, message);
+        error.column = Some(column);
+        error
     }
 
     /// A case-insensitive regex, within [`MAX_REGEX_BYTES`] compiled.
@@ -218,6 +242,7 @@ impl File<'_> {
                 opposite: e.opposite.clone(),
                 regions: e.regions.clone(),
                 motion: e.motion.clone(),
+                alternatives: Vec::new(),
                 colour,
             });
         }
@@ -297,6 +322,7 @@ impl File<'_> {
                         ),
                     ]),
                     line: config::line_of(self.text, span.start),
+                    param_at: BTreeMap::new(),
                     when: When::default(),
                 }],
             };
@@ -321,6 +347,19 @@ impl File<'_> {
         match ok {
             true => Ok(x),
             false => Err(self.bad(v.span(), key, format!("{x} must be within {range}"))),
+        }
+    }
+
+    /// A time in seconds: 0 up to [`MAX_BLEND_S`].
+    fn seconds(&self, v: &Spanned<f64>, key: &str) -> Result<f64, ConfigError> {
+        let x = *v.get_ref();
+        match (0.0..=MAX_BLEND_S).contains(&x) {
+            true => Ok(x),
+            false => Err(self.bad(
+                v.span(),
+                key,
+                format!("{x} s must be within 0..={MAX_BLEND_S} s"),
+            )),
         }
     }
 
@@ -359,28 +398,6 @@ impl File<'_> {
                 Err(self.bad(h.max_bpm.span(), "heartbeat", message))
             }
         }
-    }
-
-    /// Keyword actions (rule 3).
-    fn actions(&self, raw: &[Spanned<RawAction>]) -> Result<Vec<ActionRule>, ConfigError> {
-        let names: Vec<(&str, Span)> = raw
-            .iter()
-            .map(|a| (a.get_ref().name.as_str(), a.span()))
-            .collect();
-        self.unique("action", &names)?;
-        raw.iter()
-            .map(|a| {
-                let (span, a) = (a.span(), a.get_ref());
-                let motion = Spanned::new(span.clone(), a.motion.clone());
-                Ok(ActionRule {
-                    name: a.name.clone(),
-                    pattern: self.regex(span, &format!("action.{}.pattern", a.name), &a.pattern)?,
-                    motion: self.motion(&motion, &format!("action.{}.motion", a.name))?,
-                    flow: a.flow,
-                    music: a.music.clone(),
-                })
-            })
-            .collect()
     }
 
     /// Context captures: each pattern has a group to capture.
@@ -580,6 +597,183 @@ impl Known<'_> {
         self.physical_at(v.span(), key, v.get_ref())
     }
 
+    /// Keyword actions (rule 3): each a pattern and its alternatives, the action's own motion
+    /// (with its own `when`, if any) the last of them.
+    fn actions(&self, raw: &[Spanned<RawAction>]) -> Result<Vec<ActionRule>, ConfigError> {
+        let names: Vec<(&str, Span)> = raw
+            .iter()
+            .map(|a| (a.get_ref().name.as_str(), a.span()))
+            .collect();
+        self.file.unique("action", &names)?;
+        raw.iter()
+            .map(|a| {
+                let (span, a) = (a.span(), a.get_ref());
+                let prefix = format!("action.{}", a.name);
+                let own = match &a.motion {
+                    Some(motion) => Some(RawAlternative {
+                        when: None,
+                        motion: motion.clone(),
+                        flow: a.flow,
+                        music: a.music.clone(),
+                        stir: a.stir.clone(),
+                    }),
+                    None => {
+                        let stray = [
+                            ("flow", a.flow.is_some()),
+                            ("music", a.music.is_some()),
+                            ("stir", a.stir.is_some()),
+                            ("when", a.when.is_some()),
+                        ];
+                        if let Some((key, _)) = stray.iter().find(|(_, given)| *given) {
+                            let message = "belongs with a motion: give the action a `motion`, \
+                                           or move it into an [[action.alternative]]";
+                            return Err(self.file.bad(span, &format!("{prefix}.{key}"), message));
+                        }
+                        if a.alternative.is_empty() {
+                            let message = "an action needs a motion, or [[action.alternative]] \
+                                           tables that each have one";
+                            return Err(self.file.bad(span, &format!("{prefix}.motion"), message));
+                        }
+                        None
+                    }
+                };
+                let mut alternatives = Vec::new();
+                for (i, alt) in a.alternative.iter().enumerate() {
+                    let key = format!("{prefix}.alternative.{}", i + 1);
+                    alternatives.push(self.alternative(alt.span(), alt.get_ref(), &key, true)?);
+                }
+                if let Some(own) = &own {
+                    let mut own = self.alternative(span.clone(), own, &prefix, true)?;
+                    if let Some(when) = &a.when {
+                        own.when = self.when(span.clone(), when, &format!("{prefix}.when"))?;
+                    }
+                    alternatives.push(own);
+                }
+                self.unreachable_alternatives(span.clone(), &prefix, &alternatives)?;
+                Ok(ActionRule {
+                    name: a.name.clone(),
+                    pattern: self
+                        .file
+                        .regex(span, &format!("{prefix}.pattern"), &a.pattern)?,
+                    alternatives,
+                })
+            })
+            .collect()
+    }
+
+    /// Each emotion's `[[emotion.alternative]]` tables (how it shows in some states), then its
+    /// own motion as the fallback.
+    fn emotion_alternatives(
+        &self,
+        raw: &[Spanned<RawEmotion>],
+    ) -> Result<Vec<Vec<Alternative>>, ConfigError> {
+        raw.iter()
+            .map(|e| {
+                let (span, e) = (e.span(), e.get_ref());
+                let prefix = format!("emotion.{}", e.name);
+                let mut alternatives = Vec::new();
+                for (i, alt) in e.alternative.iter().enumerate() {
+                    let key = format!("{prefix}.alternative.{}", i + 1);
+                    let a = self.alternative(alt.span(), alt.get_ref(), &key, false)?;
+                    if let Some(other) = a.when.emotions.iter().find(|x| **x != e.name) {
+                        let message = format!(
+                            "an alternative of {}'s limited to {other} never applies",
+                            e.name
+                        );
+                        return Err(self.file.bad(alt.span(), &format!("{key}.when"), message));
+                    }
+                    alternatives.push(a);
+                }
+                alternatives.push(Alternative {
+                    when: When::default(),
+                    motion: self.file.beside(&e.motion),
+                    flow: Flow::Free,
+                    music: None,
+                    stir: None,
+                    line: config::line_of(self.file.text, span.start),
+                });
+                self.unreachable_alternatives(span, &prefix, &alternatives)?;
+                Ok(alternatives)
+            })
+            .collect()
+    }
+
+    /// One alternative: a motion that exists, a `when` of declared names, a declared emotion
+    /// to stir (`stir` only where it may be: actions).
+    fn alternative(
+        &self,
+        span: Span,
+        raw: &RawAlternative,
+        prefix: &str,
+        may_stir: bool,
+    ) -> Result<Alternative, ConfigError> {
+        let motion = Spanned::new(span.clone(), raw.motion.clone());
+        let motion = self.file.motion(&motion, &format!("{prefix}.motion"))?;
+        let when = match &raw.when {
+            Some(w) => self.when(span.clone(), w, &format!("{prefix}.when"))?,
+            None => When::default(),
+        };
+        let stir = match &raw.stir {
+            Some(_) if !may_stir => {
+                let message = "an emotion's motion stirs nothing (the emotion is already felt); \
+                               `stir` belongs to actions";
+                return Err(self.file.bad(span, &format!("{prefix}.stir"), message));
+            }
+            Some(e) => Some(self.emotion_at(span.clone(), &format!("{prefix}.stir"), e)?),
+            None => None,
+        };
+        Ok(Alternative {
+            when,
+            motion,
+            flow: raw.flow.unwrap_or(Flow::Free),
+            music: raw.music.clone(),
+            stir,
+            line: config::key_line(self.file.text, span, "motion"),
+        })
+    }
+
+    /// A `when` table of declared emotions, regions and physical states.
+    fn when(&self, span: Span, raw: &RawWhen, key: &str) -> Result<When, ConfigError> {
+        for e in &raw.emotion.0 {
+            self.emotion_at(span.clone(), &format!("{key}.emotion"), e)?;
+        }
+        for r in &raw.region.0 {
+            self.region_at(span.clone(), &format!("{key}.region"), r)?;
+        }
+        for p in &raw.physical.0 {
+            self.physical_at(span.clone(), &format!("{key}.physical"), p)?;
+        }
+        Ok(When {
+            emotions: raw.emotion.0.clone(),
+            regions: raw.region.0.clone(),
+            physical: raw.physical.0.clone(),
+        })
+    }
+
+    /// An alternative after one without `when` can never be chosen: an error at it.
+    fn unreachable_alternatives(
+        &self,
+        span: Span,
+        prefix: &str,
+        alternatives: &[Alternative],
+    ) -> Result<(), ConfigError> {
+        let fallback = alternatives.iter().position(|a| a.when == When::default());
+        match fallback {
+            Some(i) if i + 1 < alternatives.len() => {
+                let (first, next) = (&alternatives[i], &alternatives[i + 1]);
+                let message = format!(
+                    "the alternative at line {} has no `when`, so it always applies and the one at \
+                     line {} is never chosen: give it a `when`, or move it last",
+                    first.line, next.line
+                );
+                Err(self
+                    .file
+                    .bad(span, &format!("{prefix}.alternative"), message))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Triggers (rule 5): each stirs a declared emotion and/or sets a declared physical state.
     fn triggers(&self, raw: &[Spanned<RawTrigger>]) -> Result<Vec<TriggerRule>, ConfigError> {
         let names: Vec<(&str, Span)> = raw
@@ -630,7 +824,12 @@ impl Known<'_> {
                     None => format!("chain.stage.{effect}"),
                 };
                 let mut params = BTreeMap::new();
+                let mut param_at = BTreeMap::new();
                 for (key, value) in &stage.params {
+                    param_at.insert(
+                        key.clone(),
+                        config::position(self.file.text, value.span().start),
+                    );
                     let key_path = format!("{prefix}.params.{key}");
                     let mut rule = param_rule(value.get_ref())
                         .map_err(|m| self.file.bad(value.span(), &key_path, m))?;
@@ -688,6 +887,7 @@ impl Known<'_> {
                     effect: effect.clone(),
                     params,
                     line,
+                    param_at,
                     when,
                 })
             })

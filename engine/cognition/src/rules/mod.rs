@@ -101,6 +101,8 @@ pub struct StageRule {
     pub params: BTreeMap<String, ParamRule>,
     /// The line of the stage in the rules file.
     pub line: usize,
+    /// Where each parameter's value is written: line and column.
+    pub param_at: BTreeMap<String, (usize, u32)>,
     /// The states it applies in (every state when empty).
     pub when: When,
 }
@@ -213,8 +215,11 @@ pub struct EmotionRule {
     pub opposite: String,
     /// Plutchik's names from mild to intense, e.g. serenity, joy, ecstasy.
     pub regions: Vec<String>,
-    /// The basic motion played when this emotion is stirred.
+    /// The basic motion played when this emotion is stirred (the fallback of `alternatives`).
     pub motion: String,
+    /// How it shows in some states (`[[emotion.alternative]]`), tried in order, then `motion`
+    /// as the last, unguarded one.
+    pub alternatives: Vec<Alternative>,
     /// `#rrggbb`: the rules' own, or [`crate::palette::default_colour`].
     pub colour: String,
 }
@@ -286,15 +291,56 @@ impl std::fmt::Display for Flow {
     }
 }
 
-/// A keyword that triggers a motion.
+/// A keyword that triggers a motion: the first of its alternatives whose `when` holds (an
+/// action none of whose alternatives applies does not fire, and the next action may).
 #[derive(Debug, Clone)]
 pub struct ActionRule {
     pub name: String,
     pub pattern: Regex,
+    /// `[[action.alternative]]` in order, then the action's own `motion` (if it has one).
+    pub alternatives: Vec<Alternative>,
+}
+
+/// One way of doing an action or showing an emotion, in the states `when` allows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alternative {
+    /// The states it is for (every state when empty: a fallback).
+    pub when: When,
     pub motion: String,
     pub flow: Flow,
     /// A sound file to play with it, if configured.
     pub music: Option<PathBuf>,
+    /// An emotion it stirs, one step, as a trigger would (a refusal out of fear stirs fear).
+    pub stir: Option<String>,
+    /// Its line in the rules file.
+    pub line: usize,
+}
+
+impl Alternative {
+    /// The first of `alternatives` for this state, with why each one before it did not apply.
+    pub fn choose<'a>(
+        alternatives: &'a [Alternative],
+        emotion: &str,
+        region: &str,
+        physical: &str,
+    ) -> (Option<&'a Alternative>, Vec<String>) {
+        let mut passed = Vec::new();
+        for a in alternatives {
+            match a.when.excludes(emotion, region, physical) {
+                None => return (Some(a), passed),
+                Some(why) => passed.push(format!("the alternative at line {} is {why}", a.line)),
+            }
+        }
+        (None, passed)
+    }
+
+    /// `the alternative at line 130, for emotion fear`, or `the fallback at line 125`.
+    pub fn describe(&self) -> String {
+        match self.when.describe() {
+            w if w.is_empty() => format!("the fallback at line {}", self.line),
+            w => format!("the alternative at line {}, for {w}", self.line),
+        }
+    }
 }
 
 /// A keyword that stirs an emotion and/or sets a physical state.
@@ -415,6 +461,10 @@ pub struct Rules {
     pub trend_window: usize,
     pub trends: Vec<TrendRule>,
     pub gestures: Vec<String>,
+    /// How long a change of chain (a new emotion or region) takes to blend in, in seconds: the
+    /// next motion cross-fades from the old chain's result to the new one's over it (0: at once,
+    /// the thesis's behaviour). See [`adverb_motion::blend::cross_fade`].
+    pub blend_s: f64,
     pub commands: Commands,
     /// The shared chain: for every emotion without a chain of its own.
     pub chain: Vec<StageRule>,
@@ -530,6 +580,59 @@ impl Rules {
         for p in self.physical.values() {
             let plan: Vec<StagePlan> = p.stages.iter().map(|s| s.plan(0.0)).collect();
             build_chain(&plan, &self.path, effects)?;
+        }
+        Ok(())
+    }
+
+    /// Checks every channel list (a parameter with the spec's `channels` role) in every chain
+    /// against `robot`'s joints: an unknown name is an error at its stage's line, with the
+    /// nearest joint and all of them listed.
+    pub fn check_channels(
+        &self,
+        effects: &adverb_core::effects::Effects,
+        robot: &adverb_motion::robot::RobotProfile,
+    ) -> Result<(), ConfigError> {
+        let stages = self
+            .chain
+            .iter()
+            .chain(self.emotion_chains.values().flatten())
+            .chain(self.region_chains.values().flatten());
+        let joints: Vec<&str> = robot.joints.iter().map(|j| j.name.as_str()).collect();
+        for stage in stages {
+            let Some(param) = effects
+                .spec(&stage.effect)
+                .and_then(|s| s.param_with(Role::Channels))
+            else {
+                continue;
+            };
+            let Some(rule) = stage.params.get(&param.id) else {
+                continue;
+            };
+            for x in rule.breakpoints() {
+                let Value::Text(names) = rule.at(x) else {
+                    continue;
+                };
+                let unknown = names
+                    .split(',')
+                    .map(str::trim)
+                    .find(|n| !n.is_empty() && !joints.contains(n));
+                if let Some(name) = unknown {
+                    let message = format!(
+                        "no joint `{name}` on the {} ({}its joints: {})",
+                        robot.name,
+                        adverb_motion::config::DidYouMean::among(name, joints.iter().copied()),
+                        joints.join(", ")
+                    );
+                    let key = format!("{}.params.{}", stage.effect, param.id);
+                    let (line, column) = stage
+                        .param_at
+                        .get(&param.id)
+                        .map_or((stage.line, None), |&(l, c)| (l, Some(c)));
+                    let mut e = ConfigError::invalid(&self.path, Some(line), key, message);
+                    e.column = column;
+                    return Err(e);
+                }
+            }
         }
         Ok(())
     }

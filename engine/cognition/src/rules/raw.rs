@@ -28,6 +28,8 @@ pub(super) struct RawRules {
     #[serde(default)]
     pub(super) trend: Vec<Spanned<RawTrend>>,
     pub(super) conversation: RawConversation,
+    #[serde(default)]
+    pub(super) transitions: Option<Spanned<RawTransitions>>,
     pub(super) commands: BTreeMap<String, Spanned<String>>,
     pub(super) chain: RawChain,
 }
@@ -55,6 +57,13 @@ pub(super) struct RawIntensity {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+pub(super) struct RawTransitions {
+    #[serde(default)]
+    pub(super) blend_s: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 pub(super) struct RawHeartbeat {
     pub(super) min_bpm: Spanned<f64>,
     pub(super) max_bpm: Spanned<f64>,
@@ -68,6 +77,9 @@ pub(super) struct RawEmotion {
     pub(super) regions: Vec<String>,
     pub(super) motion: String,
     pub(super) colour: Option<String>,
+    /// Motions for some states, tried in order before `motion` (rule 9's choice by state).
+    #[serde(default)]
+    pub(super) alternative: Vec<Spanned<RawAlternative>>,
 }
 
 #[derive(Deserialize)]
@@ -90,15 +102,48 @@ fn one() -> f64 {
 pub(super) struct RawAction {
     pub(super) name: String,
     pub(super) pattern: String,
-    pub(super) motion: String,
-    #[serde(default = "free")]
-    pub(super) flow: Flow,
+    /// The fallback (tried after every `[[action.alternative]]`); optional when there are
+    /// alternatives.
+    #[serde(default)]
+    pub(super) motion: Option<String>,
+    #[serde(default)]
+    pub(super) flow: Option<Flow>,
     #[serde(default)]
     pub(super) music: Option<PathBuf>,
+    #[serde(default)]
+    pub(super) stir: Option<String>,
+    #[serde(default)]
+    pub(super) when: Option<RawWhen>,
+    #[serde(default)]
+    pub(super) alternative: Vec<Spanned<RawAlternative>>,
 }
 
-fn free() -> Flow {
-    Flow::Free
+/// One way of doing an action (or showing an emotion) in some states: `when` it applies, and
+/// what is done.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawAlternative {
+    #[serde(default)]
+    pub(super) when: Option<RawWhen>,
+    pub(super) motion: String,
+    #[serde(default)]
+    pub(super) flow: Option<Flow>,
+    #[serde(default)]
+    pub(super) music: Option<PathBuf>,
+    #[serde(default)]
+    pub(super) stir: Option<String>,
+}
+
+/// The states something is limited to, as a table (`when = { emotion = "fear" }`).
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWhen {
+    #[serde(default)]
+    pub(super) emotion: Names,
+    #[serde(default)]
+    pub(super) region: Names,
+    #[serde(default)]
+    pub(super) physical: Names,
 }
 
 #[derive(Deserialize)]
