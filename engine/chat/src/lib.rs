@@ -14,6 +14,8 @@
 
 pub mod conversation;
 pub mod experiment;
+pub mod lint;
+pub mod rule_tests;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -558,9 +560,16 @@ impl<'e> Chat<'e> {
             }
         };
         chain.widen_postures(&mut motion, &self.robot);
-        let run = chain.run(self.effects, motion, Some(&self.robot));
+        let from = r.blend.as_ref().map(|b| (b, motion.clone()));
+        let mut run = chain.run(self.effects, motion, Some(&self.robot));
         for f in &run.failures {
             turn.notes.push(format!("{f}; stage skipped"));
+        }
+        if let Some((blend, motion)) = from {
+            match blended(&run.motion, motion, blend, self) {
+                Ok(m) => run.motion = m,
+                Err(e) => turn.notes.push(format!("not blended: {e}")),
+            }
         }
         // What this motion is, for the recorded file and the figure.
         let label = format!(
@@ -692,6 +701,57 @@ impl<'e> Chat<'e> {
         let (events, summary) = self.performer.finish(4);
         notes.extend(events.iter().filter_map(describe));
         (notes, summary)
+    }
+}
+
+/// `motion` through `blend`'s old chain, cross-faded into `new` (its result through the new
+/// chain); a failing old stage is skipped, as in the new chain.
+fn blended(
+    new: &Motion,
+    motion: Motion,
+    blend: &adverb_cognition::Blend,
+    chat: &Chat,
+) -> Result<Motion, adverb_motion::config::ConfigError> {
+    let chain = build_chain(&blend.from, &chat.mind.rules().path, chat.effects)?;
+    let old = chain.run(chat.effects, motion, Some(&chat.robot));
+    Ok(adverb_motion::blend::cross_fade(
+        &old.motion,
+        new,
+        blend.seconds,
+    ))
+}
+
+/// What one turn of words and rules gave ([`take_turn`]).
+pub struct TakenTurn {
+    /// The rules' response (its `reply` the chatbot's).
+    pub response: Response,
+    /// The mood predicates the chatbot saw (none for a reserved command).
+    pub mood: Vec<(&'static str, String)>,
+    /// The chatbot's warnings of the turn.
+    pub warnings: Vec<String>,
+}
+
+/// One input as a conversation takes it: unless its sentence is a reserved command, the
+/// chatbot (`words`) is told the mood and answers; then the rules act on the sentence and that
+/// reply (without `words`, on `input.reply` as given).
+pub fn take_turn(
+    mind: &mut Mind,
+    words: Option<(&mut Bot, &mut Session)>,
+    mut input: Input,
+) -> TakenTurn {
+    let sentence = input.sentence.clone().unwrap_or_default();
+    let (mut mood, mut warnings) = (Vec::new(), Vec::new());
+    if let Some((bot, session)) = words
+        && !mind.rules().commands.matches(&sentence)
+    {
+        mood = tell_the_mood(mind, session);
+        input.reply = Some(bot.respond(session, &sentence));
+        warnings = bot.warnings.drain(..).collect();
+    }
+    TakenTurn {
+        response: mind.turn(&input),
+        mood,
+        warnings,
     }
 }
 

@@ -196,6 +196,11 @@ enum Command {
     /// Run sentences through the interaction rules: which rules fire, the new state, the motion
     /// and its chain.
     Explain(commands::explain::ExplainArgs),
+    /// Run conversation tests of a personality: sentences and silences said to the rules and
+    /// the AIML together, and what must hold after each turn.
+    ///
+    /// Exit status: 0 when every test passes, 1 when one fails or a file cannot be read.
+    TestRules(commands::test_rules::TestRulesArgs),
     /// The remembered conversations: each turn's words, the robot's state, motion and chain;
     /// with -o, a chart of intensity per emotion and the heartbeat over the turns.
     History(commands::history::HistoryArgs),
@@ -319,6 +324,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Chat(args) => commands::chat::chat(args, &effects()?),
         Command::Studio(args) => commands::studio::studio(args, &effects()?),
         Command::Explain(args) => done(commands::explain::explain(args, &effects()?)),
+        Command::TestRules(args) => done(commands::test_rules::test_rules(args, &effects()?)),
         Command::History(args) => done(commands::history::history(args)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),
         Command::Aiml { command } => done(commands::aiml::aiml(command)),

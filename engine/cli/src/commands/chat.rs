@@ -228,6 +228,7 @@ pub fn load_parts(
     let profile = RobotProfile::resolve(&args.robot)?;
     let rules = Rules::resolve(rules)?;
     rules.check_effects(effects)?;
+    rules.check_channels(effects, &profile)?;
     for w in &rules.warnings {
         eprintln!("{w}");
     }

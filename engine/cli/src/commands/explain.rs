@@ -3,18 +3,27 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 
-use adverb_cognition::{Input, Memory, Mind, Mood, Person, Response, Rules, State, build_chain};
+use adverb_cognition::{Input, Memory, Mind, Person, Response, Rules, State, build_chain};
 use adverb_core::effects::Effects;
 
 /// The `explain` command's arguments.
 #[derive(Args)]
 pub struct ExplainArgs {
     /// The sentences, one turn each, in order.
-    #[arg(required = true, value_name = "SENTENCE")]
+    #[arg(required_unless_present = "lint", value_name = "SENTENCE")]
     pub sentences: Vec<String>,
+    /// Instead of sentences: play every motion the rules can play in every state they can
+    /// reach (each emotion at each intensity step, in each physical state) through its chain on
+    /// the robot, and report every joint-limit clamp and velocity stretch with the stage that
+    /// causes it.
+    #[arg(long, conflicts_with_all = ["state", "new", "reply", "person", "data", "at"])]
+    pub lint: bool,
+    /// The robot profile: the rules' channel names are its joints, and the lint plays on it.
+    #[arg(long, default_value = "khr1")]
+    pub robot: String,
     /// The rules: a bundled name (`default`) or a path to a rules .toml file.
     #[arg(long, default_value = "default")]
     pub rules: String,
@@ -42,49 +51,6 @@ pub struct ExplainArgs {
     /// `intensity.decay_per_second`. Default: no time passes.
     #[arg(long, value_name = "SECONDS", value_delimiter = ',')]
     pub at: Vec<f64>,
-}
-
-fn parse_state(text: &str, rules: &Rules) -> Result<State> {
-    let parts: Vec<&str> = text.split(':').collect();
-    let (emotion, intensity, physical) = match parts.as_slice() {
-        [e, i] => (*e, *i, rules.start_physical.as_str()),
-        [e, i, p] => (*e, *i, *p),
-        _ => bail!("--state {text}: write EMOTION:INTENSITY[:PHYSICAL], e.g. anger:0.5:tired"),
-    };
-    // An emotion, or one of its regions (`rage` is anger), as GUESS takes them.
-    let Some(emotion) = rules
-        .emotions
-        .iter()
-        .find(|e| e.name == emotion || e.regions.iter().any(|r| r == emotion))
-        .map(|e| e.name.as_str())
-    else {
-        let known: Vec<&str> = rules.emotions.iter().map(|e| e.name.as_str()).collect();
-        bail!(
-            "--state: no emotion or region `{emotion}` in {} (emotions: {})",
-            rules.path.display(),
-            known.join(", ")
-        );
-    };
-    if !rules.physical.contains_key(physical) {
-        bail!(
-            "--state: no physical state `{physical}` in {}",
-            rules.path.display()
-        );
-    }
-    let intensity: f64 = intensity
-        .parse()
-        .ok()
-        .filter(|i| (0.0..=1.0).contains(i))
-        .with_context(|| {
-            format!("--state: intensity `{intensity}` is not a number within 0..=1")
-        })?;
-    Ok(State {
-        mood: Mood {
-            emotion: emotion.into(),
-            intensity,
-        },
-        physical: physical.into(),
-    })
 }
 
 fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
@@ -118,6 +84,42 @@ fn print_response(mind: &Mind, r: &Response, effects: &Effects) -> Result<()> {
     Ok(())
 }
 
+/// `explain --lint`: the lint's findings, a line each, and a summary.
+fn lint(
+    rules: &Rules,
+    effects: &Effects,
+    robot: &adverb_motion::robot::RobotProfile,
+) -> Result<()> {
+    let started = std::time::Instant::now();
+    eprintln!(
+        "linting: every motion the rules can play in every state they can reach, on {}…",
+        robot.name
+    );
+    let lint = adverb_chat::lint::lint(rules, effects, robot);
+    println!(
+        "lint: {} motions ({}) in {} states: {} runs of a motion through a chain, {:.1} s",
+        lint.motions.len(),
+        lint.motions.join(", "),
+        lint.states,
+        lint.runs,
+        started.elapsed().as_secs_f64()
+    );
+    for f in &lint.failures {
+        println!("failed {f}");
+    }
+    for f in &lint.findings {
+        println!("{f}");
+    }
+    match lint.findings.len() {
+        0 => println!("no clamps and no stretches"),
+        n => println!(
+            "{n} findings: a clamp loses the motion's shape at that joint, a stretch slows it; \
+             change the stage named (its line), or narrow it to fewer states"
+        ),
+    }
+    Ok(())
+}
+
 /// Runs `adverb explain`.
 pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
     if !args.at.is_empty() {
@@ -140,13 +142,18 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
     }
     let rules = Rules::resolve(&args.rules)?;
     rules.check_effects(effects)?;
+    let robot = adverb_motion::robot::RobotProfile::resolve(&args.robot)?;
+    rules.check_channels(effects, &robot)?;
     for w in &rules.warnings {
         eprintln!("{w}");
     }
     println!("rules: {}", rules.path.display());
+    if args.lint {
+        return lint(&rules, effects, &robot);
+    }
     let mut mind = Mind::new(rules);
     if let Some(s) = &args.state {
-        let state = parse_state(s, mind.rules())?;
+        let state = State::parse(s, mind.rules()).map_err(|e| anyhow::anyhow!("--state: {e}"))?;
         mind.set_state(state);
     }
     mind.set_interacting(!args.new);
@@ -183,28 +190,24 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
             println!("silence: {what}");
         }
         println!("before: {}", mind.state_text(mind.state(), ", "));
-        let command = mind.rules().commands.matches(sentence);
-        let reply = match &mut words {
-            Some((bot, session)) if !command => {
-                let mood = adverb_chat::tell_the_mood(&mind, session);
-                let reply = bot.respond(session, sentence);
-                let shown: Vec<String> = mood.iter().map(|(k, v)| format!("{k}={v}")).collect();
-                println!("reply: {reply}");
-                println!("  (the AIML saw {})", shown.join(", "));
-                for w in bot.warnings.drain(..) {
-                    println!("  (dialogue: {w})");
-                }
-                Some(reply)
-            }
-            _ => args.reply.clone(),
-        };
         let input = Input {
             sentence: Some(sentence.clone()),
-            reply,
+            reply: args.reply.clone(),
             faces: None,
             person: person.clone(),
         };
-        let r = mind.turn(&input);
+        let words = words.as_mut().map(|(bot, session)| (bot, session));
+        let taken = adverb_chat::take_turn(&mut mind, words, input);
+        if !taken.mood.is_empty() {
+            let r = &taken.response;
+            let shown: Vec<String> = taken.mood.iter().map(|(k, v)| format!("{k}={v}")).collect();
+            println!("reply: {}", r.reply.as_deref().unwrap_or(""));
+            println!("  (the AIML saw {})", shown.join(", "));
+            for w in &taken.warnings {
+                println!("  (dialogue: {w})");
+            }
+        }
+        let r = taken.response;
         print_response(&mind, &r, effects)?;
     }
     if !mind.context().is_empty() {

@@ -13,6 +13,7 @@ pub mod motion;
 pub mod robot;
 pub mod shutdown;
 pub mod studio;
+pub mod test_rules;
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 
