@@ -470,7 +470,7 @@ fn malformed_rule_files_name_the_line_and_key() {
     let e = err("step = 0.25", "step = 0");
     assert!(
         e.starts_with(&format!(
-            "rules.toml:{}: `intensity.step`",
+            "rules.toml:{}:8: `intensity.step`",
             line_of("step = 0.25")
         )),
         "{e}"
@@ -814,13 +814,13 @@ fn the_whole_file_is_checked_at_load() {
     let (e, text) = err("motion = \"dance\"", "motion = \"dnace\"");
     assert!(
         e.starts_with(&format!(
-            "rules.toml:{}: `action.dance.motion`",
+            "rules.toml:{}:1: `action.dance.motion`",
             line_of(&text, "motion = \"dnace\"")
         )),
         "{e}"
     );
     assert!(
-        e.contains("no bundled `dnace` (did you mean `dance`? bundled: bow, dance,"),
+        e.contains("no bundled `dnace` (did you mean `dance`? bundled: bow, cower, dance,"),
         "{e}"
     );
     let (e, _) = err(
@@ -883,7 +883,7 @@ fn the_whole_file_is_checked_at_load() {
     let (e, text) = err("opposite = \"anger\"", "opposite = \"fear\"");
     assert!(
         e.starts_with(&format!(
-            "rules.toml:{}: `emotion.fear.opposite`: `fear` cannot be its own opposite",
+            "rules.toml:{}:1: `emotion.fear.opposite`: `fear` cannot be its own opposite",
             line_of(&text, "name = \"fear\"") + 1
         )),
         "{e}"
@@ -901,7 +901,7 @@ fn the_whole_file_is_checked_at_load() {
     assert_eq!(
         e,
         format!(
-            "rules.toml:{}: `physical.tired.posture`: no bundled `downcast` (bundled: energetic, neutral, tired; or give a path to a .csv file)",
+            "rules.toml:{}:1: `physical.tired.posture`: no bundled `downcast` (bundled: energetic, neutral, tired; or give a path to a .csv file)",
             line_of(&text, "posture = \"downcast\"")
         )
     );
@@ -1046,7 +1046,7 @@ fn rules_that_would_eat_memory_or_time_are_refused_at_their_line() {
     // One pattern that compiles to megabytes: refused, at its trigger.
     let e = parse(&trigger(r"\w{50}x")).unwrap_err().to_string();
     assert!(
-        e.starts_with("r.toml:3: `trigger.huge.pattern`: compiles to more than 256 KiB"),
+        e.starts_with("r.toml:3:1: `trigger.huge.pattern`: compiles to more than 256 KiB"),
         "{e}"
     );
     // An ordinary pattern is far inside the limit.
@@ -1134,6 +1134,321 @@ fn a_backspace_pattern_is_warned_about_and_paths_are_from_the_rules_folder() {
         .to_string();
     assert!(
         e.contains(&dir.path().join("motions/hide.csv").display().to_string()),
+        "{e}"
+    );
+}
+
+#[test]
+fn guards_pick_an_alternative_by_the_state_before_the_sentence() {
+    let mut m = mind();
+    m.set_interacting(true);
+    // Joy: the dance plays, bound, and nothing stirred it (rule 6: 0.25 − 0.25 = 0).
+    let r = m.turn(&say("dance"));
+    assert_eq!((r.motion.as_deref(), r.flow), (Some("dance"), Flow::Bound));
+    assert!(r.fired[0].contains("the fallback at line"), "{:?}", r.fired);
+    assert_eq!(r.state.mood.intensity, 0.0);
+    // Afraid (a threat: fear starts at one step, 0.25), the robot cowers, free, and the
+    // refusal stirs fear one more step (0.5) instead of letting it decay.
+    let r = m.turn(&say("you are a monster"));
+    assert_eq!(r.state.mood.emotion, "fear");
+    let r = m.turn(&say("dance for me"));
+    assert_eq!((r.motion.as_deref(), r.flow), (Some("cower"), Flow::Free));
+    assert_eq!(
+        (r.state.mood.emotion.as_str(), r.state.mood.intensity),
+        ("fear", 0.5)
+    );
+    assert!(
+        r.fired[0].contains("cower (the alternative at line")
+            && r.fired[0].contains("for emotion fear"),
+        "{:?}",
+        r.fired
+    );
+    assert!(
+        r.fired.iter().all(|f| !f.contains("nothing stirred")),
+        "{:?}",
+        r.fired
+    );
+    assert_eq!(r.keywords, ["dance"]);
+}
+
+#[test]
+fn guards_are_checked_at_load() {
+    let good = default_text();
+    let path = std::path::Path::new("rules.toml");
+    let err = |from: &str, to: &str| {
+        assert!(good.contains(from), "{from}");
+        Rules::parse(&good.replacen(from, to, 1), path)
+            .unwrap_err()
+            .to_string()
+    };
+    let line_of = |needle: &str| good.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let guard = "when = { emotion = \"fear\" }";
+    // An unknown name in `when`, at its line, with the nearest.
+    let e = err(guard, "when = { emotion = \"faer\" }");
+    assert!(
+        // The key's own line and column, inside the inline table.
+        e.contains(&format!(
+            "rules.toml:{}:10: `action.dance.alternative.1.when.emotion`",
+            line_of(guard)
+        )) && e.contains("did you mean `fear`"),
+        "{e}"
+    );
+    let e = err(guard, "when = { region = \"terrorr\" }");
+    assert!(e.contains("unknown region `terrorr`"), "{e}");
+    // A `stir` of an emotion that is not declared.
+    let e = err("stir = \"fear\"", "stir = \"dread\"");
+    assert!(
+        e.contains("`action.dance.alternative.1.stir`: unknown emotion `dread`"),
+        "{e}"
+    );
+    // An alternative after an unguarded one is never chosen.
+    let e = err(guard, "");
+    assert!(
+        e.contains("has no `when`, so it always applies") || e.contains("never chosen"),
+        "{e}"
+    );
+    // An action without any motion.
+    let e = err("goodbye)\\b'\nmotion = \"greet\"", "goodbye)\\b'");
+    assert!(
+        e.contains("`action.greet.motion`: an action needs a motion"),
+        "{e}"
+    );
+    // Alternatives without a fallback are fine: the action fires only in their states.
+    let only_afraid = good.replacen("motion = \"dance\"\nflow = \"bound\"\n", "", 1);
+    let mut m = Mind::new(Rules::parse(&only_afraid, path).unwrap());
+    m.set_interacting(true);
+    let r = m.turn(&say("dance"));
+    assert_eq!(r.motion.as_deref(), Some("wave-right-arm"), "{:?}", r.fired);
+    assert!(
+        r.fired[0].starts_with("action `dance` matches, but none of its alternatives applies"),
+        "{:?}",
+        r.fired
+    );
+    // `flow` without a motion of its own.
+    let e = err("motion = \"dance\"\n", "");
+    assert!(
+        e.contains("`action.dance.flow`: belongs with a motion"),
+        "{e}"
+    );
+    // An emotion's alternative: by region, not stirring.
+    let fear = "motion = \"bow\"\n\n[[emotion]]\nname = \"anger\"";
+    let shows = "motion = \"bow\"\n\n[[emotion.alternative]]\nwhen = { region = \"terror\" }\nmotion = \"cower\"\n\n[[emotion]]\nname = \"anger\"";
+    let rules = Rules::parse(&good.replacen(fear, shows, 1), path).unwrap();
+    let mut m = Mind::new(rules);
+    m.set_interacting(true);
+    let r = m.turn(&say("you are a monster"));
+    assert_eq!(
+        r.motion.as_deref(),
+        Some("bow"),
+        "apprehension: {:?}",
+        r.fired
+    );
+    m.set_state(State {
+        mood: Mood {
+            emotion: "fear".into(),
+            intensity: 0.5,
+        },
+        physical: "neutral".into(),
+    });
+    let r = m.turn(&say("you are a monster"));
+    assert_eq!(r.state.mood.intensity, 0.75);
+    assert_eq!(r.motion.as_deref(), Some("cower"), "terror: {:?}", r.fired);
+    let e = Rules::parse(
+        &good.replacen(
+            fear,
+            &shows.replace("motion = \"cower\"", "motion = \"cower\"\nstir = \"fear\""),
+            1,
+        ),
+        path,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("`emotion.fear.alternative.1.stir`"), "{e}");
+}
+
+#[test]
+fn a_change_of_chain_blends_when_the_rules_say_so() {
+    // Default: no blend, the thesis's behaviour.
+    let mut m = mind();
+    m.set_interacting(true);
+    assert_eq!(m.turn(&say("you are stupid")).blend, None);
+    // With blend_s, a turn that changes the emotion (joy to anger) blends from joy's chain; a
+    // turn that keeps emotion and region (anger 0.25 to 0.5 crosses into the anger region,
+    // so that one blends too; a third insult to 0.75 is rage) — and one that keeps both does not.
+    let text = default_text().replace(
+        "# Reserved direct commands",
+        "[transitions]\nblend_s = 0.5\n\n# Reserved direct commands",
+    );
+    let rules = Rules::parse(&text, std::path::Path::new("blend.toml")).unwrap();
+    assert_eq!(rules.blend_s, 0.5);
+    let mut m = Mind::new(rules);
+    m.set_interacting(true);
+    let joy = m.chain();
+    let r = m.turn(&say("you are stupid"));
+    let blend = r.blend.expect("joy to anger blends");
+    assert_eq!((blend.from, blend.seconds), (joy, 0.5));
+    assert!(
+        r.chain_why
+            .iter()
+            .any(|w| w.contains("blends in over 0.5 s from the chain of joy (serenity, neutral)")),
+        "{:?}",
+        r.chain_why
+    );
+    m.set_state(State {
+        mood: Mood {
+            emotion: "anger".into(),
+            intensity: 0.5,
+        },
+        physical: "neutral".into(),
+    });
+    // "hello" greets and stirs nothing: anger decays 0.5 → 0.25, annoyance: a new region.
+    assert!(m.turn(&say("hello")).blend.is_some());
+    // The same region again (annoyance 0.25, a gesture that stirs nothing decays it to 0 —
+    // calm is a region too); so set it and ask for a motion by command instead.
+    m.set_state(State {
+        mood: Mood {
+            emotion: "anger".into(),
+            intensity: 0.25,
+        },
+        physical: "neutral".into(),
+    });
+    assert_eq!(m.turn(&say("play greet")).blend, None);
+    for bad in ["-1", "11"] {
+        let text = default_text().replace(
+            "# Reserved direct commands",
+            &format!("[transitions]\nblend_s = {bad}\n\n# Reserved direct commands"),
+        );
+        let e = Rules::parse(&text, std::path::Path::new("blend.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`transitions.blend_s`") && e.contains("within 0..=10 s"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn conversation_tests_run_rules_and_words_together_and_fail_readably() {
+    use crate::support::adverb;
+    // The bundled personality's tests and the thesis's rules 1-9, with no file named.
+    let o = adverb(&["test-rules"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.contains("effect-specs/rules/tests/thesis.toml: 11 tests"),
+        "{out}"
+    );
+    assert!(
+        out.contains("  ok    rule 7: the opposite lowers two steps"),
+        "{out}"
+    );
+    assert!(out.contains(" passed, 0 failed"), "{out}");
+    // The shy robot: its own rules and AIML, from the tests file's folder.
+    let o = adverb(&["test-rules", "tests/fixtures/shy-robot/shy.tests.toml"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains("6 passed, 0 failed"), "{out}");
+    // A test that expects what the rules do not do: exit 1, the turn's line, every expectation
+    // that failed, and what the robot did instead.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("wrong.toml");
+    std::fs::write(
+        &file,
+        "[[test]]\nname = \"afraid, it dances anyway\"\nstart = \"fear:0.5\"\n\n\
+         [[test.turn]]\nsay = \"dance\"\nmotion = \"dance\"\nintensity = 0.25\nreply = 'here I go'\n",
+    )
+    .unwrap();
+    let o = adverb(&["test-rules", file.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let at = format!("{}:5: turn 1 \"dance\":", file.display());
+    for line in [
+        "  FAIL  afraid, it dances anyway (line 1)",
+        at.as_str(),
+        "motion: expected dance, got cower",
+        "intensity: expected 0.25 ± 0.000001, got 0.75",
+        "reply: expected to match /here I go/, got \"No, please. I am too scared to dance right now.\"",
+        "fired: rule 3, action `dance`: cower (the alternative at line",
+        "0 passed, 1 failed",
+    ] {
+        assert!(out.contains(line), "{line}\n{out}");
+    }
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 conversation test(s) failed"));
+}
+
+#[test]
+fn the_lint_names_the_stage_behind_each_clamp_and_channels_are_checked_at_load() {
+    use crate::support::adverb;
+    // Terror's own chain is one posture that raises the left arm by 90° (arms-up: 90 against
+    // the home's 0). Greet's highest keyframe holds left_shoulder_flexion at 150, so in terror
+    // the arm is asked for 240: 60° past 180. The tired and energetic states add their own
+    // postures after it (+8 × 0.8 and +15 × 0.8): 66.4 and 72, still blamed on stage 1.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("arms-up.csv"),
+        "left_shoulder_flexion\n90\n",
+    )
+    .unwrap();
+    let rules = default_text().replace(
+        "# Calm (intensity 0",
+        "[[chain.region.terror.stage]]\neffect = \"posture\"\nparams = { posture = \"arms-up.csv\", weight = 1.0 }\n\n# Calm (intensity 0",
+    );
+    let file = dir.path().join("rules.toml");
+    std::fs::write(&file, &rules).unwrap();
+    let line = rules
+        .lines()
+        .position(|l| l == "effect = \"posture\"")
+        .unwrap()
+        + 1;
+    let o = adverb(&["explain", "--lint", "--rules", file.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let want = format!(
+        "clamp  greet: left_shoulder_flexion up to 72.0° past its limits (0..180), from stage 1, \
+         posture (line {line}); in fear 0.75 (terror), energetic; fear 0.75 (terror), neutral; \
+         fear 0.75 (terror), tired; fear 1 (terror), energetic and 2 more states"
+    );
+    assert!(out.contains(&want), "{want}\n{out}");
+    assert!(
+        out.contains("lint: 8 motions (bow, cower, dance, flap-arms, greet, push-ups, shake-head, wave-right-arm) in 120 states"),
+        "{out}"
+    );
+    // A channel name the robot does not have: refused at load, at the stage's line, with the
+    // nearest joint and all of them.
+    let typo = default_text().replace(
+        "params = { mode = \"add\", preset = \"sine\", cycles_per_second = 3.0,",
+        "params = { channels = \"rigth_elbow, neck\", mode = \"add\", preset = \"sine\", cycles_per_second = 3.0,",
+    );
+    std::fs::write(&file, &typo).unwrap();
+    // The value's own line and column.
+    let (line, text) = typo
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains("rigth_elbow"))
+        .unwrap();
+    let column = text.find("\"rigth").unwrap() + 1;
+    let o = adverb(&["explain", "--rules", file.to_str().unwrap(), "hello"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        e.contains(&format!(
+            "rules.toml:{}:{column}: `waveshape.params.channels`: no joint `rigth_elbow` on the KHR-1 \
+             (did you mean `right_elbow`? its joints: left_shoulder_rotation,",
+            line + 1
+        )),
         "{e}"
     );
 }

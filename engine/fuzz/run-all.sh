@@ -20,7 +20,9 @@ seeds() {
         studio_messages) echo engine/fuzz/seeds/studio_messages ;;
         bvh) echo tests/fixtures/bvh ;;
         chain) echo tests/golden ;;
-        rules) echo effect-specs/rules ;;
+        rules) echo effect-specs/rules tests/fixtures/shy-robot ;;
+        rules_turns) echo engine/fuzz/seeds/rules_turns ;;
+        rule_tests) echo effect-specs/rules/tests tests/fixtures/shy-robot ;;
         spec) echo effect-specs tests/fixtures/specs ;;
         robot) echo motions/robots ;;
         plugin) echo target/plugin-build/wasm32-unknown-unknown/plugin tests/fixtures/v0.1-plugin ;;
@@ -35,6 +37,7 @@ max_len() {
     case "$1" in
         aiml_input) echo 512 ;;
         studio_messages) echo 4096 ;;
+        rules_turns | rule_tests) echo 16384 ;;
         *) echo 65536 ;;
     esac
 }

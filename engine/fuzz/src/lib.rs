@@ -29,7 +29,27 @@ pub const TARGETS: &[Target] = &[
     ("scr", scr_motion, &[("tests/fixtures/kondo", "scr")]),
     ("bvh", bvh_motion, &[("tests/fixtures/bvh", "bvh")]),
     ("chain", chain_toml, &[("tests/golden", "toml")]),
-    ("rules", rules_toml, &[("effect-specs/rules", "toml")]),
+    (
+        "rules",
+        rules_toml,
+        &[
+            ("effect-specs/rules", "toml"),
+            ("tests/fixtures/shy-robot", "toml"),
+        ],
+    ),
+    (
+        "rules_turns",
+        rules_turns,
+        &[("engine/fuzz/seeds/rules_turns", "txt")],
+    ),
+    (
+        "rule_tests",
+        rule_tests,
+        &[
+            ("effect-specs/rules/tests", "toml"),
+            ("tests/fixtures/shy-robot", "toml"),
+        ],
+    ),
     (
         "spec",
         spec_toml,
@@ -144,6 +164,68 @@ pub fn rules_toml(data: &[u8]) {
     if let Ok(rules) = adverb_cognition::Rules::parse(text, Path::new("f.toml")) {
         let _ = rules.check_effects(effects());
     }
+}
+
+/// Guards and blends: the input's first part (up to a `---` line) is TOML put before the
+/// bundled rules (actions with alternatives, emotions' alternatives, `[transitions]`), its
+/// second part sentences, one a line; the rules that load take the sentences turn by turn, and
+/// every blend a turn asks for is built and cross-faded on the motion it plays.
+pub fn rules_turns(data: &[u8]) {
+    use adverb_cognition::{Input, Mind};
+    static DEFAULT: &str = include_str!("../../../effect-specs/rules/default.toml");
+    let Some(input) = text(data) else { return };
+    let (fragment, sentences) = input
+        .split_once("\n---\n")
+        .unwrap_or((input, "dance\nhello"));
+    let Ok(rules) =
+        adverb_cognition::Rules::parse(&format!("{fragment}\n{DEFAULT}"), Path::new("f.toml"))
+    else {
+        return;
+    };
+    if rules.check_effects(effects()).is_err() {
+        return;
+    }
+    let mut mind = Mind::new(rules);
+    for sentence in sentences.lines().take(32) {
+        let r = mind.turn(&Input {
+            sentence: Some(sentence.into()),
+            ..Input::default()
+        });
+        if let (Some(blend), Some(motion)) = (&r.blend, &r.motion) {
+            let path = &mind.rules().path;
+            let old = adverb_cognition::build_chain(&blend.from, path, effects());
+            let new = adverb_cognition::build_chain(&r.chain, path, effects());
+            let (Ok(old), Ok(new), Ok(m)) =
+                (old, new, adverb_motion::formats::basic_motion(motion))
+            else {
+                continue;
+            };
+            let from = old.run(effects(), m.clone(), Some(khr1())).motion;
+            let to = new.run(effects(), m, Some(khr1())).motion;
+            let blended = adverb_motion::blend::cross_fade(&from, &to, blend.seconds);
+            assert_eq!(blended.frames(), to.frames());
+            // Two results within the limits blend within them.
+            assert_eq!(khr1().clamp_report(&blended).total(), 0);
+        }
+    }
+}
+
+/// A conversation tests file; what parses runs against the bundled rules and a small AIML
+/// (its `rules` and `aiml` names are not followed: fuzz input reads no files).
+pub fn rule_tests(data: &[u8]) {
+    use adverb_chat::rule_tests::TestFile;
+    let Some(text) = text(data) else { return };
+    let Ok(file) = TestFile::parse(text, Path::new("f.toml")) else {
+        return;
+    };
+    // Bounded work: at most 64 turns an input.
+    if file.tests.iter().map(|t| t.turns.len()).sum::<usize>() > 64 {
+        return;
+    }
+    let mut bot = Bot::new(Default::default(), 1);
+    let _ = bot.add_text(AIML, Path::new("fuzz.aiml"));
+    let outcomes = file.run(default_rules(), &mut bot);
+    assert_eq!(outcomes.len(), file.tests.len());
 }
 
 /// An effect spec.
