@@ -767,3 +767,24 @@ fn history_charts_by_seconds_and_its_legend_covers_no_point() {
         assert!(xs[xs.len() - 1] + 3.0 < legend_left(svg), "{xs:?}");
     }
 }
+
+#[test]
+fn the_readmes_guarded_dance_is_what_chat_prints() {
+    // The README's transcript of the guard, line for line: the lines after "> dance" and
+    // "> you are a monster" in its text block are the session's.
+    let readme = std::fs::read_to_string(crate::support::repo().join("README.md")).unwrap();
+    let start = readme
+        .find("$ printf 'hello\\nyou are a monster\\ndance\\n' | adverb chat")
+        .unwrap();
+    let block = &readme[start..start + readme[start..].find("```").unwrap()];
+    let data = tempfile::tempdir().unwrap();
+    let o = chat(
+        &["--data", data.path().to_str().unwrap()],
+        "hello\nyou are a monster\ndance\n",
+    );
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}{}", text(&o.stderr));
+    for input in ["you are a monster", "dance"] {
+        assert_eq!(answer_to(block, input), answer_to(&out, input), "{input}");
+    }
+}

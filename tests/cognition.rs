@@ -1103,13 +1103,44 @@ fn a_backspace_pattern_is_warned_about_and_paths_are_from_the_rules_folder() {
             && warning.contains("write the pattern in single quotes"),
         "{warning}"
     );
-    // The bundled rules warn about none of their patterns.
-    assert!(
-        Rules::default_rules()
-            .warnings
-            .iter()
-            .all(|w| !w.contains("control character"))
+    // Other patterns no typed line matches as meant: a space at the trimmed sentence's edge,
+    // and one that matches the empty sentence (so every sentence).
+    for (pattern, says) in [
+        (
+            r"^\s+hello",
+            "wants a space at the sentence's edge (`^\\s`)",
+        ),
+        (r"bye $", "wants a space at the sentence's edge (` $`)"),
+        (
+            r"(kind|)",
+            "matches an empty sentence, so it fires on every sentence",
+        ),
+    ] {
+        let text = format!(
+            "[[trigger]]\nname = \"kind\"\npattern = '{pattern}'\nemotion = \"joy\"\n\n{default}"
+        );
+        let rules = Rules::parse(&text, &dir.path().join("r.toml")).unwrap();
+        assert!(
+            rules.warnings.iter().any(|w| w.starts_with(&format!(
+                "{}:1: warning: `trigger.kind.pattern` {says}",
+                dir.path().join("r.toml").display()
+            ))),
+            "{pattern}: {:?}",
+            rules.warnings
+        );
+    }
+    // `^\s*` allows no space: no warning.
+    let text = format!(
+        "[[trigger]]\nname = \"kind\"\npattern = '^\\s*kind'\nemotion = \"joy\"\n\n{default}"
     );
+    let rules = Rules::parse(&text, &dir.path().join("r.toml")).unwrap();
+    assert!(
+        !rules.warnings.iter().any(|w| w.contains("trigger.kind")),
+        "{:?}",
+        rules.warnings
+    );
+    // The bundled rules warn about none of their patterns.
+    assert!(Rules::default_rules().warnings.is_empty());
     // A motion named by a relative path is found beside the rules file, wherever adverb runs.
     let folder = dir.path().join("shy");
     std::fs::create_dir_all(folder.join("motions")).unwrap();

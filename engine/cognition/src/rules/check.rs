@@ -167,8 +167,29 @@ impl File<'_> {
     /// double-quoted TOML string makes of `\b` (a backspace) — the file loads, the trigger
     /// never fires.
     fn unmatchable(&self, span: Span, key: &str, pattern: &str) -> Option<String> {
-        let c = pattern.chars().find(|c| c.is_control() && *c != '\t')?;
         let line = config::line_of(self.text, span.start);
+        let at = format!("{}:{line}: warning: `{key}`", self.path.display());
+        // The sentence is trimmed before the rules see it: no space at either end. (`^\s*` and
+        // `^\s?` allow none, and are fine.)
+        let leading = ["^\\s", "^ "]
+            .into_iter()
+            .find(|e| pattern.starts_with(e) && !pattern[e.len()..].starts_with(['*', '?', '{']));
+        let trailing = ["\\s$", " $", "\\s+$", " +$"]
+            .into_iter()
+            .find(|e| pattern.ends_with(e));
+        if let Some(edge) = leading.or(trailing) {
+            return Some(format!(
+                "{at} wants a space at the sentence's edge (`{edge}`), but the sentence is trimmed \
+                 before the rules see it, so it never matches; drop the `{edge}`"
+            ));
+        }
+        if Regex::new(pattern).is_ok_and(|r| r.is_match("")) {
+            return Some(format!(
+                "{at} matches an empty sentence, so it fires on every sentence; an empty \
+                 alternative (`(good|)`) or a `*` on everything (`(good)*`) is the usual cause"
+            ));
+        }
+        let c = pattern.chars().find(|c| c.is_control() && *c != '\t')?;
         let fix = match c {
             '\u{8}' => "a double-quoted TOML string makes `\\b` a backspace: write the pattern in \
                          single quotes ('\\b(good|great)\\b') or as \"\\\\b\""
@@ -176,9 +197,8 @@ impl File<'_> {
             _ => "write the pattern in single quotes, where a backslash stays a backslash".into(),
         };
         Some(format!(
-            "{}:{line}: warning: `{key}` holds the control character U+{:04X}, which no typed line \
-             holds, so it never matches; {fix}",
-            self.path.display(),
+            "{at} holds the control character U+{:04X}, which no typed line holds, so it never \
+             matches; {fix}",
             c as u32
         ))
     }
