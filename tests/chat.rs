@@ -788,3 +788,89 @@ fn the_readmes_guarded_dance_is_what_chat_prints() {
         assert_eq!(answer_to(block, input), answer_to(&out, input), "{input}");
     }
 }
+
+#[test]
+fn a_change_of_mood_blends_the_played_motion_from_the_old_chain() {
+    use adverb_cognition::{Input, Mind, Rules, build_chain};
+    use adverb_motion::formats::{basic_motion, csv};
+    let dir = tempfile::tempdir().unwrap();
+    let rules_file = dir.path().join("blend.toml");
+    let rules_text = crate::support::default_rules().replace(
+        "# Reserved direct commands",
+        "[transitions]\nblend_s = 0.5\n\n# Reserved direct commands",
+    );
+    std::fs::write(&rules_file, &rules_text).unwrap();
+    let record = dir.path().join("rec");
+    let data = dir.path().join("data");
+    let o = chat(
+        &[
+            "--rules",
+            rules_file.to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+            "--record",
+            record.to_str().unwrap(),
+        ],
+        "that is sad\n",
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let played = std::fs::read_to_string(record.join("turn-001-joy-flap-arms.csv")).unwrap();
+    let played = csv::parse(&played, std::path::Path::new("played.csv")).unwrap();
+
+    // The same turn by the rules alone: joy 0.25 (serenity) before; rule 2 raises it to 0.5
+    // and the sad news lowers it two steps, to 0 (calm, which has a chain of its own); rule 9
+    // shows joy as flap-arms, through each chain.
+    let rules = Rules::parse(&rules_text, &rules_file).unwrap();
+    let mut mind = Mind::new(rules);
+    let r = mind.turn(&Input {
+        sentence: Some("that is sad".into()),
+        ..Input::default()
+    });
+    let blend = r.blend.expect("serenity to calm blends");
+    assert_eq!(r.motion.as_deref(), Some("flap-arms"));
+    let (effects, robot) = (
+        crate::support::effects_with_fixtures(),
+        adverb_motion::robot::RobotProfile::khr1(),
+    );
+    let through = |plan: &[adverb_cognition::StagePlan]| {
+        let chain = build_chain(plan, &rules_file, effects).unwrap();
+        let mut m = basic_motion("flap-arms").unwrap();
+        chain.widen_postures(&mut m, &robot);
+        chain.run(effects, m, Some(&robot)).motion
+    };
+    let (old, new) = (through(&blend.from), through(&r.chain));
+    assert_ne!(old, new);
+    // Each played sample: before 0.5 s, (1 − w) old(t) + w new(t) with w the smoothstep of
+    // t / 0.5 and old(t) read linearly between its frames; from 0.5 s on, the new chain's.
+    let (old_t, new_t) = (old.start_times(), new.start_times());
+    assert_eq!(played.frames(), new.frames());
+    let mut blended = 0;
+    for (c, channel) in played.channels.iter().enumerate() {
+        let old_c = old.channel(&channel.name).unwrap();
+        for (i, &t) in new_t.iter().enumerate() {
+            let want = if t < 0.5 {
+                let u = t / 0.5;
+                let w = u * u * (3.0 - 2.0 * u);
+                let k = old_t.iter().rposition(|&x| x <= t).unwrap();
+                let was = match old_t.get(k + 1) {
+                    Some(&t1) => {
+                        let (a, b) = (old_c.samples[k] as f64, old_c.samples[k + 1] as f64);
+                        a + (b - a) * (t - old_t[k]) / (t1 - old_t[k])
+                    }
+                    None => old_c.samples[k] as f64,
+                };
+                blended += 1;
+                (1.0 - w) * was + w * new.channels[c].samples[i] as f64
+            } else {
+                new.channels[c].samples[i] as f64
+            };
+            let got = channel.samples[i] as f64;
+            assert!(
+                (got - want).abs() < 1e-3,
+                "{} frame {i} ({t} s): {got} vs {want}",
+                channel.name
+            );
+        }
+    }
+    assert!(blended > 0);
+}

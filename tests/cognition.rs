@@ -1303,20 +1303,21 @@ fn a_change_of_chain_blends_when_the_rules_say_so() {
     let mut m = mind();
     m.set_interacting(true);
     assert_eq!(m.turn(&say("you are stupid")).blend, None);
-    // With blend_s, a turn that changes the emotion (joy to anger) blends from joy's chain; a
-    // turn that keeps emotion and region (anger 0.25 to 0.5 crosses into the anger region,
-    // so that one blends too; a third insult to 0.75 is rage) — and one that keeps both does not.
+    // With blend_s, a turn that changes the emotion and the chain (joy 0.25 to sadness: the
+    // opposite lowers joy below 0, it flips to sadness 0.75, which has a chain of its own)
+    // blends from joy's; joy to anger at one intensity shares the shared chain: no blend.
     let text = default_text().replace(
         "# Reserved direct commands",
         "[transitions]\nblend_s = 0.5\n\n# Reserved direct commands",
     );
     let rules = Rules::parse(&text, std::path::Path::new("blend.toml")).unwrap();
     assert_eq!(rules.blend_s, 0.5);
-    let mut m = Mind::new(rules);
+    let mut m = Mind::new(rules.clone());
     m.set_interacting(true);
     let joy = m.chain();
-    let r = m.turn(&say("you are stupid"));
-    let blend = r.blend.expect("joy to anger blends");
+    let r = m.turn(&say("that is sad"));
+    assert_eq!(r.state.mood.emotion, "sadness");
+    let blend = r.blend.expect("joy to sadness blends");
     assert_eq!((blend.from, blend.seconds), (joy, 0.5));
     assert!(
         r.chain_why
@@ -1325,6 +1326,10 @@ fn a_change_of_chain_blends_when_the_rules_say_so() {
         "{:?}",
         r.chain_why
     );
+    let mut m = Mind::new(rules);
+    m.set_interacting(true);
+    let r = m.turn(&say("you are stupid"));
+    assert_eq!((r.state.mood.emotion.as_str(), r.blend), ("anger", None));
     m.set_state(State {
         mood: Mood {
             emotion: "anger".into(),

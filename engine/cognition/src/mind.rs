@@ -346,8 +346,11 @@ impl Mind {
             out.flow = flow;
             out.music = music;
             (out.chain, out.chain_why) = self.chain_with_reasons();
+            // A new emotion, region or physical state whose chain reads differently (joy and
+            // anger at one intensity share the shared chain: nothing to blend).
             if let Some((key, from)) = before
                 && key != self.chain_key().0
+                && from != out.chain
             {
                 let seconds = self.rules.blend_s;
                 out.chain_why.push(format!(
