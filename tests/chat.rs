@@ -874,3 +874,43 @@ fn a_change_of_mood_blends_the_played_motion_from_the_old_chain() {
     }
     assert!(blended > 0);
 }
+
+#[test]
+fn a_rules_file_can_mirror_a_motion() {
+    use adverb_motion::formats::csv;
+    // Terror's own chain mirrors: a right-arm wave played in terror waves the left arm (the
+    // left channels are the right's keyframes mirrored, 180 - x; docs/effects.md).
+    let dir = tempfile::tempdir().unwrap();
+    let rules_file = dir.path().join("mirror.toml");
+    let rules_text = crate::support::default_rules().replace(
+        "# Calm (intensity 0",
+        "[[chain.region.terror.stage]]\neffect = \"mirror\"\n\n# Calm (intensity 0",
+    );
+    std::fs::write(&rules_file, &rules_text).unwrap();
+    let record = dir.path().join("rec");
+    let o = chat(
+        &[
+            "--rules",
+            rules_file.to_str().unwrap(),
+            "--data",
+            dir.path().join("data").to_str().unwrap(),
+            "--record",
+            record.to_str().unwrap(),
+        ],
+        "SET EMOTION FEAR 1\nPLAY wave-right-arm\n",
+    );
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{out}{}", text(&o.stderr));
+    assert!(out.contains("wave-right-arm (free flow) · mirror]"), "{out}");
+    let played = std::fs::read_to_string(record.join("turn-002-fear-wave-right-arm.csv")).unwrap();
+    let played = csv::parse(&played, std::path::Path::new("played.csv")).unwrap();
+    let column = |name: &str| played.channel(name).unwrap().samples.clone();
+    // motions/wave-right-arm.csv: right_elbow 90, 90, 60, 20, 60, 20, 60, 20, 60, 90, 90.
+    assert_eq!(
+        column("left_elbow"),
+        [
+            90.0, 90.0, 120.0, 160.0, 120.0, 160.0, 120.0, 160.0, 120.0, 90.0, 90.0
+        ]
+    );
+    assert_eq!(column("right_elbow"), [90.0; 11]);
+}

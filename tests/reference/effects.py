@@ -239,6 +239,45 @@ def timewarp_motion(m, table=((0, 0), (1, 1))):
     return {**m, "data": data, "speed": speed, "durations": durations}
 
 
+# ---------------------------------------------------------------------------- mirror
+def mirror_pairs(pairs):
+    """joint -> (partner, a, b, side) from a robot profile's `mirror` list, in its order: a pair
+    gives its left joint, then its right; `N - x` is a = N, b = -1, and `x` is a = 0, b = 1."""
+    table = {}
+    for p in pairs:
+        text = p["angle"].replace(" ", "")
+        a, b = (0.0, 1.0) if text == "x" else (float(text[: -len("-x")]), -1.0)
+        if "centre" in p:
+            table[p["centre"]] = (p["centre"], a, b, 0)
+        else:
+            table[p["left"]] = (p["right"], a, b, -1)
+            table[p["right"]] = (p["left"], a, b, 1)
+    return table
+
+
+def mirror_motion(m, pairs=(), home=None, side="swap"):
+    """Each channel's missing partner added at home (in the pairs' order), then every channel
+    the side asks for (swap: all; left-to-right: the right ones; right-to-left: the left ones)
+    set to a + b * its partner, all read from the widened input."""
+    table = mirror_pairs(pairs)
+    names = list(m["names"])
+    rows = [np.asarray(r, dtype=np.float64) for r in m["data"]]
+    frames = m["data"].shape[1]
+    for joint, (partner, _, _, _) in table.items():
+        if joint in names and partner not in names:
+            names.append(partner)
+            rows.append(np.full(frames, float(home[partner])))
+    data = np.array(rows, dtype=np.float64).reshape(len(names), frames)
+    out = data.copy()
+    for i, n in enumerate(names):
+        if n not in table:
+            continue
+        partner, a, b, s = table[n]
+        if side == "swap" or (side == "left-to-right" and s == 1) or (side == "right-to-left" and s == -1):
+            out[i] = a + b * data[names.index(partner)]
+    return {**m, "names": names, "data": out}
+
+
 EFFECTS = {
     "kb-interp": kb_interp_motion,
     "resample": resample_motion,
@@ -247,6 +286,7 @@ EFFECTS = {
     "posture": posture_motion,
     "displace": displace_motion,
     "timewarp": timewarp_motion,
+    "mirror": mirror_motion,
 }
 
 

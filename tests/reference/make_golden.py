@@ -54,6 +54,8 @@ def run_reference(m, stages, robot):
         if effect == "posture" and params.get("posture"):
             params["offsets"] = ref.posture_offsets(m["names"], posture(params.pop("posture")), HOME)
         params.pop("posture", None)
+        if effect == "mirror":
+            params.update(pairs=PROFILE["mirror"], home=HOME)
         m = ref.EFFECTS[effect](m, **params)
     if robot:
         data = m["data"].copy()
@@ -276,6 +278,46 @@ case("posture", "edge-one-frame", "hand", "One frame [10], offset 4, weight 0.25
      [("posture", {"offsets": [4.0], "weight": 0.25})], expected=motion(20, a=[11]))
 case("posture", "edge-largest-offsets", "hand", "The largest offsets, +-180, at weight 1.", motion(20, a=[0, 0], b=[0, 0]),
      [("posture", {"offsets": [180.0, -180.0]})], expected=motion(20, a=[180, 180], b=[-180, -180]))
+
+# ----------------------------------------------------------------------------- mirror
+# The KHR-1's pairs (motions/robots/khr1.toml) all map right = 180 - left; the neck reflects
+# onto itself the same way.
+wave = bundled("wave-right-arm")
+case("mirror", "hand-wave-swap", "hand",
+     "The right-arm wave swapped: the host adds the left arm's channels at home (5, 0, 90), then every "
+     "left channel = 180 - the right one's keyframe (175, 170, 165 -> 5, 10, 15; 180, 120, 70 -> 0, "
+     "60, 110; 90, 60, 20 -> 90, 120, 160), the right arm = 180 - the left's home (175, 180, 90), "
+     "the neck 180 - neck (90, 80, 85 -> 90, 100, 95). The speed bytes stay.",
+     wave, [("mirror", {})], robot="khr1",
+     expected={**wave,
+               "names": wave["names"] + ["left_shoulder_rotation", "left_shoulder_flexion", "left_elbow"],
+               "data": np.array([
+                   [175] * 11,
+                   [180] * 11,
+                   [90] * 11,
+                   [90, 90, 100, 100, 100, 100, 100, 100, 95, 90, 90],
+                   [5, 10, 15, 15, 15, 15, 15, 15, 15, 10, 5],
+                   [0, 60, 110, 110, 110, 110, 110, 110, 110, 60, 0],
+                   [90, 90, 120, 160, 120, 160, 120, 160, 120, 90, 90],
+               ], dtype=float)})
+case("mirror", "hand-left-to-right", "hand",
+     "left-to-right: the right elbow copies the left, mirrored (180 - 90, 180 - 60 = 90, 120); the "
+     "left keeps its own; the neck, on the middle line, is no side's and stays.",
+     motion(20, left_elbow=[90, 60], right_elbow=[90, 90], neck=[90, 70]), [("mirror", {"side": "left-to-right"})],
+     robot="khr1", expected=motion(20, left_elbow=[90, 60], right_elbow=[90, 120], neck=[90, 70]))
+case("mirror", "identity-home", "identity",
+     "Mirroring the home pose gives the home pose (the profile is refused otherwise).",
+     motion(20, **{n: [v, v] for n, v in HOME.items()}), [("mirror", {})], robot="khr1")
+case("mirror", "identity-twice", "identity",
+     "Mirroring twice is the identity: both maps are their own inverse (dance has both sides of every pair it moves).",
+     bundled("dance"), [("mirror", {}), ("mirror", {})], robot="khr1")
+case("mirror", "real-push-ups-swap", "reference", "Push-ups swapped left and right, then the joint limits.",
+     bundled("push-ups"), [("mirror", {})], robot="khr1")
+case("mirror", "real-dance-right-to-left", "reference",
+     "Dance with the left side copying the right, mirrored, then the joint limits.",
+     bundled("dance"), [("mirror", {"side": "right-to-left"})], robot="khr1")
+case("mirror", "error-no-robot", "error", "Mirroring needs the robot profile's pairs.",
+     motion(20, left_elbow=[90]), [("mirror", {})], error="this stage needs a robot profile")
 
 # ------------------------------------------------------------------------------ displace
 case("displace", "identity-no-points", "identity", "No points: unchanged.", bundled("bow"), [("displace", {})])

@@ -18,7 +18,7 @@ use toml::Spanned;
 
 use crate::effects::Effects;
 use crate::host::{PluginError, PluginErrorKind};
-use crate::spec::EffectSpec;
+use crate::spec::{EffectSpec, Role};
 use crate::{Params, Value};
 use adverb_motion::Motion;
 use adverb_motion::config::{self, ConfigError, ConfigErrorKind, DidYouMean};
@@ -35,6 +35,9 @@ pub struct Stage {
     /// Postures named by `host_fills` parameters: (the float-list parameter to fill, posture).
     /// Their offsets depend on the motion's channels, so they are filled when the stage runs.
     pub postures: Vec<(String, Posture)>,
+    /// The parameter the robot's mirror map fills (a spec's `mirror-map` role), when the
+    /// effect has one.
+    pub mirror_map: Option<String>,
 }
 
 impl Stage {
@@ -54,6 +57,7 @@ impl Stage {
             effect: spec.id.clone(),
             params,
             postures,
+            mirror_map: spec.param_with(Role::MirrorMap).map(|p| p.id.clone()),
         })
     }
 
@@ -63,7 +67,7 @@ impl Stage {
         motion: &Motion,
         robot: Option<&RobotProfile>,
     ) -> Result<Cow<'_, Params>, PluginErrorKind> {
-        if self.postures.is_empty() {
+        if self.postures.is_empty() && self.mirror_map.is_none() {
             return Ok(Cow::Borrowed(&self.params));
         }
         let Some(robot) = robot else {
@@ -72,6 +76,9 @@ impl Stage {
         let mut params = self.params.clone();
         for (target, posture) in &self.postures {
             params.set(target, Value::FloatList(posture.offsets(motion, robot)));
+        }
+        if let Some(target) = &self.mirror_map {
+            params.set(target, Value::FloatList(robot.mirror_map(motion)));
         }
         Ok(Cow::Owned(params))
     }
@@ -240,6 +247,15 @@ impl Chain {
         let plugin = effects
             .get(&stage.effect)
             .ok_or_else(|| fail(PluginErrorKind::NotLoaded))?;
+        // Mirroring moves a channel's partner: a motion without it gains it, at home.
+        if let (Some(_), Some(robot)) = (&stage.mirror_map, robot) {
+            let mut widened = motion.clone();
+            robot.widen_mirror(&mut widened);
+            let params = stage.params_for(&widened, robot.into()).map_err(fail)?;
+            effects.host().apply(plugin, &params, &mut widened)?;
+            *motion = widened;
+            return Ok(());
+        }
         let params = stage.params_for(motion, robot).map_err(fail)?;
         effects.host().apply(plugin, &params, motion)
     }

@@ -169,8 +169,12 @@ pub enum PluginErrorKind {
     /// A chain names this effect, but it is not loaded.
     #[error("the effect is not loaded")]
     NotLoaded,
-    /// The stage names a posture, and its offsets (posture minus home) need a robot profile.
-    #[error("a posture needs a robot profile (its offsets are posture minus home)")]
+    /// The stage names a posture (its offsets are posture minus home) or mirrors (by the
+    /// profile's left ↔ right pairs): either needs a robot profile.
+    #[error(
+        "this stage needs a robot profile (a posture's offsets are posture minus home; a mirror \
+         reads the profile's left and right pairs)"
+    )]
     NeedsRobot,
     /// The plugin returned an error message of its own.
     #[error("{0}")]

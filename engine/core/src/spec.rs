@@ -192,15 +192,20 @@ pub enum Role {
     /// The channels the effect acts on (a `text`, comma-separated names, empty for all): a rules
     /// file's values are checked against the robot's joints when it loads.
     Channels,
+    /// The robot's left ↔ right map for the motion (a `float-list`), filled by the host from
+    /// the profile's mirror pairs ([`adverb_motion::robot::RobotProfile::mirror_map`]): four
+    /// numbers per channel. The host first adds each channel's missing partner at home.
+    MirrorMap,
 }
 
 impl Role {
     /// Every role, with the type its parameter must have.
-    pub const ALL: [(Role, ParamType); 4] = [
+    pub const ALL: [(Role, ParamType); 5] = [
         (Role::BandGains, ParamType::FloatList),
         (Role::Posture, ParamType::Text),
         (Role::PostureWeight, ParamType::Float),
         (Role::Channels, ParamType::Text),
+        (Role::MirrorMap, ParamType::FloatList),
     ];
 
     /// The name a spec writes.
@@ -210,6 +215,7 @@ impl Role {
             Role::Posture => "posture",
             Role::PostureWeight => "posture-weight",
             Role::Channels => "channels",
+            Role::MirrorMap => "mirror-map",
         }
     }
 
@@ -1068,8 +1074,9 @@ mod tests {
         );
         let e = err(&param("g", "float", "1.0", "gain"));
         assert!(
-            e.to_string()
-                .contains("`gain` is not a role (band-gains, posture, posture-weight, channels)"),
+            e.to_string().contains(
+                "`gain` is not a role (band-gains, posture, posture-weight, channels, mirror-map)"
+            ),
             "{e}"
         );
         let twice = param("a", "float-list", "[]", "band-gains")

@@ -3,6 +3,7 @@
 //! robot is `adverb-robot`'s job.
 
 pub mod kinematics;
+pub mod mirror;
 mod profile;
 
 pub use profile::{

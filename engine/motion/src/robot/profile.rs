@@ -87,6 +87,10 @@ pub struct RobotProfile {
     /// Link geometry for kinematics and the stick figure, if the profile has it.
     #[serde(default)]
     pub kinematics: Option<Body>,
+    /// Left ↔ right: each pair of joints (or centre joint) and how an angle maps to the other
+    /// side ([`super::mirror`]); empty: the robot cannot be mirrored.
+    #[serde(default)]
+    pub mirror: Vec<super::mirror::MirrorPair>,
 }
 
 /// What the joint limits changed in one channel.
@@ -230,6 +234,9 @@ impl RobotProfile {
                     ),
                 );
             }
+        }
+        if let Err((key, message)) = self.check_mirror() {
+            return bad(&key, message);
         }
         if let Some(body) = &self.kinematics {
             for limb in &body.limbs {
