@@ -35,6 +35,28 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// `adverb chat` on the bundled rules with `from` replaced by `to` (saved as `rules.toml` in
+/// the folder returned), a fresh data folder there and `--record` into its `rec/`, with
+/// `input` piped in.
+fn chat_with_edited_rules(from: &str, to: &str, input: &str) -> (Output, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let rules = crate::support::default_rules();
+    assert!(rules.contains(from), "{from}");
+    let file = dir.path().join("rules.toml");
+    std::fs::write(&file, rules.replacen(from, to, 1)).unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let args = [
+        "--rules".to_string(),
+        path("rules.toml"),
+        "--data".into(),
+        path("data"),
+        "--record".into(),
+        path("rec"),
+    ];
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    (chat(&args, input), dir)
+}
+
 /// The state line printed after the turn whose input was `input` (the first such turn).
 fn state_after<'a>(stdout: &'a str, input: &str) -> &'a str {
     answer_to(stdout, input)
@@ -793,27 +815,14 @@ fn the_readmes_guarded_dance_is_what_chat_prints() {
 fn a_change_of_mood_blends_the_played_motion_from_the_old_chain() {
     use adverb_cognition::{Input, Mind, Rules, build_chain};
     use adverb_motion::formats::{basic_motion, csv};
-    let dir = tempfile::tempdir().unwrap();
-    let rules_file = dir.path().join("blend.toml");
-    let rules_text = crate::support::default_rules().replace(
+    let (o, dir) = chat_with_edited_rules(
         "# Reserved direct commands",
         "[transitions]\nblend_s = 0.5\n\n# Reserved direct commands",
-    );
-    std::fs::write(&rules_file, &rules_text).unwrap();
-    let record = dir.path().join("rec");
-    let data = dir.path().join("data");
-    let o = chat(
-        &[
-            "--rules",
-            rules_file.to_str().unwrap(),
-            "--data",
-            data.to_str().unwrap(),
-            "--record",
-            record.to_str().unwrap(),
-        ],
         "that is sad\n",
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
+    let (rules_file, record) = (dir.path().join("rules.toml"), dir.path().join("rec"));
+    let rules_text = std::fs::read_to_string(&rules_file).unwrap();
     let played = std::fs::read_to_string(record.join("turn-001-joy-flap-arms.csv")).unwrap();
     let played = csv::parse(&played, std::path::Path::new("played.csv")).unwrap();
 
@@ -880,28 +889,18 @@ fn a_rules_file_can_mirror_a_motion() {
     use adverb_motion::formats::csv;
     // Terror's own chain mirrors: a right-arm wave played in terror waves the left arm (the
     // left channels are the right's keyframes mirrored, 180 - x; docs/effects.md).
-    let dir = tempfile::tempdir().unwrap();
-    let rules_file = dir.path().join("mirror.toml");
-    let rules_text = crate::support::default_rules().replace(
+    let (o, dir) = chat_with_edited_rules(
         "# Calm (intensity 0",
         "[[chain.region.terror.stage]]\neffect = \"mirror\"\n\n# Calm (intensity 0",
-    );
-    std::fs::write(&rules_file, &rules_text).unwrap();
-    let record = dir.path().join("rec");
-    let o = chat(
-        &[
-            "--rules",
-            rules_file.to_str().unwrap(),
-            "--data",
-            dir.path().join("data").to_str().unwrap(),
-            "--record",
-            record.to_str().unwrap(),
-        ],
         "SET EMOTION FEAR 1\nPLAY wave-right-arm\n",
     );
     let out = text(&o.stdout);
     assert!(o.status.success(), "{out}{}", text(&o.stderr));
-    assert!(out.contains("wave-right-arm (free flow) · mirror]"), "{out}");
+    assert!(
+        out.contains("wave-right-arm (free flow) · mirror]"),
+        "{out}"
+    );
+    let record = dir.path().join("rec");
     let played = std::fs::read_to_string(record.join("turn-002-fear-wave-right-arm.csv")).unwrap();
     let played = csv::parse(&played, std::path::Path::new("played.csv")).unwrap();
     let column = |name: &str| played.channel(name).unwrap().samples.clone();
