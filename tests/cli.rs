@@ -991,3 +991,87 @@ fn narrow_joint_limits_clamp_the_result_and_the_frames_sent() {
         ]
     );
 }
+
+#[test]
+fn a_preset_saved_by_name_runs_as_its_stages_did_in_a_later_process() {
+    let data = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+            .args(args)
+            .current_dir(crate::support::repo())
+            .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+            .env(
+                "ADVERB_EFFECTS_DIR",
+                crate::support::shared_cache().join("installed"),
+            )
+            .env("ADVERB_DATA_DIR", data.path())
+            .output()
+            .unwrap()
+    };
+    // A stage of every kind of parameter: ints, floats, booleans, enums, lists, points, text.
+    let stages: Vec<&str> = [
+        "--effect kb-interp steps=4 tension=0.3 keep_duration=true",
+        "--effect timewarp table=0:0,0.4:0.7,1:1",
+        "--effect multires gains=1,1.3,0.8 boundary=reflect",
+        "--effect waveshape mode=add preset=sine cycles_per_second=3 amplitude=0.05",
+        "--effect posture posture=tired weight=0.5",
+        "--effect mirror side=left-to-right",
+    ]
+    .iter()
+    .flat_map(|s| s.split(' '))
+    .collect();
+    let o = run(&[&["preset", "save", "take-1"], &stages[..]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("saved preset `take-1` (6 stages)"));
+    // Saving again under the name is refused; --force replaces.
+    let o = run(&["preset", "save", "take-1", "--effect", "resample"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pass --force to replace it"));
+    assert_eq!(
+        String::from_utf8_lossy(&run(&["preset", "list"]).stdout),
+        "take-1\n"
+    );
+    let out = data.path().join("by-name.csv");
+    let direct = data.path().join("direct.csv");
+    let args = |o: &std::path::Path| -> Vec<String> {
+        ["apply", "motions/dance.csv", "-o", o.to_str().unwrap()]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let by_name: Vec<String> = [args(&out), vec!["--chain".into(), "take-1".into()]].concat();
+    let o = run(&by_name.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut straight = args(&direct);
+    straight.extend(stages.iter().map(|s| s.to_string()));
+    let o = run(&straight.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        std::fs::read_to_string(&direct).unwrap()
+    );
+    // Rename and delete; a name that is not there lists the saved ones.
+    assert!(
+        run(&["preset", "rename", "take-1", "take-2"])
+            .status
+            .success()
+    );
+    let o = run(&[
+        "apply",
+        "motions/dance.csv",
+        "--chain",
+        "take-1",
+        "-o",
+        "/dev/null",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("no preset `take-1`")
+            && String::from_utf8_lossy(&o.stderr).contains("did you mean `take-2`? saved: take-2"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(run(&["preset", "delete", "take-2"]).status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&run(&["preset", "list"]).stdout),
+        ""
+    );
+}

@@ -188,6 +188,12 @@ enum Command {
         #[command(subcommand)]
         command: commands::chat::ExperimentCommand,
     },
+    /// Chains kept by name in the data folder: save, list, show, rename, delete; `--chain NAME`
+    /// runs one.
+    Preset {
+        #[command(subcommand)]
+        command: commands::preset::PresetCommand,
+    },
     /// Talk to the AIML chatbot, or replay a transcript of inputs.
     Aiml {
         #[command(subcommand)]
@@ -328,6 +334,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::History(args) => done(commands::history::history(args)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),
         Command::Aiml { command } => done(commands::aiml::aiml(command)),
+        Command::Preset { command } => done(commands::preset::preset(command, &effects()?)),
         #[cfg(feature = "vision")]
         Command::Faces { detect, command } => done(commands::faces::faces(detect, command)),
         Command::Sim { robot, sim } => commands::robot::sim(robot, sim),

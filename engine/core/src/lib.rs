@@ -14,6 +14,7 @@
 //! | [`chain`] | chains from TOML files, the command line or typed values, and running them |
 //! | [`check`] | the generic checks every effect gets (`adverb check`) |
 //! | [`golden`] | golden-signal test cases |
+//! | [`presets`] | chains kept by name in the data folder |
 //! | [`bundled`] | what the build compiled in: plugins and their specs |
 
 mod cache;
@@ -22,6 +23,7 @@ pub mod check;
 pub mod effects;
 pub mod golden;
 pub mod host;
+pub mod presets;
 pub mod spec;
 
 pub use adverb_plugin::{Params, Value};

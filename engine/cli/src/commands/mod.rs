@@ -10,6 +10,7 @@ pub mod faces;
 pub mod history;
 pub mod install;
 pub mod motion;
+pub mod preset;
 pub mod robot;
 pub mod shutdown;
 pub mod studio;

@@ -27,9 +27,10 @@ pub struct RunArgs {
     /// result; H2H and .scr files are read through its channel map.
     #[arg(long, default_value = "khr1")]
     robot: String,
-    /// A chain file of [[stage]] tables; its stages run before any --effect.
-    #[arg(long, value_name = "FILE")]
-    chain: Option<PathBuf>,
+    /// A chain file of [[stage]] tables (`.toml`), or the name of a saved preset (`adverb
+    /// preset list`); its stages run before any --effect.
+    #[arg(long, value_name = "FILE|PRESET")]
+    chain: Option<String>,
     /// Time each frame as a keyframe by the robot profile's model (largest joint change at its
     /// speed byte), as the RCB-1 plays it: for an adverb CSV of keyframes with a `speed` column
     /// and no `duration_s`. H2H and .scr files are always read so.
@@ -43,7 +44,14 @@ pub struct RunArgs {
 /// occurrence's words into one list and lose where each stage starts, so this type reads the
 /// occurrences itself.
 #[derive(Debug, Clone, Default)]
-struct EffectStages(Vec<Vec<String>>);
+pub struct EffectStages(Vec<Vec<String>>);
+
+impl EffectStages {
+    /// Each stage's words: the effect id, then `key=value`s.
+    pub fn stages(&self) -> &[Vec<String>] {
+        &self.0
+    }
+}
 
 impl FromArgMatches for EffectStages {
     fn from_arg_matches(matches: &ArgMatches) -> Result<Self, clap::Error> {
@@ -104,7 +112,7 @@ impl RunArgs {
             loaded.motion.durations = Some(robot.keyframe_durations(&loaded.motion));
         }
         let mut chain = match &self.chain {
-            Some(path) => Chain::load(path, effects)?,
+            Some(chain) => super::preset::resolve_chain(chain, effects)?,
             None => Chain::default(),
         };
         for words in &self.effects.0 {
@@ -236,7 +244,7 @@ pub fn figure(
         None => figure::spread(result.motion.frames(), 6),
     };
     let title = std::iter::once(run.input.display().to_string())
-        .chain(run.chain.iter().map(|c| c.display().to_string()))
+        .chain(run.chain.iter().cloned())
         .chain(run.effects.0.iter().map(|words| words.join(" ")))
         .collect::<Vec<_>>()
         .join(" · ");
