@@ -1075,3 +1075,107 @@ fn a_preset_saved_by_name_runs_as_its_stages_did_in_a_later_process() {
         ""
     );
 }
+
+#[test]
+fn a_motion_saved_by_name_is_known_to_the_rules_and_the_chat_by_that_name() {
+    use crate::support::adverb;
+    let data = tempfile::tempdir().unwrap();
+    let d = data.path().to_str().unwrap();
+    let save = |name: &str, extra: &[&str]| {
+        let args = [
+            &[
+                "apply",
+                "motions/wave-right-arm.csv",
+                "--effect",
+                "mirror",
+                "--save",
+                name,
+                "--data",
+                d,
+            ][..],
+            extra,
+        ]
+        .concat();
+        adverb(&args)
+    };
+    let o = save("wave-left", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let file = data.path().join("motions/wave-left.csv");
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains(&format!("saved {} (7 channels, 11 frames)", file.display()))
+    );
+    // Refused: again without --force, a bundled name, a path.
+    for (name, extra, says) in [
+        ("wave-left", &[][..], "pass --force to replace it"),
+        ("greet", &[], "`greet` is a bundled motion"),
+        ("../x", &[], "a motion's name is letters, digits"),
+    ] {
+        let e = String::from_utf8_lossy(&save(name, extra).stderr).into_owned();
+        assert!(e.contains(says), "{name}: {e}");
+    }
+    assert!(save("wave-left", &["--force"]).status.success());
+    let listed = String::from_utf8_lossy(&adverb(&["motions", "--data", d]).stdout).into_owned();
+    assert!(
+        listed.contains("greet\tbundled")
+            && listed.contains(&format!(
+                "wave-left\tsaved in {}",
+                data.path().join("motions").display()
+            )),
+        "{listed}"
+    );
+    // A rules file names it; it loads with the data folder, and without it says what is there.
+    let rules = data.path().join("rules.toml");
+    std::fs::write(
+        &rules,
+        crate::support::default_rules().replacen("motion = \"dance\"", "motion = \"wave-left\"", 1),
+    )
+    .unwrap();
+    let o = adverb(&[
+        "explain",
+        "--rules",
+        rules.to_str().unwrap(),
+        "--data",
+        d,
+        "dance",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("motion: wave-left (bound flow)"),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args(["explain", "--rules", rules.to_str().unwrap(), "dance"])
+        .current_dir(crate::support::repo())
+        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .env("ADVERB_DATA_DIR", data.path().join("elsewhere"))
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("`action.dance.motion`: no bundled `wave-left`")
+    );
+    // The chat plays it by name: the recorded motion is the saved file's.
+    let record = data.path().join("rec");
+    let mut child =
+        crate::support::spawn_adverb(&["chat", "--data", d, "--record", record.to_str().unwrap()]);
+    use std::io::Write as _;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"PLAY wave-left\n")
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let played = std::fs::read_to_string(record.join("turn-001-joy-wave-left.csv")).unwrap();
+    assert!(
+        played
+            .lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("right_shoulder_rotation,"),
+        "{played}"
+    );
+}

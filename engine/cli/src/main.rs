@@ -49,8 +49,18 @@ enum Command {
         #[command(flatten)]
         run: RunArgs,
         /// The output file; its extension picks the format (.csv adverb CSV, .scr, .bvh).
-        #[arg(short, long, value_name = "FILE")]
-        output: PathBuf,
+        #[arg(short, long, value_name = "FILE", required_unless_present = "save")]
+        output: Option<PathBuf>,
+        /// Save the result by name in the data folder (`motions/NAME.csv`, adverb CSV): `adverb
+        /// chat`'s PLAY, the rules, the studio and `--chain`-free commands then know it by name.
+        #[arg(long, value_name = "NAME")]
+        save: Option<String>,
+        /// With --save, replace a saved motion of that name.
+        #[arg(long, requires = "save")]
+        force: bool,
+        /// With --save, the data folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+        #[arg(long, value_name = "DIR", requires = "save")]
+        data: Option<PathBuf>,
         /// The output format, when the extension does not say (h2h must be asked for).
         #[arg(long, value_name = "FORMAT", value_parser = commands::choice(&Format::ALL, Format::name, Format::summary))]
         to: Option<Format>,
@@ -188,6 +198,13 @@ enum Command {
         #[command(subcommand)]
         command: commands::chat::ExperimentCommand,
     },
+    /// The motions known by name: the bundled ones, and those saved in the data folder
+    /// (`adverb apply … --save NAME`).
+    Motions {
+        /// The data folder [default: $ADVERB_DATA_DIR, else ~/.local/share/adverb].
+        #[arg(long, value_name = "DIR")]
+        data: Option<PathBuf>,
+    },
     /// Chains kept by name in the data folder: save, list, show, rename, delete; `--chain NAME`
     /// runs one.
     Preset {
@@ -264,17 +281,26 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Apply {
             run,
             output,
+            save,
+            force,
+            data,
             to,
             skeleton,
             scr_upload,
-        } => commands::motion::apply(
-            run,
-            output,
-            *to,
-            skeleton.as_deref(),
-            *scr_upload,
-            &effects()?,
-        ),
+        } => {
+            if let Some(data) = data {
+                adverb_limits::set_data_dir(data.clone());
+            }
+            commands::motion::apply(
+                run,
+                output.as_deref(),
+                save.as_deref().map(|name| (name, *force)),
+                *to,
+                skeleton.as_deref(),
+                *scr_upload,
+                &effects()?,
+            )
+        }
         Command::Plot {
             run,
             channels,
@@ -334,6 +360,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::History(args) => done(commands::history::history(args)),
         Command::Experiment { command } => done(commands::chat::experiment(command)),
         Command::Aiml { command } => done(commands::aiml::aiml(command)),
+        Command::Motions { data } => done(commands::motion::motions(data.as_deref())),
         Command::Preset { command } => done(commands::preset::preset(command, &effects()?)),
         #[cfg(feature = "vision")]
         Command::Faces { detect, command } => done(commands::faces::faces(detect, command)),

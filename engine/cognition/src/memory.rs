@@ -137,21 +137,10 @@ pub struct Interaction {
     pub state: State,
 }
 
-/// Where adverb keeps what it learns about people (memory, enrolled faces) unless told:
-/// `$ADVERB_DATA_DIR`, else `$XDG_DATA_HOME/adverb`, else `~/.local/share/adverb` — never inside
-/// a checkout.
+/// Where adverb keeps what it learns about people (memory, enrolled faces) unless told: see
+/// [`adverb_limits::data_dir`].
 pub fn default_data_dir() -> std::path::PathBuf {
-    use std::path::PathBuf;
-    if let Some(dir) = std::env::var_os("ADVERB_DATA_DIR") {
-        return dir.into();
-    }
-    if let Some(dir) = std::env::var_os("XDG_DATA_HOME") {
-        return PathBuf::from(dir).join("adverb");
-    }
-    match std::env::var_os("HOME") {
-        Some(h) => PathBuf::from(h).join(".local/share/adverb"),
-        None => PathBuf::from("adverb-data"),
-    }
+    adverb_limits::data_dir()
 }
 
 /// The person memory file.

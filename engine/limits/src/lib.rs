@@ -158,6 +158,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8], backup: bool) -> std::io::Result<
     std::fs::File::open(dir)?.sync_all()
 }
 
+/// The data folder a command's `--data DIR` chose, for this process ([`set_data_dir`]).
+static DATA_DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Makes `dir` the data folder for the rest of the process (a command's `--data DIR`), so
+/// what reads it without being told (saved motions by name) reads the folder the command
+/// names. The first call wins.
+pub fn set_data_dir(dir: PathBuf) {
+    let _ = DATA_DIR.set(dir);
+}
+
+/// Where adverb keeps what it learns and what the user saves (person memory, enrolled faces,
+/// installed effects, saved motions and chain presets): the folder [`set_data_dir`] chose, else
+/// `$ADVERB_DATA_DIR`, else `$XDG_DATA_HOME/adverb`, else `~/.local/share/adverb` — never inside
+/// a checkout.
+pub fn data_dir() -> PathBuf {
+    if let Some(dir) = DATA_DIR.get() {
+        return dir.clone();
+    }
+    if let Some(dir) = std::env::var_os("ADVERB_DATA_DIR") {
+        return dir.into();
+    }
+    if let Some(dir) = std::env::var_os("XDG_DATA_HOME") {
+        return PathBuf::from(dir).join("adverb");
+    }
+    match std::env::var_os("HOME") {
+        Some(h) => PathBuf::from(h).join(".local/share/adverb"),
+        None => PathBuf::from("adverb-data"),
+    }
+}
+
 /// Opens `path` for writing, created private to the user (0600) if it is new; with `truncate`,
 /// emptied. An existing file keeps its content (unless truncated) and is made 0600 too.
 pub fn private_file(path: &Path, truncate: bool) -> std::io::Result<std::fs::File> {

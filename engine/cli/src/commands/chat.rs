@@ -225,6 +225,10 @@ pub fn load_parts(
     effects: &Effects,
     command: &str,
 ) -> Result<(Parts, PathBuf)> {
+    // Saved motions are found by name in this data folder, by the rules and by PLAY.
+    if let Some(data) = &args.data {
+        adverb_limits::set_data_dir(data.clone());
+    }
     let profile = RobotProfile::resolve(&args.robot)?;
     let rules = Rules::resolve(rules)?;
     rules.check_effects(effects)?;

@@ -43,7 +43,8 @@ pub struct ExplainArgs {
     /// Who is talking; with --data, a person the robot remembers starts where they left off.
     #[arg(long, value_name = "NAME")]
     pub person: Option<String>,
-    /// The person memory folder (its `memory.sqlite`), read only by explain.
+    /// The data folder: its person memory (`memory.sqlite`, read only by explain) and its
+    /// saved motions.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// When each sentence is said, in seconds from the first (comma-separated, one per
@@ -139,6 +140,10 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
         if let Some(w) = args.at.windows(2).find(|w| w[1] < w[0]) {
             bail!("--at: the times must ascend ({} after {})", w[1], w[0]);
         }
+    }
+    // Saved motions are found by name in this data folder.
+    if let Some(data) = &args.data {
+        adverb_limits::set_data_dir(data.clone());
     }
     let rules = Rules::resolve(&args.rules)?;
     rules.check_effects(effects)?;

@@ -129,6 +129,57 @@ impl RunArgs {
     }
 }
 
+/// `adverb motions`: the bundled motions and the saved ones, by name.
+pub fn motions(data: Option<&Path>) -> Result<()> {
+    if let Some(data) = data {
+        adverb_limits::set_data_dir(data.to_path_buf());
+    }
+    for (file, _) in adverb_motion::bundled::MOTIONS {
+        println!("{}\tbundled", file.trim_end_matches(".csv"));
+    }
+    let dir = formats::saved_motions_dir();
+    for name in formats::saved_motions() {
+        println!("{name}\tsaved in {}", dir.display());
+    }
+    Ok(())
+}
+
+/// Where motion `name` is saved in the data folder: a plain name that is no bundled motion's,
+/// not there already unless `replace`.
+fn saved_path(name: &str, replace: bool) -> Result<PathBuf> {
+    let plain = !name.is_empty()
+        && !name.starts_with('.')
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    if !plain {
+        bail!(
+            "--save {name:?}: a motion's name is letters, digits, `-`, `_` and `.` (at most 64, \
+             not starting with `.`)"
+        );
+    }
+    if name.ends_with(".csv") {
+        bail!("--save {name}: give the name without `.csv` (it is saved as {name}.csv)");
+    }
+    if adverb_motion::bundled::MOTIONS
+        .iter()
+        .any(|(f, _)| f.strip_suffix(".csv") == Some(name))
+    {
+        bail!(
+            "--save {name}: `{name}` is a bundled motion, which the name would hide: choose another"
+        );
+    }
+    let path = formats::saved_motions_dir().join(format!("{name}.csv"));
+    if path.exists() && !replace {
+        bail!(
+            "--save {name}: a motion `{name}` is saved already ({}); pass --force to replace it",
+            path.display()
+        );
+    }
+    Ok(path)
+}
+
 /// 0, or 2 when a stage failed and was skipped (the result was still written).
 fn status(result: &ChainRun) -> ExitCode {
     if result.failures.is_empty() {
@@ -138,16 +189,47 @@ fn status(result: &ChainRun) -> ExitCode {
     }
 }
 
-/// `adverb apply`: the chain's result written in the output's format.
+/// `adverb apply`: the chain's result written in the output's format, and/or saved by name in
+/// the data folder (`save`: the name, and whether it may replace one).
 pub fn apply(
     run: &RunArgs,
-    output: &Path,
+    output: Option<&Path>,
+    save: Option<(&str, bool)>,
     to: Option<Format>,
     skeleton: Option<&Path>,
     scr_upload: Option<u8>,
     effects: &Effects,
 ) -> Result<ExitCode> {
+    // A bad name is refused before the chain runs.
+    let saved = save
+        .map(|(name, replace)| saved_path(name, replace))
+        .transpose()?;
     let (loaded, result, robot) = run.run(effects)?;
+    if let Some(path) = &saved {
+        let text = format!(
+            "# Saved by `adverb apply --save` from {}: every command knows it by its name.\n{}",
+            run.input.display(),
+            formats::csv::write(&result.motion)
+        );
+        let dir = formats::saved_motions_dir();
+        adverb_limits::private_dir(&dir).with_context(|| dir.display().to_string())?;
+        let temporary = dir.join(format!(
+            ".{}.new",
+            path.file_name().unwrap_or_default().display()
+        ));
+        std::fs::write(&temporary, text).with_context(|| temporary.display().to_string())?;
+        std::fs::rename(&temporary, path).with_context(|| path.display().to_string())?;
+        eprintln!(
+            "saved {} ({} channels, {} frames) as `{}`",
+            path.display(),
+            result.motion.channels.len(),
+            result.motion.frames(),
+            save.map_or("", |(n, _)| n)
+        );
+    }
+    let Some(output) = output else {
+        return Ok(status(&result));
+    };
     let format = match to {
         Some(f) => f,
         None => Format::from_path(output).with_context(|| {

@@ -154,9 +154,47 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
-/// A bundled basic motion by name (`greet`, `dance`: `motions/<name>.csv`, compiled in), or an
-/// adverb CSV file by path; the cognition rules name motions this way.
+/// The folder motions saved by name are kept in: `motions/` of the data folder
+/// ([`adverb_limits::data_dir`]).
+pub fn saved_motions_dir() -> std::path::PathBuf {
+    adverb_limits::data_dir().join("motions")
+}
+
+/// The names of the motions saved in [`saved_motions_dir`], sorted.
+pub fn saved_motions() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(saved_motions_dir())
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter(|e| e.path().is_file())
+                .filter_map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    Some(name.strip_suffix(".csv")?.to_string())
+                })
+                .filter(|n| !n.starts_with('.'))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// A basic motion by name: a bundled one (`greet`, `dance`: `motions/<name>.csv`, compiled
+/// in), else one saved by name in the data folder ([`saved_motions_dir`]); or an adverb CSV
+/// file by path. The cognition rules, `adverb chat`'s `PLAY` and the studio name motions this
+/// way.
 pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigError> {
+    let bundled = crate::bundled::MOTIONS
+        .iter()
+        .any(|(f, _)| f.strip_suffix(".csv") == Some(name_or_path));
+    let saved = saved_motions_dir().join(format!("{name_or_path}.csv"));
+    if !bundled && !name_or_path.ends_with(".csv") && !name_or_path.contains('/') && saved.is_file()
+    {
+        let text = crate::config::read(&saved)?;
+        return csv::parse(&text, &saved).map_err(|e| {
+            crate::config::ConfigError::invalid(&saved, e.line, "motion", e.kind.to_string())
+        });
+    }
     let (text, path) = crate::config::bundled_or_file(
         name_or_path,
         "csv",
