@@ -1179,3 +1179,97 @@ fn a_motion_saved_by_name_is_known_to_the_rules_and_the_chat_by_that_name() {
         "{played}"
     );
 }
+
+#[test]
+fn a_pose_captured_from_the_simulator_is_a_posture_known_by_name() {
+    use crate::support::adverb;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let (mut sim, path) = crate::support::start_sim(&[]);
+    // Move the robot: one pose, the left arm raised and the neck turned.
+    let pose = dir.path().join("pose.csv");
+    std::fs::write(&pose, "# rate_hz: 4\nleft_shoulder_flexion,neck\n120,60\n").unwrap();
+    let o = adverb(&["play", pose.to_str().unwrap(), "--port", &path]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = adverb(&[
+        "robot",
+        "--port",
+        &path,
+        "capture",
+        "--save-posture",
+        "arm-up",
+        "--data",
+        d,
+    ]);
+    crate::support::interrupt(&sim);
+    sim.wait().unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let saved = dir.path().join("postures/arm-up.csv");
+    let e = text(&o.stderr);
+    assert!(
+        e.contains(&format!("saved {} as posture `arm-up`", saved.display())),
+        "{e}"
+    );
+    assert!(
+        e.contains("cannot be switched off to be posed by hand"),
+        "{e}"
+    );
+    // The pose the boards hold: the two joints moved, the rest at the KHR-1's home.
+    let captured = std::fs::read_to_string(&saved).unwrap();
+    let rows: Vec<&str> = captured.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(
+        rows[0].split(',').take(4).collect::<Vec<_>>(),
+        [
+            "left_shoulder_rotation",
+            "left_shoulder_flexion",
+            "left_elbow",
+            "neck"
+        ]
+    );
+    assert_eq!(
+        rows[1],
+        "5,120,90,60,175,180,90,88,115,115,90,92,92,65,65,90,88"
+    );
+    // The posture effect knows it by name: offset 120 - 0 on the shoulder, 60 - 90 on the neck.
+    let out = dir.path().join("out.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args([
+            "apply",
+            "motions/shake-head.csv",
+            "--effect",
+            "posture",
+            "posture=arm-up",
+            "weight=0.5",
+            "-o",
+        ])
+        .arg(&out)
+        .current_dir(crate::support::repo())
+        .env("ADVERB_CACHE_DIR", crate::support::shared_cache())
+        .env("ADVERB_DATA_DIR", dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // shake-head's first keyframe holds the neck at 90: 90 + 0.5 x (60 - 90) = 75.
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        written.lines().nth(2).unwrap().split(',').next(),
+        Some("75"),
+        "{written}"
+    );
+    // A bundled posture's name is refused.
+    let o = adverb(&[
+        "robot",
+        "--port",
+        "sim",
+        "capture",
+        "--save-posture",
+        "tired",
+        "--data",
+        d,
+    ]);
+    assert!(
+        text(&o.stderr).contains("`tired` is a bundled posture"),
+        "{}",
+        text(&o.stderr)
+    );
+}

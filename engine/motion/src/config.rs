@@ -415,6 +415,29 @@ pub fn bundled_or_file(
     }
 }
 
+/// As [`bundled_or_file`], and between the two a file saved by name in the folder `saved` (a
+/// plain name, no bundled one of it, `saved/<name>.<ext>` there): what the user saved in the data
+/// folder is known by name as the bundled files are, and cannot hide one of them.
+pub fn bundled_saved_or_file(
+    name_or_path: &str,
+    ext: &str,
+    bundled: &[(&str, &str)],
+    folder: &str,
+    what: &str,
+    saved: &Path,
+) -> Result<(String, PathBuf), ConfigError> {
+    let suffix = format!(".{ext}");
+    let is_bundled = bundled
+        .iter()
+        .any(|(f, _)| f.strip_suffix(suffix.as_str()) == Some(name_or_path));
+    let file = saved.join(format!("{name_or_path}{suffix}"));
+    let plain = !name_or_path.ends_with(&suffix) && !name_or_path.contains('/');
+    if plain && !is_bundled && file.is_file() {
+        return Ok((read(&file)?, file));
+    }
+    bundled_or_file(name_or_path, ext, bundled, folder, what)
+}
+
 /// `word` with its indefinite article: `an int`, `a float`.
 pub fn with_article(word: &str) -> String {
     let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);

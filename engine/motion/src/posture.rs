@@ -1,13 +1,20 @@
 //! Postures: one pose (absolute joint angles for some joints) that the `posture` effect adds to
 //! every frame of a motion as offsets from the robot's home (the thesis's physical states:
 //! tired slouch, energetic upright). A posture is a one-frame adverb CSV in
-//! `motions/postures/<name>.csv`, or any such file by path.
+//! `motions/postures/<name>.csv` (bundled), in the data folder's `postures/` (saved by name:
+//! `adverb robot capture --save-posture NAME`), or any such file by path.
 
 use std::path::Path;
 
 use crate::config::{self, ConfigError};
 use crate::robot::RobotProfile;
 use crate::{Motion, bundled, formats::csv};
+
+/// The folder postures saved by name are kept in: `postures/` of the data folder
+/// ([`adverb_limits::data_dir`]).
+pub fn saved_postures_dir() -> std::path::PathBuf {
+    adverb_limits::data_dir().join("postures")
+}
 
 /// A named pose.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,12 +28,13 @@ pub struct Posture {
 impl Posture {
     /// A bundled posture by name (`tired`, `energetic`, `neutral`), or a path to a `.csv`.
     pub fn resolve(name_or_path: &str) -> Result<Posture, ConfigError> {
-        let (text, path) = config::bundled_or_file(
+        let (text, path) = config::bundled_saved_or_file(
             name_or_path,
             "csv",
             bundled::POSTURES,
             "motions/postures",
             "posture",
+            &saved_postures_dir(),
         )?;
         Self::parse(&text, &path)
     }

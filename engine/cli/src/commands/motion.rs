@@ -144,9 +144,15 @@ pub fn motions(data: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
-/// Where motion `name` is saved in the data folder: a plain name that is no bundled motion's,
-/// not there already unless `replace`.
-fn saved_path(name: &str, replace: bool) -> Result<PathBuf> {
+/// Where `name` is saved in the data folder's `dir` (motions, postures): a plain name that is
+/// no bundled one's (which it would hide), not there already unless `replace`.
+pub fn saved_file(
+    name: &str,
+    replace: bool,
+    dir: &Path,
+    bundled: &[(&str, &str)],
+    what: &str,
+) -> Result<PathBuf> {
     let plain = !name.is_empty()
         && !name.starts_with('.')
         && name.len() <= 64
@@ -155,29 +161,39 @@ fn saved_path(name: &str, replace: bool) -> Result<PathBuf> {
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
     if !plain {
         bail!(
-            "--save {name:?}: a motion's name is letters, digits, `-`, `_` and `.` (at most 64, \
-             not starting with `.`)"
+            "{name:?}: a {what}'s name is letters, digits, `-`, `_` and `.` (at most 64, not \
+             starting with `.`)"
         );
     }
     if name.ends_with(".csv") {
-        bail!("--save {name}: give the name without `.csv` (it is saved as {name}.csv)");
+        bail!("{name}: give the name without `.csv` (it is saved as {name}.csv)");
     }
-    if adverb_motion::bundled::MOTIONS
+    if bundled
         .iter()
         .any(|(f, _)| f.strip_suffix(".csv") == Some(name))
     {
-        bail!(
-            "--save {name}: `{name}` is a bundled motion, which the name would hide: choose another"
-        );
+        bail!("`{name}` is a bundled {what}, which the name would hide: choose another");
     }
-    let path = formats::saved_motions_dir().join(format!("{name}.csv"));
+    let path = dir.join(format!("{name}.csv"));
     if path.exists() && !replace {
         bail!(
-            "--save {name}: a motion `{name}` is saved already ({}); pass --force to replace it",
+            "a {what} `{name}` is saved already ({}); pass --force to replace it",
             path.display()
         );
     }
     Ok(path)
+}
+
+/// Writes `text` to `path` in a private folder, through a temporary file and a rename (a
+/// crash leaves the old file or the new one).
+pub fn write_saved(path: &Path, text: &str) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    adverb_limits::private_dir(dir).with_context(|| dir.display().to_string())?;
+    let name = path.file_name().unwrap_or_default().display().to_string();
+    let temporary = dir.join(format!(".{name}.new"));
+    std::fs::write(&temporary, text).with_context(|| temporary.display().to_string())?;
+    std::fs::rename(&temporary, path).with_context(|| path.display().to_string())?;
+    Ok(())
 }
 
 /// 0, or 2 when a stage failed and was skipped (the result was still written).
@@ -202,7 +218,17 @@ pub fn apply(
 ) -> Result<ExitCode> {
     // A bad name is refused before the chain runs.
     let saved = save
-        .map(|(name, replace)| saved_path(name, replace))
+        .map(|(name, replace)| {
+            let dir = formats::saved_motions_dir();
+            saved_file(
+                name,
+                replace,
+                &dir,
+                adverb_motion::bundled::MOTIONS,
+                "motion",
+            )
+            .with_context(|| format!("--save {name}"))
+        })
         .transpose()?;
     let (loaded, result, robot) = run.run(effects)?;
     if let Some(path) = &saved {
@@ -211,14 +237,7 @@ pub fn apply(
             run.input.display(),
             formats::csv::write(&result.motion)
         );
-        let dir = formats::saved_motions_dir();
-        adverb_limits::private_dir(&dir).with_context(|| dir.display().to_string())?;
-        let temporary = dir.join(format!(
-            ".{}.new",
-            path.file_name().unwrap_or_default().display()
-        ));
-        std::fs::write(&temporary, text).with_context(|| temporary.display().to_string())?;
-        std::fs::rename(&temporary, path).with_context(|| path.display().to_string())?;
+        write_saved(path, &text)?;
         eprintln!(
             "saved {} ({} channels, {} frames) as `{}`",
             path.display(),

@@ -226,6 +226,28 @@ pub fn play(
 pub enum RobotAction {
     /// Print the current servo positions.
     GetPos,
+    /// Capture the current pose as a one-frame adverb CSV: a posture (for the posture effect
+    /// and the rules' physical states) or a key to start a motion from.
+    ///
+    /// The boards report where their servos are; capture reads until the servos stopped
+    /// moving. The KHR-1's servos (KRS-784) have no torque-off the boards can command, so a pose
+    /// is set by commands (`adverb play`, the studio), not by moving the limbs by hand.
+    Capture {
+        /// Write it to this file [default: print it].
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+        /// Save it by name in the data folder's postures (`postures/NAME.csv`), where the
+        /// posture effect and the rules find it by name.
+        #[arg(long, value_name = "NAME")]
+        save_posture: Option<String>,
+        /// Replace a saved posture of that name.
+        #[arg(long, requires = "save_posture")]
+        force: bool,
+        /// With --save-posture, the data folder [default: $ADVERB_DATA_DIR, else
+        /// ~/.local/share/adverb].
+        #[arg(long, value_name = "DIR", requires = "save_posture")]
+        data: Option<PathBuf>,
+    },
     /// Print the home position (or, with --set, make the current pose the home position).
     Home {
         /// Store the current pose as home (an EEPROM write).
@@ -277,6 +299,34 @@ pub enum RobotAction {
     },
 }
 
+/// The joints' positions as a one-frame adverb CSV (in the profile's joint order), with where
+/// they came from.
+fn capture_csv(robot: &RobotProfile, positions: &[u8], port: &PortArgs) -> String {
+    let (names, values): (Vec<&str>, Vec<String>) = robot
+        .joints
+        .iter()
+        .filter_map(|j| {
+            let p = *positions.get(j.slot)?;
+            // A special code (a red servo's free or preset position) is no angle.
+            (p <= adverb_robot::rcb1::MAX_ANGLE).then(|| (j.name.as_str(), p.to_string()))
+        })
+        .unzip();
+    let unix = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!(
+        "# Captured from the {} on {} (unix time {unix}) by `adverb robot capture`: absolute servo \
+         degrees, one frame.\n# rate_hz: 4\n{}\n{}\n",
+        robot.name,
+        match port.port.as_str() {
+            "sim" => "the simulator".to_string(),
+            device => device.to_string(),
+        },
+        names.join(","),
+        values.join(",")
+    )
+}
+
 fn print_slots(robot: &RobotProfile, values: &[impl std::fmt::Display]) {
     for (slot, v) in values.iter().enumerate() {
         let name = robot.joint_at(slot).map_or("(unused)", |j| j.name.as_str());
@@ -291,6 +341,60 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
     let d = &mut conn.driver;
     match action {
         RobotAction::GetPos => print_slots(&robot, &d.positions()?),
+        RobotAction::Capture {
+            output,
+            save_posture,
+            force,
+            data,
+        } => {
+            if let Some(data) = data {
+                adverb_limits::set_data_dir(data.clone());
+            }
+            let saved = save_posture
+                .as_deref()
+                .map(|name| {
+                    let dir = adverb_motion::posture::saved_postures_dir();
+                    let bundled = adverb_motion::bundled::POSTURES;
+                    super::motion::saved_file(name, *force, &dir, bundled, "posture")
+                        .with_context(|| format!("--save-posture {name}"))
+                })
+                .transpose()?;
+            // A pose still on its way is no pose: read until two reads 50 ms apart agree.
+            let deadline = std::time::Instant::now() + Duration::from_secs(3);
+            let mut positions = d.positions()?;
+            loop {
+                std::thread::sleep(Duration::from_millis(50));
+                let again = d.positions()?;
+                if again == positions {
+                    break;
+                }
+                positions = again;
+                if std::time::Instant::now() > deadline {
+                    eprintln!(
+                        "note: the servos were still moving after 3 s: this is where they were"
+                    );
+                    break;
+                }
+            }
+            let text = capture_csv(&robot, &positions, port);
+            match output {
+                Some(path) => {
+                    std::fs::write(path, &text).with_context(|| path.display().to_string())?;
+                    eprintln!("wrote {}", path.display());
+                }
+                None if saved.is_none() => print!("{text}"),
+                None => {}
+            }
+            if let (Some(path), Some(name)) = (&saved, save_posture) {
+                super::motion::write_saved(path, &text)?;
+                eprintln!("saved {} as posture `{name}`", path.display());
+            }
+            eprintln!(
+                "note: the boards report where their servos are, once they stopped moving; the \
+                 KHR-1's servos (KRS-784) cannot be switched off to be posed by hand, so set the \
+                 pose by commands (`adverb play`, the studio) before capturing it"
+            );
+        }
         RobotAction::Home { set: false } => print_slots(&robot, &d.home()?),
         RobotAction::Home { set: true } => {
             d.set_home_from_current()?;

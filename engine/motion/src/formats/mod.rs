@@ -184,23 +184,13 @@ pub fn saved_motions() -> Vec<String> {
 /// file by path. The cognition rules, `adverb chat`'s `PLAY` and the studio name motions this
 /// way.
 pub fn basic_motion(name_or_path: &str) -> Result<Motion, crate::config::ConfigError> {
-    let bundled = crate::bundled::MOTIONS
-        .iter()
-        .any(|(f, _)| f.strip_suffix(".csv") == Some(name_or_path));
-    let saved = saved_motions_dir().join(format!("{name_or_path}.csv"));
-    if !bundled && !name_or_path.ends_with(".csv") && !name_or_path.contains('/') && saved.is_file()
-    {
-        let text = crate::config::read(&saved)?;
-        return csv::parse(&text, &saved).map_err(|e| {
-            crate::config::ConfigError::invalid(&saved, e.line, "motion", e.kind.to_string())
-        });
-    }
-    let (text, path) = crate::config::bundled_or_file(
+    let (text, path) = crate::config::bundled_saved_or_file(
         name_or_path,
         "csv",
         crate::bundled::MOTIONS,
         "motions",
         "motion",
+        &saved_motions_dir(),
     )?;
     csv::parse(&text, &path).map_err(|e| {
         crate::config::ConfigError::invalid(&path, e.line, "motion", e.kind.to_string())
