@@ -1109,7 +1109,7 @@ fn a_motion_saved_by_name_is_known_to_the_rules_and_the_chat_by_that_name() {
     for (name, extra, says) in [
         ("wave-left", &[][..], "pass --force to replace it"),
         ("greet", &[], "`greet` is a bundled motion"),
-        ("../x", &[], "a motion's name is letters, digits"),
+        ("../x", &[], "is not a motion's name: it starts with `.`"),
     ] {
         let e = String::from_utf8_lossy(&save(name, extra).stderr).into_owned();
         assert!(e.contains(says), "{name}: {e}");

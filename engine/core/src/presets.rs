@@ -10,9 +10,6 @@ use crate::effects::Effects;
 use crate::spec::ParamKind;
 use adverb_motion::config::{ConfigError, DidYouMean};
 
-/// The longest preset name.
-const MAX_NAME: usize = 64;
-
 /// What went wrong with a preset.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -20,7 +17,8 @@ pub enum PresetError {
     /// A name that is not a preset name.
     #[error(
         "`{name}` is not a preset name: {why} (letters, digits, `-`, `_` and `.`, at most \
-         {MAX_NAME}, not starting with `.`)"
+         {}, not starting with `.`)",
+        adverb_limits::MAX_NAME_CHARS
     )]
     BadName { name: String, why: &'static str },
     /// No preset of that name.
@@ -176,30 +174,12 @@ impl Presets {
     }
 }
 
-/// Is `name` a preset name (a plain file name: no path, no hidden file, nothing a shell or a
-/// URL would have to quote)?
+/// Is `name` a preset name ([`adverb_limits::plain_name`])?
 fn check_name(name: &str) -> Result<(), PresetError> {
-    let why = if name.is_empty() {
-        Some("it is empty")
-    } else if name.chars().count() > MAX_NAME {
-        Some("it is too long")
-    } else if name.starts_with('.') {
-        Some("it starts with `.`")
-    } else if !name
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
-    {
-        Some("it holds a character other than these")
-    } else {
-        None
-    };
-    match why {
-        Some(why) => Err(PresetError::BadName {
-            name: name.into(),
-            why,
-        }),
-        None => Ok(()),
-    }
+    adverb_limits::plain_name(name).map_err(|why| PresetError::BadName {
+        name: name.into(),
+        why,
+    })
 }
 
 /// `chain` as a chain file (`[[stage]]` tables, each parameter as its spec writes it: points as
@@ -280,7 +260,7 @@ mod tests {
                 other => panic!("{bad}: {other:?}"),
             }
         }
-        assert!(check_name(&"x".repeat(MAX_NAME + 1)).is_err());
+        assert!(check_name(&"x".repeat(adverb_limits::MAX_NAME_CHARS + 1)).is_err());
     }
 
     #[test]

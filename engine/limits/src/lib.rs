@@ -158,6 +158,29 @@ pub fn write_atomic(path: &Path, bytes: &[u8], backup: bool) -> std::io::Result<
     std::fs::File::open(dir)?.sync_all()
 }
 
+/// The longest name a user may save a thing under (a motion, a posture, a chain preset).
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// Whether `name` is a plain name to save a thing under in the data folder: a file name with
+/// no path, not hidden, nothing a shell or a URL would have to quote (letters, digits, `-`, `_`
+/// and `.`, at most [`MAX_NAME_CHARS`], not starting with `.`); else why not.
+pub fn plain_name(name: &str) -> Result<(), &'static str> {
+    if name.is_empty() {
+        Err("it is empty")
+    } else if name.chars().count() > MAX_NAME_CHARS {
+        Err("it is too long")
+    } else if name.starts_with('.') {
+        Err("it starts with `.`")
+    } else if !name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    {
+        Err("it holds a character other than these")
+    } else {
+        Ok(())
+    }
+}
+
 /// The data folder a command's `--data DIR` chose, for this process ([`set_data_dir`]).
 static DATA_DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
 

@@ -153,16 +153,11 @@ pub fn saved_file(
     bundled: &[(&str, &str)],
     what: &str,
 ) -> Result<PathBuf> {
-    let plain = !name.is_empty()
-        && !name.starts_with('.')
-        && name.len() <= 64
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
-    if !plain {
+    if let Err(why) = adverb_limits::plain_name(name) {
         bail!(
-            "{name:?}: a {what}'s name is letters, digits, `-`, `_` and `.` (at most 64, not \
-             starting with `.`)"
+            "{name:?} is not a {what}'s name: {why} (letters, digits, `-`, `_` and `.`, at most \
+             {}, not starting with `.`)",
+            adverb_limits::MAX_NAME_CHARS
         );
     }
     if name.ends_with(".csv") {
