@@ -747,7 +747,7 @@ mod tests {
         );
         let e = parse("dropp_percent = 1\n").unwrap_err().to_string();
         assert!(
-            e.starts_with("faults.toml:1: unknown field `dropp_percent`"),
+            e.starts_with("faults.toml:1:1: unknown field `dropp_percent`"),
             "{e}"
         );
     }
