@@ -93,9 +93,8 @@ impl Presets {
         Ok(self.dir.join(format!("{name}.toml")))
     }
 
-    /// Saves `chain` as preset `name` (written to a temporary file, then renamed over the
-    /// preset, so a crash leaves the old one or the new one); refuses to replace one unless
-    /// `replace`. Returns its path.
+    /// Saves `chain` as preset `name` ([`adverb_limits::write_atomic`]: a crash leaves the old
+    /// one or the new one); refuses to replace one unless `replace`. Returns its path.
     pub fn save(
         &self,
         name: &str,
@@ -120,9 +119,7 @@ impl Presets {
              reads this file.\n\n{}",
             chain_toml(chain, effects)
         );
-        let temporary = self.dir.join(format!(".{name}.toml.new"));
-        std::fs::write(&temporary, text).map_err(io(&temporary))?;
-        std::fs::rename(&temporary, &path).map_err(io(&path))?;
+        adverb_limits::write_atomic(&path, text.as_bytes(), false).map_err(io(&path))?;
         Ok(path)
     }
 
@@ -296,7 +293,7 @@ mod tests {
         assert!(presets.list().unwrap().is_empty());
         std::fs::create_dir_all(presets.dir()).unwrap();
         std::fs::write(presets.dir().join("happy.toml"), "").unwrap();
-        std::fs::write(presets.dir().join(".happy.toml.new"), "").unwrap();
+        std::fs::write(presets.dir().join(".happy.toml.1.tmp"), "").unwrap();
         std::fs::write(presets.dir().join("notes.txt"), "").unwrap();
         assert_eq!(presets.list().unwrap(), ["happy"]);
         let e = presets.existing("hapy").unwrap_err().to_string();

@@ -179,16 +179,13 @@ pub fn saved_file(
     Ok(path)
 }
 
-/// Writes `text` to `path` in a private folder, through a temporary file and a rename (a
-/// crash leaves the old file or the new one).
+/// Writes `text` to `path` in a private folder ([`adverb_limits::write_atomic`]: a crash
+/// leaves the old file or the new one).
 pub fn write_saved(path: &Path, text: &str) -> Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     adverb_limits::private_dir(dir).with_context(|| dir.display().to_string())?;
-    let name = path.file_name().unwrap_or_default().display().to_string();
-    let temporary = dir.join(format!(".{name}.new"));
-    std::fs::write(&temporary, text).with_context(|| temporary.display().to_string())?;
-    std::fs::rename(&temporary, path).with_context(|| path.display().to_string())?;
-    Ok(())
+    adverb_limits::write_atomic(path, text.as_bytes(), false)
+        .with_context(|| path.display().to_string())
 }
 
 /// 0, or 2 when a stage failed and was skipped (the result was still written).
