@@ -428,34 +428,18 @@ impl<'e> Chat<'e> {
         }
         // A reserved command is for the robot, not the chatbot.
         let command = self.mind.rules().commands.matches(text);
-        let reply = if command {
-            None
-        } else {
-            self.tell_the_dialogue_the_mood();
-            let reply = self.bot.respond(&mut self.dialogue, text);
-            turn.notes.extend(
-                self.bot
-                    .warnings
-                    .drain(..)
-                    .map(|w| format!("dialogue: {w}")),
-            );
-            Some(reply)
-        };
         let input = Input {
             sentence: Some(text.into()),
-            reply,
+            reply: None,
             faces: None,
             person: Some(self.person.clone()),
         };
-        let r = self.mind.turn(&input);
-        self.respond(&mut turn, Some(text), command, r);
+        let words = Some((&mut self.bot, &mut self.dialogue));
+        let taken = take_turn(&mut self.mind, words, input);
+        turn.notes
+            .extend(taken.warnings.iter().map(|w| format!("dialogue: {w}")));
+        self.respond(&mut turn, Some(text), command, taken.response);
         turn
-    }
-
-    /// Sets the [`MOOD_PREDICATES`] to the robot's state before it replies, so the AIML can
-    /// answer "how are you" as the robot moves.
-    fn tell_the_dialogue_the_mood(&mut self) {
-        tell_the_mood(&self.mind, &mut self.dialogue);
     }
 
     /// Acts on the rules' response: session commands, memory, the motion, the state line.
