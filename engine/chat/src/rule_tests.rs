@@ -160,10 +160,7 @@ impl TestFile {
         let raw: RawFile = config::parse(text, path)?;
         let folder = path.parent().unwrap_or(Path::new(""));
         let bad = |span: std::ops::Range<usize>, key: &str, message: String| {
-            let (line, column) = config::key_position(text, span, key);
-            let mut e = ConfigError::invalid(path, Some(line), key, message);
-            e.column = Some(column);
-            e
+            ConfigError::invalid_at_key(path, text, span, key, message)
         };
         let rules = match raw.rules {
             // A path is from this file's folder; a bundled name stays a name.

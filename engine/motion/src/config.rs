@@ -91,6 +91,21 @@ impl ConfigError {
         }
     }
 
+    /// A key whose value breaks a rule of the file, at the key's own line and column in the
+    /// table at `span` of `text` ([`key_position`]).
+    pub fn invalid_at_key(
+        path: &Path,
+        text: &str,
+        span: std::ops::Range<usize>,
+        key: &str,
+        message: impl Into<String>,
+    ) -> Self {
+        let (line, column) = key_position(text, span, key);
+        let mut error = Self::invalid(path, Some(line), key, message);
+        error.column = Some(column);
+        error
+    }
+
     /// A key whose value breaks a rule of the file.
     pub fn invalid(
         path: &Path,

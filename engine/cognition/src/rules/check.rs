@@ -205,10 +205,7 @@ impl File<'_> {
 
     /// An error about `key`, at its own line in the table at `span`.
     fn bad(&self, span: Span, key: &str, message: impl Into<String>) -> ConfigError {
-        let (line, column) = config::key_position(self.text, span, key);
-        let mut error = ConfigError::invalid(self.path, Some(line), key, message);
-        error.column = Some(column);
-        error
+        ConfigError::invalid_at_key(self.path, self.text, span, key, message)
     }
 
     /// A case-insensitive regex, within [`MAX_REGEX_BYTES`] compiled.
