@@ -28,6 +28,18 @@ pub struct MirrorPair {
     pub angle: String,
 }
 
+impl MirrorPair {
+    /// The two joints it maps onto each other (a centre joint twice), or `None` for an entry
+    /// that gives neither `left` and `right` nor `centre` alone.
+    fn ends(&self) -> Option<(&String, &String)> {
+        match (&self.left, &self.right, &self.centre) {
+            (Some(l), Some(r), None) => Some((l, r)),
+            (None, None, Some(c)) => Some((c, c)),
+            _ => None,
+        }
+    }
+}
+
 /// Which side a joint is on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
@@ -63,16 +75,14 @@ impl RobotProfile {
     pub fn mirror_partners(&self) -> Vec<(String, String, f64, f64, Side)> {
         let mut out = Vec::new();
         for pair in &self.mirror {
-            let Some((a, b)) = parse_angle(&pair.angle) else {
+            let (Some((a, b)), Some((l, r))) = (parse_angle(&pair.angle), pair.ends()) else {
                 continue;
             };
-            match (&pair.left, &pair.right, &pair.centre) {
-                (Some(l), Some(r), None) => {
-                    out.push((l.clone(), r.clone(), a, b, Side::Left));
-                    out.push((r.clone(), l.clone(), a, b, Side::Right));
-                }
-                (None, None, Some(c)) => out.push((c.clone(), c.clone(), a, b, Side::Centre)),
-                _ => {}
+            if l == r {
+                out.push((l.clone(), l.clone(), a, b, Side::Centre));
+            } else {
+                out.push((l.clone(), r.clone(), a, b, Side::Left));
+                out.push((r.clone(), l.clone(), a, b, Side::Right));
             }
         }
         out
@@ -92,15 +102,15 @@ impl RobotProfile {
                 );
                 return Err((format!("{key}.angle"), message));
             };
-            let names: Vec<&String> = match (&pair.left, &pair.right, &pair.centre) {
-                (Some(l), Some(r), None) => vec![l, r],
-                (None, None, Some(c)) => vec![c],
-                _ => {
-                    let message = "give `left` and `right` (a pair) or `centre` (one joint on the \
-                                   middle line)"
-                        .to_string();
-                    return Err((key, message));
-                }
+            let Some((first, last)) = pair.ends() else {
+                let message = "give `left` and `right` (a pair) or `centre` (one joint on the \
+                               middle line)"
+                    .to_string();
+                return Err((key, message));
+            };
+            let names: Vec<&String> = match first == last {
+                true => vec![first],
+                false => vec![first, last],
             };
             let mut slots = Vec::new();
             for name in &names {
