@@ -223,6 +223,50 @@ impl Browser {
         self.press(actions);
     }
 
+    /// A mouse drag, as a hand does it (WebDriver pointer actions, real pointer events): down
+    /// at the first point (CSS pixels of the viewport), through the others `step_ms` apart,
+    /// up at the last. `modifier` is held throughout (`\u{E008}` Shift), if given.
+    pub fn drag(&self, points: &[(f64, f64)], step_ms: u64, modifier: Option<char>) {
+        let at = |(x, y): (f64, f64), duration: u64| {
+            json!({"type": "pointerMove", "origin": "viewport", "x": x.round() as i64,
+                   "y": y.round() as i64, "duration": duration})
+        };
+        let mut moves = vec![
+            at(points[0], 0),
+            json!({"type": "pointerDown", "button": 0}),
+        ];
+        moves.extend(points[1..].iter().map(|&p| at(p, step_ms)));
+        moves.push(json!({"type": "pointerUp", "button": 0}));
+        let mut sources = vec![json!({"type": "pointer", "id": "mouse",
+            "parameters": {"pointerType": "mouse"}, "actions": moves})];
+        if let Some(m) = modifier {
+            let n = points.len() + 1;
+            let mut keys = vec![json!({"type": "keyDown", "value": m.to_string()})];
+            keys.extend((0..n).map(|_| json!({"type": "pause", "duration": 0})));
+            keys.push(json!({"type": "keyUp", "value": m.to_string()}));
+            sources.push(json!({"type": "key", "id": "keyboard", "actions": keys}));
+        }
+        self.call("POST", "/actions", Some(json!({ "actions": sources })));
+        self.call("DELETE", "/actions", None);
+    }
+
+    /// A double click at a point of the viewport (CSS pixels).
+    pub fn double_click_at(&self, x: f64, y: f64) {
+        let click = [
+            json!({"type": "pointerDown", "button": 0}),
+            json!({"type": "pointerUp", "button": 0}),
+        ];
+        let mut moves = vec![
+            json!({"type": "pointerMove", "origin": "viewport", "x": x.round() as i64, "y": y.round() as i64}),
+        ];
+        moves.extend(click.iter().cloned());
+        moves.extend(click.iter().cloned());
+        let body = json!({"actions": [{"type": "pointer", "id": "mouse",
+            "parameters": {"pointerType": "mouse"}, "actions": moves}]});
+        self.call("POST", "/actions", Some(body));
+        self.call("DELETE", "/actions", None);
+    }
+
     fn press(&self, actions: Vec<Json>) {
         let body = json!({"actions": [{"type": "key", "id": "keyboard", "actions": actions}]});
         self.call("POST", "/actions", Some(body));

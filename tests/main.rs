@@ -18,6 +18,7 @@
 //! | `chat` | `adverb chat` end to end: transcript, simulator log, person memory, experiments, faults |
 //! | `studio` | `adverb studio` in headless Chromium: chain editing against `adverb apply`, traps, play on the simulator, chat, uploads, rules, golden cases, tabs |
 //! | `studio_work` | the studio never loses work, in Chromium: undo/redo, a restart, offline edits, two tabs, numbers, the keyboard, layout |
+//! | `studio_verbs` | editing verbs in Chromium: a key dragged with the mouse and saved, the wave mirrored against a hand table, the pose editor, a pose captured from the simulator, presets across a restart, the A/B overlay's pixels, the timeline, play followed |
 //! | `studio_guard` | the studio attacked over raw HTTP and WebSockets: tokens, Host and Origin, slowloris, a tab that never reads, a full disk under the rules, long lines, signals |
 //! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
@@ -44,6 +45,7 @@ mod robot;
 mod sandbox;
 mod studio;
 mod studio_guard;
+mod studio_verbs;
 mod studio_work;
 #[cfg(feature = "vision")]
 mod vision;

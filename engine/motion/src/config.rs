@@ -453,6 +453,82 @@ pub fn bundled_saved_or_file(
     bundled_or_file(name_or_path, ext, bundled, folder, what)
 }
 
+/// Why a name cannot be saved under in the data folder.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SaveNameError {
+    #[error(
+        "{name:?} is not a {what}'s name: {why} (letters, digits, `-`, `_` and `.`, at most \
+         {}, not starting with `.`)",
+        adverb_limits::MAX_NAME_CHARS
+    )]
+    BadName {
+        name: String,
+        what: String,
+        why: &'static str,
+    },
+    #[error("{name}: give the name without `.{ext}` (it is saved as {name}.{ext})")]
+    WithExtension { name: String, ext: String },
+    #[error("`{name}` is a bundled {what}, which the name would hide: choose another")]
+    Bundled { name: String, what: String },
+    #[error("a {what} `{name}` is saved already ({}); pass --force to replace it", path.display())]
+    Exists {
+        name: String,
+        what: String,
+        path: PathBuf,
+    },
+}
+
+/// Where `name` is saved in the data folder's `dir` (motions, postures) as `name.<ext>`: a
+/// plain name that is no bundled one's (which it would hide), not there already unless
+/// `replace`. What [`bundled_saved_or_file`] then finds by that name.
+pub fn saved_path(
+    name: &str,
+    ext: &str,
+    replace: bool,
+    dir: &Path,
+    bundled: &[(&str, &str)],
+    what: &str,
+) -> Result<PathBuf, SaveNameError> {
+    adverb_limits::plain_name(name).map_err(|why| SaveNameError::BadName {
+        name: name.into(),
+        what: what.into(),
+        why,
+    })?;
+    let suffix = format!(".{ext}");
+    if name.ends_with(&suffix) || name.ends_with(".csv") {
+        return Err(SaveNameError::WithExtension {
+            name: name.trim_end_matches(&suffix).into(),
+            ext: ext.into(),
+        });
+    }
+    if bundled
+        .iter()
+        .any(|(f, _)| f.strip_suffix(".csv") == Some(name))
+    {
+        return Err(SaveNameError::Bundled {
+            name: name.into(),
+            what: what.into(),
+        });
+    }
+    let path = dir.join(format!("{name}{suffix}"));
+    if path.exists() && !replace {
+        return Err(SaveNameError::Exists {
+            name: name.into(),
+            what: what.into(),
+            path,
+        });
+    }
+    Ok(path)
+}
+
+/// Writes `text` to `path` in a private folder ([`adverb_limits::write_atomic`]: a crash
+/// leaves the old file or the new one).
+pub fn write_saved(path: &Path, text: &str) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    adverb_limits::private_dir(dir)?;
+    adverb_limits::write_atomic(path, text.as_bytes(), false)
+}
+
 /// `word` with its indefinite article: `an int`, `a float`.
 pub fn with_article(word: &str) -> String {
     let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);

@@ -231,6 +231,25 @@ impl Driver {
         self.each_board(|board| Request::GetPositions { board })
     }
 
+    /// The positions once the servos stopped moving: read until two reads 50 ms apart agree
+    /// (the boards, and the simulator, report servos still on their way), at most `within`.
+    /// Whether they settled, and where they were.
+    pub fn settled_positions(&mut self, within: Duration) -> Result<(Vec<u8>, bool), DriverError> {
+        let deadline = Instant::now() + within;
+        let mut positions = self.positions()?;
+        loop {
+            std::thread::sleep(Duration::from_millis(50));
+            let again = self.positions()?;
+            if again == positions {
+                return Ok((positions, true));
+            }
+            positions = again;
+            if Instant::now() > deadline {
+                return Ok((positions, false));
+            }
+        }
+    }
+
     /// The home positions of all slots.
     pub fn home(&mut self) -> Result<Vec<u8>, DriverError> {
         self.each_board(|board| Request::GetHome { board })

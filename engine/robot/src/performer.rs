@@ -80,7 +80,20 @@ enum Job {
     Home(u8),
     /// Skip the cue waiting behind the current one, if any.
     DropWaiting,
+    /// Read the pose the boards hold (refused while a motion plays).
+    Capture(Sender<Result<Captured, String>>),
 }
+
+/// A pose read from the boards: one position per slot, and whether the servos had stopped
+/// moving when it was read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Captured {
+    pub positions: Vec<u8>,
+    pub settled: bool,
+}
+
+/// How long [`Performer::capture`] waits for the servos to stop moving.
+pub const CAPTURE_WITHIN: Duration = Duration::from_secs(3);
 
 /// The background player of one robot.
 pub struct Performer {
@@ -180,6 +193,15 @@ impl Performer {
     pub fn home(&mut self, speed: u8) {
         self.send(Job::Stop);
         self.send(Job::Home(speed));
+    }
+
+    /// Reads the pose the boards hold once the servos stop moving (at most
+    /// [`CAPTURE_WITHIN`]); refused while a motion plays and when the line is lost.
+    pub fn capture(&mut self) -> Result<Captured, String> {
+        let (tx, rx) = mpsc::channel();
+        self.send(Job::Capture(tx));
+        rx.recv_timeout(CAPTURE_WITHIN + Duration::from_secs(2))
+            .map_err(|_| "the robot did not answer the position read".to_string())?
     }
 
     fn send(&mut self, job: Job) {
@@ -351,6 +373,9 @@ impl Worker {
                     self.skip_waiting("stopped before it began");
                 }
                 Some(Job::DropWaiting) => self.skip_waiting("the session ended before it began"),
+                Some(Job::Capture(reply)) => {
+                    let _ = reply.send(self.capture());
+                }
                 Some(Job::Home(speed)) => {
                     let speed = speed.min(rcb1::SLOWEST_SPEED);
                     if let Some(d) = &mut self.driver {
@@ -377,6 +402,20 @@ impl Worker {
                 None => self.step(),
             }
         }
+    }
+
+    fn capture(&mut self) -> Result<Captured, String> {
+        if self.current.is_some() {
+            return Err("the robot is playing a motion: stop it first, then capture".into());
+        }
+        let Some(d) = &mut self.driver else {
+            return Err(format!("no robot on {}", self.port));
+        };
+        let (positions, settled) = d
+            .settled_positions(CAPTURE_WITHIN)
+            .map_err(|e| format!("reading the pose on {}: {e}", self.port))?;
+        self.pose.clone_from(&positions);
+        Ok(Captured { positions, settled })
     }
 
     /// Skips the cue waiting behind the current one, if there is one, saying `why`.
@@ -542,6 +581,30 @@ mod tests {
             interruptible,
             speed: None,
         }
+    }
+
+    #[test]
+    fn a_capture_reads_the_pose_the_boards_hold_and_is_refused_while_playing() {
+        let mut p = performer();
+        let mut events = Vec::new();
+        p.cue(cue(1, 40, false));
+        await_event(&mut p, &mut events, |e| matches!(e, Event::Started { .. }));
+        let refused = p.capture().unwrap_err();
+        assert!(refused.contains("stop it first"), "{refused}");
+        p.stop();
+        await_event(&mut p, &mut events, |e| matches!(e, Event::Finished { .. }));
+        let sent = events.iter().rev().find_map(|e| match e {
+            Event::Finished { sent, .. } => Some(*sent),
+            _ => None,
+        });
+        let captured = p.capture().unwrap();
+        assert!(captured.settled);
+        let robot = RobotProfile::khr1();
+        let neck = robot.joint("neck").unwrap().slot;
+        // The sweep's last frame sent: 80 + (k % 10).
+        let k = sent.unwrap() - 1;
+        assert_eq!(captured.positions[neck], 80 + (k % 10) as u8);
+        assert_eq!(captured.positions.len(), robot.slots());
     }
 
     #[test]

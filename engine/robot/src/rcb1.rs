@@ -23,6 +23,8 @@ pub const SCENARIO_ENTRIES: u8 = 200;
 pub use adverb_motion::robot::SLOWEST_SPEED;
 /// The highest servo angle in degrees.
 pub const MAX_ANGLE: u8 = 180;
+/// A position's step: the boards take whole degrees.
+pub const DEGREES_PER_STEP: f64 = 1.0;
 /// The red-version servos' special position codes (free, position 1/2/3, low, high).
 pub const SPECIAL_POSITIONS: std::ops::RangeInclusive<u8> = 0xDD..=0xE2;
 /// Servo trims are −20..=19 degrees, sent as value + 20.

@@ -25,7 +25,8 @@ const S = (window.studio = {
   motion: null, result: null, chain: { stages: [], selected: null, picks: [] }, picked: [],
   mood: null, t: 0, playing: false, inputSeq: 0, pending: new Map(), latencies: [], results: 0,
   errors: [], lastPlay: null, golden: new Map(), rules: null, uploadError: null, downloads: [],
-  pageErrors: [],
+  pageErrors: [], selected: new Set(), clip: null, view: null, compare: null, done: [],
+  presets: null, snap: null, followed: 0,
 });
 
 // The page's own uncaught exceptions, kept for the browser tests (which fail on any) and shown
@@ -75,7 +76,10 @@ function connect() {
 const OPS = [
   'open', 'add', 'remove', 'move', 'bypass', 'set', 'reset', 'select', 'load-chain', 'undo',
   'redo', 'save-chain', 'export', 'bands', 'pose', 'channels', 'ack', 'play', 'stop', 'home',
-  'say', 'rules-edit', 'rules-apply', 'rules-reload', 'golden',
+  'say', 'rules-edit', 'rules-apply', 'rules-reload', 'golden', 'key', 'key-add', 'key-delete',
+  'key-paste', 'key-stretch', 'key-timing', 'mirror', 'capture', 'revert', 'new-motion',
+  'save-motion', 'save-posture', 'preset-save', 'preset-load', 'preset-rename', 'preset-delete',
+  'compare',
 ];
 
 const HANDLERS = Object.freeze({
@@ -94,6 +98,9 @@ const HANDLERS = Object.freeze({
   'golden-result': (m, numbers) => goldenResult(m, numbers),
   download: (m) => download(m),
   error: (m) => notice(m.message, true),
+  presets: (m) => presets(m),
+  compare: (m, numbers) => compared(m, numbers),
+  done: (m) => { S.done.push(m.message); notice(m.message); },
 });
 
 // Ops that only ask for something; anything else is an edit, refused visibly while offline.
@@ -157,7 +164,9 @@ function hello(m) {
   $('posture-names')?.remove();
   const dl = el('datalist', { id: 'posture-names' }, ...m.postures.map((p) => el('option', { value: p })));
   document.body.append(dl);
+  S.snap = m.snap_deg;
   setupView();
+  poseEditor();
 }
 
 function catalog(m) {
@@ -169,14 +178,23 @@ function catalog(m) {
 let motionsOpened = 0;
 
 function motion(m, numbers) {
-  // `opened` tells the plots' back layers that the original changed.
+  // `opened` tells the plots' back layers that the original changed; an edit of the same
+  // motion keeps the cursor, the view and the selected keys.
+  const same = S.motion && S.motion.name === m.name;
   S.motion = { ...m, ...unpack(m.layout, numbers), opened: ++motionsOpened };
+  if (!same) { S.selected = new Set(); S.view = null; }
+  for (const k of [...S.selected]) if (k >= S.motion.frames) S.selected.delete(k);
   view3d.floor = null;
   $('upload-error').hidden = true;
   const warn = m.warnings.length ? ` · ${m.warnings.join('; ')}` : '';
-  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.source_frames} ${m.keyframes ? 'keyframes' : `frames @ ${Number(m.rate_hz.toPrecision(6))} Hz`}, ${m.layout.duration_s.toFixed(2)} s${warn}`;
+  const edited = m.edited ? ' · edited' : '';
+  const fixed = m.not_editable ? ` · ${m.not_editable}` : '';
+  $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.source_frames} ${m.keyframes ? 'keyframes' : `frames @ ${Number(m.rate_hz.toPrecision(6))} Hz`}, ${m.layout.duration_s.toFixed(2)} s${edited}${warn}${fixed}`;
   pickers();
-  S.t = 0;
+  if (!same) S.t = 0;
+  drawPlots();
+  keyPanel();
+  showPose();
 }
 
 function pickers() {
@@ -607,7 +625,7 @@ function result(m, numbers) {
   send({ op: 'ack', seq: m.seq });
   S.result = { ...m, ...unpack(m.layout, numbers) };
   S.results += 1;
-  S.pose = { after: S.result.rest.subarray(0, m.after), before: S.result.rest.subarray(m.after) };
+  S.pose = posesOf(S.result.rest, m.after, m.compare);
   drawPlots();
   const t1 = performance.now();
   updateFigure();
@@ -662,10 +680,12 @@ function canvasFor(box, i, height) {
 // a hairline is Skia's fast path, and without a GPU a wider stroke cost 2.5 ms of raster a plot
 // on every drag step (at devicePixelRatio 2, a 1 px CSS line doubled the drag's latency; see
 // docs/studio.md).
-function drawSeries(g, W, H, duration, lo, hi, s) {
+function drawSeries(g, W, H, span, lo, hi, s) {
   const n = s.y.length;
   if (!n) return;
-  const X = (t) => 40 + (t / (duration || 1)) * (W - 46);
+  // `span`: a duration (from 0), or the timeline's view [t0, t1].
+  const [t0, t1] = typeof span === 'number' ? [0, span] : span;
+  const X = (t) => 40 + ((t - t0) / ((t1 - t0) || 1)) * (W - 46);
   const Y = (v) => H - 14 - ((v - lo) / (hi - lo || 1)) * (H - 24);
   g.strokeStyle = s.color; g.lineWidth = s.width ?? 1 / dpr(); g.beginPath();
   let col = -1, mn = 0, mx = 0, first = true;
@@ -715,7 +735,9 @@ function drawPlots() {
   const box = $('plots');
   if (!S.motion) return;
   const before = S.motion, after = S.result;
-  const duration = Math.max(before.duration, after ? after.duration : 0);
+  const duration = plotDuration();
+  const span = viewSpan();
+  const B = $('show-b').checked ? S.compare : null;
   const H = PLOT_H;
   const names = S.picked || [];
   [...box.querySelectorAll('.plot')].slice(names.length).forEach((p) => p.remove());
@@ -726,9 +748,9 @@ function drawPlots() {
     const b = before.channels.get(name), a = after && after.channels.get(name);
     const { lo, hi, digits } = plotRange(b, a);
     const W = back.width / dpr();
-    const key = [name, W, lo, hi, duration, before.opened].join();
+    const key = [name, W, lo, hi, span, before.opened, [...S.selected]].join();
     // The plot's scale, for the browser tests to find where a value is drawn.
-    Object.assign(p.dataset, { channel: name, lo, hi, duration });
+    Object.assign(p.dataset, { channel: name, lo, hi, duration, t0: span[0], t1: span[1] });
     if (p.key !== key) {
       p.key = key;
       const g = back.getContext('2d');
@@ -737,24 +759,33 @@ function drawPlots() {
       g.fillStyle = '#444'; g.font = '11px sans-serif';
       g.fillText(name, 44, 11);
       g.fillStyle = '#999'; g.fillText(hi.toFixed(digits), 2, 14); g.fillText(lo.toFixed(digits), 2, H - 14);
-      g.fillText(`${duration.toFixed(1)} s`, W - 40, H - 2); g.fillText('0', 40, H - 2);
-      const sb = b ? drawSeries(g, W, H, duration, lo, hi, { t: before.times, y: b, color: '#aaa' }) : null;
+      g.save(); g.beginPath(); g.rect(38, 0, W - 38, H); g.clip();
+      const sb = b ? drawSeries(g, W, H, span, lo, hi, { t: before.times, y: b, color: '#aaa' }) : null;
       if (sb) {
-        g.fillStyle = '#888';
-        if (before.frames <= 400) for (let k = 0; k < before.frames; k++) { g.beginPath(); g.arc(sb.X(before.times[k]), sb.Y(b[k]), 2, 0, 7); g.fill(); }
+        // Keys: grey dots, the selected ones larger and blue.
+        const editable = !before.not_editable;
+        if (before.frames <= 1000) for (let k = 0; k < before.frames; k++) {
+          const sel = S.selected.has(k);
+          g.fillStyle = sel ? '#1f5fbf' : '#888';
+          g.beginPath(); g.arc(sb.X(before.times[k]), sb.Y(b[k]), sel ? 4.5 : (editable ? 3 : 2), 0, 7); g.fill();
+        }
         // The joint's range, where the chain's result is cut.
         const j = joints.get(name);
         g.strokeStyle = 'rgba(192,57,43,.35)'; g.setLineDash([4, 3]);
         if (j) for (const lim of [j.min, j.max]) if (lim > lo && lim < hi) { g.beginPath(); g.moveTo(40, sb.Y(lim)); g.lineTo(W, sb.Y(lim)); g.stroke(); }
         g.setLineDash([]);
       }
+      g.restore();
     }
     const g = front.getContext('2d');
     g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
     g.clearRect(0, 0, W, H);
+    if (span[0] > 0 || span[1] < duration) { g.save(); g.beginPath(); g.rect(38, 0, W - 38, H); g.clip(); }
+    const bb = B && B.channels.get(name);
+    if (bb) drawSeries(g, W, H, span, lo, hi, { t: B.times, y: bb, color: '#d35400' });
     if (a) {
-      const sa = drawSeries(g, W, H, duration, lo, hi, { t: after.times, y: a, color: '#1f5fbf' });
-      if (!sa) return;
+      const sa = drawSeries(g, W, H, span, lo, hi, { t: after.times, y: a, color: '#1f5fbf' });
+      if (!sa) { g.restore(); return; }
       // Each kind of mark is one path, filled once, and a slowed mark one a pixel column: a long
       // motion can have a mark on every frame sent, and a fill each cost 15 ms of raster a drag
       // step over 10^6 frames.
@@ -770,8 +801,10 @@ function drawPlots() {
       }
       g.fill();
     }
+    g.restore();
   });
-  S.plotted = { names, duration };
+  S.plotted = { names, duration, span };
+  drawRuler();
   placeCursor();
 }
 
@@ -906,6 +939,8 @@ function drawRobot() {
   }
   const items = [];
   if (before && $('ghost').checked) parts(before, '136,136,136', 0.35, W, H, items);
+  const ghostB = S.pose && S.pose.b;
+  if (ghostB && ghostB.length && $('show-b').checked) parts(ghostB, '211,84,0', 0.55, W, H, items);
   if (after) parts(after, '31,95,191', 1, W, H, items);
   items.sort((a, b) => b.d - a.d);
   g.lineCap = 'round';
@@ -936,7 +971,7 @@ function updateFigure() {
   setText($('time'), `${S.t.toFixed(2)} s / ${dur.toFixed(2)} s`);
   placeCursor();
   // Only when the pose, the camera or the ghost changed.
-  const key = S.pose ? `${S.pose.after.join()}|${S.pose.before.join()}|${$('ghost').checked}` : 'none';
+  const key = S.pose ? `${S.pose.after.join()}|${S.pose.before.join()}|${S.pose.b ? S.pose.b.join() : ''}|${$('ghost').checked}|${$('show-b').checked}` : 'none';
   if (key === view3d.drawn) return;
   view3d.drawn = key;
   drawRobot();
@@ -950,8 +985,15 @@ function requestPose(t) {
   poseInFlight = true;
   send({ op: 'pose', t });
 }
+// The figures of a pose frame: the result's, the original's from `after`, the compared
+// preset's from `compare`.
+const posesOf = (numbers, after, compare) => ({
+  after: numbers.subarray(0, after),
+  before: numbers.subarray(after, compare ?? numbers.length),
+  b: compare != null ? numbers.subarray(compare) : null,
+});
 function posed(m, numbers) {
-  S.pose = { after: numbers.subarray(0, m.after), before: numbers.subarray(m.after) };
+  S.pose = posesOf(numbers, m.after, m.compare);
   S.poses = (S.poses || 0) + 1;
   poseInFlight = false;
   if (poseWanted != null) { const t = poseWanted; poseWanted = null; requestPose(t); }
@@ -960,14 +1002,15 @@ function posed(m, numbers) {
 
 function placeCursor() {
   const box = $('plots');
-  const dur = S.plotted ? S.plotted.duration : 1;
   const W = Math.max(200, box.clientWidth);
   // A transform moves the cursor's layer without repainting the plots under it.
-  const x = `translateX(${(40 + (S.t / (dur || 1)) * (W - 46)).toFixed(1)}px)`;
+  const px = tToX(S.t, W);
+  setHidden($('cursor'), px < 38 || px > W);
+  const x = `translateX(${px.toFixed(1)}px)`;
   if ($('cursor').style.transform !== x) $('cursor').style.transform = x;
 }
 
-$('scrub').addEventListener('input', (ev) => { S.t = Number(ev.target.value); updateFigure(); requestPose(S.t); });
+$('scrub').addEventListener('input', (ev) => moveCursor(Number(ev.target.value)));
 $('ghost').addEventListener('change', updateFigure);
 let last = null;
 function tick(now) {
@@ -1006,6 +1049,11 @@ const PLAY_STATES = Object.freeze({
 
 function play(m) {
   S.lastPlay = m;
+  // While the robot plays the result, the cursor and the figure follow the frames sent.
+  if (m.studio && m.t != null && ['playing', 'done', 'stopped'].includes(m.state)) {
+    S.followed += 1;
+    moveCursor(m.t);
+  }
   const what = m.studio ? 'result' : 'conversation motion';
   const timing = m.sent ? ` · lateness ${m.late_ms.toFixed(2)} ms (worst ${m.worst_late_ms.toFixed(2)} ms)` : '';
   const note = m.note && !['home', 'homing'].includes(m.state) ? ` · ${m.note}` : '';
@@ -1199,6 +1247,369 @@ function goldenResult(m, numbers) {
     drawSeries(g, W, 120, n - 1, lo, hi, { t: idx(e), y: e, color: '#aaa', width: 3 });
     drawSeries(g, W, 120, n - 1, lo, hi, { t: idx(a), y: a, color: '#1f5fbf', width: 1.2 });
   }
+}
+
+// ----- the timeline -----
+
+// One view of time for every plot, [t0, t1] seconds (`S.view` null: the whole motion), one
+// ruler above them, and the cursor shared with the robot view.
+function plotDuration() {
+  return Math.max(S.motion ? S.motion.duration : 0, S.result ? S.result.duration : 0, S.compare ? S.compare.duration : 0);
+}
+function viewSpan() {
+  const d = plotDuration() || 1;
+  return S.view ? [S.view[0], S.view[1]] : [0, d];
+}
+const plotWidth = () => Math.max(200, $('plots').clientWidth);
+const tToX = (t, W) => { const [a, b] = viewSpan(); return 40 + ((t - a) / ((b - a) || 1)) * (W - 46); };
+const xToT = (x, W) => { const [a, b] = viewSpan(); return a + ((x - 40) / (W - 46)) * (b - a); };
+function setView(a, b) {
+  const d = plotDuration() || 1;
+  const span = Math.max(0.05, Math.min(d, b - a));
+  const start = Math.max(0, Math.min(a, d - span));
+  S.view = span >= d ? null : [start, start + span];
+  drawPlots();
+}
+function zoomAt(t, factor) { const [a, b] = viewSpan(); setView(t - (t - a) * factor, t + (b - t) * factor); }
+function pan(dt) { const [a, b] = viewSpan(); setView(a + dt, b + dt); }
+S.setView = setView;
+
+function drawRuler() {
+  const c = $('ruler');
+  const W = plotWidth(), H = 22;
+  if (c.width !== Math.round(W * dpr())) { c.width = Math.round(W * dpr()); c.height = Math.round(H * dpr()); }
+  const g = c.getContext('2d');
+  g.setTransform(dpr(), 0, 0, dpr(), 0, 0);
+  g.clearRect(0, 0, W, H);
+  const [a, b] = viewSpan();
+  const raw = (b - a) / 8, e = 10 ** Math.floor(Math.log10(raw)), m = raw / e;
+  const step = (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * e;
+  g.strokeStyle = '#bbb'; g.fillStyle = '#666'; g.font = '10px sans-serif'; g.beginPath();
+  for (let t = Math.ceil(a / step) * step; t <= b + 1e-9; t += step) {
+    const x = Math.round(tToX(t, W)) + 0.5;
+    g.moveTo(x, H - 8); g.lineTo(x, H);
+    g.fillText(`${Number(t.toFixed(3))} s`, x + 2, H - 10);
+  }
+  g.stroke();
+  // The whole motion, and where the view is in it.
+  const d = plotDuration() || 1;
+  g.fillStyle = 'rgba(31,95,191,.25)';
+  g.fillRect(40 + (a / d) * (W - 46), 0, Math.max(2, ((b - a) / d) * (W - 46)), 3);
+}
+
+// Wheel on the ruler zooms about the pointer (on the plots with Ctrl; Shift pans); dragging
+// the ruler pans; + and − zoom, ← → pan, 0 shows all.
+function wheelTime(ev, always) {
+  if (!always && !ev.ctrlKey && !ev.shiftKey) return;
+  ev.preventDefault();
+  const W = plotWidth(), r = $('plots').getBoundingClientRect();
+  const t = xToT(ev.clientX - r.left, W);
+  if (ev.shiftKey) { const [a, b] = viewSpan(); pan(((ev.deltaY || ev.deltaX) > 0 ? 0.1 : -0.1) * (b - a)); }
+  else zoomAt(t, ev.deltaY > 0 ? 1.25 : 0.8);
+}
+$('ruler').addEventListener('wheel', (ev) => wheelTime(ev, true), { passive: false });
+$('plots').addEventListener('wheel', (ev) => wheelTime(ev, false), { passive: false });
+let rulerDrag = null;
+$('ruler').addEventListener('pointerdown', (ev) => { rulerDrag = ev.clientX; $('ruler').setPointerCapture(ev.pointerId); });
+$('ruler').addEventListener('pointermove', (ev) => {
+  if (rulerDrag == null) return;
+  const [a, b] = viewSpan();
+  pan(-((ev.clientX - rulerDrag) / (plotWidth() - 46)) * (b - a));
+  rulerDrag = ev.clientX;
+});
+$('ruler').addEventListener('pointerup', () => { rulerDrag = null; });
+function timelineKey(ev) {
+  const [a, b] = viewSpan();
+  const k = { '+': () => zoomAt(S.t, 0.8), '=': () => zoomAt(S.t, 0.8), '-': () => zoomAt(S.t, 1.25),
+    ArrowLeft: () => pan(-0.1 * (b - a)), ArrowRight: () => pan(0.1 * (b - a)), 0: () => setView(0, Infinity) }[ev.key];
+  if (!k || ev.ctrlKey || ev.metaKey) return false;
+  ev.preventDefault(); k();
+  return true;
+}
+$('ruler').addEventListener('keydown', timelineKey);
+
+// The cursor: the plots, the robot view and the pose editor all show this time.
+function moveCursor(t) {
+  S.t = Math.max(0, t);
+  updateFigure();
+  requestPose(S.t);
+  showPose();
+}
+
+// ----- editing the verb: keys in the plots -----
+
+const editable = () => S.motion && !S.motion.not_editable && S.motion.frames === S.motion.layout.source_frames;
+const keyAt = (t) => { if (!editable()) return -1; const ts = S.motion.times; for (let k = 0; k < ts.length; k++) if (Math.abs(ts[k] - t) < 1e-3) return k; return -1; };
+const snapped = (v) => (S.snap ? Math.round(v / S.snap) * S.snap : v);
+
+// A key edit carries an input number, as a slider's does: the latency marks pair with the
+// result that answers it (the studio bench measures a key's drag this way).
+function sendKey(frame, values, t, control) {
+  const seq = ++S.inputSeq;
+  S.pending.set(seq, performance.now());
+  performance.mark(`input-${seq}`);
+  const m = { op: 'key', frame, values, seq, gesture: gesture(control) };
+  if (t != null) m.t = t;
+  send(m);
+}
+
+// The plot under a pointer event: its channel, scale and the pointer's place in it.
+function plotAt(ev) {
+  const plot = ev.target.closest && ev.target.closest('.plot');
+  if (!plot) return null;
+  const r = plot.getBoundingClientRect();
+  const lo = Number(plot.dataset.lo), hi = Number(plot.dataset.hi), H = PLOT_H;
+  const x = ev.clientX - r.left, y = ev.clientY - r.top;
+  return { plot, channel: plot.dataset.channel, x, y, W: r.width,
+    Y: (v) => H - 14 - ((v - lo) / (hi - lo || 1)) * (H - 24),
+    V: (yy) => lo + ((H - 14 - yy) / (H - 24)) * (hi - lo) };
+}
+
+let keyDrag = null;
+$('plots').addEventListener('pointerdown', (ev) => {
+  const at = plotAt(ev);
+  if (!at || !S.motion || ev.button !== 0) return;
+  $('plots').focus({ preventScroll: true });
+  const ys = S.motion.channels.get(at.channel);
+  let hit = -1, best = 8;
+  if (editable() && ys) {
+    for (let k = 0; k < S.motion.frames; k++) {
+      const d = Math.hypot(tToX(S.motion.times[k], at.W) - at.x, at.Y(ys[k]) - at.y);
+      if (d < best) { best = d; hit = k; }
+    }
+  }
+  $('plots').setPointerCapture(ev.pointerId);
+  if (hit >= 0) {
+    if (ev.shiftKey) { if (S.selected.has(hit)) S.selected.delete(hit); else S.selected.add(hit); }
+    else if (!S.selected.has(hit)) S.selected = new Set([hit]);
+    keyDrag = { frame: hit, channel: at.channel, plot: at.plot, control: {}, moved: false, x0: at.x, y0: at.y };
+    moveCursor(S.motion.times[hit]);
+  } else keyDrag = { box: true, plot: at.plot, x0: at.x, y0: at.y, top: at.plot.offsetTop, moved: false, shift: ev.shiftKey };
+  drawPlots(); keyPanel();
+});
+$('plots').addEventListener('pointermove', (ev) => {
+  if (!keyDrag) return;
+  const r = keyDrag.plot.getBoundingClientRect();
+  const at = { ...plotAt({ target: keyDrag.plot, clientX: ev.clientX, clientY: ev.clientY }), x: ev.clientX - r.left, y: ev.clientY - r.top };
+  if (Math.hypot(at.x - keyDrag.x0, at.y - keyDrag.y0) > 2) keyDrag.moved = true;
+  if (!keyDrag.moved) return;
+  if (keyDrag.box) {
+    const box = $('box');
+    const [x0, x1] = [Math.min(keyDrag.x0, at.x), Math.max(keyDrag.x0, at.x)];
+    Object.assign(box.style, { left: `${x0}px`, width: `${x1 - x0}px`, top: `${keyDrag.top}px`, height: `${PLOT_H}px` });
+    setHidden(box, false);
+    return;
+  }
+  // A drag moves the key's value (snapped to the servo's step) and its time (Alt: the value
+  // alone); the first key starts the motion and keeps its time.
+  const v = snapped(at.V(at.y));
+  const t = ev.altKey || keyDrag.frame === 0 ? null : Math.max(0, xToT(at.x, at.W));
+  sendKey(keyDrag.frame, { [keyDrag.channel]: v }, t, keyDrag.control);
+});
+$('plots').addEventListener('pointerup', (ev) => {
+  const d = keyDrag;
+  keyDrag = null;
+  if (!d) return;
+  if (d.box) {
+    setHidden($('box'), true);
+    const W = plotWidth(), r = d.plot.getBoundingClientRect(), x = ev.clientX - r.left;
+    if (!d.moved) {
+      // A click: the cursor goes there (and the selection goes, unless Shift).
+      if (!d.shift) S.selected = new Set();
+      moveCursor(xToT(x, W));
+    } else if (editable()) {
+      const [ta, tb] = [xToT(Math.min(d.x0, x), W), xToT(Math.max(d.x0, x), W)];
+      if (!d.shift) S.selected = new Set();
+      S.motion.times.forEach((t, k) => { if (t >= ta && t <= tb) S.selected.add(k); });
+    }
+    drawPlots(); keyPanel();
+  }
+});
+$('plots').addEventListener('dblclick', (ev) => {
+  const at = plotAt(ev);
+  if (!at || !editable()) return;
+  send({ op: 'key-add', t: Math.max(0, xToT(at.x, at.W)), values: { [at.channel]: snapped(at.V(at.y)) } });
+});
+$('plots').addEventListener('keydown', (ev) => {
+  if (timelineKey(ev)) return;
+  const ctrl = ev.ctrlKey || ev.metaKey;
+  if ((ev.key === 'Delete' || ev.key === 'Backspace') && S.selected.size) { ev.preventDefault(); deleteKeys(); }
+  else if (ctrl && ev.key.toLowerCase() === 'c') { ev.preventDefault(); copyKeys(); }
+  else if (ctrl && ev.key.toLowerCase() === 'v') { ev.preventDefault(); pasteKeys(); }
+});
+
+const selectedKeys = () => [...S.selected].sort((a, b) => a - b);
+function deleteKeys() { send({ op: 'key-delete', frames: selectedKeys() }); S.selected = new Set(); }
+// The clipboard holds every channel of the copied keys, their times from the first.
+function copyKeys() {
+  const ks = selectedKeys();
+  if (!ks.length) return;
+  const t0 = S.motion.times[ks[0]];
+  S.clip = ks.map((k) => ({ dt: S.motion.times[k] - t0,
+    values: Object.fromEntries(S.motion.names.map((n) => [n, S.motion.channels.get(n)[k]])) }));
+  notice(`copied ${ks.length} key${ks.length > 1 ? 's' : ''}: Ctrl+V pastes them at the cursor`);
+}
+function pasteKeys() { if (S.clip) send({ op: 'key-paste', t: S.t, keys: S.clip }); }
+
+// The bar under the plots: what is selected, its speed byte and duration, and what to do.
+function keyPanel() {
+  const ks = editable() ? selectedKeys() : [];
+  setHidden($('key-panel'), !ks.length);
+  if (!ks.length) return;
+  const ts = S.motion.times;
+  setText($('key-info'), ks.length === 1 ? `key ${ks[0] + 1} at ${ts[ks[0]].toFixed(3)} s` : `${ks.length} keys, ${ts[ks[0]].toFixed(2)}–${ts[ks[ks.length - 1]].toFixed(2)} s`);
+  const sp = $('key-speed');
+  if (!sp.options.length) sp.replaceChildren(el('option', { value: '', text: '—' }), ...[0, 1, 2, 3, 4, 5, 6, 7].map((v) => el('option', { value: v, text: `${v}${v === 0 ? ' (fastest)' : v === 7 ? ' (slowest)' : ''}` })));
+  const speeds = new Set(ks.map((k) => (S.motion.speed ? S.motion.speed[k] : '')));
+  sp.value = speeds.size === 1 ? String([...speeds][0]) : '';
+  const k = ks[0];
+  const dur = ks.length === 1 && k + 1 < ts.length ? ts[k + 1] - ts[k] : null;
+  $('key-duration').disabled = dur == null;
+  if (document.activeElement !== $('key-duration')) $('key-duration').value = dur == null ? '' : dur.toFixed(3);
+}
+$('key-speed').addEventListener('change', (ev) => {
+  if (ev.target.value === '') return;
+  for (const frame of selectedKeys()) send({ op: 'key-timing', frame, speed: Number(ev.target.value) });
+});
+$('key-duration').addEventListener('change', (ev) => {
+  const v = Number(ev.target.value), ks = selectedKeys();
+  if (ks.length === 1 && Number.isFinite(v) && v > 0) send({ op: 'key-timing', frame: ks[0], duration_s: v });
+});
+$('key-delete').addEventListener('click', deleteKeys);
+$('key-copy').addEventListener('click', copyKeys);
+$('key-paste').addEventListener('click', pasteKeys);
+$('key-stretch').addEventListener('click', () => {
+  const ks = selectedKeys();
+  if (ks.length < 2) { notice('select two keys or more: the span from the first to the last is stretched', true); return; }
+  send({ op: 'key-stretch', from: ks[0], to: ks[ks.length - 1], factor: Number($('key-factor').value) });
+});
+$('key-mirror').addEventListener('click', () => send({ op: 'mirror', frames: selectedKeys(), side: 'swap' }));
+$('mirror-all').addEventListener('click', () => send({ op: 'mirror', side: 'swap' }));
+$('revert').addEventListener('click', () => send({ op: 'revert' }));
+$('new-motion').addEventListener('click', () => send({ op: 'new-motion', t: S.t }));
+$('verb-save').addEventListener('click', () => {
+  const name = $('verb-name').value.trim();
+  if (!name) { notice('give the verb a name to save it by', true); return; }
+  send({ op: 'save-motion', name, format: $('verb-format').value, force: $('verb-force').checked });
+});
+
+// ----- editing the verb: the pose at the cursor -----
+
+// One slider and number per servo, grouped by limb, within the profile's limits. On a key,
+// a move edits that key live (one step per drag); between keys the pose is held here until
+// "Set key" adds it.
+const poseControls = new Map();
+let posePending = {};
+function poseEditor() {
+  const box = $('pose-servos');
+  poseControls.clear(); posePending = {};
+  const groups = new Map();
+  for (const j of S.joints) {
+    const g = j.limb || 'other';
+    if (!groups.has(g)) groups.set(g, []);
+    groups.get(g).push(j);
+  }
+  box.replaceChildren(...[...groups].map(([limb, joints]) => el('details', { open: '' }, el('summary', { text: limb }),
+    ...joints.map((j) => {
+      const id = `servo-${j.name}`;
+      const range = el('input', { type: 'range', id, min: j.min, max: j.max, step: S.snap || 0.1, value: j.home, 'aria-label': j.name });
+      const num = el('input', { type: 'number', min: j.min, max: j.max, step: S.snap || 0.1, value: j.home, 'aria-label': `${j.name}, as a number` });
+      const row = el('div', { class: 'servo', 'data-joint': j.name }, el('label', { for: id, text: j.name, title: `${j.min}..${j.max}°, home ${j.home}°${j.mirror ? `; mirrors ${j.mirror}` : ''}` }), range, num);
+      const take = (v, control) => {
+        const x = Math.min(j.max, Math.max(j.min, snapped(v)));
+        range.value = x; num.value = x;
+        const k = keyAt(S.t);
+        if (k >= 0) sendKey(k, { [j.name]: x }, null, control);
+        else { posePending[j.name] = x; row.classList.add('changed'); }
+      };
+      range.addEventListener('input', () => take(Number(range.value), range));
+      num.addEventListener('change', () => { if (num.value !== '' && Number.isFinite(Number(num.value))) take(Number(num.value), num); });
+      poseControls.set(j.name, { range, num, row, joint: j });
+      return row;
+    }))));
+  const limbs = (S.body ? S.body.limbs.map((l) => l.name) : []).filter((l) => S.joints.some((j) => j.limb === l && j.side && j.side !== 'centre'));
+  $('copy-limb').replaceChildren(...limbs.map((l) => el('option', { value: l, text: l })));
+  showPose();
+}
+
+// The motion's pose at time t: each joint linearly between the keys around t, as the plots
+// draw it (home for a joint the motion does not move).
+function poseAt(t) {
+  const out = {};
+  if (!S.motion) return out;
+  const ts = S.motion.times, n = S.motion.frames;
+  let i = 0;
+  while (i + 1 < n && ts[i + 1] <= t) i++;
+  const w = i + 1 < n && ts[i + 1] > ts[i] ? Math.min(1, Math.max(0, (t - ts[i]) / (ts[i + 1] - ts[i]))) : 0;
+  for (const [name, y] of S.motion.channels) out[name] = y[i] + (y[Math.min(i + 1, n - 1)] - y[i]) * w;
+  return out;
+}
+S.poseAt = poseAt;
+
+function showPose() {
+  if (!poseControls.size) return;
+  const ok = editable();
+  const k = ok ? keyAt(S.t) : -1;
+  setText($('pose-at'), !S.motion ? '' : !ok ? '(this motion is not edited key by key)' : k >= 0 ? `key ${k + 1} at ${S.t.toFixed(2)} s` : `${S.t.toFixed(2)} s, between keys: Set key adds one`);
+  for (const id of ['pose-set-key', 'capture', 'pose-mirror', 'pose-copy-limb']) $(id).disabled = !ok;
+  $('pose-mirror').disabled = $('pose-copy-limb').disabled = k < 0;
+  if (k >= 0) posePending = {};
+  const pose = poseAt(S.t);
+  for (const [name, c] of poseControls) {
+    if (c.row.contains(document.activeElement) || name in posePending) continue;
+    c.row.classList.remove('changed');
+    const v = name in pose ? Math.round(pose[name] * 100) / 100 : c.joint.home;
+    if (Number(c.range.value) !== v) { c.range.value = v; c.num.value = v; }
+  }
+}
+$('pose-set-key').addEventListener('click', () => {
+  send({ op: 'key-add', t: S.t, values: posePending });
+  posePending = {};
+});
+$('pose-mirror').addEventListener('click', () => { const k = keyAt(S.t); if (k >= 0) send({ op: 'mirror', frames: [k], side: 'swap' }); });
+$('pose-copy-limb').addEventListener('click', () => { const k = keyAt(S.t); if (k >= 0) send({ op: 'mirror', frames: [k], limb: $('copy-limb').value }); });
+$('capture').addEventListener('click', () => send({ op: 'capture', t: S.t }));
+$('save-posture').addEventListener('click', () => {
+  const name = $('posture-name').value.trim();
+  if (!name) { notice('give the posture a name', true); return; }
+  send({ op: 'save-posture', t: S.t, name });
+  const list = $('posture-names');
+  if (list && ![...list.options].some((o) => o.value === name)) list.append(el('option', { value: name }));
+});
+
+// ----- chain presets and A/B -----
+
+function presets(m) {
+  S.presets = m;
+  setText($('presets-dir'), `in ${m.dir}`);
+  const keep = $('presets').value;
+  $('presets').replaceChildren(...m.names.map((n) => el('option', { value: n, text: n })));
+  if (m.names.includes(keep)) $('presets').value = keep;
+  $('compare').replaceChildren(el('option', { value: '', text: 'none' }), ...m.names.map((n) => el('option', { value: n, text: n })));
+  $('compare').value = m.compare || '';
+  for (const id of ['preset-load', 'preset-rename', 'preset-delete']) $(id).disabled = !m.names.length;
+}
+const presetName = () => $('preset-name').value.trim();
+$('preset-save').addEventListener('click', () => {
+  if (!presetName()) { notice('give the preset a name', true); return; }
+  send({ op: 'preset-save', name: presetName(), force: $('preset-force').checked });
+});
+$('preset-load').addEventListener('click', () => send({ op: 'preset-load', name: $('presets').value }));
+$('preset-rename').addEventListener('click', () => {
+  if (!presetName()) { notice('type the new name beside Save as', true); return; }
+  send({ op: 'preset-rename', from: $('presets').value, to: presetName(), force: $('preset-force').checked });
+});
+$('preset-delete').addEventListener('click', () => send({ op: 'preset-delete', name: $('presets').value }));
+$('compare').addEventListener('change', (ev) => send({ op: 'compare', preset: ev.target.value || null }));
+$('show-b').addEventListener('change', () => { drawPlots(); view3d.drawn = null; updateFigure(); });
+
+// The compared preset's result: drawn orange under the result, its figure an orange ghost.
+function compared(m, numbers) {
+  S.compare = m.name ? { ...m, ...unpack(m.layout, numbers) } : null;
+  const e = m.errors.map((x) => `B, stage ${x.stage + 1}: ${x.message}`).join('\n');
+  setHidden($('compare-error'), !e);
+  setText($('compare-error'), e);
+  drawPlots();
 }
 
 // ----- tabs -----

@@ -1,5 +1,5 @@
-//! The session on disk, so a restart loses no work: the editor (motion, chain, selection,
-//! channel picks, the rules editor's text), its history, the uploads and the conversation's
+//! The session on disk, so a restart loses no work: the editor (motion, its edited keys, chain,
+//! selection, channel picks, the rules editor's text), its history, the uploads and the conversation's
 //! motions, and the conversation's log. One folder, private to the user (0700, files 0600):
 //! `session.json` and `uploads/`, every file written atomically.
 
@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::history::History;
+use crate::keys::Keys;
 use crate::protocol::{ChatLine, EditStage, TurnPoint};
 
 /// What the user edits, as one value: what undo restores and the autosave keeps.
@@ -22,6 +23,12 @@ pub struct Editor {
     pub picks: BTreeMap<String, Vec<String>>,
     /// The rules editor's text (applied or not).
     pub rules: String,
+    /// The edited motions (their keys), by list name: the bench shows a motion as edited.
+    #[serde(default)]
+    pub edits: BTreeMap<String, Keys>,
+    /// The preset the chain is compared with, if any (kept, but not a step of the history).
+    #[serde(default)]
+    pub compare: Option<String>,
 }
 
 /// A motion of the list that lives only in the session (an upload, a conversation's motion):

@@ -20,6 +20,7 @@
 
 pub mod autosave;
 pub mod history;
+pub mod keys;
 pub mod outbox;
 pub mod protocol;
 pub mod session;

@@ -10,12 +10,16 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
 
+use crate::keys::ClipKey;
+
 /// What a tab asks of the session.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "op", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ClientMessage {
     /// Put a motion of the list on the bench.
-    Open { name: String },
+    Open {
+        name: String,
+    },
     /// Insert a fresh stage of `effect` at `at` (the end when none).
     Add {
         effect: String,
@@ -23,9 +27,14 @@ pub enum ClientMessage {
         at: Option<usize>,
     },
     /// Remove stage `stage`.
-    Remove { stage: usize },
+    Remove {
+        stage: usize,
+    },
     /// Move stage `stage` to position `to`.
-    Move { stage: usize, to: usize },
+    Move {
+        stage: usize,
+        to: usize,
+    },
     /// Bypass stage `stage` (toggle it when `bypass` is not given).
     Bypass {
         stage: usize,
@@ -46,14 +55,18 @@ pub enum ClientMessage {
         gesture: Option<u64>,
     },
     /// Every parameter of stage `stage` back to its default.
-    Reset { stage: usize },
+    Reset {
+        stage: usize,
+    },
     /// Select a stage (none: clear the selection).
     Select {
         #[serde(default)]
         stage: Option<usize>,
     },
     /// Replace the chain by a chain file's stages.
-    LoadChain { text: String },
+    LoadChain {
+        text: String,
+    },
     /// Undo the newest edit (of any tab: the history is the session's).
     Undo,
     /// Redo the newest undone edit.
@@ -61,13 +74,22 @@ pub enum ClientMessage {
     /// Ask for the chain as a chain file (answered by a download).
     SaveChain,
     /// Ask for the result in `format` (answered by a download).
-    Export { format: String },
+    Export {
+        format: String,
+    },
     /// Ask for the multires bands of stage `stage`'s input, for one channel.
-    Bands { stage: usize, channel: String },
+    Bands {
+        stage: usize,
+        channel: String,
+    },
     /// Move this tab's timeline cursor to `t` seconds (answered by a pose).
-    Pose { t: f64 },
+    Pose {
+        t: f64,
+    },
     /// The channels plotted for the motion on the bench (every tab's results carry these).
-    Channels { names: Vec<String> },
+    Channels {
+        names: Vec<String>,
+    },
     /// This tab took result `seq` off its socket.
     Ack {
         #[serde(default)]
@@ -80,7 +102,9 @@ pub enum ClientMessage {
     /// Send the robot home.
     Home,
     /// A line to the robot's conversation.
-    Say { text: String },
+    Say {
+        text: String,
+    },
     /// The rules editor's text changed (not applied): kept, shown in the other tabs, undoable;
     /// the edits of one `gesture` (typing without a pause) are one step.
     RulesEdit {
@@ -89,7 +113,9 @@ pub enum ClientMessage {
         gesture: Option<u64>,
     },
     /// Load `text` as the rules, and save it to the `--rules` file.
-    RulesApply { text: String },
+    RulesApply {
+        text: String,
+    },
     /// Read the `--rules` file again.
     RulesReload,
     /// Run one golden case, or all of them.
@@ -97,6 +123,117 @@ pub enum ClientMessage {
         #[serde(default)]
         case: Option<String>,
     },
+    /// Set joint values of key `frame` of the motion on the bench and, with `t`, move it to
+    /// `t` seconds (a drag in a plot, a pose editor's slider): one step per `gesture`.
+    Key {
+        frame: usize,
+        #[serde(default)]
+        values: BTreeMap<String, f64>,
+        #[serde(default)]
+        t: Option<f64>,
+        #[serde(default)]
+        seq: Option<u64>,
+        #[serde(default)]
+        gesture: Option<u64>,
+    },
+    /// Add a key at `t` seconds holding the motion's pose there with `values` over it (or set
+    /// the key that starts at `t`): a pose editor's "set key".
+    KeyAdd {
+        t: f64,
+        #[serde(default)]
+        values: BTreeMap<String, f64>,
+    },
+    /// Delete keys.
+    KeyDelete {
+        frames: Vec<usize>,
+    },
+    /// Paste copied keys from `t` on.
+    KeyPaste {
+        t: f64,
+        keys: Vec<ClipKey>,
+    },
+    /// Scale the time from key `from` to key `to` by `factor`.
+    KeyStretch {
+        from: usize,
+        to: usize,
+        factor: f64,
+    },
+    /// Set key `frame`'s speed byte and/or its duration (seconds).
+    KeyTiming {
+        frame: usize,
+        #[serde(default)]
+        speed: Option<u8>,
+        #[serde(default)]
+        duration_s: Option<f64>,
+    },
+    /// Mirror the motion left ↔ right as the robot profile's pairs say (`side`: the mirror
+    /// effect's `swap`, `left-to-right`, `right-to-left`): only keys `frames` when given; with
+    /// `limb`, copy that limb onto the other side (and `side` is ignored).
+    Mirror {
+        #[serde(default)]
+        frames: Option<Vec<usize>>,
+        #[serde(default = "swap")]
+        side: String,
+        #[serde(default)]
+        limb: Option<String>,
+    },
+    /// Read the robot's pose from the boards into a key at `t`.
+    Capture {
+        t: f64,
+    },
+    /// Drop the edits of the motion on the bench: back to it as it was read.
+    Revert,
+    /// Start a new motion of one key: the pose at `t` of the motion on the bench (home
+    /// without one).
+    NewMotion {
+        #[serde(default)]
+        t: Option<f64>,
+    },
+    /// Save the motion on the bench (the edited verb) by name in the data folder's motions,
+    /// as adverb CSV (known by that name to the rules, `chat` and the CLI) and, when `format`
+    /// says, also as `.scr` or Heart-to-Heart beside it.
+    SaveMotion {
+        name: String,
+        #[serde(default)]
+        format: Option<String>,
+        #[serde(default)]
+        force: bool,
+    },
+    /// Save the pose at `t` as a named posture (for the posture effect and the rules).
+    SavePosture {
+        t: f64,
+        name: String,
+        #[serde(default)]
+        force: bool,
+    },
+    /// Save the chain as preset `name` (the data folder's `presets/`).
+    PresetSave {
+        name: String,
+        #[serde(default)]
+        force: bool,
+    },
+    /// Replace the chain by preset `name`.
+    PresetLoad {
+        name: String,
+    },
+    PresetRename {
+        from: String,
+        to: String,
+        #[serde(default)]
+        force: bool,
+    },
+    PresetDelete {
+        name: String,
+    },
+    /// Compare the chain with preset `preset` on the same motion (none: stop comparing).
+    Compare {
+        #[serde(default)]
+        preset: Option<String>,
+    },
+}
+
+fn swap() -> String {
+    "swap".into()
 }
 
 /// What the session tells a tab.
@@ -118,6 +255,12 @@ pub enum ServerMessage {
         bvh: bool,
         warnings: Vec<String>,
         layout: Layout,
+        /// Why its keys cannot be edited (too many frames), if they cannot.
+        not_editable: Option<String>,
+        /// Whether it differs from the motion as it was read.
+        edited: bool,
+        /// Each key's speed byte, when it has them.
+        speed: Option<Vec<u8>>,
     },
     /// The chain as the editor holds it, and the channels plotted; `by` is the tab whose edit
     /// it answers.
@@ -146,8 +289,12 @@ pub enum ServerMessage {
         frames: usize,
     },
     /// The figure at the tab's cursor (a binary frame: the result's points, then the
-    /// original's from index `after`).
-    Pose { t: f64, after: usize },
+    /// original's from index `after`, then the compared preset's from index `compare`).
+    Pose {
+        t: f64,
+        after: usize,
+        compare: Option<usize>,
+    },
     /// The robot's play, as far as it has gone.
     Play(PlayStatus),
     /// The conversation's state, and its newest line (or, for a new tab, its whole log).
@@ -186,6 +333,21 @@ pub enum ServerMessage {
     },
     /// A message that could not be carried out.
     Error { message: String },
+    /// The saved chain presets, and the one compared with (if any).
+    Presets {
+        names: Vec<String>,
+        dir: String,
+        compare: Option<String>,
+    },
+    /// The compared preset's result (a binary frame: the tab's channels, then frame times);
+    /// none: not comparing.
+    Compare {
+        name: Option<String>,
+        errors: Vec<StageError>,
+        layout: Layout,
+    },
+    /// Something the studio did that the user should hear of (a file saved, a pose captured).
+    Done { message: String },
 }
 
 /// What the studio made of an upload (`POST /upload`): the file, and why it was not read
@@ -219,6 +381,8 @@ pub struct Hello {
     pub line_limit: usize,
     /// What the studio restored from its autosave when it started, in words.
     pub restored: Option<String>,
+    /// The servo's step, degrees, that key values snap to (the RCB-1 takes whole degrees).
+    pub snap_deg: Option<f64>,
 }
 
 /// An effect's spec, for the page.
@@ -253,6 +417,11 @@ pub struct JointInfo {
     pub min: f32,
     pub max: f32,
     pub home: f32,
+    /// The limb of the figure it moves (its kinematics), if any.
+    pub limb: Option<String>,
+    /// Its mirror partner and side (`left`, `centre`, `right`), from the profile's pairs.
+    pub mirror: Option<String>,
+    pub side: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -324,6 +493,8 @@ pub struct RunResult {
     pub server_ms: f64,
     /// Where the original's figure starts among the pose points.
     pub after: usize,
+    /// Where the compared preset's figure starts among them, when comparing.
+    pub compare: Option<usize>,
     /// The tab's last input this result answers.
     pub input_seq: u64,
     pub layout: Layout,
@@ -368,6 +539,9 @@ pub struct PlayStatus {
     pub note: String,
     /// Whether the studio cued it (rather than the conversation).
     pub studio: bool,
+    /// Where the last frame sent is on the result's timeline, seconds (the studio's plays):
+    /// the page's cursor and figure follow it.
+    pub t: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -509,10 +683,10 @@ mod tests {
     #[test]
     fn the_page_and_the_server_list_the_same_messages() {
         let ops = names::<ClientMessage>("op");
-        assert_eq!(ops.len(), 25, "{ops:?}");
+        assert_eq!(ops.len(), 42, "{ops:?}");
         assert_eq!(page_list("OPS"), ops, "app.js OPS against ClientMessage");
         let kinds = names::<ServerMessage>("type");
-        assert_eq!(kinds.len(), 15, "{kinds:?}");
+        assert_eq!(kinds.len(), 18, "{kinds:?}");
         assert_eq!(
             page_list("HANDLERS"),
             kinds,

@@ -20,7 +20,7 @@ use adverb_core::{Value, golden};
 use adverb_motion::config::pseudo_path;
 use adverb_motion::figure::slots_at;
 use adverb_motion::formats::{self, Format, Loaded};
-use adverb_motion::posture::Posture;
+use adverb_motion::posture::{Posture, saved_postures_dir};
 use adverb_motion::robot::RobotProfile;
 use adverb_motion::{Motion, bundled};
 use adverb_robot::performer::{Cue, Event};
@@ -28,6 +28,7 @@ use adverb_robot::player::Frames;
 
 use crate::autosave::{self, Editor, Saved, SavedEntry, SavedMood};
 use crate::history::History;
+use crate::keys;
 use crate::outbox::{Out, Outbox};
 use crate::protocol::{
     BodyInfo, CatalogEntry, ChatLine, ClientMessage, EditStage, EmotionInfo, FormatInfo,
@@ -35,6 +36,10 @@ use crate::protocol::{
     RunResult, ServerMessage, StageError, TurnPoint, UploadAnswer,
 };
 use crate::wire;
+
+mod verbs;
+
+use verbs::Compared;
 
 /// What the web side hands the session.
 pub enum Request {
@@ -168,6 +173,15 @@ pub struct Session<'e> {
     turns: Vec<TurnPoint>,
     /// The conversation's newest lines ([`adverb_limits::MAX_SHOWN_LINES`]), for a new tab.
     chat_log: VecDeque<ChatLine>,
+    /// The compared preset's last result, and what it was computed from.
+    compared: Option<Compared>,
+    /// When each frame of the studio's play starts on the result's timeline (the page's
+    /// cursor follows the frames sent).
+    played: Vec<f64>,
+    /// How many new motions were started (their names count up).
+    new_motions: usize,
+    /// The motion on the bench was edited since the tabs were sent it.
+    motion_edited: bool,
 }
 
 /// The motion after the first `stages` stages of a run, with their errors, and the key of
@@ -226,6 +240,10 @@ impl<'e> Session<'e> {
             next_cue: STUDIO_CUES,
             turns: Vec::new(),
             chat_log: VecDeque::new(),
+            compared: None,
+            played: Vec::new(),
+            new_motions: 0,
+            motion_edited: false,
         };
         session.scan_motions();
         session.autosave = session.folders.autosave.clone().map(|dir| Autosave {
@@ -602,6 +620,85 @@ impl<'e> Session<'e> {
             }),
             M::RulesReload => self.edit(tab, "reload the rules".into(), None, Self::reload_rules),
             M::Golden { case } => self.golden(case.as_deref()),
+            M::Key {
+                frame,
+                values,
+                t,
+                seq,
+                gesture,
+            } => {
+                let what = match t {
+                    Some(_) => "move",
+                    None => "set",
+                };
+                let label = format!("{what} key {}", frame + 1);
+                let gesture = gesture.map(|g| format!("{tab}/{g}/key/{frame}"));
+                self.edit(tab, label, gesture, |s| {
+                    s.key_set(tab, frame, &values, t, seq)
+                })
+            }
+            M::KeyAdd { t, values } => {
+                let label = format!("add a key at {t:.2} s");
+                self.edit(tab, label, None, |s| s.key_add(tab, t, &values))
+            }
+            M::KeyDelete { frames } => {
+                let label = format!("delete {}", keys_label(&frames));
+                self.edit(tab, label, None, |s| s.key_delete(tab, &frames))
+            }
+            M::KeyPaste { t, keys } => {
+                let label = format!("paste {} keys at {t:.2} s", keys.len());
+                self.edit(tab, label, None, |s| s.key_paste(tab, t, &keys))
+            }
+            M::KeyStretch { from, to, factor } => {
+                let label = format!("stretch keys {}–{} ×{factor}", from + 1, to + 1);
+                self.edit(tab, label, None, |s| s.key_stretch(tab, from, to, factor))
+            }
+            M::KeyTiming {
+                frame,
+                speed,
+                duration_s,
+            } => {
+                let label = format!("timing of key {}", frame + 1);
+                self.edit(tab, label, None, |s| {
+                    s.key_timing(tab, frame, speed, duration_s)
+                })
+            }
+            M::Mirror { frames, side, limb } => {
+                let what = frames.as_deref().map_or("the motion".into(), keys_label);
+                let label = match &limb {
+                    Some(l) => format!("copy {l} to the other side in {what}"),
+                    None => format!("mirror {what} ({side})"),
+                };
+                self.edit(tab, label, None, |s| {
+                    s.mirror(tab, frames.as_deref(), &side, limb.as_deref())
+                })
+            }
+            M::Capture { t } => {
+                let label = format!("capture the robot's pose at {t:.2} s");
+                self.edit(tab, label, None, |s| s.capture(tab, t))
+            }
+            M::Revert => {
+                let label = format!(
+                    "drop the edits of {}",
+                    self.editor.motion.as_deref().unwrap_or("the motion")
+                );
+                self.edit(tab, label, None, Self::revert)
+            }
+            M::NewMotion { t } => self.edit(tab, "new motion".into(), None, |s| s.new_motion(t)),
+            M::SaveMotion {
+                name,
+                format,
+                force,
+            } => self.save_motion(&name, format.as_deref(), force),
+            M::SavePosture { t, name, force } => self.save_posture(t, &name, force),
+            M::PresetSave { name, force } => self.preset_save(&name, force),
+            M::PresetLoad { name } => {
+                let label = format!("load preset {name}");
+                self.edit(tab, label, None, |s| s.preset_load(&name))
+            }
+            M::PresetRename { from, to, force } => self.preset_rename(&from, &to, force),
+            M::PresetDelete { name } => self.preset_delete(&name),
+            M::Compare { preset } => self.set_compare(preset),
         }
     }
 
@@ -644,10 +741,16 @@ impl<'e> Session<'e> {
     /// Puts `editor` in place: the motion it names opened again when it is another one.
     fn restore(&mut self, editor: Editor) -> Result<(), String> {
         let motion_changed = editor.motion != self.editor.motion;
+        let keys_changed = editor
+            .motion
+            .as_ref()
+            .is_some_and(|m| editor.edits.get(m) != self.editor.edits.get(m));
         let rules_changed = editor.rules != self.editor.rules;
         self.editor = editor;
         let opened = if motion_changed {
             self.load_current()
+        } else if keys_changed {
+            self.reload_keys()
         } else {
             Ok(())
         };
@@ -867,6 +970,7 @@ impl<'e> Session<'e> {
     /// Everything a new tab needs, then the bench's motion and result.
     fn welcome(&mut self, tab: u64) {
         let robot = &self.robot;
+        let partners = robot.mirror_partners();
         let hello = Hello {
             you: tab,
             robot: robot.name.clone(),
@@ -880,11 +984,23 @@ impl<'e> Session<'e> {
             joints: robot
                 .joints
                 .iter()
-                .map(|j| JointInfo {
-                    name: j.name.clone(),
-                    min: j.min,
-                    max: j.max,
-                    home: robot.home[j.slot],
+                .map(|j| {
+                    let limb = robot.kinematics.as_ref().and_then(|b| {
+                        b.limbs
+                            .iter()
+                            .find(|l| l.links.iter().any(|k| k.joint == j.name))
+                            .map(|l| l.name.clone())
+                    });
+                    let partner = partners.iter().find(|p| p.0 == j.name);
+                    JointInfo {
+                        name: j.name.clone(),
+                        min: j.min,
+                        max: j.max,
+                        home: robot.home[j.slot],
+                        limb,
+                        mirror: partner.map(|p| p.1.clone()),
+                        side: partner.map(|p| verbs::side_name(p.4).into()),
+                    }
                 })
                 .collect(),
             body: robot.kinematics.as_ref().map(|b| BodyInfo {
@@ -899,10 +1015,7 @@ impl<'e> Session<'e> {
                     })
                     .collect(),
             }),
-            postures: bundled::POSTURES
-                .iter()
-                .map(|(f, _)| f.trim_end_matches(".csv").to_string())
-                .collect(),
+            postures: verbs::posture_names(),
             formats: Format::ALL
                 .iter()
                 .map(|f| FormatInfo {
@@ -914,8 +1027,10 @@ impl<'e> Session<'e> {
             upload_limit: adverb_limits::MAX_UPLOAD_BYTES,
             line_limit: adverb_limits::MAX_CHAT_LINE_BYTES,
             restored: self.restored.clone(),
+            snap_deg: Some(adverb_robot::rcb1::DEGREES_PER_STEP),
         };
         self.send_to(tab, &ServerMessage::Hello(hello));
+        self.send_to(tab, &self.presets_message());
         self.send_to(tab, &self.catalog());
         self.send_to(tab, &self.rules_message(None, None));
         self.send_to(tab, &self.mood(None));
@@ -980,6 +1095,7 @@ impl<'e> Session<'e> {
                 });
             }
         }
+        entries.extend(verbs::saved_entries());
         let uploads = self
             .entries
             .iter()
@@ -1050,6 +1166,10 @@ impl<'e> Session<'e> {
             Source::Upload(loaded) => Ok(loaded.clone()),
         }
         .map_err(|e| e.to_string())?;
+        let mut loaded = loaded;
+        if let Some(keys) = self.editor.edits.get(&name) {
+            loaded.motion = keys.motion();
+        }
         // Each motion has its own channel picks: the ones that move most, to begin with.
         if !self.editor.picks.contains_key(&name) {
             self.editor
@@ -1057,7 +1177,7 @@ impl<'e> Session<'e> {
                 .insert(name.clone(), moving(&loaded.motion, 4));
         }
         self.current = Some((name, loaded));
-        self.motion_changed();
+        self.motion_changed(true);
         Ok(())
     }
 
@@ -1140,13 +1260,23 @@ impl<'e> Session<'e> {
         self.send_all(&self.catalog());
     }
 
-    fn motion_changed(&mut self) {
+    /// The motion on the bench is another one (`another`: every tab's timeline starts again
+    /// at 0), or the same one edited.
+    fn motion_changed(&mut self, another: bool) {
         self.motion_loads += 1;
-        // Every tab's timeline starts again at 0 with the new motion, and its bands are of
-        // the old one.
+        // The tabs' bands are of the old motion.
         for tab in self.tabs.values_mut() {
-            tab.t = 0.0;
+            if another {
+                tab.t = 0.0;
+            }
             tab.bands = None;
+        }
+        self.dirty = true;
+        if !another {
+            // An edit's motion goes with its result: a key dragged faster than results travel
+            // is sent once per result, with its latest place.
+            self.motion_edited = true;
+            return;
         }
         if let Some(frame) = self.motion_frame() {
             self.send_binary(None, frame);
@@ -1154,7 +1284,6 @@ impl<'e> Session<'e> {
         self.send_all(&self.catalog());
         // The chain message carries the new motion's channel picks.
         self.send_all(&self.chain_message(None));
-        self.dirty = true;
     }
 
     /// The bench motion's header (name, channels, times, warnings) and its samples.
@@ -1162,6 +1291,7 @@ impl<'e> Session<'e> {
         let (name, loaded) = self.current.as_ref()?;
         let m = &loaded.motion;
         let (numbers, layout) = signals(m, None);
+        let not_editable = keys::editable(m).err();
         let header = ServerMessage::Motion {
             name: name.clone(),
             rate_hz: m.rate_hz,
@@ -1169,6 +1299,9 @@ impl<'e> Session<'e> {
             bvh: loaded.skeleton.is_some(),
             warnings: loaded.warnings.clone(),
             layout,
+            edited: self.editor.edits.contains_key(name),
+            speed: not_editable.is_none().then(|| m.speed.clone()).flatten(),
+            not_editable: not_editable.map(|e| e.to_string()),
         };
         Some(wire::frame(&header, &numbers))
     }
@@ -1198,8 +1331,9 @@ impl<'e> Session<'e> {
             .collect()
     }
 
-    /// The result's and the original's figures at the tab's cursor.
-    fn poses(&self, tab: u64) -> (Vec<f32>, usize) {
+    /// The result's, the original's and the compared preset's figures at the tab's cursor,
+    /// and where the second and the third start.
+    fn poses(&self, tab: u64) -> (Vec<f32>, usize, Option<usize>) {
         let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
         let mut points = self
             .result
@@ -1210,15 +1344,20 @@ impl<'e> Session<'e> {
         if let Some((_, loaded)) = &self.current {
             points.extend(self.pose_points(&loaded.motion, t));
         }
-        (points, after)
+        let compare = self.compared.as_ref().map(|c| {
+            let at = points.len();
+            points.extend(self.pose_points(&c.motion, t));
+            at
+        });
+        (points, after, compare)
     }
 
     fn send_pose(&self, tab: u64) {
-        let (points, after) = self.poses(tab);
+        let (points, after, compare) = self.poses(tab);
         let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
         self.send_binary(
             Some(tab),
-            wire::frame(&ServerMessage::Pose { t, after }, &points),
+            wire::frame(&ServerMessage::Pose { t, after, compare }, &points),
         );
     }
 
@@ -1307,6 +1446,12 @@ impl<'e> Session<'e> {
     fn posture(&self, param: &str, name: &str) -> Result<Posture, String> {
         if let Some(p) = Posture::bundled(name) {
             return Ok(p);
+        }
+        // One saved by name in the data folder (a plain name: never a path).
+        if adverb_limits::plain_name(name).is_ok()
+            && saved_postures_dir().join(format!("{name}.csv")).is_file()
+        {
+            return Posture::resolve(name).map_err(|e| format!("{param}: {e}"));
         }
         let uploaded = self.entries.iter().find_map(|e| match &e.source {
             Source::Upload(loaded) if e.name == name => Some(&loaded.motion),
@@ -1444,6 +1589,7 @@ impl<'e> Session<'e> {
             chain_ms,
             server_ms,
             after: 0,
+            compare: None,
             input_seq: 0,
             layout: Layout {
                 channels: Vec::new(),
@@ -1453,15 +1599,22 @@ impl<'e> Session<'e> {
             },
         };
         self.result = Some(motion);
+        if std::mem::take(&mut self.motion_edited)
+            && let Some(frame) = self.motion_frame()
+        {
+            self.send_binary(None, frame);
+        }
+        self.run_compare();
         // Each tab gets the channels plotted and its own figure: the poses at its cursor.
         let picks = self.picks();
         let ids: Vec<u64> = self.tabs.keys().copied().collect();
         for id in ids {
             let Some(motion) = &self.result else { return };
             let (mut numbers, layout) = signals(motion, Some(&picks));
-            let (points, after) = self.poses(id);
+            let (points, after, compare) = self.poses(id);
             let header = RunResult {
                 after,
+                compare,
                 input_seq: self.tabs.get(&id).map_or(0, |t| t.input_seq),
                 layout,
                 ..header.clone()
@@ -1601,35 +1754,6 @@ impl<'e> Session<'e> {
         Ok(wire::frame(&header, &numbers))
     }
 
-    /// The chain as a chain file (bypassed stages left out), as `adverb apply --chain` reads it.
-    fn chain_toml(&self) -> Result<String, String> {
-        #[derive(serde::Serialize)]
-        struct File<'a> {
-            stage: Vec<FileStage<'a>>,
-        }
-        #[derive(serde::Serialize)]
-        struct FileStage<'a> {
-            effect: &'a str,
-            params: &'a serde_json::Map<String, Json>,
-        }
-        let file = File {
-            stage: self
-                .editor
-                .chain
-                .iter()
-                .filter(|s| !s.bypass)
-                .map(|s| FileStage {
-                    effect: &s.effect,
-                    params: &s.params,
-                })
-                .collect(),
-        };
-        let text = toml::to_string(&file).map_err(|e| e.to_string())?;
-        Ok(format!(
-            "# Saved by adverb studio: `adverb apply --chain FILE` reads it.\n\n{text}"
-        ))
-    }
-
     /// The result as a file of `format`: its name, its text, and what the format lost of its
     /// timing, if anything.
     fn export(&self, format: &str) -> Result<(String, String, Option<String>), String> {
@@ -1650,14 +1774,6 @@ impl<'e> Session<'e> {
         let file = format!("{stem}-studio.{ext}");
         let path = Path::new(&file);
         let text = match format {
-            Format::Csv => formats::csv::write(motion),
-            Format::H2h => {
-                formats::h2h::write(motion, &self.robot, path).map_err(|e| e.to_string())?
-            }
-            Format::Scr => {
-                formats::scr::write(motion, &self.robot, formats::scr::ScrForm::Stream, path)
-                    .map_err(|e| e.to_string())?
-            }
             Format::Bvh => {
                 let skeleton = loaded
                     .skeleton
@@ -1665,15 +1781,31 @@ impl<'e> Session<'e> {
                     .ok_or("BVH export needs a BVH motion on the bench (its hierarchy)")?;
                 formats::bvh::write(skeleton, motion, path).map_err(|e| e.to_string())?
             }
+            f => self.motion_text(motion, f, path)?,
         };
         let lost = formats::timing_lost(motion, &text, format, &self.robot);
         Ok((file, text, lost))
+    }
+
+    /// `motion` as a file of `format` (not BVH, which needs a hierarchy); `path` names it in
+    /// errors.
+    fn motion_text(&self, motion: &Motion, format: Format, path: &Path) -> Result<String, String> {
+        match format {
+            Format::Csv => Ok(formats::csv::write(motion)),
+            Format::H2h => formats::h2h::write(motion, &self.robot, path),
+            Format::Scr => {
+                formats::scr::write(motion, &self.robot, formats::scr::ScrForm::Stream, path)
+            }
+            Format::Bvh => return Err("a BVH file needs a hierarchy".into()),
+        }
+        .map_err(|e| e.to_string())
     }
 
     // ----- the robot -----
 
     fn play(&mut self) -> Result<(), String> {
         let motion = self.result.clone().ok_or("nothing to play yet")?;
+        self.played = motion.start_times();
         self.next_cue += 1;
         self.playing = PlayStatus {
             id: self.next_cue,
@@ -1773,8 +1905,13 @@ impl<'e> Session<'e> {
     }
 
     fn send_playing(&self) {
+        let studio = self.playing.id > STUDIO_CUES;
         let status = PlayStatus {
-            studio: self.playing.id > STUDIO_CUES,
+            studio,
+            t: studio
+                .then(|| self.playing.sent.checked_sub(1))
+                .flatten()
+                .and_then(|k| self.played.get(k).copied()),
             ..self.playing.clone()
         };
         self.send_all(&ServerMessage::Play(status));
@@ -2056,6 +2193,14 @@ impl<'e> Session<'e> {
 }
 
 /// The frame of `m` under time `t`: arithmetic at an even rate, a search among keyframes.
+/// `key 3` or `3 keys`, for history labels.
+fn keys_label(frames: &[usize]) -> String {
+    match frames {
+        [one] => format!("key {}", one + 1),
+        many => format!("{} keys", many.len()),
+    }
+}
+
 fn frame_at(m: &Motion, t: f64) -> usize {
     let last = m.frames().saturating_sub(1);
     match m.durations {
@@ -2586,5 +2731,175 @@ mod tests {
         s.handle(message(json!({"op": "load-chain", "text": text})));
         assert_eq!(s.editor.chain.len(), 3);
         assert_eq!(s.editor.chain[1].params["gains"], json!([1.0, 1.5, 0.5]));
+    }
+
+    /// One data folder for the saves of this test binary (`adverb_limits::data_dir` is the
+    /// process's).
+    fn test_data() -> PathBuf {
+        static DIR: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+        let dir = DIR
+            .get_or_init(|| tempfile::tempdir().unwrap())
+            .path()
+            .to_path_buf();
+        adverb_limits::set_data_dir(dir.clone());
+        dir
+    }
+
+    fn samples(s: &Session<'_>, channel: &str) -> Vec<f32> {
+        let (_, loaded) = s.current.as_ref().unwrap();
+        loaded.motion.channel(channel).unwrap().samples.clone()
+    }
+
+    #[test]
+    fn a_key_dragged_in_value_and_time_is_one_step_and_undo_brings_back_the_verb() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, mut rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "open", "name": "wave-right-arm"}));
+        say(&mut s, json!({"op": "add", "effect": "kb-interp"}));
+        let before = samples(&s, "right_elbow");
+        let steps = s.history.labels().0.len();
+        // A drag of key 3 (index 2): its value and its time, 20 moves of one gesture.
+        for k in 0..20 {
+            let v = 60.0 - f64::from(k);
+            let t = 0.5 + 0.005 * f64::from(k);
+            say(
+                &mut s,
+                json!({"op": "key", "frame": 2, "values": {"right_elbow": v}, "t": t,
+                       "seq": k, "gesture": 3}),
+            );
+        }
+        assert_eq!(s.history.labels().0.len(), steps + 1);
+        let after = samples(&s, "right_elbow");
+        assert_eq!(after[2], 41.0);
+        let (_, loaded) = s.current.as_ref().unwrap();
+        let starts = loaded.motion.start_times();
+        assert!((starts[2] - 0.595).abs() < 1e-6, "{starts:?}");
+        assert!(
+            (starts[3] - 0.75).abs() < 1e-6,
+            "the next key stays: {starts:?}"
+        );
+        // The edited motion was sent once with its result, and the result runs on it.
+        let sent = drain(&mut rx);
+        assert!(
+            sent.iter()
+                .any(|m| m["type"] == "motion" && m["edited"] == json!(true))
+        );
+        assert!(sent.iter().any(|m| m["type"] == "result"));
+        say(&mut s, json!({"op": "undo"}));
+        assert_eq!(samples(&s, "right_elbow"), before);
+        say(&mut s, json!({"op": "redo"}));
+        assert_eq!(samples(&s, "right_elbow"), after);
+        // Add, delete and mirror are steps of their own too.
+        say(&mut s, json!({"op": "key-add", "t": 0.1}));
+        assert_eq!(samples(&s, "right_elbow").len(), 12);
+        say(&mut s, json!({"op": "key-delete", "frames": [1]}));
+        assert_eq!(samples(&s, "right_elbow"), after);
+        assert_eq!(s.history.labels().0.len(), steps + 3);
+        say(&mut s, json!({"op": "revert"}));
+        assert_eq!(samples(&s, "right_elbow"), before);
+        assert!(!s.editor.edits.contains_key("wave-right-arm"));
+    }
+
+    #[test]
+    fn the_wave_mirrored_is_a_wave_of_the_left_arm_and_twice_is_the_wave() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, _rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "open", "name": "wave-right-arm"}));
+        let elbow = samples(&s, "right_elbow");
+        say(&mut s, json!({"op": "mirror", "side": "swap"}));
+        // The KHR-1 mirrors each pair about 90: left = 180 - right; the right arm takes the
+        // left's home (left shoulder rotation home 5 → right 175, …).
+        let left: Vec<f32> = elbow.iter().map(|v| 180.0 - v).collect();
+        assert_eq!(samples(&s, "left_elbow"), left);
+        assert_eq!(samples(&s, "right_elbow"), vec![90.0; elbow.len()]);
+        say(&mut s, json!({"op": "mirror", "side": "swap"}));
+        assert_eq!(samples(&s, "right_elbow"), elbow);
+        // Copying the right arm to the left keeps the right as it is.
+        say(&mut s, json!({"op": "mirror", "limb": "right_arm"}));
+        assert_eq!(samples(&s, "right_elbow"), elbow);
+        assert_eq!(samples(&s, "left_elbow"), left);
+    }
+
+    #[test]
+    fn a_verb_a_posture_and_a_preset_are_saved_by_name_and_a_preset_is_compared() {
+        let data = test_data();
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, mut rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "open", "name": "greet"}));
+        say(
+            &mut s,
+            json!({"op": "key", "frame": 1, "values": {"neck": 70.0}}),
+        );
+        say(
+            &mut s,
+            json!({"op": "save-motion", "name": "my-greet", "format": "scr"}),
+        );
+        let csv = data.join("motions/my-greet.csv");
+        let read = formats::basic_motion("my-greet").unwrap();
+        assert_eq!(
+            read.channel("neck").unwrap().samples[1],
+            70.0,
+            "{}",
+            csv.display()
+        );
+        assert!(data.join("motions/my-greet.scr").is_file());
+        assert!(s.entries.iter().any(|e| e.name == "my-greet"));
+        // Not over a bundled name, nor over a save without force.
+        let e = s.message(
+            1,
+            ClientMessage::SaveMotion {
+                name: "greet".into(),
+                format: None,
+                force: false,
+            },
+        );
+        assert!(e.unwrap_err().contains("bundled"));
+        let e = s.message(
+            1,
+            ClientMessage::SaveMotion {
+                name: "my-greet".into(),
+                format: None,
+                force: false,
+            },
+        );
+        assert!(e.unwrap_err().contains("saved already"));
+        // The pose at 0 s as a posture the posture effect finds by name.
+        say(
+            &mut s,
+            json!({"op": "save-posture", "t": 0.0, "name": "my-start"}),
+        );
+        let p = Posture::resolve("my-start").unwrap();
+        assert_eq!(p.angles.len(), s.robot.joints.len());
+        // A preset of a chain, then compared: its result comes to every tab.
+        say(&mut s, json!({"op": "add", "effect": "kb-interp"}));
+        say(&mut s, json!({"op": "preset-save", "name": "take-1"}));
+        assert!(data.join("presets/take-1.toml").is_file());
+        say(
+            &mut s,
+            json!({"op": "set", "stage": 0, "param": "tension", "value": 0.5}),
+        );
+        say(&mut s, json!({"op": "compare", "preset": "take-1"}));
+        let sent = drain(&mut rx);
+        let compare = sent.iter().rfind(|m| m["type"] == "compare").unwrap();
+        assert_eq!(compare["name"], json!("take-1"));
+        assert!(compare["layout"]["frames"].as_u64().unwrap() > 0);
+        let result = sent.iter().rfind(|m| m["type"] == "result").unwrap();
+        assert!(result["compare"].as_u64().is_some());
+        // Loading the preset is an edit: the tension back to take 1's.
+        say(&mut s, json!({"op": "preset-load", "name": "take-1"}));
+        assert_eq!(s.editor.chain[0].params["tension"], json!(0.0));
+        say(
+            &mut s,
+            json!({"op": "preset-rename", "from": "take-1", "to": "take-2"}),
+        );
+        assert_eq!(s.editor.compare.as_deref(), Some("take-2"));
+        say(&mut s, json!({"op": "preset-delete", "name": "take-2"}));
+        assert_eq!(s.editor.compare, None);
     }
 }

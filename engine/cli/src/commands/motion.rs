@@ -144,8 +144,8 @@ pub fn motions(data: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
-/// Where `name` is saved in the data folder's `dir` (motions, postures): a plain name that is
-/// no bundled one's (which it would hide), not there already unless `replace`.
+/// Where `name` is saved in the data folder's `dir` (motions, postures) as `name.csv`
+/// ([`adverb_motion::config::saved_path`]).
 pub fn saved_file(
     name: &str,
     replace: bool,
@@ -153,39 +153,14 @@ pub fn saved_file(
     bundled: &[(&str, &str)],
     what: &str,
 ) -> Result<PathBuf> {
-    if let Err(why) = adverb_limits::plain_name(name) {
-        bail!(
-            "{name:?} is not a {what}'s name: {why} (letters, digits, `-`, `_` and `.`, at most \
-             {}, not starting with `.`)",
-            adverb_limits::MAX_NAME_CHARS
-        );
-    }
-    if name.ends_with(".csv") {
-        bail!("{name}: give the name without `.csv` (it is saved as {name}.csv)");
-    }
-    if bundled
-        .iter()
-        .any(|(f, _)| f.strip_suffix(".csv") == Some(name))
-    {
-        bail!("`{name}` is a bundled {what}, which the name would hide: choose another");
-    }
-    let path = dir.join(format!("{name}.csv"));
-    if path.exists() && !replace {
-        bail!(
-            "a {what} `{name}` is saved already ({}); pass --force to replace it",
-            path.display()
-        );
-    }
-    Ok(path)
+    Ok(adverb_motion::config::saved_path(
+        name, "csv", replace, dir, bundled, what,
+    )?)
 }
 
-/// Writes `text` to `path` in a private folder ([`adverb_limits::write_atomic`]: a crash
-/// leaves the old file or the new one).
+/// Writes `text` to `path` in a private folder ([`adverb_motion::config::write_saved`]).
 pub fn write_saved(path: &Path, text: &str) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    adverb_limits::private_dir(dir).with_context(|| dir.display().to_string())?;
-    adverb_limits::write_atomic(path, text.as_bytes(), false)
-        .with_context(|| path.display().to_string())
+    adverb_motion::config::write_saved(path, text).with_context(|| path.display().to_string())
 }
 
 /// 0, or 2 when a stage failed and was skipped (the result was still written).

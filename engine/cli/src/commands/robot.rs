@@ -359,22 +359,10 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
                         .with_context(|| format!("--save-posture {name}"))
                 })
                 .transpose()?;
-            // A pose still on its way is no pose: read until two reads 50 ms apart agree.
-            let deadline = std::time::Instant::now() + Duration::from_secs(3);
-            let mut positions = d.positions()?;
-            loop {
-                std::thread::sleep(Duration::from_millis(50));
-                let again = d.positions()?;
-                if again == positions {
-                    break;
-                }
-                positions = again;
-                if std::time::Instant::now() > deadline {
-                    eprintln!(
-                        "note: the servos were still moving after 3 s: this is where they were"
-                    );
-                    break;
-                }
+            // A pose still on its way is no pose.
+            let (positions, settled) = d.settled_positions(Duration::from_secs(3))?;
+            if !settled {
+                eprintln!("note: the servos were still moving after 3 s: this is where they were");
             }
             let text = capture_csv(&robot, &positions, port);
             match output {
