@@ -302,6 +302,9 @@ fn verbs_are_edited_mirrored_saved_and_compared_in_a_real_browser() {
         .unwrap()
     };
     assert!(orange(&b) > 20, "B is drawn in orange on the plot");
+    // docs/studio.md's picture of editing (written there with ADVERB_UPDATE_SCREENSHOTS=1).
+    b.js("window.scrollTo(0, 0)", json!([]));
+    b.screenshot("studio-editing.png");
     // The toggle hides it.
     b.click("#show-b");
     b.wait_for("!document.getElementById('show-b').checked", 20);

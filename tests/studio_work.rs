@@ -314,7 +314,7 @@ fn numbers_are_numbers_and_the_keyboard_reaches_every_named_control() {
         json!([]),
     );
     let mut seen = Vec::new();
-    for _ in 0..120 {
+    for _ in 0..400 {
         b.keys(&TAB.to_string());
         let name = b.js(
             "const e = document.activeElement; if (!e || e === document.body) return null; \

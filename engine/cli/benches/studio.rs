@@ -3,7 +3,8 @@
 //! API marks from the input event to the frame painted with its result. Printed next to the
 //! chain's own time in the same run, and split into where the time goes. Then the same drag on
 //! real and long motions, in the same run: Kondo's walk (29 keyframes) and a motion of 10^6
-//! frames (sent to the page as each plot column's extremes).
+//! frames (sent to the page as each plot column's extremes). Last, a keyframe dragged in a plot with the
+//! mouse (the verb edited) on the wave and the walk.
 //!
 //! `cargo bench --bench studio` (needs Debian's `chromium` and `chromium-driver`);
 //! `-- --quick` drags for fewer events.
@@ -376,7 +377,96 @@ fn main() {
     println!(
         "\ntargets: the walk median ≤ 16 ms and p95 ≤ 33 ms, as the wave; 10^6 frames median ≤ 100 ms"
     );
+
+    // A key dragged in a plot with the mouse (WebDriver pointer actions, one move every 16
+    // ms): each move edits the verb, so the studio sends the edited motion and the chain's
+    // result on it, and both layers of the plots are drawn again.
+    println!("\n## A keyframe dragged in a plot ({events} pointer moves at 60 Hz), thesis chain\n");
+    println!(
+        "| motion, key | frames out | input → painted median ms | p95 ms | max ms | chain alone | painted / chain alone |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for (name, motion, key) in [
+        (
+            "wave-right-arm, key 3 of its most moving channel",
+            "wave-right-arm",
+            2,
+        ),
+        (
+            "Kondo walk (29 keyframes), key 10 of its first plotted channel",
+            "walkforwards.scr",
+            9,
+        ),
+    ] {
+        b.js(
+            "studio.ws.send(JSON.stringify({op: 'open', name: arguments[0]}))",
+            json!([motion]),
+        );
+        b.wait_for(
+            &format!("studio.motion && studio.motion.name === {}", json!(motion)),
+            60,
+        );
+        b.js(
+            "studio.ws.send(JSON.stringify({op: 'load-chain', text: arguments[0]}))",
+            json!([THESIS_CHAIN]),
+        );
+        b.wait_for(
+            "studio.chain.stages.length === 4 && studio.result && studio.result.frames > studio.motion.frames",
+            60,
+        );
+        let at = b.js(KEY_AT, json!([key]));
+        let f = |k: &str| at[k].as_f64().unwrap();
+        let (x, y) = (f("x"), f("y"));
+        let path = |n: usize| -> Vec<(f64, f64)> {
+            (0..=n)
+                .map(|i| (x, y + 12.0 * ((i as f64) / 7.0).sin()))
+                .collect()
+        };
+        let records = |b: &Browser| {
+            b.wait_for("studio.pending.size === 0", 60);
+            let r = b.js("return studio.latencies", json!([]));
+            r.as_array().unwrap().clone()
+        };
+        // Warm up, then the measured drag.
+        b.js("studio.latencies.length = 0", json!([]));
+        b.drag(&path(20), 16, Some('\u{E00A}'));
+        records(&b);
+        b.js("studio.latencies.length = 0", json!([]));
+        b.drag(&path(events), 16, Some('\u{E00A}'));
+        let got = records(&b);
+        let mut ms: Vec<f64> = got.iter().map(|r| r["ms"].as_f64().unwrap()).collect();
+        let mut chain: Vec<f64> = got
+            .iter()
+            .map(|r| r["chain_ms"].as_f64().unwrap())
+            .collect();
+        let frames = b.js("return studio.result.frames", json!([]));
+        let (m, p) = (quantile(&mut ms, 0.5), quantile(&mut ms, 0.95));
+        let max = ms.iter().copied().fold(0.0, f64::max);
+        let c = quantile(&mut chain, 0.5);
+        println!(
+            "| {name} | {frames} | {m:.2} | {p:.2} | {max:.2} | {c:.2} | {:.1}x |",
+            m / c.max(1e-9)
+        );
+        println!(
+            "\n{} moves answered; targets: median ≤ 16 ms ({}), p95 ≤ 33 ms ({})\n",
+            got.len(),
+            if m <= 16.0 { "met" } else { "NOT met" },
+            if p <= 33.0 { "met" } else { "NOT met" },
+        );
+    }
 }
+
+/// Where key `k` of the first plotted channel is drawn, in viewport pixels (the plot's own
+/// mapping from its `data-` attributes).
+const KEY_AT: &str = r#"
+const k = arguments[0];
+const plot = document.querySelector('#plots .plot');
+plot.scrollIntoView({ block: 'center' });
+const r = plot.getBoundingClientRect(), d = plot.dataset;
+const t = studio.motion.times[k], v = studio.motion.channels.get(d.channel)[k];
+return { x: r.left + 40 + (t - d.t0) / (d.t1 - d.t0) * (r.width - 46),
+  y: r.top + 96 - 14 - (v - d.lo) / (d.hi - d.lo) * 72 };
+"#;
 
 /// Drags `selector` with stage `selected` selected; the latencies.
 fn drag(
