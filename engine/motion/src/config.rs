@@ -521,6 +521,27 @@ pub fn saved_path(
     Ok(path)
 }
 
+/// The names saved by name in `dir` (its `NAME.csv` files whose names are plain names; not a
+/// Heart-to-Heart `NAME.h2h.csv`), sorted: what [`bundled_saved_or_file`] finds there.
+pub fn saved_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter(|e| e.path().is_file())
+                .filter_map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    let stem = name.strip_suffix(".csv")?;
+                    adverb_limits::plain_name(stem).ok()?;
+                    (!stem.ends_with(".h2h")).then(|| stem.to_string())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
 /// Writes `text` to `path` in a private folder ([`adverb_limits::write_atomic`]: a crash
 /// leaves the old file or the new one).
 pub fn write_saved(path: &Path, text: &str) -> std::io::Result<()> {

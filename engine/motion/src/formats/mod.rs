@@ -162,21 +162,7 @@ pub fn saved_motions_dir() -> std::path::PathBuf {
 
 /// The names of the motions saved in [`saved_motions_dir`], sorted.
 pub fn saved_motions() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(saved_motions_dir())
-        .map(|entries| {
-            entries
-                .flatten()
-                .filter(|e| e.path().is_file())
-                .filter_map(|e| {
-                    let name = e.file_name().to_string_lossy().into_owned();
-                    Some(name.strip_suffix(".csv")?.to_string())
-                })
-                .filter(|n| !n.starts_with('.'))
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    names
+    crate::config::saved_names(&saved_motions_dir())
 }
 
 /// A basic motion by name: a bundled one (`greet`, `dance`: `motions/<name>.csv`, compiled

@@ -4,7 +4,6 @@
 //! `edits`), so it is one step of the history and autosaved like a parameter.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use adverb_core::Value;
 use adverb_core::chain::Chain;
@@ -43,27 +42,7 @@ pub fn posture_names() -> Vec<String> {
         .iter()
         .map(|(f, _)| f.trim_end_matches(".csv").to_string())
         .collect();
-    names.extend(csv_names(&saved_postures_dir()));
-    names
-}
-
-/// The `NAME.csv` files of `dir` whose names are plain names, sorted.
-fn csv_names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .map(|entries| {
-            entries
-                .flatten()
-                .filter(|e| e.path().is_file())
-                .filter_map(|e| {
-                    let name = e.file_name().to_string_lossy().into_owned();
-                    let stem = name.strip_suffix(".csv")?;
-                    adverb_limits::plain_name(stem).ok()?;
-                    (!stem.ends_with(".h2h")).then(|| stem.to_string())
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
+    names.extend(adverb_motion::config::saved_names(&saved_postures_dir()));
     names
 }
 
