@@ -125,10 +125,10 @@ fn channel_mut<'m>(
     name: &str,
     robot: &RobotProfile,
 ) -> Result<&'m mut Vec<f32>, KeyError> {
-    let joint = robot
-        .joint(name)
-        .ok_or_else(|| KeyError::NotAJoint(name.into()))?;
     if m.channel(name).is_none() {
+        let joint = robot
+            .joint(name)
+            .ok_or_else(|| KeyError::NotAJoint(name.into()))?;
         let home = robot.home[joint.slot];
         let n = m.frames().max(1);
         // In the robot's slot order, as a pose is listed.
