@@ -434,6 +434,10 @@ fn main() {
         b.js("studio.latencies.length = 0", json!([]));
         b.drag(&path(events), 16, Some('\u{E00A}'));
         let got = records(&b);
+        if got.is_empty() {
+            println!("| {name} | — | no move answered: the drag did not reach the key | | | | |");
+            continue;
+        }
         let mut ms: Vec<f64> = got.iter().map(|r| r["ms"].as_f64().unwrap()).collect();
         let mut chain: Vec<f64> = got
             .iter()
