@@ -2803,6 +2803,39 @@ mod tests {
     }
 
     #[test]
+    fn a_key_held_at_its_joints_limit_is_still_answered_with_a_result() {
+        let (effects, _) = Effects::load(&LoadOptions::default());
+        let mut s = session(&effects);
+        let (tx, mut rx) = crate::outbox::queue();
+        s.handle(Request::Open(1, tx));
+        say(&mut s, json!({"op": "open", "name": "wave-right-arm"}));
+        let max = f64::from(s.robot.joint("right_elbow").unwrap().max);
+        let past = json!({"right_elbow": max + 40.0});
+        say(
+            &mut s,
+            json!({"op": "key", "frame": 2, "values": past, "seq": 1, "gesture": 1}),
+        );
+        assert_eq!(samples(&s, "right_elbow")[2], max as f32);
+        drain(&mut rx);
+        s.dirty = false; // as the serving loop leaves it once it ran the chain
+        // Further past the limit the key stays where it is, and the move still gets its
+        // answer: the page's input waits for one.
+        s.handle(message(
+            json!({"op": "key", "frame": 2, "values": {"right_elbow": max + 60.0}, "seq": 2, "gesture": 1}),
+        ));
+        assert!(s.dirty, "a move that changes nothing is answered");
+        s.rerun();
+        let sent = drain(&mut rx);
+        let result = sent.iter().find(|m| m["type"] == "result").unwrap();
+        assert_eq!(result["input_seq"], json!(2));
+        assert_eq!(result["by"], json!(1));
+        assert!(
+            !sent.iter().any(|m| m["type"] == "motion"),
+            "the motion did not change: {sent:?}"
+        );
+    }
+
+    #[test]
     fn the_wave_mirrored_is_a_wave_of_the_left_arm_and_twice_is_the_wave() {
         let (effects, _) = Effects::load(&LoadOptions::default());
         let mut s = session(&effects);

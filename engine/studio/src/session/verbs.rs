@@ -118,9 +118,13 @@ impl Session<'_> {
         if motion != loaded.motion {
             self.editor.edits.insert(name.clone(), Keys::of(&motion));
             loaded.motion = motion;
-            self.edited_by = Some(tab);
             self.motion_changed(false);
+        } else {
+            // An edit that changes nothing (a key dragged past its joint's limit) is answered
+            // all the same: the tab's input waits for a result, and shows the key held there.
+            self.dirty = true;
         }
+        self.edited_by = Some(tab);
         Ok(done)
     }
 
