@@ -204,6 +204,58 @@ fn verbs_are_edited_mirrored_saved_and_compared_in_a_real_browser() {
         20,
     );
 
+    // A key dragged past the top of its plot: the plot keeps the scale it had under the
+    // pointer until let go, so the key takes the value the pointer points at on that scale (a
+    // scale that grew with the key would read the same place as ever larger values), then
+    // the scale fits the key again.
+    let at = b.js(KEY_AT, json!(["right_elbow", 3]));
+    let s = Scale::of(&at);
+    let max = b
+        .js(
+            "return studio.joints.find((j) => j.name === 'right_elbow').max",
+            json!([]),
+        )
+        .as_f64()
+        .unwrap();
+    let target = (s.hi + 12.0).min(max - 2.0);
+    assert!(
+        target > s.hi + 5.0,
+        "{target} is not above the plot's {}",
+        s.hi
+    );
+    let (x, y0, y1) = (
+        s.x(at["t"].as_f64().unwrap()),
+        s.y(at["v"].as_f64().unwrap()),
+        s.y(target),
+    );
+    let path: Vec<(f64, f64)> = (0..=12)
+        .map(|i| (x, y0 + (y1 - y0) * f64::from(i) / 12.0))
+        .collect();
+    b.drag(&path, 30, Some('\u{E00A}'));
+    b.wait_for(
+        &format!(
+            "studio.pending.size === 0 && studio.motion.channels.get('right_elbow')[3] > {}",
+            s.hi
+        ),
+        20,
+    );
+    let value = channel(&b, "right_elbow")[3];
+    assert!(
+        (value - target).abs() <= 2.0,
+        "dragged to {target}, the key took {value}"
+    );
+    let hi = b
+        .js(
+            "return +[...document.querySelectorAll('#plots .plot')].find((p) => p.dataset.channel === 'right_elbow').dataset.hi",
+            json!([]),
+        )
+        .as_f64()
+        .unwrap();
+    assert!(
+        hi >= value,
+        "the plot's scale ({hi}) fits the key ({value}) again"
+    );
+
     // The pose editor: between two keys, a servo set and "Set key" adds a key there.
     b.js("studio.setView(0, Infinity)", json!([]));
     b.js(

@@ -181,6 +181,7 @@ function motion(m, numbers) {
   // `opened` tells the plots' back layers that the original changed; an edit of the same
   // motion keeps the cursor, the view and the selected keys.
   const same = S.motion && S.motion.name === m.name;
+  const channels = S.motion && S.motion.names.join();
   S.motion = { ...m, ...unpack(m.layout, numbers), opened: ++motionsOpened };
   if (!same) { S.selected = new Set(); S.view = null; }
   for (const k of [...S.selected]) if (k >= S.motion.frames) S.selected.delete(k);
@@ -190,9 +191,12 @@ function motion(m, numbers) {
   const edited = m.edited ? ' · edited' : '';
   const fixed = m.not_editable ? ` · ${m.not_editable}` : '';
   $('motion-info').textContent = `${m.name}: ${m.layout.channels.length} channels, ${m.layout.source_frames} ${m.keyframes ? 'keyframes' : `frames @ ${Number(m.rate_hz.toPrecision(6))} Hz`}, ${m.layout.duration_s.toFixed(2)} s${edited}${warn}${fixed}`;
-  pickers();
+  if (!same || channels !== S.motion.names.join()) pickers();
   if (!same) S.t = 0;
-  drawPlots();
+  // The studio sends a result after every motion: an edit's comes right behind it and draws
+  // both (drawing here as well cost a drag step a layout and the plots twice); another
+  // motion is drawn at once, its result perhaps a long chain away.
+  if (!same) drawPlots();
   keyPanel();
   showPose();
 }
@@ -746,7 +750,9 @@ function drawPlots() {
     const p = plotFor(box, i);
     const [back, front] = p.children;
     const b = before.channels.get(name), a = after && after.channels.get(name);
-    const { lo, hi, digits } = plotRange(b, a);
+    // A key dragged keeps its plot's scale until let go: a scale that grew under the pointer
+    // would read the same place as a larger value, and the key would run away from it.
+    const { lo, hi, digits } = keyDrag && keyDrag.channel === name ? keyDrag.range : plotRange(b, a);
     const W = back.width / dpr();
     const key = [name, W, lo, hi, span, before.opened, [...S.selected]].join();
     // The plot's scale, for the browser tests to find where a value is drawn.
@@ -1382,7 +1388,8 @@ $('plots').addEventListener('pointerdown', (ev) => {
   if (hit >= 0) {
     if (ev.shiftKey) { if (S.selected.has(hit)) S.selected.delete(hit); else S.selected.add(hit); }
     else if (!S.selected.has(hit)) S.selected = new Set([hit]);
-    keyDrag = { frame: hit, channel: at.channel, plot: at.plot, control: {}, moved: false, x0: at.x, y0: at.y };
+    const range = plotRange(ys, S.result && S.result.channels.get(at.channel));
+    keyDrag = { frame: hit, channel: at.channel, plot: at.plot, control: {}, moved: false, x0: at.x, y0: at.y, range, sent: '' };
     moveCursor(S.motion.times[hit]);
   } else keyDrag = { box: true, plot: at.plot, x0: at.x, y0: at.y, top: at.plot.offsetTop, moved: false, shift: ev.shiftKey };
   drawPlots(); keyPanel();
@@ -1404,13 +1411,18 @@ $('plots').addEventListener('pointermove', (ev) => {
   // alone); the first key starts the motion and keeps its time.
   const v = snapped(at.V(at.y));
   const t = ev.altKey || keyDrag.frame === 0 ? null : Math.max(0, xToT(at.x, at.W));
+  // A move within the snap of the last one sent says nothing new.
+  const sent = `${v} ${t}`;
+  if (sent === keyDrag.sent) return;
+  keyDrag.sent = sent;
   sendKey(keyDrag.frame, { [keyDrag.channel]: v }, t, keyDrag.control);
 });
 $('plots').addEventListener('pointerup', (ev) => {
   const d = keyDrag;
   keyDrag = null;
   if (!d) return;
-  if (d.box) {
+  if (!d.box) drawPlots(); // the scale fits the edited key again
+  else {
     setHidden($('box'), true);
     const W = plotWidth(), r = d.plot.getBoundingClientRect(), x = ev.clientX - r.left;
     if (!d.moved) {
