@@ -3,18 +3,19 @@
 //! API marks from the input event to the frame painted with its result. Printed next to the
 //! chain's own time in the same run, and split into where the time goes. Then the same drag on
 //! real and long motions, in the same run: Kondo's walk (29 keyframes) and a motion of 10^6
-//! frames (sent to the page as each plot column's extremes). Last, a keyframe dragged in a plot with the
-//! mouse (the verb edited) on the wave and the walk.
+//! frames (sent to the page as each plot column's extremes). Last, a keyframe dragged in a plot
+//! (the verb edited) on the wave and the walk, beside the slider dragged the same way: by page
+//! events and by the WebDriver mouse.
 //!
 //! `cargo bench --bench studio` (needs Debian's `chromium` and `chromium-driver`);
-//! `-- --quick` drags for fewer events.
+//! `-- --quick` drags for fewer events; `-- --keys` runs the keyframe drag alone.
 
 #[path = "../../../tests/browser.rs"]
 mod browser;
 
 use adverb_motion::robot::RobotProfile;
 use adverb_motion::{Channel, Motion};
-use serde_json::json;
+use serde_json::{Value as Json, json};
 
 use browser::{Browser, Studio};
 
@@ -107,6 +108,7 @@ fn quantile(xs: &mut [f64], q: f64) -> f64 {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    let keys_only = std::env::args().any(|a| a == "--keys");
     let events = if quick { 80 } else { 400 };
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .ancestors()
@@ -173,6 +175,11 @@ fn main() {
     let b = Browser::start_with(&extra);
     b.goto(&studio.url);
     b.wait_for("studio.results > 0", 60);
+    let walk = repo.join("tests/fixtures/kondo/walkforwards.scr");
+    if keys_only {
+        key_drag(&b, events, &walk);
+        return;
+    }
     b.type_into("#upload", input.to_str().unwrap());
     b.wait_for(
         "studio.motion && studio.motion.name === 'bench-17x1000.csv'",
@@ -299,11 +306,10 @@ fn main() {
         "| motion, chain, slider | frames out | input → painted median ms | p95 ms | chain alone | server | → page | drawn | → painted | painted / chain alone |"
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let walk = repo.join("tests/fixtures/kondo/walkforwards.scr");
     let cases = [
         (
             "Kondo walk (29 keyframes), thesis chain, kb-interp tension",
-            Some(walk),
+            Some(walk.clone()),
             "walkforwards.scr",
             THESIS_CHAIN,
             slider(0, "tension", None),
@@ -378,25 +384,34 @@ fn main() {
         "\ntargets: the walk median ≤ 16 ms and p95 ≤ 33 ms, as the wave; 10^6 frames median ≤ 100 ms"
     );
 
-    // A key dragged in a plot with the mouse (WebDriver pointer actions, one move every 16
-    // ms): each move edits the verb, so the studio sends the edited motion and the chain's
-    // result on it, and both layers of the plots are drawn again.
-    println!("\n## A keyframe dragged in a plot ({events} pointer moves at 60 Hz), thesis chain\n");
+    key_drag(&b, events, &walk);
+}
+
+/// A key dragged in a plot, on the wave and on the walk, two ways, each beside a slider dragged
+/// the same way:
+/// - by pointer events the page dispatches every 16 ms, as the slider drags above dispatch
+///   their input events (a timer's task, at any moment of the browser's frame);
+/// - by the WebDriver mouse (real input, which Chromium hands the page at the start of a frame,
+///   so no answer can be painted before the next one: a frame more than the timer's events).
+///
+/// Each move edits the verb: the studio sends the edited motion and the chain's result on it,
+/// and both layers of the plot are drawn again. The drag is vertical with Alt held (the value
+/// alone, the key keeps its time), 12 px either way.
+fn key_drag(b: &Browser, events: usize, walk: &std::path::Path) {
+    println!("\n## A keyframe dragged in a plot ({events} moves), thesis chain\n");
     println!(
-        "| motion, key | frames out | input → painted median ms | p95 ms | max ms | chain alone | painted / chain alone |"
+        "| motion, what is dragged, by what | moves answered | input → painted median ms | p95 ms | max ms | chain alone | server | → page | drawn | → painted | painted / chain alone | key / slider (median) |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|");
-    for (name, motion, key) in [
-        (
-            "wave-right-arm, key 3 of its most moving channel",
-            "wave-right-arm",
-            2,
-        ),
-        (
-            "Kondo walk (29 keyframes), key 10 of its first plotted channel",
-            "walkforwards.scr",
-            9,
-        ),
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    b.type_into("#upload", walk.to_str().unwrap());
+    b.wait_for(
+        "studio.motion && studio.motion.name === 'walkforwards.scr'",
+        60,
+    );
+    let mut met = Vec::new();
+    for (motion, channel, key) in [
+        ("wave-right-arm", "right_elbow", 2),
+        ("walkforwards.scr", "left_knee", 9),
     ] {
         b.js(
             "studio.ws.send(JSON.stringify({op: 'open', name: arguments[0]}))",
@@ -414,63 +429,156 @@ fn main() {
             "studio.chain.stages.length === 4 && studio.result && studio.result.frames > studio.motion.frames",
             60,
         );
-        let at = b.js(KEY_AT, json!([key]));
-        let f = |k: &str| at[k].as_f64().unwrap();
-        let (x, y) = (f("x"), f("y"));
-        let path = |n: usize| -> Vec<(f64, f64)> {
-            (0..=n)
-                .map(|i| (x, y + 12.0 * ((i as f64) / 7.0).sin()))
-                .collect()
-        };
-        let records = |b: &Browser| {
-            b.wait_for("studio.pending.size === 0", 60);
-            let r = b.js("return studio.latencies", json!([]));
-            r.as_array().unwrap().clone()
-        };
-        // Warm up, then the measured drag.
-        b.js("studio.latencies.length = 0", json!([]));
-        b.drag(&path(20), 16, Some('\u{E00A}'));
-        records(&b);
-        b.js("studio.latencies.length = 0", json!([]));
-        b.drag(&path(events), 16, Some('\u{E00A}'));
-        let got = records(&b);
-        if got.is_empty() {
-            println!("| {name} | — | no move answered: the drag did not reach the key | | | | |");
-            continue;
+        b.js("studio.pick(arguments[0])", json!([[channel]]));
+        b.wait_for(&format!("studio.picked.join() === {}", json!(channel)), 60);
+        let keys = format!("key {} of {channel}", key + 1);
+        let tension = slider(0, "tension", None);
+        let cases: [(&str, &dyn Fn(usize) -> Json); 4] = [
+            ("the tension slider, page events", &|n| {
+                b.js_async(DRAG, json!([n, tension, 0.0, 0.5]))
+            }),
+            (&keys, &|n| {
+                let (x, y) = key_point(b, channel, key);
+                b.js_async(KEY_DRAG, json!([n, x, y]))
+            }),
+            ("the tension slider, WebDriver mouse", &|n| {
+                let r = b.js(
+                    "const r = document.querySelector(arguments[0]).getBoundingClientRect(); \
+                     return [r.left + r.width / 2, r.top + r.height / 2, r.width];",
+                    json!([tension]),
+                );
+                let f = |i: usize| r[i].as_f64().unwrap();
+                let (x, y, w) = (f(0), f(1), f(2));
+                mouse_drag(b, n, |i| (x + w * 0.3 * (i as f64 / 9.0).sin(), y), false)
+            }),
+            (&keys, &|n| {
+                let (x, y) = key_point(b, channel, key);
+                mouse_drag(b, n, |i| (x, y + 12.0 * (i as f64 / 7.0).sin()), true)
+            }),
+        ];
+        // The four take turns, a quarter of the moves at a time, so that a slow spell of the
+        // box falls on all of them alike.
+        let rounds = 4;
+        let mut got: [Vec<Json>; 4] = Default::default();
+        for drag in &cases {
+            (drag.1)(20); // warm up
         }
-        let mut ms: Vec<f64> = got.iter().map(|r| r["ms"].as_f64().unwrap()).collect();
-        let mut chain: Vec<f64> = got
-            .iter()
-            .map(|r| r["chain_ms"].as_f64().unwrap())
-            .collect();
-        let frames = b.js("return studio.result.frames", json!([]));
-        let (m, p) = (quantile(&mut ms, 0.5), quantile(&mut ms, 0.95));
-        let max = ms.iter().copied().fold(0.0, f64::max);
-        let c = quantile(&mut chain, 0.5);
-        println!(
-            "| {name} | {frames} | {m:.2} | {p:.2} | {max:.2} | {c:.2} | {:.1}x |",
-            m / c.max(1e-9)
-        );
-        println!(
-            "\n{} moves answered; targets: median ≤ 16 ms ({}), p95 ≤ 33 ms ({})\n",
-            got.len(),
-            if m <= 16.0 { "met" } else { "NOT met" },
-            if p <= 33.0 { "met" } else { "NOT met" },
-        );
+        for _ in 0..rounds {
+            for (i, (_, drag)) in cases.iter().enumerate() {
+                got[i].extend(drag(events / rounds).as_array().unwrap().iter().cloned());
+            }
+        }
+        let mut slider_median = f64::NAN;
+        for (i, ((what, _), got)) in cases.iter().zip(&got).enumerate() {
+            let by = if i < 2 {
+                "page events"
+            } else {
+                "WebDriver mouse"
+            };
+            let is_key = i % 2 == 1;
+            let what = if is_key {
+                format!("{what}, {by}")
+            } else {
+                what.to_string()
+            };
+            if got.is_empty() {
+                println!("| {motion}, {what} | 0: the drag did not reach it | | | | | | | | | |");
+                continue;
+            }
+            let column =
+                |key: &str| -> Vec<f64> { got.iter().map(|r| r[key].as_f64().unwrap()).collect() };
+            let median = |key: &str| quantile(&mut column(key), 0.5);
+            let mut ms = column("ms");
+            let (m, p) = (quantile(&mut ms, 0.5), quantile(&mut ms, 0.95));
+            let max = ms.iter().copied().fold(0.0, f64::max);
+            let c = median("chain_ms");
+            let against = if is_key {
+                format!("{:.2}x", m / slider_median)
+            } else {
+                slider_median = m;
+                "".into()
+            };
+            println!(
+                "| {motion}, {what} | {} | {m:.2} | {p:.2} | {max:.2} | {c:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1}x | {against} |",
+                got.len(),
+                median("server_ms"),
+                median("to_page_ms"),
+                median("draw_ms"),
+                median("to_paint_ms"),
+                m / c.max(1e-9)
+            );
+            if is_key && i < 2 {
+                met.push(format!(
+                    "{motion}, {by}: median {} and p95 {}",
+                    if m <= 16.0 { "met" } else { "NOT met" },
+                    if p <= 33.0 { "met" } else { "NOT met" },
+                ));
+            }
+        }
     }
+    println!(
+        "\ntargets for the key (median ≤ 16 ms, p95 ≤ 33 ms: the slider's bar, measured as the slider drags are, by page events): {}",
+        met.join("; ")
+    );
+    println!(
+        "the WebDriver mouse's rows are real input, which Chromium dispatches at a frame's start: its answer is painted a frame later, for a slider as for a key (read them as key / slider)"
+    );
 }
 
-/// Where key `k` of the first plotted channel is drawn, in viewport pixels (the plot's own
-/// mapping from its `data-` attributes).
-const KEY_AT: &str = r#"
-const k = arguments[0];
-const plot = document.querySelector('#plots .plot');
+/// Where key `k` of the plotted `channel` is drawn, in viewport pixels: the page's own mapping
+/// from the plot's `data-` attributes (x = 40 + (t − t0)/(t1 − t0)·(W − 46), y = 96 − 14 − (v −
+/// lo)/(hi − lo)·72).
+fn key_point(b: &Browser, channel: &str, k: usize) -> (f64, f64) {
+    let at = b.js(
+        r#"
+const [channel, k] = arguments;
+const plot = [...document.querySelectorAll('#plots .plot')].find((p) => p.dataset.channel === channel);
 plot.scrollIntoView({ block: 'center' });
 const r = plot.getBoundingClientRect(), d = plot.dataset;
-const t = studio.motion.times[k], v = studio.motion.channels.get(d.channel)[k];
-return { x: r.left + 40 + (t - d.t0) / (d.t1 - d.t0) * (r.width - 46),
-  y: r.top + 96 - 14 - (v - d.lo) / (d.hi - d.lo) * 72 };
-"#;
+const t = studio.motion.times[k], v = studio.motion.channels.get(channel)[k];
+return [r.left + 40 + (t - d.t0) / (d.t1 - d.t0) * (r.width - 46),
+  r.top + 96 - 14 - (v - d.lo) / (d.hi - d.lo) * 72];
+"#,
+        json!([channel, k]),
+    );
+    (at[0].as_f64().unwrap(), at[1].as_f64().unwrap())
+}
+
+/// The drag of a key, in the page: a pointer pressed at (x, y) with Alt, `n` moves 16 ms apart
+/// swinging 12 px up and down, let go; then waits for every move to be painted and returns the
+/// page's latency records.
+const KEY_DRAG: &str = r##"
+const [n, x, y, done] = arguments;
+const target = document.elementFromPoint(x, y);
+const at = (type, dy) => target.dispatchEvent(new PointerEvent(type, { bubbles: true,
+  clientX: x, clientY: y + dy, altKey: true, button: 0, buttons: type === 'pointerup' ? 0 : 1,
+  pointerId: 1, pointerType: 'mouse', isPrimary: true }));
+studio.latencies.length = 0;
+at('pointerdown', 0);
+let i = 1;
+const step = () => {
+  if (i <= n) {
+    at('pointermove', 12 * Math.sin(i / 7));
+    i += 1;
+    setTimeout(step, 16);
+  } else {
+    at('pointerup', 12 * Math.sin(n / 7));
+    const wait = () => (studio.pending.size === 0 ? done(studio.latencies) : setTimeout(wait, 20));
+    wait();
+  }
+};
+step();
+"##;
+
+/// A drag with the WebDriver mouse through `n` + 1 points of `path` (Alt held if `alt`), one
+/// move every 16 ms; the page's latency records once every move is painted.
+fn mouse_drag(b: &Browser, n: usize, path: impl Fn(usize) -> (f64, f64), alt: bool) -> Json {
+    b.js("studio.latencies.length = 0", json!([]));
+    let points: Vec<(f64, f64)> = (0..=n).map(path).collect();
+    b.drag(&points, 16, alt.then_some('\u{E00A}'));
+    b.wait_for("studio.pending.size === 0", 60);
+    b.js("return studio.latencies", json!([]))
+}
 
 /// Drags `selector` with stage `selected` selected; the latencies.
 fn drag(
