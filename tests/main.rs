@@ -20,6 +20,7 @@
 //! | `studio_work` | the studio never loses work, in Chromium: undo/redo, a restart, offline edits, two tabs, numbers, the keyboard, layout |
 //! | `studio_verbs` | editing verbs in Chromium: a key dragged with the mouse and saved, the wave mirrored against a hand table, the pose editor, a pose captured from the simulator, presets across a restart, the A/B overlay's pixels, the timeline, play followed |
 //! | `studio_guard` | the studio attacked over raw HTTP and WebSockets: tokens, Host and Origin, slowloris, a tab that never reads, a full disk under the rules, long lines, signals |
+//! | `urdf` | the Poppy Humanoid's URDF forward kinematics against yourdfpy's table, through the library and `adverb kinematics` |
 //! | `vision` | (with `--features vision`) golden face detections, recognition, face events on a clip |
 
 mod browser;
@@ -47,5 +48,6 @@ mod studio;
 mod studio_guard;
 mod studio_verbs;
 mod studio_work;
+mod urdf;
 #[cfg(feature = "vision")]
 mod vision;

@@ -1,4 +1,4 @@
-//! Embeds the bundled robot profiles, basic motions and postures into the motion crate. Only
+//! Embeds the bundled robot profiles and URDF descriptions, basic motions and postures into the motion crate. Only
 //! `motions/` is watched: an edit to a plugin or a spec never rebuilds this crate or anything
 //! that depends on it alone (the robot layer).
 
@@ -16,6 +16,13 @@ fn main() {
         "Bundled robot profiles",
         &robots,
         "toml",
+    );
+    embed::texts(
+        &mut code,
+        "URDFS",
+        "Bundled robot descriptions (URDF)",
+        &robots,
+        "urdf",
     );
     let motions = root.join("motions");
     embed::texts(

@@ -165,6 +165,23 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
     },
+    /// Print every link's position at one frame of a motion, as CSV (link,x,y,z, metres): the
+    /// robot's forward kinematics, to check against another URDF library.
+    ///
+    /// A URDF robot's links are given in its root link's frame, each joint at its channel's
+    /// value (degrees; metres for a prismatic joint) and at 0 where the motion has none. A
+    /// robot profile gives its limbs' points (base, each joint's frame, tip) in its body frame.
+    Kinematics {
+        /// The motion (.csv, .h2h.csv, .scr or .bvh).
+        input: PathBuf,
+        /// The robot: a bundled URDF robot (poppy-humanoid), a .urdf file, or a robot profile
+        /// (khr1, a .toml file).
+        #[arg(long, default_value = "khr1")]
+        robot: String,
+        /// The frame, counted from 0.
+        #[arg(long, default_value_t = 0, value_name = "N")]
+        frame: usize,
+    },
     /// Run a motion through effects and stream it to the robot (or `--port sim`).
     ///
     /// The result is clamped to the joint limits, each frame's change is held to the robot's
@@ -311,6 +328,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             frames,
             output,
         } => commands::motion::figure(run, frames.as_deref(), output, &effects()?),
+        Command::Kinematics {
+            input,
+            robot,
+            frame,
+        } => commands::kinematics::kinematics(input, robot, *frame),
         Command::Play {
             run,
             port,

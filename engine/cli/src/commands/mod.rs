@@ -9,6 +9,7 @@ pub mod explain;
 pub mod faces;
 pub mod history;
 pub mod install;
+pub mod kinematics;
 pub mod motion;
 pub mod preset;
 pub mod robot;

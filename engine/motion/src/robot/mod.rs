@@ -1,10 +1,11 @@
-//! The robot's model: robot profiles (channel maps, home pose, joint and velocity limits) and
-//! kinematics. Postures (the `posture` module) are motion files over a profile; talking to the
+//! The robot's model: robot profiles (channel maps, home pose, joint and velocity limits),
+//! kinematics, and robots described by URDF. Postures (the `posture` module) are motion files over a profile; talking to the
 //! robot is `adverb-robot`'s job.
 
 pub mod kinematics;
 pub mod mirror;
 mod profile;
+pub mod urdf;
 
 pub use profile::{
     ClampReport, Clamped, Joint, RobotProfile, SERVO_RANGE_DEG, SLOWEST_SPEED, Timing,
