@@ -15,6 +15,7 @@
 
 pub mod clock;
 pub mod driver;
+pub mod dynamixel;
 pub mod line;
 pub mod performer;
 pub mod player;

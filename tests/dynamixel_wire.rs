@@ -1,0 +1,129 @@
+//! Dynamixel packets, byte for byte: every instruction the driver uses and the status packets
+//! that answer them, in Protocol 1.0 and 2.0, against `tests/fixtures/dynamixel/packets.csv`.
+//! That table is built by hand in `tests/reference/dynamixel_packets.py` (its own checksum,
+//! CRC-16 and byte stuffing), and its 2.0 packets that ROBOTIS's e-manual shows are the manual's
+//! bytes.
+
+use adverb_robot::dynamixel::{Packet, Protocol, Read, Request, Status, read};
+
+use crate::support::repo;
+
+enum Expected {
+    Request(Request),
+    Status(Status),
+}
+
+fn le16(v: u16) -> Vec<u8> {
+    v.to_le_bytes().to_vec()
+}
+
+fn le32(v: u32) -> Vec<u8> {
+    v.to_le_bytes().to_vec()
+}
+
+/// What each row of the table is, in adverb's types.
+fn expected(name: &str, protocol: Protocol) -> Expected {
+    use Expected::{Request as Q, Status as S};
+    let status = |id: u8, error: u8, params: Vec<u8>| S(Status { id, error, params });
+    match (name, protocol) {
+        ("ping", _) => Q(Request::Ping { id: 1 }),
+        ("ping-status", Protocol::V2) => status(1, 0, [le16(1030), vec![0x26]].concat()),
+        ("ping-status", Protocol::V1) => status(1, 0, vec![]),
+        ("read", Protocol::V2) => Q(Request::Read {
+            id: 1,
+            address: 132,
+            length: 4,
+        }),
+        ("read", Protocol::V1) => Q(Request::Read {
+            id: 1,
+            address: 36,
+            length: 2,
+        }),
+        ("read-status", Protocol::V2) => status(1, 0, le32(166)),
+        ("read-status", Protocol::V1) => status(1, 0, le16(512)),
+        ("write", Protocol::V2) => Q(Request::Write {
+            id: 1,
+            address: 116,
+            data: le32(512),
+        }),
+        ("write", Protocol::V1) => Q(Request::Write {
+            id: 1,
+            address: 30,
+            data: le16(512),
+        }),
+        ("write-status", _) => status(1, 0, vec![]),
+        ("sync-write", Protocol::V2) => Q(Request::SyncWrite {
+            address: 116,
+            length: 4,
+            items: vec![(1, le32(150)), (2, le32(170))],
+        }),
+        ("sync-write", Protocol::V1) => Q(Request::SyncWrite {
+            address: 30,
+            length: 2,
+            items: vec![(11, le16(2048)), (12, le16(1024))],
+        }),
+        ("sync-read", _) => Q(Request::SyncRead {
+            address: 132,
+            length: 4,
+            ids: vec![1, 2],
+        }),
+        ("bulk-read", Protocol::V2) => Q(Request::BulkRead {
+            items: vec![(1, 132, 4), (2, 126, 2)],
+        }),
+        ("bulk-read", Protocol::V1) => Q(Request::BulkRead {
+            items: vec![(11, 36, 2), (12, 36, 2)],
+        }),
+        ("reboot", _) => Q(Request::Reboot { id: 1 }),
+        ("stuffed-write", _) => Q(Request::Write {
+            id: 1,
+            address: 116,
+            data: vec![0xFF, 0xFF, 0xFD, 0x00],
+        }),
+        ("error-status", Protocol::V2) => status(3, 0x84, vec![]),
+        ("error-status", Protocol::V1) => status(7, 0x24, vec![]),
+        _ => panic!("no expectation for {name} ({protocol:?})"),
+    }
+}
+
+#[test]
+fn every_packet_is_the_hand_built_bytes_and_reads_back() {
+    let table =
+        std::fs::read_to_string(repo().join("tests/fixtures/dynamixel/packets.csv")).unwrap();
+    let mut rows = 0;
+    for line in table.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let protocol = if f[1] == "1" {
+            Protocol::V1
+        } else {
+            Protocol::V2
+        };
+        let bytes: Vec<u8> = f[2]
+            .split(' ')
+            .map(|h| u8::from_str_radix(h, 16).unwrap())
+            .collect();
+        let packet: Packet = match read(protocol, &bytes) {
+            Read::Packet(p, n) if n == bytes.len() => p,
+            other => panic!("{line}: read as {other:?}"),
+        };
+        match expected(f[0], protocol) {
+            Expected::Request(r) => {
+                assert_eq!(r.encode(protocol).unwrap(), bytes, "{line}");
+                assert_eq!(
+                    Request::from_packet(protocol, &packet).unwrap(),
+                    r,
+                    "{line}"
+                );
+            }
+            Expected::Status(s) => {
+                assert_eq!(
+                    s.packet(protocol).encode(protocol).unwrap(),
+                    bytes,
+                    "{line}"
+                );
+                assert_eq!(Status::from_packet(protocol, &packet).unwrap(), s, "{line}");
+            }
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 21);
+}
