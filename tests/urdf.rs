@@ -1,9 +1,10 @@
 //! A robot from its URDF: the bundled Poppy Humanoid's forward kinematics against yourdfpy's
 //! (`tests/reference/urdf_fk.py` wrote `tests/fixtures/robots/poppy-fk.csv` from the poses in
-//! `poppy-poses.csv`), through the library and through `adverb kinematics`.
+//! `poppy-poses.csv`), through the library and through `adverb kinematics`; its robot file's
+//! limits in a chain's clamp.
 
 use adverb_motion::formats::csv;
-use adverb_motion::robot::urdf::Urdf;
+use adverb_motion::robot::RobotProfile;
 
 use crate::support::{adverb, repo};
 
@@ -38,7 +39,10 @@ fn worst(ours: &[(String, [f64; 3])], theirs: &[(String, [f64; 3])]) -> f64 {
 
 #[test]
 fn the_poppy_humanoids_links_are_where_yourdfpy_puts_them() {
-    let urdf = Urdf::find("poppy-humanoid").unwrap().unwrap();
+    let urdf = RobotProfile::resolve("poppy-humanoid")
+        .unwrap()
+        .urdf
+        .unwrap();
     let path = repo().join("tests/fixtures/robots/poppy-poses.csv");
     let motion = csv::parse(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
     let reference = reference();
@@ -124,5 +128,42 @@ fn the_khr1s_limbs_are_printed_in_metres() {
         text.lines()
             .any(|l| l == "head/base,0.000000000,0.000000000,0.140000000"),
         "{text}"
+    );
+}
+
+#[test]
+fn the_poppy_humanoids_robot_file_clamps_to_its_urdf_and_is_not_played_on_rcb1_boards() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("knee.csv");
+    // The right knee's URDF range is -134..3.5 degrees.
+    std::fs::write(&input, "# rate_hz: 2\nr_knee_y,head_z\n10,0\n-20,30\n").unwrap();
+    let output = dir.path().join("out.csv");
+    let out = adverb(&[
+        "apply",
+        input.to_str().unwrap(),
+        "--robot",
+        "poppy-humanoid",
+        "-o",
+        output.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("r_knee_y: 1 by up to 6.5°"), "{err}");
+    let written = csv::parse(&std::fs::read_to_string(&output).unwrap(), &output).unwrap();
+    assert_eq!(written.channel("r_knee_y").unwrap().samples, [3.5, -20.0]);
+    // Its servos are Dynamixel: the RCB-1 player refuses it before a byte is sent.
+    let out = adverb(&[
+        "play",
+        input.to_str().unwrap(),
+        "--robot",
+        "poppy-humanoid",
+        "--port",
+        "sim",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("Poppy Humanoid's servos are on Dynamixel buses (lower, upper)"),
+        "{err}"
     );
 }

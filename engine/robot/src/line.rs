@@ -23,6 +23,31 @@ pub enum LineError {
     /// The device did not open.
     #[error(transparent)]
     Driver(#[from] DriverError),
+    /// The robot's servos are on Dynamixel buses (a robot file), and this line speaks the
+    /// RCB-1's protocol.
+    #[error(
+        "{robot}'s servos are on Dynamixel buses ({buses}), and adverb drives RCB-1 boards only \
+         so far: its motions run through chains (apply, plot) and its kinematics are printed \
+         (kinematics), but it is not played yet"
+    )]
+    NotRcb1 {
+        /// The robot.
+        robot: String,
+        /// Its buses.
+        buses: String,
+    },
+}
+
+/// How many RCB-1 boards drive `robot`; an error for a robot whose servos are not on RCB-1
+/// boards.
+pub fn rcb1_boards(robot: &adverb_motion::robot::RobotProfile) -> Result<u8, LineError> {
+    if let Some(map) = &robot.servos {
+        return Err(LineError::NotRcb1 {
+            robot: robot.name.clone(),
+            buses: map.buses.keys().cloned().collect::<Vec<_>>().join(", "),
+        });
+    }
+    Ok(u8::try_from(robot.boards).unwrap_or(u8::MAX))
 }
 
 /// An open line to the robot, with the simulator behind it when the port was one.

@@ -128,7 +128,7 @@ impl Performer {
         robot: &RobotProfile,
         options: DriverOptions,
     ) -> Result<Performer, PerformerError> {
-        let boards = u8::try_from(robot.boards).unwrap_or(u8::MAX);
+        let boards = crate::line::rcb1_boards(robot)?;
         let Line {
             mut driver,
             sim,

@@ -24,11 +24,13 @@ pub fn kinematics(input: &Path, robot: &str, frame: usize) -> Result<ExitCode> {
             input.display()
         )
     })?;
-    let urdf = Urdf::find(robot).transpose()?;
-    // H2H and .scr files name their channels through a profile; a URDF robot has none.
-    let profile = match &urdf {
-        Some(_) => RobotProfile::khr1(),
-        None => RobotProfile::resolve(robot)?,
+    // A .urdf file alone, or a robot by name or file: its URDF if a robot file describes it,
+    // else its profile's limbs. H2H and .scr files name their channels through a profile.
+    let (urdf, profile) = if robot.to_ascii_lowercase().ends_with(".urdf") {
+        (Some(Urdf::load(Path::new(robot))?), RobotProfile::khr1())
+    } else {
+        let profile = RobotProfile::resolve(robot)?;
+        (profile.urdf.clone(), profile)
     };
     let motion = formats::parse(&text, input, format, &profile)?.motion;
     if frame >= motion.frames() {

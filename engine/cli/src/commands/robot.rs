@@ -57,6 +57,7 @@ pub struct SimArgs {
 
 impl SimArgs {
     pub fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
+        adverb_robot::line::rcb1_boards(robot)?;
         let mut faults = match &self.faults {
             Some(path) => Faults::load(path)?,
             None => Faults::default(),
@@ -127,7 +128,7 @@ impl PortArgs {
             timeout: Duration::from_millis(self.timeout_ms),
             ..DriverOptions::default()
         };
-        let boards = u8::try_from(robot.boards).context("too many boards")?;
+        let boards = adverb_robot::line::rcb1_boards(robot)?;
         let line = robot_port(&self.port, &self.sim, robot)?.open(boards, options)?;
         Ok(Connection {
             driver: line.driver,

@@ -5,6 +5,7 @@
 pub mod kinematics;
 pub mod mirror;
 mod profile;
+pub mod servo_map;
 pub mod urdf;
 
 pub use profile::{

@@ -91,6 +91,13 @@ pub struct RobotProfile {
     /// side ([`super::mirror`]); empty: the robot cannot be mirrored.
     #[serde(default)]
     pub mirror: Vec<super::mirror::MirrorPair>,
+    /// The robot's URDF, when a robot file describes it (`servo_map`): its kinematics.
+    #[serde(skip)]
+    pub urdf: Option<super::urdf::Urdf>,
+    /// Which servo drives each joint, when a robot file describes the robot; `None`: the
+    /// joints are the slots of RCB-1 boards.
+    #[serde(skip)]
+    pub servos: Option<super::servo_map::ServoMap>,
 }
 
 /// What the joint limits changed in one channel.
@@ -137,6 +144,9 @@ impl std::fmt::Display for ClampReport {
 impl RobotProfile {
     /// A profile by name (`khr1`, one of the bundled `motions/robots/*.toml`) or by path to a
     /// `.toml` file.
+    ///
+    /// A robot file (one that names a URDF: `servo_map`) finds its URDF beside it, or a
+    /// bundled one's among the bundled URDFs.
     pub fn resolve(name_or_path: &str) -> Result<RobotProfile, ConfigError> {
         let (text, path) = config::bundled_or_file(
             name_or_path,
@@ -145,6 +155,22 @@ impl RobotProfile {
             "motions/robots",
             "robot",
         )?;
+        if !name_or_path.ends_with(".toml") && super::servo_map::is_robot_file(&text) {
+            return super::servo_map::profile(&text, &path, |file| {
+                crate::bundled::URDFS
+                    .iter()
+                    .find(|(f, _)| *f == file)
+                    .map(|(f, t)| (t.to_string(), Path::new("motions/robots").join(f)))
+                    .ok_or_else(|| {
+                        ConfigError::invalid(
+                            &path,
+                            None,
+                            "urdf",
+                            format!("no bundled URDF `{file}`"),
+                        )
+                    })
+            });
+        }
         Self::parse(&text, &path)
     }
 
@@ -158,14 +184,22 @@ impl RobotProfile {
         Self::parse(&config::read(path)?, path)
     }
 
-    /// Parses and checks profile text; `path` is used in errors.
+    /// Parses and checks profile text; `path` is used in errors, and a robot file's URDF is
+    /// read beside it.
     pub fn parse(text: &str, path: &Path) -> Result<RobotProfile, ConfigError> {
+        if super::servo_map::is_robot_file(text) {
+            let dir = path.parent().unwrap_or(Path::new("."));
+            return super::servo_map::profile(text, path, |file| {
+                let urdf = dir.join(file);
+                Ok((config::read(&urdf)?, urdf))
+            });
+        }
         let profile: RobotProfile = config::parse(text, path)?;
         profile.check(path)?;
         Ok(profile)
     }
 
-    fn check(&self, path: &Path) -> Result<(), ConfigError> {
+    pub(super) fn check(&self, path: &Path) -> Result<(), ConfigError> {
         let bad = |key: &str, msg: String| Err(ConfigError::invalid(path, None, key, msg));
         let slots = self.slots();
         if self.home.len() != slots {
@@ -198,7 +232,11 @@ impl RobotProfile {
                 ),
             );
         }
-        let (lo, hi) = SERVO_RANGE_DEG;
+        // The RCB-1's servos take 0..180; a robot file's joints take their URDF's range.
+        let (lo, hi) = match self.servos {
+            None => SERVO_RANGE_DEG,
+            Some(_) => (f32::NEG_INFINITY, f32::INFINITY),
+        };
         let mut slots_seen = HashSet::new();
         let mut names_seen = HashSet::new();
         for j in &self.joints {

@@ -144,26 +144,6 @@ impl Urdf {
         Urdf::parse(&text, path)
     }
 
-    /// The robot `name_or_path` names if it names a URDF: a bundled one by name
-    /// (`poppy-humanoid` → `motions/robots/poppy-humanoid.urdf`, compiled in) or a file whose
-    /// name ends in `.urdf` (any case). `None`: it names no URDF (perhaps a robot profile).
-    pub fn find(name_or_path: &str) -> Option<Result<Urdf, UrdfError>> {
-        if name_or_path.to_ascii_lowercase().ends_with(".urdf") {
-            return Some(Urdf::load(Path::new(name_or_path)));
-        }
-        let file = format!("{name_or_path}.urdf");
-        let (_, text) = crate::bundled::URDFS.iter().find(|(f, _)| *f == file)?;
-        Some(Urdf::parse(text, &Path::new("motions/robots").join(file)))
-    }
-
-    /// The bundled robots described by URDF, by name.
-    pub fn bundled() -> Vec<&'static str> {
-        crate::bundled::URDFS
-            .iter()
-            .map(|(f, _)| f.trim_end_matches(".urdf"))
-            .collect()
-    }
-
     /// Parses URDF text; `path` names it in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Urdf, UrdfError> {
         let fail = |line: Option<usize>, message: String| UrdfError {
@@ -626,7 +606,8 @@ mod tests {
 
     #[test]
     fn the_bundled_poppy_humanoid_has_its_25_joints_from_the_pelvis() {
-        let urdf = Urdf::find("poppy-humanoid").unwrap().unwrap();
+        let robot = crate::robot::RobotProfile::resolve("poppy-humanoid").unwrap();
+        let urdf = robot.urdf.unwrap();
         assert_eq!(urdf.name, "Poppy_Humanoid");
         assert_eq!(urdf.root, "pelvis");
         assert_eq!(urdf.joints.len(), 25);
@@ -637,8 +618,6 @@ mod tests {
             ("r_thigh", "r_shin")
         );
         assert_eq!(knee.limit.unwrap().upper, 0.0610865238198);
-        assert!(Urdf::find("khr1").is_none(), "a profile is no URDF");
-        assert_eq!(Urdf::bundled(), ["poppy-humanoid"]);
     }
 
     /// The elbow made prismatic slides the forearm along its axis, the upper link's y.
