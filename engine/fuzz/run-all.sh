@@ -25,6 +25,8 @@ seeds() {
         rule_tests) echo effect-specs/rules/tests tests/fixtures/shy-robot ;;
         spec) echo effect-specs tests/fixtures/specs ;;
         robot) echo motions/robots ;;
+        urdf) echo motions/robots ;;
+        dynamixel_line) echo engine/fuzz/seeds/dynamixel_line ;;
         plugin) echo target/plugin-build/wasm32-unknown-unknown/plugin tests/fixtures/v0.1-plugin ;;
         aiml_load) echo effect-specs/aiml tests/aiml ;;
         aiml_input) echo tests/aiml ;;

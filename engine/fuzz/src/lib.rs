@@ -68,6 +68,12 @@ pub const TARGETS: &[Target] = &[
     ),
     ("aiml_input", aiml_input, &[("tests/aiml", "txt")]),
     ("rcb1_reply", rcb1_reply, &[]),
+    ("urdf", urdf, &[("motions/robots", "urdf")]),
+    (
+        "dynamixel_line",
+        dynamixel_line,
+        &[("engine/fuzz/seeds/dynamixel_line", "bin")],
+    ),
     (
         "studio_messages",
         studio_messages,
@@ -238,6 +244,46 @@ pub fn spec_toml(data: &[u8]) {
 pub fn robot_toml(data: &[u8]) {
     let Some(text) = text(data) else { return };
     let _ = RobotProfile::parse(text, Path::new("f.toml"));
+}
+
+/// URDF text read, and a link pose computed when it reads.
+pub fn urdf(data: &[u8]) {
+    let Some(text) = text(data) else { return };
+    if let Ok(urdf) = adverb_motion::robot::urdf::Urdf::parse(text, Path::new("f.urdf")) {
+        let _ = urdf.link_poses(|_| Some(0.5));
+    }
+}
+
+/// Bytes on a Dynamixel line, read packet by packet in either protocol as the driver and the
+/// bus simulator read them: each packet as a request and as a status, the requests answered by
+/// a bus of servos.
+pub fn dynamixel_line(data: &[u8]) {
+    use adverb_robot::dynamixel::servo::Bus;
+    use adverb_robot::dynamixel::{Protocol, Read, Request, Status, model::Model, read};
+    for protocol in [Protocol::V1, Protocol::V2] {
+        let model = Model::named(if protocol == Protocol::V1 {
+            "MX-28"
+        } else {
+            "XM430-W350"
+        });
+        let mut bus = Bus::new(protocol, &[(1, model.expect("a known model"))]);
+        let mut rest = data;
+        while !rest.is_empty() {
+            match read(protocol, rest) {
+                Read::Packet(p, n) => {
+                    let _ = Status::from_packet(protocol, &p);
+                    if let Ok(r) = Request::from_packet(protocol, &p) {
+                        let _ = r.encode(protocol);
+                    }
+                    let _ = bus.answer(&p);
+                    bus.step(0.01);
+                    rest = &rest[n..];
+                }
+                Read::Bad { skip, .. } => rest = &rest[skip.max(1)..],
+                Read::More => break,
+            }
+        }
+    }
 }
 
 /// Plugin bytes (a core module or a component) loaded against the passthrough spec.
