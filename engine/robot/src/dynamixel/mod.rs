@@ -15,8 +15,10 @@
 //! A status packet answers one servo's instruction: 1.0 puts its error bits where the
 //! instruction was; 2.0 sends instruction `0x55`, then an error byte, then the parameters.
 
+pub mod driver;
 pub mod model;
 pub mod servo;
+pub mod sim;
 
 /// The id every servo takes an instruction for (none answers it).
 pub const BROADCAST: u8 = 0xFE;
