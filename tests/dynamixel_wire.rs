@@ -127,3 +127,61 @@ fn every_packet_is_the_hand_built_bytes_and_reads_back() {
     }
     assert_eq!(rows, 21);
 }
+
+/// An implementation of Protocol 2.0 that is not adverb's (the `dynamixel2` crate) pings,
+/// writes, sync-writes and sync-reads adverb's simulated servos over a pseudo-terminal: the
+/// simulator speaks the protocol as others read it.
+#[test]
+fn the_dynamixel2_crate_drives_the_simulated_bus() {
+    use adverb_robot::dynamixel::model::Model;
+    use adverb_robot::dynamixel::sim::{BusConfig, BusSimulator};
+    use dynamixel2::instructions::SyncWriteData;
+
+    let xm = Model::named("XM430-W350").unwrap();
+    let sim = BusSimulator::start(BusConfig {
+        protocol: Protocol::V2,
+        servos: vec![(1, xm), (2, xm)],
+        baud: Some(1_000_000),
+        faults: Default::default(),
+        seed: 1,
+    })
+    .unwrap();
+    let mut bus = dynamixel2::Bus::open(sim.path(), 1_000_000).unwrap();
+    // A loaded machine can miss the crate's 34 ms margin: each call gets three tries.
+    macro_rules! tried {
+        ($e:expr) => {{
+            let mut last = None;
+            let mut got = None;
+            for _ in 0..3 {
+                match $e {
+                    Ok(v) => {
+                        got = Some(v);
+                        break;
+                    }
+                    Err(e) => last = Some(format!("{e}")),
+                }
+            }
+            got.unwrap_or_else(|| panic!("{}", last.unwrap()))
+        }};
+    }
+    let ping = tried!(bus.ping(2));
+    assert_eq!((ping.motor_id, ping.data.model), (2, 1020));
+    tried!(bus.write_u8(dynamixel2::instructions::packet_id::BROADCAST, 64, 1));
+    let goals = [
+        SyncWriteData {
+            motor_id: 1,
+            data: 2048 + 512,
+        },
+        SyncWriteData {
+            motor_id: 2,
+            data: 2048 - 1024,
+        },
+    ];
+    tried!(bus.sync_write_u32(116, &goals));
+    // 60 rpm: 90 degrees in 0.25 s.
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let at = tried!(bus.sync_read_u32(&[1, 2], 132));
+    let positions: Vec<(u8, u32)> = at.iter().map(|r| (r.motor_id, r.data)).collect();
+    assert_eq!(positions, [(1, 2560), (2, 1024)]);
+    assert_eq!(sim.degrees(2), Some(-90.0));
+}

@@ -11,7 +11,7 @@
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
 //! | `kondo` | Kondo's real walks: imported, written back, every row reached on the simulator in its time |
 //! | `rcb1_wire` | every RCB-1 command's bytes and reply against frames computed by hand, by a decoder of the test's own (driver and simulator each) |
-//! | `dynamixel_wire` | every Dynamixel 1.0 and 2.0 packet the driver uses against bytes built by hand (and ROBOTIS's worked examples), read back |
+//! | `dynamixel_wire` | every Dynamixel 1.0 and 2.0 packet the driver uses against bytes built by hand (and ROBOTIS's worked examples), read back; the `dynamixel2` crate driving the bus simulator |
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
