@@ -12,6 +12,7 @@
 //! | `kondo` | Kondo's real walks: imported, written back, every row reached on the simulator in its time |
 //! | `rcb1_wire` | every RCB-1 command's bytes and reply against frames computed by hand, by a decoder of the test's own (driver and simulator each) |
 //! | `dynamixel_wire` | every Dynamixel 1.0 and 2.0 packet the driver uses against bytes built by hand (and ROBOTIS's worked examples), read back; the `dynamixel2` crate driving the bus simulator |
+//! | `retarget` | the mocapbank capture on the KHR-1 through the bundled map: values by the map's formula, directions by the KHR-1's kinematics, another skeleton refused |
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
 //! | `cognition` | the interaction rules, scenario by scenario (one per thesis rule), person memory |
 //! | `cli` | the `adverb` command's stable forms |
@@ -44,6 +45,7 @@ mod hardening;
 mod kondo;
 mod loading;
 mod rcb1_wire;
+mod retarget;
 mod robot;
 mod sandbox;
 mod studio;

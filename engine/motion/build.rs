@@ -32,6 +32,13 @@ fn main() {
         &motions,
         "csv",
     );
+    embed::texts(
+        &mut code,
+        "RETARGETS",
+        "Bundled retarget maps (motion capture to a robot)",
+        &root.join("motions/retarget"),
+        "toml",
+    );
     let postures = root.join("motions/postures");
     embed::texts(&mut code, "POSTURES", "Bundled postures", &postures, "csv");
     embed::write(&code);

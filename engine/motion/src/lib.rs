@@ -24,6 +24,7 @@ pub mod figure;
 pub mod formats;
 pub mod plot;
 pub mod posture;
+pub mod retarget;
 pub mod robot;
 
 pub use adverb_plugin::{Channel, Motion, extent};

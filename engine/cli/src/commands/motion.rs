@@ -36,6 +36,11 @@ pub struct RunArgs {
     /// and no `duration_s`. H2H and .scr files are always read so.
     #[arg(long)]
     keyframe_timing: bool,
+    /// Put a motion capture on the robot first through a retarget map: a bundled name
+    /// (mocapbank-khr1) or a .toml path (docs/robots.md). Each mapped joint follows its
+    /// capture channel; the other joints hold home.
+    #[arg(long, value_name = "MAP")]
+    retarget: Option<String>,
     #[command(flatten)]
     effects: EffectStages,
 }
@@ -107,6 +112,11 @@ impl RunArgs {
         let mut loaded = formats::parse(&text, &self.input, format, &robot)?;
         for warning in &loaded.warnings {
             eprintln!("warning: {warning}");
+        }
+        if let Some(map) = &self.retarget {
+            let map = adverb_motion::retarget::Retarget::resolve(map)?;
+            loaded.motion = map.apply(&loaded.motion, &robot)?;
+            loaded.skeleton = None;
         }
         if self.keyframe_timing {
             loaded.motion.durations = Some(robot.keyframe_durations(&loaded.motion));
