@@ -185,3 +185,57 @@ fn the_dynamixel2_crate_drives_the_simulated_bus() {
     assert_eq!(positions, [(1, 2560), (2, 1024)]);
     assert_eq!(sim.degrees(2), Some(-90.0));
 }
+
+/// `adverb sim --robot poppy-humanoid` runs its two buses as simulators; `adverb robot` finds
+/// its 25 servos on them and reads every joint's angle, its direction and offset undone.
+#[test]
+fn the_poppy_humanoids_buses_are_simulated_pinged_and_read() {
+    use std::io::{BufRead, BufReader};
+    let mut sim = std::process::Command::new(env!("CARGO_BIN_EXE_adverb"))
+        .args(["sim", "--robot", "poppy-humanoid"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
+    let ports: Vec<String> = (0..2).map(|_| lines.next().unwrap().unwrap()).collect();
+    assert!(
+        ports[0].starts_with("lower=/dev/") && ports[1].starts_with("upper=/dev/"),
+        "{ports:?}"
+    );
+    let port = ports.join(",");
+    let run = |action: &str| {
+        let out = crate::support::adverb(&[
+            "robot",
+            "--robot",
+            "poppy-humanoid",
+            "--port",
+            &port,
+            "--timeout-ms",
+            "200",
+            action,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let ping = run("ping");
+    assert_eq!(ping.lines().count(), 25, "{ping}");
+    assert!(ping.lines().any(|l| l.split_whitespace().collect::<Vec<_>>() == ["upper", "37", "head_y", "AX-12"]), "{ping}");
+    let pose = run("get-pos");
+    let angle = |joint: &str| -> f64 {
+        pose.lines()
+            .find_map(|l| l.strip_prefix(joint).map(|v| v.trim().parse().unwrap()))
+            .unwrap()
+    };
+    // Every servo sits at its centre (0°), so each joint reads 0 − its offset.
+    assert_eq!(angle("l_hip_y"), -2.0);
+    assert_eq!(angle("head_y"), -20.0);
+    assert_eq!(angle("r_shoulder_x"), -90.0);
+    assert_eq!(angle("l_knee_y"), 0.0);
+    sim.kill().unwrap();
+    sim.wait().unwrap();
+}

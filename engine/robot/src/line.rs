@@ -26,9 +26,9 @@ pub enum LineError {
     /// The robot's servos are on Dynamixel buses (a robot file), and this line speaks the
     /// RCB-1's protocol.
     #[error(
-        "{robot}'s servos are on Dynamixel buses ({buses}), and adverb drives RCB-1 boards only \
-         so far: its motions run through chains (apply, plot) and its kinematics are printed \
-         (kinematics), but it is not played yet"
+        "{robot}'s servos are on Dynamixel buses ({buses}), and adverb plays motions on RCB-1 \
+         boards only so far: its motions run through chains (apply, plot), its kinematics print \
+         (kinematics), and its buses are simulated and read (sim; robot ping, get-pos)"
     )]
     NotRcb1 {
         /// The robot.

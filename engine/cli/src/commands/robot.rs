@@ -153,6 +153,9 @@ impl Connection {
 /// then flushes its log; exits 128 + the signal.
 pub fn sim(robot: &str, args: &SimArgs) -> Result<ExitCode> {
     let robot = RobotProfile::resolve(robot)?;
+    if let Some(map) = &robot.servos {
+        return sim_buses(&robot, map, args);
+    }
     let sim = Simulator::start(args.config(&robot)?).context("starting the simulator")?;
     catch_signals();
     println!("{}", sim.path());
@@ -171,6 +174,44 @@ pub fn sim(robot: &str, args: &SimArgs) -> Result<ExitCode> {
     }
     eprintln!("{}", sim.stats().summary());
     sim.stop().context("stopping the simulator")?;
+    Ok(shutdown::status())
+}
+
+/// `adverb sim` for a robot file's robot: a simulated Dynamixel bus per bus of its servo map,
+/// each printed as `BUS=DEVICE` (what `adverb robot --port` takes), until a signal.
+fn sim_buses(
+    robot: &RobotProfile,
+    map: &adverb_motion::robot::servo_map::ServoMap,
+    args: &SimArgs,
+) -> Result<ExitCode> {
+    let faults = adverb_robot::dynamixel::sim::BusFaults {
+        drop_percent: args.drop.unwrap_or(0.0),
+        corrupt_percent: args.corrupt.unwrap_or(0.0),
+        error_percent: 0.0,
+    };
+    let sims = adverb_robot::dynamixel::servos::simulate(map, &faults, args.fault_seed)?;
+    catch_signals();
+    let ports: Vec<String> = sims
+        .iter()
+        .map(|(bus, s)| format!("{bus}={}", s.path()))
+        .collect();
+    for port in &ports {
+        println!("{port}");
+    }
+    eprintln!(
+        "{} simulator ({} Dynamixel buses, {} servos) — use it as --port {}; Ctrl-C stops",
+        robot.name,
+        sims.len(),
+        map.servos.len(),
+        ports.join(",")
+    );
+    while !stopping() {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for (bus, s) in sims {
+        eprintln!("{bus}: {}", s.stats().summary());
+        s.stop().context("stopping the simulator")?;
+    }
     Ok(shutdown::status())
 }
 
@@ -227,6 +268,9 @@ pub fn play(
 pub enum RobotAction {
     /// Print the current servo positions.
     GetPos,
+    /// Ping every servo of a robot file's Dynamixel buses: each one's id, the model it reports
+    /// and the model the robot file says.
+    Ping,
     /// Capture the current pose as a one-frame adverb CSV: a posture (for the posture effect
     /// and the rules' physical states) or a key to start a motion from.
     ///
@@ -338,10 +382,17 @@ fn print_slots(robot: &RobotProfile, values: &[impl std::fmt::Display]) {
 /// Runs one `adverb robot` action.
 pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<()> {
     let robot = RobotProfile::resolve(robot_name)?;
+    if robot.servos.is_some() {
+        return robot_buses(&robot, port, action);
+    }
     let mut conn = port.connect(&robot)?;
     let d = &mut conn.driver;
     match action {
         RobotAction::GetPos => print_slots(&robot, &d.positions()?),
+        RobotAction::Ping => bail!(
+            "ping is for Dynamixel buses; the {}'s RCB-1 boards answer get-pos",
+            robot.name
+        ),
         RobotAction::Capture {
             output,
             save_posture,
@@ -441,4 +492,66 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
         }
     }
     conn.finish()
+}
+
+/// `adverb robot` for a robot file's robot: its Dynamixel buses, on `--port BUS=DEVICE,…` or
+/// simulated in this process (`--port sim`).
+fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> Result<()> {
+    use adverb_robot::dynamixel::{driver::BusOptions, servos::Servos};
+    let map = robot.servos.as_ref().expect("checked by the caller");
+    let mut sims = Vec::new();
+    let ports: std::collections::BTreeMap<String, String> = if port.port == "sim" {
+        sims = adverb_robot::dynamixel::servos::simulate(map, &Default::default(), 0)?;
+        sims.iter()
+            .map(|(b, s)| (b.clone(), s.path().to_string()))
+            .collect()
+    } else {
+        port.port
+            .split(',')
+            .map(|p| {
+                p.split_once('=')
+                    .map(|(b, d)| (b.trim().to_string(), d.trim().to_string()))
+                    .with_context(|| format!("--port `{p}`: a robot with Dynamixel buses takes BUS=DEVICE,… (its buses: {})", map.buses.keys().cloned().collect::<Vec<_>>().join(", ")))
+            })
+            .collect::<Result<_>>()?
+    };
+    let options = BusOptions {
+        timeout: Duration::from_millis(port.timeout_ms),
+        ..BusOptions::default()
+    };
+    let mut servos = Servos::open(robot, &ports, options)?;
+    match action {
+        RobotAction::Ping => {
+            let mut missing = 0;
+            for f in servos.ping()? {
+                let found = match f.found {
+                    Some(Ok(m)) if m == f.expected => m.to_string(),
+                    Some(Ok(m)) => format!("{m} (the robot file says {})", f.expected),
+                    Some(Err(n)) => {
+                        format!("model number {n} (the robot file says {})", f.expected)
+                    }
+                    None => {
+                        missing += 1;
+                        "no answer".to_string()
+                    }
+                };
+                println!("{:<6} {:>3}  {:<16} {found}", f.bus, f.id, f.joint);
+            }
+            if missing > 0 {
+                bail!("{missing} servos did not answer");
+            }
+        }
+        RobotAction::GetPos => {
+            for (joint, deg) in servos.positions()? {
+                // + 0.0: a reversed servo at its centre reads −0.0.
+                println!("{joint:<16} {:8.2}", deg + 0.0);
+            }
+        }
+        _ => bail!(
+            "the {}'s servos are on Dynamixel buses: `adverb robot` pings them and reads their positions (ping, get-pos); the other actions are the RCB-1 boards'",
+            robot.name
+        ),
+    }
+    drop(sims);
+    Ok(())
 }

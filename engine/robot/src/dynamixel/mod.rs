@@ -18,6 +18,7 @@
 pub mod driver;
 pub mod model;
 pub mod servo;
+pub mod servos;
 pub mod sim;
 
 /// The id every servo takes an instruction for (none answers it).
