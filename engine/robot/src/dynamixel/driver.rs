@@ -3,7 +3,7 @@
 //! again (the retries), and a status with error bits is an error that names the servo and the
 //! fault.
 
-use std::io::{Read, Write};
+use std::io::{Read, Write as _};
 use std::time::{Duration, Instant};
 
 use serialport::{ClearBuffer, DataBits, FlowControl, Parity, SerialPort, StopBits};
@@ -86,6 +86,7 @@ pub struct BusStats {
 pub struct BusDriver {
     port: Box<dyn SerialPort>,
     protocol: Protocol,
+    baud: u32,
     options: BusOptions,
     /// What the driver did.
     pub stats: BusStats,
@@ -115,6 +116,7 @@ impl BusDriver {
         Ok(BusDriver {
             port,
             protocol,
+            baud,
             options,
             stats: BusStats::default(),
         })
@@ -140,8 +142,7 @@ impl BusDriver {
             self.port
                 .clear(ClearBuffer::Input)
                 .map_err(std::io::Error::from)?;
-            self.port.write_all(&bytes)?;
-            self.port.flush()?;
+            self.write(&bytes)?;
             self.stats.sent += 1;
             match self.statuses(&expected)? {
                 Ok(statuses) => {
@@ -164,6 +165,25 @@ impl BusDriver {
                 Err(_) => self.stats.retries += 1,
             }
         }
+    }
+
+    /// Writes `bytes` whole. The port's timeout is short (it paces the reads); a line that is
+    /// still sending what came before may take the bytes' own line time, plus the timeout,
+    /// before it takes them.
+    fn write(&mut self, bytes: &[u8]) -> Result<(), BusError> {
+        let line = Duration::from_secs_f64(10.0 * bytes.len() as f64 / f64::from(self.baud));
+        let deadline = Instant::now() + 2 * line + self.options.timeout;
+        let mut sent = 0;
+        while sent < bytes.len() {
+            match self.port.write(&bytes[sent..]) {
+                Ok(n) => sent += n,
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut && Instant::now() < deadline => {
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
+        self.port.flush()?;
+        Ok(())
     }
 
     /// Reads the statuses `expected` (id, parameter bytes) in order; `Err(id)` names the first

@@ -201,6 +201,12 @@ impl Line {
             let arrival = Instant::now();
             wire = wire.max(arrival) + byte_time * n as u32;
             pending.extend_from_slice(&buf[..n]);
+            // The bytes take the line's time to arrive: nothing more is read before then, so a
+            // host that writes faster waits on the pseudo-terminal as on a real line.
+            let now = Instant::now();
+            if wire > now {
+                std::thread::sleep(wire - now);
+            }
             loop {
                 match read(protocol, &pending) {
                     Found::Packet(packet, used) => {
