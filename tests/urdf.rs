@@ -93,24 +93,29 @@ fn adverb_kinematics_prints_the_same_table() {
         assert!(d <= 1e-6, "frame {frame}: {d:e} m from yourdfpy");
     }
     // A frame past the end, and a robot that is neither, are errors that say so.
-    let out = adverb(&[
-        "kinematics",
-        "tests/fixtures/robots/poppy-poses.csv",
-        "--robot",
-        "poppy-humanoid",
-        "--frame",
-        "5",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(
-        err.contains("frame 5 is past the motion's last frame 4"),
-        "{err}"
+    fails_with(
+        &[
+            "kinematics",
+            "tests/fixtures/robots/poppy-poses.csv",
+            "--robot",
+            "poppy-humanoid",
+            "--frame",
+            "5",
+        ],
+        "frame 5 is past the motion's last frame 4",
     );
-    let out = adverb(&["kinematics", "motions/wave-right-arm.csv", "--robot", "nao"]);
+    fails_with(
+        &["kinematics", "motions/wave-right-arm.csv", "--robot", "nao"],
+        "no bundled robot `nao`",
+    );
+}
+
+/// Runs `adverb ARGS`, which must fail saying `what`.
+fn fails_with(args: &[&str], what: &str) {
+    let out = adverb(args);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(err.contains("no bundled robot `nao`"), "{err}");
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(err.contains(what), "{err}");
 }
 
 #[test]
@@ -152,18 +157,9 @@ fn the_poppy_humanoids_robot_file_clamps_to_its_urdf_and_is_not_played_on_rcb1_b
     let written = csv::parse(&std::fs::read_to_string(&output).unwrap(), &output).unwrap();
     assert_eq!(written.channel("r_knee_y").unwrap().samples, [3.5, -20.0]);
     // Its servos are Dynamixel: the RCB-1 player refuses it before a byte is sent.
-    let out = adverb(&[
-        "play",
-        input.to_str().unwrap(),
-        "--robot",
-        "poppy-humanoid",
-        "--port",
-        "sim",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(
-        err.contains("Poppy Humanoid's servos are on Dynamixel buses (lower, upper)"),
-        "{err}"
+    let input = input.to_str().unwrap();
+    fails_with(
+        &["play", input, "--robot", "poppy-humanoid", "--port", "sim"],
+        "Poppy Humanoid's servos are on Dynamixel buses (lower, upper)",
     );
 }

@@ -19,5 +19,6 @@ pub mod dynamixel;
 pub mod line;
 pub mod performer;
 pub mod player;
+mod pty;
 pub mod rcb1;
 pub mod sim;

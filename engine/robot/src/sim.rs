@@ -12,11 +12,10 @@ use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use serde::Deserialize;
-use serialport::{SerialPort, TTYPort};
+use serialport::TTYPort;
 
 use crate::clock::sleep_until;
 use crate::rcb1::{self, CHANNELS, Positions, Reply, Request};
@@ -380,10 +379,9 @@ impl Board {
 /// A running simulator. Dropping it stops the simulator and closes the port.
 pub struct Simulator {
     path: String,
-    stop: Arc<AtomicBool>,
     stats: Arc<SimStats>,
     boards: Arc<Mutex<Vec<Board>>>,
-    thread: Option<JoinHandle<io::Result<()>>>,
+    worker: crate::pty::Worker,
 }
 
 /// What a board's memory holds, for tests and the `sim` command's summary.
@@ -412,16 +410,7 @@ impl Simulator {
                 ),
             ));
         }
-        let (mut master, slave) = TTYPort::pair().map_err(io::Error::from)?;
-        let path = slave
-            .name()
-            .ok_or_else(|| io::Error::other("the pseudo-terminal has no device path"))?;
-        // The simulator does not hold the slave side open: the host opens it by path, and an
-        // exclusive open by the host must not be blocked by a second opener.
-        drop(slave);
-        master
-            .set_timeout(Duration::from_millis(2))
-            .map_err(io::Error::from)?;
+        let (master, path) = crate::pty::pair()?;
         let boards: Vec<Board> = config
             .home
             .chunks(CHANNELS)
@@ -452,15 +441,12 @@ impl Simulator {
             started: Instant::now(),
         };
         line.rng.seed(line.config.seed);
-        let thread = std::thread::Builder::new()
-            .name("khr1-sim".into())
-            .spawn(move || line.run())?;
+        let worker = crate::pty::Worker::start("khr1-sim", stop, move || line.run())?;
         Ok(Simulator {
             path,
-            stop,
             stats,
             boards,
-            thread: Some(thread),
+            worker,
         })
     }
 
@@ -501,28 +487,12 @@ impl Simulator {
 
     /// True while the simulator runs (false once it stopped or its port vanished).
     pub fn is_running(&self) -> bool {
-        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+        self.worker.is_running()
     }
 
     /// Stops the simulator, closes the port and flushes the log.
     pub fn stop(mut self) -> io::Result<()> {
-        self.shutdown()
-    }
-
-    fn shutdown(&mut self) -> io::Result<()> {
-        self.stop.store(true, Ordering::Relaxed);
-        match self.thread.take() {
-            Some(t) => t
-                .join()
-                .unwrap_or_else(|_| Err(io::Error::other("simulator thread panicked"))),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for Simulator {
-    fn drop(&mut self) {
-        let _ = self.shutdown();
+        self.worker.shutdown()
     }
 }
 

@@ -395,53 +395,38 @@ mod tests {
         }
     }
 
+    fn open(s: &BusSimulator, timeout_ms: u64, retries: u32) -> BusDriver {
+        let options = BusOptions {
+            timeout: Duration::from_millis(timeout_ms),
+            retries,
+        };
+        BusDriver::open(s.path(), Protocol::V1, 1_000_000, options).unwrap()
+    }
+
     #[test]
     fn lost_and_garbled_statuses_are_asked_again_and_faults_named() {
         let m = Model::named("MX-28").unwrap();
+        let faulty = |drop_percent, corrupt_percent, error_percent| {
+            let faults = BusFaults {
+                drop_percent,
+                corrupt_percent,
+                error_percent,
+            };
+            sim(Protocol::V1, "MX-28", faults)
+        };
         // Every status lost: the servo is named after the retries.
-        let s = sim(
-            Protocol::V1,
-            "MX-28",
-            BusFaults {
-                drop_percent: 100.0,
-                ..BusFaults::default()
-            },
-        );
-        let mut bus = BusDriver::open(
-            s.path(),
-            Protocol::V1,
-            1_000_000,
-            BusOptions {
-                timeout: Duration::from_millis(30),
-                retries: 2,
-            },
-        )
-        .unwrap();
-        let e = bus.read_register(12, m.table.present_position).unwrap_err();
+        let s = faulty(100.0, 0.0, 0.0);
+        let e = open(&s, 30, 2)
+            .read_register(12, m.table.present_position)
+            .unwrap_err();
         assert_eq!(
             e.to_string(),
             "servo 12 did not answer a read within 30 ms (3 tries)"
         );
         drop(s);
         // Half of them garbled: the retries get every read through.
-        let s = sim(
-            Protocol::V1,
-            "MX-28",
-            BusFaults {
-                corrupt_percent: 50.0,
-                ..BusFaults::default()
-            },
-        );
-        let mut bus = BusDriver::open(
-            s.path(),
-            Protocol::V1,
-            1_000_000,
-            BusOptions {
-                timeout: Duration::from_millis(50),
-                retries: 10,
-            },
-        )
-        .unwrap();
+        let s = faulty(0.0, 50.0, 0.0);
+        let mut bus = open(&s, 50, 10);
         for _ in 0..10 {
             assert_eq!(
                 bus.read_register(11, m.table.present_position).unwrap(),
@@ -451,16 +436,10 @@ mod tests {
         assert!(bus.stats.retries > 0, "{:?}", bus.stats);
         drop(s);
         // An error bit: the servo and the fault are named.
-        let s = sim(
-            Protocol::V1,
-            "MX-28",
-            BusFaults {
-                error_percent: 100.0,
-                ..BusFaults::default()
-            },
-        );
-        let mut bus = BusDriver::open(s.path(), Protocol::V1, 1_000_000, patient()).unwrap();
-        let e = bus.read_register(14, m.table.present_position).unwrap_err();
+        let s = faulty(0.0, 0.0, 100.0);
+        let e = open(&s, 200, 3)
+            .read_register(14, m.table.present_position)
+            .unwrap_err();
         assert_eq!(e.to_string(), "servo 14: overheating");
     }
 }

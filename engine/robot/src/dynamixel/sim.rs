@@ -6,10 +6,9 @@
 use std::io::{self, Read, Write};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use serialport::{SerialPort, TTYPort};
+use serialport::TTYPort;
 
 use super::model::Model;
 use super::servo::Bus;
@@ -74,23 +73,15 @@ impl BusStats {
 /// A running bus simulator.
 pub struct BusSimulator {
     path: String,
-    stop: Arc<AtomicBool>,
     stats: Arc<BusStats>,
     bus: Arc<Mutex<(Bus, Instant)>>,
-    thread: Option<JoinHandle<io::Result<()>>>,
+    worker: crate::pty::Worker,
 }
 
 impl BusSimulator {
     /// Opens a pseudo-terminal pair and starts the servos behind its master side.
     pub fn start(config: BusConfig) -> io::Result<BusSimulator> {
-        let (mut master, slave) = TTYPort::pair().map_err(io::Error::from)?;
-        let path = slave
-            .name()
-            .ok_or_else(|| io::Error::other("the pseudo-terminal has no device path"))?;
-        drop(slave);
-        master
-            .set_timeout(Duration::from_millis(2))
-            .map_err(io::Error::from)?;
+        let (master, path) = crate::pty::pair()?;
         let bus = Arc::new(Mutex::new((
             Bus::new(config.protocol, &config.servos),
             Instant::now(),
@@ -105,15 +96,12 @@ impl BusSimulator {
             stop: stop.clone(),
             stats: stats.clone(),
         };
-        let thread = std::thread::Builder::new()
-            .name("dynamixel-sim".into())
-            .spawn(move || line.run())?;
+        let worker = crate::pty::Worker::start("dynamixel-sim", stop, move || line.run())?;
         Ok(BusSimulator {
             path,
-            stop,
             stats,
             bus,
-            thread: Some(thread),
+            worker,
         })
     }
 
@@ -138,23 +126,7 @@ impl BusSimulator {
 
     /// Stops the simulator and closes the port.
     pub fn stop(mut self) -> io::Result<()> {
-        self.shutdown()
-    }
-
-    fn shutdown(&mut self) -> io::Result<()> {
-        self.stop.store(true, Ordering::Relaxed);
-        match self.thread.take() {
-            Some(t) => t
-                .join()
-                .unwrap_or_else(|_| Err(io::Error::other("simulator thread panicked"))),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for BusSimulator {
-    fn drop(&mut self) {
-        let _ = self.shutdown();
+        self.worker.shutdown()
     }
 }
 
