@@ -101,80 +101,43 @@ pub struct Model {
     pub rpm_per_unit: f64,
 }
 
+/// The servo families: what their models share.
+enum Family {
+    /// AX: 1024 positions over 300°, Protocol 1.0.
+    Ax,
+    /// MX: 4096 positions over 360°, Protocol 1.0.
+    Mx,
+    /// X: 4096 positions over 360°, Protocol 2.0.
+    X,
+}
+
+const fn family(name: &'static str, number: u16, family: Family) -> Model {
+    let (protocol, positions, range_deg, table, rpm_per_unit) = match family {
+        Family::Ax => (Protocol::V1, 1024, 300.0, TABLE_V1, 0.111),
+        Family::Mx => (Protocol::V1, 4096, 360.0, TABLE_V1, 0.114),
+        Family::X => (Protocol::V2, 4096, 360.0, TABLE_X, 0.229),
+    };
+    Model {
+        name,
+        number,
+        protocol,
+        positions,
+        range_deg,
+        table,
+        rpm_per_unit,
+    }
+}
+
 /// The models adverb knows.
 pub const MODELS: &[Model] = &[
-    Model {
-        name: "AX-12",
-        number: 12,
-        protocol: Protocol::V1,
-        positions: 1024,
-        range_deg: 300.0,
-        table: TABLE_V1,
-        rpm_per_unit: 0.111,
-    },
-    Model {
-        name: "AX-18",
-        number: 18,
-        protocol: Protocol::V1,
-        positions: 1024,
-        range_deg: 300.0,
-        table: TABLE_V1,
-        rpm_per_unit: 0.111,
-    },
-    Model {
-        name: "MX-28",
-        number: 29,
-        protocol: Protocol::V1,
-        positions: 4096,
-        range_deg: 360.0,
-        table: TABLE_V1,
-        rpm_per_unit: 0.114,
-    },
-    Model {
-        name: "MX-64",
-        number: 310,
-        protocol: Protocol::V1,
-        positions: 4096,
-        range_deg: 360.0,
-        table: TABLE_V1,
-        rpm_per_unit: 0.114,
-    },
-    Model {
-        name: "MX-106",
-        number: 320,
-        protocol: Protocol::V1,
-        positions: 4096,
-        range_deg: 360.0,
-        table: TABLE_V1,
-        rpm_per_unit: 0.114,
-    },
-    Model {
-        name: "XL430-W250",
-        number: 1060,
-        protocol: Protocol::V2,
-        positions: 4096,
-        range_deg: 360.0,
-        table: TABLE_X,
-        rpm_per_unit: 0.229,
-    },
-    Model {
-        name: "XM430-W210",
-        number: 1030,
-        protocol: Protocol::V2,
-        positions: 4096,
-        range_deg: 360.0,
-        table: TABLE_X,
-        rpm_per_unit: 0.229,
-    },
-    Model {
-        name: "XM430-W350",
-        number: 1020,
-        protocol: Protocol::V2,
-        positions: 4096,
-        range_deg: 360.0,
-        table: TABLE_X,
-        rpm_per_unit: 0.229,
-    },
+    family("AX-12", 12, Family::Ax),
+    family("AX-18", 18, Family::Ax),
+    family("MX-28", 29, Family::Mx),
+    family("MX-64", 310, Family::Mx),
+    family("MX-106", 320, Family::Mx),
+    family("XL430-W250", 1060, Family::X),
+    family("XM430-W210", 1030, Family::X),
+    family("XM430-W350", 1020, Family::X),
 ];
 
 impl Model {
