@@ -239,7 +239,8 @@ impl Urdf {
                 ));
             }
         };
-        // From the root out, breadth first; a joint never reached hangs on a loop.
+        // From the root out, each joint after the one that moves its parent; a joint never
+        // reached hangs on a loop.
         let mut ordered: Vec<UrdfJoint> = Vec::with_capacity(joints.len());
         let mut frontier = vec![root.clone()];
         while let Some(link) = frontier.pop() {
