@@ -276,6 +276,7 @@ fn apply_reports_every_clamp() {
 #[test]
 fn the_player_sends_each_row_a_wait_after_the_last() {
     use adverb_robot::driver::{Driver, DriverOptions};
+    use adverb_robot::line::Output;
     use adverb_robot::player::{Frames, play};
     use adverb_robot::sim::{SimConfig, Simulator};
     let robot = RobotProfile::khr1();
@@ -283,11 +284,12 @@ fn the_player_sends_each_row_a_wait_after_the_last() {
         let text = std::fs::read_to_string(script(name)).unwrap();
         let (motion, _) = scr::parse(&text, &script(name), &robot).unwrap();
         let sim = Simulator::start(SimConfig::khr1(&robot)).unwrap();
-        let mut driver = Driver::open(sim.path(), 2, DriverOptions::default()).unwrap();
-        let start = driver.positions().unwrap();
+        let mut output =
+            Output::Boards(Driver::open(sim.path(), 2, DriverOptions::default()).unwrap());
+        let start = output.pose(&robot).unwrap();
         let frames = Frames::new(&motion, &robot, Some(&start), None, None).unwrap();
         let stop = std::sync::atomic::AtomicBool::new(false);
-        let report = play(&mut driver, &frames, &stop, false).unwrap();
+        let report = play(&mut output, &frames, &stop, false).unwrap();
         let waits: Vec<f64> = rows(name).iter().map(|r| r.2).collect();
         assert_eq!(report.sent.len(), waits.len(), "{name}: one send per row");
         let mut off = Vec::new();

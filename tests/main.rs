@@ -11,6 +11,7 @@
 //! | `golden_cases` | every case under tests/golden passes, and the harness catches a wrong one |
 //! | `kondo` | Kondo's real walks: imported, written back, every row reached on the simulator in its time |
 //! | `rcb1_wire` | every RCB-1 command's bytes and reply against frames computed by hand, by a decoder of the test's own (driver and simulator each) |
+//! | `dynamixel_play` | the player and the performer on the Poppy's simulated buses: clamped, every servo where the robot file's formula puts it on time, one sync write a frame, cues and capture, `adverb play` |
 //! | `dynamixel_wire` | every Dynamixel 1.0 and 2.0 packet the driver uses against bytes built by hand (and ROBOTIS's worked examples), read back; the `dynamixel2` crate driving the bus simulator |
 //! | `retarget` | the mocapbank capture on the KHR-1 through the bundled map: values by the map's formula, directions by the KHR-1's kinematics, another skeleton refused |
 //! | `robot` | driver, simulator and player over a real pseudo-terminal, every line fault |
@@ -36,6 +37,7 @@ mod cli;
 #[cfg(feature = "vision")]
 mod clip;
 mod cognition;
+mod dynamixel_play;
 mod dynamixel_wire;
 mod formats;
 mod fuzz_replay;

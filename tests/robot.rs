@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use adverb_motion::robot::RobotProfile;
 use adverb_motion::{Channel, Motion};
 use adverb_robot::driver::{Driver, DriverError, DriverOptions};
+use adverb_robot::line::Output;
 use adverb_robot::player::{Frames, PlayError, PlayReport, play};
 use adverb_robot::rcb1::{Reply, Request};
 use adverb_robot::sim::{Faults, SimConfig, Simulator};
@@ -260,8 +261,8 @@ fn played_frames_arrive_clamped_and_velocity_limited() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("frames.csv");
     let sim = sim(Faults::default(), Some(&log));
-    let mut d = driver(&sim);
-    let start = d.positions().unwrap();
+    let mut d = Output::Boards(driver(&sim));
+    let start = d.pose(&RobotProfile::khr1()).unwrap();
     let frames = Frames::new(
         &test_motion(),
         &RobotProfile::khr1(),
@@ -320,13 +321,13 @@ fn play_through(faults: Faults) -> FaultyRun {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("frames.csv");
     let sim = sim(faults, Some(&log));
-    let mut d = strict_driver(&sim);
+    let mut d = Output::Boards(strict_driver(&sim));
     let robot = RobotProfile::khr1();
     // 40 frames at 50 Hz whose consecutive frames all differ: from home (90) the neck sweeps
     // 92..132 and back to 94, 2 degrees a frame (under the 7 the velocity limit allows).
     let neck: Vec<f32> = (0..40).map(|i| 92.0 + 2.0 * i.min(40 - i) as f32).collect();
     let motion = Motion::new(50.0, vec![Channel::new("neck", neck)]);
-    let start = khr1_home();
+    let start: Vec<f32> = khr1_home().into_iter().map(f32::from).collect();
     let frames = Frames::new(&motion, &robot, Some(&start), Some(0), None).unwrap();
     let result = play(&mut d, &frames, &AtomicBool::new(false), false);
     drop(d);
@@ -336,7 +337,10 @@ fn play_through(faults: Faults) -> FaultyRun {
     FaultyRun {
         result,
         logged,
-        sent: frames.poses().map(<[u8]>::to_vec).collect(),
+        sent: frames
+            .poses()
+            .map(|p| p.iter().map(|&v| v as u8).collect())
+            .collect(),
     }
 }
 

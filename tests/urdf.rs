@@ -137,7 +137,7 @@ fn the_khr1s_limbs_are_printed_in_metres() {
 }
 
 #[test]
-fn the_poppy_humanoids_robot_file_clamps_to_its_urdf_and_is_not_played_on_rcb1_boards() {
+fn the_poppy_humanoids_robot_file_clamps_to_its_urdf() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("knee.csv");
     // The right knee's URDF range is -134..3.5 degrees.
@@ -156,10 +156,18 @@ fn the_poppy_humanoids_robot_file_clamps_to_its_urdf_and_is_not_played_on_rcb1_b
     assert!(err.contains("r_knee_y: 1 by up to 6.5°"), "{err}");
     let written = csv::parse(&std::fs::read_to_string(&output).unwrap(), &output).unwrap();
     assert_eq!(written.channel("r_knee_y").unwrap().samples, [3.5, -20.0]);
-    // Its servos are Dynamixel: the RCB-1 player refuses it before a byte is sent.
+    // Its servos are on two Dynamixel buses: one device is no port for it (tests/dynamixel_play.rs
+    // plays it).
     let input = input.to_str().unwrap();
     fails_with(
-        &["play", input, "--robot", "poppy-humanoid", "--port", "sim"],
-        "Poppy Humanoid's servos are on Dynamixel buses (lower, upper)",
+        &[
+            "play",
+            input,
+            "--robot",
+            "poppy-humanoid",
+            "--port",
+            "/dev/ttyUSB0",
+        ],
+        "the Poppy Humanoid has Dynamixel buses, so the port is BUS=DEVICE,… (its buses: lower, upper)",
     );
 }

@@ -141,7 +141,7 @@ pub fn lint(rules: &Rules, effects: &Effects, robot: &RobotProfile) -> Lint {
         motions: motions.iter().cloned().collect(),
         ..Lint::default()
     };
-    let home = robot.home_positions();
+    let home = robot.home_pose();
     let mut mind = Mind::new(rules.clone());
     // (motion, chain) → its problems; a chain shared by many states runs once.
     let mut runs: HashMap<(String, String), Vec<(Problem, String)>> = HashMap::new();
@@ -206,7 +206,7 @@ fn run(
     rules: &Rules,
     effects: &Effects,
     robot: &RobotProfile,
-    home: &[u8],
+    home: &[f32],
 ) -> (Vec<(Problem, String)>, Vec<String>) {
     let mut failures = Vec::new();
     let mut motion = match adverb_motion::formats::basic_motion(name) {
@@ -272,7 +272,7 @@ fn run(
 }
 
 /// How many frames of `motion` the player slows, played from `home` after the joint limits.
-fn slowed(motion: &Motion, robot: &RobotProfile, home: &[u8]) -> usize {
+fn slowed(motion: &Motion, robot: &RobotProfile, home: &[f32]) -> usize {
     let mut clamped = motion.clone();
     robot.clamp(&mut clamped);
     Frames::slowed(&clamped, robot, home).map_or(0, |f| f.len())

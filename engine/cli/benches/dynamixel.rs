@@ -4,6 +4,11 @@
 //! (XM430, 4-byte goals); then the same with every pose's positions read back (a bulk or sync
 //! read, 25 status packets, each after the servo's 0.5 ms return delay).
 //!
+//! Last, the player itself: a motion of the Poppy Humanoid (every joint moving every frame)
+//! played unpaced through `line::Output` on its two simulated buses, each pose one sync write
+//! a bus of each servo's goal and speed (1.0: 4 bytes a servo), next to the busier bus's
+//! ceiling (the buses are lines of their own, written one after the other).
+//!
 //! `-- --quick` streams 1 s instead of 5.
 
 use std::sync::atomic::Ordering;
@@ -115,5 +120,81 @@ fn main() {
         drop(bus);
         sim.stop().unwrap();
     }
+    player(seconds);
     println!("\ntarget: sync writes at >= 90 % of the wire's ceiling");
+}
+
+/// The player on the Poppy's two buses (section 2 of the table).
+fn player(seconds: f64) {
+    use adverb_motion::robot::RobotProfile;
+    use adverb_motion::{Channel, Motion};
+    use adverb_robot::driver::DriverOptions;
+    use adverb_robot::line::{RobotPort, Sim};
+    use adverb_robot::player::{Frames, play};
+    use std::sync::atomic::AtomicBool;
+
+    let robot = RobotProfile::resolve("poppy-humanoid").expect("the bundled Poppy");
+    let map = robot.servos.as_ref().expect("a robot file");
+    // The larger bus's sync write of goal + speed blocks.
+    let largest = map
+        .buses
+        .keys()
+        .map(|bus| {
+            let n = map.servos.values().filter(|s| &s.bus == bus).count();
+            let items = (0..n).map(|id| (id as u8, vec![0; 4])).collect();
+            let write = Request::SyncWrite {
+                address: 30,
+                length: 4,
+                items,
+            };
+            (write.encode(Protocol::V1).unwrap().len(), n)
+        })
+        .max()
+        .unwrap();
+    let byte_s = 10.0 / f64::from(BAUD);
+    let ceiling = 1.0 / (largest.0 as f64 * byte_s);
+    let frames = (ceiling * seconds) as usize;
+    // Each joint sweeps 10° around the middle of its limits, one degree a frame.
+    let channels = robot
+        .joints
+        .iter()
+        .map(|j| {
+            let mid = (j.min + j.max) / 2.0;
+            let samples = (0..frames).map(|i| mid + (i % 10) as f32).collect();
+            Channel::new(&j.name, samples)
+        })
+        .collect();
+    let motion = Motion::new(1000.0, channels);
+    let port = RobotPort::BusSim {
+        faults: Default::default(),
+        seed: 1,
+    };
+    let mut line = port
+        .open(&robot, DriverOptions::default())
+        .expect("the buses");
+    let start = line.output.pose(&robot).expect("a pose");
+    let f = Frames::new(&motion, &robot, Some(&start), None, None).expect("frames");
+    let Some(Sim::Buses(buses)) = &line.sim else {
+        unreachable!("simulated")
+    };
+    let taken = || {
+        buses
+            .iter()
+            .map(|(_, s)| s.stats().sync_writes.load(Ordering::Relaxed))
+            .min()
+            .unwrap()
+    };
+    let (t, from) = (Instant::now(), taken());
+    play(&mut line.output, &f, &AtomicBool::new(false), true).expect("play");
+    // Until the buses have taken every pose (the pseudo-terminals buffer a few).
+    while taken() < from + frames as u64 && t.elapsed().as_secs_f64() < 2.0 * seconds + 5.0 {
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    let rate = (taken() - from) as f64 / t.elapsed().as_secs_f64();
+    println!(
+        "| V1 (the Poppy, {} servos on the busier bus) | player: goal + speed | {} | {rate:.0} | {ceiling:.0} | {:.1} % |",
+        largest.1,
+        largest.0,
+        100.0 * rate / ceiling
+    );
 }

@@ -16,19 +16,20 @@ use std::time::{Duration, Instant};
 use adverb_motion::robot::RobotProfile;
 use adverb_motion::{Channel, Motion};
 use adverb_robot::driver::{Driver, DriverOptions};
+use adverb_robot::line::Output;
 use adverb_robot::player::{Frames, play};
 use adverb_robot::sim::{LINE_BYTES_PER_S, SimConfig, Simulator};
 
 /// Bytes on the line per KHR-1 frame: two FD commands and two ACKs.
 const FRAME_BYTES: f64 = 2.0 * 16.0 + 2.0 * 2.0;
 
-fn start(bytes_per_s: Option<f64>, latency: Duration) -> (Simulator, Driver) {
+fn start(bytes_per_s: Option<f64>, latency: Duration) -> (Simulator, Output) {
     let mut config = SimConfig::khr1(&RobotProfile::khr1());
     config.bytes_per_s = bytes_per_s;
     config.reply_latency = latency;
     let sim = Simulator::start(config).expect("simulator");
     let driver = Driver::open(sim.path(), 2, DriverOptions::default()).expect("driver");
-    (sim, driver)
+    (sim, Output::Boards(driver))
 }
 
 /// `n` frames of a neck sweep (every frame differs) at `rate_hz`.
@@ -36,7 +37,7 @@ fn frames(n: usize, rate_hz: f64) -> Frames {
     let neck: Vec<f32> = (0..n).map(|i| 80.0 + (i % 20) as f32).collect();
     let motion = Motion::new(rate_hz, vec![Channel::new("neck", neck)]);
     let robot = RobotProfile::khr1();
-    let home = robot.home_positions();
+    let home = robot.home_pose();
     Frames::new(&motion, &robot, Some(&home), Some(0), None).expect("frames")
 }
 
@@ -112,7 +113,7 @@ fn main() {
             }
             last_start = Instant::now();
             late.push(last_start.saturating_duration_since(deadline));
-            driver.set_positions(slots, 0).expect("send");
+            driver.send(slots, 0, period.as_secs_f64()).expect("send");
         }
         let mean = (last_start - t0 - late[0]) / (n as u32 - 1);
         late.sort();

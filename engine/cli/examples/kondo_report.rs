@@ -12,6 +12,7 @@ use std::sync::atomic::AtomicBool;
 use adverb_motion::formats::{self, Format};
 use adverb_motion::robot::RobotProfile;
 use adverb_robot::driver::{Driver, DriverOptions};
+use adverb_robot::line::Output;
 use adverb_robot::player::{Frames, play};
 use adverb_robot::sim::{SimConfig, Simulator};
 
@@ -54,11 +55,11 @@ fn main() -> anyhow::Result<()> {
         let mut config = SimConfig::khr1(&robot);
         config.log = Some(log.clone());
         let sim = Simulator::start(config)?;
-        let mut driver = Driver::open(sim.path(), 2, DriverOptions::default())?;
-        let start = driver.positions()?;
+        let mut output = Output::Boards(Driver::open(sim.path(), 2, DriverOptions::default())?);
+        let start = output.pose(&robot)?;
         let frames = Frames::new(&motion, &robot, Some(&start), None, None)?;
-        let report = play(&mut driver, &frames, &AtomicBool::new(false), false)?;
-        drop(driver);
+        let report = play(&mut output, &frames, &AtomicBool::new(false), false)?;
+        drop(output);
         sim.stop()?;
 
         let logged: Vec<Vec<f64>> = std::fs::read_to_string(&log)?

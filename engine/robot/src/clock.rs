@@ -20,3 +20,24 @@ pub fn sleep_until(deadline: Instant) {
         std::thread::yield_now();
     }
 }
+
+/// Reads `read` every 50 ms until two reads agree (the servos stopped moving), for at most
+/// `within`: the last read, and whether it settled.
+pub fn settled<T: PartialEq, E>(
+    within: Duration,
+    mut read: impl FnMut() -> Result<T, E>,
+) -> Result<(T, bool), E> {
+    let deadline = Instant::now() + within;
+    let mut last = read()?;
+    loop {
+        std::thread::sleep(Duration::from_millis(50));
+        let again = read()?;
+        if again == last {
+            return Ok((last, true));
+        }
+        last = again;
+        if Instant::now() > deadline {
+            return Ok((last, false));
+        }
+    }
+}

@@ -235,19 +235,7 @@ impl Driver {
     /// (the boards, and the simulator, report servos still on their way), at most `within`.
     /// Whether they settled, and where they were.
     pub fn settled_positions(&mut self, within: Duration) -> Result<(Vec<u8>, bool), DriverError> {
-        let deadline = Instant::now() + within;
-        let mut positions = self.positions()?;
-        loop {
-            std::thread::sleep(Duration::from_millis(50));
-            let again = self.positions()?;
-            if again == positions {
-                return Ok((positions, true));
-            }
-            positions = again;
-            if Instant::now() > deadline {
-                return Ok((positions, false));
-            }
-        }
+        crate::clock::settled(within, || self.positions())
     }
 
     /// The home positions of all slots.

@@ -18,11 +18,10 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::clock::{SPIN, sleep_until};
-use crate::driver::{Driver, DriverError, DriverOptions};
-use crate::line::{Line, LineError, RobotPort};
+use crate::driver::DriverOptions;
+use crate::line::{Line, LineError, Output, RobotPort, Sim};
 use crate::player::Frames;
 use crate::rcb1;
-use crate::sim::Simulator;
 use adverb_motion::Motion;
 use adverb_motion::robot::RobotProfile;
 
@@ -84,11 +83,11 @@ enum Job {
     Capture(Sender<Result<Captured, String>>),
 }
 
-/// A pose read from the boards: one position per slot, and whether the servos had stopped
-/// moving when it was read.
+/// A pose read from the robot: degrees, one per slot (a slot's RCB-1 special code as it is),
+/// and whether the servos had stopped moving when it was read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Captured {
-    pub positions: Vec<u8>,
+    pub positions: Vec<f32>,
     pub settled: bool,
 }
 
@@ -100,7 +99,7 @@ pub struct Performer {
     jobs: Option<Sender<Job>>,
     events: Receiver<Event>,
     thread: Option<JoinHandle<()>>,
-    sim: Option<Simulator>,
+    sim: Option<Sim>,
     /// Cues handed over and not yet finished or skipped.
     outstanding: HashSet<u64>,
     port: String,
@@ -109,12 +108,9 @@ pub struct Performer {
 /// Why the performer could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum PerformerError {
-    /// The line did not open.
+    /// The line did not open, or the robot's pose could not be read.
     #[error(transparent)]
     Line(#[from] LineError),
-    /// The robot's pose could not be read.
-    #[error(transparent)]
-    Driver(#[from] DriverError),
     /// The performer's thread did not start.
     #[error("starting the performer thread: {0}")]
     Thread(#[source] std::io::Error),
@@ -128,13 +124,12 @@ impl Performer {
         robot: &RobotProfile,
         options: DriverOptions,
     ) -> Result<Performer, PerformerError> {
-        let boards = crate::line::rcb1_boards(robot)?;
         let Line {
-            mut driver,
+            mut output,
             sim,
             path,
-        } = port.open(boards, options)?;
-        let pose = driver.positions()?;
+        } = port.open(robot, options)?;
+        let pose = output.pose(robot)?;
         let (jobs, job_rx) = mpsc::channel();
         let (event_tx, events) = mpsc::channel();
         let mut worker = Worker {
@@ -142,8 +137,7 @@ impl Performer {
             port: path.clone(),
             reopen: !port.is_sim(),
             options,
-            boards,
-            driver: Some(driver),
+            output: Some(output),
             pose,
             jobs: job_rx,
             events: event_tx,
@@ -264,7 +258,7 @@ impl Performer {
         }
         let events = self.events();
         let summary = self.sim.take().map(|sim| {
-            let summary = sim.stats().summary();
+            let summary = sim.summary();
             let _ = sim.stop();
             summary
         });
@@ -305,10 +299,9 @@ struct Worker {
     /// Try the port again on a later cue (a device, not the in-process simulator).
     reopen: bool,
     options: DriverOptions,
-    boards: u8,
-    driver: Option<Driver>,
-    /// The last pose sent (or read), one value per slot.
-    pose: Vec<u8>,
+    output: Option<Output>,
+    /// The last pose sent (or read), degrees, one value per slot.
+    pose: Vec<f32>,
     jobs: Receiver<Job>,
     events: Sender<Event>,
     current: Option<Playing>,
@@ -378,22 +371,11 @@ impl Worker {
                 }
                 Some(Job::Home(speed)) => {
                     let speed = speed.min(rcb1::SLOWEST_SPEED);
-                    if let Some(d) = &mut self.driver {
-                        match d.go_home(speed) {
-                            Ok(()) => {
-                                let home = self.robot.home_positions();
-                                let farthest = self
-                                    .pose
-                                    .iter()
-                                    .zip(&home)
-                                    .map(|(a, b)| a.abs_diff(*b))
-                                    .max()
-                                    .unwrap_or(0);
-                                let s = self.robot.timing.move_s(f64::from(farthest), speed);
-                                self.pose = home;
-                                self.emit(Event::Homing {
-                                    arrives_in: Duration::from_secs_f64(s),
-                                });
+                    if let Some(out) = &mut self.output {
+                        match out.go_home(&self.robot, &self.pose, speed) {
+                            Ok(arrives_in) => {
+                                self.pose = self.robot.home_pose();
+                                self.emit(Event::Homing { arrives_in });
                             }
                             Err(e) => self.emit(Event::Lost(format!("going home: {e}"))),
                         }
@@ -408,11 +390,11 @@ impl Worker {
         if self.current.is_some() {
             return Err("the robot is playing a motion: stop it first, then capture".into());
         }
-        let Some(d) = &mut self.driver else {
+        let Some(out) = &mut self.output else {
             return Err(format!("no robot on {}", self.port));
         };
-        let (positions, settled) = d
-            .settled_positions(CAPTURE_WITHIN)
+        let (positions, settled) = out
+            .settled_pose(&self.robot, CAPTURE_WITHIN)
             .map_err(|e| format!("reading the pose on {}: {e}", self.port))?;
         self.pose.clone_from(&positions);
         Ok(Captured { positions, settled })
@@ -441,16 +423,17 @@ impl Worker {
 
     /// Starts `cue` from the last pose, sending its first frame now.
     fn begin(&mut self, cue: Cue) {
-        if self.driver.is_none()
+        if self.output.is_none()
             && self.reopen
-            && let Ok(mut d) = Driver::open(&self.port, self.boards, self.options)
-            && let Ok(pose) = d.positions()
+            && let Ok(Line { mut output, .. }) =
+                RobotPort::Device(self.port.clone()).open(&self.robot, self.options)
+            && let Ok(pose) = output.pose(&self.robot)
         {
             self.pose = pose;
-            self.driver = Some(d);
+            self.output = Some(output);
             self.emit(Event::Reconnected(self.port.clone()));
         }
-        if self.driver.is_none() {
+        if self.output.is_none() {
             self.emit(Event::Skipped {
                 id: cue.id,
                 why: format!("no robot on {}", self.port),
@@ -483,18 +466,18 @@ impl Worker {
 
     /// Sends the current motion's next frame at its deadline.
     fn step(&mut self) {
-        let (Some(p), Some(driver)) = (&mut self.current, &mut self.driver) else {
+        let (Some(p), Some(output)) = (&mut self.current, &mut self.output) else {
             return;
         };
         let deadline = p.deadline();
         sleep_until(deadline);
         let late = Instant::now().saturating_duration_since(deadline);
         let i = p.next;
-        let slots = p.frames.pose(i);
-        if let Err(e) = driver.set_positions(slots, p.frames.speed[i]) {
+        let pose = p.frames.pose(i);
+        if let Err(e) = output.send(pose, p.frames.speed[i], p.frames.durations[i]) {
             let (id, frames) = (p.id, p.frames.len());
             self.current = None;
-            self.driver = None;
+            self.output = None;
             self.emit(Event::Lost(format!(
                 "{}: stopped at frame {i} of {frames}: {e}",
                 self.port
@@ -507,7 +490,7 @@ impl Worker {
             return;
         }
         self.pose.clear();
-        self.pose.extend_from_slice(slots);
+        self.pose.extend_from_slice(pose);
         p.next += 1;
         let _ = self.events.send(Event::Sent {
             id: p.id,
@@ -603,7 +586,7 @@ mod tests {
         let neck = robot.joint("neck").unwrap().slot;
         // The sweep's last frame sent: 80 + (k % 10).
         let k = sent.unwrap() - 1;
-        assert_eq!(captured.positions[neck], 80 + (k % 10) as u8);
+        assert_eq!(captured.positions[neck], f32::from(80 + (k % 10) as u8));
         assert_eq!(captured.positions.len(), robot.slots());
     }
 

@@ -1,7 +1,7 @@
 //! The player: turns a motion into safe servo frames and streams them on a steady clock.
 //!
 //! [`Frames::new`] maps named channels to the robot's slots (unused slots hold home), clamps to
-//! the joint limits, and keeps every frame's change within the profile's max velocity by
+//! the joint limits (and, for the RCB-1 boards, rounds to the whole degrees they take), and keeps every frame's change within the profile's max velocity by
 //! stretching the frame's time, never by sending less than the pose (a keyframe that is not
 //! reached is a walk that falls over). Each frame lasts its motion's duration (`1 / rate` for an
 //! evenly timed motion). [`play`] sends frame *i* at the sum of the durations before it
@@ -12,17 +12,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::clock::sleep_until;
-use crate::driver::{Driver, DriverError};
+use crate::line::{LineError, Output};
 use crate::rcb1;
 use adverb_motion::Motion;
 use adverb_motion::robot::{ClampReport, Joint, RobotProfile};
 
-/// Servo frames ready to send: whole degrees for every slot, inside every limit.
+/// Servo frames ready to send: degrees for every slot, inside every limit (whole degrees for a
+/// robot on RCB-1 boards).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frames {
-    /// Every slot of every board, frame after frame (`width` a frame): one allocation for a
-    /// motion of any length ([`Frames::pose`]).
-    slots: Vec<u8>,
+    /// Every slot, frame after frame (`width` a frame): one allocation for a motion of any
+    /// length ([`Frames::pose`]).
+    slots: Vec<f32>,
     width: usize,
     /// The RCB-1 speed byte per frame.
     pub speed: Vec<u8>,
@@ -55,19 +56,33 @@ pub enum PlayError {
         frame: usize,
         frames: usize,
         #[source]
-        source: DriverError,
+        source: LineError,
     },
 }
 
 impl Frames {
-    /// Safe frames for `motion` on `robot`, starting from `start` (the pose the robot is in, one
-    /// value per slot), or with no velocity limit when `start` is `None` (keyframes stored in
+    /// Safe frames for `motion` on `robot`, starting from `start` (the pose the robot is in,
+    /// degrees, one value per slot), or with no velocity limit when `start` is `None` (keyframes stored in
     /// board memory, which the board paces by their speed byte). `speed` overrides the motion's
     /// speed bytes (default: the RCB-1's 4); `rate_hz` overrides its timing with an even rate.
     pub fn new(
         motion: &Motion,
         robot: &RobotProfile,
-        start: Option<&[u8]>,
+        start: Option<&[f32]>,
+        speed: Option<u8>,
+        rate_hz: Option<f64>,
+    ) -> Result<Frames, PlayError> {
+        if robot.servos.is_some() {
+            Frames::of::<f32>(motion, robot, start, speed, rate_hz)
+        } else {
+            Frames::of::<u8>(motion, robot, start, speed, rate_hz)
+        }
+    }
+
+    fn of<A: Angle>(
+        motion: &Motion,
+        robot: &RobotProfile,
+        start: Option<&[f32]>,
         speed: Option<u8>,
         rate_hz: Option<f64>,
     ) -> Result<Frames, PlayError> {
@@ -77,10 +92,10 @@ impl Frames {
                 "speed {s} is outside 0..={slowest}"
             )));
         }
-        let plan = Plan::new(motion, robot, start, rate_hz)?;
+        let plan = Plan::<A>::new(motion, robot, start, rate_hz)?;
         let width = robot.slots();
         let n = motion.frames();
-        let mut slots = vec![0; n * width];
+        let mut slots = vec![0.0; n * width];
         for (i, pose) in slots.chunks_exact_mut(width.max(1)).enumerate() {
             plan.pose(i, pose);
         }
@@ -108,32 +123,22 @@ impl Frames {
     pub fn slowed(
         motion: &Motion,
         robot: &RobotProfile,
-        start: &[u8],
+        start: &[f32],
     ) -> Result<Vec<usize>, PlayError> {
-        let largest = largest_moves(&joints(motion, robot)?, robot, start)?;
-        let velocity = f64::from(robot.max_velocity_dps);
-        let frames = 0..motion.frames();
-        Ok(match &motion.durations {
-            // Evenly timed: which of the 256 possible moves are too fast, worked out once.
-            None => {
-                let planned = 1.0 / motion.rate_hz;
-                let fast: [bool; 256] =
-                    std::array::from_fn(|d| stretch(d as u8, planned, velocity).is_some());
-                frames.filter(|&i| fast[usize::from(largest[i])]).collect()
-            }
-            Some(_) => frames
-                .filter(|&i| stretch(largest[i], motion.frame_s(i), velocity).is_some())
-                .collect(),
-        })
+        if robot.servos.is_some() {
+            slowed::<f32>(motion, robot, start)
+        } else {
+            slowed::<u8>(motion, robot, start)
+        }
     }
 
-    /// Frame `i`'s pose: one value per slot.
-    pub fn pose(&self, i: usize) -> &[u8] {
+    /// Frame `i`'s pose: degrees, one value per slot.
+    pub fn pose(&self, i: usize) -> &[f32] {
         &self.slots[i * self.width..(i + 1) * self.width]
     }
 
     /// Every frame's pose, in order.
-    pub fn poses(&self) -> impl Iterator<Item = &[u8]> {
+    pub fn poses(&self) -> impl Iterator<Item = &[f32]> {
         self.slots.chunks_exact(self.width.max(1))
     }
 
@@ -163,7 +168,7 @@ impl Frames {
         }
         if self.stretched > 0 {
             parts.push(format!(
-                "{} frames slowed to the {} °/s velocity limit (+{:.3} s in all; every pose is \
+                "{} frames slowed to the {:.0} °/s velocity limit (+{:.3} s in all; every pose is \
                  still reached)",
                 self.stretched, robot.max_velocity_dps, self.stretched_s
             ));
@@ -182,6 +187,85 @@ impl Frames {
     }
 }
 
+fn slowed<A: Angle>(
+    motion: &Motion,
+    robot: &RobotProfile,
+    start: &[f32],
+) -> Result<Vec<usize>, PlayError> {
+    let largest = largest_moves::<A>(&joints(motion, robot)?, robot, start)?;
+    let velocity = f64::from(robot.max_velocity_dps);
+    Ok(match &motion.durations {
+        None => A::too_fast(&largest, 1.0 / motion.rate_hz, velocity),
+        Some(_) => (0..motion.frames())
+            .filter(|&i| stretch(largest[i].degrees(), motion.frame_s(i), velocity).is_some())
+            .collect(),
+    })
+}
+
+/// A joint angle as a robot's line takes it: whole degrees in a byte for the RCB-1 boards
+/// (`u8`), any degree for bus servos (`f32`; the servo's own position step rounds it). A plan
+/// works in its line's unit: the RCB-1's moves are measured on the whole degrees it is sent,
+/// and its million-frame plans stay in byte lanes.
+trait Angle: Copy + Default + Send + Sync {
+    /// `v` inside `limits` (NaN at their middle).
+    fn inside(limits: Whole, v: f32) -> Self;
+    /// How far from `before` to `self`.
+    fn moved(self, before: Self) -> Self;
+    /// The larger of two moves.
+    fn larger(self, other: Self) -> Self;
+    /// As degrees.
+    fn degrees(self) -> f32;
+    /// Which frames of an evenly timed motion, `planned` s each, have a largest move too fast
+    /// for `velocity` °/s.
+    fn too_fast(largest: &[Self], planned: f64, velocity: f64) -> Vec<usize> {
+        (0..largest.len())
+            .filter(|&i| stretch(largest[i].degrees(), planned, velocity).is_some())
+            .collect()
+    }
+}
+
+impl Angle for u8 {
+    fn inside(limits: Whole, v: f32) -> u8 {
+        limits.round(v)
+    }
+    fn moved(self, before: u8) -> u8 {
+        self.abs_diff(before)
+    }
+    fn larger(self, other: u8) -> u8 {
+        self.max(other)
+    }
+    fn degrees(self) -> f32 {
+        f32::from(self)
+    }
+    fn too_fast(largest: &[u8], planned: f64, velocity: f64) -> Vec<usize> {
+        // Which of the 256 possible moves are too fast, worked out once.
+        let fast: [bool; 256] =
+            std::array::from_fn(|d| stretch(d as f32, planned, velocity).is_some());
+        (0..largest.len())
+            .filter(|&i| fast[usize::from(largest[i])])
+            .collect()
+    }
+}
+
+impl Angle for f32 {
+    fn inside(limits: Whole, v: f32) -> f32 {
+        if v.is_nan() {
+            (limits.min + limits.max) / 2.0
+        } else {
+            v.clamp(limits.min, limits.max)
+        }
+    }
+    fn moved(self, before: f32) -> f32 {
+        (self - before).abs()
+    }
+    fn larger(self, other: f32) -> f32 {
+        self.max(other)
+    }
+    fn degrees(self) -> f32 {
+        self
+    }
+}
+
 /// Past this many frames a plan rounds its channels on threads of their own.
 const PARALLEL_FRAMES: usize = 100_000;
 
@@ -190,10 +274,10 @@ const PARALLEL_FRAMES: usize = 100_000;
 /// motion's, or `rate_hz`'s, stretched where the velocity limit from the frame before needs it;
 /// no limit without a `start`). Worked out column by column (each channel's samples are
 /// contiguous), so a million frames take a few milliseconds.
-struct Plan {
-    /// (slot, whole degrees per frame) for each channel.
-    columns: Vec<(usize, Vec<u8>)>,
-    home: Vec<u8>,
+struct Plan<A> {
+    /// (slot, the line's degrees per frame) for each channel.
+    columns: Vec<(usize, Vec<A>)>,
+    home: Vec<A>,
     durations: Vec<f64>,
     /// Frames stretched by the velocity limit, and the time they gained in all.
     stretched: usize,
@@ -202,18 +286,18 @@ struct Plan {
 
 /// How long a frame planned to last `planned` s must take instead, when its largest move of
 /// `degrees` is too fast for `velocity` °/s.
-fn stretch(degrees: u8, planned: f64, velocity: f64) -> Option<f64> {
+fn stretch(degrees: f32, planned: f64, velocity: f64) -> Option<f64> {
     let needed = f64::from(degrees) / velocity;
     (needed > planned).then_some(needed)
 }
 
-impl Plan {
+impl<A: Angle> Plan<A> {
     fn new(
         motion: &Motion,
         robot: &RobotProfile,
-        start: Option<&[u8]>,
+        start: Option<&[f32]>,
         rate_hz: Option<f64>,
-    ) -> Result<Plan, PlayError> {
+    ) -> Result<Plan<A>, PlayError> {
         let range = adverb_limits::RATE_HZ;
         if let Some(rate_hz) = rate_hz.filter(|r| !range.contains(r)) {
             // Outside it a frame period overflows the clock (1e-19 Hz) or rounds to nothing.
@@ -223,16 +307,16 @@ impl Plan {
                 range.end()
             )));
         }
-        let home = robot.home_positions();
+        let home = robot.home_pose();
         let joints = joints(motion, robot)?;
-        let largest = largest_moves(&joints, robot, start.unwrap_or(&home))?;
+        let largest = largest_moves::<A>(&joints, robot, start.unwrap_or(&home))?;
         let round = |(joint, samples): &(&Joint, &[f32])| {
             let whole = Whole::new(joint.min, joint.max);
-            let degrees: Vec<u8> = samples.iter().map(|&v| whole.round(v)).collect();
+            let degrees: Vec<A> = samples.iter().map(|&v| A::inside(whole, v)).collect();
             (joint.slot, degrees)
         };
         // A long motion's channels are rounded side by side.
-        let columns: Vec<(usize, Vec<u8>)> = if motion.frames() > PARALLEL_FRAMES {
+        let columns: Vec<(usize, Vec<A>)> = if motion.frames() > PARALLEL_FRAMES {
             std::thread::scope(|scope| {
                 let rounding: Vec<_> = joints
                     .iter()
@@ -251,7 +335,7 @@ impl Plan {
         let durations = (0..motion.frames())
             .map(|i| {
                 let planned = rate_hz.map_or_else(|| motion.frame_s(i), |r| 1.0 / r);
-                match stretch(largest[i], planned, velocity).filter(|_| start.is_some()) {
+                match stretch(largest[i].degrees(), planned, velocity).filter(|_| start.is_some()) {
                     Some(needed) => {
                         stretched += 1;
                         stretched_s += needed - planned;
@@ -260,6 +344,10 @@ impl Plan {
                     None => planned,
                 }
             })
+            .collect();
+        let home = home
+            .iter()
+            .map(|&h| A::inside(Whole::new(f32::MIN, f32::MAX), h))
             .collect();
         Ok(Plan {
             columns,
@@ -270,11 +358,13 @@ impl Plan {
         })
     }
 
-    /// Frame `i`'s pose into `pose` (one value per slot).
-    fn pose(&self, i: usize, pose: &mut [u8]) {
-        pose.copy_from_slice(&self.home);
+    /// Frame `i`'s pose into `pose` (degrees, one value per slot).
+    fn pose(&self, i: usize, pose: &mut [f32]) {
+        for (p, h) in pose.iter_mut().zip(&self.home) {
+            *p = h.degrees();
+        }
         for (slot, degrees) in &self.columns {
-            pose[*slot] = degrees[i];
+            pose[*slot] = degrees[i].degrees();
         }
     }
 }
@@ -306,11 +396,11 @@ fn joints<'a>(
 /// The largest move of any joint into each frame, whole degrees: into the first from `start`
 /// (where the joints the motion does not drive go home), into each later one from the frame
 /// before.
-fn largest_moves(
+fn largest_moves<A: Angle>(
     joints: &[(&Joint, &[f32])],
     robot: &RobotProfile,
-    start: &[u8],
-) -> Result<Vec<u8>, PlayError> {
+    start: &[f32],
+) -> Result<Vec<A>, PlayError> {
     if start.len() != robot.slots() {
         return Err(PlayError::Invalid(format!(
             "start pose has {} slots, the {} has {}",
@@ -320,22 +410,27 @@ fn largest_moves(
         )));
     }
     let frames = joints.first().map_or(0, |(_, s)| s.len());
-    let mut largest = vec![0u8; frames];
+    let mut largest = vec![A::default(); frames];
     if frames == 0 {
         return Ok(largest);
     }
     // Each channel rounded into one buffer, then its moves: two plain loops that vectorise.
-    let mut first = robot.home_positions();
-    let mut rounded = vec![0u8; frames];
+    let any = Whole::new(f32::MIN, f32::MAX);
+    let mut first: Vec<A> = robot
+        .home_pose()
+        .iter()
+        .map(|&h| A::inside(any, h))
+        .collect();
+    let mut rounded = vec![A::default(); frames];
     for (joint, samples) in joints {
         let whole = Whole::new(joint.min, joint.max);
         for (r, &v) in rounded.iter_mut().zip(*samples) {
-            *r = whole.round(v);
+            *r = A::inside(whole, v);
         }
         first[joint.slot] = rounded[0];
         let pairs = rounded[1..].iter().zip(&rounded[..frames - 1]);
         for (l, (&now, &before)) in largest[1..].iter_mut().zip(pairs) {
-            *l = (*l).max(now.abs_diff(before));
+            *l = (*l).larger(now.moved(before));
         }
     }
     // Into the first frame every joint may move from the start pose (each slot of it brought
@@ -343,20 +438,15 @@ fn largest_moves(
     largest[0] = robot
         .joints
         .iter()
-        .map(|j| first[j.slot].abs_diff(clamp_to(start[j.slot] as f32, j.min, j.max)))
-        .max()
-        .unwrap_or(0);
+        .map(|j| first[j.slot].moved(A::inside(Whole::new(j.min, j.max), start[j.slot])))
+        .fold(A::default(), A::larger);
     Ok(largest)
 }
 
-/// Rounds to whole degrees inside `min..=max` (NaN goes to the middle of the range; the engine's
-/// result checks keep NaN out, this is the last line of defence).
-fn clamp_to(v: f32, min: f32, max: f32) -> u8 {
-    Whole::new(min, max).round(v)
-}
-
-/// A joint's limits in whole servo degrees, worked out once: rounding a million samples must
-/// not call `round`, `ceil` and `floor` (library calls on x86-64 without SSE4.1) each time.
+/// A joint's limits, and in whole servo degrees, worked out once: rounding a million samples
+/// must not call `round`, `ceil` and `floor` (library calls on x86-64 without SSE4.1) each time.
+/// NaN goes to the middle of the range (the engine's result checks keep NaN out; this is the
+/// last line of defence).
 #[derive(Debug, Clone, Copy)]
 struct Whole {
     min: f32,
@@ -452,18 +542,18 @@ impl std::fmt::Display for PlayReport {
 /// robot then holds the last pose sent). `unpaced` sends as fast as the line allows (the
 /// throughput benchmark).
 pub fn play(
-    driver: &mut Driver,
+    output: &mut Output,
     frames: &Frames,
     stop: &AtomicBool,
     unpaced: bool,
 ) -> Result<PlayReport, PlayError> {
     let starts_s = frames.starts();
-    let retries_before = driver.stats().retries;
+    let retries_before = output.retries();
     let mut late = Vec::with_capacity(frames.len());
     let mut starts = Vec::with_capacity(frames.len());
     let mut interrupted = false;
     let t0 = Instant::now();
-    for (i, (slots, &speed)) in frames.poses().zip(&frames.speed).enumerate() {
+    for (i, pose) in frames.poses().enumerate() {
         if stop.load(Ordering::Relaxed) {
             interrupted = true;
             break;
@@ -475,8 +565,8 @@ pub fn play(
         let now = Instant::now();
         late.push(now.saturating_duration_since(deadline));
         starts.push(now);
-        driver
-            .set_positions(slots, speed)
+        output
+            .send(pose, frames.speed[i], frames.durations[i])
             .map_err(|source| PlayError::Line {
                 frame: i,
                 frames: frames.len(),
@@ -506,7 +596,7 @@ pub fn play(
         p50_late: pick(0.5),
         p99_late: pick(0.99),
         max_late: late.last().copied().unwrap_or_default(),
-        retries: driver.stats().retries - retries_before,
+        retries: output.retries() - retries_before,
         sent: starts.iter().map(|&s| s - t0).collect(),
     })
 }
@@ -525,16 +615,16 @@ mod tests {
             .find(|j| j.name == "neck")
             .unwrap()
             .min = 30.0;
-        let start = robot.home_positions();
+        let start = robot.home_pose();
         // neck: limits 30..180 here, home 90; 360 °/s, frames of 0.1 s allow 36° each.
         let m = Motion::new(
             10.0,
             vec![Channel::new("neck", vec![100.0, 200.0, 10.0, 10.0])],
         );
         let f = Frames::new(&m, &robot, Some(&start), None, None).unwrap();
-        let neck: Vec<u8> = f.poses().map(|s| s[5]).collect();
+        let neck: Vec<f32> = f.poses().map(|s| s[5]).collect();
         // Every pose is sent as it is (after the limits): 100, 180 (from 200), 30 (from 10), 30.
-        assert_eq!(neck, [100, 180, 30, 30]);
+        assert_eq!(neck, [100.0, 180.0, 30.0, 30.0]);
         assert_eq!(f.clamped.total(), 3);
         assert_eq!(f.clamped.clamped[0].worst_deg, 20.0);
         // By hand: 10° in 0.1 s is fine; 80° needs 80/360 s; 150° needs 150/360 s.
@@ -548,10 +638,45 @@ mod tests {
         for s in f.poses() {
             // Every other slot holds home.
             for (i, v) in s.iter().enumerate().filter(|(i, _)| *i != 5) {
-                assert_eq!(*v as f32, robot.home[i]);
+                assert_eq!(*v, robot.home[i]);
             }
         }
         assert_eq!(f.speed, [4; 4]);
+    }
+
+    #[test]
+    fn a_bus_robots_frames_keep_fractions_of_a_degree() {
+        let robot = RobotProfile::resolve("poppy-humanoid").unwrap();
+        let slot = robot.joint("head_z").unwrap().slot;
+        let (min, max) = (-90.0, 90.0); // the URDF's ±1.5708 rad, as f32
+        // 10 Hz (0.1 s a frame), from home (0): 0.25° is slow; 60.25° needs 60.25 / 401.07 s
+        // (the URDF's 7 rad/s); 200° is clamped to the limit, 29.5° on, slow enough; NaN goes
+        // to the limits' middle (0), 90° back, which needs 90 / 401.07 s.
+        let m = Motion::new(
+            10.0,
+            vec![Channel::new("head_z", vec![0.25, 60.5, 200.0, f32::NAN])],
+        );
+        let home = robot.home_pose();
+        let f = Frames::new(&m, &robot, Some(&home), None, None).unwrap();
+        let head: Vec<f32> = f.poses().map(|p| p[slot]).collect();
+        let joint = robot.joint("head_z").unwrap();
+        assert!((joint.min - min).abs() < 1e-4 && (joint.max - max).abs() < 1e-4);
+        assert_eq!(head, [0.25, 60.5, joint.max, (joint.min + joint.max) / 2.0]);
+        let velocity = 7.0f32.to_degrees() as f64;
+        assert_eq!(f.durations[0], 0.1);
+        assert!(
+            (f.durations[1] - 60.25 / velocity).abs() < 1e-6,
+            "{:?}",
+            f.durations
+        );
+        assert_eq!(f.durations[2], 0.1);
+        assert!((f.durations[3] - f64::from(joint.max) / velocity).abs() < 1e-6);
+        assert_eq!(Frames::slowed(&m, &robot, &home).unwrap(), [1, 3]);
+        // Every other joint holds home.
+        assert!(
+            f.poses()
+                .all(|p| p.iter().enumerate().all(|(i, &v)| i == slot || v == 0.0))
+        );
     }
 
     #[test]
@@ -559,7 +684,7 @@ mod tests {
         let robot = RobotProfile::khr1();
         let mut m = Motion::new(20.0, vec![Channel::new("neck", vec![120.0, 60.0])]);
         m.durations = Some(vec![0.5, 0.25]);
-        let f = Frames::new(&m, &robot, Some(&robot.home_positions()), None, None).unwrap();
+        let f = Frames::new(&m, &robot, Some(&robot.home_pose()), None, None).unwrap();
         assert_eq!(f.durations, [0.5, 0.25]);
         assert_eq!(f.starts(), [0.0, 0.5]);
         assert_eq!(f.total_s(), 0.75);
@@ -571,7 +696,7 @@ mod tests {
     #[test]
     fn unknown_channels_and_bad_options_are_errors() {
         let robot = RobotProfile::khr1();
-        let start = vec![90; 24];
+        let start = vec![90.0; 24];
         let m = Motion::new(10.0, vec![Channel::new("tail", vec![1.0])]);
         let e = Frames::new(&m, &robot, Some(&start), None, None)
             .unwrap_err()
@@ -585,10 +710,10 @@ mod tests {
 
     #[test]
     fn nan_never_leaves_the_limits() {
-        assert_eq!(clamp_to(f32::NAN, 30.0, 150.0), 90);
-        assert_eq!(clamp_to(-4.0, 0.0, 180.0), 0);
-        assert_eq!(clamp_to(185.0, 0.0, 180.0), 180);
-        assert_eq!(clamp_to(60.4, 60.5, 120.0), 61);
+        assert_eq!(Whole::new(30.0, 150.0).round(f32::NAN), 90);
+        assert_eq!(Whole::new(0.0, 180.0).round(-4.0), 0);
+        assert_eq!(Whole::new(0.0, 180.0).round(185.0), 180);
+        assert_eq!(Whole::new(60.5, 120.0).round(60.4), 61);
     }
 
     #[test]
@@ -617,7 +742,7 @@ mod tests {
         // Steps of 1°, 30° and 0° at 20 Hz (0.05 s a frame): only the 30° step is too fast.
         let samples = vec![home, home + 1.0, home + 31.0, home + 31.0, home];
         let motion = Motion::new(20.0, vec![Channel::new("right_elbow", samples)]);
-        let start = robot.home_positions();
+        let start = robot.home_pose();
         let frames = Frames::new(&motion, &robot, Some(&start), None, None).unwrap();
         let stretched: Vec<usize> = (0..motion.frames())
             .filter(|&i| frames.durations[i] > motion.frame_s(i))

@@ -1548,7 +1548,7 @@ impl<'e> Session<'e> {
         // and where the player will slow the motion to the velocity limit, starting from home
         // (the player clamps as it goes, so it reads the motion before the clamp): the two
         // passes run side by side, each over every sample of a long motion.
-        let home = self.robot.home_positions();
+        let home = self.robot.home_pose();
         let (slowed, clamps) = std::thread::scope(|scope| {
             let timing = scope.spawn(|| {
                 let n = motion.frames();

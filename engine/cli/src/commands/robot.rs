@@ -8,8 +8,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use adverb_motion::robot::RobotProfile;
-use adverb_robot::driver::{Driver, DriverOptions};
-use adverb_robot::line::RobotPort;
+use adverb_robot::driver::DriverOptions;
+use adverb_robot::dynamixel::sim::BusFaults;
+use adverb_robot::line::{Line, Output, RobotPort};
 use adverb_robot::player::{self, Frames};
 use adverb_robot::sim::{Faults, LINE_BYTES_PER_S, SimConfig, Simulator};
 
@@ -56,8 +57,8 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
+    /// The KHR-1 simulator's configuration.
     pub fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
-        adverb_robot::line::rcb1_boards(robot)?;
         let mut faults = match &self.faults {
             Some(path) => Faults::load(path)?,
             None => Faults::default(),
@@ -92,6 +93,41 @@ impl SimArgs {
         config.log = self.log.clone();
         Ok(config)
     }
+
+    /// The faults of a simulated Dynamixel bus: the flags it shares with the RCB-1 simulator
+    /// (--drop, --corrupt); the RCB-1's own ones are refused, not ignored.
+    pub fn bus_faults(&self, robot: &RobotProfile) -> Result<BusFaults> {
+        let rcb1_only = [
+            ("--faults", self.faults.is_some()),
+            ("--delay", self.delay.is_some()),
+            ("--delay-ms", self.delay_ms.is_some()),
+            ("--vanish-after", self.vanish_after.is_some()),
+            ("--sim-log", self.log.is_some()),
+            ("--no-line-rate", self.no_line_rate),
+            ("--bytes-per-s", self.bytes_per_s != LINE_BYTES_PER_S),
+        ];
+        if let Some((flag, _)) = rcb1_only.iter().find(|(_, given)| *given) {
+            bail!(
+                "{flag} is for the RCB-1 simulator; the {}'s Dynamixel buses are simulated at \
+                 each bus's baud, with --drop and --corrupt",
+                robot.name
+            );
+        }
+        let faults = BusFaults {
+            drop_percent: self.drop.unwrap_or(0.0),
+            corrupt_percent: self.corrupt.unwrap_or(0.0),
+            error_percent: 0.0,
+        };
+        for (flag, v) in [
+            ("--drop", faults.drop_percent),
+            ("--corrupt", faults.corrupt_percent),
+        ] {
+            if !(0.0..=100.0).contains(&v) {
+                bail!("{flag} {v} is outside 0..=100 percent");
+            }
+        }
+        Ok(faults)
+    }
 }
 
 /// Where the robot is and how to talk to it.
@@ -108,45 +144,38 @@ pub struct PortArgs {
     pub sim: SimArgs,
 }
 
-/// An open line to the robot, with the simulator behind it when `--port sim`.
-pub struct Connection {
-    pub driver: Driver,
-    pub sim: Option<Simulator>,
-}
-
-/// `--port`'s value: `sim` is the in-process simulator, anything else a device.
+/// `--port`'s value: `sim` is the in-process simulator (the RCB-1 boards', or one for each of
+/// a robot file's buses), anything else a device (or `BUS=DEVICE,…`).
 pub fn robot_port(port: &str, sim: &SimArgs, robot: &RobotProfile) -> Result<RobotPort> {
     Ok(match port {
+        "sim" if robot.servos.is_some() => RobotPort::BusSim {
+            faults: sim.bus_faults(robot)?,
+            seed: sim.fault_seed,
+        },
         "sim" => RobotPort::Sim(sim.config(robot)?),
         device => RobotPort::Device(device.to_string()),
     })
 }
 
 impl PortArgs {
-    pub fn connect(&self, robot: &RobotProfile) -> Result<Connection> {
+    /// Opens the line to `robot`.
+    pub fn open(&self, robot: &RobotProfile) -> Result<Line> {
         let options = DriverOptions {
             timeout: Duration::from_millis(self.timeout_ms),
             ..DriverOptions::default()
         };
-        let boards = adverb_robot::line::rcb1_boards(robot)?;
-        let line = robot_port(&self.port, &self.sim, robot)?.open(boards, options)?;
-        Ok(Connection {
-            driver: line.driver,
-            sim: line.sim,
-        })
+        Ok(robot_port(&self.port, &self.sim, robot)?.open(robot, options)?)
     }
 }
 
-impl Connection {
-    /// Stops the in-process simulator, if any, and says what it saw.
-    pub fn finish(self) -> Result<()> {
-        drop(self.driver);
-        if let Some(sim) = self.sim {
-            eprintln!("simulator: {}", sim.stats().summary());
-            sim.stop().context("stopping the simulator")?;
-        }
-        Ok(())
+/// Stops the in-process simulator of `line`, if any, and says what it saw.
+fn finish(line: Line) -> Result<()> {
+    drop(line.output);
+    if let Some(sim) = line.sim {
+        eprintln!("simulator: {}", sim.summary());
+        sim.stop().context("stopping the simulator")?;
     }
+    Ok(())
 }
 
 /// `adverb sim`: runs the simulator until a signal (Ctrl-C, SIGTERM, SIGHUP) asks it to end,
@@ -184,12 +213,8 @@ fn sim_buses(
     map: &adverb_motion::robot::servo_map::ServoMap,
     args: &SimArgs,
 ) -> Result<ExitCode> {
-    let faults = adverb_robot::dynamixel::sim::BusFaults {
-        drop_percent: args.drop.unwrap_or(0.0),
-        corrupt_percent: args.corrupt.unwrap_or(0.0),
-        error_percent: 0.0,
-    };
-    let sims = adverb_robot::dynamixel::servos::simulate(map, &faults, args.fault_seed)?;
+    let faults = args.bus_faults(robot)?;
+    let sims = adverb_robot::dynamixel::servos::simulate(robot, &faults, args.fault_seed)?;
     catch_signals();
     let ports: Vec<String> = sims
         .iter()
@@ -224,10 +249,10 @@ pub fn play(
     speed: Option<u8>,
     rate_hz: Option<f64>,
 ) -> Result<bool> {
-    let mut conn = port.connect(robot)?;
-    let start = conn
-        .driver
-        .positions()
+    let mut line = port.open(robot)?;
+    let start = line
+        .output
+        .pose(robot)
         .context("reading the robot's pose before playing")?;
     let frames = Frames::new(motion, robot, Some(&start), speed, rate_hz)?;
     if let Some(what) = frames.adjustments(robot) {
@@ -242,9 +267,9 @@ pub fn play(
         "playing {} frames ({timing}, {:.2} s) on {}",
         frames.len(),
         frames.total_s(),
-        conn.sim.as_ref().map_or(port.port.as_str(), |s| s.path())
+        line.path
     );
-    let result = player::play(&mut conn.driver, &frames, &STOP, false);
+    let result = player::play(&mut line.output, &frames, &STOP, false);
     let outcome = match result {
         Ok(report) => {
             if report.interrupted {
@@ -259,7 +284,7 @@ pub fn play(
         }
         Err(e) => Err(anyhow::Error::new(e).context("the motion did not finish")),
     };
-    conn.finish()?;
+    finish(line)?;
     outcome
 }
 
@@ -385,8 +410,10 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
     if robot.servos.is_some() {
         return robot_buses(&robot, port, action);
     }
-    let mut conn = port.connect(&robot)?;
-    let d = &mut conn.driver;
+    let mut line = port.open(&robot)?;
+    let Output::Boards(d) = &mut line.output else {
+        unreachable!("a robot without a servo map is on RCB-1 boards")
+    };
     match action {
         RobotAction::GetPos => print_slots(&robot, &d.positions()?),
         RobotAction::Ping => bail!(
@@ -468,7 +495,8 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
                 .speed
                 .iter()
                 .copied()
-                .zip(frames.poses().map(<[u8]>::to_vec))
+                // The boards' poses are whole degrees inside 0..=180.
+                .zip(frames.poses().map(|p| p.iter().map(|&v| v as u8).collect()))
                 .collect();
             d.upload(*slot, &keyframes)?;
             println!("stored {} positions as motion {slot}", keyframes.len());
@@ -491,29 +519,22 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
             println!("switch bits set to {bits:#04x}");
         }
     }
-    conn.finish()
+    finish(line)
 }
 
 /// `adverb robot` for a robot file's robot: its Dynamixel buses, on `--port BUS=DEVICE,…` or
 /// simulated in this process (`--port sim`).
 fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> Result<()> {
     use adverb_robot::dynamixel::{driver::BusOptions, servos::Servos};
-    let map = robot.servos.as_ref().expect("checked by the caller");
     let mut sims = Vec::new();
-    let ports: std::collections::BTreeMap<String, String> = if port.port == "sim" {
-        sims = adverb_robot::dynamixel::servos::simulate(map, &Default::default(), 0)?;
+    let ports = if port.port == "sim" {
+        let faults = port.sim.bus_faults(robot)?;
+        sims = adverb_robot::dynamixel::servos::simulate(robot, &faults, port.sim.fault_seed)?;
         sims.iter()
             .map(|(b, s)| (b.clone(), s.path().to_string()))
             .collect()
     } else {
-        port.port
-            .split(',')
-            .map(|p| {
-                p.split_once('=')
-                    .map(|(b, d)| (b.trim().to_string(), d.trim().to_string()))
-                    .with_context(|| format!("--port `{p}`: a robot with Dynamixel buses takes BUS=DEVICE,… (its buses: {})", map.buses.keys().cloned().collect::<Vec<_>>().join(", ")))
-            })
-            .collect::<Result<_>>()?
+        adverb_robot::line::bus_ports(&port.port, robot)?
     };
     let options = BusOptions {
         timeout: Duration::from_millis(port.timeout_ms),
@@ -542,7 +563,7 @@ fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> R
             }
         }
         RobotAction::GetPos => {
-            for (joint, deg) in servos.positions()? {
+            for (joint, _, deg) in servos.positions()? {
                 // + 0.0: a reversed servo at its centre reads −0.0.
                 println!("{joint:<16} {:8.2}", deg + 0.0);
             }

@@ -306,6 +306,20 @@ impl RobotProfile {
             .collect()
     }
 
+    /// The home pose as the robot's line takes it, degrees, one per slot: the whole degrees
+    /// the RCB-1 boards are sent ([`RobotProfile::home_positions`]), or a robot file's home
+    /// inside each joint's limits.
+    pub fn home_pose(&self) -> Vec<f32> {
+        if self.servos.is_none() {
+            return self.home_positions().into_iter().map(f32::from).collect();
+        }
+        let mut pose = self.home.clone();
+        for j in &self.joints {
+            pose[j.slot] = pose[j.slot].clamp(j.min, j.max);
+        }
+        pose
+    }
+
     /// All channel slots over all boards.
     pub fn slots(&self) -> usize {
         self.boards * self.slots_per_board

@@ -289,10 +289,21 @@ impl BusDriver {
             .iter()
             .map(|&(id, v)| (id, v.to_le_bytes()[..usize::from(r.width)].to_vec()))
             .collect();
+        self.sync_write_bytes(r.address, u16::from(r.width), items)
+    }
+
+    /// Writes `length` bytes from `address` of several servos in one packet (`items`: each
+    /// servo's id and bytes): registers side by side, such as a goal and its speed.
+    pub fn sync_write_bytes(
+        &mut self,
+        address: u16,
+        length: u16,
+        items: Vec<(u8, Vec<u8>)>,
+    ) -> Result<(), BusError> {
         self.transact(
             &Request::SyncWrite {
-                address: r.address,
-                length: u16::from(r.width),
+                address,
+                length,
                 items,
             },
             "a sync write",

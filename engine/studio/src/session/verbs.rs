@@ -290,14 +290,17 @@ impl Session<'_> {
     /// Reads the robot's pose into a key at `t`.
     pub(super) fn capture(&mut self, tab: u64, t: f64) -> Result<(), String> {
         let captured = self.chat.performer().capture()?;
+        let on_boards = self.robot.servos.is_none();
         let values: BTreeMap<String, f64> = self
             .robot
             .joints
             .iter()
             .filter_map(|j| {
                 let p = *captured.positions.get(j.slot)?;
-                // A special code (a red servo's free or preset position) is no angle.
-                (p <= adverb_robot::rcb1::MAX_ANGLE).then(|| (j.name.clone(), f64::from(p)))
+                // On the RCB-1, a special code (a red servo's free or preset position) is no
+                // angle.
+                (!on_boards || p <= f32::from(adverb_robot::rcb1::MAX_ANGLE))
+                    .then(|| (j.name.clone(), f64::from(p)))
             })
             .collect();
         self.edit_keys(tab, |m, robot, snap| {
@@ -309,12 +312,14 @@ impl Session<'_> {
             " (the servos were still moving after 3 s: this is where they were)"
         };
         let port = self.chat.performer().port().to_string();
+        let how = if on_boards {
+            "; the KHR-1's servos (KRS-784) cannot be switched off to be posed by hand, so pose it \
+             by commands (Play on the robot) before capturing"
+        } else {
+            ""
+        };
         self.send_all(&ServerMessage::Done {
-            message: format!(
-                "captured the pose on {port} into the key at {t:.2} s{still}; the KHR-1's servos \
-                 (KRS-784) cannot be switched off to be posed by hand, so pose it by commands \
-                 (Play on the robot) before capturing"
-            ),
+            message: format!("captured the pose on {port} into the key at {t:.2} s{still}{how}"),
         });
         Ok(())
     }
