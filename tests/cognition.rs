@@ -1488,3 +1488,57 @@ fn the_lint_names_the_stage_behind_each_clamp_and_channels_are_checked_at_load()
         "{e}"
     );
 }
+
+/// The rules are checked against the robot in use when they load: a posture or a motion of
+/// another robot is an error that names it and its line, not a motion skipped at play time.
+#[test]
+fn the_rules_are_checked_against_the_robot_in_use() {
+    use crate::support::adverb;
+    let poppy = ["--robot", "poppy-humanoid"];
+    // The bundled rules are the KHR-1's: the sadness chain's posture stage (its own line and
+    // column) sets KHR-1 joints.
+    let text = default_text();
+    let (line, posture_line) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.starts_with("params = { posture = \"tired\""))
+        .unwrap();
+    let column = posture_line.find("\"tired\"").unwrap() + 1;
+    let o = adverb(&[&["explain", "hello"][..], &poppy].concat());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        e.contains(&format!(
+            "default.toml:{}:{column}: `posture.params.posture`: posture `tired` sets no joint \
+             `left_shoulder_flexion` on the Poppy Humanoid",
+            line + 1
+        )),
+        "{e}"
+    );
+    // Without the postures, the first motion the rules can play is the greeting's.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("rules.toml");
+    let no_postures = text
+        .replace("posture = \"tired\"\n", "posture = \"\"\n")
+        .replace("posture = \"energetic\"\n", "posture = \"\"\n")
+        .replace(
+            "[[chain.emotion.sadness.stage]]\neffect = \"posture\"\nparams = { posture = \"tired\", weight = { intensity = [[0.0, 0.0], [1.0, 0.6]] } }\n",
+            "",
+        );
+    assert!(!no_postures.contains("posture = \"tired\""));
+    std::fs::write(&file, &no_postures).unwrap();
+    let rules = file.to_str().unwrap();
+    let o = adverb(&[&["explain", "--rules", rules, "hello"][..], &poppy].concat());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        e.contains(
+            "`greet_motion`: motion `greet` drives no joint `left_shoulder_rotation` on the Poppy \
+             Humanoid"
+        ) && e.contains("it is another robot's motion"),
+        "{e}"
+    );
+    // On the KHR-1 the same rules load.
+    let o = adverb(&["explain", "--rules", rules, "hello"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -2070,7 +2070,7 @@ impl<'e> Session<'e> {
             .unwrap_or_else(|| self.chat.rules().path.clone());
         let checked = Rules::parse(&text, &path).and_then(|rules| {
             rules.check_effects(self.effects)?;
-            rules.check_channels(self.effects, &self.robot)?;
+            rules.check_robot(self.effects, &self.robot)?;
             Ok(rules)
         });
         let saved = match checked {

@@ -232,7 +232,7 @@ pub fn load_parts(
     let profile = RobotProfile::resolve(&args.robot)?;
     let rules = Rules::resolve(rules)?;
     rules.check_effects(effects)?;
-    rules.check_channels(effects, &profile)?;
+    rules.check_robot(effects, &profile)?;
     for w in &rules.warnings {
         eprintln!("{w}");
     }

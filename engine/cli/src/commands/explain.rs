@@ -148,7 +148,7 @@ pub fn explain(args: &ExplainArgs, effects: &Effects) -> Result<()> {
     let rules = Rules::resolve(&args.rules)?;
     rules.check_effects(effects)?;
     let robot = adverb_motion::robot::RobotProfile::resolve(&args.robot)?;
-    rules.check_channels(effects, &robot)?;
+    rules.check_robot(effects, &robot)?;
     for w in &rules.warnings {
         eprintln!("{w}");
     }

@@ -48,7 +48,7 @@ pub fn test_rules(args: &TestRulesArgs, effects: &Effects) -> Result<()> {
     for file in &files {
         let rules = Rules::resolve(args.rules.as_deref().unwrap_or(&file.rules))?;
         rules.check_effects(effects)?;
-        rules.check_channels(effects, &adverb_motion::robot::RobotProfile::khr1())?;
+        rules.check_robot(effects, &adverb_motion::robot::RobotProfile::khr1())?;
         for w in &rules.warnings {
             eprintln!("{w}");
         }

@@ -584,10 +584,12 @@ impl Rules {
         Ok(())
     }
 
-    /// Checks every channel list (a parameter with the spec's `channels` role) in every chain
-    /// against `robot`'s joints: an unknown name is an error at its stage's line, with the
-    /// nearest joint and all of them listed.
-    pub fn check_channels(
+    /// Checks the rules against `robot`, so that nothing they name fails only when it is
+    /// played: every channel list (a parameter with the spec's `channels` role) names its
+    /// joints, every posture (the `posture` role, a physical state's posture) sets only its
+    /// joints, and every motion the rules can play drives only its joints. An unknown name is
+    /// an error at its line, with the nearest joint and all of them listed.
+    pub fn check_robot(
         &self,
         effects: &adverb_core::effects::Effects,
         robot: &adverb_motion::robot::RobotProfile,
@@ -596,45 +598,102 @@ impl Rules {
             .chain
             .iter()
             .chain(self.emotion_chains.values().flatten())
-            .chain(self.region_chains.values().flatten());
+            .chain(self.region_chains.values().flatten())
+            .chain(self.physical.values().flat_map(|p| &p.stages));
         let joints: Vec<&str> = robot.joints.iter().map(|j| j.name.as_str()).collect();
+        let not_a_joint = |name: &str| {
+            format!(
+                "no joint `{name}` on the {} ({}its joints: {})",
+                robot.name,
+                adverb_motion::config::DidYouMean::among(name, joints.iter().copied()),
+                joints.join(", ")
+            )
+        };
         for stage in stages {
-            let Some(param) = effects
-                .spec(&stage.effect)
-                .and_then(|s| s.param_with(Role::Channels))
-            else {
+            let Some(spec) = effects.spec(&stage.effect) else {
                 continue;
             };
-            let Some(rule) = stage.params.get(&param.id) else {
-                continue;
-            };
-            for x in rule.breakpoints() {
-                let Value::Text(names) = rule.at(x) else {
+            for role in [Role::Channels, Role::Posture] {
+                let Some(param) = spec.param_with(role) else {
                     continue;
                 };
-                let unknown = names
-                    .split(',')
-                    .map(str::trim)
-                    .find(|n| !n.is_empty() && !joints.contains(n));
-                if let Some(name) = unknown {
-                    let message = format!(
-                        "no joint `{name}` on the {} ({}its joints: {})",
-                        robot.name,
-                        adverb_motion::config::DidYouMean::among(name, joints.iter().copied()),
-                        joints.join(", ")
-                    );
-                    let key = format!("{}.params.{}", stage.effect, param.id);
-                    let (line, column) = stage
-                        .param_at
-                        .get(&param.id)
-                        .map_or((stage.line, None), |&(l, c)| (l, Some(c)));
-                    let mut e = ConfigError::invalid(&self.path, Some(line), key, message);
-                    e.column = column;
-                    return Err(e);
+                let Some(rule) = stage.params.get(&param.id) else {
+                    continue;
+                };
+                for x in rule.breakpoints() {
+                    let Value::Text(names) = rule.at(x) else {
+                        continue;
+                    };
+                    let unknown = match role {
+                        Role::Channels => names
+                            .split(',')
+                            .map(str::trim)
+                            .find(|n| !n.is_empty() && !joints.contains(n))
+                            .map(not_a_joint),
+                        _ => posture_joints(&names)
+                            .into_iter()
+                            .find(|n| robot.joint(n).is_none())
+                            .map(|n| format!("posture `{names}` sets {}", not_a_joint(&n))),
+                    };
+                    if let Some(message) = unknown {
+                        let key = format!("{}.params.{}", stage.effect, param.id);
+                        let (line, column) = stage
+                            .param_at
+                            .get(&param.id)
+                            .map_or((stage.line, None), |&(l, c)| (l, Some(c)));
+                        let mut e = ConfigError::invalid(&self.path, Some(line), key, message);
+                        e.column = column;
+                        return Err(e);
+                    }
                 }
             }
         }
+        for (key, name, line) in self.motions() {
+            let Ok(motion) = adverb_motion::formats::basic_motion(name) else {
+                continue; // Named motions were read when the rules were.
+            };
+            if let Some(c) = motion
+                .channels
+                .iter()
+                .find(|c| robot.joint(&c.name).is_none())
+            {
+                let message = format!(
+                    "motion `{name}` drives {}: it is another robot's motion (give the {} rules \
+                     whose motions are its own)",
+                    not_a_joint(&c.name),
+                    robot.name
+                );
+                return Err(ConfigError::invalid(&self.path, line, key, message));
+            }
+        }
         Ok(())
+    }
+
+    /// Every basic motion the rules can play: the key that names it, the name, and its line
+    /// where the rules keep it.
+    fn motions(&self) -> Vec<(String, &str, Option<usize>)> {
+        let mut out = vec![("greet_motion".to_string(), self.greet_motion.as_str(), None)];
+        for e in &self.emotions {
+            let key = format!("emotion.{}.motion", e.name);
+            out.push((key, e.motion.as_str(), None));
+            for a in &e.alternatives {
+                let key = format!("emotion.{}.alternative.motion", e.name);
+                out.push((key, a.motion.as_str(), Some(a.line)));
+            }
+        }
+        for action in &self.actions {
+            for a in &action.alternatives {
+                let key = format!("action.{}.motion", action.name);
+                out.push((key, a.motion.as_str(), Some(a.line)));
+            }
+        }
+        out.extend(
+            self.gestures
+                .iter()
+                .map(|g| ("gestures".to_string(), g.as_str(), None)),
+        );
+        out.retain(|(_, name, _)| !name.is_empty());
+        out
     }
 
     /// The chain a state moves by, and which it is: the region's own (`region calm`), else the
@@ -653,6 +712,14 @@ impl Rules {
     pub fn emotion(&self, name: &str) -> Option<&EmotionRule> {
         self.emotions.iter().find(|e| e.name == name)
     }
+}
+
+/// The joints posture `name` sets (none when it cannot be read: the rules were checked for that
+/// when they were read).
+fn posture_joints(name: &str) -> Vec<String> {
+    adverb_motion::posture::Posture::resolve(name)
+        .map(|p| p.angles.into_iter().map(|(joint, _)| joint).collect())
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
