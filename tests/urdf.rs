@@ -171,3 +171,34 @@ fn the_poppy_humanoids_robot_file_clamps_to_its_urdf() {
         "the Poppy Humanoid has Dynamixel buses, so the port is BUS=DEVICE,… (its buses: lower, upper)",
     );
 }
+
+/// `adverb figure` draws the Poppy from its robot file's `[figure]`: limbs as paths of its
+/// URDF's links, in a view sized to it (robot::body's unit tests hold the points to the URDF).
+#[test]
+fn the_poppy_is_drawn_from_its_urdf() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("wave.svg");
+    let out = adverb(&[
+        "figure",
+        "tests/fixtures/poppy/wave.csv",
+        "--robot",
+        "poppy-humanoid",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("frame 6 (0.30 s), side"),
+        "the last frame is drawn"
+    );
+    // Blue left limbs and red right ones, as the KHR-1's.
+    assert!(
+        text.contains("#1E5AC8") && text.contains("#C83C28"),
+        "both sides are drawn"
+    );
+}

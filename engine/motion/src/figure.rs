@@ -9,13 +9,11 @@ use plotters::prelude::*;
 use crate::Motion;
 use crate::plot::PlotError;
 use crate::robot::RobotProfile;
+use crate::robot::body::Figure;
 use crate::robot::kinematics::LimbPose;
 
 /// One panel's size in pixels.
 const PANEL: (u32, u32) = (280, 300);
-/// Half the drawn extent, millimetres (the KHR-1 is about 340 mm tall).
-const EXTENT: f64 = 210.0;
-
 /// The servo angles of every slot at `frame`: the motion's channels where it has the joint,
 /// home elsewhere.
 pub fn slots_at(motion: &Motion, robot: &RobotProfile, frame: usize) -> Vec<f32> {
@@ -51,9 +49,9 @@ pub fn figure(
         path: path.display().to_string(),
         message: e.to_string(),
     };
-    let Some(body) = &robot.kinematics else {
+    let Some(body) = robot.figure() else {
         return Err(draw_err(&format!(
-            "the {} profile has no [kinematics]",
+            "the {} has no figure ([kinematics] in a profile, [figure] in a robot file)",
             robot.name
         )));
     };
@@ -66,16 +64,12 @@ pub fn figure(
             motion.frames().saturating_sub(1)
         )));
     }
-    let slot_of = |n: &str| robot.joint(n).map(|j| j.slot);
-    let home_pose = body
-        .pose(&robot.home, &robot.home, slot_of)
-        .map_err(|e| draw_err(&e))?;
+    let home_pose = body.pose(&robot.home, robot).map_err(|e| draw_err(&e))?;
+    let (extent, floor) = body.view(&home_pose);
     let mut poses = Vec::new();
     for &f in frames {
         let slots = slots_at(motion, robot, f);
-        let pose = body
-            .pose(&slots, &robot.home, slot_of)
-            .map_err(|e| draw_err(&e))?;
+        let pose = body.pose(&slots, robot).map_err(|e| draw_err(&e))?;
         poses.push((f, body.planted(&pose, &home_pose)));
     }
     let heading = if title.is_empty() { 0 } else { 30 };
@@ -98,16 +92,16 @@ pub fn figure(
             let mut chart = ChartBuilder::on(area)
                 .caption(caption, ("sans-serif", 14))
                 .margin(6)
-                .build_cartesian_2d(-EXTENT..EXTENT, -EXTENT..EXTENT)
+                .build_cartesian_2d(-extent..extent, -extent..extent)
                 .map_err(|e| draw_err(&e))?;
             // The floor under the home pose's soles.
             chart
                 .draw_series(LineSeries::new(
-                    [(-EXTENT * 0.7, -160.0), (EXTENT * 0.7, -160.0)],
+                    [(-extent * 0.7, floor), (extent * 0.7, floor)],
                     RGBColor(200, 200, 200),
                 ))
                 .map_err(|e| draw_err(&e))?;
-            draw_pose(&mut chart, pose, body, view).map_err(|e| draw_err(&e))?;
+            draw_pose(&mut chart, pose, &body, view).map_err(|e| draw_err(&e))?;
         }
     }
     root.present().map_err(|e| draw_err(&e))
@@ -146,14 +140,14 @@ type Chart<'a, 'b> = ChartContext<
 fn draw_pose(
     chart: &mut Chart<'_, '_>,
     pose: &[LimbPose],
-    body: &crate::robot::kinematics::Body,
+    body: &Figure<'_>,
     view: View,
 ) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| e.to_string();
     let style = |name: &str| {
-        let colour = if name.starts_with("left") {
+        let colour = if name.starts_with("left") || name.starts_with("l_") {
             RGBColor(30, 90, 200)
-        } else if name.starts_with("right") {
+        } else if name.starts_with("right") || name.starts_with("r_") {
             RGBColor(200, 60, 40)
         } else {
             RGBColor(40, 40, 40)
@@ -162,7 +156,7 @@ fn draw_pose(
     };
     // The torso: the outline through the listed limbs' origins.
     let mut outline: Vec<(f64, f64)> = body
-        .torso
+        .torso()
         .iter()
         .filter_map(|n| pose.iter().find(|l| &l.name == n))
         .map(|l| view.project(&l.points[0]))
@@ -184,8 +178,8 @@ fn draw_pose(
                 .map(|i| {
                     let a = f64::from(i) * std::f64::consts::TAU / 36.0;
                     (
-                        cx + body.head_radius * a.cos(),
-                        cy + body.head_radius * a.sin(),
+                        cx + body.head_radius() * a.cos(),
+                        cy + body.head_radius() * a.sin(),
                     )
                 })
                 .collect();

@@ -146,6 +146,10 @@ function hello(m) {
   S.pending.clear();
   poseInFlight = false;
   S.effects = m.effects; S.joints = m.joints; S.body = m.body; S.postures = m.postures;
+  if (m.body && m.body.scale !== view3d.scale) {
+    const k = m.body.scale;
+    Object.assign(view3d, { scale: k, dist: 900 * k, target: [0, 0, -40 * k], floor: null });
+  }
   S.limits = { upload: m.upload_limit, line: m.line_limit };
   S.restored = m.restored;
   notice(m.restored || '');
@@ -858,7 +862,8 @@ function bands(m, numbers) {
 // an orbit camera (drag to turn, wheel to zoom) and paints far parts first. A WebGL scene was
 // tried first: without a GPU (headless Chromium, software-only browsers) each of its renders
 // cost 14 ms of a drag's 16 ms budget; this costs well under one.
-const view3d = { yaw: -0.6, pitch: 0.25, dist: 900, target: [0, 0, -40], floor: null, drawn: null };
+// Distances are the KHR-1's; `scale` (the figure's size against it, from the server) scales them.
+const view3d = { yaw: -0.6, pitch: 0.25, dist: 900, target: [0, 0, -40], floor: null, drawn: null, scale: 1 };
 
 function setupView() {
   const view = $('view');
@@ -882,7 +887,8 @@ function setupView() {
   c.addEventListener('pointerup', () => { drag = null; });
   c.addEventListener('wheel', (ev) => {
     ev.preventDefault();
-    view3d.dist = Math.max(300, Math.min(3000, view3d.dist * (ev.deltaY > 0 ? 1.1 : 1 / 1.1)));
+    const k = view3d.scale;
+    view3d.dist = Math.max(300 * k, Math.min(3000 * k, view3d.dist * (ev.deltaY > 0 ? 1.1 : 1 / 1.1)));
     view3d.drawn = null; updateFigure();
   }, { passive: false });
   new ResizeObserver(fit).observe(view);
@@ -937,8 +943,9 @@ function drawRobot() {
   const floor = view3d.floor ?? -160;
   // The floor: a grid under the stance foot.
   g.strokeStyle = '#d3d8de'; g.lineWidth = 1;
-  for (let v = -300; v <= 300; v += 50) {
-    for (const [a, b] of [[[v, -300, floor], [v, 300, floor]], [[-300, v, floor], [300, v, floor]]]) {
+  const k = view3d.scale, w = 300 * k;
+  for (let v = -w; v <= w; v += 50 * k) {
+    for (const [a, b] of [[[v, -w, floor], [v, w, floor]], [[-w, v, floor], [w, v, floor]]]) {
       const p = project(a, W, H), q = project(b, W, H);
       if (p[2] > 1 && q[2] > 1) { g.beginPath(); g.moveTo(p[0], p[1]); g.lineTo(q[0], q[1]); g.stroke(); }
     }

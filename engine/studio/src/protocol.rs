@@ -429,6 +429,8 @@ pub struct BodyInfo {
     pub head_radius: f64,
     pub torso: Vec<String>,
     pub limbs: Vec<LimbInfo>,
+    /// The figure's size against the KHR-1's (1), for the 3D view's camera distance.
+    pub scale: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -22,6 +22,7 @@ use adverb_motion::figure::slots_at;
 use adverb_motion::formats::{self, Format, Loaded};
 use adverb_motion::posture::{Posture, saved_postures_dir};
 use adverb_motion::robot::RobotProfile;
+use adverb_motion::robot::body::DH_VIEW;
 use adverb_motion::{Motion, bundled};
 use adverb_robot::performer::{Cue, Event};
 use adverb_robot::player::Frames;
@@ -971,6 +972,8 @@ impl<'e> Session<'e> {
     fn welcome(&mut self, tab: u64) {
         let robot = &self.robot;
         let partners = robot.mirror_partners();
+        let figure = robot.figure();
+        let limbs = figure.map(|f| f.limbs(robot)).unwrap_or_default();
         let hello = Hello {
             you: tab,
             robot: robot.name.clone(),
@@ -985,12 +988,10 @@ impl<'e> Session<'e> {
                 .joints
                 .iter()
                 .map(|j| {
-                    let limb = robot.kinematics.as_ref().and_then(|b| {
-                        b.limbs
-                            .iter()
-                            .find(|l| l.links.iter().any(|k| k.joint == j.name))
-                            .map(|l| l.name.clone())
-                    });
+                    let limb = limbs
+                        .iter()
+                        .find(|l| l.joints.contains(&j.name))
+                        .map(|l| l.name.clone());
                     let partner = partners.iter().find(|p| p.0 == j.name);
                     JointInfo {
                         name: j.name.clone(),
@@ -1003,17 +1004,19 @@ impl<'e> Session<'e> {
                     }
                 })
                 .collect(),
-            body: robot.kinematics.as_ref().map(|b| BodyInfo {
-                head_radius: b.head_radius,
-                torso: b.torso.clone(),
-                limbs: b
-                    .limbs
+            body: figure.map(|f| BodyInfo {
+                head_radius: f.head_radius(),
+                torso: f.torso().to_vec(),
+                limbs: limbs
                     .iter()
                     .map(|l| LimbInfo {
                         name: l.name.clone(),
-                        points: 1 + l.links.len() + usize::from(l.tip.is_some()),
+                        points: l.points,
                     })
                     .collect(),
+                scale: f
+                    .pose(&robot.home, robot)
+                    .map_or(1.0, |home| f.view(&home).0 / DH_VIEW.0),
             }),
             postures: verbs::posture_names(),
             formats: Format::ALL
@@ -1309,18 +1312,17 @@ impl<'e> Session<'e> {
     /// The figure at time `t` of `motion`: each limb's points in the body frame, millimetres,
     /// planted on the stance foot as `adverb figure` draws it. Empty without kinematics.
     fn pose_points(&self, motion: &Motion, t: f64) -> Vec<f32> {
-        let Some(body) = &self.robot.kinematics else {
+        let Some(body) = self.robot.figure() else {
             return Vec::new();
         };
         if motion.frames() == 0 {
             return Vec::new();
         }
         let frame = frame_at(motion, t);
-        let slot_of = |n: &str| self.robot.joint(n).map(|j| j.slot);
         let slots = slots_at(motion, &self.robot, frame);
         let (Ok(home), Ok(pose)) = (
-            body.pose(&self.robot.home, &self.robot.home, slot_of),
-            body.pose(&slots, &self.robot.home, slot_of),
+            body.pose(&self.robot.home, &self.robot),
+            body.pose(&slots, &self.robot),
         ) else {
             return Vec::new();
         };

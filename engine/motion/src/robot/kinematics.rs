@@ -280,27 +280,32 @@ impl Body {
     /// `home_pose`: the foot stays on the floor and the rest of the body moves over it.
     /// Without stance limbs, `pose` is returned as it is.
     pub fn planted(&self, pose: &[LimbPose], home_pose: &[LimbPose]) -> Vec<LimbPose> {
-        let find = |p: &[LimbPose], n: &str| p.iter().position(|l| l.name == n);
-        let lowest = self
-            .stance
-            .iter()
-            .filter_map(|n| Some((find(pose, n)?, find(home_pose, n)?)))
-            .min_by(|a, b| pose[a.0].end[(2, 3)].total_cmp(&pose[b.0].end[(2, 3)]));
-        let Some((now, home)) = lowest else {
-            return pose.to_vec();
-        };
-        let Some(inverse) = pose[now].end.try_inverse() else {
-            return pose.to_vec();
-        };
-        let shift = home_pose[home].end * inverse;
-        pose.iter()
-            .map(|l| LimbPose {
-                name: l.name.clone(),
-                points: l.points.iter().map(|&p| apply(&shift, p)).collect(),
-                end: shift * l.end,
-            })
-            .collect()
+        plant(&self.stance, pose, home_pose)
     }
+}
+
+/// `pose` moved as a whole so that the lowest of the `stance` limbs' last frames is where it is
+/// in `home_pose` ([`Body::planted`]; a URDF figure's too).
+pub(super) fn plant(stance: &[String], pose: &[LimbPose], home_pose: &[LimbPose]) -> Vec<LimbPose> {
+    let find = |p: &[LimbPose], n: &str| p.iter().position(|l| l.name == n);
+    let lowest = stance
+        .iter()
+        .filter_map(|n| Some((find(pose, n)?, find(home_pose, n)?)))
+        .min_by(|a, b| pose[a.0].end[(2, 3)].total_cmp(&pose[b.0].end[(2, 3)]));
+    let Some((now, home)) = lowest else {
+        return pose.to_vec();
+    };
+    let Some(inverse) = pose[now].end.try_inverse() else {
+        return pose.to_vec();
+    };
+    let shift = home_pose[home].end * inverse;
+    pose.iter()
+        .map(|l| LimbPose {
+            name: l.name.clone(),
+            points: l.points.iter().map(|&p| apply(&shift, p)).collect(),
+            end: shift * l.end,
+        })
+        .collect()
 }
 
 #[cfg(test)]

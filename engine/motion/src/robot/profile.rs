@@ -94,6 +94,9 @@ pub struct RobotProfile {
     /// The robot's URDF, when a robot file describes it (`servo_map`): its kinematics.
     #[serde(skip)]
     pub urdf: Option<super::urdf::Urdf>,
+    /// A robot file's figure: its limbs as paths of the URDF's links ([`RobotProfile::figure`]).
+    #[serde(skip)]
+    pub body: Option<super::body::UrdfBody>,
     /// Which servo drives each joint, when a robot file describes the robot; `None`: the
     /// joints are the slots of RCB-1 boards.
     #[serde(skip)]

@@ -99,6 +99,8 @@ struct RobotFile {
     mirror: Vec<MirrorPair>,
     bus: BTreeMap<String, Bus>,
     servo: BTreeMap<String, toml::Spanned<Servo>>,
+    #[serde(default)]
+    figure: Option<super::body::UrdfBody>,
 }
 
 /// Whether `text` is a robot file (it names a URDF) rather than a servo-board profile.
@@ -253,6 +255,11 @@ pub(super) fn profile(
     let Some(max_velocity_dps) = velocity else {
         return Err(at(whole, "max_velocity_dps", "the URDF gives no joint velocity: say the fastest a joint may move, degrees per second".into()));
     };
+    if let Some(figure) = &file.figure
+        && let Err((key, message)) = figure.check(&urdf)
+    {
+        return Err(at(whole, &key, message));
+    }
     let n = joints.len();
     let profile = RobotProfile {
         name: file.name,
@@ -273,6 +280,7 @@ pub(super) fn profile(
         timing: Timing::default(),
         kinematics: None,
         mirror: file.mirror,
+        body: file.figure,
         urdf: Some(urdf),
         servos: Some(ServoMap {
             buses: file.bus,

@@ -271,6 +271,20 @@ impl Urdf {
         self.joints.iter().find(|j| j.name == name)
     }
 
+    /// The joints from link `from` down to link `to`, in order: `None` unless `from` is `to`
+    /// or one of its ancestors.
+    pub fn path(&self, from: &str, to: &str) -> Option<Vec<&UrdfJoint>> {
+        let mut path = Vec::new();
+        let mut link = to;
+        while link != from {
+            let joint = self.joints.iter().find(|j| j.child == link)?;
+            path.push(joint);
+            link = &joint.parent;
+        }
+        path.reverse();
+        Some(path)
+    }
+
     /// Every link's pose in the root's frame, in [`Urdf::links`] order, with each joint at
     /// `value(name)` (radians or metres; a joint without a value is at 0).
     pub fn link_poses(&self, value: impl Fn(&str) -> Option<f64>) -> Vec<(String, Isometry3<f64>)> {

@@ -241,10 +241,9 @@ impl Session<'_> {
             Some(limb) => {
                 let joints: Vec<String> = self
                     .robot
-                    .kinematics
-                    .as_ref()
-                    .and_then(|b| b.limbs.iter().find(|l| l.name == limb))
-                    .map(|l| l.links.iter().map(|k| k.joint.clone()).collect())
+                    .figure()
+                    .and_then(|f| f.limbs(&self.robot).into_iter().find(|l| l.name == limb))
+                    .map(|l| l.joints)
                     .ok_or_else(|| format!("the {} has no limb `{limb}`", self.robot.name))?;
                 let mine: Vec<_> = partners
                     .iter()
