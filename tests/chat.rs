@@ -913,3 +913,51 @@ fn a_rules_file_can_mirror_a_motion() {
     );
     assert_eq!(column("right_elbow"), [90.0; 11]);
 }
+
+/// The bundled rules run on the Poppy Humanoid: its robot file's own motions and postures stand
+/// in for the KHR-1's of the same names, every motion the rules choose plays on its simulated
+/// Dynamixel buses, and the tired posture is the Poppy's.
+#[test]
+fn the_bundled_rules_play_on_the_poppys_own_motions() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().to_str().unwrap();
+    let input = "hello\nSET MOOD TIRED\ndance\nQUIT\n";
+    let o = chat(&["--robot", "poppy-humanoid", "--data", data], input);
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("Poppy Humanoid simulator on lower=/dev/"),
+        "{stderr}"
+    );
+    assert!(
+        state_after(&stdout, "hello").contains("greet (free flow)"),
+        "{stdout}"
+    );
+    assert!(
+        state_after(&stdout, "dance").contains("dance (bound flow)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("posture posture=tired"), "{stdout}");
+    assert!(
+        !format!("{stdout}{stderr}").contains("not played"),
+        "{stdout}{stderr}"
+    );
+    // Every frame went out as one sync write a bus (the buses say how many they took).
+    let writes = |bus: &str| -> u64 {
+        let at = stderr
+            .find(&format!("{bus}: "))
+            .expect("the simulator's summary");
+        let rest = &stderr[at..];
+        let open = rest.find('(').unwrap();
+        rest[open + 1..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(
+        writes("lower") > 50 && writes("lower") == writes("upper"),
+        "{stderr}"
+    );
+}

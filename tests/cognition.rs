@@ -1493,8 +1493,25 @@ fn the_lint_names_the_stage_behind_each_clamp_and_channels_are_checked_at_load()
 /// another robot is an error that names it and its line, not a motion skipped at play time.
 #[test]
 fn the_rules_are_checked_against_the_robot_in_use() {
-    use crate::support::adverb;
-    let poppy = ["--robot", "poppy-humanoid"];
+    use crate::support::{adverb, repo};
+    // The Poppy's robot file without its own motions and postures (`motions = …`), beside its
+    // URDF: a robot for which the bundled rules' motions and postures are the KHR-1's.
+    let robots = tempfile::tempdir().unwrap();
+    let bundled = repo().join("motions/robots");
+    std::fs::copy(
+        bundled.join("poppy-humanoid.urdf"),
+        robots.path().join("poppy-humanoid.urdf"),
+    )
+    .unwrap();
+    let file = std::fs::read_to_string(bundled.join("poppy-humanoid.toml")).unwrap();
+    assert!(file.contains("\nmotions = \"poppy-humanoid\"\n"));
+    let bare = robots.path().join("bare-poppy.toml");
+    std::fs::write(
+        &bare,
+        file.replace("\nmotions = \"poppy-humanoid\"\n", "\n"),
+    )
+    .unwrap();
+    let poppy = ["--robot", bare.to_str().unwrap()];
     // The bundled rules are the KHR-1's: the sadness chain's posture stage (its own line and
     // column) sets KHR-1 joints.
     let text = default_text();
@@ -1538,7 +1555,10 @@ fn the_rules_are_checked_against_the_robot_in_use() {
         ) && e.contains("it is another robot's motion"),
         "{e}"
     );
-    // On the KHR-1 the same rules load.
-    let o = adverb(&["explain", "--rules", rules, "hello"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // On the KHR-1 the same rules load, and on the bundled Poppy, whose own motions and
+    // postures they then name.
+    for robot in ["khr1", "poppy-humanoid"] {
+        let o = adverb(&["explain", "--rules", rules, "--robot", robot, "hello"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
 }

@@ -58,7 +58,7 @@ fn a_motion_plays_on_the_poppys_buses_clamped_and_on_time() {
             "l_elbow_y" => -120.0,
             "head_z" => 20.0,
             "l_shoulder_x" => 110.0,
-            _ => 0.0,
+            _ => robot.home[j.slot],
         };
         let got = at(&end, &j.name);
         assert!(

@@ -39,7 +39,43 @@ fn main() {
         &root.join("motions/retarget"),
         "toml",
     );
+    robot_motions(&mut code, &robots);
     let postures = root.join("motions/postures");
     embed::texts(&mut code, "POSTURES", "Bundled postures", &postures, "csv");
     embed::write(&code);
+}
+
+/// `ROBOT_MOTIONS`: each robot's own motions and postures, the `*.csv` of every folder in
+/// `motions/robots/` and of its `postures/`, named by their path under `motions/robots/`.
+fn robot_motions(code: &mut String, robots: &std::path::Path) {
+    use std::fmt::Write as _;
+    let mut dirs: Vec<_> = std::fs::read_dir(robots)
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.is_dir())
+                .collect()
+        })
+        .unwrap_or_default();
+    dirs.sort();
+    code.push_str(
+        "/// Each robot's own motions and postures: (path under motions/robots, text).\n",
+    );
+    code.push_str("pub static ROBOT_MOTIONS: &[(&str, &str)] = &[\n");
+    for dir in dirs {
+        for folder in [dir.clone(), dir.join("postures")] {
+            for path in embed::files(&folder, "csv") {
+                let name = path.strip_prefix(robots).expect("under motions/robots");
+                writeln!(
+                    code,
+                    "    ({:?}, include_str!({:?})),",
+                    name.display().to_string(),
+                    path.display().to_string()
+                )
+                .unwrap();
+            }
+        }
+    }
+    code.push_str("];\n");
 }

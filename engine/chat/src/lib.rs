@@ -529,7 +529,7 @@ impl<'e> Chat<'e> {
 
     /// Runs motion `name` through the response's chain and cues it.
     fn perform(&mut self, turn: &mut Turn, name: &str, r: &Response) {
-        let mut motion = match adverb_motion::formats::basic_motion(name) {
+        let mut motion = match self.robot.basic_motion(name) {
             Ok(m) => m,
             Err(e) => {
                 turn.notes.push(format!("motion not played: {e}"));

@@ -209,7 +209,7 @@ fn run(
     home: &[f32],
 ) -> (Vec<(Problem, String)>, Vec<String>) {
     let mut failures = Vec::new();
-    let mut motion = match adverb_motion::formats::basic_motion(name) {
+    let mut motion = match robot.basic_motion(name) {
         Ok(m) => m,
         Err(e) => return (Vec::new(), vec![e.to_string()]),
     };

@@ -75,7 +75,10 @@ impl Stage {
         };
         let mut params = self.params.clone();
         for (target, posture) in &self.postures {
-            params.set(target, Value::FloatList(posture.offsets(motion, robot)));
+            params.set(
+                target,
+                Value::FloatList(posture.on(robot).offsets(motion, robot)),
+            );
         }
         if let Some(target) = &self.mirror_map {
             params.set(target, Value::FloatList(robot.mirror_map(motion)));
@@ -209,7 +212,7 @@ impl Chain {
     /// posture shows on the whole body and not only on the joints the motion moves.
     pub fn widen_postures(&self, motion: &mut Motion, robot: &RobotProfile) {
         for (_, posture) in self.stages.iter().flat_map(|s| &s.postures) {
-            posture.widen(motion, robot);
+            posture.on(robot).widen(motion, robot);
         }
     }
 

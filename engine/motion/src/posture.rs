@@ -46,6 +46,17 @@ impl Posture {
         Self::parse(text, &Path::new("motions/postures").join(file)).ok()
     }
 
+    /// This posture as `robot` takes it: the robot's own posture of the same name when this one
+    /// sets a joint the robot lacks (a rules file's `tired`, read before the robot was known,
+    /// is the KHR-1's; a Poppy has a `tired` of its own), else this one.
+    pub fn on<'a>(&'a self, robot: &'a RobotProfile) -> &'a Posture {
+        let foreign = self.angles.iter().any(|(j, _)| robot.joint(j).is_none());
+        match robot.verbs.postures.get(&self.name) {
+            Some(own) if foreign => own,
+            _ => self,
+        }
+    }
+
     /// The posture a one-frame motion holds, named `name`.
     pub fn of_frame(name: &str, motion: &Motion) -> Result<Posture, String> {
         if motion.frames() != 1 {

@@ -94,6 +94,8 @@ const SAVE_AFTER: Duration = Duration::from_millis(500);
 #[derive(Debug, Clone)]
 enum Source {
     Bundled(&'static str),
+    /// One of the robot's own motions (a robot file's `motions`), by the entry's name.
+    Robot,
     File(PathBuf, Format),
     Upload(Loaded),
 }
@@ -1018,7 +1020,7 @@ impl<'e> Session<'e> {
                     .pose(&robot.home, robot)
                     .map_or(1.0, |home| f.view(&home).0 / DH_VIEW.0),
             }),
-            postures: verbs::posture_names(),
+            postures: verbs::posture_names(robot),
             formats: Format::ALL
                 .iter()
                 .map(|f| FormatInfo {
@@ -1061,15 +1063,28 @@ impl<'e> Session<'e> {
     // ----- motions -----
 
     fn scan_motions(&mut self) {
-        let mut entries: Vec<Entry> = bundled::MOTIONS
-            .iter()
-            .map(|(file, _)| Entry {
-                name: file.trim_end_matches(".csv").to_string(),
-                origin: "bundled".into(),
-                source: Source::Bundled(file),
-                chain: None,
-            })
-            .collect();
+        // A robot with motions of its own lists those: the bundled ones are the KHR-1's.
+        let own = &self.robot.verbs.motions;
+        let mut entries: Vec<Entry> = if own.is_empty() {
+            bundled::MOTIONS
+                .iter()
+                .map(|(file, _)| Entry {
+                    name: file.trim_end_matches(".csv").to_string(),
+                    origin: "bundled".into(),
+                    source: Source::Bundled(file),
+                    chain: None,
+                })
+                .collect()
+        } else {
+            own.keys()
+                .map(|name| Entry {
+                    name: name.clone(),
+                    origin: format!("bundled, the {}'s", self.robot.name),
+                    source: Source::Robot,
+                    chain: None,
+                })
+                .collect()
+        };
         if let Some(dir) = &self.folders.motions
             && let Ok((_, files)) = adverb_limits::walk(dir)
         {
@@ -1165,6 +1180,11 @@ impl<'e> Session<'e> {
                     &self.robot,
                 )
             }
+            Source::Robot => Ok(Loaded {
+                motion: self.robot.basic_motion(&name).map_err(|e| e.to_string())?,
+                skeleton: None,
+                warnings: Vec::new(),
+            }),
             Source::File(path, format) => formats::read(path, *format, &self.robot),
             Source::Upload(loaded) => Ok(loaded.clone()),
         }
@@ -1446,6 +1466,9 @@ impl<'e> Session<'e> {
     /// The posture `name` for parameter `param`: a bundled one, or an uploaded one-frame
     /// motion of the list.
     fn posture(&self, param: &str, name: &str) -> Result<Posture, String> {
+        if let Some(p) = self.robot.verbs.postures.get(name) {
+            return Ok(p.clone());
+        }
         if let Some(p) = Posture::bundled(name) {
             return Ok(p);
         }
@@ -1953,7 +1976,7 @@ impl<'e> Session<'e> {
         // as the robot plays them: with every joint a posture stage names, as the conversation
         // started it. The line says its name; opening it is the user's choice.
         if let Some((motion, chain)) = opened {
-            match formats::basic_motion(&motion) {
+            match self.robot.basic_motion(&motion) {
                 Ok(mut m) => {
                     if let Ok(built) = build_chain(&chain, &self.chat.rules().path, self.effects) {
                         built.widen_postures(&mut m, &self.robot);

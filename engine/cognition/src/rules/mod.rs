@@ -630,7 +630,7 @@ impl Rules {
                             .map(str::trim)
                             .find(|n| !n.is_empty() && !joints.contains(n))
                             .map(not_a_joint),
-                        _ => posture_joints(&names)
+                        _ => posture_joints(&names, robot)
                             .into_iter()
                             .find(|n| robot.joint(n).is_none())
                             .map(|n| format!("posture `{names}` sets {}", not_a_joint(&n))),
@@ -649,7 +649,7 @@ impl Rules {
             }
         }
         for (key, name, line) in self.motions() {
-            let Ok(motion) = adverb_motion::formats::basic_motion(name) else {
+            let Ok(motion) = robot.basic_motion(name) else {
                 continue; // Named motions were read when the rules were.
             };
             if let Some(c) = motion
@@ -714,11 +714,17 @@ impl Rules {
     }
 }
 
-/// The joints posture `name` sets (none when it cannot be read: the rules were checked for that
-/// when they were read).
-fn posture_joints(name: &str) -> Vec<String> {
+/// The joints posture `name` sets on `robot` (none when it cannot be read: the rules were
+/// checked for that when they were read).
+fn posture_joints(name: &str, robot: &adverb_motion::robot::RobotProfile) -> Vec<String> {
     adverb_motion::posture::Posture::resolve(name)
-        .map(|p| p.angles.into_iter().map(|(joint, _)| joint).collect())
+        .map(|p| {
+            p.on(robot)
+                .angles
+                .iter()
+                .map(|(joint, _)| joint.clone())
+                .collect()
+        })
         .unwrap_or_default()
 }
 

@@ -305,7 +305,9 @@ mod tests {
     fn the_poppys_figure_is_its_urdf_turned_to_face_forward_in_millimetres() {
         let robot = poppy();
         let figure = robot.figure().unwrap();
-        let home = figure.pose(&robot.home, &robot).unwrap();
+        // The URDF's zero pose (the arms out to the sides).
+        let zero = vec![0.0; robot.slots()];
+        let home = figure.pose(&zero, &robot).unwrap();
         // The URDF's l_shoulder is at (0.0771, -0.0238, 0.2425) m, its left at +x, facing -y:
         // in the body frame (x forward, y left) that is (23.8, 77.1, 242.5) mm.
         let shoulder = point(&home, "left_arm", 0);
@@ -320,7 +322,7 @@ mod tests {
         let hand = point(&home, "left_arm", 4);
         assert!((hand.y - 353.5).abs() < 1e-6, "{hand:?}");
         // l_shoulder_x at 90 swings the arm forward (+x), the hand 100 mm before the elbow.
-        let mut slots = robot.home.clone();
+        let mut slots = zero.clone();
         slots[robot.joint("l_shoulder_x").unwrap().slot] = 90.0;
         let swung = figure.pose(&slots, &robot).unwrap();
         let (elbow, hand) = (point(&swung, "left_arm", 3), point(&swung, "left_arm", 4));
@@ -332,6 +334,15 @@ mod tests {
         let planted = figure.planted(&swung, &home);
         let foot = |p: &[LimbPose]| p.iter().find(|l| l.name == "left_leg").unwrap().end;
         assert!((foot(&planted) - foot(&home)).norm() < 1e-9);
+        // At the robot file's home the arms hang: each hand 100 mm under its elbow.
+        let standing = figure.pose(&robot.home, &robot).unwrap();
+        for arm in ["left_arm", "right_arm"] {
+            let (elbow, hand) = (point(&standing, arm, 3), point(&standing, arm, 4));
+            assert!(
+                (elbow.z - hand.z - 100.0).abs() < 0.01,
+                "{arm}: {elbow:?} {hand:?}"
+            );
+        }
         assert_eq!(figure.head_radius(), 50.0);
         assert_eq!(
             figure.torso(),

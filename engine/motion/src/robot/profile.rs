@@ -97,10 +97,23 @@ pub struct RobotProfile {
     /// A robot file's figure: its limbs as paths of the URDF's links ([`RobotProfile::figure`]).
     #[serde(skip)]
     pub body: Option<super::body::UrdfBody>,
+    /// The robot's own motions and postures, by name (a robot file's `motions` folder).
+    #[serde(skip)]
+    pub verbs: Verbs,
     /// Which servo drives each joint, when a robot file describes the robot; `None`: the
     /// joints are the slots of RCB-1 boards.
     #[serde(skip)]
     pub servos: Option<super::servo_map::ServoMap>,
+}
+
+/// A robot's own motions and postures by name: what a rules file's `greet` or `tired` is on
+/// this robot ([`RobotProfile::basic_motion`], [`RobotProfile::posture`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Verbs {
+    /// Motions by name.
+    pub motions: std::collections::BTreeMap<String, Motion>,
+    /// Postures by name.
+    pub postures: std::collections::BTreeMap<String, crate::posture::Posture>,
 }
 
 /// What the joint limits changed in one channel.
@@ -159,20 +172,7 @@ impl RobotProfile {
             "robot",
         )?;
         if !name_or_path.ends_with(".toml") && super::servo_map::is_robot_file(&text) {
-            return super::servo_map::profile(&text, &path, |file| {
-                crate::bundled::URDFS
-                    .iter()
-                    .find(|(f, _)| *f == file)
-                    .map(|(f, t)| (t.to_string(), Path::new("motions/robots").join(f)))
-                    .ok_or_else(|| {
-                        ConfigError::invalid(
-                            &path,
-                            None,
-                            "urdf",
-                            format!("no bundled URDF `{file}`"),
-                        )
-                    })
-            });
+            return super::servo_map::profile(&text, &path, super::servo_map::Beside::Bundled);
         }
         Self::parse(&text, &path)
     }
@@ -192,10 +192,7 @@ impl RobotProfile {
     pub fn parse(text: &str, path: &Path) -> Result<RobotProfile, ConfigError> {
         if super::servo_map::is_robot_file(text) {
             let dir = path.parent().unwrap_or(Path::new("."));
-            return super::servo_map::profile(text, path, |file| {
-                let urdf = dir.join(file);
-                Ok((config::read(&urdf)?, urdf))
-            });
+            return super::servo_map::profile(text, path, super::servo_map::Beside::Folder(dir));
         }
         let profile: RobotProfile = config::parse(text, path)?;
         profile.check(path)?;
@@ -321,6 +318,24 @@ impl RobotProfile {
             pose[j.slot] = pose[j.slot].clamp(j.min, j.max);
         }
         pose
+    }
+
+    /// The basic motion `name_or_path` as this robot plays it: its own motion of that name,
+    /// else a bundled, saved or file one ([`crate::formats::basic_motion`]).
+    pub fn basic_motion(&self, name_or_path: &str) -> Result<Motion, ConfigError> {
+        match self.verbs.motions.get(name_or_path) {
+            Some(m) => Ok(m.clone()),
+            None => crate::formats::basic_motion(name_or_path),
+        }
+    }
+
+    /// The posture `name_or_path` on this robot: its own posture of that name, else a bundled,
+    /// saved or file one ([`crate::posture::Posture::resolve`]).
+    pub fn posture(&self, name_or_path: &str) -> Result<crate::posture::Posture, ConfigError> {
+        match self.verbs.postures.get(name_or_path) {
+            Some(p) => Ok(p.clone()),
+            None => crate::posture::Posture::resolve(name_or_path),
+        }
     }
 
     /// All channel slots over all boards.

@@ -18,12 +18,12 @@
 //! them. A servo turns to `direction × (joint + offset)` degrees from its centre.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
 use super::mirror::MirrorPair;
-use super::profile::{Joint, RobotProfile, Timing};
+use super::profile::{Joint, RobotProfile, Timing, Verbs};
 use super::urdf::{JointKind, Urdf};
 use crate::config::{self, ConfigError};
 
@@ -92,6 +92,8 @@ struct RobotFile {
     name: String,
     urdf: String,
     #[serde(default)]
+    motions: Option<String>,
+    #[serde(default)]
     max_velocity_dps: Option<f32>,
     #[serde(default)]
     home: BTreeMap<String, f32>,
@@ -109,19 +111,82 @@ pub(super) fn is_robot_file(text: &str) -> bool {
         .is_ok_and(|t| t.contains_key("urdf"))
 }
 
-/// The robot profile of a robot file. `urdf_text(file)` gives the text of the URDF it names
-/// and the path to name in errors.
+/// Where a robot file's URDF and motions are read: the bundled ones (for a bundled robot file),
+/// or the files beside it.
+pub(super) enum Beside<'a> {
+    /// `motions/robots/`, compiled in.
+    Bundled,
+    /// The robot file's folder.
+    Folder(&'a Path),
+}
+
+impl Beside<'_> {
+    /// The text of `file` and the path to name it by.
+    fn read(&self, file: &str, robot_file: &Path) -> Result<(String, PathBuf), ConfigError> {
+        match self {
+            Beside::Bundled => crate::bundled::URDFS
+                .iter()
+                .find(|(f, _)| *f == file)
+                .map(|(f, t)| (t.to_string(), Path::new("motions/robots").join(f)))
+                .ok_or_else(|| {
+                    ConfigError::invalid(
+                        robot_file,
+                        None,
+                        "urdf",
+                        format!("no bundled URDF `{file}`"),
+                    )
+                }),
+            Beside::Folder(dir) => {
+                let path = dir.join(file);
+                Ok((config::read(&path)?, path))
+            }
+        }
+    }
+
+    /// The `*.csv` files directly in folder `dir`, sorted: (path, text).
+    fn csvs(&self, dir: &str) -> Result<Vec<(PathBuf, String)>, ConfigError> {
+        match self {
+            Beside::Bundled => Ok(crate::bundled::ROBOT_MOTIONS
+                .iter()
+                .filter(|(f, _)| {
+                    f.strip_prefix(dir)
+                        .and_then(|rest| rest.strip_prefix('/'))
+                        .is_some_and(|name| !name.contains('/'))
+                })
+                .map(|(f, t)| (Path::new("motions/robots").join(f), t.to_string()))
+                .collect()),
+            Beside::Folder(folder) => {
+                let dir = folder.join(dir);
+                let Ok(entries) = std::fs::read_dir(&dir) else {
+                    return Ok(Vec::new());
+                };
+                let mut files: Vec<PathBuf> = entries
+                    .flatten()
+                    .map(|e| e.path())
+                    .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "csv"))
+                    .collect();
+                files.sort();
+                files
+                    .into_iter()
+                    .map(|p| Ok((config::read(&p)?, p)).map(|(t, p)| (p, t)))
+                    .collect()
+            }
+        }
+    }
+}
+
+/// The robot profile of a robot file, its URDF and motions read from `beside`.
 pub(super) fn profile(
     text: &str,
     path: &Path,
-    urdf_text: impl Fn(&str) -> Result<(String, std::path::PathBuf), ConfigError>,
+    beside: Beside<'_>,
 ) -> Result<RobotProfile, ConfigError> {
     let file: RobotFile = config::parse(text, path)?;
     let at = |span: std::ops::Range<usize>, key: &str, message: String| {
         ConfigError::invalid_at_key(path, text, span, key, message)
     };
     let whole = 0..text.len();
-    let (urdf_source, urdf_path) = urdf_text(&file.urdf)?;
+    let (urdf_source, urdf_path) = beside.read(&file.urdf, path)?;
     let urdf = Urdf::parse(&urdf_source, &urdf_path)
         .map_err(|e| at(whole.clone(), "urdf", e.to_string()))?;
     for (name, bus) in &file.bus {
@@ -261,6 +326,7 @@ pub(super) fn profile(
         return Err(at(whole, &key, message));
     }
     let n = joints.len();
+    let file_motions = file.motions.clone();
     let profile = RobotProfile {
         name: file.name,
         boards: 1,
@@ -281,6 +347,7 @@ pub(super) fn profile(
         kinematics: None,
         mirror: file.mirror,
         body: file.figure,
+        verbs: Verbs::default(),
         urdf: Some(urdf),
         servos: Some(ServoMap {
             buses: file.bus,
@@ -291,8 +358,49 @@ pub(super) fn profile(
                 .collect(),
         }),
     };
+    let mut profile = profile;
     profile.check(path)?;
+    if let Some(dir) = &file_motions {
+        profile.verbs = verbs(&profile, &beside, dir)?;
+    }
     Ok(profile)
+}
+
+/// The robot's own motions (`DIR/*.csv`) and postures (`DIR/postures/*.csv`), each driving only
+/// its joints.
+fn verbs(robot: &RobotProfile, beside: &Beside<'_>, dir: &str) -> Result<Verbs, ConfigError> {
+    let mut verbs = Verbs::default();
+    let stem = |p: &Path| {
+        p.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let foreign = |p: &Path, names: Vec<&str>| -> Result<(), ConfigError> {
+        match names.into_iter().find(|n| robot.joint(n).is_none()) {
+            Some(n) => Err(ConfigError::invalid(
+                p,
+                None,
+                "channels",
+                format!("`{n}` is not a joint of the {}", robot.name),
+            )),
+            None => Ok(()),
+        }
+    };
+    for (p, text) in beside.csvs(dir)? {
+        let motion = crate::formats::csv::parse(&text, &p)
+            .map_err(|e| ConfigError::invalid(&p, e.line, "motion", e.kind.to_string()))?;
+        foreign(
+            &p,
+            motion.channels.iter().map(|c| c.name.as_str()).collect(),
+        )?;
+        verbs.motions.insert(stem(&p), motion);
+    }
+    for (p, text) in beside.csvs(&format!("{dir}/postures"))? {
+        let posture = crate::posture::Posture::parse(&text, &p)?;
+        foreign(&p, posture.angles.iter().map(|(j, _)| j.as_str()).collect())?;
+        verbs.postures.insert(stem(&p), posture);
+    }
+    Ok(verbs)
 }
 
 #[cfg(test)]
@@ -324,11 +432,11 @@ elbow = { bus = "main", id = 2, model = "XM430-W350", direction = -1, offset = 1
 shoulder = { bus = "main", id = 1, model = "XM430-W350", max = 45 }
 "#;
 
+    /// The robot file `text` beside the arm's URDF.
     fn robot(text: &str) -> Result<RobotProfile, ConfigError> {
-        profile(text, Path::new("arm.toml"), |file| {
-            assert_eq!(file, "arm.urdf");
-            Ok((ARM.to_string(), file.into()))
-        })
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("arm.urdf"), ARM).unwrap();
+        profile(text, Path::new("arm.toml"), Beside::Folder(dir.path()))
     }
 
     #[test]
@@ -397,5 +505,49 @@ shoulder = { bus = "main", id = 1, model = "XM430-W350", max = 45 }
             assert!(e.to_string().contains(what), "{e}");
             assert_eq!(e.line, Some(line), "{e}");
         }
+    }
+
+    #[test]
+    fn a_robot_files_own_motions_and_postures_drive_only_its_joints() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("arm.urdf"), ARM).unwrap();
+        let own = dir.path().join("arm");
+        std::fs::create_dir_all(own.join("postures")).unwrap();
+        std::fs::write(own.join("greet.csv"), "# rate_hz: 2\nelbow\n0\n90\n").unwrap();
+        std::fs::write(own.join("postures/tired.csv"), "shoulder\n-30\n").unwrap();
+        let text = FILE.replace(
+            "urdf = \"arm.urdf\"",
+            "urdf = \"arm.urdf\"\nmotions = \"arm\"",
+        );
+        let file = dir.path().join("arm.toml");
+        let p = profile(&text, &file, Beside::Folder(dir.path())).unwrap();
+        assert_eq!(
+            p.basic_motion("greet")
+                .unwrap()
+                .channel("elbow")
+                .unwrap()
+                .samples,
+            [0.0, 90.0]
+        );
+        assert_eq!(
+            p.posture("tired").unwrap().angles,
+            [("shoulder".to_string(), -30.0)]
+        );
+        // A name it has no motion of is the bundled one.
+        assert!(
+            p.basic_motion("bow")
+                .unwrap()
+                .channel("left_hip_flexion")
+                .is_some()
+        );
+        // A motion of a joint it lacks is refused, by file.
+        std::fs::write(own.join("kick.csv"), "# rate_hz: 2\nknee\n0\n").unwrap();
+        let e = profile(&text, &file, Beside::Folder(dir.path()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("kick.csv") && e.contains("`knee` is not a joint of the Arm"),
+            "{e}"
+        );
     }
 }

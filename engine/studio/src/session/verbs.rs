@@ -36,12 +36,16 @@ pub fn side_name(side: Side) -> &'static str {
     }
 }
 
-/// The postures known by name: the bundled ones, then those saved in the data folder.
-pub fn posture_names() -> Vec<String> {
-    let mut names: Vec<String> = bundled::POSTURES
-        .iter()
-        .map(|(f, _)| f.trim_end_matches(".csv").to_string())
-        .collect();
+/// The postures known by name: the robot's own (a robot file's), else the bundled ones, then
+/// those saved in the data folder.
+pub fn posture_names(robot: &RobotProfile) -> Vec<String> {
+    let mut names: Vec<String> = match robot.verbs.postures.is_empty() {
+        true => bundled::POSTURES
+            .iter()
+            .map(|(f, _)| f.trim_end_matches(".csv").to_string())
+            .collect(),
+        false => robot.verbs.postures.keys().cloned().collect(),
+    };
     names.extend(adverb_motion::config::saved_names(&saved_postures_dir()));
     names
 }
