@@ -184,3 +184,54 @@ fn adverb_play_streams_a_motion_file_to_the_poppy() {
         "{stderr}"
     );
 }
+
+/// A servo missing from the bus (`--missing`, as if unplugged): `ping` says which, and `play`
+/// stops before the first frame, naming it.
+#[test]
+fn a_missing_servo_is_named_before_anything_moves() {
+    let run = |before: &[&str], after: &[&str]| {
+        let base = [
+            "--robot",
+            "poppy-humanoid",
+            "--port",
+            "sim",
+            "--missing",
+            "37",
+            "--timeout-ms",
+            "20",
+        ];
+        crate::support::adverb(&[before, &base[..], after].concat())
+    };
+    let out = run(&["robot"], &["ping"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("1 servos did not answer"));
+    let line = stdout.lines().find(|l| l.contains(" 37 ")).unwrap();
+    assert!(
+        line.contains("head_y") && line.ends_with("no answer"),
+        "{stdout}"
+    );
+    let out = run(&["play", WAVE], &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("bus `upper`: servo 37 did not answer"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("playing 7 frames"), "{stderr}");
+    // An id the robot file does not have is a typo, said as such.
+    let out = crate::support::adverb(&[
+        "robot",
+        "--robot",
+        "poppy-humanoid",
+        "--port",
+        "sim",
+        "--missing",
+        "99",
+        "ping",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("--missing 99: the Poppy Humanoid has no servo 99")
+    );
+}

@@ -464,3 +464,65 @@ fn the_studio_in_a_real_browser() {
     drop(b);
     drop(studio);
 }
+
+/// The studio on the Poppy Humanoid: its own motions listed and plotted in its joints, its
+/// figure drawn from its URDF whole inside the 3D view, and Play streaming to its simulated
+/// Dynamixel buses.
+#[test]
+fn the_studio_on_the_poppy() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let studio = Studio::start(
+        &repo(),
+        shared_cache(),
+        &[],
+        &[
+            "--robot",
+            "poppy-humanoid",
+            "--data",
+            data.to_str().unwrap(),
+        ],
+    );
+    let b = Browser::start();
+    b.goto(&studio.url);
+    b.wait_for("studio.results > 0 && studio.me != null", 60);
+    b.click("#motions option[value='greet']");
+    b.wait_for(
+        "studio.motion && studio.motion.name === 'greet' && studio.motion.names.includes('l_shoulder_x')",
+        20,
+    );
+    let plotted = b.wait_for("studio.plotData('l_shoulder_x')", 20);
+    let y: Vec<f64> = serde_json::from_value(plotted["y"].clone()).unwrap();
+    // The Poppy's greet raises the left arm from its home (85°) by 150° to the side.
+    assert!(y.first().is_some_and(|v| (v - 85.0).abs() < 1e-3), "{y:?}");
+    assert!(y.iter().any(|v| (v + 65.0).abs() < 1.0), "{y:?}");
+    // The figure: the result's blue, all of it inside the view and most of its height.
+    let blue = "const c = document.getElementById('figure'); const g = c.getContext('2d'); \
+        const d = g.getImageData(0, 0, c.width, c.height).data; let top = c.height, bottom = -1, n = 0; \
+        for (let y = 0; y < c.height; y++) for (let x = 0; x < c.width; x++) { const i = (y * c.width + x) * 4; \
+        if (d[i + 2] > 100 && d[i] < 60 && d[i + 2] > d[i + 1] + 40) { n++; top = Math.min(top, y); bottom = Math.max(bottom, y); } } \
+        return [n, top, bottom, c.height];";
+    let drawn = b.wait_for(
+        &format!("(() => {{ const r = (() => {{ {blue} }})(); return r[0] > 200 && r; }})()"),
+        20,
+    );
+    let [n, top, bottom, height]: [f64; 4] = serde_json::from_value(drawn.clone()).unwrap();
+    assert!(n > 200.0, "{drawn}");
+    assert!(
+        top > 2.0 && bottom < height - 3.0,
+        "the figure is clipped: {drawn}"
+    );
+    assert!(
+        bottom - top > 0.3 * height,
+        "the figure is too small: {drawn}"
+    );
+    // Play on the robot: every frame sent to the buses.
+    b.click("#play-robot");
+    let played = b.wait_for(
+        "studio.lastPlay && studio.lastPlay.studio && studio.lastPlay.state === 'done' && studio.lastPlay",
+        120,
+    );
+    assert_eq!(played["sent"], played["frames"], "{played}");
+    no_page_errors(&b);
+    drop(studio);
+}

@@ -54,11 +54,20 @@ pub struct SimArgs {
     /// Seed of the fault generator.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub fault_seed: u64,
+    /// Dynamixel buses: leave these servo ids off the simulated bus, as if unplugged.
+    #[arg(long, value_name = "ID,ID", value_delimiter = ',')]
+    pub missing: Vec<u8>,
 }
 
 impl SimArgs {
     /// The KHR-1 simulator's configuration.
     pub fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
+        if !self.missing.is_empty() {
+            bail!(
+                "--missing is for a robot file's Dynamixel buses; the {}'s RCB-1 boards have no servo ids",
+                robot.name
+            );
+        }
         let mut faults = match &self.faults {
             Some(path) => Faults::load(path)?,
             None => Faults::default(),
@@ -95,7 +104,7 @@ impl SimArgs {
     }
 
     /// The faults of a simulated Dynamixel bus: the flags it shares with the RCB-1 simulator
-    /// (--drop, --corrupt); the RCB-1's own ones are refused, not ignored.
+    /// (--drop, --corrupt) and its own --missing; the RCB-1's own ones are refused, not ignored.
     pub fn bus_faults(&self, robot: &RobotProfile) -> Result<BusFaults> {
         let rcb1_only = [
             ("--faults", self.faults.is_some()),
@@ -117,7 +126,16 @@ impl SimArgs {
             drop_percent: self.drop.unwrap_or(0.0),
             corrupt_percent: self.corrupt.unwrap_or(0.0),
             error_percent: 0.0,
+            missing: self.missing.clone(),
         };
+        let ids: Vec<u8> = robot
+            .servos
+            .iter()
+            .flat_map(|m| m.servos.values().map(|s| s.id))
+            .collect();
+        if let Some(id) = self.missing.iter().find(|id| !ids.contains(id)) {
+            bail!("--missing {id}: the {} has no servo {id}", robot.name);
+        }
         for (flag, v) in [
             ("--drop", faults.drop_percent),
             ("--corrupt", faults.corrupt_percent),

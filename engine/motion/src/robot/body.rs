@@ -334,14 +334,12 @@ mod tests {
         let planted = figure.planted(&swung, &home);
         let foot = |p: &[LimbPose]| p.iter().find(|l| l.name == "left_leg").unwrap().end;
         assert!((foot(&planted) - foot(&home)).norm() < 1e-9);
-        // At the robot file's home the arms hang: each hand 100 mm under its elbow.
+        // At the robot file's home the arms hang, 5° forward and 5° out: each hand nearly 100 mm
+        // under its elbow.
         let standing = figure.pose(&robot.home, &robot).unwrap();
         for arm in ["left_arm", "right_arm"] {
             let (elbow, hand) = (point(&standing, arm, 3), point(&standing, arm, 4));
-            assert!(
-                (elbow.z - hand.z - 100.0).abs() < 0.01,
-                "{arm}: {elbow:?} {hand:?}"
-            );
+            assert!(elbow.z - hand.z > 98.0, "{arm}: {elbow:?} {hand:?}");
         }
         assert_eq!(figure.head_radius(), 50.0);
         assert_eq!(

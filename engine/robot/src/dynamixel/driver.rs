@@ -422,6 +422,7 @@ mod tests {
                 drop_percent,
                 corrupt_percent,
                 error_percent,
+                missing: Vec::new(),
             };
             sim(Protocol::V1, "MX-28", faults)
         };

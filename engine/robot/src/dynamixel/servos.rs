@@ -141,7 +141,8 @@ fn servo_map(robot: &RobotProfile) -> &ServoMap {
         .expect("a robot on Dynamixel buses has a servo map")
 }
 
-/// A simulator for every bus of `robot`'s servo map, at its baud, by bus name.
+/// A simulator for every bus of `robot`'s servo map, at its baud, by bus name (without the
+/// servos `faults.missing` names).
 pub fn simulate(
     robot: &RobotProfile,
     faults: &BusFaults,
@@ -153,7 +154,11 @@ pub fn simulate(
         .map(|(bus, servos)| {
             let config = BusConfig {
                 protocol: protocol(map, &bus),
-                servos: servos.iter().map(|s| (s.servo.id, s.model)).collect(),
+                servos: servos
+                    .iter()
+                    .filter(|s| !faults.missing.contains(&s.servo.id))
+                    .map(|s| (s.servo.id, s.model))
+                    .collect(),
                 baud: Some(map.buses[&bus].baud),
                 faults: faults.clone(),
                 seed,

@@ -23,6 +23,8 @@ pub struct BusFaults {
     pub corrupt_percent: f64,
     /// The status carries an error bit (1.0: overheating; 2.0: the hardware alert).
     pub error_percent: f64,
+    /// Ids of a robot file's servos that are not on the bus (unplugged): nothing answers them.
+    pub missing: Vec<u8>,
 }
 
 /// What the simulated bus is.
