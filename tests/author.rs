@@ -540,3 +540,38 @@ fn golden_from_python_writes_the_expected_numbers_from_the_authors_reference() {
     );
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stdout));
 }
+
+/// `adverb check --robot poppy-humanoid` runs the effects on the Poppy's own motions and edge
+/// cases on its joints, with its profile filling the postures and mirror maps.
+#[test]
+fn effects_are_checked_on_another_robots_motions() {
+    let robot = adverb_motion::robot::RobotProfile::resolve("poppy-humanoid").unwrap();
+    let motions = adverb_core::check::standard_motions_for(&robot);
+    let names: Vec<&str> = motions.iter().map(|(n, _)| n.as_str()).collect();
+    assert!(
+        names.contains(&"greet") && names.contains(&"one frame"),
+        "{names:?}"
+    );
+    for (name, m) in &motions {
+        for c in &m.channels {
+            assert!(robot.joint(&c.name).is_some(), "{name}: {}", c.name);
+        }
+    }
+    let o = adverb(&[
+        "check",
+        "effect-specs/mirror.toml",
+        "effect-specs/posture.toml",
+        "--robot",
+        "poppy-humanoid",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.contains("PASS mirror") && out.contains("PASS posture"),
+        "{out}"
+    );
+}

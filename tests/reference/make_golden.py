@@ -28,9 +28,35 @@ import effects as ref
 
 ROOT = Path(__file__).resolve().parents[2]
 MOTIONS = ROOT / "motions"
-PROFILE = tomllib.loads((MOTIONS / "robots" / "khr1.toml").read_text())
-HOME = {j["name"]: PROFILE["home"][j["slot"]] for j in PROFILE["joints"]}
-LIMITS = {j["name"]: (j["min"], j["max"]) for j in PROFILE["joints"]}
+
+
+def robot_facts(name):
+    """A bundled robot's home, limits and mirror pairs, read from its files here: a servo-board
+    profile's own lists, or a robot file's `[home]` (0 elsewhere), its URDF's limits in degrees
+    narrowed by the file's `min`/`max`, and its `mirror`; and the folder of its own motions."""
+    text = tomllib.loads((MOTIONS / "robots" / f"{name}.toml").read_text())
+    if "urdf" not in text:
+        home = {j["name"]: text["home"][j["slot"]] for j in text["joints"]}
+        limits = {j["name"]: (j["min"], j["max"]) for j in text["joints"]}
+        return dict(home=home, limits=limits, mirror=text.get("mirror", []), motions=MOTIONS)
+    import math
+    import xml.etree.ElementTree as ET
+    urdf = ET.parse(MOTIONS / "robots" / text["urdf"]).getroot()
+    limits = {}
+    for joint in urdf.iter("joint"):
+        limit = joint.find("limit")
+        if joint.get("name") in text["servo"] and limit is not None:
+            servo = text["servo"][joint.get("name")]
+            lo = math.degrees(float(limit.get("lower")))
+            hi = math.degrees(float(limit.get("upper")))
+            limits[joint.get("name")] = (servo.get("min", lo), servo.get("max", hi))
+    home = {n: float(text.get("home", {}).get(n, 0.0)) for n in limits}
+    return dict(home=home, limits=limits, mirror=text.get("mirror", []),
+                motions=MOTIONS / "robots" / text["motions"])
+
+
+ROBOTS = {name: robot_facts(name) for name in ("khr1", "poppy-humanoid")}
+HOME = ROBOTS["khr1"]["home"]
 
 
 def motion(rate, **channels):
@@ -39,29 +65,31 @@ def motion(rate, **channels):
     return {"rate_hz": float(rate), "names": names, "data": data, "speed": None}
 
 
-def bundled(name):
-    return ref.read_csv(MOTIONS / f"{name}.csv")
+def bundled(name, robot="khr1"):
+    return ref.read_csv(ROBOTS[robot]["motions"] / f"{name}.csv")
 
 
-def posture(name):
-    p = ref.read_csv(MOTIONS / "postures" / f"{name}.csv")
+def posture(name, robot="khr1"):
+    p = ref.read_csv(ROBOTS[robot]["motions"] / "postures" / f"{name}.csv")
     return {n: p["data"][i, 0] for i, n in enumerate(p["names"])}
 
 
 def run_reference(m, stages, robot):
+    facts = ROBOTS[robot or "khr1"]
     for effect, params in stages:
         params = dict(params)
         if effect == "posture" and params.get("posture"):
-            params["offsets"] = ref.posture_offsets(m["names"], posture(params.pop("posture")), HOME)
+            offsets = posture(params.pop("posture"), robot or "khr1")
+            params["offsets"] = ref.posture_offsets(m["names"], offsets, facts["home"])
         params.pop("posture", None)
         if effect == "mirror":
-            params.update(pairs=PROFILE["mirror"], home=HOME)
+            params.update(pairs=facts["mirror"], home=facts["home"])
         m = ref.EFFECTS[effect](m, **params)
     if robot:
         data = m["data"].copy()
         for i, n in enumerate(m["names"]):
-            if n in LIMITS:
-                data[i] = np.clip(data[i], *LIMITS[n])
+            if n in facts["limits"]:
+                data[i] = np.clip(data[i], *facts["limits"][n])
         m = {**m, "data": data}
     return m
 
@@ -318,6 +346,35 @@ case("mirror", "real-dance-right-to-left", "reference",
      bundled("dance"), [("mirror", {"side": "right-to-left"})], robot="khr1")
 case("mirror", "error-no-robot", "error", "Mirroring needs the robot profile's pairs.",
      motion(20, left_elbow=[90]), [("mirror", {})], error="this stage needs a robot profile")
+
+# The Poppy Humanoid (motions/robots/poppy-humanoid.toml): its own motions and postures, its
+# home (the shoulders at 85 and -85), its URDF's limits and its mirror pairs (right = -left for
+# shoulder_y and the elbows, +left for shoulder_x; head_z onto itself as -x).
+greet = bundled("greet", "poppy-humanoid")
+case("mirror", "poppy-hand-greet-swap", "hand",
+     "The Poppy's greet swapped: the host adds the right arm's partners at home (r_shoulder_x 85, "
+     "r_elbow_y 0); then r_shoulder_x = l_shoulder_x's keyframes (85, 25, -35, -65, ...), l_shoulder_x "
+     "= r_shoulder_x's home (85), r_elbow_y = -l_elbow_y (0, 10, 20, 30, ...), l_elbow_y = -0, and "
+     "head_z = -head_z (0, -5, -10, ...).",
+     greet, [("mirror", {})], robot="poppy-humanoid",
+     expected={**greet,
+               "names": greet["names"] + ["r_shoulder_x", "r_elbow_y"],
+               "data": np.array([
+                   [85] * 8,
+                   [0] * 8,
+                   [0, -5, -10, -10, -10, -10, -5, 0],
+                   [85, 25, -35, -65, -65, -65, 25, 85],
+                   [0, 10, 20, 30, 30, 15, 5, 0],
+               ], dtype=float)})
+case("mirror", "poppy-real-dance-swap", "reference",
+     "The Poppy's dance swapped left and right through its mirror pairs, then its joint limits.",
+     bundled("dance", "poppy-humanoid"), [("mirror", {})], robot="poppy-humanoid")
+case("posture", "poppy-real-tired", "reference",
+     "The Poppy's tired posture on its bow: offsets = motions/robots/poppy-humanoid/postures/tired.csv "
+     "- the Poppy's home (its robot file's [home], 0 elsewhere), read by the reference script itself; "
+     "then its URDF's limits.",
+     bundled("bow", "poppy-humanoid"), [("posture", {"posture": "tired", "weight": 0.8})],
+     robot="poppy-humanoid")
 
 # ------------------------------------------------------------------------------ displace
 case("displace", "identity-no-points", "identity", "No points: unchanged.", bundled("bow"), [("displace", {})])

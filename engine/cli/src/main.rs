@@ -88,6 +88,10 @@ enum Command {
         /// Build and check again after every save in the plugin folder, printing what changed.
         #[arg(long)]
         watch: bool,
+        /// The robot the effects run on: its own motions (a robot file's) are the ones checked,
+        /// and its profile fills the postures and mirror maps.
+        #[arg(long, default_value = "khr1")]
+        robot: String,
     },
     /// Make a new effect plugin: a crate with its spec, a commented `apply`, an identity and a
     /// hand-worked golden case, ready for `adverb check`.
@@ -347,7 +351,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             paths,
             golden,
             watch,
-        } => commands::effects::check(paths, golden.as_deref(), *watch, &cli.global.effects),
+            robot,
+        } => commands::effects::check(paths, golden.as_deref(), *watch, robot, &cli.global.effects),
         Command::New { id, dir, template } => {
             commands::author::new(id, dir.as_deref(), *template, &effects()?)
         }

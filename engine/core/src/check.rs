@@ -83,37 +83,61 @@ impl fmt::Display for Report {
 }
 
 /// The motions every effect is run on: the bundled verbs, then the edge cases (no frames, one
-/// frame, and three keyframes with durations, as a Kondo file has them).
+/// frame, and three keyframes with durations, as a Kondo file has them), on the KHR-1's neck,
+/// left elbow and right knee.
 pub fn standard_motions() -> Vec<(String, Motion)> {
-    let mut motions: Vec<(String, Motion)> = bundled::MOTIONS
+    let verbs = bundled::MOTIONS
         .iter()
         .filter_map(|(file, _)| {
             let name = file.strip_suffix(".csv")?;
             Some((name.to_string(), formats::basic_motion(name).ok()?))
         })
         .collect();
-    let joints = ["neck", "left_elbow", "right_knee"];
-    let empty = Motion::new(
-        20.0,
+    let joints = ["neck", "left_elbow", "right_knee"].map(|j| (j, [90.0, 150.0, 60.0]));
+    with_edge_cases(verbs, &joints)
+}
+
+/// The motions every effect is run on for `robot`: the bundled ones ([`standard_motions`]) for
+/// a robot without motions of its own; else its own, then the edge cases on its first, middle
+/// and last joints (the keyframes at home, halfway to the top limit, halfway to the bottom).
+pub fn standard_motions_for(robot: &RobotProfile) -> Vec<(String, Motion)> {
+    if robot.verbs.motions.is_empty() {
+        return standard_motions();
+    }
+    let verbs = robot
+        .verbs
+        .motions
+        .iter()
+        .map(|(name, m)| (name.clone(), m.clone()))
+        .collect();
+    let n = robot.joints.len();
+    let joints: Vec<(&str, [f32; 3])> = [0, n / 2, n.saturating_sub(1)]
+        .iter()
+        .filter_map(|&i| robot.joints.get(i))
+        .map(|j| {
+            let home = robot.home[j.slot];
+            let keys = [home, (home + j.max) / 2.0, (home + j.min) / 2.0];
+            (j.name.as_str(), keys)
+        })
+        .collect();
+    with_edge_cases(verbs, &joints)
+}
+
+/// `verbs`, then the edge cases on `joints` (each with its three keyframes' values; one frame
+/// holds the first).
+fn with_edge_cases(
+    mut motions: Vec<(String, Motion)>,
+    joints: &[(&str, [f32; 3])],
+) -> Vec<(String, Motion)> {
+    let channels = |values: &dyn Fn(&[f32; 3]) -> Vec<f32>| {
         joints
             .iter()
-            .map(|j| Channel::new(*j, Vec::new()))
-            .collect(),
-    );
-    let one = Motion::new(
-        20.0,
-        joints
-            .iter()
-            .map(|j| Channel::new(*j, vec![90.0]))
-            .collect(),
-    );
-    let mut keyframes = Motion::new(
-        2.0,
-        joints
-            .iter()
-            .map(|j| Channel::new(*j, vec![90.0, 150.0, 60.0]))
-            .collect(),
-    );
+            .map(|(j, keys)| Channel::new(*j, values(keys)))
+            .collect()
+    };
+    let empty = Motion::new(20.0, channels(&|_| Vec::new()));
+    let one = Motion::new(20.0, channels(&|k| vec![k[0]]));
+    let mut keyframes = Motion::new(2.0, channels(&|k| k.to_vec()));
     keyframes.speed = Some(vec![4, 6, 2]);
     keyframes.durations = Some(vec![0.2, 0.52, 0.29]);
     motions.push(("no frames".into(), empty));

@@ -192,18 +192,22 @@ pub fn check(
     paths: &[PathBuf],
     golden_dir: Option<&Path>,
     watch: bool,
+    robot: &str,
     options: &EffectOptions,
 ) -> Result<ExitCode> {
+    let robot = RobotProfile::resolve(robot)?;
     if watch {
         let [dir] = paths else {
             bail!("--watch takes one plugin folder (the one `adverb new` made)");
         };
-        return super::author::watch(dir, || match check_once(paths, golden_dir, options) {
-            Ok((lines, _)) => lines,
-            Err(e) => vec![format!("error: {e:#}")],
+        return super::author::watch(dir, || {
+            match check_once(paths, golden_dir, &robot, options) {
+                Ok((lines, _)) => lines,
+                Err(e) => vec![format!("error: {e:#}")],
+            }
         });
     }
-    let (lines, failed) = check_once(paths, golden_dir, options)?;
+    let (lines, failed) = check_once(paths, golden_dir, &robot, options)?;
     lines.iter().for_each(|l| println!("{l}"));
     if failed.is_empty() {
         Ok(ExitCode::SUCCESS)
@@ -217,6 +221,7 @@ pub fn check(
 fn check_once(
     paths: &[PathBuf],
     golden_dir: Option<&Path>,
+    robot: &RobotProfile,
     options: &EffectOptions,
 ) -> Result<(Vec<String>, Vec<String>)> {
     for p in paths {
@@ -240,14 +245,13 @@ fn check_once(
     if chosen.is_empty() {
         bail!("no effect specs found in {}", shown(paths));
     }
-    let robot = RobotProfile::khr1();
-    let motions = check::standard_motions();
+    let motions = check::standard_motions_for(robot);
     let mut failed = Vec::new();
     let mut out = Vec::new();
     for plugin in chosen {
         let spec = plugin.spec();
         out.push(format!("check {} ({})", spec.id, spec.path.display()));
-        let report = check::check(&effects, plugin, &motions, &robot);
+        let report = check::check(&effects, plugin, &motions, robot);
         out.extend(report.to_string().lines().map(|l| format!("  {l}")));
         let mut ok = report.passed();
         match golden_cases(spec, golden_dir) {
