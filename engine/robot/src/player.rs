@@ -673,10 +673,11 @@ mod tests {
         assert!((f.durations[3] - f64::from(joint.max) / velocity).abs() < 1e-6);
         assert_eq!(Frames::slowed(&m, &robot, &home).unwrap(), [1, 3]);
         // Every other joint holds home.
-        assert!(
-            f.poses()
-                .all(|p| p.iter().enumerate().all(|(i, &v)| i == slot || v == 0.0))
-        );
+        assert!(f.poses().all(|p| {
+            p.iter()
+                .enumerate()
+                .all(|(i, &v)| i == slot || v == home[i])
+        }));
     }
 
     #[test]
