@@ -219,6 +219,20 @@ fn a_missing_servo_is_named_before_anything_moves() {
         "{stderr}"
     );
     assert!(!stderr.contains("playing 7 frames"), "{stderr}");
+    // An error bit on every status: the servo and its fault are named.
+    let out = crate::support::adverb(&[
+        "robot",
+        "--robot",
+        "poppy-humanoid",
+        "--port",
+        "sim",
+        "--error-bit",
+        "100",
+        "get-pos",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("overheating"), "{stderr}");
     // An id the robot file does not have is a typo, said as such.
     let out = crate::support::adverb(&[
         "robot",
@@ -234,4 +248,40 @@ fn a_missing_servo_is_named_before_anything_moves() {
         String::from_utf8_lossy(&out.stderr)
             .contains("--missing 99: the Poppy Humanoid has no servo 99")
     );
+}
+
+/// `adverb robot capture` on the Poppy's simulated buses: its joints' angles as a one-frame CSV,
+/// saved by name as a posture of the data folder.
+#[test]
+fn a_pose_is_captured_from_the_buses() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().to_str().unwrap();
+    let out = crate::support::adverb(&[
+        "robot",
+        "--robot",
+        "poppy-humanoid",
+        "--port",
+        "sim",
+        "capture",
+        "--save-posture",
+        "rest",
+        "--data",
+        data,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let saved = dir.path().join("postures/rest.csv");
+    let text = std::fs::read_to_string(&saved).unwrap();
+    assert!(text.contains("absolute joint degrees"), "{text}");
+    let posture = adverb_motion::posture::Posture::parse(&text, &saved).unwrap();
+    let robot = poppy();
+    assert_eq!(posture.angles.len(), robot.joints.len());
+    // The simulated servos sit at their centres: each joint reads minus its offset.
+    let angle = |j: &str| posture.angles.iter().find(|(n, _)| n == j).unwrap().1;
+    assert_eq!(angle("head_y"), -20.0);
+    assert_eq!(angle("l_shoulder_x"), 90.0);
+    assert_eq!(angle("l_knee_y"), 0.0);
 }

@@ -57,14 +57,19 @@ pub struct SimArgs {
     /// Dynamixel buses: leave these servo ids off the simulated bus, as if unplugged.
     #[arg(long, value_name = "ID,ID", value_delimiter = ',')]
     pub missing: Vec<u8>,
+    /// Dynamixel buses: percent of status packets that carry an error bit (1.0: overheating;
+    /// 2.0: the hardware alert).
+    #[arg(long, value_name = "PERCENT")]
+    pub error_bit: Option<f64>,
 }
 
 impl SimArgs {
     /// The KHR-1 simulator's configuration.
     pub fn config(&self, robot: &RobotProfile) -> Result<SimConfig> {
-        if !self.missing.is_empty() {
+        if !self.missing.is_empty() || self.error_bit.is_some() {
             bail!(
-                "--missing is for a robot file's Dynamixel buses; the {}'s RCB-1 boards have no servo ids",
+                "--missing and --error-bit are for a robot file's Dynamixel buses, not the {}'s \
+                 RCB-1 boards",
                 robot.name
             );
         }
@@ -104,7 +109,8 @@ impl SimArgs {
     }
 
     /// The faults of a simulated Dynamixel bus: the flags it shares with the RCB-1 simulator
-    /// (--drop, --corrupt) and its own --missing; the RCB-1's own ones are refused, not ignored.
+    /// (--drop, --corrupt) and its own (--error-bit, --missing); the RCB-1's own ones are
+    /// refused, not ignored.
     pub fn bus_faults(&self, robot: &RobotProfile) -> Result<BusFaults> {
         let rcb1_only = [
             ("--faults", self.faults.is_some()),
@@ -125,7 +131,7 @@ impl SimArgs {
         let faults = BusFaults {
             drop_percent: self.drop.unwrap_or(0.0),
             corrupt_percent: self.corrupt.unwrap_or(0.0),
-            error_percent: 0.0,
+            error_percent: self.error_bit.unwrap_or(0.0),
             missing: self.missing.clone(),
         };
         let ids: Vec<u8> = robot
@@ -139,6 +145,7 @@ impl SimArgs {
         for (flag, v) in [
             ("--drop", faults.drop_percent),
             ("--corrupt", faults.corrupt_percent),
+            ("--error-bit", faults.error_percent),
         ] {
             if !(0.0..=100.0).contains(&v) {
                 bail!("{flag} {v} is outside 0..=100 percent");
@@ -387,29 +394,87 @@ pub enum RobotAction {
     },
 }
 
+/// `adverb robot capture`: the pose read (degrees by slot, `settled` if the servos had stopped)
+/// written as a one-frame CSV, printed, to `-o` and/or saved as a posture by name.
+fn capture(
+    robot: &RobotProfile,
+    positions: &[f32],
+    settled: bool,
+    port: &PortArgs,
+    action: &RobotAction,
+) -> Result<()> {
+    let RobotAction::Capture {
+        output,
+        save_posture,
+        force,
+        data,
+    } = action
+    else {
+        unreachable!("called for capture")
+    };
+    if let Some(data) = data {
+        adverb_limits::set_data_dir(data.clone());
+    }
+    let saved = save_posture
+        .as_deref()
+        .map(|name| {
+            let dir = adverb_motion::posture::saved_postures_dir();
+            let bundled = adverb_motion::bundled::POSTURES;
+            super::motion::saved_file(name, *force, &dir, bundled, "posture")
+                .with_context(|| format!("--save-posture {name}"))
+        })
+        .transpose()?;
+    if !settled {
+        eprintln!("note: the servos were still moving after 3 s: this is where they were");
+    }
+    let text = capture_csv(robot, positions, port);
+    match output {
+        Some(path) => {
+            std::fs::write(path, &text).with_context(|| path.display().to_string())?;
+            eprintln!("wrote {}", path.display());
+        }
+        None if saved.is_none() => print!("{text}"),
+        None => {}
+    }
+    if let (Some(path), Some(name)) = (&saved, save_posture) {
+        super::motion::write_saved(path, &text)?;
+        eprintln!("saved {} as posture `{name}`", path.display());
+    }
+    Ok(())
+}
+
 /// The joints' positions as a one-frame adverb CSV (in the profile's joint order), with where
 /// they came from.
-fn capture_csv(robot: &RobotProfile, positions: &[u8], port: &PortArgs) -> String {
+fn capture_csv(robot: &RobotProfile, positions: &[f32], port: &PortArgs) -> String {
+    let on_boards = robot.servos.is_none();
     let (names, values): (Vec<&str>, Vec<String>) = robot
         .joints
         .iter()
         .filter_map(|j| {
             let p = *positions.get(j.slot)?;
-            // A special code (a red servo's free or preset position) is no angle.
-            (p <= adverb_robot::rcb1::MAX_ANGLE).then(|| (j.name.as_str(), p.to_string()))
+            // On the RCB-1, a special code (a red servo's free or preset position) is no angle.
+            let angle = !on_boards || p <= f32::from(adverb_robot::rcb1::MAX_ANGLE);
+            // + 0.0: a reversed servo at its centre reads −0.0.
+            angle.then(|| {
+                (
+                    j.name.as_str(),
+                    format!("{}", (p * 100.0).round() / 100.0 + 0.0),
+                )
+            })
         })
         .unzip();
     let unix = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     format!(
-        "# Captured from the {} on {} (unix time {unix}) by `adverb robot capture`: absolute servo \
+        "# Captured from the {} on {} (unix time {unix}) by `adverb robot capture`: absolute {} \
          degrees, one frame.\n# rate_hz: 4\n{}\n{}\n",
         robot.name,
         match port.port.as_str() {
             "sim" => "the simulator".to_string(),
             device => device.to_string(),
         },
+        if on_boards { "servo" } else { "joint" },
         names.join(","),
         values.join(",")
     )
@@ -438,42 +503,11 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
             "ping is for Dynamixel buses; the {}'s RCB-1 boards answer get-pos",
             robot.name
         ),
-        RobotAction::Capture {
-            output,
-            save_posture,
-            force,
-            data,
-        } => {
-            if let Some(data) = data {
-                adverb_limits::set_data_dir(data.clone());
-            }
-            let saved = save_posture
-                .as_deref()
-                .map(|name| {
-                    let dir = adverb_motion::posture::saved_postures_dir();
-                    let bundled = adverb_motion::bundled::POSTURES;
-                    super::motion::saved_file(name, *force, &dir, bundled, "posture")
-                        .with_context(|| format!("--save-posture {name}"))
-                })
-                .transpose()?;
+        RobotAction::Capture { .. } => {
             // A pose still on its way is no pose.
             let (positions, settled) = d.settled_positions(Duration::from_secs(3))?;
-            if !settled {
-                eprintln!("note: the servos were still moving after 3 s: this is where they were");
-            }
-            let text = capture_csv(&robot, &positions, port);
-            match output {
-                Some(path) => {
-                    std::fs::write(path, &text).with_context(|| path.display().to_string())?;
-                    eprintln!("wrote {}", path.display());
-                }
-                None if saved.is_none() => print!("{text}"),
-                None => {}
-            }
-            if let (Some(path), Some(name)) = (&saved, save_posture) {
-                super::motion::write_saved(path, &text)?;
-                eprintln!("saved {} as posture `{name}`", path.display());
-            }
+            let positions: Vec<f32> = positions.into_iter().map(f32::from).collect();
+            capture(&robot, &positions, settled, port, action)?;
             eprintln!(
                 "note: the boards report where their servos are, once they stopped moving; the \
                  KHR-1's servos (KRS-784) cannot be switched off to be posed by hand, so set the \
@@ -586,8 +620,20 @@ fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> R
                 println!("{joint:<16} {:8.2}", deg + 0.0);
             }
         }
+        RobotAction::Capture { .. } => {
+            let read = |servos: &mut Servos| -> Result<Vec<f32>> {
+                let mut pose = robot.home_pose();
+                for (_, slot, deg) in servos.positions()? {
+                    pose[slot] = deg as f32;
+                }
+                Ok(pose)
+            };
+            let (positions, settled) =
+                adverb_robot::clock::settled(Duration::from_secs(3), || read(&mut servos))?;
+            capture(robot, &positions, settled, port, action)?;
+        }
         _ => bail!(
-            "the {}'s servos are on Dynamixel buses: `adverb robot` pings them and reads their positions (ping, get-pos); the other actions are the RCB-1 boards'",
+            "the {}'s servos are on Dynamixel buses: `adverb robot` pings them, reads their positions and captures a pose (ping, get-pos, capture); the other actions are the RCB-1 boards'",
             robot.name
         ),
     }

@@ -406,6 +406,25 @@ mod tests {
         }
     }
 
+    #[test]
+    fn baud_rates_past_one_megabit_are_opened_and_paced() {
+        // X-series servos run up to 4.5 Mbps: the port opens at the rate, and the simulated
+        // line carries a status at it.
+        for baud in [2_000_000, 3_000_000, 4_000_000] {
+            let m = Model::named("XM430-W350").unwrap();
+            let s = BusSimulator::start(BusConfig {
+                protocol: Protocol::V2,
+                servos: vec![(1, m)],
+                baud: Some(baud),
+                faults: BusFaults::default(),
+                seed: 1,
+            })
+            .unwrap();
+            let mut bus = BusDriver::open(s.path(), Protocol::V2, baud, patient()).unwrap();
+            assert_eq!(bus.ping(1).unwrap(), Some(m.number), "{baud}");
+        }
+    }
+
     fn open(s: &BusSimulator, timeout_ms: u64, retries: u32) -> BusDriver {
         let options = BusOptions {
             timeout: Duration::from_millis(timeout_ms),
