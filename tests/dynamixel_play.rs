@@ -34,6 +34,13 @@ fn wave() -> Motion {
 
 const WAVE: &str = "tests/fixtures/poppy/wave.csv";
 
+/// `adverb COMMAND… --robot poppy-humanoid --port sim FLAGS… ACTION…`: a command on the Poppy's
+/// buses simulated in its own process.
+fn on_simulated_poppy(command: &[&str], flags: &[&str], action: &[&str]) -> std::process::Output {
+    let poppy = ["--robot", "poppy-humanoid", "--port", "sim"];
+    crate::support::adverb(&[command, &poppy[..], flags, action].concat())
+}
+
 #[test]
 fn a_motion_plays_on_the_poppys_buses_clamped_and_on_time() {
     let robot = poppy();
@@ -159,7 +166,7 @@ fn the_performer_plays_cues_and_captures_poses_on_the_poppy() {
 /// and reports it as on the KHR-1.
 #[test]
 fn adverb_play_streams_a_motion_file_to_the_poppy() {
-    let out = crate::support::adverb(&["play", WAVE, "--robot", "poppy-humanoid", "--port", "sim"]);
+    let out = on_simulated_poppy(&["play", WAVE], &[], &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("playing 7 frames (20 Hz"), "{stderr}");
@@ -167,16 +174,7 @@ fn adverb_play_streams_a_motion_file_to_the_poppy() {
     let stdout = String::from_utf8(out.stdout).unwrap();
     assert!(stdout.starts_with("7 frames in "), "{stdout}");
     // A flag of the RCB-1 simulator is refused by name, not ignored.
-    let out = crate::support::adverb(&[
-        "play",
-        WAVE,
-        "--robot",
-        "poppy-humanoid",
-        "--port",
-        "sim",
-        "--vanish-after",
-        "3",
-    ]);
+    let out = on_simulated_poppy(&["play", WAVE], &["--vanish-after", "3"], &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(
@@ -189,20 +187,8 @@ fn adverb_play_streams_a_motion_file_to_the_poppy() {
 /// stops before the first frame, naming it.
 #[test]
 fn a_missing_servo_is_named_before_anything_moves() {
-    let run = |before: &[&str], after: &[&str]| {
-        let base = [
-            "--robot",
-            "poppy-humanoid",
-            "--port",
-            "sim",
-            "--missing",
-            "37",
-            "--timeout-ms",
-            "20",
-        ];
-        crate::support::adverb(&[before, &base[..], after].concat())
-    };
-    let out = run(&["robot"], &["ping"]);
+    let missing = ["--missing", "37", "--timeout-ms", "20"];
+    let out = on_simulated_poppy(&["robot"], &missing, &["ping"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("1 servos did not answer"));
@@ -211,7 +197,7 @@ fn a_missing_servo_is_named_before_anything_moves() {
         line.contains("head_y") && line.ends_with("no answer"),
         "{stdout}"
     );
-    let out = run(&["play", WAVE], &[]);
+    let out = on_simulated_poppy(&["play", WAVE], &missing, &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(
@@ -220,30 +206,12 @@ fn a_missing_servo_is_named_before_anything_moves() {
     );
     assert!(!stderr.contains("playing 7 frames"), "{stderr}");
     // An error bit on every status: the servo and its fault are named.
-    let out = crate::support::adverb(&[
-        "robot",
-        "--robot",
-        "poppy-humanoid",
-        "--port",
-        "sim",
-        "--error-bit",
-        "100",
-        "get-pos",
-    ]);
+    let out = on_simulated_poppy(&["robot"], &["--error-bit", "100"], &["get-pos"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(stderr.contains("overheating"), "{stderr}");
     // An id the robot file does not have is a typo, said as such.
-    let out = crate::support::adverb(&[
-        "robot",
-        "--robot",
-        "poppy-humanoid",
-        "--port",
-        "sim",
-        "--missing",
-        "99",
-        "ping",
-    ]);
+    let out = on_simulated_poppy(&["robot"], &["--missing", "99"], &["ping"]);
     assert!(
         String::from_utf8_lossy(&out.stderr)
             .contains("--missing 99: the Poppy Humanoid has no servo 99")
@@ -256,18 +224,11 @@ fn a_missing_servo_is_named_before_anything_moves() {
 fn a_pose_is_captured_from_the_buses() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().to_str().unwrap();
-    let out = crate::support::adverb(&[
-        "robot",
-        "--robot",
-        "poppy-humanoid",
-        "--port",
-        "sim",
-        "capture",
-        "--save-posture",
-        "rest",
-        "--data",
-        data,
-    ]);
+    let out = on_simulated_poppy(
+        &["robot"],
+        &[],
+        &["capture", "--save-posture", "rest", "--data", data],
+    );
     assert!(
         out.status.success(),
         "{}",

@@ -103,13 +103,7 @@ impl Output {
     pub fn pose(&mut self, robot: &RobotProfile) -> Result<Vec<f32>, LineError> {
         match self {
             Output::Boards(d) => Ok(d.positions()?.into_iter().map(f32::from).collect()),
-            Output::Buses(s) => {
-                let mut pose = robot.home_pose();
-                for (_, slot, deg) in s.positions()? {
-                    pose[slot] = deg as f32;
-                }
-                Ok(pose)
-            }
+            Output::Buses(s) => Ok(s.pose(robot)?),
         }
     }
 
@@ -223,12 +217,16 @@ impl RobotPort {
     /// holding where they are, torque on); the simulator first when the port is one.
     pub fn open(&self, robot: &RobotProfile, options: DriverOptions) -> Result<Line, LineError> {
         match (self, &robot.servos) {
-            (RobotPort::Sim(_), Some(_)) | (RobotPort::BusSim { .. }, None) => {
-                Err(LineError::Port(format!(
-                    "the {} is simulated by its own kind of simulator, not this one",
-                    robot.name
-                )))
+            (_, Some(_)) => {
+                let (mut servos, sim, path) = self.open_buses(robot, options)?;
+                servos.hold()?;
+                Ok(Line {
+                    output: Output::Buses(servos),
+                    sim,
+                    path,
+                })
             }
+            (RobotPort::BusSim { .. }, None) => Err(other_simulator(robot)),
             (RobotPort::Sim(config), None) => {
                 let sim = Simulator::start(config.clone()).map_err(LineError::Sim)?;
                 let path = sim.path().to_string();
@@ -244,28 +242,41 @@ impl RobotPort {
                 sim: None,
                 path: path.clone(),
             }),
-            (RobotPort::BusSim { faults, seed }, Some(_)) => {
-                let sim = Sim::Buses(simulate(robot, faults, *seed)?);
-                let path = sim.path();
-                let mut line = RobotPort::Device(path).open(robot, options)?;
-                line.sim = Some(sim);
-                Ok(line)
-            }
-            (RobotPort::Device(spec), Some(_)) => {
-                let bus_options = BusOptions {
-                    timeout: options.timeout,
-                    retries: options.tries.saturating_sub(1),
-                };
-                let mut servos = Servos::open(robot, &bus_ports(spec, robot)?, bus_options)?;
-                servos.hold()?;
-                Ok(Line {
-                    output: Output::Buses(servos),
-                    sim: None,
-                    path: spec.clone(),
-                })
-            }
         }
     }
+
+    /// Opens a robot file's buses (simulated first when the port is the simulator), without
+    /// touching the servos: their torque is as it was. [`RobotPort::open`] then holds them; a
+    /// ping or a read of positions does not.
+    pub fn open_buses(
+        &self,
+        robot: &RobotProfile,
+        options: DriverOptions,
+    ) -> Result<(Servos, Option<Sim>, String), LineError> {
+        let (sim, path) = match self {
+            RobotPort::BusSim { faults, seed } => {
+                let sim = Sim::Buses(simulate(robot, faults, *seed)?);
+                let path = sim.path();
+                (Some(sim), path)
+            }
+            RobotPort::Device(spec) => (None, spec.clone()),
+            RobotPort::Sim(_) => return Err(other_simulator(robot)),
+        };
+        let bus_options = BusOptions {
+            timeout: options.timeout,
+            retries: options.tries.saturating_sub(1),
+        };
+        let servos = Servos::open(robot, &bus_ports(&path, robot)?, bus_options)?;
+        Ok((servos, sim, path))
+    }
+}
+
+/// A simulator of the other kind of line than `robot`'s.
+fn other_simulator(robot: &RobotProfile) -> LineError {
+    LineError::Port(format!(
+        "the {} is simulated by its own kind of simulator, not this one",
+        robot.name
+    ))
 }
 
 /// How many RCB-1 boards drive `robot`.

@@ -183,13 +183,17 @@ pub fn robot_port(port: &str, sim: &SimArgs, robot: &RobotProfile) -> Result<Rob
 }
 
 impl PortArgs {
-    /// Opens the line to `robot`.
-    pub fn open(&self, robot: &RobotProfile) -> Result<Line> {
-        let options = DriverOptions {
+    /// The driver's patience: `--timeout-ms`.
+    fn options(&self) -> DriverOptions {
+        DriverOptions {
             timeout: Duration::from_millis(self.timeout_ms),
             ..DriverOptions::default()
-        };
-        Ok(robot_port(&self.port, &self.sim, robot)?.open(robot, options)?)
+        }
+    }
+
+    /// Opens the line to `robot`.
+    pub fn open(&self, robot: &RobotProfile) -> Result<Line> {
+        Ok(robot_port(&self.port, &self.sim, robot)?.open(robot, self.options())?)
     }
 }
 
@@ -577,22 +581,9 @@ pub fn robot(robot_name: &str, port: &PortArgs, action: &RobotAction) -> Result<
 /// `adverb robot` for a robot file's robot: its Dynamixel buses, on `--port BUS=DEVICE,…` or
 /// simulated in this process (`--port sim`).
 fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> Result<()> {
-    use adverb_robot::dynamixel::{driver::BusOptions, servos::Servos};
-    let mut sims = Vec::new();
-    let ports = if port.port == "sim" {
-        let faults = port.sim.bus_faults(robot)?;
-        sims = adverb_robot::dynamixel::servos::simulate(robot, &faults, port.sim.fault_seed)?;
-        sims.iter()
-            .map(|(b, s)| (b.clone(), s.path().to_string()))
-            .collect()
-    } else {
-        adverb_robot::line::bus_ports(&port.port, robot)?
-    };
-    let options = BusOptions {
-        timeout: Duration::from_millis(port.timeout_ms),
-        ..BusOptions::default()
-    };
-    let mut servos = Servos::open(robot, &ports, options)?;
+    // Opened without holding the servos: a ping or a read leaves their torque as it was.
+    let (mut servos, sim, _) =
+        robot_port(&port.port, &port.sim, robot)?.open_buses(robot, port.options())?;
     match action {
         RobotAction::Ping => {
             let mut missing = 0;
@@ -621,15 +612,8 @@ fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> R
             }
         }
         RobotAction::Capture { .. } => {
-            let read = |servos: &mut Servos| -> Result<Vec<f32>> {
-                let mut pose = robot.home_pose();
-                for (_, slot, deg) in servos.positions()? {
-                    pose[slot] = deg as f32;
-                }
-                Ok(pose)
-            };
             let (positions, settled) =
-                adverb_robot::clock::settled(Duration::from_secs(3), || read(&mut servos))?;
+                adverb_robot::clock::settled(Duration::from_secs(3), || servos.pose(robot))?;
             capture(robot, &positions, settled, port, action)?;
         }
         _ => bail!(
@@ -637,6 +621,6 @@ fn robot_buses(robot: &RobotProfile, port: &PortArgs, action: &RobotAction) -> R
             robot.name
         ),
     }
-    drop(sims);
+    drop((servos, sim));
     Ok(())
 }

@@ -263,27 +263,18 @@ impl Servos {
     /// would jump to it). What a player does before its first pose.
     pub fn hold(&mut self) -> Result<(), ServosError> {
         for bus in &mut self.buses {
-            let Some(first) = bus.servos.first() else {
+            let Some(table) = bus.servos.first().map(|s| s.model.table) else {
                 continue;
             };
-            let table = first.model.table;
-            let err = |source| ServosError::Bus {
-                bus: bus.name.clone(),
-                source,
-            };
-            let ids: Vec<u8> = bus.servos.iter().map(|s| s.servo.id).collect();
-            let present = bus
-                .driver
-                .read_many(table.present_position, &ids, one_by_one(bus))
-                .map_err(err)?;
-            let goals: Vec<(u8, u32)> = ids.iter().copied().zip(present.iter().copied()).collect();
-            bus.driver
-                .sync_write(table.goal_position, &goals)
-                .map_err(err)?;
-            let on: Vec<(u8, u32)> = ids.iter().map(|&id| (id, 1)).collect();
-            bus.driver
-                .sync_write(table.torque_enable, &on)
-                .map_err(err)?;
+            let present = bus.present()?;
+            let goals: Vec<(u8, u32)> =
+                bus.ids().into_iter().zip(present.iter().copied()).collect();
+            let on: Vec<(u8, u32)> = bus.ids().into_iter().map(|id| (id, 1)).collect();
+            for (register, values) in [(table.goal_position, goals), (table.torque_enable, on)] {
+                bus.driver
+                    .sync_write(register, &values)
+                    .map_err(|source| bus.error(source))?;
+            }
             for ((goal, s), p) in bus.goals.iter_mut().zip(&bus.servos).zip(present) {
                 *goal = Some(s.servo.joint_deg(s.model.degrees(p)));
             }
@@ -329,10 +320,7 @@ impl Servos {
             );
             bus.driver
                 .sync_write_bytes(address, length, items)
-                .map_err(|source| ServosError::Bus {
-                    bus: bus.name.clone(),
-                    source,
-                })?;
+                .map_err(|source| bus.error(source))?;
         }
         Ok(())
     }
@@ -345,23 +333,15 @@ impl Servos {
     /// Pings every servo of the map.
     pub fn ping(&mut self) -> Result<Vec<Found>, ServosError> {
         let mut out = Vec::new();
-        for OpenBus {
-            name: bus,
-            driver,
-            servos,
-            ..
-        } in &mut self.buses
-        {
-            for s in servos.iter() {
-                let found = driver
+        for bus in &mut self.buses {
+            for s in &bus.servos {
+                let found = bus
+                    .driver
                     .ping(s.servo.id)
-                    .map_err(|source| ServosError::Bus {
-                        bus: bus.clone(),
-                        source,
-                    })?
+                    .map_err(|source| bus.error(source))?
                     .map(|n| Model::numbered(n).map(|m| m.name).ok_or(n));
                 out.push(Found {
-                    bus: bus.clone(),
+                    bus: bus.name.clone(),
                     joint: s.joint.clone(),
                     id: s.servo.id,
                     expected: s.model.name,
@@ -377,18 +357,8 @@ impl Servos {
     pub fn positions(&mut self) -> Result<Vec<(String, usize, f64)>, ServosError> {
         let mut out = Vec::new();
         for bus in &mut self.buses {
-            let Some(first) = bus.servos.first() else {
-                continue;
-            };
-            let ids: Vec<u8> = bus.servos.iter().map(|s| s.servo.id).collect();
-            let raw = bus
-                .driver
-                .read_many(first.model.table.present_position, &ids, one_by_one(bus))
-                .map_err(|source| ServosError::Bus {
-                    bus: bus.name.clone(),
-                    source,
-                })?;
-            for (s, p) in bus.servos.iter().zip(raw) {
+            let present = bus.present()?;
+            for (s, p) in bus.servos.iter().zip(present) {
                 out.push((
                     s.joint.clone(),
                     s.slot,
@@ -397,6 +367,40 @@ impl Servos {
             }
         }
         Ok(out)
+    }
+
+    /// The pose now: each joint's angle by slot (a slot without a servo at `robot`'s home).
+    pub fn pose(&mut self, robot: &RobotProfile) -> Result<Vec<f32>, ServosError> {
+        let mut pose = robot.home_pose();
+        for (_, slot, deg) in self.positions()? {
+            pose[slot] = deg as f32;
+        }
+        Ok(pose)
+    }
+}
+
+impl OpenBus {
+    fn ids(&self) -> Vec<u8> {
+        self.servos.iter().map(|s| s.servo.id).collect()
+    }
+
+    /// Its servos' present positions, in one read where the bus has one.
+    fn present(&mut self) -> Result<Vec<u32>, ServosError> {
+        let Some(first) = self.servos.first() else {
+            return Ok(Vec::new());
+        };
+        let register = first.model.table.present_position;
+        let (ids, one_by_one) = (self.ids(), one_by_one(self));
+        self.driver
+            .read_many(register, &ids, one_by_one)
+            .map_err(|source| self.error(source))
+    }
+
+    fn error(&self, source: BusError) -> ServosError {
+        ServosError::Bus {
+            bus: self.name.clone(),
+            source,
+        }
     }
 }
 
