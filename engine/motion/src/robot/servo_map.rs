@@ -168,7 +168,7 @@ impl Beside<'_> {
                 files.sort();
                 files
                     .into_iter()
-                    .map(|p| Ok((config::read(&p)?, p)).map(|(t, p)| (p, t)))
+                    .map(|p| Ok((p.clone(), config::read(&p)?)))
                     .collect()
             }
         }
