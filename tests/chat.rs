@@ -956,8 +956,8 @@ fn the_bundled_rules_play_on_the_poppys_own_motions() {
             .parse()
             .unwrap()
     };
-    assert!(
-        writes("lower") > 50 && writes("lower") == writes("upper"),
-        "{stderr}"
-    );
+    // The summary is read as the session ends: the last pose (the way home) may still be on its
+    // way to one bus's simulator.
+    let (lower, upper) = (writes("lower"), writes("upper"));
+    assert!(lower > 50 && lower.abs_diff(upper) <= 1, "{stderr}");
 }
