@@ -169,6 +169,26 @@ enum Command {
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
     },
+    /// Judge whether the robot stays standing: the centre of mass and the zero-moment point of
+    /// the result, as the robot plays it, against the support polygon of its soles.
+    ///
+    /// Prints the worst static margin (the centre of mass's projection) and the worst dynamic
+    /// margin (the zero-moment point, from the whole body's accelerations), each with its frame,
+    /// second and nearest edge (toe, heel, inner, outer); positive is inside. Needs a robot
+    /// whose URDF has link masses and whose robot file has [[foot]] soles (docs/balance.md).
+    Balance {
+        #[command(flatten)]
+        run: RunArgs,
+        /// Write one row a frame: time_s, com_x/y/z (root frame, metres), com_ground_x/y,
+        /// zmp_x/y (ground frame: x forward, y left), com_margin_m, zmp_margin_m, their edges and
+        /// the feet on the ground.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+        /// Draw the support polygon from above with the COM and ZMP paths, coloured by margin
+        /// (SVG).
+        #[arg(short, long, value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
     /// Print every link's position at one frame of a motion, as CSV (link,x,y,z, metres): the
     /// robot's forward kinematics, to check against another URDF library.
     ///
@@ -337,6 +357,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             robot,
             frame,
         } => commands::kinematics::kinematics(input, robot, *frame),
+        Command::Balance { run, csv, output } => {
+            commands::motion::balance(run, csv.as_deref(), output.as_deref(), &effects()?)
+        }
         Command::Play {
             run,
             port,

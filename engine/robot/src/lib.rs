@@ -11,10 +11,12 @@
 //! | [`player`] | streaming a motion's frames on a deadline clock, with joint and velocity limits |
 //! | [`performer`] | a background thread that plays cue after cue (for the interactive robot) |
 //! | [`clock`] | the sleep-until-deadline clock both use |
+//! | [`balance`] | a motion's balance as the player's frames play it (centre of mass, zero-moment point) |
 //!
 //! The robot's model (profiles, postures, kinematics) lives in [`adverb_motion::robot`]; this
 //! crate only moves bytes and time.
 
+pub mod balance;
 pub mod clock;
 pub mod driver;
 pub mod dynamixel;

@@ -347,3 +347,71 @@ pub fn play(
     }
     Ok(status(&result))
 }
+
+/// `adverb balance`: the result's balance as the robot plays it, its worst margins, and
+/// optionally every frame's row and the picture.
+pub fn balance(
+    run: &RunArgs,
+    csv: Option<&Path>,
+    output: Option<&Path>,
+    effects: &Effects,
+) -> Result<ExitCode> {
+    let (_, result, robot) = run.run(effects)?;
+    let report = adverb_robot::balance::played(&result.motion, &robot)
+        .with_context(|| format!("{} on the {}", run.input.display(), robot.name))?;
+    let support = |i: usize| {
+        let feet = &report.rows[i].support.feet;
+        let names: Vec<&str> = feet
+            .iter()
+            .map(|&f| robot.stand.feet[f].link.as_str())
+            .collect();
+        names.join(" + ")
+    };
+    println!(
+        "{}: {} frames, {:.2} s on the {}",
+        run.input.display(),
+        report.rows.len(),
+        report.rows.last().map_or(0.0, |r| r.time_s),
+        robot.name
+    );
+    println!("{}", report.summary());
+    let singles = report
+        .rows
+        .iter()
+        .filter(|r| r.support.feet.len() == 1)
+        .count();
+    if singles > 0 && robot.stand.feet.len() > 1 {
+        let first = report
+            .rows
+            .iter()
+            .position(|r| r.support.feet.len() == 1)
+            .unwrap_or(0);
+        println!(
+            "support: one sole alone in {singles} of {} frames (a foot off the ground; from {:.2} s on {})",
+            report.rows.len(),
+            report.rows[first].time_s,
+            support(first)
+        );
+    } else {
+        println!("support: {} throughout", support(0));
+    }
+    if let Some(warning) = report.warning() {
+        println!("warning: {warning}");
+    }
+    if let Some(path) = csv {
+        let feet: Vec<String> = robot.stand.feet.iter().map(|f| f.link.clone()).collect();
+        std::fs::write(path, report.csv(&feet))
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {} ({} rows)", path.display(), report.rows.len());
+    }
+    if let Some(path) = output {
+        let title = format!(
+            "{} on the {}: support polygon, COM and ZMP",
+            run.input.display(),
+            robot.name
+        );
+        adverb_motion::robot::balance::draw(&report, &title, path)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(status(&result))
+}

@@ -2,6 +2,7 @@
 //! kinematics, and robots described by URDF. Postures (the `posture` module) are motion files over a profile; talking to the
 //! robot is `adverb-robot`'s job.
 
+pub mod balance;
 pub mod body;
 pub mod kinematics;
 pub mod mirror;

@@ -104,6 +104,10 @@ pub struct RobotProfile {
     /// joints are the slots of RCB-1 boards.
     #[serde(skip)]
     pub servos: Option<super::servo_map::ServoMap>,
+    /// What the robot stands on: its feet's soles and how balance is judged (a robot file's
+    /// `[[foot]]` and `[balance]`; none for a servo-board profile).
+    #[serde(skip)]
+    pub stand: super::balance::Stand,
 }
 
 /// A robot's own motions and postures by name: what a rules file's `greet` or `tired` is on

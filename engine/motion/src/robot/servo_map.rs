@@ -103,6 +103,10 @@ struct RobotFile {
     servo: BTreeMap<String, toml::Spanned<Servo>>,
     #[serde(default)]
     figure: Option<super::body::UrdfBody>,
+    #[serde(default)]
+    foot: Vec<super::balance::FootSpec>,
+    #[serde(default)]
+    balance: Option<super::balance::BalanceSpec>,
 }
 
 /// Whether `text` is a robot file (it names a URDF) rather than a servo-board profile.
@@ -325,6 +329,42 @@ pub(super) fn profile(
     {
         return Err(at(whole, &key, message));
     }
+    for (k, foot) in file.foot.iter().enumerate() {
+        if !urdf.links.contains(&foot.link) {
+            return Err(at(
+                whole.clone(),
+                &format!("foot.{k}.link"),
+                format!(
+                    "{} has no link `{}`: {}",
+                    urdf.name,
+                    foot.link,
+                    config::DidYouMean::among(&foot.link, urdf.links.iter().map(String::as_str))
+                ),
+            ));
+        }
+        if foot.sole.len() < 3 || foot.sole.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(at(
+                whole.clone(),
+                &format!("foot.{k}.sole"),
+                "a sole is at least 3 corners [x, y, z], metres".into(),
+            ));
+        }
+    }
+    let balance = file.balance.clone().unwrap_or_default();
+    if !(balance.min_margin_m.is_finite() && balance.min_margin_m >= 0.0) {
+        return Err(at(
+            whole.clone(),
+            "balance.min_margin_m",
+            "the margin must be 0 or more, metres".into(),
+        ));
+    }
+    if let Some(j) = balance.joints.iter().find(|j| !file.servo.contains_key(*j)) {
+        return Err(at(
+            whole.clone(),
+            "balance.joints",
+            format!("`{j}` is not a joint with a servo"),
+        ));
+    }
     let n = joints.len();
     let file_motions = file.motions.clone();
     let profile = RobotProfile {
@@ -348,6 +388,10 @@ pub(super) fn profile(
         mirror: file.mirror,
         body: file.figure,
         verbs: Verbs::default(),
+        stand: super::balance::Stand {
+            feet: file.foot,
+            balance,
+        },
         urdf: Some(urdf),
         servos: Some(ServoMap {
             buses: file.bus,

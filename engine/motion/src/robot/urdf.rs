@@ -1,10 +1,11 @@
 //! A robot described by URDF: its links and joints, read from the XML, and forward kinematics
 //! from the joints' origins and axes (docs/robots.md).
 //!
-//! What is read of a URDF file: `<robot name>`, each `<link name>`, and each `<joint name type>`
-//! with its `<parent link>`, `<child link>`, `<origin xyz rpy>`, `<axis xyz>` and `<limit lower
-//! upper velocity>`. Inertia, geometry, meshes, transmissions and Gazebo tags are not needed to
-//! pose the robot and are skipped. Units are the URDF's: metres and radians.
+//! What is read of a URDF file: `<robot name>`, each `<link name>` with its `<inertial>` (`<origin
+//! xyz rpy>`, `<mass value>`, `<inertia ixx ixy ixz iyy iyz izz>`: what balance needs), and each
+//! `<joint name type>` with its `<parent link>`, `<child link>`, `<origin xyz rpy>`, `<axis xyz>`
+//! and `<limit lower upper velocity>`. Geometry, meshes, transmissions and Gazebo tags are not
+//! needed to pose the robot and are skipped. Units are the URDF's: metres, radians, kilograms.
 //!
 //! The pose of a child link in its parent's frame is `origin · motion(q)`: the joint's origin
 //! (translation `xyz`, then the fixed-axis roll-pitch-yaw `rpy`, R = Rz(yaw)·Ry(pitch)·Rx(roll)),
@@ -15,7 +16,7 @@
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::reader::Reader;
 
@@ -108,6 +109,19 @@ impl UrdfJoint {
     }
 }
 
+/// A link's mass and how it is spread (`<inertial>`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inertial {
+    /// kg (0 or more).
+    pub mass: f64,
+    /// The centre of mass and the inertia's axes, in the link's frame.
+    pub origin: Isometry3<f64>,
+    /// The inertia about the centre of mass in `origin`'s axes, kg·m².
+    pub inertia: Matrix3<f64>,
+    /// The file's line the `<inertial>` starts on.
+    pub line: usize,
+}
+
 /// A robot read from URDF.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Urdf {
@@ -117,6 +131,8 @@ pub struct Urdf {
     pub root: String,
     /// Every link, in the file's order.
     pub links: Vec<String>,
+    /// Each link's `<inertial>`, in [`Urdf::links`] order (`None`: the file gives none).
+    pub inertials: Vec<Option<Inertial>>,
     /// Every joint, each after the joint that moves its parent (so poses compose in order).
     pub joints: Vec<UrdfJoint>,
 }
@@ -160,7 +176,24 @@ impl Urdf {
                 ([], "robot") => name = Some(e.attr("name").unwrap_or_default().to_string()),
                 ([r], "link") if r == "robot" => {
                     let n = e.required("name").map_err(|m| fail(Some(e.line), m))?;
-                    links.push((n.to_string(), e.line));
+                    links.push((n.to_string(), e.line, None));
+                }
+                ([r, l], "inertial") if r == "robot" && l == "link" => {
+                    let link = links.last_mut().expect("an inertial's link comes first");
+                    link.2 = Some(Inertial {
+                        mass: 0.0,
+                        origin: Isometry3::identity(),
+                        inertia: Matrix3::zeros(),
+                        line: e.line,
+                    });
+                }
+                ([r, l, i], _) if r == "robot" && l == "link" && i == "inertial" => {
+                    let (name, _, inertial) =
+                        links.last_mut().expect("an inertial's link comes first");
+                    if let Some(inertial) = inertial {
+                        take_inertial(inertial, e)
+                            .map_err(|m| fail(Some(e.line), format!("link `{name}`: {m}")))?;
+                    }
                 }
                 ([r], "joint") if r == "robot" => {
                     joints.push(PartialJoint::start(e).map_err(|m| fail(Some(e.line), m))?)
@@ -185,11 +218,11 @@ impl Urdf {
     /// Checks the links and joints form one tree and orders the joints from the root out.
     fn tree(
         name: String,
-        links: Vec<(String, usize)>,
+        links: Vec<(String, usize, Option<Inertial>)>,
         joints: Vec<UrdfJoint>,
     ) -> Result<Urdf, (Option<usize>, String)> {
         let mut known = HashSet::new();
-        for (link, line) in &links {
+        for (link, line, _) in &links {
             if !known.insert(link.as_str()) {
                 return Err((Some(*line), format!("link `{link}` is defined twice")));
             }
@@ -217,7 +250,7 @@ impl Urdf {
         }
         let roots: Vec<&str> = links
             .iter()
-            .map(|(l, _)| l.as_str())
+            .map(|(l, _, _)| l.as_str())
             .filter(|l| !parent_of.contains_key(l))
             .collect();
         let root = match roots.as_slice() {
@@ -258,10 +291,12 @@ impl Urdf {
                 format!("joint `{}` is on a loop of links", j.name),
             ));
         }
+        let (links, inertials) = links.into_iter().map(|(l, _, i)| (l, i)).unzip();
         Ok(Urdf {
             name,
             root,
-            links: links.into_iter().map(|(l, _)| l).collect(),
+            links,
+            inertials,
             joints: ordered,
         })
     }
@@ -359,7 +394,8 @@ impl Element {
     }
 }
 
-/// The elements of the document down to `robot/joint/*` (deeper ones are not needed), each
+/// The elements of the document down to `robot/joint/*` and `robot/link/inertial/*` (deeper
+/// ones are not needed), each
 /// with its line; or the line and message of the first XML error.
 fn read_elements(text: &str) -> Result<Vec<Element>, (usize, String)> {
     let mut reader = Reader::from_str(text);
@@ -382,7 +418,7 @@ fn read_elements(text: &str) -> Result<Vec<Element>, (usize, String)> {
             )
         })?;
         let mut take = |start: &BytesStart<'_>, path: &[String]| {
-            if path.len() <= 2 {
+            if path.len() <= 2 || (path.len() == 3 && path[1] == "link" && path[2] == "inertial") {
                 out.push(Element {
                     name: start.local_name().as_ref().to_string(),
                     path: path.to_vec(),
@@ -420,6 +456,37 @@ fn read_elements(text: &str) -> Result<Vec<Element>, (usize, String)> {
             _ => {}
         }
     }
+}
+
+/// Reads one element inside an `<inertial>`: its origin, mass or inertia.
+fn take_inertial(inertial: &mut Inertial, e: &Element) -> Result<(), String> {
+    match e.name.as_str() {
+        "origin" => {
+            let [x, y, z] = e.numbers::<3>("xyz")?.unwrap_or_default();
+            let [roll, pitch, yaw] = e.numbers::<3>("rpy")?.unwrap_or_default();
+            inertial.origin = Isometry3::from_parts(
+                Translation3::new(x, y, z),
+                UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+            );
+        }
+        "mass" => {
+            let [mass] = e.numbers::<1>("value")?.ok_or("<mass> has no `value`")?;
+            if mass < 0.0 {
+                return Err(format!("its mass {mass} kg is negative"));
+            }
+            inertial.mass = mass;
+        }
+        "inertia" => {
+            let mut v = [0.0; 6];
+            for (slot, key) in v.iter_mut().zip(["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]) {
+                *slot = e.numbers::<1>(key)?.map_or(0.0, |[x]| x);
+            }
+            let [xx, xy, xz, yy, yz, zz] = v;
+            inertial.inertia = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        }
+        _ => {}
+    }
+    Ok(())
 }
 
 /// A joint as its elements are read.
@@ -645,6 +712,35 @@ mod tests {
         let urdf = parse(&text).unwrap();
         let poses = urdf.link_positions(|j| (j == "elbow").then_some(0.25));
         assert!((at(&poses, "fore") - Point3::new(0.5, 0.25, 1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_links_inertial_is_read_and_a_negative_mass_refused_by_link_and_line() {
+        let with = ARM.replace(
+            r#"<link name="fore"/>"#,
+            "<link name=\"fore\">\n  <inertial>\n    <origin xyz=\"0.1 0 0\" rpy=\"0 0 1.5707963267948966\"/>\n    <mass value=\"0.5\"/>\n    <inertia ixx=\"1\" ixy=\"0.1\" ixz=\"0\" iyy=\"2\" iyz=\"0\" izz=\"3\"/>\n  </inertial>\n</link>",
+        );
+        let urdf = parse(&with).unwrap();
+        let fore = urdf.links.iter().position(|l| l == "fore").unwrap();
+        let inertial = urdf.inertials[fore].as_ref().unwrap();
+        assert_eq!(inertial.mass, 0.5);
+        assert_eq!(inertial.line, 6);
+        assert_eq!(
+            inertial.origin.translation.vector,
+            Vector3::new(0.1, 0.0, 0.0)
+        );
+        assert_eq!(inertial.inertia[(0, 1)], 0.1);
+        assert_eq!(inertial.inertia[(1, 0)], 0.1);
+        assert_eq!(inertial.inertia[(2, 2)], 3.0);
+        assert!(urdf.inertials[0].is_none(), "the base gives none");
+        let e = parse(&with.replace(r#"value="0.5""#, r#"value="-0.5""#)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "test.urdf:8: link `fore`: its mass -0.5 kg is negative"
+        );
+        let e = parse(&with.replace(r#"value="0.5""#, r#"value="NaN""#)).unwrap_err();
+        assert_eq!(e.line, Some(8), "{e}");
+        assert!(e.to_string().contains("link `fore`"), "{e}");
     }
 
     #[test]

@@ -1,0 +1,186 @@
+//! Balance frame by frame: the centre of mass, the zero-moment point from the whole body's
+//! motion, and how far inside the support polygon each lies.
+//!
+//! Velocities and accelerations are finite differences over the times the poses are reached:
+//! before the first frame the robot rests in the start pose at time 0, and after the last it
+//! holds it (so the end's stop counts). For each link `i` with mass `m`, centre of mass `x`
+//! and inertia `I` (about `x`, turned into the ground frame), the gravito-inertial force is
+//! `F = Σ m (ẍ − g)` and the rate of angular momentum about the centre of mass `c` is
+//! `Ḣ = Σ m (x − c) × ẍ + I ω̇ + ω × I ω`. The zero-moment point is where the moment of that
+//! wrench has no horizontal part: `zmp = (c_x − (Ḣ_y + c_z F_x) / F_z, c_y + (Ḣ_x − c_z F_y) / F_z)`.
+
+use crate::math::{self, M3, V3};
+use crate::model::{GRAVITY, Model, Support};
+use crate::support::{Edge, Margin, P2};
+
+/// Balance at one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameBalance {
+    /// When the pose is reached, seconds.
+    pub time_s: f64,
+    /// The centre of mass in the root link's frame, metres.
+    pub com_root: V3,
+    /// The centre of mass on the ground frame (x forward, y left, z its height), metres.
+    pub com_ground: V3,
+    /// The zero-moment point on the ground (NaN when the robot would be in free fall).
+    pub zmp: P2,
+    /// The centre of mass's projection against the support polygon (static).
+    pub com: Margin,
+    /// Its nearest edge.
+    pub com_edge: Edge,
+    /// The zero-moment point against the support polygon (dynamic).
+    pub zmp_margin: Margin,
+    /// Its nearest edge.
+    pub zmp_edge: Edge,
+    /// The support polygon and the feet on the ground.
+    pub support: Support,
+}
+
+/// One pose on the ground: what the differences need.
+struct Sample {
+    t: f64,
+    x: Vec<V3>,
+    r: Vec<M3>,
+    com: V3,
+    com_root: V3,
+    support: Support,
+}
+
+impl Model {
+    fn sample(&self, q: &[f64], t: f64, support: bool) -> Sample {
+        let pose = self.pose(q);
+        let stance = self.stance(&pose);
+        let planted = self.planted(&pose, stance);
+        let (mut x, mut r) = (
+            Vec::with_capacity(pose.len()),
+            Vec::with_capacity(pose.len()),
+        );
+        for (l, f) in self.links.iter().zip(&pose) {
+            let world = planted.then(f);
+            x.push(world.apply(l.com));
+            r.push(world.r);
+        }
+        let com_root = self.com(&pose);
+        Sample {
+            t,
+            x,
+            r,
+            com: planted.apply(com_root),
+            com_root,
+            support: if support {
+                self.support(&pose, stance, &planted)
+            } else {
+                Support {
+                    polygon: crate::support::Polygon {
+                        corners: Vec::new(),
+                    },
+                    feet: Vec::new(),
+                    single_at: None,
+                }
+            },
+        }
+    }
+
+    /// Balance at every frame of a motion: `frames` joint values per frame (`width` a frame,
+    /// by channel), reached at `times` (seconds, increasing), starting at rest in `start` at 0.
+    pub fn analyse(
+        &self,
+        frames: &[f64],
+        width: usize,
+        times: &[f64],
+        start: &[f64],
+    ) -> Vec<FrameBalance> {
+        let n = times.len();
+        let mut out = Vec::with_capacity(n);
+        if n == 0 || width == 0 {
+            return out;
+        }
+        let frame = |k: usize| &frames[k * width..(k + 1) * width];
+        let mut before = self.sample(start, 0.0, false);
+        let mut now = self.sample(frame(0), times[0], true);
+        for k in 0..n {
+            let next = if k + 1 < n {
+                self.sample(frame(k + 1), times[k + 1], true)
+            } else {
+                // Held: the same pose one interval later.
+                let h = (now.t - before.t).max(1e-3);
+                let mut held = self.sample(frame(k), now.t + h, false);
+                held.t = now.t + h;
+                held
+            };
+            out.push(self.at(&before, &now, &next));
+            before = now;
+            now = next;
+        }
+        out
+    }
+
+    fn at(&self, a: &Sample, b: &Sample, c: &Sample) -> FrameBalance {
+        let (h1, h2) = ((b.t - a.t).max(1e-6), (c.t - b.t).max(1e-6));
+        let mid = (h1 + h2) / 2.0;
+        let mut force = [0.0; 3];
+        let mut moment = [0.0; 3];
+        for (i, l) in self.links.iter().enumerate() {
+            if l.mass == 0.0 {
+                continue;
+            }
+            let v1 = math::scale(math::sub(b.x[i], a.x[i]), 1.0 / h1);
+            let v2 = math::scale(math::sub(c.x[i], b.x[i]), 1.0 / h2);
+            let acc = math::scale(math::sub(v2, v1), 1.0 / mid);
+            let gravito = math::sub(acc, [0.0, 0.0, -GRAVITY]);
+            force = math::add(force, math::scale(gravito, l.mass));
+            moment = math::add(
+                moment,
+                math::scale(math::cross(math::sub(b.x[i], b.com), acc), l.mass),
+            );
+            // ω on each side, in the ground frame: log(R_next · R_nowᵀ) / h.
+            let w1 = math::scale(
+                math::log(&math::mul(&b.r[i], &math::transpose(&a.r[i]))),
+                1.0 / h1,
+            );
+            let w2 = math::scale(
+                math::log(&math::mul(&c.r[i], &math::transpose(&b.r[i]))),
+                1.0 / h2,
+            );
+            let dw = math::scale(math::sub(w2, w1), 1.0 / mid);
+            let w = math::scale(math::add(w1, w2), 0.5);
+            // I in the ground frame: R I Rᵀ.
+            let inertia = math::mul(&b.r[i], &math::mul(&l.inertia, &math::transpose(&b.r[i])));
+            let spin = math::add(
+                math::mul_v(&inertia, dw),
+                math::cross(w, math::mul_v(&inertia, w)),
+            );
+            moment = math::add(moment, spin);
+        }
+        let c0 = b.com;
+        let zmp = if force[2] > 1e-9 {
+            [
+                c0[0] - (moment[1] + c0[2] * force[0]) / force[2],
+                c0[1] + (moment[0] - c0[2] * force[1]) / force[2],
+            ]
+        } else {
+            [f64::NAN, f64::NAN]
+        };
+        let polygon = &b.support.polygon;
+        let com = polygon.margin([c0[0], c0[1]]);
+        let zmp_margin = if zmp[0].is_finite() {
+            polygon.margin(zmp)
+        } else {
+            crate::support::Margin {
+                distance: f64::NEG_INFINITY,
+                ..com
+            }
+        };
+        FrameBalance {
+            time_s: b.t,
+            com_root: b.com_root,
+            com_ground: c0,
+            zmp,
+            com_edge: self.edge(&b.support, &com),
+            zmp_edge: self.edge(&b.support, &zmp_margin),
+            com,
+            zmp_margin,
+            support: b.support.clone(),
+        }
+    }
+}
