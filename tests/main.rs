@@ -3,6 +3,7 @@
 //! | module | proves |
 //! |---|---|
 //! | `author` | `adverb new` outside the repository: a passing check, then a wrong value, a panic and a stale build, each named |
+//! | `balance` | the balance effect keeps every Poppy verb, neutral and tired, 2 cm inside its soles with arms and head untouched; `balance` and `apply` flag the tired push-ups |
 //! | `sandbox` | every hostile plugin is caught, named and survived |
 //! | `attacks` | the second hardening round: a cache swapped while loading, an address-space limit, summed `.scr` waits |
 //! | `loading` | spec/plugin agreement, the compile cache, bad wasm |
@@ -32,6 +33,7 @@ mod support;
 mod aiml;
 mod attacks;
 mod author;
+mod balance;
 mod chat;
 mod cli;
 #[cfg(feature = "vision")]

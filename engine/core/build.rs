@@ -21,7 +21,12 @@ const TARGET: &str = "wasm32-unknown-unknown";
 
 fn main() {
     let root = embed::repo_root();
-    for watched in ["plugins", "engine/balance", "tests/fixtures/plugins", "Cargo.lock"] {
+    for watched in [
+        "plugins",
+        "engine/balance",
+        "tests/fixtures/plugins",
+        "Cargo.lock",
+    ] {
         embed::watch(&root.join(watched));
     }
 

@@ -12,7 +12,7 @@ Where the expected numbers come from is said per case, in its SOURCE.md:
 - "error": the case passes when the stage fails with the given message.
 
     python3 tests/reference/make_golden.py           # (re)write the cases
-    python3 tests/reference/make_golden.py --check   # fail if the committed cases differ
+    python3 tests/reference/make_golden.py --check   # fail if the committed cases differ (numbers to 1e-9)
 """
 
 import filecmp
@@ -415,10 +415,48 @@ case("timewarp", "edge-two-frames", "hand", "Two frames [0, 10] with table [[0,0
 case("timewarp", "edge-hold", "hand", "Table [[0,0.5],[1,0.5]] holds the middle frame: [0, 10, 20] -> [10, 10, 10].",
      motion(20, a=[0, 10, 20]), [("timewarp", {"table": [[0, 0.5], [1, 0.5]]})], expected=motion(20, a=[10, 10, 10]))
 
+# ------------------------------------------------------------------------------ balance
+# The joints the balance effect may move on the Poppy (its robot file's [balance] joints, in that
+# order), each at its home angle 0: the host adds those the motion lacks before the plugin runs.
+POPPY_BALANCE_JOINTS = ["l_hip_x", "l_hip_y", "l_knee_y", "l_ankle_y", "r_hip_x", "r_hip_y",
+                        "r_knee_y", "r_ankle_y", "abs_y", "abs_x", "bust_y", "bust_x"]
+greet = bundled("greet", "poppy-humanoid")
+greet_standing = {**greet, "names": greet["names"] + POPPY_BALANCE_JOINTS,
+                  "data": np.vstack([greet["data"], np.zeros((12, greet["data"].shape[1]))])}
+case("balance", "identity-balanced-greet", "identity",
+     "The Poppy's greet, with the twelve joints the effect may move at home (0), keeps its centre "
+     "of mass and zero-moment point at least 3.8 cm inside its soles on every frame "
+     "(tests/reference/balance_pin.py's table says so for the greet), more than the 2 cm margin: "
+     "nothing moves.",
+     greet_standing, [("balance", {})], robot="poppy-humanoid")
+case("balance", "edge-khr1-no-masses", "hand",
+     "The KHR-1 has no URDF and so no masses: the host fills no model and the effect returns the "
+     "motion as it came.",
+     bundled("wave-right-arm"), [("balance", {})], robot="khr1", expected=bundled("wave-right-arm"))
+
 
 def generate(out):
     for c in CASES:
         write_case(c, out)
+
+
+def same_numbers(a, b):
+    """Two files alike but for numbers that differ in the last places (NumPy's summation order
+    and BLAS kernels differ from machine to machine): each word equal, or both numbers within
+    1e-9 relative."""
+    wa, wb = a.read_text().replace(",", " ").split(), b.read_text().replace(",", " ").split()
+    if len(wa) != len(wb):
+        return False
+    for x, y in zip(wa, wb):
+        if x == y:
+            continue
+        try:
+            fx, fy = float(x), float(y)
+        except ValueError:
+            return False
+        if abs(fx - fy) > 1e-9 * max(1.0, abs(fx), abs(fy)):
+            return False
+    return True
 
 
 def main():
@@ -433,7 +471,9 @@ def main():
                 stack = [cmp]
                 while stack:
                     d = stack.pop()
-                    bad += [f"{d.right}/{f}" for f in d.left_only + d.right_only + d.diff_files]
+                    bad += [f"{d.right}/{f}" for f in d.left_only + d.right_only]
+                    bad += [f"{d.right}/{f}" for f in d.diff_files
+                            if not same_numbers(Path(d.left) / f, Path(d.right) / f)]
                     stack += d.subdirs.values()
             if bad:
                 print("golden cases differ from tests/reference/make_golden.py:\n  " + "\n  ".join(bad))

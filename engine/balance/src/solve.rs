@@ -14,11 +14,15 @@ use crate::model::{Kind, Model};
 use crate::support::P2;
 
 /// How long a frame's shift is held and blended around it, seconds.
-const SPREAD_S: f64 = 0.25;
+const SPREAD_S: f64 = 0.06;
 /// Outer passes at most.
 const PASSES: usize = 6;
 /// Least-squares steps a frame and pass.
 const STEPS: usize = 4;
+/// The largest joint change one step makes, radians: the linear model holds near the pose.
+const MAX_STEP: f64 = 0.1;
+/// A foot's size, metres: a turn of the foot by 1 rad weighs as a slide of this much.
+const FOOT_M: f64 = 0.05;
 
 /// Each channel's range, radians (or metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,6 +114,11 @@ pub fn keep_balanced(
         .collect();
     let mut changed = vec![false; n];
     let mut rows = model.analyse(frames, width, times, start);
+    let worst = |rows: &[crate::FrameBalance]| {
+        rows.iter()
+            .map(|r| r.com.distance.min(r.zmp_margin.distance))
+            .fold(f64::INFINITY, f64::min)
+    };
     for _ in 0..PASSES {
         let shifts: Vec<P2> = rows
             .iter()
@@ -138,27 +147,37 @@ pub fn keep_balanced(
             break;
         }
         let spread = spread(&shifts, times);
-        for k in 0..n {
-            let d = spread[k];
-            if d[0].abs() < 1e-6 && d[1].abs() < 1e-6 {
-                continue;
+        // The shift that puts a point inside statically overshoots where the motion is fast
+        // (the zero-moment point moves by the shift plus its own acceleration's share): try it
+        // whole, then smaller, and keep the first that gains.
+        let mut gained = None;
+        for scale in [1.0, 0.5, 0.25, 0.125] {
+            let mut trial = frames.to_vec();
+            let mut moved = changed.clone();
+            for k in 0..n {
+                let d = [spread[k][0] * scale, spread[k][1] * scale];
+                if d[0].abs() < 1e-6 && d[1].abs() < 1e-6 {
+                    continue;
+                }
+                let q = &mut trial[k * width..(k + 1) * width];
+                let target = [rows[k].com_ground[0] + d[0], rows[k].com_ground[1] + d[1]];
+                shift_com(model, q, &joints, &above, &keep[k], limits, target);
+                moved[k] = true;
             }
-            let q = &mut frames[k * width..(k + 1) * width];
-            let target = [rows[k].com_ground[0] + d[0], rows[k].com_ground[1] + d[1]];
-            shift_com(model, q, &joints, &above, &keep[k], limits, target);
-            changed[k] = true;
+            let next = model.analyse(&trial, width, times, start);
+            if worst(&next) > worst(&rows) + 1e-5 {
+                gained = Some((trial, moved, next));
+                break;
+            }
         }
-        let next = model.analyse(frames, width, times, start);
-        let worst = |rows: &[crate::FrameBalance]| {
-            rows.iter()
-                .map(|r| r.com.distance.min(r.zmp_margin.distance))
-                .fold(f64::INFINITY, f64::min)
-        };
-        let gained = worst(&next) > worst(&rows) + 1e-5;
-        rows = next;
-        if !gained && worst(&rows) >= margin {
+        // A pass that gains nothing ends the correction: a shift the feet cannot make is not
+        // forced.
+        let Some((trial, moved, next)) = gained else {
             break;
-        }
+        };
+        frames.copy_from_slice(&trial);
+        changed = moved;
+        rows = next;
     }
     let fold =
         |f: fn(&crate::FrameBalance) -> f64| rows.iter().map(f).fold(f64::INFINITY, f64::min);
@@ -271,8 +290,10 @@ fn shift_com(
             for a in 0..3 {
                 e[2 + 6 * f + a] = dp[a];
                 e[5 + 6 * f + a] = dr[a];
-                w[2 + 6 * f + a] = 100.0;
-                w[5 + 6 * f + a] = 0.25;
+                // A foot that slides 1 mm costs as much as the centre of mass 10 cm off its
+                // target: the feet stay put and the shift is what gives.
+                w[2 + 6 * f + a] = 1e4;
+                w[5 + 6 * f + a] = 1e4 * FOOT_M * FOOT_M;
             }
         }
         let done =
@@ -343,9 +364,13 @@ fn shift_com(
         for i in 0..k {
             a[i * k + i] += 1e-6;
         }
-        let Some(step) = solve(&mut a, &mut b, k) else {
+        let Some(mut step) = solve(&mut a, &mut b, k) else {
             return;
         };
+        let largest = step.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if largest > MAX_STEP {
+            step.iter_mut().for_each(|x| *x *= MAX_STEP / largest);
+        }
         for (col, &(_, c)) in joints.iter().enumerate() {
             let lim = limits.get(c).copied().unwrap_or(Limits {
                 lower: f64::NEG_INFINITY,

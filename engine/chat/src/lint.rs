@@ -1,6 +1,7 @@
 //! The reachability lint (`adverb explain --lint`): every motion the rules can play, in every
 //! state they can reach, run through its chain on the robot, and every joint limit clamp and
-//! velocity stretch that results, named by the stage that causes it.
+//! velocity stretch that results, and every margin of balance under the robot's `min_margin_m`,
+//! named by the stage that causes it.
 //!
 //! "Every motion": the greeting, the gestures, each emotion's and each action's alternatives;
 //! `PLAY <motion>` plays any of them in any state, so each is tried in every state. "Every
@@ -8,7 +9,8 @@
 //! in each physical state. A clamp is blamed on the first stage after which the joint is
 //! outside its limits and stays so to the end (the motion itself, when the keyframes already
 //! are); a stretch on the first stage after which the player has to slow frames and still does
-//! at the end.
+//! at the end; a fall (or a near one) likewise, on the first stage after which a margin stays
+//! under the robot's `min_margin_m`.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -55,6 +57,18 @@ pub enum Problem {
     },
     /// Frames too fast for the servos, which the player makes longer.
     Slowed { frames: usize, of: usize },
+    /// The centre of mass or the zero-moment point under the margin (outside: it falls).
+    Balance {
+        /// The worst margin, metres (negative: past the edge).
+        margin_m: f64,
+        /// Which point: `COM` (static) or `ZMP` (dynamic).
+        point: &'static str,
+        /// The edge it is nearest, and which way the robot would fall over it.
+        edge: &'static str,
+        direction: &'static str,
+        /// When, seconds.
+        time_s: f64,
+    },
 }
 
 impl Problem {
@@ -63,6 +77,7 @@ impl Problem {
         match self {
             Problem::Clamp { joint, .. } => format!("clamp {joint}"),
             Problem::Slowed { .. } => "slowed".into(),
+            Problem::Balance { .. } => "balance".into(),
         }
     }
 
@@ -87,6 +102,11 @@ impl Problem {
                     false => Problem::Slowed { frames: *f, of: *o },
                 }
             }
+            (Problem::Balance { margin_m, .. }, other @ Problem::Balance { margin_m: m, .. })
+                if *m < margin_m =>
+            {
+                other.clone()
+            }
             (p, _) => p,
         }
     }
@@ -109,6 +129,34 @@ impl std::fmt::Display for Finding {
                 "slowed {}: up to {frames} of {of} frames too fast for the servos (the player \
                  makes them longer), from {}",
                 self.motion, self.stage
+            )?,
+            Problem::Balance {
+                margin_m,
+                point,
+                edge,
+                direction,
+                time_s,
+            } if *margin_m < 0.0 => write!(
+                f,
+                "balance {}: tips over {direction} at {time_s:.1} s: {point} {:.1} cm past the \
+                 {edge} edge, from {}",
+                self.motion,
+                -margin_m * 100.0,
+                self.stage
+            )?,
+            Problem::Balance {
+                margin_m,
+                point,
+                edge,
+                time_s,
+                ..
+            } => write!(
+                f,
+                "balance {}: close to tipping at {time_s:.1} s: {point} {:.1} cm inside the \
+                 {edge} edge, from {}",
+                self.motion,
+                margin_m * 100.0,
+                self.stage
             )?,
         }
         let shown: Vec<&str> = self.states.iter().take(4).map(String::as_str).collect();
@@ -228,6 +276,7 @@ fn run(
     // Since when each joint has been outside its limits, and the player has had to slow it.
     let mut outside: HashMap<String, String> = HashMap::new();
     let mut slowed_since: Option<String> = None;
+    let mut unbalanced_since: Option<String> = None;
     let mut look = |motion: &Motion, stage: &str| {
         let report = robot.clamp_report(motion);
         outside.retain(|joint, _| report.clamped.iter().any(|c| c.channel == *joint));
@@ -240,6 +289,11 @@ fn run(
         match (slowed, &slowed_since) {
             (0, _) => slowed_since = None,
             (_, None) => slowed_since = Some(stage.to_string()),
+            _ => {}
+        }
+        match (balance(motion, robot), &unbalanced_since) {
+            (None, _) => unbalanced_since = None,
+            (Some(_), None) => unbalanced_since = Some(stage.to_string()),
             _ => {}
         }
     };
@@ -268,7 +322,35 @@ fn run(
         let of = motion.frames();
         problems.push((Problem::Slowed { frames, of }, stage));
     }
+    if let (Some(problem), Some(stage)) = (balance(&motion, robot), unbalanced_since) {
+        problems.push((problem, stage));
+    }
     (problems, failures)
+}
+
+/// The worst margin of `motion` played on `robot`, when it is under the robot's
+/// `min_margin_m` (`None` on a robot without masses or soles).
+fn balance(motion: &Motion, robot: &RobotProfile) -> Option<Problem> {
+    use adverb_motion::robot::balance::Measure;
+    let mut clamped = motion.clone();
+    robot.clamp(&mut clamped);
+    let report = adverb_robot::balance::played(&clamped, robot).ok()?;
+    let (i, measure) = [Measure::Static, Measure::Dynamic]
+        .into_iter()
+        .filter_map(|m| Some((report.worst(m)?, m)))
+        .min_by(|a, b| report.margin(a.0, a.1).total_cmp(&report.margin(b.0, b.1)))?;
+    let margin_m = report.margin(i, measure);
+    (margin_m < report.min_margin_m).then(|| Problem::Balance {
+        margin_m,
+        point: if measure == Measure::Static {
+            "COM"
+        } else {
+            "ZMP"
+        },
+        edge: report.edge(i, measure).name(),
+        direction: report.direction(i, measure),
+        time_s: report.rows[i].time_s,
+    })
 }
 
 /// How many frames of `motion` the player slows, played from `home` after the joint limits.

@@ -224,6 +224,11 @@ enum Command {
         /// Play at this frame rate instead of the motion's own.
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
+        /// Send a motion whose zero-moment point leaves the support polygon to a real port all
+        /// the same (by default it is refused there; `--port sim` only warns, since a simulator
+        /// cannot fall).
+        #[arg(long)]
+        allow_unbalanced: bool,
     },
     /// Talk with the robot: dialogue, emotions and expressive motion, on the simulated KHR-1 by
     /// default.
@@ -365,7 +370,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             port,
             speed,
             rate_hz,
-        } => commands::motion::play(run, port, *speed, *rate_hz, &effects()?),
+            allow_unbalanced,
+        } => commands::motion::play(run, port, *speed, *rate_hz, *allow_unbalanced, &effects()?),
         Command::Effects => {
             commands::effects::list(&effects()?);
             Ok(ExitCode::SUCCESS)

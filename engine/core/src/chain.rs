@@ -38,6 +38,10 @@ pub struct Stage {
     /// The parameter the robot's mirror map fills (a spec's `mirror-map` role), when the
     /// effect has one.
     pub mirror_map: Option<String>,
+    /// The parameter the robot's mass model fills (a spec's `balance-model` role), when the
+    /// effect has one; with it, the parameter naming the joints it moves (role `channels`).
+    pub balance_model: Option<String>,
+    balance_joints: Option<String>,
 }
 
 impl Stage {
@@ -58,6 +62,8 @@ impl Stage {
             params,
             postures,
             mirror_map: spec.param_with(Role::MirrorMap).map(|p| p.id.clone()),
+            balance_model: spec.param_with(Role::BalanceModel).map(|p| p.id.clone()),
+            balance_joints: spec.param_with(Role::Channels).map(|p| p.id.clone()),
         })
     }
 
@@ -67,7 +73,7 @@ impl Stage {
         motion: &Motion,
         robot: Option<&RobotProfile>,
     ) -> Result<Cow<'_, Params>, PluginErrorKind> {
-        if self.postures.is_empty() && self.mirror_map.is_none() {
+        if self.postures.is_empty() && self.mirror_map.is_none() && self.balance_model.is_none() {
             return Ok(Cow::Borrowed(&self.params));
         }
         let Some(robot) = robot else {
@@ -82,6 +88,9 @@ impl Stage {
         }
         if let Some(target) = &self.mirror_map {
             params.set(target, Value::FloatList(robot.mirror_map(motion)));
+        }
+        if let Some(target) = &self.balance_model {
+            params.set(target, Value::FloatList(robot.balance_model(motion)));
         }
         Ok(Cow::Owned(params))
     }
@@ -254,6 +263,24 @@ impl Chain {
         if let (Some(_), Some(robot)) = (&stage.mirror_map, robot) {
             let mut widened = motion.clone();
             robot.widen_mirror(&mut widened);
+            let params = stage.params_for(&widened, robot.into()).map_err(fail)?;
+            effects.host().apply(plugin, &params, &mut widened)?;
+            *motion = widened;
+            return Ok(());
+        }
+        // Balancing leans the legs and torso: a motion without their channels gains them, at
+        // home.
+        if let (Some(_), Some(robot)) = (&stage.balance_model, robot) {
+            let joints = match stage
+                .balance_joints
+                .as_ref()
+                .and_then(|p| stage.params.get(p))
+            {
+                Some(Value::Text(names)) => names.as_str(),
+                _ => "",
+            };
+            let mut widened = motion.clone();
+            robot.widen_balance(&mut widened, joints);
             let params = stage.params_for(&widened, robot.into()).map_err(fail)?;
             effects.host().apply(plugin, &params, &mut widened)?;
             *motion = widened;

@@ -196,16 +196,21 @@ pub enum Role {
     /// the profile's mirror pairs ([`adverb_motion::robot::RobotProfile::mirror_map`]): four
     /// numbers per channel. The host first adds each channel's missing partner at home.
     MirrorMap,
+    /// The robot's mass model and soles for the motion (a `float-list`), filled by the host
+    /// from the URDF's inertials and the robot file's feet
+    /// ([`adverb_motion::robot::RobotProfile::balance_model`]); empty on a robot without them.
+    BalanceModel,
 }
 
 impl Role {
     /// Every role, with the type its parameter must have.
-    pub const ALL: [(Role, ParamType); 5] = [
+    pub const ALL: [(Role, ParamType); 6] = [
         (Role::BandGains, ParamType::FloatList),
         (Role::Posture, ParamType::Text),
         (Role::PostureWeight, ParamType::Float),
         (Role::Channels, ParamType::Text),
         (Role::MirrorMap, ParamType::FloatList),
+        (Role::BalanceModel, ParamType::FloatList),
     ];
 
     /// The name a spec writes.
@@ -216,6 +221,7 @@ impl Role {
             Role::PostureWeight => "posture-weight",
             Role::Channels => "channels",
             Role::MirrorMap => "mirror-map",
+            Role::BalanceModel => "balance-model",
         }
     }
 
@@ -1075,7 +1081,7 @@ mod tests {
         let e = err(&param("g", "float", "1.0", "gain"));
         assert!(
             e.to_string().contains(
-                "`gain` is not a role (band-gains, posture, posture-weight, channels, mirror-map)"
+                "`gain` is not a role (band-gains, posture, posture-weight, channels, mirror-map, balance-model)"
             ),
             "{e}"
         );

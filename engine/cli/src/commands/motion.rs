@@ -208,6 +208,12 @@ pub fn apply(
         })
         .transpose()?;
     let (loaded, result, robot) = run.run(effects)?;
+    // A motion that comes close to falling is worth a line, whatever is written.
+    if let Ok(report) = adverb_robot::balance::played(&result.motion, &robot)
+        && let Some(warning) = report.warning()
+    {
+        eprintln!("warning: {warning}");
+    }
     if let Some(path) = &saved {
         let text = format!(
             "# Saved by `adverb apply --save` from {}: every command knows it by its name.\n{}",
@@ -338,10 +344,12 @@ pub fn play(
     port: &PortArgs,
     speed: Option<u8>,
     rate_hz: Option<f64>,
+    allow_unbalanced: bool,
     effects: &Effects,
 ) -> Result<ExitCode> {
     let (_, result, robot) = run.run(effects)?;
-    if !super::robot::play(&result.motion, &robot, port, speed, rate_hz)? {
+    let balance = super::robot::Balance { allow_unbalanced };
+    if !super::robot::play(&result.motion, &robot, port, speed, rate_hz, balance)? {
         // Interrupted by a signal: the shell's convention, 128 + its number.
         return Ok(super::shutdown::status());
     }

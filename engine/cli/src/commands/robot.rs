@@ -277,6 +277,7 @@ pub fn play(
     port: &PortArgs,
     speed: Option<u8>,
     rate_hz: Option<f64>,
+    balance: Balance,
 ) -> Result<bool> {
     let mut line = port.open(robot)?;
     let start = line
@@ -286,6 +287,23 @@ pub fn play(
     let frames = Frames::new(motion, robot, Some(&start), speed, rate_hz)?;
     if let Some(what) = frames.adjustments(robot) {
         eprintln!("note: {what}");
+    }
+    if let Ok(mass) = robot.mass_model() {
+        let report = frames.balance(&mass, &start);
+        if let Some(warning) = report.warning() {
+            eprintln!("warning: {warning}");
+        }
+        let real = !matches!(port.port.as_str(), "sim");
+        if real && report.tips_over() && !balance.allow_unbalanced {
+            finish(line)?;
+            bail!(
+                "not sent to {}: the {} would fall ({}). A simulator cannot fall, a robot can: \
+                 add `--effect balance`, or pass --allow-unbalanced to send it all the same",
+                port.port,
+                robot.name,
+                report.describe(adverb_motion::robot::balance::Measure::Dynamic)
+            );
+        }
     }
     catch_signals();
     let timing = match (&motion.durations, rate_hz) {
@@ -315,6 +333,13 @@ pub fn play(
     };
     finish(line)?;
     outcome
+}
+
+/// What `play` does with a motion that would fall.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Balance {
+    /// Send it to a real port all the same.
+    pub allow_unbalanced: bool,
 }
 
 /// `adverb robot <action>`.

@@ -153,6 +153,29 @@ impl RobotProfile {
         })
     }
 
+    /// Gives `motion` a channel, at home, for each joint the `balance` effect may move that it
+    /// lacks (`joints` comma-separated, or the robot file's [balance] joints when empty), so the
+    /// effect can lean the legs of a motion that only moves the arms.
+    pub fn widen_balance(&self, motion: &mut crate::Motion, joints: &str) {
+        if self.stand.feet.is_empty() {
+            return;
+        }
+        let named: Vec<String> = if joints.trim().is_empty() {
+            self.stand.balance.joints.clone()
+        } else {
+            joints.split(',').map(|j| j.trim().to_string()).collect()
+        };
+        let frames = motion.frames();
+        for name in named {
+            if let (Some(joint), None) = (self.joint(&name), motion.channel(&name)) {
+                let home = self.home[joint.slot];
+                motion
+                    .channels
+                    .push(crate::Channel::new(name, vec![home; frames]));
+            }
+        }
+    }
+
     /// The `balance` effect's model list for `motion` (a spec's `balance-model` role): the mass
     /// model with the motion's channels, each other joint at home; empty when the robot has
     /// none (the effect then changes nothing).
@@ -188,10 +211,11 @@ impl RobotProfile {
                 let joint = j.as_deref().and_then(|j| self.joint(j));
                 LinkUse {
                     balance: j.as_ref().is_some_and(|j| moved.contains(j)),
+                    // A link no joint of the robot drives is never moved: any finite range.
                     limits: joint.map_or(
                         Limits {
-                            lower: f64::NEG_INFINITY,
-                            upper: f64::INFINITY,
+                            lower: -1.0,
+                            upper: 1.0,
                         },
                         |j| Limits {
                             lower: f64::from(j.min).to_radians(),
@@ -425,6 +449,12 @@ impl BalanceReport {
             self.min_margin_m * 100.0,
             self.rows[first].time_s,
         ))
+    }
+
+    /// Which way the robot would fall at frame `i` over `measure`'s nearest edge: forward,
+    /// backward, to the left or to the right.
+    pub fn direction(&self, i: usize, measure: Measure) -> &'static str {
+        tip_direction(self.edge(i, measure), &self.rows[i], measure)
     }
 
     /// One CSV row a frame: time, the centre of mass (root frame and on the ground), the
