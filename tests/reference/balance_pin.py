@@ -96,18 +96,8 @@ def played(model, names, rows, rate):
 
 
 def hull(points):
-    pts = sorted(set(map(tuple, np.round(points, 12))))
-    cross = lambda o, a, b: (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    """The convex hull, counter-clockwise: poppy_soles.py's."""
+    return np.array(soles_module.hull(np.round(points, 12)))
 
 
 def margin(poly, p):

@@ -8,10 +8,20 @@
 //! `F = Σ m (ẍ − g)` and the rate of angular momentum about the centre of mass `c` is
 //! `Ḣ = Σ m (x − c) × ẍ + I ω̇ + ω × I ω`. The zero-moment point is where the moment of that
 //! wrench has no horizontal part: `zmp = (c_x − (Ḣ_y + c_z F_x) / F_z, c_y + (Ḣ_x − c_z F_y) / F_z)`.
+//!
+//! `F` and `Ḣ` are averaged over the frames within [`SERVO_RESPONSE_S`] of each frame (each
+//! weighted by the time it stands for): a servo does not change speed within a few milliseconds,
+//! so a motion sampled finely (kb-interp's in-betweens, a stop at the end) is judged on what the
+//! servos can do, not on a difference quotient that grows with the frame rate. Frames farther
+//! apart than that (the bundled keyframes) are each judged alone.
 
 use crate::math::{self, M3, V3};
 use crate::model::{GRAVITY, Model, Support};
 use crate::support::{Edge, Margin, P2};
+
+/// How fast a servo answers a change of speed, seconds: accelerations are averaged over this
+/// much either side of a frame.
+pub const SERVO_RESPONSE_S: f64 = 0.05;
 
 /// Balance at one frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,6 +108,8 @@ impl Model {
         let frame = |k: usize| &frames[k * width..(k + 1) * width];
         let mut before = self.sample(start, 0.0, false);
         let mut now = self.sample(frame(0), times[0], true);
+        // Each frame's wrench, the time it stands for, and its row (the ZMP filled in below).
+        let mut wrenches: Vec<(V3, V3, f64)> = Vec::with_capacity(n);
         for k in 0..n {
             let next = if k + 1 < n {
                 self.sample(frame(k + 1), times[k + 1], true)
@@ -108,14 +120,43 @@ impl Model {
                 held.t = now.t + h;
                 held
             };
-            out.push(self.at(&before, &now, &next));
+            let (force, moment) = self.wrench(&before, &now, &next);
+            wrenches.push((force, moment, ((next.t - before.t) / 2.0).max(1e-9)));
+            out.push(self.row(&now, force, moment));
             before = now;
             now = next;
+        }
+        // Averaged over the servos' response time where frames are closer than it.
+        let (mut lo, mut hi) = (0, 0);
+        for row in &mut out {
+            let t = row.time_s;
+            while times[lo] < t - SERVO_RESPONSE_S {
+                lo += 1;
+            }
+            while hi + 1 < n && times[hi + 1] <= t + SERVO_RESPONSE_S {
+                hi += 1;
+            }
+            if lo == hi {
+                continue;
+            }
+            let (mut f, mut m, mut w) = ([0.0; 3], [0.0; 3], 0.0);
+            for (fj, mj, wj) in &wrenches[lo..=hi] {
+                f = math::add(f, math::scale(*fj, *wj));
+                m = math::add(m, math::scale(*mj, *wj));
+                w += wj;
+            }
+            let (f, m) = (math::scale(f, 1.0 / w), math::scale(m, 1.0 / w));
+            let (zmp_margin, zmp_edge, zmp) = self.zmp_of(row.com_ground, &row.support, f, m);
+            row.zmp = zmp;
+            row.zmp_margin = zmp_margin;
+            row.zmp_edge = zmp_edge;
         }
         out
     }
 
-    fn at(&self, a: &Sample, b: &Sample, c: &Sample) -> FrameBalance {
+    /// The gravito-inertial force and the rate of angular momentum about the centre of mass at
+    /// `b`, from its neighbours `a` and `c`.
+    fn wrench(&self, a: &Sample, b: &Sample, c: &Sample) -> (V3, V3) {
         let (h1, h2) = ((b.t - a.t).max(1e-6), (c.t - b.t).max(1e-6));
         let mid = (h1 + h2) / 2.0;
         let mut force = [0.0; 3];
@@ -152,7 +193,30 @@ impl Model {
             );
             moment = math::add(moment, spin);
         }
+        (force, moment)
+    }
+
+    /// A frame's row from its sample and its wrench.
+    fn row(&self, b: &Sample, force: V3, moment: V3) -> FrameBalance {
         let c0 = b.com;
+        let polygon = &b.support.polygon;
+        let com = polygon.margin([c0[0], c0[1]]);
+        let (zmp_margin, zmp_edge, zmp) = self.zmp_of(c0, &b.support, force, moment);
+        FrameBalance {
+            time_s: b.t,
+            com_root: b.com_root,
+            com_ground: c0,
+            zmp,
+            com_edge: self.edge(&b.support, &com),
+            zmp_edge,
+            com,
+            zmp_margin,
+            support: b.support.clone(),
+        }
+    }
+
+    /// The zero-moment point of a wrench about centre of mass `c0`, and its margin and edge.
+    fn zmp_of(&self, c0: V3, support: &Support, force: V3, moment: V3) -> (Margin, Edge, P2) {
         let zmp = if force[2] > 1e-9 {
             [
                 c0[0] - (moment[1] + c0[2] * force[0]) / force[2],
@@ -161,26 +225,16 @@ impl Model {
         } else {
             [f64::NAN, f64::NAN]
         };
-        let polygon = &b.support.polygon;
-        let com = polygon.margin([c0[0], c0[1]]);
+        let polygon = &support.polygon;
         let zmp_margin = if zmp[0].is_finite() {
             polygon.margin(zmp)
         } else {
-            crate::support::Margin {
+            Margin {
                 distance: f64::NEG_INFINITY,
-                ..com
+                ..polygon.margin([c0[0], c0[1]])
             }
         };
-        FrameBalance {
-            time_s: b.t,
-            com_root: b.com_root,
-            com_ground: c0,
-            zmp,
-            com_edge: self.edge(&b.support, &com),
-            zmp_edge: self.edge(&b.support, &zmp_margin),
-            com,
-            zmp_margin,
-            support: b.support.clone(),
-        }
+        let edge = self.edge(support, &zmp_margin);
+        (zmp_margin, edge, zmp)
     }
 }

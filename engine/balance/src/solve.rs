@@ -7,7 +7,8 @@
 //! frame's shift is held for `SPREAD_S` around it, then blended), so the correction adds little
 //! acceleration of its own; then move each frame's allowed joints by damped least squares to
 //! shift the centre of mass so, keeping every foot that was on the ground where it was relative
-//! to the stance foot, within the joint limits. Passes repeat while they still gain.
+//! to the stance foot, within the joint limits. Passes repeat while they still gain: less
+//! shortfall from the margin over all frames, and no worse a worst frame.
 
 use crate::math::{self, V3};
 use crate::model::{Kind, Model};
@@ -114,6 +115,13 @@ pub fn keep_balanced(
         .collect();
     let mut changed = vec![false; n];
     let mut rows = model.analyse(frames, width, times, start);
+    // How far the frames fall short of the margin, in all (a frame no shift can help, such as
+    // the jump from home to a first pose, must not stop the others being helped).
+    let short_of = |rows: &[crate::FrameBalance]| -> f64 {
+        rows.iter()
+            .map(|r| (margin - r.com.distance.min(r.zmp_margin.distance)).clamp(0.0, 1.0))
+            .sum()
+    };
     let worst = |rows: &[crate::FrameBalance]| {
         rows.iter()
             .map(|r| r.com.distance.min(r.zmp_margin.distance))
@@ -165,7 +173,7 @@ pub fn keep_balanced(
                 moved[k] = true;
             }
             let next = model.analyse(&trial, width, times, start);
-            if worst(&next) > worst(&rows) + 1e-5 {
+            if short_of(&next) < short_of(&rows) - 1e-6 && worst(&next) >= worst(&rows) - 1e-4 {
                 gained = Some((trial, moved, next));
                 break;
             }

@@ -81,6 +81,19 @@ impl Polygon {
         Polygon { corners: hull }
     }
 
+    /// Each edge with a length: its index, first corner, direction (not unit), length and
+    /// outward unit normal.
+    fn edges(&self) -> impl Iterator<Item = (usize, P2, P2, f64, P2)> + '_ {
+        let n = self.corners.len();
+        (0..n).filter_map(move |i| {
+            let a = self.corners[i];
+            let b = self.corners[(i + 1) % n];
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            (len > 0.0).then(|| (i, a, d, len, [d[1] / len, -d[0] / len]))
+        })
+    }
+
     /// The signed distance from `p` to the nearest edge, positive inside. A polygon of fewer
     /// than three corners has no inside: every point is outside it.
     pub fn margin(&self, p: P2) -> Margin {
@@ -88,15 +101,7 @@ impl Polygon {
         let mut inside = n >= 3;
         let mut best_line = (f64::INFINITY, 0, [0.0, 0.0]);
         let mut best_segment = (f64::INFINITY, 0, [0.0, 0.0]);
-        for i in 0..n {
-            let a = self.corners[i];
-            let b = self.corners[(i + 1) % n];
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len = (dx * dx + dy * dy).sqrt();
-            if len == 0.0 {
-                continue;
-            }
-            let normal = [dy / len, -dx / len];
+        for (i, a, [dx, dy], len, normal) in self.edges() {
             // Outward along the normal is positive: outside this edge's line.
             let out = (p[0] - a[0]) * normal[0] + (p[1] - a[1]) * normal[1];
             if out > 0.0 {
@@ -137,15 +142,7 @@ impl Polygon {
         }
         for _ in 0..8 {
             let mut moved = false;
-            for i in 0..n {
-                let a = self.corners[i];
-                let b = self.corners[(i + 1) % n];
-                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-                let len = (dx * dx + dy * dy).sqrt();
-                if len == 0.0 {
-                    continue;
-                }
-                let normal = [dy / len, -dx / len];
+            for (_, a, _, _, normal) in self.edges() {
                 let out = (q[0] - a[0]) * normal[0] + (q[1] - a[1]) * normal[1] + margin;
                 if out > 1e-12 {
                     q = [q[0] - out * normal[0], q[1] - out * normal[1]];
