@@ -65,18 +65,21 @@ fn balance_keeps_every_poppy_verb_two_centimetres_inside_and_leaves_arms_and_hea
     assert_eq!(checked, 16, "8 verbs, neutral and tired");
 }
 
+/// The Poppy's push-ups with the tired posture at full weight, as the bundled rules play them
+/// when it is tired.
+const TIRED_PUSH_UPS: [&str; 7] = [
+    "motions/robots/poppy-humanoid/push-ups.csv",
+    "--robot",
+    "poppy-humanoid",
+    "--effect",
+    "posture",
+    "posture=tired",
+    "weight=1",
+];
+
 #[test]
 fn the_tired_push_ups_are_flagged_and_balance_on_the_khr1_changes_nothing() {
-    let out = adverb(&[
-        "balance",
-        "motions/robots/poppy-humanoid/push-ups.csv",
-        "--robot",
-        "poppy-humanoid",
-        "--effect",
-        "posture",
-        "posture=tired",
-        "weight=1",
-    ]);
+    let out = adverb(&[&["balance"][..], &TIRED_PUSH_UPS].concat());
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -93,21 +96,16 @@ fn the_tired_push_ups_are_flagged_and_balance_on_the_khr1_changes_nothing() {
         ),
         "{stdout}"
     );
-    let applied = adverb(&[
-        "apply",
-        "motions/robots/poppy-humanoid/push-ups.csv",
-        "--robot",
-        "poppy-humanoid",
-        "--effect",
-        "posture",
-        "posture=tired",
-        "weight=1",
-        "-o",
-        std::env::temp_dir()
-            .join("adverb-tired-push-ups.csv")
-            .to_str()
-            .unwrap(),
-    ]);
+    let written = tempfile::tempdir().unwrap();
+    let output = written.path().join("tired-push-ups.csv");
+    let applied = adverb(
+        &[
+            &["apply"][..],
+            &TIRED_PUSH_UPS,
+            &["-o", output.to_str().unwrap()],
+        ]
+        .concat(),
+    );
     let stderr = String::from_utf8_lossy(&applied.stderr);
     assert!(
         stderr.contains("warning: balance: comes close to tipping at 1.00 s"),

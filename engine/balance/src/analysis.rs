@@ -47,6 +47,7 @@ pub struct FrameBalance {
 }
 
 /// One pose on the ground: what the differences need.
+#[derive(Clone)]
 struct Sample {
     t: f64,
     x: Vec<V3>,
@@ -116,9 +117,10 @@ impl Model {
             } else {
                 // Held: the same pose one interval later.
                 let h = (now.t - before.t).max(1e-3);
-                let mut held = self.sample(frame(k), now.t + h, false);
-                held.t = now.t + h;
-                held
+                Sample {
+                    t: now.t + h,
+                    ..now.clone()
+                }
             };
             let (force, moment) = self.wrench(&before, &now, &next);
             wrenches.push((force, moment, ((next.t - before.t) / 2.0).max(1e-9)));

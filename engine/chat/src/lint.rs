@@ -277,6 +277,7 @@ fn run(
     let mut outside: HashMap<String, String> = HashMap::new();
     let mut slowed_since: Option<String> = None;
     let mut unbalanced_since: Option<String> = None;
+    let mut unbalanced: Option<Problem> = None;
     let mut look = |motion: &Motion, stage: &str| {
         let report = robot.clamp_report(motion);
         outside.retain(|joint, _| report.clamped.iter().any(|c| c.channel == *joint));
@@ -291,7 +292,8 @@ fn run(
             (_, None) => slowed_since = Some(stage.to_string()),
             _ => {}
         }
-        match (balance(motion, robot), &unbalanced_since) {
+        unbalanced = balance(motion, robot);
+        match (&unbalanced, &unbalanced_since) {
             (None, _) => unbalanced_since = None,
             (Some(_), None) => unbalanced_since = Some(stage.to_string()),
             _ => {}
@@ -322,31 +324,22 @@ fn run(
         let of = motion.frames();
         problems.push((Problem::Slowed { frames, of }, stage));
     }
-    if let (Some(problem), Some(stage)) = (balance(&motion, robot), unbalanced_since) {
+    // The last look saw the final motion.
+    if let (Some(problem), Some(stage)) = (unbalanced, unbalanced_since) {
         problems.push((problem, stage));
     }
     (problems, failures)
 }
 
-/// The worst margin of `motion` played on `robot`, when it is under the robot's
-/// `min_margin_m` (`None` on a robot without masses or soles).
+/// The worst margin of `motion` played on `robot` (the player clamps it), when it is under
+/// the robot's `min_margin_m` (`None` on a robot without masses or soles).
 fn balance(motion: &Motion, robot: &RobotProfile) -> Option<Problem> {
-    use adverb_motion::robot::balance::Measure;
-    let mut clamped = motion.clone();
-    robot.clamp(&mut clamped);
-    let report = adverb_robot::balance::played(&clamped, robot).ok()?;
-    let (i, measure) = [Measure::Static, Measure::Dynamic]
-        .into_iter()
-        .filter_map(|m| Some((report.worst(m)?, m)))
-        .min_by(|a, b| report.margin(a.0, a.1).total_cmp(&report.margin(b.0, b.1)))?;
+    let report = adverb_robot::balance::played(motion, robot).ok()?;
+    let (i, measure) = report.worst_of_both()?;
     let margin_m = report.margin(i, measure);
     (margin_m < report.min_margin_m).then(|| Problem::Balance {
         margin_m,
-        point: if measure == Measure::Static {
-            "COM"
-        } else {
-            "ZMP"
-        },
+        point: measure.point(),
         edge: report.edge(i, measure).name(),
         direction: report.direction(i, measure),
         time_s: report.rows[i].time_s,

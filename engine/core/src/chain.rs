@@ -96,6 +96,32 @@ impl Stage {
     }
 }
 
+impl Stage {
+    /// Whether the stage moves joints beyond the motion's own: a mirror moves each channel's
+    /// partner, a balance the legs and torso.
+    fn widens(&self) -> bool {
+        self.mirror_map.is_some() || self.balance_model.is_some()
+    }
+
+    /// Gives `motion` the channels this stage may move that it lacks, at home.
+    fn widen(&self, motion: &mut Motion, robot: &RobotProfile) {
+        if self.mirror_map.is_some() {
+            robot.widen_mirror(motion);
+        }
+        if self.balance_model.is_some() {
+            let joints = match self
+                .balance_joints
+                .as_ref()
+                .and_then(|p| self.params.get(p))
+            {
+                Some(Value::Text(names)) => names.as_str(),
+                _ => "",
+            };
+            robot.widen_balance(motion, joints);
+        }
+    }
+}
+
 /// An ordered list of stages.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Chain {
@@ -259,29 +285,12 @@ impl Chain {
         let plugin = effects
             .get(&stage.effect)
             .ok_or_else(|| fail(PluginErrorKind::NotLoaded))?;
-        // Mirroring moves a channel's partner: a motion without it gains it, at home.
-        if let (Some(_), Some(robot)) = (&stage.mirror_map, robot) {
+        // A stage that moves joints the motion may lack works on a copy that gains them, at
+        // home (an error leaves `motion` as it was).
+        if let Some(robot) = robot.filter(|_| stage.widens()) {
             let mut widened = motion.clone();
-            robot.widen_mirror(&mut widened);
-            let params = stage.params_for(&widened, robot.into()).map_err(fail)?;
-            effects.host().apply(plugin, &params, &mut widened)?;
-            *motion = widened;
-            return Ok(());
-        }
-        // Balancing leans the legs and torso: a motion without their channels gains them, at
-        // home.
-        if let (Some(_), Some(robot)) = (&stage.balance_model, robot) {
-            let joints = match stage
-                .balance_joints
-                .as_ref()
-                .and_then(|p| stage.params.get(p))
-            {
-                Some(Value::Text(names)) => names.as_str(),
-                _ => "",
-            };
-            let mut widened = motion.clone();
-            robot.widen_balance(&mut widened, joints);
-            let params = stage.params_for(&widened, robot.into()).map_err(fail)?;
+            stage.widen(&mut widened, robot);
+            let params = stage.params_for(&widened, Some(robot)).map_err(fail)?;
             effects.host().apply(plugin, &params, &mut widened)?;
             *motion = widened;
             return Ok(());

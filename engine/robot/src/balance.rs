@@ -22,14 +22,12 @@ pub enum BalanceError {
 impl Frames {
     /// Balance at each of these frames, played from `start` (degrees by slot) by `mass`'s robot.
     pub fn balance(&self, mass: &MassModel, start: &[f32]) -> BalanceReport {
-        let mut t = 0.0;
+        // A pose is reached when its frame's time is over.
         let times: Vec<f64> = self
-            .durations
+            .starts()
             .iter()
-            .map(|d| {
-                t += d;
-                t
-            })
+            .zip(&self.durations)
+            .map(|(start, d)| start + d)
             .collect();
         mass.report(self.poses(), &times, start)
     }

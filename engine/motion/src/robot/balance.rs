@@ -12,6 +12,7 @@
 //! joints = ["l_hip_y", "l_ankle_y", …] # what the balance effect moves by default
 //! ```
 
+use std::collections::HashMap;
 use std::fmt::Write as _;
 
 use adverb_balance::{Edge, FrameBalance, Kind, Limits, Link, LinkUse, Model, ModelError};
@@ -81,34 +82,42 @@ pub enum NoBalance {
     Bad(String),
 }
 
-/// A robot's mass model, its links tied to the robot's joints.
+/// A robot's mass model, its channels the robot's slots.
 #[derive(Debug, Clone)]
 pub struct MassModel {
-    /// The model, its channels the robot's slots (radians).
+    /// The model (joint values by slot, radians).
     pub model: Model,
     /// Each link's name, in the model's order.
     pub links: Vec<String>,
-    /// Each link's joint, when a robot joint drives it.
-    joints: Vec<Option<String>>,
-    /// The robot's forward axis in the root's frame.
-    forward: [f64; 3],
     /// Below this margin, warn.
     pub min_margin_m: f64,
 }
 
-/// The URDF axis a figure's `forward` names.
-fn forward_axis(robot: &RobotProfile) -> [f64; 3] {
-    match robot.body.as_ref().map(|b| b.forward.as_str()) {
-        Some("-x") => [-1.0, 0.0, 0.0],
-        Some("y") => [0.0, 1.0, 0.0],
-        Some("-y") => [0.0, -1.0, 0.0],
-        _ => [1.0, 0.0, 0.0],
-    }
+/// A model and, for each of its links, the robot joint that moves it (if one does).
+struct Built {
+    model: Model,
+    links: Vec<String>,
+    joints: Vec<Option<String>>,
 }
 
 impl RobotProfile {
     /// The robot's mass model and soles, or why balance cannot be checked on it.
     pub fn mass_model(&self) -> Result<MassModel, NoBalance> {
+        let built = self.build(|j| self.joint(j).map(|j| j.slot), self.slots())?;
+        Ok(MassModel {
+            model: built.model,
+            links: built.links,
+            min_margin_m: self.stand.balance.min_margin_m,
+        })
+    }
+
+    /// The mass model with joint values by `channel` (`width` of them): each link of the URDF
+    /// with its `<inertial>`, each joint at its channel or, without one, at the robot's home.
+    fn build(
+        &self,
+        channel: impl Fn(&str) -> Option<usize>,
+        width: usize,
+    ) -> Result<Built, NoBalance> {
         let urdf = self
             .urdf
             .as_ref()
@@ -119,18 +128,22 @@ impl RobotProfile {
         if self.stand.feet.is_empty() {
             return Err(NoBalance::NoFeet(self.name.clone()));
         }
-        let home: Vec<f64> = self
-            .home
+        let home_of = |joint: &str| {
+            self.joint(joint)
+                .map_or(0.0, |j| f64::from(self.home[j.slot]).to_radians())
+        };
+        let (links, names, joints) = tree(urdf, &channel, home_of);
+        let index: HashMap<&str, usize> = names
             .iter()
-            .map(|d| f64::from(*d).to_radians())
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
             .collect();
-        let (links, names, joints) = tree(urdf, |j| self.joint(j).map(|j| j.slot), &home);
         let feet = self
             .stand
             .feet
             .iter()
             .map(|f| {
-                let link = names.iter().position(|n| *n == f.link).ok_or_else(|| {
+                let link = *index.get(f.link.as_str()).ok_or_else(|| {
                     NoBalance::Bad(format!("foot `{}` is no link of the URDF", f.link))
                 })?;
                 Ok(adverb_balance::Foot {
@@ -139,17 +152,24 @@ impl RobotProfile {
                 })
             })
             .collect::<Result<Vec<_>, NoBalance>>()?;
-        let forward = forward_axis(self);
+        let mut home = vec![0.0; width];
+        for (l, j) in links.iter().zip(&joints) {
+            if let (Some(c), Some(j)) = (l.channel, j) {
+                home[c] = home_of(j);
+            }
+        }
+        let forward = self
+            .body
+            .as_ref()
+            .map_or([1.0, 0.0, 0.0], |b| b.forward_axis());
         let model = Model::new(links, feet, &home, forward).map_err(|e| match e {
             ModelError::NoMass => NoBalance::NoMasses(self.name.clone()),
             e => NoBalance::Bad(e.to_string()),
         })?;
-        Ok(MassModel {
+        Ok(Built {
             model,
             links: names,
             joints,
-            forward,
-            min_margin_m: self.stand.balance.min_margin_m,
         })
     }
 
@@ -177,35 +197,17 @@ impl RobotProfile {
     }
 
     /// The `balance` effect's model list for `motion` (a spec's `balance-model` role): the mass
-    /// model with the motion's channels, each other joint at home; empty when the robot has
-    /// none (the effect then changes nothing).
+    /// model by the motion's channels, each other joint at home, with the joints the effect moves
+    /// by default and their limits; empty when the robot has none (the effect then changes
+    /// nothing).
     pub fn balance_model(&self, motion: &crate::Motion) -> Vec<f64> {
-        let Ok(mass) = self.mass_model() else {
+        let channel = |j: &str| motion.channels.iter().position(|c| c.name == j);
+        let Ok(built) = self.build(channel, motion.channels.len()) else {
             return Vec::new();
         };
-        let urdf = self.urdf.as_ref().expect("a mass model has a URDF");
-        let channel = |j: &str| motion.channels.iter().position(|c| c.name == j);
-        let rest = |j: &str| {
-            self.joint(j)
-                .map_or(0.0, |j| f64::from(self.home[j.slot]).to_radians())
-        };
-        let home: Vec<f64> = self
-            .home
-            .iter()
-            .map(|d| f64::from(*d).to_radians())
-            .collect();
-        let (links, _, joints) = tree(urdf, |j| self.joint(j).map(|j| j.slot), &home);
-        let links: Vec<Link> = links
-            .into_iter()
-            .zip(&joints)
-            .map(|(mut l, j)| {
-                l.channel = j.as_deref().and_then(channel);
-                l.rest = j.as_deref().map_or(l.rest, rest);
-                l
-            })
-            .collect();
         let moved = &self.stand.balance.joints;
-        let uses: Vec<LinkUse> = joints
+        let uses: Vec<LinkUse> = built
+            .joints
             .iter()
             .map(|j| {
                 let joint = j.as_deref().and_then(|j| self.joint(j));
@@ -225,27 +227,29 @@ impl RobotProfile {
                 }
             })
             .collect();
-        let home: Vec<f64> = motion.channels.iter().map(|c| rest(&c.name)).collect();
-        match Model::new(links, mass.model.feet.clone(), &home, mass.forward) {
-            Ok(model) => adverb_balance::encode(&model, &uses, mass.forward),
-            Err(_) => Vec::new(),
-        }
+        let forward = self
+            .body
+            .as_ref()
+            .map_or([1.0, 0.0, 0.0], |b| b.forward_axis());
+        adverb_balance::encode(&built.model, &uses, forward)
     }
 }
 
-/// The URDF's links as a model's, from the root out: each with its joint, channel (by
-/// `slot`) and rest (`home`, by slot; 0 for joints no slot drives), and its `<inertial>`.
+/// The URDF's links as a model's, from the root out: each with its joint, `channel` and rest
+/// (`home`), and its `<inertial>`; with each link's name and moving joint's name.
 fn tree(
     urdf: &Urdf,
-    slot: impl Fn(&str) -> Option<usize>,
-    home: &[f64],
+    channel: impl Fn(&str) -> Option<usize>,
+    home: impl Fn(&str) -> f64,
 ) -> (Vec<Link>, Vec<String>, Vec<Option<String>>) {
-    let inertial = |name: &str| {
-        let i = urdf.links.iter().position(|l| l == name)?;
-        urdf.inertials[i].as_ref()
-    };
+    let inertials: HashMap<&str, &super::urdf::Inertial> = urdf
+        .links
+        .iter()
+        .zip(&urdf.inertials)
+        .filter_map(|(l, i)| Some((l.as_str(), i.as_ref()?)))
+        .collect();
     let body = |name: &str| -> (f64, [f64; 3], [[f64; 3]; 3]) {
-        let Some(i) = inertial(name) else {
+        let Some(i) = inertials.get(name) else {
             return (0.0, [0.0; 3], [[0.0; 3]; 3]);
         };
         let r = i.origin.rotation.to_rotation_matrix();
@@ -258,6 +262,7 @@ fn tree(
         )
     };
     let mut names = vec![urdf.root.clone()];
+    let mut index: HashMap<&str, usize> = HashMap::from([(urdf.root.as_str(), 0)]);
     let (mass, com, inertia) = body(&urdf.root);
     let mut links = vec![Link {
         parent: None,
@@ -272,7 +277,6 @@ fn tree(
     }];
     let mut joints = vec![None];
     for j in &urdf.joints {
-        let parent = names.iter().position(|n| *n == j.parent);
         let (mass, com, inertia) = body(&j.child);
         let r = j.origin.rotation.to_rotation_matrix();
         let t = j.origin.translation.vector;
@@ -281,23 +285,25 @@ fn tree(
             JointKind::Prismatic => Kind::Prismatic,
             _ => Kind::Fixed,
         };
-        let channel = if j.kind.moves() { slot(&j.name) } else { None };
+        let moves = j.kind.moves();
+        index.insert(j.child.as_str(), links.len());
         links.push(Link {
-            parent,
+            // The joints come from the root out: a parent is always indexed first.
+            parent: index.get(j.parent.as_str()).copied(),
             origin: adverb_balance::math::Frame {
                 r: std::array::from_fn(|a| std::array::from_fn(|b| r[(a, b)])),
                 t: [t.x, t.y, t.z],
             },
             axis: [j.axis.x, j.axis.y, j.axis.z],
             kind,
-            channel,
-            rest: channel.map_or(0.0, |c| home[c]),
+            channel: if moves { channel(&j.name) } else { None },
+            rest: if moves { home(&j.name) } else { 0.0 },
             mass,
             com,
             inertia,
         });
         names.push(j.child.clone());
-        joints.push(j.kind.moves().then(|| j.name.clone()));
+        joints.push(moves.then(|| j.name.clone()));
     }
     (links, names, joints)
 }
@@ -318,6 +324,16 @@ pub enum Measure {
     Static,
     /// The zero-moment point: dynamic balance.
     Dynamic,
+}
+
+impl Measure {
+    /// The point it measures: `COM` or `ZMP`.
+    pub fn point(self) -> &'static str {
+        match self {
+            Measure::Static => "COM",
+            Measure::Dynamic => "ZMP",
+        }
+    }
 }
 
 impl MassModel {
@@ -341,11 +357,6 @@ impl MassModel {
             min_margin_m: self.min_margin_m,
         }
     }
-
-    /// The joint that drives link `i`, if a robot joint does.
-    pub fn joint_of(&self, i: usize) -> Option<&str> {
-        self.joints[i].as_deref()
-    }
 }
 
 impl BalanceReport {
@@ -353,6 +364,14 @@ impl BalanceReport {
     pub fn worst(&self, measure: Measure) -> Option<usize> {
         (0..self.rows.len())
             .min_by(|&a, &b| self.margin(a, measure).total_cmp(&self.margin(b, measure)))
+    }
+
+    /// The least margin of either measure: its frame and measure (`None` without frames).
+    pub fn worst_of_both(&self) -> Option<(usize, Measure)> {
+        [Measure::Static, Measure::Dynamic]
+            .into_iter()
+            .filter_map(|m| Some((self.worst(m)?, m)))
+            .min_by(|a, b| self.margin(a.0, a.1).total_cmp(&self.margin(b.0, b.1)))
     }
 
     /// Frame `i`'s margin of `measure`, metres.
@@ -391,13 +410,13 @@ impl BalanceReport {
         let Some(i) = self.worst(measure) else {
             return "no frames".into();
         };
-        let (what, point) = match measure {
-            Measure::Static => ("static", "COM"),
-            Measure::Dynamic => ("dynamic", "ZMP"),
+        let what = match measure {
+            Measure::Static => "static",
+            Measure::Dynamic => "dynamic",
         };
         format!(
             "{what} {} the {} edge at frame {i} ({:.2} s)",
-            distance_words(self.margin(i, measure), point),
+            distance_words(self.margin(i, measure), measure.point()),
             self.edge(i, measure).name(),
             self.rows[i].time_s
         )
@@ -416,33 +435,16 @@ impl BalanceReport {
     pub fn warning(&self) -> Option<String> {
         let below = self.below();
         let first = *below.first()?;
-        let worst = self.worst(Measure::Dynamic)?;
-        let worst_static = self.worst(Measure::Static)?;
-        let (i, measure) =
-            if self.margin(worst_static, Measure::Static) < self.margin(worst, Measure::Dynamic) {
-                (worst_static, Measure::Static)
-            } else {
-                (worst, Measure::Dynamic)
-            };
+        let (i, measure) = self.worst_of_both()?;
         let verb = if self.margin(i, measure) < 0.0 {
-            format!(
-                "tips over {}",
-                tip_direction(self.edge(i, measure), &self.rows[i], measure)
-            )
+            format!("tips over {}", self.direction(i, measure))
         } else {
             "comes close to tipping".to_string()
         };
         Some(format!(
             "balance: {verb} at {:.2} s: {} the {} edge ({} of {} frames under the {:.1} cm margin, the first at {:.2} s)",
             self.rows[i].time_s,
-            distance_words(
-                self.margin(i, measure),
-                if measure == Measure::Static {
-                    "COM"
-                } else {
-                    "ZMP"
-                }
-            ),
+            distance_words(self.margin(i, measure), measure.point()),
             self.edge(i, measure).name(),
             below.len(),
             self.rows.len(),
@@ -562,8 +564,10 @@ pub fn draw(
     let side = (hi.0 - lo.0).max(hi.1 - lo.1) * 1.15 + 0.01;
     let centre = ((lo.0 + hi.0) / 2.0, (lo.1 + hi.1) / 2.0);
     let (x0, x1) = (centre.0 - side / 2.0, centre.0 + side / 2.0);
-    let (y0, y1) = (centre.1 - side / 2.0, centre.1 + side / 2.0);
-    let root = SVGBackend::new(path, (720, 760)).into_drawing_area();
+    // A fifth more above, where the legend sits clear of the polygon; the page keeps the
+    // scale the same both ways.
+    let (y0, y1) = (centre.1 - side / 2.0, centre.1 + side * 0.7);
+    let root = SVGBackend::new(path, (720, 880)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 16))
@@ -653,6 +657,26 @@ pub fn draw(
             )
         }))
         .map_err(|e| fail(&e))?;
+    // What the colours say, in the legend.
+    let min_cm = report.min_margin_m * 100.0;
+    for (margin, label) in [
+        (
+            report.min_margin_m,
+            format!("{min_cm:.1} cm or more inside"),
+        ),
+        (
+            report.min_margin_m / 2.0,
+            format!("inside, under {min_cm:.1} cm"),
+        ),
+        (-1.0, "outside: it falls".to_string()),
+    ] {
+        let c = colour(margin);
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(|e| fail(&e))?
+            .label(label)
+            .legend(move |(x, y)| Rectangle::new([(x + 4, y - 4), (x + 14, y + 4)], c.filled()));
+    }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))

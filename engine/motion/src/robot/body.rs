@@ -108,6 +108,16 @@ impl UrdfBody {
     }
 }
 
+impl UrdfBody {
+    /// The URDF axis the robot faces (x for a `forward` that is none of the four, which
+    /// [`UrdfBody::check`] refuses).
+    pub fn forward_axis(&self) -> [f64; 3] {
+        let r = rotation(&self.forward).unwrap_or_else(Rotation3::identity);
+        let axis = r.inverse() * Vector3::x();
+        [axis.x, axis.y, axis.z]
+    }
+}
+
 /// The body frame's rotation from a URDF whose robot faces `forward` (z up in both).
 fn rotation(forward: &str) -> Option<Rotation3<f64>> {
     let turn = match forward {
