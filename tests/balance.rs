@@ -111,6 +111,20 @@ fn the_tired_push_ups_are_flagged_and_balance_on_the_khr1_changes_nothing() {
         stderr.contains("warning: balance: comes close to tipping at 1.00 s"),
         "{stderr}"
     );
+    // `adverb check` runs each effect's range corners (and the robot's postures) on the
+    // robot's own motions and notes where balance suffers.
+    let checked = adverb(&[
+        "check",
+        "effect-specs/posture.toml",
+        "--robot",
+        "poppy-humanoid",
+    ]);
+    let report = String::from_utf8_lossy(&checked.stdout);
+    assert!(checked.status.success(), "{report}");
+    assert!(
+        report.contains("note balance: push-ups with posture = tired: comes close to tipping at 1.00 s: ZMP 0.1 cm inside the toe edge"),
+        "{report}"
+    );
     // The KHR-1 has no masses: the effect is the identity there.
     let khr1 = RobotProfile::khr1();
     let wave: Motion = khr1.basic_motion("wave-right-arm").unwrap();

@@ -516,6 +516,55 @@ fn the_studio_on_the_poppy() {
         bottom - top > 0.3 * height,
         "the figure is too small: {drawn}"
     );
+    // Balance under the figure: the support polygon's light green on the floor and the
+    // centre of mass's green dot (the greet keeps it 4 cm inside), and the worst margins in
+    // words.
+    let floor = "const c = document.getElementById('figure'); const g = c.getContext('2d'); \
+        const d = g.getImageData(0, 0, c.width, c.height).data; let fill = 0, dot = 0; \
+        for (let i = 0; i < d.length; i += 4) { const [r, gr, bl] = [d[i], d[i + 1], d[i + 2]]; \
+        if (gr > r + 12 && gr > bl + 8 && r > 180) fill++; if (gr > 140 && r < 80 && bl < 80) dot++; } \
+        return [fill, dot];";
+    let drawn = b.wait_for(
+        &format!("(() => {{ const r = (() => {{ {floor} }})(); return r[0] > 150 && r[1] > 20 && r; }})()"),
+        20,
+    );
+    let summary = b.wait_for("studio.result && studio.result.balance.summary", 10);
+    assert!(
+        summary
+            .as_str()
+            .unwrap()
+            .starts_with("worst margins: static COM"),
+        "{summary} {drawn}"
+    );
+    assert_eq!(
+        b.js("return studio.result.balance.below.length", json!([])),
+        0
+    );
+    // The dance sways its zero-moment point past the soles' outer edges: those frames are
+    // marked in purple along the bottom of the plots, and the words say it tips over.
+    b.click("#motions option[value='dance']");
+    let below = b.wait_for(
+        "studio.result && studio.motion.name === 'dance' && studio.result.balance.below.length > 0 && studio.result.balance",
+        20,
+    );
+    assert!(
+        below["summary"]
+            .as_str()
+            .unwrap()
+            .starts_with("balance: tips over"),
+        "{below}"
+    );
+    let purple = "let n = 0; for (const c of document.querySelectorAll('#plots canvas')) { \
+        const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+        for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - 142) < 8 && Math.abs(d[i + 1] - 68) < 8 && Math.abs(d[i + 2] - 173) < 8) n++; } \
+        return n;";
+    let marks = b.wait_for(
+        &format!("(() => {{ const n = (() => {{ {purple} }})(); return n > 10 && n; }})()"),
+        20,
+    );
+    assert!(marks.as_f64().unwrap() > 10.0, "{marks}");
+    let shot = b.screenshot("studio-poppy-balance.png");
+    eprintln!("screenshot: {}", shot.display());
     // Play on the robot: every frame sent to the buses.
     b.click("#play-robot");
     let played = b.wait_for(

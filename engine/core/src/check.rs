@@ -38,6 +38,10 @@ pub struct Report {
     pub findings: Vec<Finding>,
     /// The most any call used: fuel and memory, with their limits.
     pub headroom: Option<CallUse>,
+    /// On a robot with masses and soles: the robot's own motions through the effect at each
+    /// range corner that bring it within its `min_margin_m` (or past an edge), in words. Notes,
+    /// not failures: an extreme setting may well tip a robot, and the author should know which.
+    pub balance: Vec<String>,
 }
 
 impl Report {
@@ -64,6 +68,9 @@ impl fmt::Display for Report {
             for failure in &finding.failures {
                 writeln!(f, "       {failure}")?;
             }
+        }
+        for note in &self.balance {
+            writeln!(f, "note balance: {note}")?;
         }
         if let Some(u) = &self.headroom {
             let pct = |a: f64, b: f64| 100.0 * a / b.max(1.0);
@@ -256,10 +263,56 @@ pub fn check(
         }
     }
     findings.push(shape);
+    // Balance on the robot's own motions at every range corner (and the defaults).
+    let mut balance = Vec::new();
+    if let (Ok(mass), false) = (robot.mass_model(), robot.verbs.motions.is_empty()) {
+        // A posture parameter's values are the robot's own postures (the tired slouch is what
+        // most often tips a robot).
+        let postures = spec
+            .params
+            .iter()
+            .filter(|p| p.role == Some(crate::spec::Role::Posture))
+            .flat_map(|p| {
+                robot
+                    .verbs
+                    .postures
+                    .keys()
+                    .map(|name| (p.id.clone(), Value::Text(name.clone())))
+            });
+        let settings = std::iter::once(None)
+            .chain(corner_values(spec).into_iter().map(Some))
+            .chain(postures.collect::<Vec<_>>().into_iter().map(Some));
+        for setting in settings {
+            let shown = setting
+                .as_ref()
+                .map_or("the defaults".to_string(), |(param, value)| {
+                    let v = spec
+                        .param(param)
+                        .map_or(String::new(), |p| p.kind.show(value));
+                    format!("{param} = {v}")
+                });
+            let Ok(stage) = spec
+                .resolve(setting.iter().map(|(p, v)| (p.as_str(), v.clone())))
+                .map_err(|e| e.to_string())
+                .and_then(|params| Stage::new(spec, params).map_err(|e| e.to_string()))
+            else {
+                continue;
+            };
+            for (name, motion) in &robot.verbs.motions {
+                let Ok(out) = run(&stage, motion) else {
+                    continue;
+                };
+                if let Some(warning) = mass.judge(&out, robot).warning() {
+                    balance.push(format!("{name} with {shown}: {warning}"));
+                }
+            }
+        }
+    }
     Report {
         effect: spec.id.clone(),
         findings,
         headroom,
+        balance,
     }
 }
 

@@ -634,6 +634,7 @@ function result(m, numbers) {
   S.result = { ...m, ...unpack(m.layout, numbers) };
   S.results += 1;
   S.pose = posesOf(S.result.rest, m.after, m.compare);
+  S.pose.balance = m.pose_balance;
   drawPlots();
   const t1 = performance.now();
   updateFigure();
@@ -810,6 +811,15 @@ function drawPlots() {
         last = x;
       }
       g.fill();
+      // Frames under the balance margin: a bar along the bottom, one pixel column each.
+      g.fillStyle = '#8e44ad'; g.beginPath();
+      last = NaN;
+      for (const k of after.balance.below) {
+        const x = Math.round(sa.X(after.times[k]));
+        if (x !== last) g.rect(x - 1, H - 4, 3, 4);
+        last = x;
+      }
+      g.fill();
     }
     g.restore();
   });
@@ -950,6 +960,7 @@ function drawRobot() {
       if (p[2] > 1 && q[2] > 1) { g.beginPath(); g.moveTo(p[0], p[1]); g.lineTo(q[0], q[1]); g.stroke(); }
     }
   }
+  drawBalance(g, floor, W, H);
   const items = [];
   if (before && $('ghost').checked) parts(before, '136,136,136', 0.35, W, H, items);
   const ghostB = S.pose && S.pose.b;
@@ -976,6 +987,39 @@ function drawRobot() {
   g.globalAlpha = 1;
 }
 
+// The colour of a balance margin: green at the robot's margin or more, orange under it, red
+// outside (the robot falls); the same as `adverb balance -o`.
+const marginColour = (mm, min) => (mm < 0 ? '#d62728' : mm < min ? '#ff9614' : '#2ca02c');
+
+// Under the figure, on the floor: the support polygon of the soles on the ground, the centre of
+// mass's projection (a dot) and the zero-moment point (a cross) at the cursor's frame, each
+// coloured by its margin; and the result's worst margins in words.
+function drawBalance(g, floor, W, H) {
+  const b = S.pose && S.pose.balance;
+  if (b && b.polygon.length >= 3) {
+    const ring = b.polygon.map(([x, y]) => project([x, y, floor], W, H));
+    g.fillStyle = 'rgba(44,160,44,0.16)'; g.strokeStyle = '#3c763d'; g.lineWidth = 2;
+    g.beginPath(); ring.forEach((q, i) => (i ? g.lineTo(q[0], q[1]) : g.moveTo(q[0], q[1]))); g.closePath();
+    g.fill(); g.stroke();
+    const com = project([b.com[0], b.com[1], floor], W, H);
+    g.fillStyle = marginColour(b.com_margin_mm, b.min_margin_mm);
+    g.beginPath(); g.arc(com[0], com[1], 6, 0, 7); g.fill();
+    const zmp = project([b.zmp[0], b.zmp[1], floor], W, H);
+    g.strokeStyle = marginColour(b.zmp_margin_mm, b.min_margin_mm); g.lineWidth = 3;
+    g.beginPath();
+    g.moveTo(zmp[0] - 6, zmp[1] - 6); g.lineTo(zmp[0] + 6, zmp[1] + 6);
+    g.moveTo(zmp[0] + 6, zmp[1] - 6); g.lineTo(zmp[0] - 6, zmp[1] + 6);
+    g.stroke();
+  }
+  const summary = S.result && S.result.balance && S.result.balance.summary;
+  if (summary) {
+    // One clause a line: "worst margins: static …;" over "dynamic …".
+    g.font = '11px sans-serif'; g.fillStyle = '#4a5560';
+    const lines = summary.split(/; |: (?=static)| \(/).slice(0, 3);
+    lines.forEach((line, i) => g.fillText(line, 8, H - 8 - 14 * (lines.length - 1 - i), W - 16));
+  }
+}
+
 function updateFigure() {
   const dur = Math.max(S.motion ? S.motion.duration : 0, S.result ? S.result.duration : 0);
   const scrub = $('scrub');
@@ -984,7 +1028,9 @@ function updateFigure() {
   setText($('time'), `${S.t.toFixed(2)} s / ${dur.toFixed(2)} s`);
   placeCursor();
   // Only when the pose, the camera or the ghost changed.
-  const key = S.pose ? `${S.pose.after.join()}|${S.pose.before.join()}|${S.pose.b ? S.pose.b.join() : ''}|${$('ghost').checked}|${$('show-b').checked}` : 'none';
+  const balance = S.pose && S.pose.balance ? JSON.stringify(S.pose.balance) : '';
+  const summary = S.result && S.result.balance ? S.result.balance.summary : '';
+  const key = S.pose ? `${S.pose.after.join()}|${S.pose.before.join()}|${S.pose.b ? S.pose.b.join() : ''}|${$('ghost').checked}|${$('show-b').checked}|${balance}|${summary}` : 'none';
   if (key === view3d.drawn) return;
   view3d.drawn = key;
   drawRobot();
@@ -1007,6 +1053,7 @@ const posesOf = (numbers, after, compare) => ({
 });
 function posed(m, numbers) {
   S.pose = posesOf(numbers, m.after, m.compare);
+  S.pose.balance = m.balance;
   S.poses = (S.poses || 0) + 1;
   poseInFlight = false;
   if (poseWanted != null) { const t = poseWanted; poseWanted = null; requestPose(t); }

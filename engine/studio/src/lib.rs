@@ -19,6 +19,7 @@
 //! side, exactly as `adverb apply` runs it.
 
 pub mod autosave;
+pub mod balance;
 pub mod history;
 pub mod keys;
 pub mod outbox;

@@ -294,6 +294,8 @@ pub enum ServerMessage {
         t: f64,
         after: usize,
         compare: Option<usize>,
+        /// The result's balance at that frame, on a robot with masses and soles.
+        balance: Option<PoseBalance>,
     },
     /// The robot's play, as far as it has gone.
     Play(PlayStatus),
@@ -491,6 +493,10 @@ pub struct RunResult {
     pub slowed: Vec<usize>,
     /// Why the result could not be played, if it cannot.
     pub play_error: Option<String>,
+    /// Its balance as the robot plays it: the frames under the margin and the worst margins.
+    pub balance: BalanceMarks,
+    /// Its balance at the tab's cursor (the figure's frame), on a robot with masses and soles.
+    pub pose_balance: Option<PoseBalance>,
     pub chain_ms: f64,
     pub server_ms: f64,
     /// Where the original's figure starts among the pose points.
@@ -500,6 +506,33 @@ pub struct RunResult {
     /// The tab's last input this result answers.
     pub input_seq: u64,
     pub layout: Layout,
+}
+
+/// A result's balance for the timeline ([`crate::balance`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BalanceMarks {
+    /// The frames (as sent) whose centre of mass or zero-moment point is under the robot's
+    /// `min_margin_m`.
+    pub below: Vec<usize>,
+    /// The worst margins in words, or why balance is not checked.
+    pub summary: String,
+}
+
+/// Balance at one frame, for the 3D view: on the floor, in the figure's frame (x forward, y
+/// left), millimetres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseBalance {
+    /// The support polygon's corners.
+    pub polygon: Vec<[f64; 2]>,
+    /// The centre of mass's projection.
+    pub com: [f64; 2],
+    /// The zero-moment point.
+    pub zmp: [f64; 2],
+    /// Each one's margin, millimetres (negative: outside, the robot falls).
+    pub com_margin_mm: f64,
+    pub zmp_margin_mm: f64,
+    /// Under this margin the frame is marked, millimetres.
+    pub min_margin_mm: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

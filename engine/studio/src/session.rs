@@ -154,6 +154,8 @@ pub struct Session<'e> {
     current: Option<(String, Loaded)>,
     /// The last result, for export and play.
     result: Option<Motion>,
+    /// Its balance as the robot plays it (on a robot with masses and soles).
+    balance: Option<adverb_motion::robot::balance::BalanceReport>,
     run_seq: u64,
     /// The tab whose edit caused the next run (it keeps its controls as they are).
     edited_by: Option<u64>,
@@ -230,6 +232,7 @@ impl<'e> Session<'e> {
             autosave: None,
             current: None,
             result: None,
+            balance: None,
             run_seq: 0,
             edited_by: None,
             dirty: false,
@@ -1374,12 +1377,28 @@ impl<'e> Session<'e> {
         (points, after, compare)
     }
 
+    /// The result's balance at the tab's cursor.
+    fn pose_balance(&self, tab: u64) -> Option<crate::protocol::PoseBalance> {
+        let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
+        let (motion, report) = self.result.as_ref().zip(self.balance.as_ref())?;
+        crate::balance::at(report, frame_at(motion, t))
+    }
+
     fn send_pose(&self, tab: u64) {
         let (points, after, compare) = self.poses(tab);
         let t = self.tabs.get(&tab).map_or(0.0, |x| x.t);
+        let balance = self.pose_balance(tab);
         self.send_binary(
             Some(tab),
-            wire::frame(&ServerMessage::Pose { t, after, compare }, &points),
+            wire::frame(
+                &ServerMessage::Pose {
+                    t,
+                    after,
+                    compare,
+                    balance,
+                },
+                &points,
+            ),
         );
     }
 
@@ -1574,7 +1593,8 @@ impl<'e> Session<'e> {
         // (the player clamps as it goes, so it reads the motion before the clamp): the two
         // passes run side by side, each over every sample of a long motion.
         let home = self.robot.home_pose();
-        let (slowed, clamps) = std::thread::scope(|scope| {
+        let (slowed, clamps, (balance, balance_marks)) = std::thread::scope(|scope| {
+            let balance = scope.spawn(|| crate::balance::judge(&motion, &self.robot));
             let timing = scope.spawn(|| {
                 let n = motion.frames();
                 Frames::slowed(&motion, &self.robot, &home).map(|frames| {
@@ -1588,6 +1608,7 @@ impl<'e> Session<'e> {
             (
                 timing.join().expect("the timing pass does not panic"),
                 clamps,
+                balance.join().expect("the balance pass does not panic"),
             )
         });
         let report = self.robot.clamp(&mut motion);
@@ -1611,6 +1632,8 @@ impl<'e> Session<'e> {
             clamped: (report.total() > 0).then(|| report.to_string()),
             slowed,
             play_error,
+            balance: balance_marks,
+            pose_balance: None,
             chain_ms,
             server_ms,
             after: 0,
@@ -1624,6 +1647,7 @@ impl<'e> Session<'e> {
             },
         };
         self.result = Some(motion);
+        self.balance = balance;
         if std::mem::take(&mut self.motion_edited)
             && let Some(frame) = self.motion_frame()
         {
@@ -1640,6 +1664,7 @@ impl<'e> Session<'e> {
             let header = RunResult {
                 after,
                 compare,
+                pose_balance: self.pose_balance(id),
                 input_seq: self.tabs.get(&id).map_or(0, |t| t.input_seq),
                 layout,
                 ..header.clone()

@@ -212,7 +212,7 @@ pub fn apply(
     if let Ok(report) = adverb_robot::balance::played(&result.motion, &robot)
         && let Some(warning) = report.warning()
     {
-        eprintln!("warning: {warning}");
+        eprintln!("warning: balance: {warning}");
     }
     if let Some(path) = &saved {
         let text = format!(
@@ -404,7 +404,7 @@ pub fn balance(
         println!("support: {} throughout", support(0));
     }
     if let Some(warning) = report.warning() {
-        println!("warning: {warning}");
+        println!("warning: balance: {warning}");
     }
     if let Some(path) = csv {
         let feet: Vec<String> = robot.stand.feet.iter().map(|f| f.link.clone()).collect();

@@ -291,7 +291,7 @@ pub fn play(
     if let Ok(mass) = robot.mass_model() {
         let report = frames.balance(&mass, &start);
         if let Some(warning) = report.warning() {
-            eprintln!("warning: {warning}");
+            eprintln!("warning: balance: {warning}");
         }
         let real = !matches!(port.port.as_str(), "sim");
         if real && report.tips_over() && !balance.allow_unbalanced {

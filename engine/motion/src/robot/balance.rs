@@ -337,6 +337,26 @@ impl Measure {
 }
 
 impl MassModel {
+    /// `motion`'s balance on its own timing (each frame's `frame_s`, no velocity limit), every
+    /// joint clamped to its limits and the robot's other joints at home, from rest at home: for
+    /// callers without the player (`adverb check`); `adverb_robot::balance::played` judges
+    /// a motion as the player times it.
+    pub fn judge(&self, motion: &crate::Motion, robot: &RobotProfile) -> BalanceReport {
+        let mut clamped = motion.clone();
+        robot.clamp(&mut clamped);
+        let poses: Vec<Vec<f32>> = (0..clamped.frames())
+            .map(|k| crate::figure::slots_at(&clamped, robot, k))
+            .collect();
+        let mut t = 0.0;
+        let times: Vec<f64> = (0..clamped.frames())
+            .map(|k| {
+                t += clamped.frame_s(k);
+                t
+            })
+            .collect();
+        self.report(poses.iter().map(Vec::as_slice), &times, &robot.home_pose())
+    }
+
     /// Balance at each of `poses` (degrees by slot, as the player sends them), reached at
     /// `times` (seconds), from rest at `start` (degrees by slot).
     pub fn report<'a>(
@@ -431,7 +451,8 @@ impl BalanceReport {
         )
     }
 
-    /// The warning for a motion whose margin goes below `min_margin_m`, if it does.
+    /// The warning for a motion whose margin goes below `min_margin_m`, if it does: "tips over
+    /// forward at 2.10 s: ZMP 0.4 cm past the toe edge (…)" (callers say it is balance's).
     pub fn warning(&self) -> Option<String> {
         let below = self.below();
         let first = *below.first()?;
@@ -442,7 +463,7 @@ impl BalanceReport {
             "comes close to tipping".to_string()
         };
         Some(format!(
-            "balance: {verb} at {:.2} s: {} the {} edge ({} of {} frames under the {:.1} cm margin, the first at {:.2} s)",
+            "{verb} at {:.2} s: {} the {} edge ({} of {} frames under the {:.1} cm margin, the first at {:.2} s)",
             self.rows[i].time_s,
             distance_words(self.margin(i, measure), measure.point()),
             self.edge(i, measure).name(),
