@@ -124,7 +124,7 @@ impl Model {
             };
             let (force, moment) = self.wrench(&before, &now, &next);
             wrenches.push((force, moment, ((next.t - before.t) / 2.0).max(1e-9)));
-            out.push(self.row(&now, force, moment));
+            out.push(self.row(&mut now, force, moment));
             before = now;
             now = next;
         }
@@ -198,22 +198,32 @@ impl Model {
         (force, moment)
     }
 
-    /// A frame's row from its sample and its wrench.
-    fn row(&self, b: &Sample, force: V3, moment: V3) -> FrameBalance {
+    /// A frame's row from its sample (whose support it takes: the differences after it need
+    /// only the links) and its wrench.
+    fn row(&self, b: &mut Sample, force: V3, moment: V3) -> FrameBalance {
+        let support = std::mem::replace(
+            &mut b.support,
+            Support {
+                polygon: crate::support::Polygon {
+                    corners: Vec::new(),
+                },
+                feet: Vec::new(),
+                single_at: None,
+            },
+        );
         let c0 = b.com;
-        let polygon = &b.support.polygon;
-        let com = polygon.margin([c0[0], c0[1]]);
-        let (zmp_margin, zmp_edge, zmp) = self.zmp_of(c0, &b.support, force, moment);
+        let com = support.polygon.margin([c0[0], c0[1]]);
+        let (zmp_margin, zmp_edge, zmp) = self.zmp_of(c0, &support, force, moment);
         FrameBalance {
             time_s: b.t,
             com_root: b.com_root,
             com_ground: c0,
             zmp,
-            com_edge: self.edge(&b.support, &com),
+            com_edge: self.edge(&support, &com),
             zmp_edge,
             com,
             zmp_margin,
-            support: b.support.clone(),
+            support,
         }
     }
 

@@ -99,9 +99,19 @@ pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> M3 {
 
 /// The rotation vector (axis × angle) of rotation `m`: the inverse of [`axis_angle`].
 pub fn log(m: &M3) -> V3 {
-    let cos = ((m[0][0] + m[1][1] + m[2][2] - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
     let v = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]];
+    let trace = m[0][0] + m[1][1] + m[2][2];
+    // A small turn (a frame to the next): θ / sin θ by its series in sin² θ, which is |v|² / 4,
+    // good to 1e-9 below 0.1 rad; no acos on the hot path.
+    let s2 = dot(v, v) / 4.0;
+    if trace > 0.0 && s2 < 0.01 {
+        return scale(
+            v,
+            0.5 * (1.0 + s2 / 6.0 + 3.0 * s2 * s2 / 40.0 + 5.0 * s2 * s2 * s2 / 112.0),
+        );
+    }
+    let cos = ((trace - 1.0) / 2.0).clamp(-1.0, 1.0);
+    let angle = cos.acos();
     let sin = angle.sin();
     if sin.abs() < 1e-9 {
         if angle < 1.0 {
@@ -177,6 +187,14 @@ mod tests {
         assert!(norm(sub(w, [0.0, 0.0, std::f64::consts::FRAC_PI_2])) < 1e-12);
         let small = axis_angle([0.6, 0.0, 0.8], 1e-6);
         assert!(norm(sub(log(&small), [0.6e-6, 0.0, 0.8e-6])) < 1e-15);
+        // Either side of the series' reach, the same as the exact form.
+        for angle in [0.05, 0.0999, 0.1001, 0.3] {
+            let r = axis_angle([0.0, 0.6, 0.8], angle);
+            assert!(
+                norm(sub(log(&r), [0.0, 0.6 * angle, 0.8 * angle])) < 1e-9 * angle,
+                "{angle}"
+            );
+        }
         let half = axis_angle([0.0, 1.0, 0.0], std::f64::consts::PI);
         assert!(norm(sub(log(&half), [0.0, std::f64::consts::PI, 0.0])) < 1e-6);
     }

@@ -7,8 +7,9 @@
 //! frame's shift is held for `SPREAD_S` around it, then blended), so the correction adds little
 //! acceleration of its own; then move each frame's allowed joints by damped least squares to
 //! shift the centre of mass so, keeping every foot that was on the ground where it was relative
-//! to the stance foot, within the joint limits. Passes repeat while they still gain: less
-//! shortfall from the margin over all frames, and no worse a worst frame.
+//! to the stance foot, within the joint limits, each joint's change blurred over time as the
+//! shift was. Passes repeat while they still gain: less shortfall from the margin over all
+//! frames.
 
 use crate::math::{self, V3};
 use crate::model::{Kind, Model};
@@ -22,6 +23,12 @@ const PASSES: usize = 6;
 const STEPS: usize = 4;
 /// The largest joint change one step makes, radians: the linear model holds near the pose.
 const MAX_STEP: f64 = 0.1;
+/// A zero-moment point farther than this from the centre of mass's projection (metres) is a
+/// jolt a shift cannot answer (the first frame leaving home at once): only the centre of mass
+/// is pulled inside there.
+const CHASE_M: f64 = 0.25;
+/// The largest shift of the centre of mass a pass asks of a frame, metres (half a foot).
+const MAX_SHIFT_M: f64 = 0.05;
 /// A foot's size, metres: a turn of the foot by 1 rad weighs as a slide of this much.
 const FOOT_M: f64 = 0.05;
 
@@ -122,11 +129,6 @@ pub fn keep_balanced(
             .map(|r| (margin - r.com.distance.min(r.zmp_margin.distance)).clamp(0.0, 1.0))
             .sum()
     };
-    let worst = |rows: &[crate::FrameBalance]| {
-        rows.iter()
-            .map(|r| r.com.distance.min(r.zmp_margin.distance))
-            .fold(f64::INFINITY, f64::min)
-    };
     for _ in 0..PASSES {
         let shifts: Vec<P2> = rows
             .iter()
@@ -141,14 +143,21 @@ pub fn keep_balanced(
                     [0.0, 0.0]
                 };
                 let p = &r.support.polygon;
-                let mut q = c;
-                for _ in 0..12 {
-                    q = p.pull_inside(q, margin);
-                    let z = p.pull_inside([q[0] + off[0], q[1] + off[1]], margin);
-                    q = [z[0] - off[0], z[1] - off[1]];
+                let mut q = p.pull_inside(c, margin);
+                if off[0].hypot(off[1]) < CHASE_M {
+                    for _ in 0..12 {
+                        let z = p.pull_inside([q[0] + off[0], q[1] + off[1]], margin);
+                        q = p.pull_inside([z[0] - off[0], z[1] - off[1]], margin);
+                    }
                 }
-                // Inside both where they meet; else the last step favours the ZMP.
-                [q[0] - c[0], q[1] - c[1]]
+                // Inside both where they meet; else as near as the alternation gets.
+                let d = [q[0] - c[0], q[1] - c[1]];
+                let len = d[0].hypot(d[1]);
+                if len > MAX_SHIFT_M {
+                    [d[0] * MAX_SHIFT_M / len, d[1] * MAX_SHIFT_M / len]
+                } else {
+                    d
+                }
             })
             .collect();
         if shifts.iter().all(|s| s[0] == 0.0 && s[1] == 0.0) {
@@ -172,8 +181,21 @@ pub fn keep_balanced(
                 shift_com(model, q, &joints, &above, &keep[k], limits, target);
                 moved[k] = true;
             }
+            // Each joint's change blurred as the shift was: frame-to-frame noise of the least
+            // squares would be an acceleration of its own where frames are milliseconds apart.
+            for &(_, c) in &joints {
+                let change: Vec<f64> = (0..n)
+                    .map(|k| trial[k * width + c] - frames[k * width + c])
+                    .collect();
+                let smooth = blur(&blur(&change, times, SPREAD_S / 2.0), times, SPREAD_S / 2.0);
+                for k in 0..n {
+                    let lim = limits.get(c).copied();
+                    let v = frames[k * width + c] + smooth[k];
+                    trial[k * width + c] = lim.map_or(v, |l| v.clamp(l.lower, l.upper));
+                }
+            }
             let next = model.analyse(&trial, width, times, start);
-            if short_of(&next) < short_of(&rows) - 1e-6 && worst(&next) >= worst(&rows) - 1e-4 {
+            if short_of(&next) < short_of(&rows) - 1e-6 {
                 gained = Some((trial, moved, next));
                 break;
             }
@@ -205,17 +227,6 @@ pub fn keep_balanced(
 /// with a bounded acceleration.
 fn spread(shifts: &[P2], times: &[f64]) -> Vec<P2> {
     let n = shifts.len();
-    let window = |k: usize, radius: f64| {
-        let lo = times[..k]
-            .iter()
-            .rposition(|t| times[k] - t > radius)
-            .map_or(0, |i| i + 1);
-        let hi = k + times[k..]
-            .iter()
-            .position(|t| t - times[k] > radius)
-            .unwrap_or(n - k);
-        lo..hi
-    };
     let mut out = vec![[0.0; 2]; n];
     for axis in 0..2 {
         for sign in [1.0, -1.0] {
@@ -225,27 +236,42 @@ fn spread(shifts: &[P2], times: &[f64]) -> Vec<P2> {
             }
             let held: Vec<f64> = (0..n)
                 .map(|k| {
-                    part[window(k, SPREAD_S)]
+                    part[window(times, k, SPREAD_S)]
                         .iter()
                         .copied()
                         .fold(0.0, f64::max)
                 })
                 .collect();
-            let mut blurred = held;
-            for _ in 0..2 {
-                blurred = (0..n)
-                    .map(|k| {
-                        let w = window(k, SPREAD_S / 2.0);
-                        blurred[w.clone()].iter().sum::<f64>() / w.len() as f64
-                    })
-                    .collect();
-            }
+            let blurred = blur(&blur(&held, times, SPREAD_S / 2.0), times, SPREAD_S / 2.0);
             for k in 0..n {
                 out[k][axis] += sign * blurred[k].max(part[k]);
             }
         }
     }
     out
+}
+
+/// The frames within `radius` seconds of frame `k`.
+fn window(times: &[f64], k: usize, radius: f64) -> std::ops::Range<usize> {
+    let lo = times[..k]
+        .iter()
+        .rposition(|t| times[k] - t > radius)
+        .map_or(0, |i| i + 1);
+    let hi = k + times[k..]
+        .iter()
+        .position(|t| t - times[k] > radius)
+        .unwrap_or(times.len() - k);
+    lo..hi
+}
+
+/// Each value averaged over the frames within `radius` seconds of it.
+fn blur(values: &[f64], times: &[f64], radius: f64) -> Vec<f64> {
+    (0..values.len())
+        .map(|k| {
+            let w = window(times, k, radius);
+            values[w.clone()].iter().sum::<f64>() / w.len() as f64
+        })
+        .collect()
 }
 
 /// Moves frame `q`'s `joints` (link, channel) so the centre of mass's ground projection
