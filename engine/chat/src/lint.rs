@@ -332,9 +332,11 @@ fn run(
 }
 
 /// The worst margin of `motion` played on `robot` (the player clamps it), when it is under
-/// the robot's `min_margin_m` (`None` on a robot without masses or soles).
+/// the robot's `min_margin_m` (`None` on a robot without masses or soles). The rules' motions
+/// are blended into (their flow), so each is judged from its own first pose, not from a jump
+/// out of home.
 fn balance(motion: &Motion, robot: &RobotProfile) -> Option<Problem> {
-    let report = adverb_robot::balance::played(motion, robot).ok()?;
+    let report = adverb_robot::balance::entered(motion, robot).ok()?;
     let (i, measure) = report.worst_of_both()?;
     let margin_m = report.margin(i, measure);
     (margin_m < report.min_margin_m).then(|| Problem::Balance {

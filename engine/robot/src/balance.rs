@@ -40,3 +40,19 @@ pub fn played(motion: &Motion, robot: &RobotProfile) -> Result<BalanceReport, Ba
     let frames = Frames::new(motion, robot, Some(&home), None, None)?;
     Ok(frames.balance(&mass, &home))
 }
+
+/// `motion`'s balance on `robot` entered as the performer enters a motion: blended into from
+/// whatever came before (the rules' flow), so judged from its own first pose at rest rather
+/// than from a jump out of home (`explain --lint`).
+pub fn entered(motion: &Motion, robot: &RobotProfile) -> Result<BalanceReport, BalanceError> {
+    let mass = robot.mass_model()?;
+    if motion.frames() == 0 {
+        return Ok(Frames::new(motion, robot, None, None, None)?.balance(&mass, &robot.home_pose()));
+    }
+    // The first pose as the player sends it (clamped), then the motion from there.
+    let first = Frames::new(motion, robot, None, None, None)?
+        .pose(0)
+        .to_vec();
+    let frames = Frames::new(motion, robot, Some(&first), None, None)?;
+    Ok(frames.balance(&mass, &first))
+}
