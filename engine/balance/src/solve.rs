@@ -9,7 +9,7 @@
 //! shift the centre of mass so, keeping every foot that was on the ground where it was relative
 //! to the stance foot, within the joint limits, each joint's change blurred over time as the
 //! shift was. Passes repeat while they still gain: less shortfall from the margin over all
-//! frames.
+//! frames, and no lower a least static margin.
 
 use crate::math::{self, V3};
 use crate::model::{Kind, Model};
@@ -124,6 +124,13 @@ pub fn keep_balanced(
     let mut rows = model.analyse(frames, width, times, start);
     // How far the frames fall short of the margin, in all (a frame no shift can help, such as
     // the jump from home to a first pose, must not stop the others being helped).
+    // The least static margin: what a shift of the centre of mass answers for directly, so no
+    // pass may lower it.
+    let worst_com = |rows: &[crate::FrameBalance]| {
+        rows.iter()
+            .map(|r| r.com.distance)
+            .fold(f64::INFINITY, f64::min)
+    };
     let short_of = |rows: &[crate::FrameBalance]| -> f64 {
         rows.iter()
             .map(|r| (margin - r.com.distance.min(r.zmp_margin.distance)).clamp(0.0, 1.0))
@@ -195,7 +202,9 @@ pub fn keep_balanced(
                 }
             }
             let next = model.analyse(&trial, width, times, start);
-            if short_of(&next) < short_of(&rows) - 1e-6 {
+            if short_of(&next) < short_of(&rows) - 1e-6
+                && worst_com(&next) >= worst_com(&rows) - 1e-4
+            {
                 gained = Some((trial, moved, next));
                 break;
             }
