@@ -20,12 +20,12 @@ Poppy project's own configuration: the home pose (arms hanging: shoulder_y 85 / 
     python3 tests/reference/balance_pin.py --check   # fail if the committed table differs (1e-9)
 """
 
-import csv
-import importlib.util
 import sys
 from pathlib import Path
 
 import numpy as np
+from tables import close
+import poppy_soles as soles_module
 import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,9 +41,6 @@ NARROWED = {"l_shoulder_y": (None, 89.9), "l_shoulder_x": (-89.9, None),
 FORWARD = np.array([0.0, -1.0, 0.0])
 FEET = ["l_foot", "r_foot"]
 
-spec = importlib.util.spec_from_file_location("poppy_soles", Path(__file__).with_name("poppy_soles.py"))
-soles_module = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(soles_module)
 SOLES = {link: np.array(soles_module.sole(soles_module.MESHES / mesh)) for link, mesh in soles_module.FEET}
 
 
@@ -224,17 +221,6 @@ def table(robot):
             rows.append(",".join([name, str(k)] + [f"{v:.12f}" for v in
                         [times[k], *com, g[0], g[1], z[0], z[1], margin(poly, g[:2]), margin(poly, z)]]))
     return "\n".join(rows) + "\n"
-
-
-def close(a, b):
-    ra, rb = a.strip().splitlines(), b.strip().splitlines()
-    if len(ra) != len(rb) or ra[0] != rb[0]:
-        return False
-    for la, lb in zip(ra[1:], rb[1:]):
-        fa, fb = la.split(","), lb.split(",")
-        if fa[:2] != fb[:2] or max(abs(float(x) - float(y)) for x, y in zip(fa[2:], fb[2:])) > 1e-9:
-            return False
-    return True
 
 
 def main():

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from tables import close
 import yourdfpy
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -67,20 +68,6 @@ def table(robot, poses):
             x, y, z = t[:3, 3]
             rows.append(f"{k},{link.name},{x:.12f},{y:.12f},{z:.12f}")
     return "\n".join(rows) + "\n"
-
-
-def close(a, b):
-    """Two tables with the same rows and positions within 1e-9 m."""
-    ra, rb = a.strip().splitlines(), b.strip().splitlines()
-    if len(ra) != len(rb) or ra[0] != rb[0]:
-        return False
-    for la, lb in zip(ra[1:], rb[1:]):
-        fa, fb = la.split(","), lb.split(",")
-        if fa[:2] != fb[:2]:
-            return False
-        if max(abs(float(x) - float(y)) for x, y in zip(fa[2:], fb[2:])) > 1e-9:
-            return False
-    return True
 
 
 def main():
